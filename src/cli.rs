@@ -1,0 +1,208 @@
+//! The `photonmap` command line.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use clap::{Parser, Subcommand};
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::film::{Film, OutputPaths};
+use crate::kdtree::{BYTES_PER_PHOTON, PhotonMap};
+use crate::photon::{Caustic, Global};
+use crate::pipeline::{prepare_world, render_schedule, run as run_schedule};
+use crate::report::{Progress, RenderStats, StageTimes};
+use crate::settings::RenderSettings;
+
+/// photonmap: two-pass photon mapping (Jensen) on a bevy_ecs schedule.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a glTF scene (or the embedded Cornell box) to EXR and PNG.
+    Render(RenderArgs),
+}
+
+/// Arguments of `photonmap render`. Defaults render the shared 256x256 scenes in well under
+/// a minute on 2 cores.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// glTF 2.0 scene; without it, the embedded Cornell box with a chrome and a glass sphere.
+    pub scene: Option<PathBuf>,
+    /// Linear float EXR output.
+    #[arg(short, long, default_value = "photonmap.exr")]
+    pub output: PathBuf,
+    /// sRGB PNG preview [default: the EXR path with .png].
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Photons for the global map.
+    #[arg(long, default_value_t = RenderSettings::default().global_photons)]
+    pub photons: u32,
+    /// Photons for the caustic map (aimed at specular objects).
+    #[arg(long, default_value_t = RenderSettings::default().caustic_photons)]
+    pub caustic_photons: u32,
+    /// Photons per global-map estimate (k nearest).
+    #[arg(long, default_value_t = RenderSettings::default().k_global)]
+    pub k: u32,
+    /// Photons per caustic-map estimate.
+    #[arg(long, default_value_t = RenderSettings::default().k_caustic)]
+    pub k_caustic: u32,
+    /// Maximum estimate radius, as a fraction of the scene's bounding-sphere radius.
+    #[arg(long, default_value_t = RenderSettings::default().max_radius)]
+    pub max_radius: f32,
+    /// Final-gather rays per diffuse camera hit.
+    #[arg(long, default_value_t = RenderSettings::default().gather_rays)]
+    pub gather_rays: u32,
+    /// Camera samples per pixel.
+    #[arg(long, default_value_t = RenderSettings::default().spp)]
+    pub spp: u32,
+    /// Shadow rays per area light per shading point.
+    #[arg(long, default_value_t = RenderSettings::default().shadow_rays)]
+    pub shadow_rays: u32,
+    /// Seed of every random number (same seed, same image, any thread count).
+    #[arg(long, default_value_t = RenderSettings::default().seed)]
+    pub seed: u64,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write a JSON report: stage times, photon counts, bytes per photon, settings, seed.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// No progress bars or summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+impl RenderArgs {
+    /// The render settings these arguments ask for.
+    pub fn settings(&self) -> RenderSettings {
+        RenderSettings {
+            global_photons: self.photons,
+            caustic_photons: self.caustic_photons,
+            k_global: self.k,
+            k_caustic: self.k_caustic,
+            max_radius: self.max_radius,
+            gather_rays: self.gather_rays,
+            spp: self.spp,
+            shadow_rays: self.shadow_rays,
+            seed: self.seed,
+            ..RenderSettings::default()
+        }
+    }
+}
+
+/// The `--report` JSON.
+#[derive(Serialize)]
+pub struct Report {
+    /// Scene file, or "embedded:cornell-box".
+    pub scene: String,
+    /// Wall time of every stage, s.
+    pub stages: Vec<(String, f64)>,
+    /// Wall time of the whole render including loading, s.
+    pub total_seconds: f64,
+    /// Counters of the photon passes and the effects that ran.
+    pub stats: RenderStats,
+    /// Photons in each balanced map.
+    pub map_photons: Vec<(String, usize)>,
+    /// Bytes per stored photon in the balanced maps.
+    pub bytes_per_photon: usize,
+    /// Knobs used (the seed among them).
+    pub settings: RenderSettings,
+    /// Worker threads.
+    pub threads: usize,
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// Mean radiance of the image, W/(m² sr), RGB.
+    pub mean_radiance: [f32; 3],
+}
+
+/// Loads the scene of `args` (or the embedded default) into a fresh world.
+pub fn load_scene(args: &RenderArgs) -> Result<World> {
+    let mut world = World::new();
+    match &args.scene {
+        Some(path) => {
+            crate::loader::load_gltf(path, &mut world)?;
+        }
+        None => crate::scenes::cornell_box(&mut world),
+    }
+    Ok(world)
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(args) => render(&args),
+    }
+}
+
+/// `photonmap render`.
+pub fn render(args: &RenderArgs) -> Result<()> {
+    let start = Instant::now();
+    let settings = args.settings();
+    settings.validate()?;
+    for p in std::iter::once(&args.output).chain(args.png.as_ref()).chain(args.report.as_ref()) {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(d) = dir.filter(|d| !d.is_dir()) {
+            return Err(Error::output(p, format!("folder {} does not exist", d.display())));
+        }
+    }
+    let mut world = load_scene(args)?;
+    let png = args.png.clone().unwrap_or_else(|| args.output.with_extension("png"));
+    prepare_world(
+        &mut world,
+        settings.clone(),
+        OutputPaths { exr: Some(args.output.clone()), png: Some(png.clone()) },
+        Progress { enabled: !args.quiet },
+    );
+    let mut schedule = render_schedule();
+    run_schedule(&mut world, &mut schedule, args.threads)?;
+    let total = start.elapsed().as_secs_f64();
+
+    let film = world.resource::<Film>();
+    let times = world.resource::<StageTimes>();
+    let mut map_photons = vec![("global".to_string(), world.get_resource::<PhotonMap<Global>>().map_or(0, |m| m.len()))];
+    if let Some(m) = world.get_resource::<PhotonMap<Caustic>>() {
+        map_photons.push(("caustic".to_string(), m.len()));
+    }
+    let mean = film.mean();
+    let report = Report {
+        scene: args.scene.as_ref().map_or("embedded:cornell-box".to_string(), |p| p.display().to_string()),
+        stages: times.stages.clone(),
+        total_seconds: total,
+        stats: world.resource::<RenderStats>().clone(),
+        map_photons,
+        bytes_per_photon: BYTES_PER_PHOTON,
+        settings,
+        threads: args.threads.unwrap_or_else(rayon::current_num_threads),
+        width: film.width,
+        height: film.height,
+        mean_radiance: mean.to_array(),
+    };
+    if !args.quiet {
+        for (name, secs) in &report.stages {
+            eprintln!("{name:>24} {secs:8.3} s");
+        }
+        for (name, n) in &report.map_photons {
+            eprintln!("{:>24} {n} photons x {BYTES_PER_PHOTON} B", format!("{name} map"));
+        }
+        for (name, why) in &report.stats.effects {
+            eprintln!("{name:>24} {why}");
+        }
+        eprintln!("{:>24} {total:8.3} s -> {} and {}", "total", args.output.display(), png.display());
+    }
+    if let Some(path) = &args.report {
+        let json = serde_json::to_string_pretty(&report).map_err(|e| Error::output(path, e))?;
+        std::fs::write(path, json).map_err(|e| Error::output(path, e))?;
+    }
+    Ok(())
+}

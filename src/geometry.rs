@@ -1,0 +1,190 @@
+//! The scene's ray-tracing view: every mesh's triangles in world space, flattened into BVH
+//! order (obvhs CWBVH), with per-triangle normals and surface records. Built once by
+//! [`crate::systems::build_bvh`]; read by every tracing stage.
+
+use glam::{Vec2, Vec3, Vec3A};
+use obvhs::cwbvh::CwBvh;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::rt_triangle::RtTriangle;
+
+use crate::Spectrum;
+use crate::bsdf::Material;
+use crate::math::spawn_origin;
+
+/// Sentinel for "no index" in the flat tables.
+pub const INVALID: u32 = u32::MAX;
+
+/// What a triangle is made of: one record per mesh entity.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceRecord {
+    /// Scattering.
+    pub material: Material,
+    /// Emitted radiance from the front side, W/(m² sr), if the mesh is an area light.
+    pub emission: Option<Spectrum>,
+}
+
+/// A bounding sphere (centre, radius in m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    /// Centre, m.
+    pub center: Vec3,
+    /// Radius, m.
+    pub radius: f32,
+}
+
+impl Sphere {
+    /// Does the ray `o + t d` (t > 0, `d` unit) meet the sphere?
+    #[inline]
+    pub fn hit_by(&self, o: Vec3, d: Vec3) -> bool {
+        let oc = self.center - o;
+        let tc = oc.dot(d);
+        let d2 = oc.length_squared() - tc * tc;
+        let r2 = self.radius * self.radius;
+        d2 <= r2 && (tc >= 0.0 || oc.length_squared() <= r2)
+    }
+
+    /// Smallest sphere around an axis-aligned box.
+    pub fn around(min: Vec3, max: Vec3) -> Self {
+        Self {
+            center: 0.5 * (min + max),
+            radius: 0.5 * (max - min).length(),
+        }
+    }
+}
+
+/// A closest hit: triangle (BVH order), distance and barycentrics.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Triangle index in BVH order.
+    pub prim: u32,
+    /// Ray parameter of the hit, m (the direction is unit length).
+    pub t: f32,
+    /// Barycentrics, P = (1-u-v) v0 + u v1 + v v2.
+    pub uv: Vec2,
+}
+
+/// Local geometry at a hit.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfacePoint {
+    /// Position, m.
+    pub p: Vec3,
+    /// Unit geometric normal (front side, by winding).
+    pub ng: Vec3,
+    /// Unit shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    /// Index into [`SceneGeometry::surfaces`].
+    pub surface: u32,
+    /// Triangle index in BVH order.
+    pub prim: u32,
+}
+
+impl SurfacePoint {
+    /// Origin for a ray leaving this point in direction `w`.
+    #[inline]
+    pub fn spawn(&self, w: Vec3) -> Vec3 {
+        spawn_origin(self.p, self.ng, w)
+    }
+}
+
+/// Flat, BVH-ordered triangle tables and the acceleration structure.
+#[derive(bevy_ecs::prelude::Resource, Default)]
+pub struct SceneGeometry {
+    /// The CWBVH over all triangles (`None` for an empty scene).
+    pub bvh: Option<CwBvh>,
+    /// Intersection form of each triangle.
+    pub tris: Vec<RtTriangle>,
+    /// World-space vertices of each triangle.
+    pub verts: Vec<[Vec3; 3]>,
+    /// Unit geometric normal of each triangle, (v1 - v0) × (v2 - v0).
+    pub ng: Vec<Vec3>,
+    /// Per-vertex shading normals of each triangle (equal to `ng` for flat meshes).
+    pub ns: Vec<[Vec3; 3]>,
+    /// Surface record index of each triangle.
+    pub surface_of: Vec<u32>,
+    /// Area of each triangle, m².
+    pub area: Vec<f32>,
+    /// One record per mesh entity.
+    pub surfaces: Vec<SurfaceRecord>,
+    /// Bounding sphere of the whole scene.
+    pub bounds: Sphere,
+    /// Bounding spheres of specular meshes (targets of caustic photons).
+    pub specular_bounds: Vec<Sphere>,
+}
+
+impl Default for Sphere {
+    fn default() -> Self {
+        Self {
+            center: Vec3::ZERO,
+            radius: 1.0,
+        }
+    }
+}
+
+impl SceneGeometry {
+    /// Closest hit of the ray from `o` along unit `d` within (0, `tmax`].
+    #[inline]
+    pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let ray = Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax);
+        let mut hit = RayHit::none();
+        if bvh.ray_traverse(ray, &mut hit, |r, id| self.tris[id].intersect(r)) {
+            let prim = hit.primitive_id;
+            let uv = self.tris[prim as usize].compute_barycentric(&ray);
+            Some(Hit { prim, t: hit.t, uv })
+        } else {
+            None
+        }
+    }
+
+    /// True when nothing blocks the segment from `o` along unit `d` up to `tmax`.
+    #[inline]
+    pub fn unoccluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
+        match &self.bvh {
+            None => true,
+            Some(bvh) => {
+                let ray = Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax);
+                bvh.ray_traverse_miss(ray, |r, id| self.tris[id].intersect(r))
+            }
+        }
+    }
+
+    /// Surface geometry at a hit; the position comes from the barycentrics (exact on the
+    /// triangle's plane), the shading normal is interpolated and kept on the `ng` side.
+    #[inline]
+    pub fn surface_point(&self, hit: &Hit) -> SurfacePoint {
+        let i = hit.prim as usize;
+        let [v0, v1, v2] = self.verts[i];
+        let (u, v) = (hit.uv.x.clamp(0.0, 1.0), hit.uv.y.clamp(0.0, 1.0));
+        let w = (1.0 - u - v).max(0.0);
+        let p = w * v0 + u * v1 + v * v2;
+        let ng = self.ng[i];
+        let [n0, n1, n2] = self.ns[i];
+        let mut ns = (w * n0 + u * n1 + v * n2).normalize_or(ng);
+        if ns.dot(ng) < 0.0 {
+            ns = -ns;
+        }
+        SurfacePoint {
+            p,
+            ng,
+            ns,
+            surface: self.surface_of[i],
+            prim: hit.prim,
+        }
+    }
+
+    /// Surface record of a point.
+    #[inline]
+    pub fn record(&self, sp: &SurfacePoint) -> &SurfaceRecord {
+        &self.surfaces[sp.surface as usize]
+    }
+
+    /// Number of triangles.
+    pub fn len(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// True for a scene without triangles.
+    pub fn is_empty(&self) -> bool {
+        self.tris.is_empty()
+    }
+}

@@ -1,0 +1,67 @@
+//! # photonmap
+//!
+//! An offline global-illumination renderer built on Henrik Wann Jensen's two-pass photon
+//! mapping, organised as a data-oriented ECS on `bevy_ecs`.
+//!
+//! * **Pass 1** (view independent): [`systems::emit`] sends photons from every light,
+//!   [`systems::bounce`] traces them with Russian roulette and stores them at diffuse hits,
+//!   [`systems::build_maps`] balances each map into an implicit-heap kd-tree ([`kdtree`]).
+//! * **Pass 2** (render): [`systems::gather`] traces camera rays and combines direct light,
+//!   specular recursion, the caustic map and final gathering against the global map;
+//!   [`systems::write_film`] writes the EXR and PNG.
+//!
+//! The stages are systems in one [`bevy_ecs::schedule::Schedule`], ordered by the
+//! [`pipeline::RenderSet`] sets; [`pipeline::render_schedule`] is the table of contents.
+//! Scenes, lights, materials and cameras are entities with components ([`scene`]); photons
+//! live in structure-of-arrays resources ([`photon`]), never one entity each.
+//!
+//! ## Conventions (stated once, used everywhere)
+//! * Lengths in metres; glTF's right-handed frame with +Y up; a camera looks down its local -Z.
+//! * Colours are linear Rec.709 RGB, each channel transported independently ([`Spectrum`]).
+//! * Power (flux) Φ in W, radiant intensity in W/sr, irradiance in W/m², radiance in W/(m² sr).
+//! * Directions `wo` and `wi` point *away* from the surface; a stored photon keeps `wi`, the
+//!   direction towards where it came from.
+//! * Every random number is derived from the seed and a photon, pixel or sample index, so a
+//!   render repeats bit for bit with any thread count.
+//!
+//! ## Swapping a stage
+//! A stage is one system; replace it in the schedule with a function of your own:
+//! ```
+//! use bevy_ecs::prelude::*;
+//! use photonmap::pipeline::{render_schedule, RenderSet};
+//! use photonmap::systems::bounce::trace_photon_bounces;
+//!
+//! fn my_bounce_rule() { /* read PhotonRays, write StoredPhotons */ }
+//!
+//! let mut schedule = render_schedule();
+//! schedule.remove_systems_in_set(trace_photon_bounces, &mut World::new(),
+//!     bevy_ecs::schedule::ScheduleCleanupPolicy::RemoveSystemsOnly).ok();
+//! schedule.add_systems(my_bounce_rule.in_set(RenderSet::Bounce));
+//! ```
+
+pub mod bsdf;
+pub mod cli;
+pub mod error;
+pub mod estimate;
+pub mod film;
+pub mod geometry;
+pub mod kdtree;
+pub mod lights;
+pub mod loader;
+pub mod math;
+pub mod photon;
+pub mod pipeline;
+pub mod report;
+pub mod rng;
+pub mod sampling;
+pub mod scene;
+pub mod settings;
+
+#[path = "../systems/mod.rs"]
+pub mod systems;
+
+#[path = "../scenes/mod.rs"]
+pub mod scenes;
+
+/// Linear Rec.709 RGB; used for power (W), radiance (W/(m² sr)) and albedo alike.
+pub type Spectrum = glam::Vec3;

@@ -1,0 +1,228 @@
+//! Emitters in one flat list: punctual lights from `Light` components and area lights from
+//! emissive meshes. Two services: sampling incident light at a point (direct lighting) and
+//! sampling an emitted photon (pass 1).
+//!
+//! | emitter | power Φ (W) | photon origin | photon direction |
+//! |---|---|---|---|
+//! | point | 4π I | position | uniform sphere (cone towards the scene if outside it) |
+//! | spot | ∫ I(ω) dω over the outer cone | position | uniform in the outer cone, weighted by falloff |
+//! | directional | E · π R² (scene's bounding disk) | uniform on the disk | parallel |
+//! | area | π L_e A | uniform on the surface | cosine-weighted about the front normal |
+
+use std::f32::consts::PI;
+
+use glam::{Vec2, Vec3};
+
+use crate::Spectrum;
+use crate::geometry::{SceneGeometry, Sphere};
+use crate::math::{Frame, offset_ray_origin};
+use crate::sampling::{Distribution1D, cone_solid_angle, cosine_hemisphere, uniform_cone, uniform_sphere, uniform_triangle};
+use crate::scene::Light;
+
+/// One emitter, in world space.
+#[derive(Clone, Debug)]
+pub enum Emitter {
+    /// A punctual light.
+    Punctual(Light),
+    /// An emissive mesh.
+    Area(AreaLight),
+}
+
+/// An emissive mesh: its triangles (BVH order) and an area-weighted distribution over them.
+#[derive(Clone, Debug)]
+pub struct AreaLight {
+    /// Triangle indices (BVH order).
+    pub tris: Vec<u32>,
+    /// Distribution over `tris` by area.
+    pub by_area: Distribution1D,
+    /// Total area, m².
+    pub area: f32,
+    /// Emitted radiance L_e, W/(m² sr).
+    pub radiance: Spectrum,
+}
+
+/// Incident light at a point from one emitter sample.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Unit direction towards the light.
+    pub wi: Vec3,
+    /// Origin for the shadow ray's far end: the ray is unoccluded if nothing is hit before
+    /// `dist` (m); `f32::INFINITY` for directional lights.
+    pub dist: f32,
+    /// Incident radiance over the solid-angle pdf, L_i / p(ω), in W/(m² sr) / sr⁻¹; the
+    /// estimator of reflected radiance is f · `li_over_pdf` · |cos θ_i|.
+    pub li_over_pdf: Spectrum,
+}
+
+/// A photon leaving an emitter.
+#[derive(Clone, Copy, Debug)]
+pub struct EmittedRay {
+    /// Origin, m.
+    pub origin: Vec3,
+    /// Unit direction.
+    pub dir: Vec3,
+    /// Power of the sample relative to the emitter's mean photon (1 for uniform emitters).
+    pub weight: f32,
+}
+
+/// Smooth spot falloff, as glTF defines it (linear in cos between the two cones, squared).
+#[inline]
+pub fn spot_falloff(cos_theta: f32, cos_inner: f32, cos_outer: f32) -> f32 {
+    if cos_theta >= cos_inner {
+        1.0
+    } else if cos_theta <= cos_outer {
+        0.0
+    } else {
+        let t = (cos_theta - cos_outer) / (cos_inner - cos_outer).max(1e-6);
+        t * t
+    }
+}
+
+/// Mean of the spot falloff over the outer cone's solid angle (closed form of the
+/// integral of t² over cos θ, divided by 1 - cos_outer).
+fn spot_mean_falloff(cos_inner: f32, cos_outer: f32) -> f32 {
+    let inner = 1.0 - cos_inner;
+    let band = (cos_inner - cos_outer).max(0.0);
+    (inner + band / 3.0) / (1.0 - cos_outer).max(1e-9)
+}
+
+impl Emitter {
+    /// Emitted power Φ per channel, W. Directional lights count the flux through the
+    /// scene's bounding disk.
+    pub fn power(&self, bounds: &Sphere) -> Spectrum {
+        match self {
+            Emitter::Punctual(Light::Point { intensity, .. }) => *intensity * 4.0 * PI,
+            Emitter::Punctual(Light::Spot { intensity, cos_inner, cos_outer, .. }) => {
+                *intensity * cone_solid_angle(*cos_outer) * spot_mean_falloff(*cos_inner, *cos_outer)
+            }
+            Emitter::Punctual(Light::Directional { irradiance, .. }) => {
+                *irradiance * PI * bounds.radius * bounds.radius
+            }
+            Emitter::Area(a) => a.radiance * PI * a.area,
+        }
+    }
+
+    /// Samples incident light at `p` (normal `n`) with uniforms `u`; `None` if the sample
+    /// carries no light (back of an emitter, outside a spot cone).
+    #[inline]
+    pub fn sample_li(&self, geom: &SceneGeometry, p: Vec3, u: Vec2) -> Option<LightSample> {
+        match self {
+            Emitter::Punctual(Light::Point { position, intensity }) => {
+                let d = *position - p;
+                let d2 = d.length_squared();
+                if d2 <= 0.0 {
+                    return None;
+                }
+                let dist = d2.sqrt();
+                Some(LightSample { wi: d / dist, dist, li_over_pdf: *intensity / d2 })
+            }
+            Emitter::Punctual(Light::Spot { position, direction, intensity, cos_inner, cos_outer }) => {
+                let d = *position - p;
+                let d2 = d.length_squared();
+                if d2 <= 0.0 {
+                    return None;
+                }
+                let dist = d2.sqrt();
+                let wi = d / dist;
+                let f = spot_falloff((-wi).dot(*direction), *cos_inner, *cos_outer);
+                (f > 0.0).then(|| LightSample { wi, dist, li_over_pdf: *intensity * f / d2 })
+            }
+            Emitter::Punctual(Light::Directional { direction, irradiance }) => Some(LightSample {
+                wi: -*direction,
+                dist: f32::INFINITY,
+                li_over_pdf: *irradiance,
+            }),
+            Emitter::Area(a) => {
+                let (k, _, ux) = a.by_area.sample_remap(u.x);
+                let tri = a.tris[k] as usize;
+                let b = uniform_triangle(Vec2::new(ux, u.y));
+                let [v0, v1, v2] = geom.verts[tri];
+                let y = (1.0 - b.x - b.y) * v0 + b.x * v1 + b.y * v2;
+                let ny = geom.ng[tri];
+                let d = y - p;
+                let d2 = d.length_squared();
+                if d2 <= 0.0 {
+                    return None;
+                }
+                let dist = d2.sqrt();
+                let wi = d / dist;
+                let cos_y = -wi.dot(ny);
+                if cos_y <= 0.0 {
+                    return None;
+                }
+                // Shorten the shadow ray so it stops just before the emitter's surface.
+                let y_off = offset_ray_origin(y, ny);
+                let dist = (y_off - p).length() * (1.0 - 1e-5);
+                Some(LightSample { wi, dist, li_over_pdf: a.radiance * (cos_y * a.area / d2) })
+            }
+        }
+    }
+
+    /// Samples an emitted photon ray from four uniforms. `bounds` is the sphere the photons
+    /// should reach: point lights outside it aim a cone at it, directional lights cover its
+    /// disk. The returned weight scales the photon's share of the emitter's power.
+    #[inline]
+    pub fn sample_emission(&self, geom: &SceneGeometry, bounds: &Sphere, u: [f32; 4]) -> EmittedRay {
+        let u01 = Vec2::new(u[0], u[1]);
+        let u23 = Vec2::new(u[2], u[3]);
+        match self {
+            Emitter::Punctual(Light::Point { position, .. }) => {
+                let to_c = bounds.center - *position;
+                let dist = to_c.length();
+                if dist > bounds.radius * 1.0001 {
+                    // Cone towards the bounding sphere: power scales by Ω / 4π.
+                    let cos_max = (1.0 - (bounds.radius / dist).powi(2)).max(0.0).sqrt();
+                    let frame = Frame::from_normal(to_c / dist);
+                    let dir = frame.to_world(uniform_cone(u01, cos_max));
+                    EmittedRay { origin: *position, dir, weight: cone_solid_angle(cos_max) / (4.0 * PI) }
+                } else {
+                    EmittedRay { origin: *position, dir: uniform_sphere(u01), weight: 1.0 }
+                }
+            }
+            Emitter::Punctual(Light::Spot { position, direction, cos_inner, cos_outer, .. }) => {
+                let frame = Frame::from_normal(*direction);
+                let local = uniform_cone(u01, *cos_outer);
+                let f = spot_falloff(local.z, *cos_inner, *cos_outer);
+                EmittedRay {
+                    origin: *position,
+                    dir: frame.to_world(local),
+                    weight: f / spot_mean_falloff(*cos_inner, *cos_outer),
+                }
+            }
+            Emitter::Punctual(Light::Directional { direction, .. }) => {
+                let frame = Frame::from_normal(*direction);
+                let disk = crate::sampling::concentric_disk(u01) * bounds.radius;
+                let origin = bounds.center - *direction * (bounds.radius * 1.01)
+                    + frame.s * disk.x
+                    + frame.t * disk.y;
+                EmittedRay { origin, dir: *direction, weight: 1.0 }
+            }
+            Emitter::Area(a) => {
+                let (k, _, ux) = a.by_area.sample_remap(u[0]);
+                let tri = a.tris[k] as usize;
+                let b = uniform_triangle(Vec2::new(ux, u[1]));
+                let [v0, v1, v2] = geom.verts[tri];
+                let y = (1.0 - b.x - b.y) * v0 + b.x * v1 + b.y * v2;
+                let ny = geom.ng[tri];
+                let dir = Frame::from_normal(ny).to_world(cosine_hemisphere(u23));
+                EmittedRay { origin: offset_ray_origin(y, ny), dir, weight: 1.0 }
+            }
+        }
+    }
+}
+
+/// Every emitter of the scene, with its power. Built by [`crate::systems::build_bvh`].
+#[derive(bevy_ecs::prelude::Resource, Default, Clone, Debug)]
+pub struct LightSet {
+    /// The emitters.
+    pub emitters: Vec<Emitter>,
+    /// Power of each emitter, W per channel.
+    pub power: Vec<Spectrum>,
+}
+
+impl LightSet {
+    /// Total emitted power, W per channel.
+    pub fn total_power(&self) -> Spectrum {
+        self.power.iter().copied().sum()
+    }
+}

@@ -1,0 +1,122 @@
+//! Small geometric helpers: orthonormal frames, robust ray offsets, colour reductions.
+
+use glam::Vec3;
+
+use crate::Spectrum;
+
+/// An orthonormal frame `(s, t, n)`; local coordinates have `n` as +Z.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    /// First tangent.
+    pub s: Vec3,
+    /// Second tangent.
+    pub t: Vec3,
+    /// Normal (local +Z).
+    pub n: Vec3,
+}
+
+impl Frame {
+    /// Builds a frame around a unit normal (Duff et al. 2017, branchless and continuous
+    /// except at one pole).
+    #[inline]
+    pub fn from_normal(n: Vec3) -> Self {
+        let sign = 1.0f32.copysign(n.z);
+        let a = -1.0 / (sign + n.z);
+        let b = n.x * n.y * a;
+        let s = Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+        let t = Vec3::new(b, sign + n.y * n.y * a, -n.y);
+        Self { s, t, n }
+    }
+
+    /// Local (n = +Z) to world.
+    #[inline]
+    pub fn to_world(&self, v: Vec3) -> Vec3 {
+        self.s * v.x + self.t * v.y + self.n * v.z
+    }
+
+    /// World to local (n = +Z).
+    #[inline]
+    pub fn to_local(&self, v: Vec3) -> Vec3 {
+        Vec3::new(v.dot(self.s), v.dot(self.t), v.dot(self.n))
+    }
+}
+
+/// Moves a ray origin `p` off the surface with geometric normal `ng`, to the side `ng`
+/// points to. Integer-ulp offset of Wächter and Binder ("A Fast and Robust Method for
+/// Avoiding Self-Intersection", Ray Tracing Gems, 2019): scale invariant, so the same code
+/// works for millimetre and kilometre scenes. Flip `ng` for rays leaving the other side.
+#[inline]
+pub fn offset_ray_origin(p: Vec3, ng: Vec3) -> Vec3 {
+    const ORIGIN: f32 = 1.0 / 32.0;
+    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    const INT_SCALE: f32 = 256.0;
+    let of_i = (ng * INT_SCALE).as_ivec3();
+    let step = |x: f32, o: i32| -> f32 {
+        let bits = x.to_bits() as i32;
+        f32::from_bits((bits + if x < 0.0 { -o } else { o }) as u32)
+    };
+    let p_i = Vec3::new(step(p.x, of_i.x), step(p.y, of_i.y), step(p.z, of_i.z));
+    let pick = |x: f32, xi: f32, n: f32| if x.abs() < ORIGIN { x + FLOAT_SCALE * n } else { xi };
+    Vec3::new(
+        pick(p.x, p_i.x, ng.x),
+        pick(p.y, p_i.y, ng.y),
+        pick(p.z, p_i.z, ng.z),
+    )
+}
+
+/// Origin for a ray leaving a surface point `p` in direction `w`: offset to the side of the
+/// geometric normal `ng` that `w` points into.
+#[inline]
+pub fn spawn_origin(p: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
+    if ng.dot(w) >= 0.0 {
+        offset_ray_origin(p, ng)
+    } else {
+        offset_ray_origin(p, -ng)
+    }
+}
+
+/// Largest channel of a colour.
+#[inline]
+pub fn max_channel(c: Spectrum) -> f32 {
+    c.max_element()
+}
+
+/// Rec.709 luminance of a linear colour.
+#[inline]
+pub fn luminance(c: Spectrum) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+/// Replaces every non-finite or negative channel by zero: the last guard before a value
+/// enters the film, so no NaN or Inf can reach an image.
+#[inline]
+pub fn sanitize(c: Spectrum) -> Spectrum {
+    let f = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
+    Spectrum::new(f(c.x), f(c.y), f(c.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_is_orthonormal() {
+        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.5, 0.8).normalize()] {
+            let f = Frame::from_normal(n);
+            assert!(f.s.dot(f.t).abs() < 1e-6 && f.s.dot(f.n).abs() < 1e-6);
+            assert!((f.s.length() - 1.0).abs() < 1e-6 && (f.t.length() - 1.0).abs() < 1e-6);
+            let v = Vec3::new(0.2, 0.4, 0.9);
+            assert!((f.to_local(f.to_world(v)) - v).length() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn offset_moves_to_the_normal_side_at_any_scale() {
+        for scale in [1e-4f32, 1.0, 1e4] {
+            let p = Vec3::new(0.3, 0.5, 0.7) * scale;
+            let q = offset_ray_origin(p, Vec3::Y);
+            assert!(q.y > p.y, "scale {scale}");
+            assert!((q - p).length() < 1e-3 * scale.max(1e-3));
+        }
+    }
+}

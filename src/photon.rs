@@ -1,0 +1,206 @@
+//! Photon storage: structure-of-arrays resources, one per map, and the compact encodings
+//! used by the balanced map ([`crate::kdtree::PhotonMap`]).
+//!
+//! A map's kind is a marker type ([`Global`], [`Caustic`]), so one generic system serves
+//! every map and the schedule still names each map's resource apart.
+
+use std::marker::PhantomData;
+
+use bevy_ecs::prelude::Resource;
+use glam::{Vec2, Vec3};
+
+use crate::Spectrum;
+
+/// Marker of a photon map kind.
+pub trait MapKind: Send + Sync + 'static {
+    /// Name used in reports ("global", "caustic").
+    const NAME: &'static str;
+    /// True for a map that keeps only L S+ D paths: its photons are aimed at specular
+    /// objects, discarded if their first hit is diffuse, and end at their first diffuse hit.
+    const CAUSTIC_PATHS_ONLY: bool;
+}
+
+/// The global map: every photon stored at a diffuse surface by the global pass, including
+/// direct (first-hit) photons, since final gathering reads it as the complete incident
+/// illumination one bounce away from the camera.
+pub struct Global;
+impl MapKind for Global {
+    const NAME: &'static str = "global";
+    const CAUSTIC_PATHS_ONLY: bool = false;
+}
+
+/// The caustic map: photons whose path is L S+ D, stored at their first diffuse hit.
+pub struct Caustic;
+impl MapKind for Caustic {
+    const NAME: &'static str = "caustic";
+    const CAUSTIC_PATHS_ONLY: bool = true;
+}
+
+/// Bit flags of a stored photon.
+pub mod flags {
+    /// Stored at the first surface hit after leaving the light (direct illumination).
+    pub const DIRECT: u8 = 1 << 2;
+    /// Its path so far is L S+ D (a caustic photon).
+    pub const CAUSTIC: u8 = 1 << 3;
+    /// The low two bits hold a kd-tree node's split axis.
+    pub const AXIS_MASK: u8 = 0b11;
+}
+
+/// Photons leaving the lights, in flight (output of emission, input of bouncing).
+#[derive(Resource)]
+pub struct PhotonRays<M: MapKind> {
+    /// Origin, m.
+    pub origin: Vec<Vec3>,
+    /// Unit direction.
+    pub dir: Vec<Vec3>,
+    /// Power Φ, W per channel.
+    pub power: Vec<Spectrum>,
+    /// Emission samples taken, including directions skipped because they missed the
+    /// target (the n in P_light / n).
+    pub emitted: u64,
+    _kind: PhantomData<M>,
+}
+
+impl<M: MapKind> Default for PhotonRays<M> {
+    fn default() -> Self {
+        Self { origin: Vec::new(), dir: Vec::new(), power: Vec::new(), emitted: 0, _kind: PhantomData }
+    }
+}
+
+impl<M: MapKind> PhotonRays<M> {
+    /// Number of photons in flight.
+    pub fn len(&self) -> usize {
+        self.origin.len()
+    }
+
+    /// True when no photon was emitted.
+    pub fn is_empty(&self) -> bool {
+        self.origin.is_empty()
+    }
+}
+
+/// Photons stored at diffuse hits, full precision, in photon-index order (output of
+/// bouncing, input of the map build).
+#[derive(Resource)]
+pub struct StoredPhotons<M: MapKind> {
+    /// Position, m.
+    pub position: Vec<Vec3>,
+    /// Power Φ, W per channel.
+    pub power: Vec<Spectrum>,
+    /// Unit direction towards where the photon came from (wi).
+    pub wi: Vec<Vec3>,
+    /// [`flags`] bits.
+    pub flags: Vec<u8>,
+    _kind: PhantomData<M>,
+}
+
+impl<M: MapKind> Default for StoredPhotons<M> {
+    fn default() -> Self {
+        Self { position: Vec::new(), power: Vec::new(), wi: Vec::new(), flags: Vec::new(), _kind: PhantomData }
+    }
+}
+
+impl<M: MapKind> StoredPhotons<M> {
+    /// Number of stored photons.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// True when the map is empty.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Appends one photon.
+    #[inline]
+    pub fn push(&mut self, position: Vec3, power: Spectrum, wi: Vec3, flag: u8) {
+        self.position.push(position);
+        self.power.push(power);
+        self.wi.push(wi);
+        self.flags.push(flag);
+    }
+
+    /// Appends all photons of `other`, keeping their order.
+    pub fn append(&mut self, other: &mut Self) {
+        self.position.append(&mut other.position);
+        self.power.append(&mut other.power);
+        self.wi.append(&mut other.wi);
+        self.flags.append(&mut other.flags);
+    }
+}
+
+/// Ward's shared-exponent RGBE: four bytes for a non-negative colour, ~0.4% relative error
+/// in the largest channel.
+#[inline]
+pub fn encode_rgbe(c: Spectrum) -> u32 {
+    let m = c.max_element();
+    if !(m > 1e-32) || !m.is_finite() {
+        return 0;
+    }
+    let e = m.log2().floor() as i32 + 1;
+    let scale = (-e as f32).exp2() * 256.0;
+    let q = |x: f32| ((x.max(0.0) * scale) as u32).min(255);
+    q(c.x) | (q(c.y) << 8) | (q(c.z) << 16) | (((e + 128) as u32 & 0xff) << 24)
+}
+
+/// Inverse of [`encode_rgbe`] (mid-point reconstruction).
+#[inline]
+pub fn decode_rgbe(v: u32) -> Spectrum {
+    let e = (v >> 24) as i32;
+    if e == 0 {
+        return Spectrum::ZERO;
+    }
+    let f = ((e - 128 - 8) as f32).exp2();
+    Spectrum::new(
+        ((v & 0xff) as f32 + 0.5) * f,
+        (((v >> 8) & 0xff) as f32 + 0.5) * f,
+        (((v >> 16) & 0xff) as f32 + 0.5) * f,
+    )
+}
+
+/// Octahedral encoding of a unit vector in two bytes (Cigolle et al. 2014).
+#[inline]
+pub fn encode_octahedral(d: Vec3) -> u16 {
+    let l1 = d.x.abs() + d.y.abs() + d.z.abs();
+    let mut p = Vec2::new(d.x, d.y) / l1.max(1e-30);
+    if d.z < 0.0 {
+        p = (Vec2::ONE - Vec2::new(p.y.abs(), p.x.abs())) * Vec2::new(p.x.signum(), p.y.signum());
+    }
+    let q = |x: f32| (((x.clamp(-1.0, 1.0) * 0.5 + 0.5) * 255.0).round() as u16).min(255);
+    q(p.x) | (q(p.y) << 8)
+}
+
+/// Inverse of [`encode_octahedral`].
+#[inline]
+pub fn decode_octahedral(v: u16) -> Vec3 {
+    let x = (v & 0xff) as f32 / 255.0 * 2.0 - 1.0;
+    let y = (v >> 8) as f32 / 255.0 * 2.0 - 1.0;
+    let z = 1.0 - x.abs() - y.abs();
+    let t = (-z).max(0.0);
+    let xx = x + if x >= 0.0 { -t } else { t };
+    let yy = y + if y >= 0.0 { -t } else { t };
+    Vec3::new(xx, yy, z).normalize_or(Vec3::Z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rgbe_round_trip_within_one_percent_of_the_largest_channel() {
+        for c in [Spectrum::new(1.0, 0.5, 0.25), Spectrum::new(3e-7, 1e-7, 0.0), Spectrum::splat(123.0)] {
+            let d = decode_rgbe(encode_rgbe(c));
+            assert!((d - c).abs().max_element() <= 0.01 * c.max_element(), "{c} -> {d}");
+        }
+        assert_eq!(decode_rgbe(encode_rgbe(Spectrum::ZERO)), Spectrum::ZERO);
+        assert_eq!(decode_rgbe(encode_rgbe(Spectrum::splat(f32::NAN))), Spectrum::ZERO);
+    }
+
+    #[test]
+    fn octahedral_round_trip_within_a_degree() {
+        for d in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.7, -0.2).normalize(), Vec3::new(-0.5, 0.5, 0.7).normalize()] {
+            let e = decode_octahedral(encode_octahedral(d));
+            assert!(e.dot(d) > 0.9998f32.min((1.0f32).to_radians().cos()), "{d} -> {e}");
+        }
+    }
+}

@@ -1,0 +1,113 @@
+//! The render schedule: the table of contents of a render.
+//!
+//! ```text
+//! BuildScene → Emit → Bounce → BuildMaps → Gather → Write
+//! ```
+//! Each set's postcondition is documented on its variant. Optional effects are gated by
+//! named run conditions, so a scene without specular surfaces never traces a caustic
+//! photon or allocates a caustic map.
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::SingleThreadedExecutor;
+
+use crate::error::{Error, Result};
+use crate::film::OutputPaths;
+use crate::geometry::SceneGeometry;
+use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
+use crate::report::{Progress, RenderStats, StageTimes};
+use crate::settings::RenderSettings;
+use crate::systems::bounce::trace_photon_bounces;
+use crate::systems::build_bvh::build_scene_bvh;
+use crate::systems::build_maps::build_photon_map;
+use crate::systems::emit::emit_photons;
+use crate::systems::gather::render_image;
+use crate::systems::write_film::{WriteErrors, write_film};
+
+/// The coarse phases of a render, run in this order.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RenderSet {
+    /// After this set, `SceneGeometry` and `LightSet` exist and `RenderStats::effects` says
+    /// which optional effects will run.
+    BuildScene,
+    /// After this set, each enabled map has its `PhotonRays` leaving the lights.
+    Emit,
+    /// After this set, every photon has been stored or absorbed (`StoredPhotons`).
+    Bounce,
+    /// After this set, each enabled map is a balanced kd-tree (`PhotonMap`).
+    BuildMaps,
+    /// After this set, the `Film` holds the rendered radiance.
+    Gather,
+    /// After this set, the requested files are on disk.
+    Write,
+}
+
+/// Run condition: the scene has a mirror or glass surface, so light can take L S+ D paths
+/// and the caustic map is worth building.
+pub fn scene_has_specular(geom: Option<Res<SceneGeometry>>) -> bool {
+    geom.is_some_and(|g| !g.specular_bounds.is_empty())
+}
+
+/// Run condition: the map's emission stage ran.
+pub fn map_emitted<M: MapKind>(rays: Option<Res<PhotonRays<M>>>) -> bool {
+    rays.is_some()
+}
+
+/// Run condition: the map's photons were traced.
+pub fn map_traced<M: MapKind>(stored: Option<Res<StoredPhotons<M>>>) -> bool {
+    stored.is_some()
+}
+
+/// Writes which optional effects run, and why, into [`RenderStats`].
+pub fn report_effects(geom: Res<SceneGeometry>, mut stats: ResMut<RenderStats>) {
+    let caustics = if geom.specular_bounds.is_empty() {
+        "off: no specular material".to_string()
+    } else {
+        format!("on: {} specular object(s)", geom.specular_bounds.len())
+    };
+    stats.effects = vec![("caustics".to_string(), caustics)];
+}
+
+/// The default render schedule: build the scene, both photon passes, gather, write.
+pub fn render_schedule() -> Schedule {
+    use RenderSet::*;
+    let mut s = Schedule::default();
+    s.set_executor(SingleThreadedExecutor::new());
+    s.configure_sets((BuildScene, Emit, Bounce, BuildMaps, Gather, Write).chain());
+    s.add_systems((
+        (build_scene_bvh, report_effects).chain().in_set(BuildScene),
+        emit_photons::<Global>.in_set(Emit),
+        emit_photons::<Caustic>.in_set(Emit).run_if(scene_has_specular),
+        trace_photon_bounces::<Global>.in_set(Bounce).run_if(map_emitted::<Global>),
+        trace_photon_bounces::<Caustic>.in_set(Bounce).run_if(map_emitted::<Caustic>),
+        build_photon_map::<Global>.in_set(BuildMaps).run_if(map_traced::<Global>),
+        build_photon_map::<Caustic>.in_set(BuildMaps).run_if(map_traced::<Caustic>),
+        render_image.in_set(Gather),
+        write_film.in_set(Write),
+    ));
+    s
+}
+
+/// Inserts the resources every stage expects (settings, outputs, counters).
+pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: OutputPaths, progress: Progress) {
+    world.insert_resource(settings);
+    world.insert_resource(outputs);
+    world.insert_resource(progress);
+    world.init_resource::<StageTimes>();
+    world.init_resource::<RenderStats>();
+    world.init_resource::<WriteErrors>();
+}
+
+/// Runs `schedule` on `world` in a rayon pool of `threads` threads (all cores if `None`),
+/// then returns the first write error, if any.
+pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -> Result<()> {
+    world.resource::<RenderSettings>().validate()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Settings(format!("thread pool: {e}")))?;
+    pool.install(|| schedule.run(world));
+    match world.resource_mut::<WriteErrors>().0.drain(..).next() {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}

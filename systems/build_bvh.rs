@@ -1,0 +1,105 @@
+//! Stage `BuildScene`: flattens every mesh entity into world-space triangles in BVH order,
+//! builds the CWBVH (obvhs, medium preset) and collects the emitters.
+//!
+//! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light` components.
+//! Writes: [`SceneGeometry`], [`LightSet`]. Cost: O(T log T) for T triangles; ~10 ms at 20k.
+//! Zero-area triangles are dropped here: they cannot be hit and have no normal.
+
+use std::time::{Duration, Instant};
+
+use bevy_ecs::prelude::*;
+use glam::{Mat3, Vec3};
+use obvhs::BvhBuildParams;
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::rt_triangle::RtTriangle;
+use obvhs::triangle::Triangle;
+
+use crate::geometry::{SceneGeometry, Sphere, SurfaceRecord};
+use crate::lights::{AreaLight, Emitter, LightSet};
+use crate::report::StageTimes;
+use crate::sampling::Distribution1D;
+use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh};
+
+/// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.
+pub fn build_scene_bvh(
+    meshes: Query<(&TriangleMesh, Option<&Transform>, &Material, Option<&Emissive>)>,
+    lights: Query<&Light>,
+    mut commands: Commands,
+    mut times: ResMut<StageTimes>,
+) {
+    let start = Instant::now();
+    let mut geom = SceneGeometry::default();
+    let mut tris: Vec<Triangle> = Vec::new();
+    let mut verts = Vec::new();
+    let mut ns = Vec::new();
+    let mut surface_of = Vec::new();
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for (surface, (mesh, xf, material, emissive)) in meshes.iter().enumerate() {
+        let m = xf.copied().unwrap_or_default().0;
+        let normal_m = Mat3::from_mat4(m).inverse().transpose();
+        let world: Vec<Vec3> = mesh.positions.iter().map(|p| m.transform_point3(*p)).collect();
+        let wn: Vec<Vec3> = mesh.normals.iter().map(|n| (normal_m * *n).normalize_or_zero()).collect();
+        let (mut mlo, mut mhi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for [a, b, c] in &mesh.indices {
+            let v = [world[*a as usize], world[*b as usize], world[*c as usize]];
+            let ng = (v[1] - v[0]).cross(v[2] - v[0]);
+            if !(ng.length_squared() > 0.0) || !ng.is_finite() {
+                continue;
+            }
+            let ng = ng.normalize();
+            let n = if wn.len() == world.len() {
+                [wn[*a as usize], wn[*b as usize], wn[*c as usize]].map(|x| if x == Vec3::ZERO { ng } else { x })
+            } else {
+                [ng; 3]
+            };
+            for p in v {
+                mlo = mlo.min(p);
+                mhi = mhi.max(p);
+            }
+            tris.push(Triangle { v0: v[0].into(), v1: v[1].into(), v2: v[2].into() });
+            verts.push(v);
+            ns.push(n);
+            surface_of.push(surface as u32);
+        }
+        lo = lo.min(mlo);
+        hi = hi.max(mhi);
+        geom.surfaces.push(SurfaceRecord {
+            material: *material,
+            emission: emissive.map(|e| e.radiance).filter(|r| r.max_element() > 0.0),
+        });
+        if material.is_specular() && mlo.x <= mhi.x {
+            geom.specular_bounds.push(Sphere::around(mlo, mhi));
+        }
+    }
+    if !tris.is_empty() {
+        let bvh = build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
+        let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
+        geom.tris = order.iter().map(|&i| RtTriangle::from(&tris[i])).collect();
+        geom.verts = order.iter().map(|&i| verts[i]).collect();
+        geom.ns = order.iter().map(|&i| ns[i]).collect();
+        geom.surface_of = order.iter().map(|&i| surface_of[i]).collect();
+        geom.ng = geom.verts.iter().map(|[a, b, c]| (*b - *a).cross(*c - *a).normalize()).collect();
+        geom.area = geom.verts.iter().map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length()).collect();
+        geom.bounds = Sphere::around(lo, hi);
+        geom.bvh = Some(bvh);
+    }
+
+    // ---- Emitters: one area light per emissive mesh, then the punctual lights ----
+    let mut set = LightSet::default();
+    for (surface, rec) in geom.surfaces.iter().enumerate() {
+        let Some(radiance) = rec.emission else { continue };
+        let tris: Vec<u32> = (0..geom.len() as u32).filter(|&t| geom.surface_of[t as usize] == surface as u32).collect();
+        let areas: Vec<f32> = tris.iter().map(|&t| geom.area[t as usize]).collect();
+        let by_area = Distribution1D::new(&areas);
+        let area = by_area.total();
+        if area > 0.0 {
+            set.emitters.push(Emitter::Area(AreaLight { tris, by_area, area, radiance }));
+        }
+    }
+    set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
+    set.power = set.emitters.iter().map(|e| e.power(&geom.bounds)).collect();
+
+    commands.insert_resource(geom);
+    commands.insert_resource(set);
+    times.record("build_scene_bvh", start.elapsed());
+}

@@ -1,0 +1,79 @@
+//! Stage `Emit`: photons leave the lights.
+//!
+//! Reads: [`SceneGeometry`], [`LightSet`], [`RenderSettings`]. Writes: [`PhotonRays<M>`].
+//! Cost: O(n) samples; no rays are traced here.
+//!
+//! The photon budget of a map is split among the emitters by power (sum of channels). Each
+//! photon of emitter i carries Φ_i / n_i, where n_i counts every emission sample taken,
+//! including directions that were skipped because they miss the map's target: the scene's
+//! bounding sphere for the global map (no photons wasted on empty space), the bounding
+//! spheres of the specular objects for the caustic map (Jensen's projection maps). The first
+//! four dimensions of emission come from a shifted R_4 low-discrepancy sequence (sample j of
+//! attempt a is point j + a n_i), which stratifies the photons over the light.
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::geometry::{SceneGeometry, Sphere};
+use crate::lights::LightSet;
+use crate::photon::{MapKind, PhotonRays};
+use crate::report::{RenderStats, StageTimes};
+use crate::rng::{Domain, Rng, kronecker};
+use crate::settings::RenderSettings;
+
+/// Emission attempts per photon before giving up on a target nothing points at.
+const MAX_ATTEMPTS: u64 = 4096;
+
+/// Emits the photons of map `M` into [`PhotonRays<M>`].
+pub fn emit_photons<M: MapKind>(
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    settings: Res<RenderSettings>,
+    mut stats: ResMut<RenderStats>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    let budget = if M::CAUSTIC_PATHS_ONLY { settings.caustic_photons } else { settings.global_photons } as u64;
+    let weights: Vec<f64> = lights.power.iter().map(|p| p.element_sum().max(0.0) as f64).collect();
+    let total: f64 = weights.iter().sum();
+    let targets: Vec<Sphere> = if M::CAUSTIC_PATHS_ONLY { geom.specular_bounds.clone() } else { vec![geom.bounds] };
+    let mut rays = PhotonRays::<M>::default();
+    if total > 0.0 && !geom.is_empty() && !targets.is_empty() {
+        for (li, emitter) in lights.emitters.iter().enumerate() {
+            let n = ((budget as f64) * weights[li] / total).round() as u64;
+            if n == 0 {
+                continue;
+            }
+            let mut shift_rng = Rng::new(settings.seed, Domain::EmissionShift, (li as u64) << 1 | M::CAUSTIC_PATHS_ONLY as u64);
+            let shift: [f64; 4] = std::array::from_fn(|_| shift_rng.uniform() as f64);
+            let samples: Vec<(Option<crate::lights::EmittedRay>, u64)> = (0..n)
+                .into_par_iter()
+                .map(|j| {
+                    for a in 0..MAX_ATTEMPTS {
+                        let idx = j + a * n;
+                        let u = std::array::from_fn(|d| kronecker(idx, d, shift[d]));
+                        let ray = emitter.sample_emission(&geom, &geom.bounds, u);
+                        if ray.weight > 0.0 && targets.iter().any(|s| s.hit_by(ray.origin, ray.dir)) {
+                            return (Some(ray), a + 1);
+                        }
+                    }
+                    (None, MAX_ATTEMPTS)
+                })
+                .collect();
+            let attempts: u64 = samples.iter().map(|s| s.1).sum();
+            let per_photon = lights.power[li] / attempts as f32;
+            for ray in samples.into_iter().filter_map(|s| s.0) {
+                rays.origin.push(ray.origin);
+                rays.dir.push(ray.dir);
+                rays.power.push(per_photon * ray.weight);
+            }
+            rays.emitted += attempts;
+        }
+    }
+    stats.emitted.push((M::NAME.to_string(), rays.emitted));
+    commands.insert_resource(rays);
+    times.record(&format!("emit_{}_photons", M::NAME), start.elapsed());
+}

@@ -1,0 +1,281 @@
+//! Stage `Gather`: the rendering pass. For each pixel, `spp` stratified camera samples (box
+//! pixel filter); each camera path follows mirrors and glass (splitting at the first
+//! `SPLIT_DEPTH` glass hits, one Fresnel-chosen branch after) to its first diffuse hit, where
+//! the outgoing radiance is the sum of
+//!
+//! * **direct light**: shadow rays to every emitter (`shadow_rays` per area light: soft
+//!   shadows), the one term computed exactly;
+//! * **caustics**: the caustic map's estimate (cone filter), ρ/π E_c;
+//! * **indirect diffuse**: final gathering, `gather_rays` cosine-distributed rays whose
+//!   first diffuse hit returns the global map's estimate ρ'/π E_g (the map holds that
+//!   point's complete incident light, direct photons included); emitters and caustic paths
+//!   seen by gather rays are skipped because the two terms above already hold them.
+//!
+//! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`PhotonMap<Global>`],
+//! [`PhotonMap<Caustic>`] (each optional), [`RenderSettings`]. Writes: [`Film`].
+//! Cost: pixels · spp · (gather_rays k-NN queries + rays); the dominant stage.
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::Spectrum;
+use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
+use crate::estimate::{Filter, irradiance};
+use crate::film::Film;
+use crate::geometry::SceneGeometry;
+use crate::kdtree::{KnnScratch, PhotonMap};
+use crate::lights::{Emitter, LightSet};
+use crate::math::{Frame, sanitize, spawn_origin};
+use crate::photon::{Caustic, Global};
+use crate::report::{Progress, StageTimes};
+use crate::rng::{Domain, Rng};
+use crate::sampling::cosine_hemisphere;
+use crate::scene::Camera;
+use crate::settings::RenderSettings;
+
+/// Glass hits (along a camera path) at which both Fresnel branches are traced.
+const SPLIT_DEPTH: u32 = 2;
+/// Specular bounces a final-gather ray follows before it gives up.
+const GATHER_SPECULAR_DEPTH: u32 = 8;
+
+/// Everything a camera path reads, borrowed from the world for the length of the stage.
+pub struct Integrator<'a> {
+    /// Triangles and BVH.
+    pub geom: &'a SceneGeometry,
+    /// Emitters.
+    pub lights: &'a LightSet,
+    /// Global map, if built.
+    pub global: Option<&'a PhotonMap<Global>>,
+    /// Caustic map, if built.
+    pub caustic: Option<&'a PhotonMap<Caustic>>,
+    /// Knobs.
+    pub settings: &'a RenderSettings,
+    /// Squared maximum search radius, m².
+    pub max_r2: f32,
+}
+
+/// Per-thread mutable state of a camera path.
+pub struct PathState {
+    /// The pixel's random stream.
+    pub rng: Rng,
+    /// k-NN buffers.
+    pub scratch: KnnScratch,
+}
+
+impl Integrator<'_> {
+    /// Radiance arriving at the camera along the ray (`o`, unit `d`).
+    pub fn camera_radiance(&self, o: Vec3, d: Vec3, depth: u32, glass_hits: u32, st: &mut PathState) -> Spectrum {
+        if depth >= self.settings.max_depth {
+            return Spectrum::ZERO;
+        }
+        let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
+            return Spectrum::ZERO;
+        };
+        let sp = self.geom.surface_point(&hit);
+        let rec = *self.geom.record(&sp);
+        let wo = -d;
+        let front = wo.dot(sp.ng) >= 0.0;
+        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+        let mut l = match rec.emission {
+            Some(le) if front => le,
+            _ => Spectrum::ZERO,
+        };
+        match rec.material {
+            Material::Diffuse { albedo } => l += self.diffuse_radiance(sp.p, ng, ns, albedo, st),
+            Material::Mirror { reflectance } => {
+                let wi = specular_reflection(wo, ns, ng);
+                l += reflectance * self.camera_radiance(spawn_origin(sp.p, ng, wi), wi, depth + 1, glass_hits, st);
+            }
+            Material::Glass { ior } => {
+                let eta = if front { ior } else { 1.0 / ior };
+                let f = fresnel_dielectric(wo.dot(ns), eta);
+                let r = specular_reflection(wo, ns, ng);
+                let t = refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0);
+                let trace = |w: Vec3, st: &mut PathState| {
+                    self.camera_radiance(spawn_origin(sp.p, ng, w), w, depth + 1, glass_hits + 1, st)
+                };
+                match t {
+                    None => l += trace(r, st),
+                    Some(t) if glass_hits < SPLIT_DEPTH => {
+                        l += f * trace(r, st);
+                        l += (1.0 - f) * trace(t, st);
+                    }
+                    Some(t) => {
+                        let w = if st.rng.uniform() < f { r } else { t };
+                        l += trace(w, st);
+                    }
+                }
+            }
+        }
+        l
+    }
+
+    /// Outgoing radiance of a Lambertian point (albedo ρ) towards the side of `ng`.
+    pub fn diffuse_radiance(&self, p: Vec3, ng: Vec3, ns: Vec3, albedo: Spectrum, st: &mut PathState) -> Spectrum {
+        let s = self.settings;
+        let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);
+        // ---- Caustics: the caustic map's estimate ----
+        if let Some(map) = self.caustic {
+            l += albedo / PI * irradiance(map, p, ns, s.k_caustic as usize, self.max_r2, Filter::Cone, &mut st.scratch);
+        }
+        // ---- Indirect diffuse: final gathering against the global map ----
+        if let (Some(map), true) = (self.global, s.gather_rays > 0) {
+            let n = s.gather_rays;
+            let side = (n as f32).sqrt().floor().max(1.0) as u32;
+            let frame = Frame::from_normal(ns);
+            let mut sum = Spectrum::ZERO;
+            for i in 0..n {
+                let j = st.rng.uniform2();
+                // Stratified over a side x side grid; leftover rays are uniform.
+                let u = if i < side * side {
+                    (Vec2::new((i % side) as f32, (i / side) as f32) + j) / side as f32
+                } else {
+                    j
+                };
+                let wi = frame.to_world(cosine_hemisphere(u));
+                if wi.dot(ng) <= 0.0 {
+                    continue;
+                }
+                sum += self.gather_radiance(spawn_origin(p, ng, wi), wi, map, st);
+            }
+            // Estimator ρ/π L cos / (cos/π) = ρ L, averaged over the rays.
+            l += albedo * sum / n as f32;
+        }
+        l
+    }
+
+    /// Irradiance at `p` from all emitters by shadow rays, W/m².
+    pub fn direct_irradiance(&self, p: Vec3, ng: Vec3, ns: Vec3, rng: &mut Rng) -> Spectrum {
+        let mut e = Spectrum::ZERO;
+        for emitter in &self.lights.emitters {
+            let m = if matches!(emitter, Emitter::Area(_)) { self.settings.shadow_rays.max(1) } else { 1 };
+            for _ in 0..m {
+                let Some(ls) = emitter.sample_li(self.geom, p, rng.uniform2()) else { continue };
+                let cos = ns.dot(ls.wi);
+                if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
+                    continue;
+                }
+                if self.geom.unoccluded(spawn_origin(p, ng, ls.wi), ls.wi, ls.dist) {
+                    e += ls.li_over_pdf * (cos / m as f32);
+                }
+            }
+        }
+        e
+    }
+
+    /// Radiance returned along a final-gather ray: the global map's estimate at its first
+    /// diffuse hit, through any mirrors and glass on the way.
+    fn gather_radiance(&self, mut o: Vec3, mut d: Vec3, map: &PhotonMap<Global>, st: &mut PathState) -> Spectrum {
+        let mut beta = Spectrum::ONE;
+        for _ in 0..GATHER_SPECULAR_DEPTH {
+            let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
+                return Spectrum::ZERO;
+            };
+            let sp = self.geom.surface_point(&hit);
+            let wo = -d;
+            let front = wo.dot(sp.ng) >= 0.0;
+            let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+            match self.geom.record(&sp).material {
+                Material::Diffuse { albedo } => {
+                    let e = irradiance(map, sp.p, ns, self.settings.k_global as usize, self.max_r2, Filter::None, &mut st.scratch);
+                    return beta * albedo / PI * e;
+                }
+                Material::Mirror { reflectance } => {
+                    beta *= reflectance;
+                    d = specular_reflection(wo, ns, ng);
+                }
+                Material::Glass { ior } => {
+                    let eta = if front { ior } else { 1.0 / ior };
+                    let f = fresnel_dielectric(wo.dot(ns), eta);
+                    d = match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
+                        Some(t) if st.rng.uniform() >= f => t,
+                        _ => specular_reflection(wo, ns, ng),
+                    };
+                }
+            }
+            o = spawn_origin(sp.p, ng, d);
+        }
+        Spectrum::ZERO
+    }
+}
+
+/// Mirror reflection about the shading normal, falling back to the geometric normal when
+/// the shading normal would send the ray into the surface.
+#[inline]
+fn specular_reflection(wo: Vec3, ns: Vec3, ng: Vec3) -> Vec3 {
+    let r = reflect(wo, ns);
+    if r.dot(ng) > 0.0 { r } else { reflect(wo, ng) }
+}
+
+/// Primary ray through image position (`x`, `y`) in pixels (y down), from `camera`.
+#[inline]
+pub fn camera_ray(camera: &Camera, x: f32, y: f32) -> (Vec3, Vec3) {
+    let tan_half = (0.5 * camera.yfov).tan();
+    let aspect = camera.width as f32 / camera.height as f32;
+    let px = (2.0 * x / camera.width as f32 - 1.0) * tan_half * aspect;
+    let py = (1.0 - 2.0 * y / camera.height as f32) * tan_half;
+    let origin = camera.world_from_camera.transform_point3(Vec3::ZERO);
+    let dir = camera.world_from_camera.transform_vector3(Vec3::new(px, py, -1.0)).normalize();
+    (origin, dir)
+}
+
+/// Renders the film from the first camera.
+pub fn render_image(
+    cameras: Query<&Camera>,
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    global: Option<Res<PhotonMap<Global>>>,
+    caustic: Option<Res<PhotonMap<Caustic>>>,
+    settings: Res<RenderSettings>,
+    progress: Res<Progress>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    let Some(camera) = cameras.iter().next().copied() else {
+        commands.insert_resource(Film::default());
+        return;
+    };
+    let max_r = settings.max_radius * geom.bounds.radius;
+    let integrator = Integrator {
+        geom: &geom,
+        lights: &lights,
+        global: global.as_deref().filter(|m| !m.is_empty()),
+        caustic: caustic.as_deref().filter(|m| !m.is_empty()),
+        settings: &settings,
+        max_r2: max_r * max_r,
+    };
+    let (w, h) = (camera.width, camera.height);
+    let spp = settings.spp;
+    let side = (spp as f32).sqrt().floor().max(1.0) as u32;
+    let bar = progress.bar(h as u64, "rendering");
+    let mut film = Film::new(w, h);
+    film.pixels.par_chunks_mut(w as usize).enumerate().for_each(|(y, row)| {
+        let mut scratch = KnnScratch::default();
+        for (x, px) in row.iter_mut().enumerate() {
+            let index = y as u64 * w as u64 + x as u64;
+            let mut st = PathState { rng: Rng::new(settings.seed, Domain::Pixel, index), scratch: std::mem::take(&mut scratch) };
+            let mut sum = Spectrum::ZERO;
+            for s in 0..spp {
+                let j = st.rng.uniform2();
+                let u = if s < side * side {
+                    (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
+                } else {
+                    j
+                };
+                let (o, d) = camera_ray(&camera, x as f32 + u.x, y as f32 + u.y);
+                sum += sanitize(integrator.camera_radiance(o, d, 0, 0, &mut st));
+            }
+            *px = sum / spp as f32;
+            scratch = st.scratch;
+        }
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    commands.insert_resource(film);
+    times.record("render_image", start.elapsed());
+}

@@ -1,0 +1,18 @@
+//! The stages of a render, one file each, in schedule order (see
+//! [`crate::pipeline::render_schedule`]):
+//!
+//! | set | system | reads | writes |
+//! |---|---|---|---|
+//! | `BuildScene` | [`build_bvh::build_scene_bvh`] | mesh entities, lights | `SceneGeometry`, `LightSet` |
+//! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet` | `PhotonRays<M>` |
+//! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>` |
+//! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
+//! | `Gather` | [`gather::render_image`] | maps, geometry, camera | `Film` |
+//! | `Write` | [`write_film::write_film`] | `Film`, `OutputPaths` | files |
+
+pub mod bounce;
+pub mod build_bvh;
+pub mod build_maps;
+pub mod emit;
+pub mod gather;
+pub mod write_film;

@@ -1,0 +1,30 @@
+//! Stage `Write`: the film to disk (EXR and PNG, each atomically).
+//!
+//! Reads: [`Film`], [`OutputPaths`]. Writes: files; errors into [`WriteErrors`].
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+
+use crate::film::{Film, OutputPaths};
+use crate::report::StageTimes;
+
+/// Errors of the write stage, for the caller to report (a system cannot return them).
+#[derive(Resource, Default, Debug)]
+pub struct WriteErrors(pub Vec<crate::error::Error>);
+
+/// Writes the film to the requested paths.
+pub fn write_film(film: Res<Film>, paths: Res<OutputPaths>, mut errors: ResMut<WriteErrors>, mut times: ResMut<StageTimes>) {
+    let start = Instant::now();
+    if let Some(p) = &paths.exr {
+        if let Err(e) = film.write_exr(p) {
+            errors.0.push(e);
+        }
+    }
+    if let Some(p) = &paths.png {
+        if let Err(e) = film.write_png(p) {
+            errors.0.push(e);
+        }
+    }
+    times.record("write_film", start.elapsed());
+}
