@@ -13,7 +13,11 @@ use crate::scene::{Camera, Emissive, Label, Material, SurfaceBundle, Transform, 
 
 /// A flat quad (two triangles) with corners in counter-clockwise order seen from the front.
 pub fn quad(corners: [Vec3; 4]) -> TriangleMesh {
-    TriangleMesh { positions: corners.to_vec(), normals: Vec::new(), indices: vec![[0, 1, 2], [0, 2, 3]] }
+    TriangleMesh {
+        positions: corners.to_vec(),
+        normals: Vec::new(),
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+    }
 }
 
 /// An icosphere of `radius` around `center`, subdivided `levels` times (20 · 4^levels
@@ -22,17 +26,43 @@ pub fn quad(corners: [Vec3; 4]) -> TriangleMesh {
 pub fn icosphere(center: Vec3, radius: f32, levels: u32, inward: bool) -> TriangleMesh {
     let t = (1.0 + 5.0f32.sqrt()) / 2.0;
     let mut v: Vec<Vec3> = [
-        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
-        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
-        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
     ]
     .iter()
     .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
     .collect();
     let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
-        [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
-        [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..levels {
         let mut cache = std::collections::HashMap::new();
@@ -61,7 +91,12 @@ pub fn icosphere(center: Vec3, radius: f32, levels: u32, inward: bool) -> Triang
 }
 
 fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
-    SurfaceBundle { mesh, transform: Transform::default(), material, label: Label(label.to_string()) }
+    SurfaceBundle {
+        mesh,
+        transform: Transform::default(),
+        material,
+        label: Label(label.to_string()),
+    }
 }
 
 /// Spawns the Cornell box with a chrome and a glass sphere (radius 0.1 m) and the small
@@ -69,24 +104,101 @@ fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle
 /// and a 256 x 256 camera at (0.278, 0.273, -0.8) looking along +Z.
 pub fn cornell_box(world: &mut World) {
     let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * 0.001;
-    let white = Material::Diffuse { albedo: Spectrum::new(0.885809, 0.698859, 0.666422) };
-    let red = Material::Diffuse { albedo: Spectrum::new(0.570068, 0.0430135, 0.0443706) };
-    let green = Material::Diffuse { albedo: Spectrum::new(0.105421, 0.37798, 0.076425) };
+    let white = Material::Diffuse {
+        albedo: Spectrum::new(0.885809, 0.698859, 0.666422),
+    };
+    let red = Material::Diffuse {
+        albedo: Spectrum::new(0.570068, 0.0430135, 0.0443706),
+    };
+    let green = Material::Diffuse {
+        albedo: Spectrum::new(0.105421, 0.37798, 0.076425),
+    };
     // Measured Cornell box corners (mm), wound so that the front faces the room.
-    world.spawn(surface("floor", quad([v(552.8, 0.0, 0.0), v(0.0, 0.0, 0.0), v(0.0, 0.0, 559.2), v(549.6, 0.0, 559.2)]), white));
-    world.spawn(surface("ceiling", quad([v(556.0, 548.8, 0.0), v(556.0, 548.8, 559.2), v(0.0, 548.8, 559.2), v(0.0, 548.8, 0.0)]), white));
-    world.spawn(surface("back_wall", quad([v(549.6, 0.0, 559.2), v(0.0, 0.0, 559.2), v(0.0, 548.8, 559.2), v(556.0, 548.8, 559.2)]), white));
-    world.spawn(surface("red_wall", quad([v(552.8, 0.0, 0.0), v(549.6, 0.0, 559.2), v(556.0, 548.8, 559.2), v(556.0, 548.8, 0.0)]), red));
-    world.spawn(surface("green_wall", quad([v(0.0, 0.0, 559.2), v(0.0, 0.0, 0.0), v(0.0, 548.8, 0.0), v(0.0, 548.8, 559.2)]), green));
+    world.spawn(surface(
+        "floor",
+        quad([
+            v(552.8, 0.0, 0.0),
+            v(0.0, 0.0, 0.0),
+            v(0.0, 0.0, 559.2),
+            v(549.6, 0.0, 559.2),
+        ]),
+        white,
+    ));
+    world.spawn(surface(
+        "ceiling",
+        quad([
+            v(556.0, 548.8, 0.0),
+            v(556.0, 548.8, 559.2),
+            v(0.0, 548.8, 559.2),
+            v(0.0, 548.8, 0.0),
+        ]),
+        white,
+    ));
+    world.spawn(surface(
+        "back_wall",
+        quad([
+            v(549.6, 0.0, 559.2),
+            v(0.0, 0.0, 559.2),
+            v(0.0, 548.8, 559.2),
+            v(556.0, 548.8, 559.2),
+        ]),
+        white,
+    ));
+    world.spawn(surface(
+        "red_wall",
+        quad([
+            v(552.8, 0.0, 0.0),
+            v(549.6, 0.0, 559.2),
+            v(556.0, 548.8, 559.2),
+            v(556.0, 548.8, 0.0),
+        ]),
+        red,
+    ));
+    world.spawn(surface(
+        "green_wall",
+        quad([
+            v(0.0, 0.0, 559.2),
+            v(0.0, 0.0, 0.0),
+            v(0.0, 548.8, 0.0),
+            v(0.0, 548.8, 559.2),
+        ]),
+        green,
+    ));
     // Light: 80 x 80 mm centred under the ceiling, emitting downwards.
     world.spawn((
-        surface("light", quad([v(318.0, 548.3, 239.5), v(318.0, 548.3, 319.5), v(238.0, 548.3, 319.5), v(238.0, 548.3, 239.5)]), Material::Diffuse { albedo: Spectrum::splat(0.78) }),
-        Emissive { radiance: Spectrum::new(39.216, 29.832, 14.404) },
+        surface(
+            "light",
+            quad([
+                v(318.0, 548.3, 239.5),
+                v(318.0, 548.3, 319.5),
+                v(238.0, 548.3, 319.5),
+                v(238.0, 548.3, 239.5),
+            ]),
+            Material::Diffuse {
+                albedo: Spectrum::splat(0.78),
+            },
+        ),
+        Emissive {
+            radiance: Spectrum::new(39.216, 29.832, 14.404),
+        },
     ));
-    world.spawn(surface("mirror_sphere", icosphere(Vec3::new(0.395, 0.101, 0.37), 0.1, 4, false), Material::Mirror { reflectance: Spectrum::splat(0.95) }));
-    world.spawn(surface("glass_sphere", icosphere(Vec3::new(0.175, 0.101, 0.185), 0.1, 4, false), Material::Glass { ior: 1.5 }));
+    world.spawn(surface(
+        "mirror_sphere",
+        icosphere(Vec3::new(0.395, 0.101, 0.37), 0.1, 4, false),
+        Material::Mirror {
+            reflectance: Spectrum::splat(0.95),
+        },
+    ));
+    world.spawn(surface(
+        "glass_sphere",
+        icosphere(Vec3::new(0.175, 0.101, 0.185), 0.1, 4, false),
+        Material::Glass { ior: 1.5 },
+    ));
     world.spawn(Camera {
-        world_from_camera: Mat4::from_rotation_translation(Quat::from_xyzw(0.0, 1.0, 0.0, 0.0), Vec3::new(0.278, 0.273, -0.8)),
+        world_from_camera: Mat4::from_rotation_translation(
+            Quat::from_xyzw(0.0, 1.0, 0.0, 0.0),
+            Vec3::new(0.278, 0.273, -0.8),
+        ),
         yfov: 0.686_047_9,
         width: 256,
         height: 256,

@@ -150,19 +150,33 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     let start = Instant::now();
     let settings = args.settings();
     settings.validate()?;
-    for p in std::iter::once(&args.output).chain(args.png.as_ref()).chain(args.report.as_ref()) {
+    for p in std::iter::once(&args.output)
+        .chain(args.png.as_ref())
+        .chain(args.report.as_ref())
+    {
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
         if let Some(d) = dir.filter(|d| !d.is_dir()) {
-            return Err(Error::output(p, format!("folder {} does not exist", d.display())));
+            return Err(Error::output(
+                p,
+                format!("folder {} does not exist", d.display()),
+            ));
         }
     }
     let mut world = load_scene(args)?;
-    let png = args.png.clone().unwrap_or_else(|| args.output.with_extension("png"));
+    let png = args
+        .png
+        .clone()
+        .unwrap_or_else(|| args.output.with_extension("png"));
     prepare_world(
         &mut world,
         settings.clone(),
-        OutputPaths { exr: Some(args.output.clone()), png: Some(png.clone()) },
-        Progress { enabled: !args.quiet },
+        OutputPaths {
+            exr: Some(args.output.clone()),
+            png: Some(png.clone()),
+        },
+        Progress {
+            enabled: !args.quiet,
+        },
     );
     let mut schedule = render_schedule();
     run_schedule(&mut world, &mut schedule, args.threads)?;
@@ -170,13 +184,23 @@ pub fn render(args: &RenderArgs) -> Result<()> {
 
     let film = world.resource::<Film>();
     let times = world.resource::<StageTimes>();
-    let mut map_photons = vec![("global".to_string(), world.get_resource::<PhotonMap<Global>>().map_or(0, |m| m.len()))];
+    let mut map_photons = vec![(
+        "global".to_string(),
+        world
+            .get_resource::<PhotonMap<Global>>()
+            .map_or(0, |m| m.len()),
+    )];
     if let Some(m) = world.get_resource::<PhotonMap<Caustic>>() {
         map_photons.push(("caustic".to_string(), m.len()));
     }
     let mean = film.mean();
     let report = Report {
-        scene: args.scene.as_ref().map_or("embedded:cornell-box".to_string(), |p| p.display().to_string()),
+        scene: args
+            .scene
+            .as_ref()
+            .map_or("embedded:cornell-box".to_string(), |p| {
+                p.display().to_string()
+            }),
         stages: times.stages.clone(),
         total_seconds: total,
         stats: world.resource::<RenderStats>().clone(),
@@ -193,12 +217,20 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             eprintln!("{name:>24} {secs:8.3} s");
         }
         for (name, n) in &report.map_photons {
-            eprintln!("{:>24} {n} photons x {BYTES_PER_PHOTON} B", format!("{name} map"));
+            eprintln!(
+                "{:>24} {n} photons x {BYTES_PER_PHOTON} B",
+                format!("{name} map")
+            );
         }
         for (name, why) in &report.stats.effects {
             eprintln!("{name:>24} {why}");
         }
-        eprintln!("{:>24} {total:8.3} s -> {} and {}", "total", args.output.display(), png.display());
+        eprintln!(
+            "{:>24} {total:8.3} s -> {} and {}",
+            "total",
+            args.output.display(),
+            png.display()
+        );
     }
     if let Some(path) = &args.report {
         let json = serde_json::to_string_pretty(&report).map_err(|e| Error::output(path, e))?;

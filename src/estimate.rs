@@ -53,7 +53,7 @@ pub fn irradiance<M: MapKind>(
     scratch: &mut KnnScratch,
 ) -> Spectrum {
     let r2 = map.knn(p, k, max_r2, scratch, |i| map.wi(i).dot(n) > 0.0);
-    if scratch.is_empty() || !(r2 > 0.0) {
+    if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Spectrum::ZERO;
     }
     let mut sum = Spectrum::ZERO;

@@ -33,23 +33,46 @@ pub struct OutputPaths {
 /// sRGB transfer curve of a linear value clamped to [0, 1], as an 8-bit code.
 #[inline]
 pub fn srgb8(x: f32) -> u8 {
-    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
-    let s = if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 };
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    };
     (s * 255.0).round() as u8
 }
 
 /// Runs `write` on a temporary path next to `path`, then renames it over `path`.
-fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<(), String>) -> Result<()> {
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::result::Result<(), String>,
+) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
     if !dir.is_dir() {
-        return Err(Error::output(path, format!("folder {} does not exist", dir.display())));
+        return Err(Error::output(
+            path,
+            format!("folder {} does not exist", dir.display()),
+        ));
     }
-    let name = path.file_name().ok_or_else(|| Error::output(path, "not a file name"))?;
-    let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
-    let tmp = dir.join(format!(".{}.{}.tmp.{ext}", name.to_string_lossy(), std::process::id()));
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::output(path, "not a file name"))?;
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp.{ext}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     if let Err(e) = write(&tmp) {
         let _ = std::fs::remove_file(&tmp);
         return Err(Error::output(path, e));
@@ -63,7 +86,11 @@ fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> std::result::Resul
 impl Film {
     /// A black film.
     pub fn new(width: u32, height: u32) -> Self {
-        Self { width, height, pixels: vec![Spectrum::ZERO; (width * height) as usize] }
+        Self {
+            width,
+            height,
+            pixels: vec![Spectrum::ZERO; (width * height) as usize],
+        }
     }
 
     /// Pixel (x, y), y = 0 at the top.
@@ -85,10 +112,15 @@ impl Film {
                 let c = self.pixels[p.y() * w + p.x()];
                 (c.x, c.y, c.z)
             });
-            Image::from_layer(Layer::new((w, h), LayerAttributes::default(), Encoding::SMALL_LOSSLESS, channels))
-                .write()
-                .to_file(tmp)
-                .map_err(|e| e.to_string())
+            Image::from_layer(Layer::new(
+                (w, h),
+                LayerAttributes::default(),
+                Encoding::SMALL_LOSSLESS,
+                channels,
+            ))
+            .write()
+            .to_file(tmp)
+            .map_err(|e| e.to_string())
         })
     }
 
@@ -98,7 +130,10 @@ impl Film {
             let c = self.at(x, y);
             image::Rgb([srgb8(c.x), srgb8(c.y), srgb8(c.z)])
         });
-        write_atomically(path, |tmp| img.save_with_format(tmp, image::ImageFormat::Png).map_err(|e| e.to_string()))
+        write_atomically(path, |tmp| {
+            img.save_with_format(tmp, image::ImageFormat::Png)
+                .map_err(|e| e.to_string())
+        })
     }
 
     /// Reads an RGB(A) EXR into a film (used by tests and `sweep`-style comparisons).
@@ -106,14 +141,25 @@ impl Film {
         use exr::prelude::{Vec2, read_first_rgba_layer_from_file};
         let img = read_first_rgba_layer_from_file(
             path,
-            |res, _| (res.width(), vec![Spectrum::ZERO; res.width() * res.height()]),
-            |(w, px): &mut (usize, Vec<Spectrum>), p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+            |res, _| {
+                (
+                    res.width(),
+                    vec![Spectrum::ZERO; res.width() * res.height()],
+                )
+            },
+            |(w, px): &mut (usize, Vec<Spectrum>),
+             p: Vec2<usize>,
+             (r, g, b, _a): (f32, f32, f32, f32)| {
                 px[p.y() * *w + p.x()] = Spectrum::new(r, g, b)
             },
         )
         .map_err(|e| crate::error::Error::scene(path, e.to_string()))?;
         let size = img.layer_data.size;
-        Ok(Film { width: size.x() as u32, height: size.y() as u32, pixels: img.layer_data.channel_data.pixels.1 })
+        Ok(Film {
+            width: size.x() as u32,
+            height: size.y() as u32,
+            pixels: img.layer_data.channel_data.pixels.1,
+        })
     }
 
     /// Box-filters the film down by an integer `factor` (exact for box-filtered pixels).

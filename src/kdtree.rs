@@ -11,7 +11,9 @@ use bevy_ecs::prelude::Resource;
 use glam::Vec3;
 
 use crate::Spectrum;
-use crate::photon::{MapKind, StoredPhotons, decode_octahedral, decode_rgbe, encode_octahedral, encode_rgbe, flags};
+use crate::photon::{
+    MapKind, StoredPhotons, decode_octahedral, decode_rgbe, encode_octahedral, encode_rgbe, flags,
+};
 
 const QBITS: u32 = 21;
 const QMAX: u32 = (1 << QBITS) - 1;
@@ -102,7 +104,11 @@ impl KnnScratch {
                     break;
                 }
                 let r = l + 1;
-                let m = if r < n && self.d2[r] > self.d2[l] { r } else { l };
+                let m = if r < n && self.d2[r] > self.d2[l] {
+                    r
+                } else {
+                    l
+                };
                 if self.d2[m] <= d2 {
                     break;
                 }
@@ -113,7 +119,11 @@ impl KnnScratch {
             self.d2[c] = d2;
             self.idx[c] = i;
         }
-        if self.d2.len() == k { self.d2[0] } else { f32::INFINITY }
+        if self.d2.len() == k {
+            self.d2[0]
+        } else {
+            f32::INFINITY
+        }
     }
 }
 
@@ -165,8 +175,14 @@ impl<M: MapKind> PhotonMap<M> {
                 x as u64 | ((y as u64) << QBITS) | ((z as u64) << (2 * QBITS))
             })
             .collect();
-        map.power = heap.iter().map(|&i| encode_rgbe(stored.power[i as usize])).collect();
-        map.dir = heap.iter().map(|&i| encode_octahedral(stored.wi[i as usize])).collect();
+        map.power = heap
+            .iter()
+            .map(|&i| encode_rgbe(stored.power[i as usize]))
+            .collect();
+        map.dir = heap
+            .iter()
+            .map(|&i| encode_octahedral(stored.wi[i as usize]))
+            .collect();
         map.flags = heap
             .iter()
             .zip(&axis)
@@ -242,14 +258,26 @@ impl<M: MapKind> PhotonMap<M> {
         if scratch.len() == k { r2 } else { max_dist2 }
     }
 
-    fn locate(&self, i: usize, q: Vec3, k: usize, r2: &mut f32, s: &mut KnnScratch, accept: &impl Fn(u32) -> bool) {
+    fn locate(
+        &self,
+        i: usize,
+        q: Vec3,
+        k: usize,
+        r2: &mut f32,
+        s: &mut KnnScratch,
+        accept: &impl Fn(u32) -> bool,
+    ) {
         let n = self.pos.len();
         let p = self.position(i as u32);
         let left = 2 * i + 1;
         if left < n {
             let axis = (self.flags[i] & flags::AXIS_MASK) as usize;
             let delta = q[axis] - p[axis];
-            let (near, far) = if delta > 0.0 { (left + 1, left) } else { (left, left + 1) };
+            let (near, far) = if delta > 0.0 {
+                (left + 1, left)
+            } else {
+                (left, left + 1)
+            };
             if near < n {
                 self.locate(near, q, k, r2, s, accept);
             }
@@ -268,7 +296,13 @@ impl<M: MapKind> PhotonMap<M> {
 }
 
 /// Places the median of `perm` (by the widest axis) at heap node `node`, recursively.
-fn balance(quant: &[[u32; 3]], perm: &mut [u32], node: usize, heap: &mut [u32], axis_of: &mut [u8]) {
+fn balance(
+    quant: &[[u32; 3]],
+    perm: &mut [u32],
+    node: usize,
+    heap: &mut [u32],
+    axis_of: &mut [u8],
+) {
     let n = perm.len();
     if n == 0 {
         return;
@@ -286,7 +320,13 @@ fn balance(quant: &[[u32; 3]], perm: &mut [u32], node: usize, heap: &mut [u32], 
         }
     }
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-    let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] { 0 } else if ext[1] >= ext[2] { 1 } else { 2 };
+    let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+        0
+    } else if ext[1] >= ext[2] {
+        1
+    } else {
+        2
+    };
     let m = left_subtree_size(n);
     perm.select_nth_unstable_by_key(m, |&i| quant[i as usize][axis]);
     heap[node] = perm[m];
@@ -302,7 +342,18 @@ mod tests {
 
     #[test]
     fn left_subtree_sizes_make_a_complete_tree() {
-        for (n, l) in [(1, 0), (2, 1), (3, 1), (4, 2), (5, 3), (6, 3), (7, 3), (8, 4), (12, 7), (15, 7)] {
+        for (n, l) in [
+            (1, 0),
+            (2, 1),
+            (3, 1),
+            (4, 2),
+            (5, 3),
+            (6, 3),
+            (7, 3),
+            (8, 4),
+            (12, 7),
+            (15, 7),
+        ] {
             assert_eq!(left_subtree_size(n), l, "n = {n}");
         }
     }

@@ -25,18 +25,35 @@
 //!   render repeats bit for bit with any thread count.
 //!
 //! ## Swapping a stage
-//! A stage is one system; replace it in the schedule with a function of your own:
+//! A stage is one system; remove it from the schedule and add a function of your own in the
+//! same set. Here the global map's bounce rule is replaced by one that absorbs every photon:
 //! ```
 //! use bevy_ecs::prelude::*;
-//! use photonmap::pipeline::{render_schedule, RenderSet};
+//! use bevy_ecs::schedule::ScheduleCleanupPolicy;
+//! use photonmap::photon::{Global, StoredPhotons};
+//! use photonmap::pipeline::{prepare_world, render_schedule, run, RenderSet};
 //! use photonmap::systems::bounce::trace_photon_bounces;
 //!
-//! fn my_bounce_rule() { /* read PhotonRays, write StoredPhotons */ }
+//! /// A bounce rule that absorbs every photon at its first hit: no global map at all.
+//! fn absorb_everything(mut commands: Commands) {
+//!     commands.insert_resource(StoredPhotons::<Global>::default());
+//! }
 //!
+//! let mut world = World::new();
+//! photonmap::scenes::cornell_box(&mut world);
+//! let settings = photonmap::settings::RenderSettings {
+//!     global_photons: 1000, caustic_photons: 1000, spp: 1, gather_rays: 1,
+//!     ..Default::default()
+//! };
+//! prepare_world(&mut world, settings, Default::default(), Default::default());
 //! let mut schedule = render_schedule();
-//! schedule.remove_systems_in_set(trace_photon_bounces, &mut World::new(),
-//!     bevy_ecs::schedule::ScheduleCleanupPolicy::RemoveSystemsOnly).ok();
-//! schedule.add_systems(my_bounce_rule.in_set(RenderSet::Bounce));
+//! schedule
+//!     .remove_systems_in_set(trace_photon_bounces::<Global>, &mut world,
+//!                            ScheduleCleanupPolicy::RemoveSystemsOnly)
+//!     .unwrap();
+//! schedule.add_systems(absorb_everything.in_set(RenderSet::Bounce));
+//! run(&mut world, &mut schedule, Some(1)).unwrap();
+//! assert_eq!(world.resource::<StoredPhotons<Global>>().len(), 0);
 //! ```
 
 pub mod bsdf;

@@ -16,7 +16,10 @@ use glam::{Vec2, Vec3};
 use crate::Spectrum;
 use crate::geometry::{SceneGeometry, Sphere};
 use crate::math::{Frame, offset_ray_origin};
-use crate::sampling::{Distribution1D, cone_solid_angle, cosine_hemisphere, uniform_cone, uniform_sphere, uniform_triangle};
+use crate::sampling::{
+    Distribution1D, cone_solid_angle, cosine_hemisphere, uniform_cone, uniform_sphere,
+    uniform_triangle,
+};
 use crate::scene::Light;
 
 /// One emitter, in world space.
@@ -92,8 +95,15 @@ impl Emitter {
     pub fn power(&self, bounds: &Sphere) -> Spectrum {
         match self {
             Emitter::Punctual(Light::Point { intensity, .. }) => *intensity * 4.0 * PI,
-            Emitter::Punctual(Light::Spot { intensity, cos_inner, cos_outer, .. }) => {
-                *intensity * cone_solid_angle(*cos_outer) * spot_mean_falloff(*cos_inner, *cos_outer)
+            Emitter::Punctual(Light::Spot {
+                intensity,
+                cos_inner,
+                cos_outer,
+                ..
+            }) => {
+                *intensity
+                    * cone_solid_angle(*cos_outer)
+                    * spot_mean_falloff(*cos_inner, *cos_outer)
             }
             Emitter::Punctual(Light::Directional { irradiance, .. }) => {
                 *irradiance * PI * bounds.radius * bounds.radius
@@ -107,16 +117,29 @@ impl Emitter {
     #[inline]
     pub fn sample_li(&self, geom: &SceneGeometry, p: Vec3, u: Vec2) -> Option<LightSample> {
         match self {
-            Emitter::Punctual(Light::Point { position, intensity }) => {
+            Emitter::Punctual(Light::Point {
+                position,
+                intensity,
+            }) => {
                 let d = *position - p;
                 let d2 = d.length_squared();
                 if d2 <= 0.0 {
                     return None;
                 }
                 let dist = d2.sqrt();
-                Some(LightSample { wi: d / dist, dist, li_over_pdf: *intensity / d2 })
+                Some(LightSample {
+                    wi: d / dist,
+                    dist,
+                    li_over_pdf: *intensity / d2,
+                })
             }
-            Emitter::Punctual(Light::Spot { position, direction, intensity, cos_inner, cos_outer }) => {
+            Emitter::Punctual(Light::Spot {
+                position,
+                direction,
+                intensity,
+                cos_inner,
+                cos_outer,
+            }) => {
                 let d = *position - p;
                 let d2 = d.length_squared();
                 if d2 <= 0.0 {
@@ -125,9 +148,16 @@ impl Emitter {
                 let dist = d2.sqrt();
                 let wi = d / dist;
                 let f = spot_falloff((-wi).dot(*direction), *cos_inner, *cos_outer);
-                (f > 0.0).then(|| LightSample { wi, dist, li_over_pdf: *intensity * f / d2 })
+                (f > 0.0).then(|| LightSample {
+                    wi,
+                    dist,
+                    li_over_pdf: *intensity * f / d2,
+                })
             }
-            Emitter::Punctual(Light::Directional { direction, irradiance }) => Some(LightSample {
+            Emitter::Punctual(Light::Directional {
+                direction,
+                irradiance,
+            }) => Some(LightSample {
                 wi: -*direction,
                 dist: f32::INFINITY,
                 li_over_pdf: *irradiance,
@@ -153,7 +183,11 @@ impl Emitter {
                 // Shorten the shadow ray so it stops just before the emitter's surface.
                 let y_off = offset_ray_origin(y, ny);
                 let dist = (y_off - p).length() * (1.0 - 1e-5);
-                Some(LightSample { wi, dist, li_over_pdf: a.radiance * (cos_y * a.area / d2) })
+                Some(LightSample {
+                    wi,
+                    dist,
+                    li_over_pdf: a.radiance * (cos_y * a.area / d2),
+                })
             }
         }
     }
@@ -162,7 +196,12 @@ impl Emitter {
     /// should reach: point lights outside it aim a cone at it, directional lights cover its
     /// disk. The returned weight scales the photon's share of the emitter's power.
     #[inline]
-    pub fn sample_emission(&self, geom: &SceneGeometry, bounds: &Sphere, u: [f32; 4]) -> EmittedRay {
+    pub fn sample_emission(
+        &self,
+        geom: &SceneGeometry,
+        bounds: &Sphere,
+        u: [f32; 4],
+    ) -> EmittedRay {
         let u01 = Vec2::new(u[0], u[1]);
         let u23 = Vec2::new(u[2], u[3]);
         match self {
@@ -174,12 +213,26 @@ impl Emitter {
                     let cos_max = (1.0 - (bounds.radius / dist).powi(2)).max(0.0).sqrt();
                     let frame = Frame::from_normal(to_c / dist);
                     let dir = frame.to_world(uniform_cone(u01, cos_max));
-                    EmittedRay { origin: *position, dir, weight: cone_solid_angle(cos_max) / (4.0 * PI) }
+                    EmittedRay {
+                        origin: *position,
+                        dir,
+                        weight: cone_solid_angle(cos_max) / (4.0 * PI),
+                    }
                 } else {
-                    EmittedRay { origin: *position, dir: uniform_sphere(u01), weight: 1.0 }
+                    EmittedRay {
+                        origin: *position,
+                        dir: uniform_sphere(u01),
+                        weight: 1.0,
+                    }
                 }
             }
-            Emitter::Punctual(Light::Spot { position, direction, cos_inner, cos_outer, .. }) => {
+            Emitter::Punctual(Light::Spot {
+                position,
+                direction,
+                cos_inner,
+                cos_outer,
+                ..
+            }) => {
                 let frame = Frame::from_normal(*direction);
                 let local = uniform_cone(u01, *cos_outer);
                 let f = spot_falloff(local.z, *cos_inner, *cos_outer);
@@ -195,7 +248,11 @@ impl Emitter {
                 let origin = bounds.center - *direction * (bounds.radius * 1.01)
                     + frame.s * disk.x
                     + frame.t * disk.y;
-                EmittedRay { origin, dir: *direction, weight: 1.0 }
+                EmittedRay {
+                    origin,
+                    dir: *direction,
+                    weight: 1.0,
+                }
             }
             Emitter::Area(a) => {
                 let (k, _, ux) = a.by_area.sample_remap(u[0]);
@@ -205,7 +262,11 @@ impl Emitter {
                 let y = (1.0 - b.x - b.y) * v0 + b.x * v1 + b.y * v2;
                 let ny = geom.ng[tri];
                 let dir = Frame::from_normal(ny).to_world(cosine_hemisphere(u23));
-                EmittedRay { origin: offset_ray_origin(y, ny), dir, weight: 1.0 }
+                EmittedRay {
+                    origin: offset_ray_origin(y, ny),
+                    dir,
+                    weight: 1.0,
+                }
             }
         }
     }

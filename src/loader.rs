@@ -51,14 +51,23 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty());
-    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| err(e.to_string()))?;
+    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone())
+        .map_err(|e| err(e.to_string()))?;
     let doc = &gltf.document;
-    let scene = doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| err("no scene".into()))?;
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| err("no scene".into()))?;
     let extras: SceneExtras = match scene.extras() {
-        Some(raw) => serde_json::from_str(raw.get()).map_err(|e| err(format!("scene extras: {e}")))?,
+        Some(raw) => {
+            serde_json::from_str(raw.get()).map_err(|e| err(format!("scene extras: {e}")))?
+        }
         None => SceneExtras::default(),
     };
-    let (width, height) = extras.render.map(|r| (r.width, r.height)).unwrap_or((256, 256));
+    let (width, height) = extras
+        .render
+        .map(|r| (r.width, r.height))
+        .unwrap_or((256, 256));
     if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
         return Err(err(format!("image size {width}x{height} out of range")));
     }
@@ -80,7 +89,14 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
         let name = node.name().unwrap_or("").to_string();
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
-                let (tri_mesh, material, emission) = read_primitive(&prim, &buffers).map_err(|r| err(format!("mesh {} ({}): {r}", mesh.index(), mesh.name().unwrap_or(""))))?;
+                let (tri_mesh, material, emission) =
+                    read_primitive(&prim, &buffers).map_err(|r| {
+                        err(format!(
+                            "mesh {} ({}): {r}",
+                            mesh.index(),
+                            mesh.name().unwrap_or("")
+                        ))
+                    })?;
                 out.meshes += 1;
                 out.triangles += tri_mesh.indices.len();
                 let mut e = world.spawn((tri_mesh, Transform(m), material, Label(name.clone())));
@@ -89,33 +105,53 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
                 }
             }
         }
-        if let (Some(cam), None) = (node.camera(), camera.as_ref()) {
-            if let gltf::camera::Projection::Perspective(p) = cam.projection() {
-                let yfov = p.yfov();
-                if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) {
-                    return Err(err(format!("camera {}: yfov {yfov} out of range", cam.index())));
-                }
-                let (_, rot, pos) = m.to_scale_rotation_translation();
-                camera = Some(Camera { world_from_camera: Mat4::from_rotation_translation(rot.normalize(), pos), yfov, width, height });
+        if let (Some(cam), None) = (node.camera(), camera.as_ref())
+            && let gltf::camera::Projection::Perspective(p) = cam.projection()
+        {
+            let yfov = p.yfov();
+            if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) {
+                return Err(err(format!(
+                    "camera {}: yfov {yfov} out of range",
+                    cam.index()
+                )));
             }
+            let (_, rot, pos) = m.to_scale_rotation_translation();
+            camera = Some(Camera {
+                world_from_camera: Mat4::from_rotation_translation(rot.normalize(), pos),
+                yfov,
+                width,
+                height,
+            });
         }
         if let Some(light) = node.light() {
             let c = Spectrum::from(light.color()) * light.intensity();
             if !c.is_finite() || c.min_element() < 0.0 {
-                return Err(err(format!("light {}: colour x intensity must be finite and non-negative", light.index())));
+                return Err(err(format!(
+                    "light {}: colour x intensity must be finite and non-negative",
+                    light.index()
+                )));
             }
             let position = m.transform_point3(Vec3::ZERO);
             let axis = m.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
             let l = match light.kind() {
-                gltf::khr_lights_punctual::Kind::Point => Light::Point { position, intensity: c },
-                gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => Light::Spot {
+                gltf::khr_lights_punctual::Kind::Point => Light::Point {
+                    position,
+                    intensity: c,
+                },
+                gltf::khr_lights_punctual::Kind::Spot {
+                    inner_cone_angle,
+                    outer_cone_angle,
+                } => Light::Spot {
                     position,
                     direction: axis,
                     intensity: c,
                     cos_inner: inner_cone_angle.cos(),
                     cos_outer: outer_cone_angle.cos().min(inner_cone_angle.cos() - 1e-6),
                 },
-                gltf::khr_lights_punctual::Kind::Directional => Light::Directional { direction: axis, irradiance: c },
+                gltf::khr_lights_punctual::Kind::Directional => Light::Directional {
+                    direction: axis,
+                    irradiance: c,
+                },
             };
             world.spawn((l, Label(name.clone())));
             out.lights += 1;
@@ -131,12 +167,22 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
 }
 
 /// Reads one primitive: mesh, material, emitted radiance.
-fn read_primitive(prim: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> std::result::Result<(TriangleMesh, Material, Option<Spectrum>), String> {
+fn read_primitive(
+    prim: &gltf::Primitive,
+    buffers: &[gltf::buffer::Data],
+) -> std::result::Result<(TriangleMesh, Material, Option<Spectrum>), String> {
     if prim.mode() != gltf::mesh::Mode::Triangles {
-        return Err(format!("primitive mode {:?} is not supported (triangles only)", prim.mode()));
+        return Err(format!(
+            "primitive mode {:?} is not supported (triangles only)",
+            prim.mode()
+        ));
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-    let positions: Vec<Vec3> = reader.read_positions().ok_or("no POSITION attribute")?.map(Vec3::from).collect();
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or("no POSITION attribute")?
+        .map(Vec3::from)
+        .collect();
     if let Some(bad) = positions.iter().position(|p| !p.is_finite()) {
         return Err(format!("vertex {bad} has a non-finite position"));
     }
@@ -144,16 +190,23 @@ fn read_primitive(prim: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> std
         Some(n) => n.map(|v| Vec3::from(v).normalize_or_zero()).collect(),
         None => Vec::new(),
     };
-    let normals = if normals.len() == positions.len() { normals } else { Vec::new() };
+    let normals = if normals.len() == positions.len() {
+        normals
+    } else {
+        Vec::new()
+    };
     let flat: Vec<u32> = match reader.read_indices() {
         Some(i) => i.into_u32().collect(),
         None => (0..positions.len() as u32).collect(),
     };
-    if flat.len() % 3 != 0 {
+    if !flat.len().is_multiple_of(3) {
         return Err(format!("{} indices is not a multiple of 3", flat.len()));
     }
     if let Some(bad) = flat.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(format!("index {bad} out of range ({} vertices)", positions.len()));
+        return Err(format!(
+            "index {bad} out of range ({} vertices)",
+            positions.len()
+        ));
     }
     let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
 
@@ -165,7 +218,10 @@ fn read_primitive(prim: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> std
         return Err("baseColorFactor must be finite and non-negative".into());
     }
     let color = color.min(Spectrum::ONE);
-    let material = if m.transmission().is_some_and(|t| t.transmission_factor() > 0.0) {
+    let material = if m
+        .transmission()
+        .is_some_and(|t| t.transmission_factor() > 0.0)
+    {
         let ior = m.ior().unwrap_or(1.5);
         if !(ior.is_finite() && ior > 0.0) {
             return Err(format!("ior {ior} must be a positive number"));
@@ -181,5 +237,13 @@ fn read_primitive(prim: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> std
         return Err("emission must be finite and non-negative".into());
     }
     let emission = (e.max_element() > 0.0).then_some(e);
-    Ok((TriangleMesh { positions, normals, indices }, material, emission))
+    Ok((
+        TriangleMesh {
+            positions,
+            normals,
+            indices,
+        },
+        material,
+        emission,
+    ))
 }

@@ -41,27 +41,16 @@ impl Frame {
     }
 }
 
-/// Moves a ray origin `p` off the surface with geometric normal `ng`, to the side `ng`
-/// points to. Integer-ulp offset of Wächter and Binder ("A Fast and Robust Method for
-/// Avoiding Self-Intersection", Ray Tracing Gems, 2019): scale invariant, so the same code
-/// works for millimetre and kilometre scenes. Flip `ng` for rays leaving the other side.
+/// Moves a ray origin `p` off the surface with unit geometric normal `ng`, to the side `ng`
+/// points to, by a distance proportional to the largest coordinate of `p`: the error of a
+/// computed hit point is a few ulps of that coordinate (pbrt-v4's bound is
+/// γ₇ · max|p| ≈ 4e-7 max|p|), so 8e-6 max|p| leaves a 20x margin and is scale invariant:
+/// the same code works for a millimetre and a kilometre scene. Flip `ng` for the other side.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, ng: Vec3) -> Vec3 {
-    const ORIGIN: f32 = 1.0 / 32.0;
-    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-    const INT_SCALE: f32 = 256.0;
-    let of_i = (ng * INT_SCALE).as_ivec3();
-    let step = |x: f32, o: i32| -> f32 {
-        let bits = x.to_bits() as i32;
-        f32::from_bits((bits + if x < 0.0 { -o } else { o }) as u32)
-    };
-    let p_i = Vec3::new(step(p.x, of_i.x), step(p.y, of_i.y), step(p.z, of_i.z));
-    let pick = |x: f32, xi: f32, n: f32| if x.abs() < ORIGIN { x + FLOAT_SCALE * n } else { xi };
-    Vec3::new(
-        pick(p.x, p_i.x, ng.x),
-        pick(p.y, p_i.y, ng.y),
-        pick(p.z, p_i.z, ng.z),
-    )
+    const RELATIVE: f32 = 8e-6;
+    let scale = p.abs().max_element().max(1e-30);
+    p + ng * (RELATIVE * scale)
 }
 
 /// Origin for a ray leaving a surface point `p` in direction `w`: offset to the side of the
@@ -101,7 +90,12 @@ mod tests {
 
     #[test]
     fn frame_is_orthonormal() {
-        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.5, 0.8).normalize()] {
+        for n in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.3, -0.5, 0.8).normalize(),
+        ] {
             let f = Frame::from_normal(n);
             assert!(f.s.dot(f.t).abs() < 1e-6 && f.s.dot(f.n).abs() < 1e-6);
             assert!((f.s.length() - 1.0).abs() < 1e-6 && (f.t.length() - 1.0).abs() < 1e-6);
@@ -116,7 +110,7 @@ mod tests {
             let p = Vec3::new(0.3, 0.5, 0.7) * scale;
             let q = offset_ray_origin(p, Vec3::Y);
             assert!(q.y > p.y, "scale {scale}");
-            assert!((q - p).length() < 1e-3 * scale.max(1e-3));
+            assert!((q - p).length() < 1e-4 * p.length());
         }
     }
 }

@@ -63,7 +63,13 @@ pub struct PhotonRays<M: MapKind> {
 
 impl<M: MapKind> Default for PhotonRays<M> {
     fn default() -> Self {
-        Self { origin: Vec::new(), dir: Vec::new(), power: Vec::new(), emitted: 0, _kind: PhantomData }
+        Self {
+            origin: Vec::new(),
+            dir: Vec::new(),
+            power: Vec::new(),
+            emitted: 0,
+            _kind: PhantomData,
+        }
     }
 }
 
@@ -96,7 +102,13 @@ pub struct StoredPhotons<M: MapKind> {
 
 impl<M: MapKind> Default for StoredPhotons<M> {
     fn default() -> Self {
-        Self { position: Vec::new(), power: Vec::new(), wi: Vec::new(), flags: Vec::new(), _kind: PhantomData }
+        Self {
+            position: Vec::new(),
+            power: Vec::new(),
+            wi: Vec::new(),
+            flags: Vec::new(),
+            _kind: PhantomData,
+        }
     }
 }
 
@@ -134,7 +146,7 @@ impl<M: MapKind> StoredPhotons<M> {
 #[inline]
 pub fn encode_rgbe(c: Spectrum) -> u32 {
     let m = c.max_element();
-    if !(m > 1e-32) || !m.is_finite() {
+    if !m.is_finite() || m <= 1e-32 {
         return 0;
     }
     let e = m.log2().floor() as i32 + 1;
@@ -188,19 +200,38 @@ mod tests {
 
     #[test]
     fn rgbe_round_trip_within_one_percent_of_the_largest_channel() {
-        for c in [Spectrum::new(1.0, 0.5, 0.25), Spectrum::new(3e-7, 1e-7, 0.0), Spectrum::splat(123.0)] {
+        for c in [
+            Spectrum::new(1.0, 0.5, 0.25),
+            Spectrum::new(3e-7, 1e-7, 0.0),
+            Spectrum::splat(123.0),
+        ] {
             let d = decode_rgbe(encode_rgbe(c));
-            assert!((d - c).abs().max_element() <= 0.01 * c.max_element(), "{c} -> {d}");
+            assert!(
+                (d - c).abs().max_element() <= 0.01 * c.max_element(),
+                "{c} -> {d}"
+            );
         }
         assert_eq!(decode_rgbe(encode_rgbe(Spectrum::ZERO)), Spectrum::ZERO);
-        assert_eq!(decode_rgbe(encode_rgbe(Spectrum::splat(f32::NAN))), Spectrum::ZERO);
+        assert_eq!(
+            decode_rgbe(encode_rgbe(Spectrum::splat(f32::NAN))),
+            Spectrum::ZERO
+        );
     }
 
     #[test]
     fn octahedral_round_trip_within_a_degree() {
-        for d in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.7, -0.2).normalize(), Vec3::new(-0.5, 0.5, 0.7).normalize()] {
+        for d in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.3, -0.7, -0.2).normalize(),
+            Vec3::new(-0.5, 0.5, 0.7).normalize(),
+        ] {
             let e = decode_octahedral(encode_octahedral(d));
-            assert!(e.dot(d) > 0.9998f32.min((1.0f32).to_radians().cos()), "{d} -> {e}");
+            assert!(
+                e.dot(d) > 0.9998f32.min((1.0f32).to_radians().cos()),
+                "{d} -> {e}"
+            );
         }
     }
 }

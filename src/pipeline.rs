@@ -76,11 +76,21 @@ pub fn render_schedule() -> Schedule {
     s.add_systems((
         (build_scene_bvh, report_effects).chain().in_set(BuildScene),
         emit_photons::<Global>.in_set(Emit),
-        emit_photons::<Caustic>.in_set(Emit).run_if(scene_has_specular),
-        trace_photon_bounces::<Global>.in_set(Bounce).run_if(map_emitted::<Global>),
-        trace_photon_bounces::<Caustic>.in_set(Bounce).run_if(map_emitted::<Caustic>),
-        build_photon_map::<Global>.in_set(BuildMaps).run_if(map_traced::<Global>),
-        build_photon_map::<Caustic>.in_set(BuildMaps).run_if(map_traced::<Caustic>),
+        emit_photons::<Caustic>
+            .in_set(Emit)
+            .run_if(scene_has_specular),
+        trace_photon_bounces::<Global>
+            .in_set(Bounce)
+            .run_if(map_emitted::<Global>),
+        trace_photon_bounces::<Caustic>
+            .in_set(Bounce)
+            .run_if(map_emitted::<Caustic>),
+        build_photon_map::<Global>
+            .in_set(BuildMaps)
+            .run_if(map_traced::<Global>),
+        build_photon_map::<Caustic>
+            .in_set(BuildMaps)
+            .run_if(map_traced::<Caustic>),
         render_image.in_set(Gather),
         write_film.in_set(Write),
     ));
@@ -88,7 +98,12 @@ pub fn render_schedule() -> Schedule {
 }
 
 /// Inserts the resources every stage expects (settings, outputs, counters).
-pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: OutputPaths, progress: Progress) {
+pub fn prepare_world(
+    world: &mut World,
+    settings: RenderSettings,
+    outputs: OutputPaths,
+    progress: Progress,
+) {
     world.insert_resource(settings);
     world.insert_resource(outputs);
     world.insert_resource(progress);

@@ -15,7 +15,10 @@ pub fn concentric_disk(u: Vec2) -> Vec2 {
     let (r, theta) = if o.x.abs() > o.y.abs() {
         (o.x, std::f32::consts::FRAC_PI_4 * (o.y / o.x))
     } else {
-        (o.y, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y))
+        (
+            o.y,
+            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y),
+        )
     };
     r * Vec2::new(theta.cos(), theta.sin())
 }
@@ -84,7 +87,11 @@ impl Distribution1D {
         let mut cdf: Vec<f32> = weights
             .iter()
             .map(|&w| {
-                acc += if w.is_finite() && w > 0.0 { w as f64 } else { 0.0 };
+                acc += if w.is_finite() && w > 0.0 {
+                    w as f64
+                } else {
+                    0.0
+                };
                 acc as f32
             })
             .collect();
@@ -103,7 +110,10 @@ impl Distribution1D {
     /// Index for a uniform `u` in [0, 1), and its probability.
     #[inline]
     pub fn sample(&self, u: f32) -> (usize, f32) {
-        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
+        let i = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .min(self.cdf.len() - 1);
         (i, self.pmf(i))
     }
 
@@ -113,7 +123,11 @@ impl Distribution1D {
     pub fn sample_remap(&self, u: f32) -> (usize, f32, f32) {
         let (i, p) = self.sample(u);
         let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
-        let ur = if p > 0.0 { ((u - lo) / p).clamp(0.0, 1.0 - f32::EPSILON) } else { 0.5 };
+        let ur = if p > 0.0 {
+            ((u - lo) / p).clamp(0.0, 1.0 - f32::EPSILON)
+        } else {
+            0.5
+        };
         (i, p, ur)
     }
 
@@ -132,7 +146,7 @@ mod tests {
     #[test]
     fn cosine_hemisphere_has_mean_cos_two_thirds() {
         // E[cos θ] under pdf cos θ / π is 2/3.
-        let n = 64;
+        let n = 256;
         let mut sum = 0.0;
         for i in 0..n {
             for j in 0..n {
@@ -142,7 +156,7 @@ mod tests {
                 sum += w.z;
             }
         }
-        assert!((sum / (n * n) as f32 - 2.0 / 3.0).abs() < 1e-3);
+        assert!((sum / (n * n) as f32 - 2.0 / 3.0).abs() < 5e-4);
     }
 
     #[test]

@@ -4,8 +4,8 @@
 use bevy_ecs::prelude::*;
 use glam::{Mat4, Vec3};
 
-pub use crate::bsdf::Material;
 use crate::Spectrum;
+pub use crate::bsdf::Material;
 
 /// A triangle mesh in its local frame. Every triangle has a front side given by
 /// counter-clockwise winding; `normals` (per vertex, optional) are shading normals.

@@ -45,7 +45,11 @@ pub fn russian_roulette(r: Spectrum, phi: Spectrum, xi: f32) -> Option<Spectrum>
 #[inline]
 pub fn lobe_probability(r: Spectrum, phi: Spectrum) -> f32 {
     let m = phi.max_element();
-    if m > 0.0 { ((r * phi).max_element() / m).clamp(0.0, 1.0) } else { 0.0 }
+    if m > 0.0 {
+        ((r * phi).max_element() / m).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 /// Traces the photons of map `M` and stores them.
@@ -59,7 +63,11 @@ pub fn trace_photon_bounces<M: MapKind>(
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let domain = if M::CAUSTIC_PATHS_ONLY { Domain::CausticPhotons } else { Domain::GlobalPhotons };
+    let domain = if M::CAUSTIC_PATHS_ONLY {
+        Domain::CausticPhotons
+    } else {
+        Domain::GlobalPhotons
+    };
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
     let chunks: Vec<(StoredPhotons<M>, u64)> = (0..rays.len().div_ceil(CHUNK))
         .into_par_iter()
@@ -69,7 +77,15 @@ pub fn trace_photon_bounces<M: MapKind>(
             let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
             for i in range.clone() {
                 let mut rng = Rng::new(settings.seed, domain, i as u64);
-                segments += trace_path::<M>(&geom, rays.origin[i], rays.dir[i], rays.power[i], settings.max_depth, &mut rng, &mut out);
+                segments += trace_path::<M>(
+                    &geom,
+                    rays.origin[i],
+                    rays.dir[i],
+                    rays.power[i],
+                    settings.max_depth,
+                    &mut rng,
+                    &mut out,
+                );
             }
             bar.inc(range.len() as u64);
             (out, segments)
@@ -82,7 +98,9 @@ pub fn trace_photon_bounces<M: MapKind>(
         stored.append(&mut part);
         segments += s;
     }
-    stats.stored.push((M::NAME.to_string(), stored.len() as u64));
+    stats
+        .stored
+        .push((M::NAME.to_string(), stored.len() as u64));
     stats.photon_segments.push((M::NAME.to_string(), segments));
     commands.insert_resource(stored);
     times.record(&format!("trace_{}_photons", M::NAME), start.elapsed());
@@ -108,7 +126,11 @@ fn trace_path<M: MapKind>(
         let material = geom.record(&sp).material;
         // Orient the frame to the side the photon arrives from.
         let wo = -d;
-        let (ng, ns) = if wo.dot(sp.ng) >= 0.0 { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+        let (ng, ns) = if wo.dot(sp.ng) >= 0.0 {
+            (sp.ng, sp.ns)
+        } else {
+            (-sp.ng, -sp.ns)
+        };
         let xi = rng.uniform();
         match material {
             Material::Diffuse { albedo } => {

@@ -22,7 +22,12 @@ use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh};
 
 /// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.
 pub fn build_scene_bvh(
-    meshes: Query<(&TriangleMesh, Option<&Transform>, &Material, Option<&Emissive>)>,
+    meshes: Query<(
+        &TriangleMesh,
+        Option<&Transform>,
+        &Material,
+        Option<&Emissive>,
+    )>,
     lights: Query<&Light>,
     mut commands: Commands,
     mut times: ResMut<StageTimes>,
@@ -37,18 +42,27 @@ pub fn build_scene_bvh(
     for (surface, (mesh, xf, material, emissive)) in meshes.iter().enumerate() {
         let m = xf.copied().unwrap_or_default().0;
         let normal_m = Mat3::from_mat4(m).inverse().transpose();
-        let world: Vec<Vec3> = mesh.positions.iter().map(|p| m.transform_point3(*p)).collect();
-        let wn: Vec<Vec3> = mesh.normals.iter().map(|n| (normal_m * *n).normalize_or_zero()).collect();
+        let world: Vec<Vec3> = mesh
+            .positions
+            .iter()
+            .map(|p| m.transform_point3(*p))
+            .collect();
+        let wn: Vec<Vec3> = mesh
+            .normals
+            .iter()
+            .map(|n| (normal_m * *n).normalize_or_zero())
+            .collect();
         let (mut mlo, mut mhi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for [a, b, c] in &mesh.indices {
             let v = [world[*a as usize], world[*b as usize], world[*c as usize]];
             let ng = (v[1] - v[0]).cross(v[2] - v[0]);
-            if !(ng.length_squared() > 0.0) || !ng.is_finite() {
+            if !ng.is_finite() || ng.length_squared() <= 0.0 {
                 continue;
             }
             let ng = ng.normalize();
             let n = if wn.len() == world.len() {
-                [wn[*a as usize], wn[*b as usize], wn[*c as usize]].map(|x| if x == Vec3::ZERO { ng } else { x })
+                [wn[*a as usize], wn[*b as usize], wn[*c as usize]]
+                    .map(|x| if x == Vec3::ZERO { ng } else { x })
             } else {
                 [ng; 3]
             };
@@ -56,7 +70,11 @@ pub fn build_scene_bvh(
                 mlo = mlo.min(p);
                 mhi = mhi.max(p);
             }
-            tris.push(Triangle { v0: v[0].into(), v1: v[1].into(), v2: v[2].into() });
+            tris.push(Triangle {
+                v0: v[0].into(),
+                v1: v[1].into(),
+                v2: v[2].into(),
+            });
             verts.push(v);
             ns.push(n);
             surface_of.push(surface as u32);
@@ -65,21 +83,35 @@ pub fn build_scene_bvh(
         hi = hi.max(mhi);
         geom.surfaces.push(SurfaceRecord {
             material: *material,
-            emission: emissive.map(|e| e.radiance).filter(|r| r.max_element() > 0.0),
+            emission: emissive
+                .map(|e| e.radiance)
+                .filter(|r| r.max_element() > 0.0),
         });
         if material.is_specular() && mlo.x <= mhi.x {
             geom.specular_bounds.push(Sphere::around(mlo, mhi));
         }
     }
     if !tris.is_empty() {
-        let bvh = build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
+        let bvh = build_cwbvh_from_tris(
+            &tris,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
         let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
         geom.tris = order.iter().map(|&i| RtTriangle::from(&tris[i])).collect();
         geom.verts = order.iter().map(|&i| verts[i]).collect();
         geom.ns = order.iter().map(|&i| ns[i]).collect();
         geom.surface_of = order.iter().map(|&i| surface_of[i]).collect();
-        geom.ng = geom.verts.iter().map(|[a, b, c]| (*b - *a).cross(*c - *a).normalize()).collect();
-        geom.area = geom.verts.iter().map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length()).collect();
+        geom.ng = geom
+            .verts
+            .iter()
+            .map(|[a, b, c]| (*b - *a).cross(*c - *a).normalize())
+            .collect();
+        geom.area = geom
+            .verts
+            .iter()
+            .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+            .collect();
         geom.bounds = Sphere::around(lo, hi);
         geom.bvh = Some(bvh);
     }
@@ -87,16 +119,26 @@ pub fn build_scene_bvh(
     // ---- Emitters: one area light per emissive mesh, then the punctual lights ----
     let mut set = LightSet::default();
     for (surface, rec) in geom.surfaces.iter().enumerate() {
-        let Some(radiance) = rec.emission else { continue };
-        let tris: Vec<u32> = (0..geom.len() as u32).filter(|&t| geom.surface_of[t as usize] == surface as u32).collect();
+        let Some(radiance) = rec.emission else {
+            continue;
+        };
+        let tris: Vec<u32> = (0..geom.len() as u32)
+            .filter(|&t| geom.surface_of[t as usize] == surface as u32)
+            .collect();
         let areas: Vec<f32> = tris.iter().map(|&t| geom.area[t as usize]).collect();
         let by_area = Distribution1D::new(&areas);
         let area = by_area.total();
         if area > 0.0 {
-            set.emitters.push(Emitter::Area(AreaLight { tris, by_area, area, radiance }));
+            set.emitters.push(Emitter::Area(AreaLight {
+                tris,
+                by_area,
+                area,
+                radiance,
+            }));
         }
     }
-    set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
+    set.emitters
+        .extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom.bounds)).collect();
 
     commands.insert_resource(geom);

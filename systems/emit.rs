@@ -36,10 +36,22 @@ pub fn emit_photons<M: MapKind>(
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let budget = if M::CAUSTIC_PATHS_ONLY { settings.caustic_photons } else { settings.global_photons } as u64;
-    let weights: Vec<f64> = lights.power.iter().map(|p| p.element_sum().max(0.0) as f64).collect();
+    let budget = if M::CAUSTIC_PATHS_ONLY {
+        settings.caustic_photons
+    } else {
+        settings.global_photons
+    } as u64;
+    let weights: Vec<f64> = lights
+        .power
+        .iter()
+        .map(|p| p.element_sum().max(0.0) as f64)
+        .collect();
     let total: f64 = weights.iter().sum();
-    let targets: Vec<Sphere> = if M::CAUSTIC_PATHS_ONLY { geom.specular_bounds.clone() } else { vec![geom.bounds] };
+    let targets: Vec<Sphere> = if M::CAUSTIC_PATHS_ONLY {
+        geom.specular_bounds.clone()
+    } else {
+        vec![geom.bounds]
+    };
     let mut rays = PhotonRays::<M>::default();
     if total > 0.0 && !geom.is_empty() && !targets.is_empty() {
         for (li, emitter) in lights.emitters.iter().enumerate() {
@@ -47,7 +59,11 @@ pub fn emit_photons<M: MapKind>(
             if n == 0 {
                 continue;
             }
-            let mut shift_rng = Rng::new(settings.seed, Domain::EmissionShift, (li as u64) << 1 | M::CAUSTIC_PATHS_ONLY as u64);
+            let mut shift_rng = Rng::new(
+                settings.seed,
+                Domain::EmissionShift,
+                (li as u64) << 1 | M::CAUSTIC_PATHS_ONLY as u64,
+            );
             let shift: [f64; 4] = std::array::from_fn(|_| shift_rng.uniform() as f64);
             let samples: Vec<(Option<crate::lights::EmittedRay>, u64)> = (0..n)
                 .into_par_iter()
@@ -56,7 +72,8 @@ pub fn emit_photons<M: MapKind>(
                         let idx = j + a * n;
                         let u = std::array::from_fn(|d| kronecker(idx, d, shift[d]));
                         let ray = emitter.sample_emission(&geom, &geom.bounds, u);
-                        if ray.weight > 0.0 && targets.iter().any(|s| s.hit_by(ray.origin, ray.dir)) {
+                        if ray.weight > 0.0 && targets.iter().any(|s| s.hit_by(ray.origin, ray.dir))
+                        {
                             return (Some(ray), a + 1);
                         }
                     }

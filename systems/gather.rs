@@ -68,7 +68,14 @@ pub struct PathState {
 
 impl Integrator<'_> {
     /// Radiance arriving at the camera along the ray (`o`, unit `d`).
-    pub fn camera_radiance(&self, o: Vec3, d: Vec3, depth: u32, glass_hits: u32, st: &mut PathState) -> Spectrum {
+    pub fn camera_radiance(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        depth: u32,
+        glass_hits: u32,
+        st: &mut PathState,
+    ) -> Spectrum {
         if depth >= self.settings.max_depth {
             return Spectrum::ZERO;
         }
@@ -79,7 +86,11 @@ impl Integrator<'_> {
         let rec = *self.geom.record(&sp);
         let wo = -d;
         let front = wo.dot(sp.ng) >= 0.0;
-        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+        let (ng, ns) = if front {
+            (sp.ng, sp.ns)
+        } else {
+            (-sp.ng, -sp.ns)
+        };
         let mut l = match rec.emission {
             Some(le) if front => le,
             _ => Spectrum::ZERO,
@@ -88,7 +99,14 @@ impl Integrator<'_> {
             Material::Diffuse { albedo } => l += self.diffuse_radiance(sp.p, ng, ns, albedo, st),
             Material::Mirror { reflectance } => {
                 let wi = specular_reflection(wo, ns, ng);
-                l += reflectance * self.camera_radiance(spawn_origin(sp.p, ng, wi), wi, depth + 1, glass_hits, st);
+                l += reflectance
+                    * self.camera_radiance(
+                        spawn_origin(sp.p, ng, wi),
+                        wi,
+                        depth + 1,
+                        glass_hits,
+                        st,
+                    );
             }
             Material::Glass { ior } => {
                 let eta = if front { ior } else { 1.0 / ior };
@@ -96,7 +114,13 @@ impl Integrator<'_> {
                 let r = specular_reflection(wo, ns, ng);
                 let t = refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0);
                 let trace = |w: Vec3, st: &mut PathState| {
-                    self.camera_radiance(spawn_origin(sp.p, ng, w), w, depth + 1, glass_hits + 1, st)
+                    self.camera_radiance(
+                        spawn_origin(sp.p, ng, w),
+                        w,
+                        depth + 1,
+                        glass_hits + 1,
+                        st,
+                    )
                 };
                 match t {
                     None => l += trace(r, st),
@@ -115,12 +139,28 @@ impl Integrator<'_> {
     }
 
     /// Outgoing radiance of a Lambertian point (albedo ρ) towards the side of `ng`.
-    pub fn diffuse_radiance(&self, p: Vec3, ng: Vec3, ns: Vec3, albedo: Spectrum, st: &mut PathState) -> Spectrum {
+    pub fn diffuse_radiance(
+        &self,
+        p: Vec3,
+        ng: Vec3,
+        ns: Vec3,
+        albedo: Spectrum,
+        st: &mut PathState,
+    ) -> Spectrum {
         let s = self.settings;
         let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);
         // ---- Caustics: the caustic map's estimate ----
         if let Some(map) = self.caustic {
-            l += albedo / PI * irradiance(map, p, ns, s.k_caustic as usize, self.max_r2, Filter::Cone, &mut st.scratch);
+            l += albedo / PI
+                * irradiance(
+                    map,
+                    p,
+                    ns,
+                    s.k_caustic as usize,
+                    self.max_r2,
+                    Filter::Cone,
+                    &mut st.scratch,
+                );
         }
         // ---- Indirect diffuse: final gathering against the global map ----
         if let (Some(map), true) = (self.global, s.gather_rays > 0) {
@@ -152,14 +192,23 @@ impl Integrator<'_> {
     pub fn direct_irradiance(&self, p: Vec3, ng: Vec3, ns: Vec3, rng: &mut Rng) -> Spectrum {
         let mut e = Spectrum::ZERO;
         for emitter in &self.lights.emitters {
-            let m = if matches!(emitter, Emitter::Area(_)) { self.settings.shadow_rays.max(1) } else { 1 };
+            let m = if matches!(emitter, Emitter::Area(_)) {
+                self.settings.shadow_rays.max(1)
+            } else {
+                1
+            };
             for _ in 0..m {
-                let Some(ls) = emitter.sample_li(self.geom, p, rng.uniform2()) else { continue };
+                let Some(ls) = emitter.sample_li(self.geom, p, rng.uniform2()) else {
+                    continue;
+                };
                 let cos = ns.dot(ls.wi);
                 if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
                     continue;
                 }
-                if self.geom.unoccluded(spawn_origin(p, ng, ls.wi), ls.wi, ls.dist) {
+                if self
+                    .geom
+                    .unoccluded(spawn_origin(p, ng, ls.wi), ls.wi, ls.dist)
+                {
                     e += ls.li_over_pdf * (cos / m as f32);
                 }
             }
@@ -169,7 +218,13 @@ impl Integrator<'_> {
 
     /// Radiance returned along a final-gather ray: the global map's estimate at its first
     /// diffuse hit, through any mirrors and glass on the way.
-    fn gather_radiance(&self, mut o: Vec3, mut d: Vec3, map: &PhotonMap<Global>, st: &mut PathState) -> Spectrum {
+    fn gather_radiance(
+        &self,
+        mut o: Vec3,
+        mut d: Vec3,
+        map: &PhotonMap<Global>,
+        st: &mut PathState,
+    ) -> Spectrum {
         let mut beta = Spectrum::ONE;
         for _ in 0..GATHER_SPECULAR_DEPTH {
             let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
@@ -178,10 +233,22 @@ impl Integrator<'_> {
             let sp = self.geom.surface_point(&hit);
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
-            let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+            let (ng, ns) = if front {
+                (sp.ng, sp.ns)
+            } else {
+                (-sp.ng, -sp.ns)
+            };
             match self.geom.record(&sp).material {
                 Material::Diffuse { albedo } => {
-                    let e = irradiance(map, sp.p, ns, self.settings.k_global as usize, self.max_r2, Filter::None, &mut st.scratch);
+                    let e = irradiance(
+                        map,
+                        sp.p,
+                        ns,
+                        self.settings.k_global as usize,
+                        self.max_r2,
+                        Filter::None,
+                        &mut st.scratch,
+                    );
                     return beta * albedo / PI * e;
                 }
                 Material::Mirror { reflectance } => {
@@ -219,7 +286,10 @@ pub fn camera_ray(camera: &Camera, x: f32, y: f32) -> (Vec3, Vec3) {
     let px = (2.0 * x / camera.width as f32 - 1.0) * tan_half * aspect;
     let py = (1.0 - 2.0 * y / camera.height as f32) * tan_half;
     let origin = camera.world_from_camera.transform_point3(Vec3::ZERO);
-    let dir = camera.world_from_camera.transform_vector3(Vec3::new(px, py, -1.0)).normalize();
+    let dir = camera
+        .world_from_camera
+        .transform_vector3(Vec3::new(px, py, -1.0))
+        .normalize();
     (origin, dir)
 }
 
@@ -254,27 +324,33 @@ pub fn render_image(
     let side = (spp as f32).sqrt().floor().max(1.0) as u32;
     let bar = progress.bar(h as u64, "rendering");
     let mut film = Film::new(w, h);
-    film.pixels.par_chunks_mut(w as usize).enumerate().for_each(|(y, row)| {
-        let mut scratch = KnnScratch::default();
-        for (x, px) in row.iter_mut().enumerate() {
-            let index = y as u64 * w as u64 + x as u64;
-            let mut st = PathState { rng: Rng::new(settings.seed, Domain::Pixel, index), scratch: std::mem::take(&mut scratch) };
-            let mut sum = Spectrum::ZERO;
-            for s in 0..spp {
-                let j = st.rng.uniform2();
-                let u = if s < side * side {
-                    (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
-                } else {
-                    j
+    film.pixels
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let mut scratch = KnnScratch::default();
+            for (x, px) in row.iter_mut().enumerate() {
+                let index = y as u64 * w as u64 + x as u64;
+                let mut st = PathState {
+                    rng: Rng::new(settings.seed, Domain::Pixel, index),
+                    scratch: std::mem::take(&mut scratch),
                 };
-                let (o, d) = camera_ray(&camera, x as f32 + u.x, y as f32 + u.y);
-                sum += sanitize(integrator.camera_radiance(o, d, 0, 0, &mut st));
+                let mut sum = Spectrum::ZERO;
+                for s in 0..spp {
+                    let j = st.rng.uniform2();
+                    let u = if s < side * side {
+                        (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
+                    } else {
+                        j
+                    };
+                    let (o, d) = camera_ray(&camera, x as f32 + u.x, y as f32 + u.y);
+                    sum += sanitize(integrator.camera_radiance(o, d, 0, 0, &mut st));
+                }
+                *px = sum / spp as f32;
+                scratch = st.scratch;
             }
-            *px = sum / spp as f32;
-            scratch = st.scratch;
-        }
-        bar.inc(1);
-    });
+            bar.inc(1);
+        });
     bar.finish_and_clear();
     commands.insert_resource(film);
     times.record("render_image", start.elapsed());

@@ -14,17 +14,18 @@ use crate::report::StageTimes;
 pub struct WriteErrors(pub Vec<crate::error::Error>);
 
 /// Writes the film to the requested paths.
-pub fn write_film(film: Res<Film>, paths: Res<OutputPaths>, mut errors: ResMut<WriteErrors>, mut times: ResMut<StageTimes>) {
+pub fn write_film(
+    film: Res<Film>,
+    paths: Res<OutputPaths>,
+    mut errors: ResMut<WriteErrors>,
+    mut times: ResMut<StageTimes>,
+) {
     let start = Instant::now();
-    if let Some(p) = &paths.exr {
-        if let Err(e) = film.write_exr(p) {
-            errors.0.push(e);
-        }
+    if let Some(Err(e)) = paths.exr.as_ref().map(|p| film.write_exr(p)) {
+        errors.0.push(e);
     }
-    if let Some(p) = &paths.png {
-        if let Err(e) = film.write_png(p) {
-            errors.0.push(e);
-        }
+    if let Some(Err(e)) = paths.png.as_ref().map(|p| film.write_png(p)) {
+        errors.0.push(e);
     }
     times.record("write_film", start.elapsed());
 }

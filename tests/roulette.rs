@@ -1,0 +1,47 @@
+//! Russian roulette is unbiased: the mean scattered power equals reflectance x power, per
+//! channel, for chromatic reflectances; and the survival probability is Jensen's max rule.
+
+use photonmap::Spectrum;
+use photonmap::rng::{Domain, Rng};
+use photonmap::systems::bounce::{lobe_probability, russian_roulette};
+
+#[test]
+fn survival_probability_is_the_max_rule() {
+    let d = Spectrum::new(0.9, 0.3, 0.1);
+    let phi = Spectrum::new(1.0, 2.0, 0.5);
+    // max(0.9, 0.6, 0.05) / max(1, 2, 0.5) = 0.45
+    assert!((lobe_probability(d, phi) - 0.45).abs() < 1e-6);
+    assert_eq!(lobe_probability(d, Spectrum::ZERO), 0.0);
+    assert_eq!(lobe_probability(Spectrum::ONE, phi), 1.0);
+}
+
+#[test]
+fn roulette_preserves_mean_power_for_chromatic_albedos() {
+    let mut rng = Rng::new(42, Domain::GlobalPhotons, 0);
+    for (d, phi) in [
+        (Spectrum::new(0.9, 0.3, 0.1), Spectrum::new(1.0, 2.0, 0.5)),
+        (Spectrum::new(0.05, 0.8, 0.4), Spectrum::new(3.0, 0.1, 1.0)),
+        (Spectrum::new(0.999, 0.999, 0.999), Spectrum::ONE),
+    ] {
+        let n = 400_000;
+        let mut sum = Spectrum::ZERO;
+        for _ in 0..n {
+            if let Some(out) = russian_roulette(d, phi, rng.uniform()) {
+                sum += out;
+            }
+        }
+        let mean = sum / n as f32;
+        let want = d * phi;
+        for c in 0..3 {
+            assert!(
+                (mean[c] / want[c] - 1.0).abs() < 0.01,
+                "d {d} phi {phi}: mean {mean} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn zero_albedo_absorbs_everything() {
+    assert!(russian_roulette(Spectrum::ZERO, Spectrum::ONE, 0.0).is_none());
+}
