@@ -52,6 +52,7 @@ fn random_photons(n: usize) -> StoredPhotons<Global> {
             Vec3::new(r.uniform(), r.uniform(), r.uniform()),
             Vec3::ONE,
             Vec3::Y,
+            Vec3::Y,
             0,
         );
     }

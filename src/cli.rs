@@ -61,6 +61,10 @@ pub struct RenderArgs {
     /// Final-gather rays per diffuse camera hit.
     #[arg(long, default_value_t = RenderSettings::default().gather_rays)]
     pub gather_rays: u32,
+    /// Final gathering reads irradiance precomputed at every n-th global photon; 0 = full
+    /// k-NN estimate at every gather hit.
+    #[arg(long, default_value_t = RenderSettings::default().irradiance_stride)]
+    pub precompute_every: u32,
     /// Camera samples per pixel.
     #[arg(long, default_value_t = RenderSettings::default().spp)]
     pub spp: u32,
@@ -91,6 +95,7 @@ impl RenderArgs {
             k_caustic: self.k_caustic,
             max_radius: self.max_radius,
             gather_rays: self.gather_rays,
+            irradiance_stride: self.precompute_every,
             spp: self.spp,
             shadow_rays: self.shadow_rays,
             seed: self.seed,

@@ -36,6 +36,15 @@ impl MapKind for Caustic {
     const CAUSTIC_PATHS_ONLY: bool = true;
 }
 
+/// Not a photon map but built like one: irradiance precomputed at a subset of the global
+/// map's photons (Christensen's radiance photons). Its "power" column holds irradiance E
+/// (W/m²) and its direction column the surface normal.
+pub struct Irradiance;
+impl MapKind for Irradiance {
+    const NAME: &'static str = "irradiance";
+    const CAUSTIC_PATHS_ONLY: bool = false;
+}
+
 /// Bit flags of a stored photon.
 pub mod flags {
     /// Stored at the first surface hit after leaving the light (direct illumination).
@@ -95,6 +104,8 @@ pub struct StoredPhotons<M: MapKind> {
     pub power: Vec<Spectrum>,
     /// Unit direction towards where the photon came from (wi).
     pub wi: Vec<Vec3>,
+    /// Unit shading normal of the surface, on the side the photon arrived from.
+    pub normal: Vec<Vec3>,
     /// [`flags`] bits.
     pub flags: Vec<u8>,
     _kind: PhantomData<M>,
@@ -106,6 +117,7 @@ impl<M: MapKind> Default for StoredPhotons<M> {
             position: Vec::new(),
             power: Vec::new(),
             wi: Vec::new(),
+            normal: Vec::new(),
             flags: Vec::new(),
             _kind: PhantomData,
         }
@@ -125,10 +137,11 @@ impl<M: MapKind> StoredPhotons<M> {
 
     /// Appends one photon.
     #[inline]
-    pub fn push(&mut self, position: Vec3, power: Spectrum, wi: Vec3, flag: u8) {
+    pub fn push(&mut self, position: Vec3, power: Spectrum, wi: Vec3, normal: Vec3, flag: u8) {
         self.position.push(position);
         self.power.push(power);
         self.wi.push(wi);
+        self.normal.push(normal);
         self.flags.push(flag);
     }
 
@@ -137,6 +150,7 @@ impl<M: MapKind> StoredPhotons<M> {
         self.position.append(&mut other.position);
         self.power.append(&mut other.power);
         self.wi.append(&mut other.wi);
+        self.normal.append(&mut other.normal);
         self.flags.append(&mut other.flags);
     }
 }

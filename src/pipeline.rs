@@ -13,6 +13,7 @@ use bevy_ecs::schedule::SingleThreadedExecutor;
 use crate::error::{Error, Result};
 use crate::film::OutputPaths;
 use crate::geometry::SceneGeometry;
+use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
 use crate::report::{Progress, RenderStats, StageTimes};
 use crate::settings::RenderSettings;
@@ -21,6 +22,7 @@ use crate::systems::build_bvh::build_scene_bvh;
 use crate::systems::build_maps::build_photon_map;
 use crate::systems::emit::emit_photons;
 use crate::systems::gather::render_image;
+use crate::systems::precompute_irradiance::precompute_irradiance;
 use crate::systems::write_film::{WriteErrors, write_film};
 
 /// The coarse phases of a render, run in this order.
@@ -50,6 +52,14 @@ pub fn scene_has_specular(geom: Option<Res<SceneGeometry>>) -> bool {
 /// Run condition: the map's emission stage ran.
 pub fn map_emitted<M: MapKind>(rays: Option<Res<PhotonRays<M>>>) -> bool {
     rays.is_some()
+}
+
+/// Run condition: final gathering uses precomputed irradiance and the global map exists.
+pub fn precomputed_irradiance_enabled(
+    settings: Res<RenderSettings>,
+    map: Option<Res<PhotonMap<Global>>>,
+) -> bool {
+    settings.irradiance_stride > 0 && settings.gather_rays > 0 && map.is_some_and(|m| !m.is_empty())
 }
 
 /// Run condition: the map's photons were traced.
@@ -91,6 +101,10 @@ pub fn render_schedule() -> Schedule {
         build_photon_map::<Caustic>
             .in_set(BuildMaps)
             .run_if(map_traced::<Caustic>),
+        precompute_irradiance
+            .in_set(BuildMaps)
+            .after(build_photon_map::<Global>)
+            .run_if(precomputed_irradiance_enabled),
         render_image.in_set(Gather),
         write_film.in_set(Write),
     ));

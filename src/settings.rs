@@ -21,7 +21,10 @@ pub struct RenderSettings {
     pub max_radius: f32,
     /// Final-gather rays at the first diffuse hit of each camera sample. Default 16.
     pub gather_rays: u32,
-    /// Camera samples per pixel (stratified, box filter). Default 16.
+    /// Final gathering looks up irradiance precomputed at every n-th global photon
+    /// (Christensen); 0 runs a full k-NN estimate at every gather hit. Default 4.
+    pub irradiance_stride: u32,
+    /// Camera samples per pixel (stratified, box filter). Default 32.
     pub spp: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,
@@ -40,7 +43,8 @@ impl Default for RenderSettings {
             k_caustic: 60,
             max_radius: 0.1,
             gather_rays: 16,
-            spp: 16,
+            irradiance_stride: 4,
+            spp: 32,
             shadow_rays: 1,
             max_depth: 64,
             seed: 1,

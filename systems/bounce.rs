@@ -136,7 +136,7 @@ fn trace_path<M: MapKind>(
             Material::Diffuse { albedo } => {
                 if M::CAUSTIC_PATHS_ONLY {
                     if specular_bounces > 0 && diffuse_bounces == 0 {
-                        out.push(sp.p, phi, wo, flags::CAUSTIC);
+                        out.push(sp.p, phi, wo, ns, flags::CAUSTIC);
                     }
                     return depth as u64 + 1;
                 }
@@ -147,7 +147,7 @@ fn trace_path<M: MapKind>(
                 } else {
                     0
                 };
-                out.push(sp.p, phi, wo, flag);
+                out.push(sp.p, phi, wo, ns, flag);
                 let Some(scattered) = russian_roulette(albedo, phi, xi) else {
                     return depth as u64 + 1;
                 };

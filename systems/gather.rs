@@ -30,12 +30,13 @@ use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::{Emitter, LightSet};
 use crate::math::{Frame, sanitize, spawn_origin};
-use crate::photon::{Caustic, Global};
+use crate::photon::{Caustic, Global, Irradiance};
 use crate::report::{Progress, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
 use crate::scene::Camera;
 use crate::settings::RenderSettings;
+use crate::systems::precompute_irradiance::NORMAL_AGREEMENT;
 
 /// Glass hits (along a camera path) at which both Fresnel branches are traced.
 const SPLIT_DEPTH: u32 = 2;
@@ -52,6 +53,8 @@ pub struct Integrator<'a> {
     pub global: Option<&'a PhotonMap<Global>>,
     /// Caustic map, if built.
     pub caustic: Option<&'a PhotonMap<Caustic>>,
+    /// Precomputed irradiance at radiance photons, if built (fast final gathering).
+    pub irradiance: Option<&'a PhotonMap<Irradiance>>,
     /// Knobs.
     pub settings: &'a RenderSettings,
     /// Squared maximum search radius, m².
@@ -216,6 +219,36 @@ impl Integrator<'_> {
         e
     }
 
+    /// Irradiance at a final-gather hit: the nearest precomputed value with an agreeing
+    /// normal if the irradiance map exists (falling back to a full estimate where no
+    /// radiance photon is near), else the global map's k-NN estimate.
+    #[inline]
+    fn gathered_irradiance(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        map: &PhotonMap<Global>,
+        st: &mut PathState,
+    ) -> Spectrum {
+        if let Some(cache) = self.irradiance {
+            cache.knn(p, 1, self.max_r2, &mut st.scratch, |i| {
+                cache.wi(i).dot(n) > NORMAL_AGREEMENT
+            });
+            if let Some((i, _)) = st.scratch.found().next() {
+                return cache.power(i);
+            }
+        }
+        irradiance(
+            map,
+            p,
+            n,
+            self.settings.k_global as usize,
+            self.max_r2,
+            Filter::None,
+            &mut st.scratch,
+        )
+    }
+
     /// Radiance returned along a final-gather ray: the global map's estimate at its first
     /// diffuse hit, through any mirrors and glass on the way.
     fn gather_radiance(
@@ -240,16 +273,7 @@ impl Integrator<'_> {
             };
             match self.geom.record(&sp).material {
                 Material::Diffuse { albedo } => {
-                    let e = irradiance(
-                        map,
-                        sp.p,
-                        ns,
-                        self.settings.k_global as usize,
-                        self.max_r2,
-                        Filter::None,
-                        &mut st.scratch,
-                    );
-                    return beta * albedo / PI * e;
+                    return beta * albedo / PI * self.gathered_irradiance(sp.p, ns, map, st);
                 }
                 Material::Mirror { reflectance } => {
                     beta *= reflectance;
@@ -300,6 +324,7 @@ pub fn render_image(
     lights: Res<LightSet>,
     global: Option<Res<PhotonMap<Global>>>,
     caustic: Option<Res<PhotonMap<Caustic>>>,
+    irradiance_map: Option<Res<PhotonMap<Irradiance>>>,
     settings: Res<RenderSettings>,
     progress: Res<Progress>,
     mut times: ResMut<StageTimes>,
@@ -316,6 +341,7 @@ pub fn render_image(
         lights: &lights,
         global: global.as_deref().filter(|m| !m.is_empty()),
         caustic: caustic.as_deref().filter(|m| !m.is_empty()),
+        irradiance: irradiance_map.as_deref().filter(|m| !m.is_empty()),
         settings: &settings,
         max_r2: max_r * max_r,
     };

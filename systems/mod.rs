@@ -7,6 +7,7 @@
 //! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet` | `PhotonRays<M>` |
 //! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>` |
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
+//! | `BuildMaps` | [`precompute_irradiance::precompute_irradiance`] | `PhotonMap<Global>` | `PhotonMap<Irradiance>` |
 //! | `Gather` | [`gather::render_image`] | maps, geometry, camera | `Film` |
 //! | `Write` | [`write_film::write_film`] | `Film`, `OutputPaths` | files |
 
@@ -15,4 +16,5 @@ pub mod build_bvh;
 pub mod build_maps;
 pub mod emit;
 pub mod gather;
+pub mod precompute_irradiance;
 pub mod write_film;

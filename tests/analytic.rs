@@ -60,6 +60,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         lights,
         global: None,
         caustic: None,
+        irradiance: None,
         settings: &settings,
         max_r2: 1.0,
     };
@@ -72,6 +73,11 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         // Photon map: only direct photons reach the plane (reflected photons escape upwards).
         let e = irradiance(map, p, Vec3::Y, 2000, 0.25, Filter::None, &mut scratch);
         let rel = (e.x / expected - 1.0).abs();
+        eprintln!(
+            "x = {x}: photon map E {} vs {expected} ({:+.3}%)",
+            e.x,
+            (e.x / expected - 1.0) * 100.0
+        );
         assert!(
             rel < 0.02,
             "photon map at x = {x}: E = {} vs {expected} ({:.2}%)",
@@ -122,6 +128,7 @@ fn furnace_radiance_is_emission_over_one_minus_albedo() {
     let film = common::render(&mut world, settings, None);
     let expected = le / (1.0 - rho);
     let mean = film.mean();
+    eprintln!("furnace mean {mean} vs {expected}");
     for c in 0..3 {
         assert!(
             (mean[c] / expected - 1.0).abs() < 0.02,

@@ -10,7 +10,7 @@ use photonmap::rng::{Domain, Rng};
 fn map_of(points: &[Vec3]) -> PhotonMap<Global> {
     let mut s = StoredPhotons::<Global>::default();
     for p in points {
-        s.push(*p, Spectrum::ONE, Vec3::Y, 0);
+        s.push(*p, Spectrum::ONE, Vec3::Y, Vec3::Y, 0);
     }
     PhotonMap::build(&s)
 }

@@ -1,0 +1,60 @@
+//! Stage `BuildMaps` (after the global map): fast final gathering after Christensen
+//! ("Faster photon map global illumination", 1999). Every n-th global photon becomes a
+//! radiance photon that stores the irradiance estimate at its position and its surface
+//! normal; final-gather rays then look up the nearest radiance photon with a matching
+//! normal (a k = 1 search) instead of running a full k-nearest estimate.
+//!
+//! Reads: [`PhotonMap<Global>`], [`StoredPhotons<Global>`], [`RenderSettings`].
+//! Writes: [`PhotonMap<Irradiance>`]. Cost: n / stride k-NN estimates.
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::estimate::{Filter, irradiance};
+use crate::geometry::SceneGeometry;
+use crate::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::{Global, Irradiance, StoredPhotons};
+use crate::report::StageTimes;
+use crate::settings::RenderSettings;
+
+/// Builds [`PhotonMap<Irradiance>`] from every `settings.irradiance_stride`-th global photon.
+pub fn precompute_irradiance(
+    global: Res<PhotonMap<Global>>,
+    stored: Res<StoredPhotons<Global>>,
+    geom: Res<SceneGeometry>,
+    settings: Res<RenderSettings>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    let stride = settings.irradiance_stride.max(1) as usize;
+    let max_r = settings.max_radius * geom.bounds.radius;
+    let k = settings.k_global as usize;
+    let picked: Vec<usize> = (0..stored.len()).step_by(stride).collect();
+    let e: Vec<_> = picked
+        .par_iter()
+        .map_init(KnnScratch::default, |scratch, &i| {
+            irradiance(
+                &global,
+                stored.position[i],
+                stored.normal[i],
+                k,
+                max_r * max_r,
+                Filter::None,
+                scratch,
+            )
+        })
+        .collect();
+    let mut cache = StoredPhotons::<Irradiance>::default();
+    for (&i, e) in picked.iter().zip(e) {
+        cache.push(stored.position[i], e, stored.normal[i], stored.normal[i], 0);
+    }
+    commands.insert_resource(PhotonMap::build(&cache));
+    times.record("precompute_irradiance", start.elapsed());
+}
+
+/// Cosine between a radiance photon's normal and the query normal above which it may
+/// answer the query (Christensen uses a similar test to keep corners apart).
+pub const NORMAL_AGREEMENT: f32 = 0.9;
