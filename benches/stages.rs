@@ -10,7 +10,9 @@ use photonmap::pipeline::{RenderSet, prepare_world};
 use photonmap::rng::{Domain, Rng};
 use photonmap::settings::RenderSettings;
 use photonmap::systems::{
-    bounce::trace_photon_bounces, build_bvh::build_scene_bvh, emit::emit_photons,
+    bounce::{MaxPower, trace_photon_bounces},
+    build_bvh::build_scene_bvh,
+    emit::emit_photons,
 };
 
 /// The default scene with its geometry built and `n` global photons emitted.
@@ -36,7 +38,7 @@ fn photon_tracing(c: &mut Criterion) {
     let n = 100_000;
     let mut world = world_with_photons(n);
     let mut trace = Schedule::default();
-    trace.add_systems(trace_photon_bounces::<Global>);
+    trace.add_systems(trace_photon_bounces::<Global, MaxPower>);
     let mut g = c.benchmark_group("bounce");
     g.sample_size(10);
     g.throughput(Throughput::Elements(n as u64));

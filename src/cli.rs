@@ -8,12 +8,13 @@ use clap::{Parser, Subcommand};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::estimate::{Estimate, Filter};
 use crate::film::{Film, OutputPaths};
 use crate::kdtree::{BYTES_PER_PHOTON, PhotonMap};
 use crate::photon::{Caustic, Global};
 use crate::pipeline::{prepare_world, render_schedule, run as run_schedule};
 use crate::report::{Progress, RenderStats, StageTimes};
-use crate::settings::RenderSettings;
+use crate::settings::{Interaction, RenderSettings, ShowMap};
 
 /// photonmap: two-pass photon mapping (Jensen) on a bevy_ecs schedule.
 #[derive(Parser, Debug)]
@@ -71,6 +72,21 @@ pub struct RenderArgs {
     /// Shadow rays per area light per shading point.
     #[arg(long, default_value_t = RenderSettings::default().shadow_rays)]
     pub shadow_rays: u32,
+    /// Filter of the caustic estimate.
+    #[arg(long, value_enum, default_value_t = Filter::Cone)]
+    pub filter: Filter,
+    /// Photons the caustic estimate counts.
+    #[arg(long, value_enum, default_value_t = Estimate::Sphere)]
+    pub caustic_estimate: Estimate,
+    /// Photons the global estimate counts (final gathering).
+    #[arg(long, value_enum, default_value_t = Estimate::Sphere)]
+    pub global_estimate: Estimate,
+    /// Russian-roulette rule of the photon bounce.
+    #[arg(long, value_enum, default_value_t = Interaction::Max)]
+    pub interaction: Interaction,
+    /// Debug view: a map's radiance estimate at the first diffuse hit.
+    #[arg(long, value_enum)]
+    pub show: Option<ShowMap>,
     /// Seed of every random number (same seed, same image, any thread count).
     #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u64,
@@ -99,6 +115,11 @@ impl RenderArgs {
             spp: self.spp,
             shadow_rays: self.shadow_rays,
             seed: self.seed,
+            filter: self.filter,
+            caustic_estimate: self.caustic_estimate,
+            global_estimate: self.global_estimate,
+            interaction: self.interaction,
+            show: self.show,
             ..RenderSettings::default()
         }
     }
@@ -161,10 +182,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     {
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
         if let Some(d) = dir.filter(|d| !d.is_dir()) {
-            return Err(Error::output(
-                p,
-                format!("folder {} does not exist", d.display()),
-            ));
+            return Err(Error::output(p, format!("folder {} does not exist", d.display())));
         }
     }
     let mut world = load_scene(args)?;
@@ -179,11 +197,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             exr: Some(args.output.clone()),
             png: Some(png.clone()),
         },
-        Progress {
-            enabled: !args.quiet,
-        },
+        Progress { enabled: !args.quiet },
     );
-    let mut schedule = render_schedule();
+    let mut schedule = render_schedule(&settings);
     run_schedule(&mut world, &mut schedule, args.threads)?;
     let total = start.elapsed().as_secs_f64();
 
@@ -191,9 +207,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     let times = world.resource::<StageTimes>();
     let mut map_photons = vec![(
         "global".to_string(),
-        world
-            .get_resource::<PhotonMap<Global>>()
-            .map_or(0, |m| m.len()),
+        world.get_resource::<PhotonMap<Global>>().map_or(0, |m| m.len()),
     )];
     if let Some(m) = world.get_resource::<PhotonMap<Caustic>>() {
         map_photons.push(("caustic".to_string(), m.len()));
@@ -203,9 +217,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         scene: args
             .scene
             .as_ref()
-            .map_or("embedded:cornell-box".to_string(), |p| {
-                p.display().to_string()
-            }),
+            .map_or("embedded:cornell-box".to_string(), |p| p.display().to_string()),
         stages: times.stages.clone(),
         total_seconds: total,
         stats: world.resource::<RenderStats>().clone(),
@@ -222,10 +234,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             eprintln!("{name:>24} {secs:8.3} s");
         }
         for (name, n) in &report.map_photons {
-            eprintln!(
-                "{:>24} {n} photons x {BYTES_PER_PHOTON} B",
-                format!("{name} map")
-            );
+            eprintln!("{:>24} {n} photons x {BYTES_PER_PHOTON} B", format!("{name} map"));
         }
         for (name, why) in &report.stats.effects {
             eprintln!("{name:>24} {why}");

@@ -1,22 +1,57 @@
 //! Radiance estimates from a photon map: the k nearest photons within a maximum radius,
-//! on the side of the surface normal, divided by the disk area π r², optionally weighted by
-//! a filter (with the normalisation that keeps a constant density unbiased).
+//! on the front side of the surface normal, divided by the disk area π r², weighted by a
+//! filter whose normalisation keeps a constant photon density unbiased.
+//!
+//! | filter | weight of a photon at distance d (search radius r) | normalisation (1/πr² ∫ w dA) |
+//! |---|---|---|
+//! | none (box) | 1 | 1 |
+//! | cone (Jensen, k = 1) | 1 - d / r | 1 - 2/3 = 1/3 |
+//! | Gaussian (Pavicic: α = 0.918, β = 1.953) | α [1 - (1 - e^(-β d²/2r²)) / (1 - e^(-β))] | α [1 - (1 - (2/β)(1 - e^(-β/2))) / (1 - e^(-β))] ≈ 0.531 |
+//! | differential | 1 inside the radius where the estimate starts a monotonic trend, 0 beyond | 1 |
+//!
+//! | estimate | photons used |
+//! |---|---|
+//! | sphere | the k nearest in a sphere of radius ≤ max radius |
+//! | disk | of those, only photons within `DISK_THICKNESS` · r of the tangent plane |
 
 use std::f32::consts::PI;
 
 use glam::Vec3;
+use serde::Serialize;
 
 use crate::Spectrum;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::MapKind;
 
-/// Weighting of photons by their distance d to the query point, for search radius r.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+/// Pavicic's Gaussian filter constants.
+pub const GAUSS_ALPHA: f32 = 0.918;
+/// Pavicic's Gaussian filter constants.
+pub const GAUSS_BETA: f32 = 1.953;
+
+/// Half-thickness of the disk estimate, as a fraction of the search radius.
+pub const DISK_THICKNESS: f32 = 0.15;
+
+/// Weighting of photons by their distance to the query point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
 pub enum Filter {
-    /// Every photon weighs 1 (box); normalisation 1.
+    /// Box: every photon weighs 1.
     None,
-    /// Jensen's cone filter with k = 1: w = 1 - d / r, normalisation 1 - 2/3 = 1/3.
+    /// Jensen's cone filter with k = 1.
     Cone,
+    /// Pavicic's Gaussian.
+    Gaussian,
+    /// Box weights out to the radius where the estimate starts a monotonic trend (an edge),
+    /// zero beyond it: keeps caustic edges sharp.
+    Differential,
+}
+
+/// Which photons near the query point count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+pub enum Estimate {
+    /// The k nearest photons in a sphere.
+    Sphere,
+    /// The k nearest, less those farther than `DISK_THICKNESS` r from the tangent plane.
+    Disk,
 }
 
 impl Filter {
@@ -24,17 +59,26 @@ impl Filter {
     #[inline]
     pub fn weight(self, d2: f32, r2: f32) -> f32 {
         match self {
-            Filter::None => 1.0,
+            Filter::None | Filter::Differential => 1.0,
             Filter::Cone => (1.0 - (d2 / r2).sqrt()).max(0.0),
+            Filter::Gaussian => {
+                let num = 1.0 - (-GAUSS_BETA * d2 / (2.0 * r2)).exp();
+                let den = 1.0 - (-GAUSS_BETA).exp();
+                GAUSS_ALPHA * (1.0 - num / den)
+            }
         }
     }
 
-    /// ∫ w over the unit disk divided by π: the factor the disk area is multiplied by.
+    /// (1 / π r²) ∫ w dA over the disk: the factor the disk area is multiplied by.
     #[inline]
     pub fn normalisation(self) -> f32 {
         match self {
-            Filter::None => 1.0,
+            Filter::None | Filter::Differential => 1.0,
             Filter::Cone => 1.0 / 3.0,
+            Filter::Gaussian => {
+                let (a, b) = (GAUSS_ALPHA, GAUSS_BETA);
+                a * (1.0 - (1.0 - 2.0 / b * (1.0 - (-b / 2.0).exp())) / (1.0 - (-b).exp()))
+            }
         }
     }
 }
@@ -43,12 +87,14 @@ impl Filter {
 /// Σ w_p Φ_p / (norm · π r²), r the distance of the k-th photon (or `max_r2` where fewer
 /// than k photons are near). For a Lambertian surface the outgoing radiance is ρ/π · E.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn irradiance<M: MapKind>(
     map: &PhotonMap<M>,
     p: Vec3,
     n: Vec3,
     k: usize,
     max_r2: f32,
+    estimate: Estimate,
     filter: Filter,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
@@ -56,9 +102,73 @@ pub fn irradiance<M: MapKind>(
     if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Spectrum::ZERO;
     }
+    let in_disk = |i: u32| match estimate {
+        Estimate::Sphere => true,
+        Estimate::Disk => (map.position(i) - p).dot(n).powi(2) <= DISK_THICKNESS * DISK_THICKNESS * r2,
+    };
+    if filter == Filter::Differential {
+        return differential(map, scratch, r2, in_disk);
+    }
     let mut sum = Spectrum::ZERO;
     for (i, d2) in scratch.found() {
-        sum += map.power(i) * filter.weight(d2, r2);
+        if in_disk(i) {
+            sum += map.power(i) * filter.weight(d2, r2);
+        }
     }
     sum / (filter.normalisation() * PI * r2)
+}
+
+/// The differential filter: grow the radius photon by photon (nearest first) and watch
+/// the estimate Σ Φ / π d_j²; once it rises or falls by more than the noise allows over
+/// two consecutive checkpoints, the disk has reached an edge: stop at the checkpoint
+/// before the trend.
+fn differential<M: MapKind>(
+    map: &PhotonMap<M>,
+    scratch: &mut KnnScratch,
+    r2: f32,
+    in_disk: impl Fn(u32) -> bool,
+) -> Spectrum {
+    let mut found: Vec<(f32, Spectrum)> = scratch
+        .found()
+        .filter(|(i, _)| in_disk(*i))
+        .map(|(i, d2)| (d2, map.power(i)))
+        .collect();
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let n = found.len();
+    let first = (n / 4).max(8);
+    if n < first + 8 {
+        let sum: Spectrum = found.iter().map(|f| f.1).sum();
+        return sum / (PI * r2);
+    }
+    let step = ((n - first) / 6).max(1);
+    let mut sum = Spectrum::ZERO;
+    let mut checkpoints: Vec<(usize, f32, Spectrum)> = Vec::new(); // (count, r², sum)
+    for (j, (d2, phi)) in found.iter().enumerate() {
+        sum += *phi;
+        let count = j + 1;
+        if count >= first && ((count - first).is_multiple_of(step) || count == n) {
+            checkpoints.push((count, *d2, sum));
+        }
+    }
+    // Relative change between checkpoints that counts as a trend: well above the Poisson
+    // noise of the added photons.
+    let est = |c: &(usize, f32, Spectrum)| crate::math::luminance(c.2) / c.1.max(1e-30);
+    let mut trend = 0i32;
+    for w in 1..checkpoints.len() {
+        let (a, b) = (est(&checkpoints[w - 1]), est(&checkpoints[w]));
+        let tol = 2.0 / (checkpoints[w - 1].0 as f32).sqrt();
+        let dir = if b > a * (1.0 + tol) {
+            1
+        } else if b < a * (1.0 - tol) {
+            -1
+        } else {
+            0
+        };
+        if dir != 0 && dir == trend.signum() {
+            let keep = checkpoints[w.saturating_sub(2)];
+            return keep.2 / (PI * keep.1.max(1e-30));
+        }
+        trend = dir;
+    }
+    sum / (PI * r2)
 }

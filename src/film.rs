@@ -33,11 +33,7 @@ pub struct OutputPaths {
 /// sRGB transfer curve of a linear value clamped to [0, 1], as an 8-bit code.
 #[inline]
 pub fn srgb8(x: f32) -> u8 {
-    let x = if x.is_finite() {
-        x.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
     let s = if x <= 0.003_130_8 {
         12.92 * x
     } else {
@@ -47,10 +43,7 @@ pub fn srgb8(x: f32) -> u8 {
 }
 
 /// Runs `write` on a temporary path next to `path`, then renames it over `path`.
-fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> std::result::Result<(), String>,
-) -> Result<()> {
+fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<(), String>) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -141,15 +134,8 @@ impl Film {
         use exr::prelude::{Vec2, read_first_rgba_layer_from_file};
         let img = read_first_rgba_layer_from_file(
             path,
-            |res, _| {
-                (
-                    res.width(),
-                    vec![Spectrum::ZERO; res.width() * res.height()],
-                )
-            },
-            |(w, px): &mut (usize, Vec<Spectrum>),
-             p: Vec2<usize>,
-             (r, g, b, _a): (f32, f32, f32, f32)| {
+            |res, _| (res.width(), vec![Spectrum::ZERO; res.width() * res.height()]),
+            |(w, px): &mut (usize, Vec<Spectrum>), p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
                 px[p.y() * *w + p.x()] = Spectrum::new(r, g, b)
             },
         )

@@ -104,11 +104,7 @@ impl KnnScratch {
                     break;
                 }
                 let r = l + 1;
-                let m = if r < n && self.d2[r] > self.d2[l] {
-                    r
-                } else {
-                    l
-                };
+                let m = if r < n && self.d2[r] > self.d2[l] { r } else { l };
                 if self.d2[m] <= d2 {
                     break;
                 }
@@ -296,13 +292,7 @@ impl<M: MapKind> PhotonMap<M> {
 }
 
 /// Places the median of `perm` (by the widest axis) at heap node `node`, recursively.
-fn balance(
-    quant: &[[u32; 3]],
-    perm: &mut [u32],
-    node: usize,
-    heap: &mut [u32],
-    axis_of: &mut [u8],
-) {
+fn balance(quant: &[[u32; 3]], perm: &mut [u32], node: usize, heap: &mut [u32], axis_of: &mut [u8]) {
     let n = perm.len();
     if n == 0 {
         return;

@@ -32,7 +32,7 @@
 //! use bevy_ecs::schedule::ScheduleCleanupPolicy;
 //! use photonmap::photon::{Global, StoredPhotons};
 //! use photonmap::pipeline::{prepare_world, render_schedule, run, RenderSet};
-//! use photonmap::systems::bounce::trace_photon_bounces;
+//! use photonmap::systems::bounce::{trace_photon_bounces, MaxPower};
 //!
 //! /// A bounce rule that absorbs every photon at its first hit: no global map at all.
 //! fn absorb_everything(mut commands: Commands) {
@@ -45,10 +45,10 @@
 //!     global_photons: 1000, caustic_photons: 1000, spp: 1, gather_rays: 1,
 //!     ..Default::default()
 //! };
+//! let mut schedule = render_schedule(&settings);
 //! prepare_world(&mut world, settings, Default::default(), Default::default());
-//! let mut schedule = render_schedule();
 //! schedule
-//!     .remove_systems_in_set(trace_photon_bounces::<Global>, &mut world,
+//!     .remove_systems_in_set(trace_photon_bounces::<Global, MaxPower>, &mut world,
 //!                            ScheduleCleanupPolicy::RemoveSystemsOnly)
 //!     .unwrap();
 //! schedule.add_systems(absorb_everything.in_set(RenderSet::Bounce));

@@ -17,8 +17,7 @@ use crate::Spectrum;
 use crate::geometry::{SceneGeometry, Sphere};
 use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::{
-    Distribution1D, cone_solid_angle, cosine_hemisphere, uniform_cone, uniform_sphere,
-    uniform_triangle,
+    Distribution1D, cone_solid_angle, cosine_hemisphere, uniform_cone, uniform_sphere, uniform_triangle,
 };
 use crate::scene::Light;
 
@@ -100,11 +99,7 @@ impl Emitter {
                 cos_inner,
                 cos_outer,
                 ..
-            }) => {
-                *intensity
-                    * cone_solid_angle(*cos_outer)
-                    * spot_mean_falloff(*cos_inner, *cos_outer)
-            }
+            }) => *intensity * cone_solid_angle(*cos_outer) * spot_mean_falloff(*cos_inner, *cos_outer),
             Emitter::Punctual(Light::Directional { irradiance, .. }) => {
                 *irradiance * PI * bounds.radius * bounds.radius
             }
@@ -117,10 +112,7 @@ impl Emitter {
     #[inline]
     pub fn sample_li(&self, geom: &SceneGeometry, p: Vec3, u: Vec2) -> Option<LightSample> {
         match self {
-            Emitter::Punctual(Light::Point {
-                position,
-                intensity,
-            }) => {
+            Emitter::Punctual(Light::Point { position, intensity }) => {
                 let d = *position - p;
                 let d2 = d.length_squared();
                 if d2 <= 0.0 {
@@ -196,12 +188,7 @@ impl Emitter {
     /// should reach: point lights outside it aim a cone at it, directional lights cover its
     /// disk. The returned weight scales the photon's share of the emitter's power.
     #[inline]
-    pub fn sample_emission(
-        &self,
-        geom: &SceneGeometry,
-        bounds: &Sphere,
-        u: [f32; 4],
-    ) -> EmittedRay {
+    pub fn sample_emission(&self, geom: &SceneGeometry, bounds: &Sphere, u: [f32; 4]) -> EmittedRay {
         let u01 = Vec2::new(u[0], u[1]);
         let u23 = Vec2::new(u[2], u[3]);
         match self {
@@ -245,9 +232,8 @@ impl Emitter {
             Emitter::Punctual(Light::Directional { direction, .. }) => {
                 let frame = Frame::from_normal(*direction);
                 let disk = crate::sampling::concentric_disk(u01) * bounds.radius;
-                let origin = bounds.center - *direction * (bounds.radius * 1.01)
-                    + frame.s * disk.x
-                    + frame.t * disk.y;
+                let origin =
+                    bounds.center - *direction * (bounds.radius * 1.01) + frame.s * disk.x + frame.t * disk.y;
                 EmittedRay {
                     origin,
                     dir: *direction,

@@ -51,23 +51,18 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty());
-    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone())
-        .map_err(|e| err(e.to_string()))?;
+    let buffers =
+        gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| err(e.to_string()))?;
     let doc = &gltf.document;
     let scene = doc
         .default_scene()
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| err("no scene".into()))?;
     let extras: SceneExtras = match scene.extras() {
-        Some(raw) => {
-            serde_json::from_str(raw.get()).map_err(|e| err(format!("scene extras: {e}")))?
-        }
+        Some(raw) => serde_json::from_str(raw.get()).map_err(|e| err(format!("scene extras: {e}")))?,
         None => SceneExtras::default(),
     };
-    let (width, height) = extras
-        .render
-        .map(|r| (r.width, r.height))
-        .unwrap_or((256, 256));
+    let (width, height) = extras.render.map(|r| (r.width, r.height)).unwrap_or((256, 256));
     if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
         return Err(err(format!("image size {width}x{height} out of range")));
     }
@@ -89,14 +84,13 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
         let name = node.name().unwrap_or("").to_string();
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
-                let (tri_mesh, material, emission) =
-                    read_primitive(&prim, &buffers).map_err(|r| {
-                        err(format!(
-                            "mesh {} ({}): {r}",
-                            mesh.index(),
-                            mesh.name().unwrap_or("")
-                        ))
-                    })?;
+                let (tri_mesh, material, emission) = read_primitive(&prim, &buffers).map_err(|r| {
+                    err(format!(
+                        "mesh {} ({}): {r}",
+                        mesh.index(),
+                        mesh.name().unwrap_or("")
+                    ))
+                })?;
                 out.meshes += 1;
                 out.triangles += tri_mesh.indices.len();
                 let mut e = world.spawn((tri_mesh, Transform(m), material, Label(name.clone())));
@@ -110,10 +104,7 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
         {
             let yfov = p.yfov();
             if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) {
-                return Err(err(format!(
-                    "camera {}: yfov {yfov} out of range",
-                    cam.index()
-                )));
+                return Err(err(format!("camera {}: yfov {yfov} out of range", cam.index())));
             }
             let (_, rot, pos) = m.to_scale_rotation_translation();
             camera = Some(Camera {
@@ -203,10 +194,7 @@ fn read_primitive(
         return Err(format!("{} indices is not a multiple of 3", flat.len()));
     }
     if let Some(bad) = flat.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(format!(
-            "index {bad} out of range ({} vertices)",
-            positions.len()
-        ));
+        return Err(format!("index {bad} out of range ({} vertices)", positions.len()));
     }
     let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
 
@@ -218,10 +206,7 @@ fn read_primitive(
         return Err("baseColorFactor must be finite and non-negative".into());
     }
     let color = color.min(Spectrum::ONE);
-    let material = if m
-        .transmission()
-        .is_some_and(|t| t.transmission_factor() > 0.0)
-    {
+    let material = if m.transmission().is_some_and(|t| t.transmission_factor() > 0.0) {
         let ior = m.ior().unwrap_or(1.5);
         if !(ior.is_finite() && ior > 0.0) {
             return Err(format!("ior {ior} must be a positive number"));

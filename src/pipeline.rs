@@ -16,8 +16,9 @@ use crate::geometry::SceneGeometry;
 use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
 use crate::report::{Progress, RenderStats, StageTimes};
+use crate::settings::Interaction;
 use crate::settings::RenderSettings;
-use crate::systems::bounce::trace_photon_bounces;
+use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower, trace_photon_bounces};
 use crate::systems::build_bvh::build_scene_bvh;
 use crate::systems::build_maps::build_photon_map;
 use crate::systems::emit::emit_photons;
@@ -77,8 +78,9 @@ pub fn report_effects(geom: Res<SceneGeometry>, mut stats: ResMut<RenderStats>) 
     stats.effects = vec![("caustics".to_string(), caustics)];
 }
 
-/// The default render schedule: build the scene, both photon passes, gather, write.
-pub fn render_schedule() -> Schedule {
+/// The render schedule for `settings`: build the scene, both photon passes, gather, write.
+/// Choices made at build time (the interaction rule) pick which systems go in.
+pub fn render_schedule(settings: &RenderSettings) -> Schedule {
     use RenderSet::*;
     let mut s = Schedule::default();
     s.set_executor(SingleThreadedExecutor::new());
@@ -86,15 +88,7 @@ pub fn render_schedule() -> Schedule {
     s.add_systems((
         (build_scene_bvh, report_effects).chain().in_set(BuildScene),
         emit_photons::<Global>.in_set(Emit),
-        emit_photons::<Caustic>
-            .in_set(Emit)
-            .run_if(scene_has_specular),
-        trace_photon_bounces::<Global>
-            .in_set(Bounce)
-            .run_if(map_emitted::<Global>),
-        trace_photon_bounces::<Caustic>
-            .in_set(Bounce)
-            .run_if(map_emitted::<Caustic>),
+        emit_photons::<Caustic>.in_set(Emit).run_if(scene_has_specular),
         build_photon_map::<Global>
             .in_set(BuildMaps)
             .run_if(map_traced::<Global>),
@@ -108,16 +102,27 @@ pub fn render_schedule() -> Schedule {
         render_image.in_set(Gather),
         write_film.in_set(Write),
     ));
+    match settings.interaction {
+        Interaction::Max => add_bounce_systems::<MaxPower>(&mut s),
+        Interaction::Total => add_bounce_systems::<TotalPower>(&mut s),
+    }
     s
 }
 
+/// Adds both maps' bounce systems with interaction rule `R`.
+pub fn add_bounce_systems<R: InteractionRule>(s: &mut Schedule) {
+    s.add_systems((
+        trace_photon_bounces::<Global, R>
+            .in_set(RenderSet::Bounce)
+            .run_if(map_emitted::<Global>),
+        trace_photon_bounces::<Caustic, R>
+            .in_set(RenderSet::Bounce)
+            .run_if(map_emitted::<Caustic>),
+    ));
+}
+
 /// Inserts the resources every stage expects (settings, outputs, counters).
-pub fn prepare_world(
-    world: &mut World,
-    settings: RenderSettings,
-    outputs: OutputPaths,
-    progress: Progress,
-) {
+pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: OutputPaths, progress: Progress) {
     world.insert_resource(settings);
     world.insert_resource(outputs);
     world.insert_resource(progress);

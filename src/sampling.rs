@@ -87,11 +87,7 @@ impl Distribution1D {
         let mut cdf: Vec<f32> = weights
             .iter()
             .map(|&w| {
-                acc += if w.is_finite() && w > 0.0 {
-                    w as f64
-                } else {
-                    0.0
-                };
+                acc += if w.is_finite() && w > 0.0 { w as f64 } else { 0.0 };
                 acc as f32
             })
             .collect();
@@ -110,10 +106,7 @@ impl Distribution1D {
     /// Index for a uniform `u` in [0, 1), and its probability.
     #[inline]
     pub fn sample(&self, u: f32) -> (usize, f32) {
-        let i = self
-            .cdf
-            .partition_point(|&c| c <= u)
-            .min(self.cdf.len() - 1);
+        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
         (i, self.pmf(i))
     }
 

@@ -4,6 +4,7 @@ use bevy_ecs::prelude::Resource;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::estimate::{Estimate, Filter};
 
 /// All quality knobs of a render, with the defaults of `photonmap render`.
 #[derive(Resource, Clone, Debug, Serialize, PartialEq)]
@@ -32,6 +33,36 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Seed of every random number.
     pub seed: u64,
+    /// Filter of the caustic map's estimate (seen directly). Default cone.
+    pub filter: Filter,
+    /// Photons the caustic estimate counts. Default sphere.
+    pub caustic_estimate: Estimate,
+    /// Photons the global estimate counts (final gathering, precomputed irradiance).
+    /// Default sphere.
+    pub global_estimate: Estimate,
+    /// Russian-roulette probabilities of the photon bounce. Default max.
+    pub interaction: Interaction,
+    /// Debug view: show a map's radiance estimate at the first diffuse hit instead of the
+    /// full solution.
+    pub show: Option<ShowMap>,
+}
+
+/// Which rule turns reflectance and photon power into a survival probability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+pub enum Interaction {
+    /// P = max(r Φ) / max(Φ) (Jensen's chromatic rule).
+    Max,
+    /// P = Σ r Φ / Σ Φ (the total-power alternative).
+    Total,
+}
+
+/// A photon map to look at directly (`--show`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+pub enum ShowMap {
+    /// The global map's estimate ρ/π E_g: all light, blotchy.
+    Global,
+    /// The caustic map's estimate ρ/π E_c.
+    Caustic,
 }
 
 impl Default for RenderSettings {
@@ -48,6 +79,11 @@ impl Default for RenderSettings {
             shadow_rays: 1,
             max_depth: 64,
             seed: 1,
+            filter: Filter::Cone,
+            caustic_estimate: Estimate::Sphere,
+            global_estimate: Estimate::Sphere,
+            interaction: Interaction::Max,
+            show: None,
         }
     }
 }

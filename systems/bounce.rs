@@ -32,28 +32,57 @@ use crate::settings::RenderSettings;
 /// Photons per work item; fixed, so the result does not depend on the thread count.
 const CHUNK: usize = 4096;
 
-/// Russian roulette over one scattering lobe of reflectance `r` for a photon of power
-/// `phi`, with uniform `xi`: the scattered power, or `None` if the photon is absorbed.
-/// `xi` must be uniform in [0, 1); the lobe is taken when `xi < P`.
-#[inline]
-pub fn russian_roulette(r: Spectrum, phi: Spectrum, xi: f32) -> Option<Spectrum> {
-    let p = lobe_probability(r, phi);
-    (xi < p).then(|| phi * r / p)
-}
+/// A Russian-roulette rule: the probability that a photon of power `phi` takes a lobe of
+/// reflectance `r`. Implement it to try a new bounce rule without touching the tracer.
+pub trait InteractionRule: Send + Sync + 'static {
+    /// Name for reports.
+    const NAME: &'static str;
 
-/// Jensen's chromatic survival probability max(r Φ) / max(Φ), in [0, 1].
-#[inline]
-pub fn lobe_probability(r: Spectrum, phi: Spectrum) -> f32 {
-    let m = phi.max_element();
-    if m > 0.0 {
-        ((r * phi).max_element() / m).clamp(0.0, 1.0)
-    } else {
-        0.0
+    /// Survival probability of the lobe, in [0, 1].
+    fn probability(r: Spectrum, phi: Spectrum) -> f32;
+
+    /// Russian roulette over one lobe with uniform `xi` in [0, 1): the scattered power
+    /// Φ r / P if `xi < P`, or `None` if the photon is absorbed. Unbiased for any P > 0
+    /// wherever r > 0.
+    #[inline]
+    fn roulette(r: Spectrum, phi: Spectrum, xi: f32) -> Option<Spectrum> {
+        let p = Self::probability(r, phi);
+        (xi < p).then(|| phi * r / p)
     }
 }
 
-/// Traces the photons of map `M` and stores them.
-pub fn trace_photon_bounces<M: MapKind>(
+/// Jensen's chromatic rule: P = max(r_r Φ_r, r_g Φ_g, r_b Φ_b) / max(Φ_r, Φ_g, Φ_b).
+pub struct MaxPower;
+impl InteractionRule for MaxPower {
+    const NAME: &'static str = "max";
+    #[inline]
+    fn probability(r: Spectrum, phi: Spectrum) -> f32 {
+        let m = phi.max_element();
+        if m > 0.0 {
+            ((r * phi).max_element() / m).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The total-power rule: P = (r_r Φ_r + r_g Φ_g + r_b Φ_b) / (Φ_r + Φ_g + Φ_b).
+pub struct TotalPower;
+impl InteractionRule for TotalPower {
+    const NAME: &'static str = "total";
+    #[inline]
+    fn probability(r: Spectrum, phi: Spectrum) -> f32 {
+        let m = phi.element_sum();
+        if m > 0.0 {
+            ((r * phi).element_sum() / m).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Traces the photons of map `M` with interaction rule `R` and stores them.
+pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     rays: Res<PhotonRays<M>>,
     geom: Res<SceneGeometry>,
     settings: Res<RenderSettings>,
@@ -77,7 +106,7 @@ pub fn trace_photon_bounces<M: MapKind>(
             let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
             for i in range.clone() {
                 let mut rng = Rng::new(settings.seed, domain, i as u64);
-                segments += trace_path::<M>(
+                segments += trace_path::<M, R>(
                     &geom,
                     rays.origin[i],
                     rays.dir[i],
@@ -98,16 +127,14 @@ pub fn trace_photon_bounces<M: MapKind>(
         stored.append(&mut part);
         segments += s;
     }
-    stats
-        .stored
-        .push((M::NAME.to_string(), stored.len() as u64));
+    stats.stored.push((M::NAME.to_string(), stored.len() as u64));
     stats.photon_segments.push((M::NAME.to_string(), segments));
     commands.insert_resource(stored);
     times.record(&format!("trace_{}_photons", M::NAME), start.elapsed());
 }
 
 /// One photon path; returns the number of segments traced.
-fn trace_path<M: MapKind>(
+fn trace_path<M: MapKind, R: InteractionRule>(
     geom: &SceneGeometry,
     mut o: Vec3,
     mut d: Vec3,
@@ -148,7 +175,7 @@ fn trace_path<M: MapKind>(
                     0
                 };
                 out.push(sp.p, phi, wo, ns, flag);
-                let Some(scattered) = russian_roulette(albedo, phi, xi) else {
+                let Some(scattered) = R::roulette(albedo, phi, xi) else {
                     return depth as u64 + 1;
                 };
                 phi = scattered;
@@ -161,7 +188,7 @@ fn trace_path<M: MapKind>(
                 diffuse_bounces += 1;
             }
             Material::Mirror { reflectance } => {
-                let Some(scattered) = russian_roulette(reflectance, phi, xi) else {
+                let Some(scattered) = R::roulette(reflectance, phi, xi) else {
                     return depth as u64 + 1;
                 };
                 phi = scattered;

@@ -22,12 +22,7 @@ use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh};
 
 /// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.
 pub fn build_scene_bvh(
-    meshes: Query<(
-        &TriangleMesh,
-        Option<&Transform>,
-        &Material,
-        Option<&Emissive>,
-    )>,
+    meshes: Query<(&TriangleMesh, Option<&Transform>, &Material, Option<&Emissive>)>,
     lights: Query<&Light>,
     mut commands: Commands,
     mut times: ResMut<StageTimes>,
@@ -42,11 +37,7 @@ pub fn build_scene_bvh(
     for (surface, (mesh, xf, material, emissive)) in meshes.iter().enumerate() {
         let m = xf.copied().unwrap_or_default().0;
         let normal_m = Mat3::from_mat4(m).inverse().transpose();
-        let world: Vec<Vec3> = mesh
-            .positions
-            .iter()
-            .map(|p| m.transform_point3(*p))
-            .collect();
+        let world: Vec<Vec3> = mesh.positions.iter().map(|p| m.transform_point3(*p)).collect();
         let wn: Vec<Vec3> = mesh
             .normals
             .iter()
@@ -83,20 +74,14 @@ pub fn build_scene_bvh(
         hi = hi.max(mhi);
         geom.surfaces.push(SurfaceRecord {
             material: *material,
-            emission: emissive
-                .map(|e| e.radiance)
-                .filter(|r| r.max_element() > 0.0),
+            emission: emissive.map(|e| e.radiance).filter(|r| r.max_element() > 0.0),
         });
         if material.is_specular() && mlo.x <= mhi.x {
             geom.specular_bounds.push(Sphere::around(mlo, mhi));
         }
     }
     if !tris.is_empty() {
-        let bvh = build_cwbvh_from_tris(
-            &tris,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
+        let bvh = build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
         let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
         geom.tris = order.iter().map(|&i| RtTriangle::from(&tris[i])).collect();
         geom.verts = order.iter().map(|&i| verts[i]).collect();
@@ -137,8 +122,7 @@ pub fn build_scene_bvh(
             }));
         }
     }
-    set.emitters
-        .extend(lights.iter().map(|l| Emitter::Punctual(*l)));
+    set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom.bounds)).collect();
 
     commands.insert_resource(geom);

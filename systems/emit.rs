@@ -72,8 +72,7 @@ pub fn emit_photons<M: MapKind>(
                         let idx = j + a * n;
                         let u = std::array::from_fn(|d| kronecker(idx, d, shift[d]));
                         let ray = emitter.sample_emission(&geom, &geom.bounds, u);
-                        if ray.weight > 0.0 && targets.iter().any(|s| s.hit_by(ray.origin, ray.dir))
-                        {
+                        if ray.weight > 0.0 && targets.iter().any(|s| s.hit_by(ray.origin, ray.dir)) {
                             return (Some(ray), a + 1);
                         }
                     }

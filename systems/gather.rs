@@ -35,7 +35,7 @@ use crate::report::{Progress, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
 use crate::scene::Camera;
-use crate::settings::RenderSettings;
+use crate::settings::{RenderSettings, ShowMap};
 use crate::systems::precompute_irradiance::NORMAL_AGREEMENT;
 
 /// Glass hits (along a camera path) at which both Fresnel branches are traced.
@@ -89,11 +89,7 @@ impl Integrator<'_> {
         let rec = *self.geom.record(&sp);
         let wo = -d;
         let front = wo.dot(sp.ng) >= 0.0;
-        let (ng, ns) = if front {
-            (sp.ng, sp.ns)
-        } else {
-            (-sp.ng, -sp.ns)
-        };
+        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
         let mut l = match rec.emission {
             Some(le) if front => le,
             _ => Spectrum::ZERO,
@@ -103,13 +99,7 @@ impl Integrator<'_> {
             Material::Mirror { reflectance } => {
                 let wi = specular_reflection(wo, ns, ng);
                 l += reflectance
-                    * self.camera_radiance(
-                        spawn_origin(sp.p, ng, wi),
-                        wi,
-                        depth + 1,
-                        glass_hits,
-                        st,
-                    );
+                    * self.camera_radiance(spawn_origin(sp.p, ng, wi), wi, depth + 1, glass_hits, st);
             }
             Material::Glass { ior } => {
                 let eta = if front { ior } else { 1.0 / ior };
@@ -117,13 +107,7 @@ impl Integrator<'_> {
                 let r = specular_reflection(wo, ns, ng);
                 let t = refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0);
                 let trace = |w: Vec3, st: &mut PathState| {
-                    self.camera_radiance(
-                        spawn_origin(sp.p, ng, w),
-                        w,
-                        depth + 1,
-                        glass_hits + 1,
-                        st,
-                    )
+                    self.camera_radiance(spawn_origin(sp.p, ng, w), w, depth + 1, glass_hits + 1, st)
                 };
                 match t {
                     None => l += trace(r, st),
@@ -151,22 +135,17 @@ impl Integrator<'_> {
         st: &mut PathState,
     ) -> Spectrum {
         let s = self.settings;
+        // ---- Debug view: a map's estimate seen directly ----
+        match s.show {
+            Some(ShowMap::Global) => return albedo / PI * self.global_irradiance(p, ns, st),
+            Some(ShowMap::Caustic) => return albedo / PI * self.caustic_irradiance(p, ns, st),
+            None => {}
+        }
         let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);
         // ---- Caustics: the caustic map's estimate ----
-        if let Some(map) = self.caustic {
-            l += albedo / PI
-                * irradiance(
-                    map,
-                    p,
-                    ns,
-                    s.k_caustic as usize,
-                    self.max_r2,
-                    Filter::Cone,
-                    &mut st.scratch,
-                );
-        }
+        l += albedo / PI * self.caustic_irradiance(p, ns, st);
         // ---- Indirect diffuse: final gathering against the global map ----
-        if let (Some(map), true) = (self.global, s.gather_rays > 0) {
+        if self.global.is_some() && s.gather_rays > 0 {
             let n = s.gather_rays;
             let side = (n as f32).sqrt().floor().max(1.0) as u32;
             let frame = Frame::from_normal(ns);
@@ -183,7 +162,7 @@ impl Integrator<'_> {
                 if wi.dot(ng) <= 0.0 {
                     continue;
                 }
-                sum += self.gather_radiance(spawn_origin(p, ng, wi), wi, map, st);
+                sum += self.gather_radiance(spawn_origin(p, ng, wi), wi, st);
             }
             // Estimator ρ/π L cos / (cos/π) = ρ L, averaged over the rays.
             l += albedo * sum / n as f32;
@@ -208,10 +187,7 @@ impl Integrator<'_> {
                 if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
                     continue;
                 }
-                if self
-                    .geom
-                    .unoccluded(spawn_origin(p, ng, ls.wi), ls.wi, ls.dist)
-                {
+                if self.geom.unoccluded(spawn_origin(p, ng, ls.wi), ls.wi, ls.dist) {
                     e += ls.li_over_pdf * (cos / m as f32);
                 }
             }
@@ -223,13 +199,7 @@ impl Integrator<'_> {
     /// normal if the irradiance map exists (falling back to a full estimate where no
     /// radiance photon is near), else the global map's k-NN estimate.
     #[inline]
-    fn gathered_irradiance(
-        &self,
-        p: Vec3,
-        n: Vec3,
-        map: &PhotonMap<Global>,
-        st: &mut PathState,
-    ) -> Spectrum {
+    fn gathered_irradiance(&self, p: Vec3, n: Vec3, st: &mut PathState) -> Spectrum {
         if let Some(cache) = self.irradiance {
             cache.knn(p, 1, self.max_r2, &mut st.scratch, |i| {
                 cache.wi(i).dot(n) > NORMAL_AGREEMENT
@@ -238,26 +208,48 @@ impl Integrator<'_> {
                 return cache.power(i);
             }
         }
-        irradiance(
-            map,
-            p,
-            n,
-            self.settings.k_global as usize,
-            self.max_r2,
-            Filter::None,
-            &mut st.scratch,
-        )
+        self.global_irradiance(p, n, st)
+    }
+
+    /// The caustic map's irradiance estimate (zero without a caustic map), W/m².
+    #[inline]
+    pub fn caustic_irradiance(&self, p: Vec3, n: Vec3, st: &mut PathState) -> Spectrum {
+        let s = self.settings;
+        self.caustic.map_or(Spectrum::ZERO, |map| {
+            irradiance(
+                map,
+                p,
+                n,
+                s.k_caustic as usize,
+                self.max_r2,
+                s.caustic_estimate,
+                s.filter,
+                &mut st.scratch,
+            )
+        })
+    }
+
+    /// The global map's irradiance estimate (zero without a global map), W/m².
+    #[inline]
+    pub fn global_irradiance(&self, p: Vec3, n: Vec3, st: &mut PathState) -> Spectrum {
+        let s = self.settings;
+        self.global.map_or(Spectrum::ZERO, |map| {
+            irradiance(
+                map,
+                p,
+                n,
+                s.k_global as usize,
+                self.max_r2,
+                s.global_estimate,
+                Filter::None,
+                &mut st.scratch,
+            )
+        })
     }
 
     /// Radiance returned along a final-gather ray: the global map's estimate at its first
     /// diffuse hit, through any mirrors and glass on the way.
-    fn gather_radiance(
-        &self,
-        mut o: Vec3,
-        mut d: Vec3,
-        map: &PhotonMap<Global>,
-        st: &mut PathState,
-    ) -> Spectrum {
+    fn gather_radiance(&self, mut o: Vec3, mut d: Vec3, st: &mut PathState) -> Spectrum {
         let mut beta = Spectrum::ONE;
         for _ in 0..GATHER_SPECULAR_DEPTH {
             let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
@@ -266,14 +258,10 @@ impl Integrator<'_> {
             let sp = self.geom.surface_point(&hit);
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
-            let (ng, ns) = if front {
-                (sp.ng, sp.ns)
-            } else {
-                (-sp.ng, -sp.ns)
-            };
+            let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
             match self.geom.record(&sp).material {
                 Material::Diffuse { albedo } => {
-                    return beta * albedo / PI * self.gathered_irradiance(sp.p, ns, map, st);
+                    return beta * albedo / PI * self.gathered_irradiance(sp.p, ns, st);
                 }
                 Material::Mirror { reflectance } => {
                     beta *= reflectance;

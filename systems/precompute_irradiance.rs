@@ -42,6 +42,7 @@ pub fn precompute_irradiance(
                 stored.normal[i],
                 k,
                 max_r * max_r,
+                settings.global_estimate,
                 Filter::None,
                 scratch,
             )

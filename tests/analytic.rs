@@ -6,7 +6,7 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::estimate::{Filter, irradiance};
+use photonmap::estimate::{Estimate, Filter, irradiance};
 use photonmap::geometry::SceneGeometry;
 use photonmap::kdtree::{KnnScratch, PhotonMap};
 use photonmap::lights::LightSet;
@@ -71,7 +71,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         let r2 = (p - Vec3::new(0.0, H, 0.0)).length_squared();
         let expected = I * (H / r2.sqrt()) / r2;
         // Photon map: only direct photons reach the plane (reflected photons escape upwards).
-        let e = irradiance(map, p, Vec3::Y, 2000, 0.25, Filter::None, &mut scratch);
+        let e = irradiance(map, p, Vec3::Y, 2000, 0.25, Estimate::Sphere, Filter::None, &mut scratch);
         let rel = (e.x / expected - 1.0).abs();
         eprintln!(
             "x = {x}: photon map E {} vs {expected} ({:+.3}%)",
@@ -137,9 +137,6 @@ fn furnace_radiance_is_emission_over_one_minus_albedo() {
     }
     // Every pixel, not just the mean, sees the same radiance.
     for p in &film.pixels {
-        assert!(
-            (p.x / expected - 1.0).abs() < 0.06,
-            "pixel {p} vs {expected}"
-        );
+        assert!((p.x / expected - 1.0).abs() < 0.06, "pixel {p} vs {expected}");
     }
 }

@@ -90,9 +90,7 @@ fn accept_predicate_filters_before_counting() {
     let mut scratch = KnnScratch::default();
     let q = Vec3::splat(0.5);
     // Accept only photons in the upper half: the result equals brute force over that half.
-    map.knn(q, 30, f32::INFINITY, &mut scratch, |i| {
-        map.position(i).y > 0.5
-    });
+    map.knn(q, 30, f32::INFINITY, &mut scratch, |i| map.position(i).y > 0.5);
     let mut got: Vec<f32> = scratch.found().map(|(_, d)| d).collect();
     got.sort_by(f32::total_cmp);
     let mut want: Vec<f32> = (0..map.len() as u32)

@@ -3,16 +3,16 @@
 
 use photonmap::Spectrum;
 use photonmap::rng::{Domain, Rng};
-use photonmap::systems::bounce::{lobe_probability, russian_roulette};
+use photonmap::systems::bounce::{InteractionRule, MaxPower, TotalPower};
 
 #[test]
 fn survival_probability_is_the_max_rule() {
     let d = Spectrum::new(0.9, 0.3, 0.1);
     let phi = Spectrum::new(1.0, 2.0, 0.5);
     // max(0.9, 0.6, 0.05) / max(1, 2, 0.5) = 0.45
-    assert!((lobe_probability(d, phi) - 0.45).abs() < 1e-6);
-    assert_eq!(lobe_probability(d, Spectrum::ZERO), 0.0);
-    assert_eq!(lobe_probability(Spectrum::ONE, phi), 1.0);
+    assert!((MaxPower::probability(d, phi) - 0.45).abs() < 1e-6);
+    assert_eq!(MaxPower::probability(d, Spectrum::ZERO), 0.0);
+    assert_eq!(MaxPower::probability(Spectrum::ONE, phi), 1.0);
 }
 
 #[test]
@@ -26,7 +26,7 @@ fn roulette_preserves_mean_power_for_chromatic_albedos() {
         let n = 400_000;
         let mut sum = Spectrum::ZERO;
         for _ in 0..n {
-            if let Some(out) = russian_roulette(d, phi, rng.uniform()) {
+            if let Some(out) = MaxPower::roulette(d, phi, rng.uniform()) {
                 sum += out;
             }
         }
@@ -43,5 +43,25 @@ fn roulette_preserves_mean_power_for_chromatic_albedos() {
 
 #[test]
 fn zero_albedo_absorbs_everything() {
-    assert!(russian_roulette(Spectrum::ZERO, Spectrum::ONE, 0.0).is_none());
+    assert!(MaxPower::roulette(Spectrum::ZERO, Spectrum::ONE, 0.0).is_none());
+}
+
+#[test]
+fn total_power_rule_is_unbiased_too() {
+    let d = Spectrum::new(0.9, 0.3, 0.1);
+    let phi = Spectrum::new(1.0, 2.0, 0.5);
+    // (0.9 + 0.6 + 0.05) / 3.5
+    assert!((TotalPower::probability(d, phi) - 1.55 / 3.5).abs() < 1e-6);
+    let mut rng = Rng::new(43, Domain::GlobalPhotons, 0);
+    let n = 400_000;
+    let mut sum = Spectrum::ZERO;
+    for _ in 0..n {
+        if let Some(out) = TotalPower::roulette(d, phi, rng.uniform()) {
+            sum += out;
+        }
+    }
+    let mean = sum / n as f32;
+    for c in 0..3 {
+        assert!((mean[c] / (d * phi)[c] - 1.0).abs() < 0.01, "{mean}");
+    }
 }

@@ -12,8 +12,9 @@ use photonmap::settings::RenderSettings;
 
 /// Runs the default schedule on `world` with `settings` and `threads`, no files written.
 pub fn render(world: &mut World, settings: RenderSettings, threads: Option<usize>) -> Film {
+    let mut schedule = render_schedule(&settings);
     prepare_world(world, settings, OutputPaths::default(), Progress::default());
-    run(world, &mut render_schedule(), threads).expect("render");
+    run(world, &mut schedule, threads).expect("render");
     let film = world.resource::<Film>().clone();
     assert_eq!(film.non_finite_pixels(), 0, "NaN or Inf in a test image");
     film

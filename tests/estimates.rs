@@ -1,0 +1,92 @@
+//! Radiance-estimate filters and the disk estimate against closed forms on synthetic photon
+//! distributions: a constant density (every filter unbiased), photons from behind or off
+//! the tangent plane (rejected by the disk), and a half-plane caustic edge (the
+//! differential filter keeps it sharper than the box).
+
+use glam::Vec3;
+use photonmap::Spectrum;
+use photonmap::estimate::{Estimate, Filter, irradiance};
+use photonmap::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::{Caustic, StoredPhotons};
+
+const N: usize = 400; // grid side: N² photons on [0, 1]², total power 1 W.
+
+/// A regular grid of photons on z = `z` over [0, 1]² (x < `x_max`), arriving along `wi`.
+fn grid(stored: &mut StoredPhotons<Caustic>, z: f32, x_max: f32, wi: Vec3) {
+    let phi = Spectrum::splat(1.0 / (N * N) as f32);
+    for i in 0..N {
+        for j in 0..N {
+            let p = Vec3::new((i as f32 + 0.5) / N as f32, (j as f32 + 0.5) / N as f32, z);
+            if p.x < x_max {
+                stored.push(p, phi, wi, Vec3::Z, 0);
+            }
+        }
+    }
+}
+
+fn estimate(map: &PhotonMap<Caustic>, p: Vec3, k: usize, est: Estimate, filter: Filter) -> f32 {
+    irradiance(map, p, Vec3::Z, k, 1.0, est, filter, &mut KnnScratch::default()).x
+}
+
+#[test]
+fn every_filter_is_unbiased_on_a_constant_density() {
+    let mut s = StoredPhotons::default();
+    grid(&mut s, 0.0, 2.0, Vec3::Z);
+    let map = PhotonMap::build(&s);
+    let p = Vec3::new(0.5, 0.5, 0.0);
+    for filter in [Filter::None, Filter::Cone, Filter::Gaussian, Filter::Differential] {
+        for est in [Estimate::Sphere, Estimate::Disk] {
+            let e = estimate(&map, p, 5000, est, filter);
+            assert!((e - 1.0).abs() < 0.01, "{filter:?}/{est:?}: E = {e}, expected 1 W/m²");
+        }
+    }
+}
+
+#[test]
+fn filter_weights_integrate_to_their_normalisation() {
+    // Midpoint rule over the unit disk: (1/π) ∫ w dA = normalisation.
+    for filter in [Filter::None, Filter::Cone, Filter::Gaussian] {
+        let n = 2000;
+        let mut sum = 0.0f64;
+        for i in 0..n {
+            let t = (i as f64 + 0.5) / n as f64; // radius in [0, 1]
+            sum += filter.weight((t * t) as f32, 1.0) as f64 * 2.0 * t / n as f64;
+        }
+        let norm = filter.normalisation() as f64;
+        assert!((sum / norm - 1.0).abs() < 1e-3, "{filter:?}: {sum} vs {norm}");
+    }
+}
+
+#[test]
+fn disk_rejects_back_side_and_off_plane_photons() {
+    let mut s = StoredPhotons::default();
+    grid(&mut s, 0.0, 2.0, Vec3::Z);
+    // Same density arriving from behind the surface: rejected by both estimates.
+    grid(&mut s, 0.0, 2.0, -Vec3::Z);
+    // A parallel layer 2 cm above (a thin wall's other surface): only the disk rejects it.
+    grid(&mut s, 0.02, 2.0, Vec3::Z);
+    let map = PhotonMap::build(&s);
+    let p = Vec3::new(0.5, 0.5, 0.0);
+    let disk = estimate(&map, p, 10_000, Estimate::Disk, Filter::None);
+    let sphere = estimate(&map, p, 10_000, Estimate::Sphere, Filter::None);
+    assert!((disk - 1.0).abs() < 0.02, "disk estimate {disk}, expected 1");
+    assert!(sphere > 1.5, "sphere estimate {sphere} should count the second layer");
+}
+
+/// 10-90% width of the edge of a half-plane caustic (bright for x < 0.5).
+fn edge_width(map: &PhotonMap<Caustic>, filter: Filter) -> f32 {
+    let xs: Vec<f32> = (0..=400).map(|i| 0.3 + 0.4 * i as f32 / 400.0).collect();
+    let e: Vec<f32> = xs.iter().map(|&x| estimate(map, Vec3::new(x, 0.5, 0.0), 400, Estimate::Sphere, filter)).collect();
+    let crossing = |level: f32| xs[e.iter().position(|&v| v < level).expect("edge")];
+    crossing(0.1) - crossing(0.9)
+}
+
+#[test]
+fn differential_filter_keeps_a_caustic_edge_sharper_than_the_box() {
+    let mut s = StoredPhotons::default();
+    grid(&mut s, 0.0, 0.5, Vec3::Z);
+    let map = PhotonMap::build(&s);
+    let (w_box, w_diff) = (edge_width(&map, Filter::None), edge_width(&map, Filter::Differential));
+    eprintln!("10-90% edge width: box {w_box:.4} m, differential {w_diff:.4} m");
+    assert!(w_diff < 0.7 * w_box, "differential {w_diff} vs box {w_box}");
+}
