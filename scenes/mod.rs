@@ -192,7 +192,10 @@ pub fn cornell_box(world: &mut World) {
     world.spawn(surface(
         "glass_sphere",
         icosphere(Vec3::new(0.175, 0.101, 0.185), 0.1, 4, false),
-        Material::Glass { ior: 1.5 },
+        Material::Glass {
+            ior: 1.5,
+            absorption: Spectrum::ZERO,
+        },
     ));
     world.spawn(Camera {
         world_from_camera: Mat4::from_rotation_translation(

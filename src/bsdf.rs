@@ -23,6 +23,9 @@ pub enum Material {
     Glass {
         /// Index of refraction inside, > 0.
         ior: f32,
+        /// Beer-Lambert absorption coefficient inside, 1/m per channel
+        /// (KHR_materials_volume: -ln(attenuationColor) / attenuationDistance).
+        absorption: Spectrum,
     },
 }
 

@@ -66,6 +66,7 @@ pub mod kdtree;
 pub mod lights;
 pub mod loader;
 pub mod math;
+pub mod medium;
 pub mod photon;
 pub mod pipeline;
 pub mod report;

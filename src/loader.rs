@@ -21,6 +21,7 @@ use serde::Deserialize;
 
 use crate::Spectrum;
 use crate::error::{Error, Result};
+use crate::medium::Medium;
 use crate::scene::{Camera, Emissive, Label, Light, Material, Transform, TriangleMesh};
 
 /// What the loader found, for the report.
@@ -37,6 +38,15 @@ pub struct LoadedScene {
 #[derive(Deserialize, Default)]
 struct SceneExtras {
     render: Option<RenderExtras>,
+    medium: Option<MediumExtras>,
+}
+
+#[derive(Deserialize)]
+struct MediumExtras {
+    sigma_a: [f32; 3],
+    sigma_s: [f32; 3],
+    #[serde(default)]
+    g: f32,
 }
 
 #[derive(Deserialize)]
@@ -63,6 +73,15 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
         None => SceneExtras::default(),
     };
     let (width, height) = extras.render.map(|r| (r.width, r.height)).unwrap_or((256, 256));
+    if let Some(m) = extras.medium {
+        let medium = Medium {
+            sigma_a: m.sigma_a.into(),
+            sigma_s: m.sigma_s.into(),
+            g: m.g,
+        };
+        medium.validate().map_err(|r| err(format!("scene extras: {r}")))?;
+        world.insert_resource(medium);
+    }
     if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
         return Err(err(format!("image size {width}x{height} out of range")));
     }
@@ -211,7 +230,17 @@ fn read_primitive(
         if !(ior.is_finite() && ior > 0.0) {
             return Err(format!("ior {ior} must be a positive number"));
         }
-        Material::Glass { ior }
+        // KHR_materials_volume: Beer-Lambert σ = -ln(attenuationColor) / attenuationDistance.
+        let absorption = m.volume().map_or(Spectrum::ZERO, |v| {
+            let c = Spectrum::from(v.attenuation_color()).clamp(Spectrum::splat(1e-6), Spectrum::ONE);
+            let dist = v.attenuation_distance();
+            if dist.is_finite() && dist > 0.0 {
+                -c.map(f32::ln) / dist
+            } else {
+                Spectrum::ZERO
+            }
+        });
+        Material::Glass { ior, absorption }
     } else if pbr.metallic_factor() >= 0.5 {
         Material::Mirror { reflectance: color }
     } else {

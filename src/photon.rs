@@ -45,14 +45,56 @@ impl MapKind for Irradiance {
     const CAUSTIC_PATHS_ONLY: bool = false;
 }
 
+/// The volume map: photons stored at scattering events in the medium, except a photon's
+/// first flight from the light (single scattering is ray-marched). Its "normal" column is
+/// unused (zero).
+pub struct Volume;
+impl MapKind for Volume {
+    const NAME: &'static str = "volume";
+    const CAUSTIC_PATHS_ONLY: bool = false;
+}
+
+/// Volume photons found by the photon pass of map `M`; the volume map merges every pass's.
+#[derive(Resource)]
+pub struct VolumeScatter<M: MapKind> {
+    /// The photons, in photon-index order.
+    pub photons: StoredPhotons<Volume>,
+    _kind: PhantomData<M>,
+}
+
+impl<M: MapKind> VolumeScatter<M> {
+    /// Wraps a pass's volume photons.
+    pub fn new(photons: StoredPhotons<Volume>) -> Self {
+        Self {
+            photons,
+            _kind: PhantomData,
+        }
+    }
+}
+
 /// Bit flags of a stored photon.
 pub mod flags {
     /// Stored at the first surface hit after leaving the light (direct illumination).
     pub const DIRECT: u8 = 1 << 2;
     /// Its path so far is L S+ D (a caustic photon).
     pub const CAUSTIC: u8 = 1 << 3;
+    /// Surface photons: the last event before this hit was a scattering in the medium.
+    pub const MEDIUM_LAST: u8 = 1 << 4;
     /// The low two bits hold a kd-tree node's split axis.
     pub const AXIS_MASK: u8 = 0b11;
+
+    /// Volume photons: `base` flags plus the number of earlier scatterings in the medium
+    /// (saturating at 15) in the high four bits.
+    #[inline]
+    pub fn with_order(base: u8, order: u32) -> u8 {
+        base | ((order.min(15) as u8) << 4)
+    }
+
+    /// Volume photons: the scattering order stored by [`with_order`].
+    #[inline]
+    pub fn order(f: u8) -> u32 {
+        (f >> 4) as u32
+    }
 }
 
 /// Photons leaving the lights, in flight (output of emission, input of bouncing).

@@ -14,13 +14,14 @@ use crate::error::{Error, Result};
 use crate::film::OutputPaths;
 use crate::geometry::SceneGeometry;
 use crate::kdtree::PhotonMap;
+use crate::medium::Medium;
 use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
 use crate::report::{Progress, RenderStats, StageTimes};
 use crate::settings::Interaction;
 use crate::settings::RenderSettings;
 use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower, trace_photon_bounces};
 use crate::systems::build_bvh::build_scene_bvh;
-use crate::systems::build_maps::build_photon_map;
+use crate::systems::build_maps::{build_photon_map, build_volume_map};
 use crate::systems::emit::emit_photons;
 use crate::systems::gather::render_image;
 use crate::systems::precompute_irradiance::precompute_irradiance;
@@ -50,6 +51,11 @@ pub fn scene_has_specular(geom: Option<Res<SceneGeometry>>) -> bool {
     geom.is_some_and(|g| !g.specular_bounds.is_empty())
 }
 
+/// Run condition: the scene has a participating medium.
+pub fn scene_has_medium(medium: Option<Res<Medium>>) -> bool {
+    medium.is_some()
+}
+
 /// Run condition: the map's emission stage ran.
 pub fn map_emitted<M: MapKind>(rays: Option<Res<PhotonRays<M>>>) -> bool {
     rays.is_some()
@@ -69,13 +75,17 @@ pub fn map_traced<M: MapKind>(stored: Option<Res<StoredPhotons<M>>>) -> bool {
 }
 
 /// Writes which optional effects run, and why, into [`RenderStats`].
-pub fn report_effects(geom: Res<SceneGeometry>, mut stats: ResMut<RenderStats>) {
+pub fn report_effects(geom: Res<SceneGeometry>, medium: Option<Res<Medium>>, mut stats: ResMut<RenderStats>) {
     let caustics = if geom.specular_bounds.is_empty() {
         "off: no specular material".to_string()
     } else {
         format!("on: {} specular object(s)", geom.specular_bounds.len())
     };
-    stats.effects = vec![("caustics".to_string(), caustics)];
+    let media = match medium {
+        Some(m) => format!("on: homogeneous medium, sigma_t {:?} /m", m.sigma_t().to_array()),
+        None => "off: no medium in the scene".to_string(),
+    };
+    stats.effects = vec![("caustics".to_string(), caustics), ("media".to_string(), media)];
 }
 
 /// The render schedule for `settings`: build the scene, both photon passes, gather, write.
@@ -99,6 +109,7 @@ pub fn render_schedule(settings: &RenderSettings) -> Schedule {
             .in_set(BuildMaps)
             .after(build_photon_map::<Global>)
             .run_if(precomputed_irradiance_enabled),
+        build_volume_map.in_set(BuildMaps).run_if(scene_has_medium),
         render_image.in_set(Gather),
         write_film.in_set(Write),
     ));

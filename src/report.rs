@@ -39,6 +39,8 @@ pub struct RenderStats {
     pub stored: Vec<(String, u64)>,
     /// Ray segments traced per photon pass, by map name.
     pub photon_segments: Vec<(String, u64)>,
+    /// Mean and variance of the stored photons' power (sum of channels, W), by map name.
+    pub photon_power: Vec<(String, f64, f64)>,
     /// Which optional effects ran, with the reason.
     pub effects: Vec<(String, String)>,
 }

@@ -25,6 +25,11 @@ pub struct RenderSettings {
     /// Final gathering looks up irradiance precomputed at every n-th global photon
     /// (Christensen); 0 runs a full k-NN estimate at every gather hit. Default 4.
     pub irradiance_stride: u32,
+    /// k for the volume map's estimate. Default 50.
+    pub k_volume: u32,
+    /// Ray-marching points per camera-ray segment through the medium (stratified; the
+    /// camera samples average them). Default 4.
+    pub march_steps: u32,
     /// Camera samples per pixel (stratified, box filter). Default 32.
     pub spp: u32,
     /// Shadow rays per area light per shading point. Default 1.
@@ -75,6 +80,8 @@ impl Default for RenderSettings {
             max_radius: 0.1,
             gather_rays: 16,
             irradiance_stride: 4,
+            k_volume: 50,
+            march_steps: 4,
             spp: 32,
             shadow_rays: 1,
             max_depth: 64,

@@ -23,7 +23,8 @@ use crate::Spectrum;
 use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
 use crate::geometry::SceneGeometry;
 use crate::math::Frame;
-use crate::photon::{MapKind, PhotonRays, StoredPhotons, flags};
+use crate::medium::{Medium, sample_henyey_greenstein};
+use crate::photon::{MapKind, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
 use crate::report::{Progress, RenderStats, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
@@ -81,10 +82,13 @@ impl InteractionRule for TotalPower {
     }
 }
 
-/// Traces the photons of map `M` with interaction rule `R` and stores them.
+/// Traces the photons of map `M` with interaction rule `R` and stores them; in a scene with
+/// a [`Medium`], also the volume photons of this pass ([`VolumeScatter<M>`]).
+#[allow(clippy::too_many_arguments)]
 pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     rays: Res<PhotonRays<M>>,
     geom: Res<SceneGeometry>,
+    medium: Option<Res<Medium>>,
     settings: Res<RenderSettings>,
     progress: Res<Progress>,
     mut stats: ResMut<RenderStats>,
@@ -97,56 +101,133 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     } else {
         Domain::GlobalPhotons
     };
+    let ctx = PathContext {
+        geom: &geom,
+        medium: medium.as_deref().filter(|m| m.sampling_sigma() > 0.0),
+        max_depth: settings.max_depth,
+        volume_caustics_elsewhere: settings.caustic_photons > 0 && !geom.specular_bounds.is_empty(),
+    };
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
-    let chunks: Vec<(StoredPhotons<M>, u64)> = (0..rays.len().div_ceil(CHUNK))
+    let chunks: Vec<(StoredPhotons<M>, StoredPhotons<Volume>, u64)> = (0..rays.len().div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut out = StoredPhotons::<M>::default();
+            let mut vol = StoredPhotons::<Volume>::default();
             let mut segments = 0;
             let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
             for i in range.clone() {
                 let mut rng = Rng::new(settings.seed, domain, i as u64);
-                segments += trace_path::<M, R>(
-                    &geom,
-                    rays.origin[i],
-                    rays.dir[i],
-                    rays.power[i],
-                    settings.max_depth,
-                    &mut rng,
-                    &mut out,
-                );
+                let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
+                segments += trace_path::<M, R>(&ctx, photon, &mut rng, &mut out, &mut vol);
             }
             bar.inc(range.len() as u64);
-            (out, segments)
+            (out, vol, segments)
         })
         .collect();
     bar.finish_and_clear();
     let mut stored = StoredPhotons::<M>::default();
+    let mut volume = StoredPhotons::<Volume>::default();
     let mut segments = 0;
-    for (mut part, s) in chunks {
+    for (mut part, mut vpart, s) in chunks {
         stored.append(&mut part);
+        volume.append(&mut vpart);
         segments += s;
     }
     stats.stored.push((M::NAME.to_string(), stored.len() as u64));
+    let n = stored.len().max(1) as f64;
+    let mean = stored.power.iter().map(|p| p.element_sum() as f64).sum::<f64>() / n;
+    let var = stored
+        .power
+        .iter()
+        .map(|p| (p.element_sum() as f64 - mean).powi(2))
+        .sum::<f64>()
+        / n;
+    stats.photon_power.push((M::NAME.to_string(), mean, var));
     stats.photon_segments.push((M::NAME.to_string(), segments));
+    if medium.is_some() {
+        stats
+            .stored
+            .push((format!("volume (from the {} pass)", M::NAME), volume.len() as u64));
+        commands.insert_resource(VolumeScatter::<M>::new(volume));
+    }
     commands.insert_resource(stored);
     times.record(&format!("trace_{}_photons", M::NAME), start.elapsed());
 }
 
-/// One photon path; returns the number of segments traced.
-fn trace_path<M: MapKind, R: InteractionRule>(
-    geom: &SceneGeometry,
-    mut o: Vec3,
-    mut d: Vec3,
-    mut phi: Spectrum,
+/// What every photon path of a pass reads.
+struct PathContext<'a> {
+    geom: &'a SceneGeometry,
+    /// The medium outside closed objects, if it can interact at all (σ_t > 0).
+    medium: Option<&'a Medium>,
     max_depth: u32,
+    /// The caustic pass stores L S+ M volume photons, so the global pass must not.
+    volume_caustics_elsewhere: bool,
+}
+
+/// One photon path (origin, direction, power); returns the number of segments traced.
+fn trace_path<M: MapKind, R: InteractionRule>(
+    ctx: &PathContext,
+    (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
     rng: &mut Rng,
     out: &mut StoredPhotons<M>,
+    vol: &mut StoredPhotons<Volume>,
 ) -> u64 {
+    let geom = ctx.geom;
     let mut specular_bounces = 0u32;
     let mut diffuse_bounces = 0u32;
-    for depth in 0..max_depth {
-        let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
+    let mut medium_scatters = 0u32;
+    let mut last_event_in_medium = false;
+    // Absorption coefficient of the glass the photon is inside, if any (glass is clear of
+    // the medium).
+    let mut inside_glass: Option<Spectrum> = None;
+    for depth in 0..ctx.max_depth {
+        let hit = geom.intersect(o, d, f32::INFINITY);
+        let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
+        // ---- The segment: Beer-Lambert inside glass, free flight in the medium ----
+        match (inside_glass, ctx.medium) {
+            (Some(sigma), _) => {
+                phi *= (-sigma * t_hit)
+                    .exp()
+                    .map(|x| if x.is_finite() { x } else { 0.0 })
+            }
+            (None, Some(m)) => {
+                let s = m.sampling_sigma();
+                let t = -(1.0 - rng.uniform()).ln() / s;
+                if t < t_hit {
+                    // An interaction at distance t: power reweighted for chromatic σ_t.
+                    let phi_at = phi * m.transmittance(t) * m.sigma_t() / (s * (-s * t).exp());
+                    let x = o + d * t;
+                    let path_before = specular_bounces + diffuse_bounces + medium_scatters;
+                    let volume_caustic = specular_bounces > 0 && diffuse_bounces == 0 && medium_scatters == 0;
+                    if M::CAUSTIC_PATHS_ONLY {
+                        // L S+ M: a volume caustic; anything else belongs to the global pass.
+                        if volume_caustic {
+                            vol.push(x, phi_at, -d, Vec3::ZERO, flags::CAUSTIC);
+                        }
+                        return depth as u64 + 1;
+                    }
+                    // Not the first flight from the light (single scattering is ray-marched),
+                    // and not a volume caustic when the caustic pass takes those.
+                    if path_before > 0 && !(volume_caustic && ctx.volume_caustics_elsewhere) {
+                        vol.push(x, phi_at, -d, Vec3::ZERO, flags::with_order(0, medium_scatters));
+                    }
+                    let Some(scattered) = R::roulette(m.albedo(), phi_at, rng.uniform()) else {
+                        return depth as u64 + 1;
+                    };
+                    phi = scattered;
+                    d = sample_henyey_greenstein(d, m.g, rng.uniform2());
+                    o = x;
+                    medium_scatters += 1;
+                    last_event_in_medium = true;
+                    continue;
+                }
+                if t_hit.is_finite() {
+                    phi *= m.transmittance(t_hit) / (-s * t_hit).exp();
+                }
+            }
+            (None, None) => {}
+        }
+        let Some(hit) = hit else {
             return depth as u64 + 1;
         };
         let sp = geom.surface_point(&hit);
@@ -167,13 +248,16 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                     }
                     return depth as u64 + 1;
                 }
-                let flag = if depth == 0 {
+                let mut flag = if depth == 0 {
                     flags::DIRECT
-                } else if diffuse_bounces == 0 {
+                } else if diffuse_bounces == 0 && medium_scatters == 0 {
                     flags::CAUSTIC
                 } else {
                     0
                 };
+                if last_event_in_medium {
+                    flag |= flags::MEDIUM_LAST;
+                }
                 out.push(sp.p, phi, wo, ns, flag);
                 let Some(scattered) = R::roulette(albedo, phi, xi) else {
                     return depth as u64 + 1;
@@ -200,13 +284,17 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 d = wi;
                 specular_bounces += 1;
             }
-            Material::Glass { ior } => {
-                // s = 1 (no absorption): P_s = 1, the power is unchanged; Fresnel picks the lobe.
+            Material::Glass { ior, absorption } => {
+                // s = 1 at the interface: P_s = 1, the power is unchanged; Fresnel picks the
+                // lobe. Absorption inside is applied along the next segment.
                 let entering = wo.dot(sp.ng) >= 0.0;
                 let eta = if entering { ior } else { 1.0 / ior };
                 let f = fresnel_dielectric(wo.dot(ns), eta);
                 let wi = match refract(wo, ns, eta) {
-                    Some(t) if xi >= f => t,
+                    Some(t) if xi >= f => {
+                        inside_glass = entering.then_some(absorption);
+                        t
+                    }
                     _ => reflect(wo, ns),
                 };
                 o = sp.spawn(wi);
@@ -214,6 +302,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 specular_bounces += 1;
             }
         }
+        last_event_in_medium = false;
     }
-    max_depth as u64
+    ctx.max_depth as u64
 }

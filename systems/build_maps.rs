@@ -1,13 +1,14 @@
 //! Stage `BuildMaps`: balances each map's stored photons into a kd-tree.
 //!
-//! Reads: [`StoredPhotons<M>`]. Writes: [`PhotonMap<M>`]. Cost: O(n log n).
+//! Reads: [`StoredPhotons<M>`] (and each pass's [`VolumeScatter`] for the volume map).
+//! Writes: [`PhotonMap<M>`]. Cost: O(n log n).
 
 use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
 use crate::kdtree::PhotonMap;
-use crate::photon::{MapKind, StoredPhotons};
+use crate::photon::{Caustic, Global, MapKind, StoredPhotons, Volume, VolumeScatter};
 use crate::report::StageTimes;
 
 /// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`].
@@ -19,4 +20,32 @@ pub fn build_photon_map<M: MapKind>(
     let start = Instant::now();
     commands.insert_resource(PhotonMap::<M>::build(&stored));
     times.record(&format!("build_{}_map", M::NAME), start.elapsed());
+}
+
+/// Merges the volume photons of both passes (global first, then caustic) and balances
+/// them into [`PhotonMap<Volume>`]; keeps the merged [`StoredPhotons<Volume>`].
+pub fn build_volume_map(
+    global: Option<Res<VolumeScatter<Global>>>,
+    caustic: Option<Res<VolumeScatter<Caustic>>>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    let mut stored = StoredPhotons::<Volume>::default();
+    for part in [
+        global.as_deref().map(|v| &v.photons),
+        caustic.as_deref().map(|v| &v.photons),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        stored.position.extend_from_slice(&part.position);
+        stored.power.extend_from_slice(&part.power);
+        stored.wi.extend_from_slice(&part.wi);
+        stored.normal.extend_from_slice(&part.normal);
+        stored.flags.extend_from_slice(&part.flags);
+    }
+    commands.insert_resource(PhotonMap::<Volume>::build(&stored));
+    commands.insert_resource(stored);
+    times.record("build_volume_map", start.elapsed());
 }

@@ -31,6 +31,7 @@ pub fn emit_photons<M: MapKind>(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     settings: Res<RenderSettings>,
+    medium: Option<Res<crate::medium::Medium>>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
@@ -53,7 +54,7 @@ pub fn emit_photons<M: MapKind>(
         vec![geom.bounds]
     };
     let mut rays = PhotonRays::<M>::default();
-    if total > 0.0 && !geom.is_empty() && !targets.is_empty() {
+    if total > 0.0 && (!geom.is_empty() || medium.is_some()) && !targets.is_empty() {
         for (li, emitter) in lights.emitters.iter().enumerate() {
             let n = ((budget as f64) * weights[li] / total).round() as u64;
             if n == 0 {

@@ -30,7 +30,8 @@ use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::{Emitter, LightSet};
 use crate::math::{Frame, sanitize, spawn_origin};
-use crate::photon::{Caustic, Global, Irradiance};
+use crate::medium::{Medium, henyey_greenstein};
+use crate::photon::{Caustic, Global, Irradiance, Volume, flags};
 use crate::report::{Progress, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
@@ -55,6 +56,10 @@ pub struct Integrator<'a> {
     pub caustic: Option<&'a PhotonMap<Caustic>>,
     /// Precomputed irradiance at radiance photons, if built (fast final gathering).
     pub irradiance: Option<&'a PhotonMap<Irradiance>>,
+    /// Volume map, if the scene has a medium.
+    pub volume: Option<&'a PhotonMap<Volume>>,
+    /// The medium outside closed objects, if any.
+    pub medium: Option<&'a Medium>,
     /// Knobs.
     pub settings: &'a RenderSettings,
     /// Squared maximum search radius, m².
@@ -70,59 +75,134 @@ pub struct PathState {
 }
 
 impl Integrator<'_> {
-    /// Radiance arriving at the camera along the ray (`o`, unit `d`).
+    /// Radiance arriving at the camera along the ray (`o`, unit `d`). `inside` is the
+    /// absorption coefficient of the glass the ray travels in, if any (glass is clear of the
+    /// medium); outside glass the ray marches the medium.
     pub fn camera_radiance(
         &self,
         o: Vec3,
         d: Vec3,
         depth: u32,
         glass_hits: u32,
+        inside: Option<Spectrum>,
         st: &mut PathState,
     ) -> Spectrum {
         if depth >= self.settings.max_depth {
             return Spectrum::ZERO;
         }
-        let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
-            return Spectrum::ZERO;
+        let hit = self.geom.intersect(o, d, f32::INFINITY);
+        let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
+        // ---- The segment: glass absorption, or the medium's in-scattering and transmittance ----
+        let (mut l, beta) = match (inside, self.medium) {
+            (Some(sigma), _) => (Spectrum::ZERO, beer_lambert(sigma, t_hit)),
+            (None, Some(m)) => self.march_medium(m, o, d, t_hit, st),
+            (None, None) => (Spectrum::ZERO, Spectrum::ONE),
+        };
+        let Some(hit) = hit else {
+            return l;
         };
         let sp = self.geom.surface_point(&hit);
         let rec = *self.geom.record(&sp);
         let wo = -d;
         let front = wo.dot(sp.ng) >= 0.0;
         let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
-        let mut l = match rec.emission {
+        let mut ls = match rec.emission {
             Some(le) if front => le,
             _ => Spectrum::ZERO,
         };
         match rec.material {
-            Material::Diffuse { albedo } => l += self.diffuse_radiance(sp.p, ng, ns, albedo, st),
+            Material::Diffuse { albedo } => ls += self.diffuse_radiance(sp.p, ng, ns, albedo, st),
             Material::Mirror { reflectance } => {
                 let wi = specular_reflection(wo, ns, ng);
-                l += reflectance
-                    * self.camera_radiance(spawn_origin(sp.p, ng, wi), wi, depth + 1, glass_hits, st);
+                ls += reflectance
+                    * self.camera_radiance(spawn_origin(sp.p, ng, wi), wi, depth + 1, glass_hits, inside, st);
             }
-            Material::Glass { ior } => {
+            Material::Glass { ior, absorption } => {
                 let eta = if front { ior } else { 1.0 / ior };
                 let f = fresnel_dielectric(wo.dot(ns), eta);
                 let r = specular_reflection(wo, ns, ng);
                 let t = refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0);
-                let trace = |w: Vec3, st: &mut PathState| {
-                    self.camera_radiance(spawn_origin(sp.p, ng, w), w, depth + 1, glass_hits + 1, st)
+                // Refraction crosses the interface: entering from the front puts the ray in
+                // the glass, leaving from the back puts it outside.
+                let through = if front { Some(absorption) } else { None };
+                let trace = |w: Vec3, ins: Option<Spectrum>, st: &mut PathState| {
+                    self.camera_radiance(spawn_origin(sp.p, ng, w), w, depth + 1, glass_hits + 1, ins, st)
                 };
                 match t {
-                    None => l += trace(r, st),
+                    None => ls += trace(r, inside, st),
                     Some(t) if glass_hits < SPLIT_DEPTH => {
-                        l += f * trace(r, st);
-                        l += (1.0 - f) * trace(t, st);
+                        ls += f * trace(r, inside, st);
+                        ls += (1.0 - f) * trace(t, through, st);
                     }
                     Some(t) => {
-                        let w = if st.rng.uniform() < f { r } else { t };
-                        l += trace(w, st);
+                        ls += if st.rng.uniform() < f {
+                            trace(r, inside, st)
+                        } else {
+                            trace(t, through, st)
+                        };
                     }
                 }
             }
         }
+        l += beta * ls;
         l
+    }
+
+    /// Ray marching through the medium from `o` along `d` up to `t_end` (m): the radiance
+    /// scattered towards `o` and the transmittance to `t_end`. `march_steps` stratified
+    /// points per segment; at each, single scattering by shadow rays to every emitter and
+    /// multiple scattering from the volume map, Σ p Φ / ((4/3) π r³).
+    fn march_medium(
+        &self,
+        m: &Medium,
+        o: Vec3,
+        d: Vec3,
+        t_end: f32,
+        st: &mut PathState,
+    ) -> (Spectrum, Spectrum) {
+        let sigma = m.sampling_sigma();
+        if sigma <= 0.0 {
+            return (Spectrum::ZERO, Spectrum::ONE);
+        }
+        // Rays leaving the scene march until the transmittance falls below 1e-3.
+        let t_max = t_end.min(6.9 / sigma);
+        let n = self.settings.march_steps.max(1);
+        let dt = t_max / n as f32;
+        let mut l = Spectrum::ZERO;
+        for i in 0..n {
+            let t = (i as f32 + st.rng.uniform()) * dt;
+            let x = o + d * t;
+            let mut source = Spectrum::ZERO;
+            // ---- Single scattering: shadow rays through the medium ----
+            for emitter in &self.lights.emitters {
+                let Some(ls) = emitter.sample_li(self.geom, x, st.rng.uniform2()) else {
+                    continue;
+                };
+                if self.geom.unoccluded(x, ls.wi, ls.dist) {
+                    let phase = henyey_greenstein(ls.wi.dot(d), m.g);
+                    source += m.sigma_s * phase * ls.li_over_pdf * m.transmittance(ls.dist);
+                }
+            }
+            // ---- Multiple scattering (and volume caustics): the volume map ----
+            if let Some(map) = self.volume {
+                let r2 = map.knn(
+                    x,
+                    self.settings.k_volume as usize,
+                    self.max_r2,
+                    &mut st.scratch,
+                    |_| true,
+                );
+                if !st.scratch.is_empty() && r2 > 0.0 {
+                    let mut sum = Spectrum::ZERO;
+                    for (j, _) in st.scratch.found() {
+                        sum += map.power(j) * henyey_greenstein(map.wi(j).dot(d), m.g);
+                    }
+                    source += sum / (4.0 / 3.0 * PI * r2 * r2.sqrt());
+                }
+            }
+            l += m.transmittance(t) * source * dt;
+        }
+        (l, m.transmittance(t_end))
     }
 
     /// Outgoing radiance of a Lambertian point (albedo ρ) towards the side of `ng`.
@@ -144,6 +224,18 @@ impl Integrator<'_> {
         let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);
         // ---- Caustics: the caustic map's estimate ----
         l += albedo / PI * self.caustic_irradiance(p, ns, st);
+        // ---- Light scattered by the medium onto the surface: global photons whose last
+        // event was in the medium, read directly (gather rays only see surfaces) ----
+        if let (Some(map), Some(_)) = (self.global, self.medium) {
+            let k = s.k_global as usize;
+            let r2 = map.knn(p, k, self.max_r2, &mut st.scratch, |i| {
+                map.photon_flags(i) & flags::MEDIUM_LAST != 0 && map.wi(i).dot(ns) > 0.0
+            });
+            let e: Spectrum = st.scratch.found().map(|(i, _)| map.power(i)).sum();
+            if r2 > 0.0 {
+                l += albedo / PI * e / (PI * r2);
+            }
+        }
         // ---- Indirect diffuse: final gathering against the global map ----
         if self.global.is_some() && s.gather_rays > 0 {
             let n = s.gather_rays;
@@ -188,7 +280,8 @@ impl Integrator<'_> {
                     continue;
                 }
                 if self.geom.unoccluded(spawn_origin(p, ng, ls.wi), ls.wi, ls.dist) {
-                    e += ls.li_over_pdf * (cos / m as f32);
+                    let t = self.medium.map_or(Spectrum::ONE, |md| md.transmittance(ls.dist));
+                    e += t * ls.li_over_pdf * (cos / m as f32);
                 }
             }
         }
@@ -249,11 +342,19 @@ impl Integrator<'_> {
 
     /// Radiance returned along a final-gather ray: the global map's estimate at its first
     /// diffuse hit, through any mirrors and glass on the way.
+    /// Outside glass, the medium only attenuates the segment: light it scatters onto the
+    /// gathering point is the `MEDIUM_LAST` estimate.
     fn gather_radiance(&self, mut o: Vec3, mut d: Vec3, st: &mut PathState) -> Spectrum {
         let mut beta = Spectrum::ONE;
+        let mut inside: Option<Spectrum> = None;
         for _ in 0..GATHER_SPECULAR_DEPTH {
             let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
                 return Spectrum::ZERO;
+            };
+            beta *= match (inside, self.medium) {
+                (Some(sigma), _) => beer_lambert(sigma, hit.t),
+                (None, Some(m)) => m.transmittance(hit.t),
+                (None, None) => Spectrum::ONE,
             };
             let sp = self.geom.surface_point(&hit);
             let wo = -d;
@@ -267,11 +368,14 @@ impl Integrator<'_> {
                     beta *= reflectance;
                     d = specular_reflection(wo, ns, ng);
                 }
-                Material::Glass { ior } => {
+                Material::Glass { ior, absorption } => {
                     let eta = if front { ior } else { 1.0 / ior };
                     let f = fresnel_dielectric(wo.dot(ns), eta);
                     d = match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
-                        Some(t) if st.rng.uniform() >= f => t,
+                        Some(t) if st.rng.uniform() >= f => {
+                            inside = front.then_some(absorption);
+                            t
+                        }
                         _ => specular_reflection(wo, ns, ng),
                     };
                 }
@@ -280,6 +384,12 @@ impl Integrator<'_> {
         }
         Spectrum::ZERO
     }
+}
+
+/// Beer-Lambert transmittance exp(-σ d) per channel (0 for an infinite distance).
+#[inline]
+fn beer_lambert(sigma: Spectrum, d: f32) -> Spectrum {
+    (-sigma * d).exp().map(|x| if x.is_finite() { x } else { 0.0 })
 }
 
 /// Mirror reflection about the shading normal, falling back to the geometric normal when
@@ -313,6 +423,8 @@ pub fn render_image(
     global: Option<Res<PhotonMap<Global>>>,
     caustic: Option<Res<PhotonMap<Caustic>>>,
     irradiance_map: Option<Res<PhotonMap<Irradiance>>>,
+    volume: Option<Res<PhotonMap<Volume>>>,
+    medium: Option<Res<Medium>>,
     settings: Res<RenderSettings>,
     progress: Res<Progress>,
     mut times: ResMut<StageTimes>,
@@ -330,6 +442,8 @@ pub fn render_image(
         global: global.as_deref().filter(|m| !m.is_empty()),
         caustic: caustic.as_deref().filter(|m| !m.is_empty()),
         irradiance: irradiance_map.as_deref().filter(|m| !m.is_empty()),
+        volume: volume.as_deref().filter(|m| !m.is_empty()),
+        medium: medium.as_deref().filter(|m| m.sampling_sigma() > 0.0),
         settings: &settings,
         max_r2: max_r * max_r,
     };
@@ -358,7 +472,7 @@ pub fn render_image(
                         j
                     };
                     let (o, d) = camera_ray(&camera, x as f32 + u.x, y as f32 + u.y);
-                    sum += sanitize(integrator.camera_radiance(o, d, 0, 0, &mut st));
+                    sum += sanitize(integrator.camera_radiance(o, d, 0, 0, None, &mut st));
                 }
                 *px = sum / spp as f32;
                 scratch = st.scratch;

@@ -61,6 +61,8 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         global: None,
         caustic: None,
         irradiance: None,
+        volume: None,
+        medium: None,
         settings: &settings,
         max_r2: 1.0,
     };
@@ -71,7 +73,16 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         let r2 = (p - Vec3::new(0.0, H, 0.0)).length_squared();
         let expected = I * (H / r2.sqrt()) / r2;
         // Photon map: only direct photons reach the plane (reflected photons escape upwards).
-        let e = irradiance(map, p, Vec3::Y, 2000, 0.25, Estimate::Sphere, Filter::None, &mut scratch);
+        let e = irradiance(
+            map,
+            p,
+            Vec3::Y,
+            2000,
+            0.25,
+            Estimate::Sphere,
+            Filter::None,
+            &mut scratch,
+        );
         let rel = (e.x / expected - 1.0).abs();
         eprintln!(
             "x = {x}: photon map E {} vs {expected} ({:+.3}%)",

@@ -37,7 +37,10 @@ fn every_filter_is_unbiased_on_a_constant_density() {
     for filter in [Filter::None, Filter::Cone, Filter::Gaussian, Filter::Differential] {
         for est in [Estimate::Sphere, Estimate::Disk] {
             let e = estimate(&map, p, 5000, est, filter);
-            assert!((e - 1.0).abs() < 0.01, "{filter:?}/{est:?}: E = {e}, expected 1 W/m²");
+            assert!(
+                (e - 1.0).abs() < 0.01,
+                "{filter:?}/{est:?}: E = {e}, expected 1 W/m²"
+            );
         }
     }
 }
@@ -70,13 +73,19 @@ fn disk_rejects_back_side_and_off_plane_photons() {
     let disk = estimate(&map, p, 10_000, Estimate::Disk, Filter::None);
     let sphere = estimate(&map, p, 10_000, Estimate::Sphere, Filter::None);
     assert!((disk - 1.0).abs() < 0.02, "disk estimate {disk}, expected 1");
-    assert!(sphere > 1.5, "sphere estimate {sphere} should count the second layer");
+    assert!(
+        sphere > 1.5,
+        "sphere estimate {sphere} should count the second layer"
+    );
 }
 
 /// 10-90% width of the edge of a half-plane caustic (bright for x < 0.5).
 fn edge_width(map: &PhotonMap<Caustic>, filter: Filter) -> f32 {
     let xs: Vec<f32> = (0..=400).map(|i| 0.3 + 0.4 * i as f32 / 400.0).collect();
-    let e: Vec<f32> = xs.iter().map(|&x| estimate(map, Vec3::new(x, 0.5, 0.0), 400, Estimate::Sphere, filter)).collect();
+    let e: Vec<f32> = xs
+        .iter()
+        .map(|&x| estimate(map, Vec3::new(x, 0.5, 0.0), 400, Estimate::Sphere, filter))
+        .collect();
     let crossing = |level: f32| xs[e.iter().position(|&v| v < level).expect("edge")];
     crossing(0.1) - crossing(0.9)
 }
@@ -86,7 +95,10 @@ fn differential_filter_keeps_a_caustic_edge_sharper_than_the_box() {
     let mut s = StoredPhotons::default();
     grid(&mut s, 0.0, 0.5, Vec3::Z);
     let map = PhotonMap::build(&s);
-    let (w_box, w_diff) = (edge_width(&map, Filter::None), edge_width(&map, Filter::Differential));
+    let (w_box, w_diff) = (
+        edge_width(&map, Filter::None),
+        edge_width(&map, Filter::Differential),
+    );
     eprintln!("10-90% edge width: box {w_box:.4} m, differential {w_diff:.4} m");
     assert!(w_diff < 0.7 * w_box, "differential {w_diff} vs box {w_box}");
 }
