@@ -51,7 +51,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         caustic_photons: 0,
         ..RenderSettings::default()
     };
-    common::render(&mut world, settings.clone(), None);
+    common::render(&mut world, settings.clone());
     let map = world.resource::<PhotonMap<Global>>();
     let geom = world.resource::<SceneGeometry>();
     let lights = world.resource::<LightSet>();
@@ -136,7 +136,7 @@ fn furnace_radiance_is_emission_over_one_minus_albedo() {
         gather_rays: 16,
         ..RenderSettings::default()
     };
-    let film = common::render(&mut world, settings, None);
+    let film = common::render(&mut world, settings);
     let expected = le / (1.0 - rho);
     let mean = film.mean();
     eprintln!("furnace mean {mean} vs {expected}");

@@ -19,7 +19,7 @@ fn render_default(threads: usize, seed: u64) -> Film {
         seed,
         ..RenderSettings::default()
     };
-    common::render(&mut world, settings, Some(threads))
+    common::render_threads(&mut world, settings, Some(threads))
 }
 
 #[test]

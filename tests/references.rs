@@ -1,7 +1,8 @@
 //! Renders of the shared reference scenes at reduced settings (64x64, compared with the
 //! 256x256 references box-filtered down by 4, which is exact for box-filtered pixels).
 //! Bounds are set from measurements with margin (measured at these settings, seed 1:
-//! cornell-diffuse 0.0053, cornell-spheres 0.0040; mean luminance within 1%). Skipped with a message
+//! cornell-diffuse 0.0053, cornell-spheres 0.0040, cornell-fog 0.0030; mean luminance
+//! within 1.6%). Skipped with a message
 //! when ../shared is absent.
 
 mod common;
@@ -16,7 +17,7 @@ fn render_reference_scene(name: &str, settings: RenderSettings) -> Option<(f64, 
     let mut world = World::new();
     load_gltf(&refs.join(format!("scenes/{name}.gltf")), &mut world).expect("load");
     common::set_resolution(&mut world, 64, 64);
-    let film = common::render(&mut world, settings, None);
+    let film = common::render(&mut world, settings);
     let reference = Film::read_exr(&refs.join(format!("{name}.exr")))
         .expect("reference")
         .downsample(4);
@@ -46,6 +47,17 @@ fn reduced() -> RenderSettings {
 fn cornell_diffuse_matches_reference() {
     if let Some((relmse, _)) = render_reference_scene("cornell-diffuse", reduced()) {
         assert!(relmse < 0.008, "cornell-diffuse relMSE {relmse}");
+    }
+}
+
+#[test]
+fn cornell_fog_matches_reference() {
+    let settings = RenderSettings {
+        march_steps: 2,
+        ..reduced()
+    };
+    if let Some((relmse, _)) = render_reference_scene("cornell-fog", settings) {
+        assert!(relmse < 0.005, "cornell-fog relMSE {relmse}");
     }
 }
 

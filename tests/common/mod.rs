@@ -11,7 +11,7 @@ use photonmap::scene::Camera;
 use photonmap::settings::RenderSettings;
 
 /// Runs the default schedule on `world` with `settings` and `threads`, no files written.
-pub fn render(world: &mut World, settings: RenderSettings, threads: Option<usize>) -> Film {
+pub fn render_threads(world: &mut World, settings: RenderSettings, threads: Option<usize>) -> Film {
     let mut schedule = render_schedule(&settings);
     prepare_world(world, settings, OutputPaths::default(), Progress::default());
     run(world, &mut schedule, threads).expect("render");
@@ -38,4 +38,9 @@ pub fn shared_refs() -> Option<PathBuf> {
         eprintln!("skipped: ../shared/refs is absent (a fresh clone); CI has it");
         None
     }
+}
+
+/// [`render_threads`] on all cores.
+pub fn render(world: &mut World, settings: RenderSettings) -> Film {
+    render_threads(world, settings, None)
 }

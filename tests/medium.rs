@@ -1,0 +1,209 @@
+//! Participating media against closed forms: transmittance, Henyey-Greenstein sampling,
+//! a purely absorbing medium, energy per scattering order, and effect gating.
+
+mod common;
+
+use std::f32::consts::PI;
+
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use photonmap::Spectrum;
+use photonmap::kdtree::PhotonMap;
+use photonmap::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
+use photonmap::photon::{Global, StoredPhotons, Volume, flags};
+use photonmap::rng::{Domain, Rng};
+use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform};
+use photonmap::scenes::{icosphere, quad};
+use photonmap::settings::RenderSettings;
+
+fn absorbing(sigma: f32) -> Medium {
+    Medium {
+        sigma_a: Spectrum::splat(sigma),
+        sigma_s: Spectrum::ZERO,
+        g: 0.0,
+    }
+}
+
+#[test]
+fn photon_transmittance_through_an_absorbing_medium_is_exp_minus_sigma_d() {
+    // Point light at the centre of a black sphere of radius 1 in a medium of σ_a = 0.5:
+    // the power reaching the sphere is P exp(-0.5) (tessellation changes the distance
+    // slightly: use the mean distance of the hits).
+    let (sigma, intensity) = (0.5f32, 1.0f32);
+    let mut world = World::new();
+    world.spawn(SurfaceBundle {
+        mesh: icosphere(Vec3::ZERO, 1.0, 4, true),
+        transform: Transform::default(),
+        material: Material::Diffuse {
+            albedo: Spectrum::ZERO,
+        },
+        label: Label("black sphere".into()),
+    });
+    world.spawn(Light::Point {
+        position: Vec3::ZERO,
+        intensity: Spectrum::splat(intensity),
+    });
+    world.insert_resource(absorbing(sigma));
+    let settings = RenderSettings {
+        global_photons: 200_000,
+        ..RenderSettings::default()
+    };
+    common::render(&mut world, settings);
+    let stored = world.resource::<StoredPhotons<Global>>();
+    let got: f64 = stored.power.iter().map(|p| p.x as f64).sum();
+    let expected: f64 = stored
+        .position
+        .iter()
+        .map(|p| (-sigma * p.length()).exp() as f64)
+        .sum::<f64>()
+        / stored.len() as f64
+        * (4.0 * PI * intensity) as f64;
+    let rel = got / expected - 1.0;
+    eprintln!(
+        "transmitted power {got:.5} W vs {expected:.5} W ({:+.3}%)",
+        rel * 100.0
+    );
+    assert!(rel.abs() < 0.005, "transmittance off by {:.3}%", rel * 100.0);
+    assert!((absorbing(0.44).transmittance(2.0).x - (-0.88f32).exp()).abs() < 1e-6);
+}
+
+/// Henyey-Greenstein CDF in μ = cos θ: P(μ' <= μ).
+fn hg_cdf(mu: f64, g: f64) -> f64 {
+    if g.abs() < 1e-3 {
+        return (mu + 1.0) / 2.0;
+    }
+    (1.0 - g * g) / (2.0 * g) * ((1.0 + g * g - 2.0 * g * mu).powf(-0.5) - 1.0 / (1.0 + g))
+}
+
+#[test]
+fn henyey_greenstein_sampling_matches_its_pdf_chi_square() {
+    let d = Vec3::new(0.3, -0.4, 0.866).normalize();
+    for g in [0.0f32, 0.6, -0.3, 0.9] {
+        let bins = 40;
+        let n = 200_000;
+        let mut counts = vec![0u32; bins];
+        let mut rng = Rng::new(5, Domain::Pixel, (g * 100.0) as u64);
+        for _ in 0..n {
+            let w = sample_henyey_greenstein(d, g, rng.uniform2());
+            assert!((w.length() - 1.0).abs() < 1e-4);
+            let mu = w.dot(d).clamp(-1.0, 1.0);
+            counts[(((mu + 1.0) / 2.0 * bins as f32) as usize).min(bins - 1)] += 1;
+        }
+        let mut chi2 = 0.0;
+        for (b, &c) in counts.iter().enumerate() {
+            let lo = -1.0 + 2.0 * b as f64 / bins as f64;
+            let hi = lo + 2.0 / bins as f64;
+            let e = n as f64 * (hg_cdf(hi, g as f64) - hg_cdf(lo, g as f64));
+            chi2 += (c as f64 - e).powi(2) / e;
+        }
+        // 39 degrees of freedom: the 0.1% critical value is 72.1.
+        eprintln!("g = {g}: chi2 = {chi2:.1}");
+        assert!(chi2 < 72.1, "g = {g}: chi-square {chi2}");
+        // The phase function integrates to 1 over the sphere.
+        let integral: f32 = (0..2000)
+            .map(|i| 2.0 * PI * henyey_greenstein(-1.0 + (i as f32 + 0.5) / 1000.0, g) / 1000.0)
+            .sum();
+        assert!((integral - 1.0).abs() < 2e-3, "g = {g}: ∫p = {integral}");
+    }
+}
+
+fn emitter_world(medium: Option<Medium>) -> World {
+    let mut world = World::new();
+    let s = 0.5;
+    world.spawn((
+        SurfaceBundle {
+            // Facing -Z, towards the camera at the origin.
+            mesh: quad([
+                Vec3::new(s, -s, 3.0),
+                Vec3::new(-s, -s, 3.0),
+                Vec3::new(-s, s, 3.0),
+                Vec3::new(s, s, 3.0),
+            ]),
+            transform: Transform::default(),
+            material: Material::Diffuse {
+                albedo: Spectrum::ZERO,
+            },
+            label: Label("emitter".into()),
+        },
+        Emissive {
+            radiance: Spectrum::new(1.0, 2.0, 3.0),
+        },
+    ));
+    world.spawn(Camera::look_at(Vec3::ZERO, Vec3::Z, 0.05, 8, 8));
+    if let Some(m) = medium {
+        world.insert_resource(m);
+    }
+    world
+}
+
+#[test]
+fn absorbing_medium_image_is_clear_image_times_transmittance() {
+    let settings = RenderSettings {
+        global_photons: 10_000,
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    let clear = common::render(&mut emitter_world(None), settings.clone());
+    let sigma = 0.3;
+    let foggy = common::render(&mut emitter_world(Some(absorbing(sigma))), settings);
+    let t = (-sigma * 3.0f32).exp();
+    for (a, b) in clear.pixels.iter().zip(&foggy.pixels) {
+        for c in 0..3 {
+            assert!((b[c] / (a[c] * t) - 1.0).abs() < 0.005, "{b} vs {a} x {t}");
+        }
+    }
+}
+
+#[test]
+fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k() {
+    let a = 0.8f32;
+    let mut world = World::new();
+    world.spawn(Light::Point {
+        position: Vec3::ZERO,
+        intensity: Spectrum::ONE,
+    });
+    world.insert_resource(Medium {
+        sigma_a: Spectrum::splat(1.0 - a),
+        sigma_s: Spectrum::splat(a),
+        g: 0.3,
+    });
+    let settings = RenderSettings {
+        global_photons: 200_000,
+        ..RenderSettings::default()
+    };
+    common::render(&mut world, settings);
+    let stored = world.resource::<StoredPhotons<Volume>>();
+    let power = 4.0 * PI as f64;
+    for k in 1..=5u32 {
+        let got: f64 = stored
+            .power
+            .iter()
+            .zip(&stored.flags)
+            .filter(|(_, f)| flags::order(**f) == k)
+            .map(|(p, _)| p.x as f64)
+            .sum();
+        let expected = power * (a as f64).powi(k as i32);
+        eprintln!("order {k}: {got:.4} W vs {expected:.4} W");
+        assert!(
+            (got / expected - 1.0).abs() < 0.02,
+            "order {k}: {got} vs {expected}"
+        );
+    }
+    // The first flight from the light is never stored (single scattering is ray-marched).
+    assert!(stored.flags.iter().all(|f| flags::order(*f) >= 1));
+}
+
+#[test]
+fn scenes_without_a_medium_allocate_no_volume_map() {
+    let mut world = emitter_world(None);
+    common::render(
+        &mut world,
+        RenderSettings {
+            global_photons: 1000,
+            spp: 1,
+            ..RenderSettings::default()
+        },
+    );
+    assert!(world.get_resource::<PhotonMap<Volume>>().is_none());
+    assert!(world.get_resource::<StoredPhotons<Volume>>().is_none());
+}
