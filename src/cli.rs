@@ -7,6 +7,7 @@ use bevy_ecs::prelude::*;
 use clap::{Parser, Subcommand};
 use serde::Serialize;
 
+use crate::effects::{EffectName, EffectOverrides};
 use crate::error::{Error, Result};
 use crate::estimate::{Estimate, Filter};
 use crate::film::{Film, OutputPaths};
@@ -87,6 +88,12 @@ pub struct RenderArgs {
     /// Debug view: a map's radiance estimate at the first diffuse hit.
     #[arg(long, value_enum)]
     pub show: Option<ShowMap>,
+    /// Turn an effect on whatever the scene analysis says (repeatable).
+    #[arg(long, value_enum)]
+    pub force_effect: Vec<EffectName>,
+    /// Turn an effect off whatever the scene analysis says (repeatable; wins over force).
+    #[arg(long, value_enum)]
+    pub disable_effect: Vec<EffectName>,
     /// Seed of every random number (same seed, same image, any thread count).
     #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u64,
@@ -199,6 +206,10 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         },
         Progress { enabled: !args.quiet },
     );
+    world.insert_resource(EffectOverrides {
+        force: args.force_effect.clone(),
+        disable: args.disable_effect.clone(),
+    });
     let mut schedule = render_schedule(&settings);
     run_schedule(&mut world, &mut schedule, args.threads)?;
     let total = start.elapsed().as_secs_f64();

@@ -58,6 +58,7 @@
 
 pub mod bsdf;
 pub mod cli;
+pub mod effects;
 pub mod error;
 pub mod estimate;
 pub mod film;

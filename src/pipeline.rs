@@ -10,15 +10,15 @@
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::SingleThreadedExecutor;
 
+use crate::effects::{EffectOverrides, Effects, caustics_enabled, global_pass_enabled, media_enabled};
 use crate::error::{Error, Result};
 use crate::film::OutputPaths;
-use crate::geometry::SceneGeometry;
 use crate::kdtree::PhotonMap;
-use crate::medium::Medium;
 use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
 use crate::report::{Progress, RenderStats, StageTimes};
 use crate::settings::Interaction;
 use crate::settings::RenderSettings;
+use crate::systems::analyze_effects::analyze_scene_effects;
 use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower, trace_photon_bounces};
 use crate::systems::build_bvh::build_scene_bvh;
 use crate::systems::build_maps::{build_photon_map, build_volume_map};
@@ -30,8 +30,8 @@ use crate::systems::write_film::{WriteErrors, write_film};
 /// The coarse phases of a render, run in this order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RenderSet {
-    /// After this set, `SceneGeometry` and `LightSet` exist and `RenderStats::effects` says
-    /// which optional effects will run.
+    /// After this set, `SceneGeometry` and `LightSet` exist and `Effects` says which optional
+    /// effects will run, and why.
     BuildScene,
     /// After this set, each enabled map has its `PhotonRays` leaving the lights.
     Emit,
@@ -45,17 +45,6 @@ pub enum RenderSet {
     Write,
 }
 
-/// Run condition: the scene has a mirror or glass surface, so light can take L S+ D paths
-/// and the caustic map is worth building.
-pub fn scene_has_specular(geom: Option<Res<SceneGeometry>>) -> bool {
-    geom.is_some_and(|g| !g.specular_bounds.is_empty())
-}
-
-/// Run condition: the scene has a participating medium.
-pub fn scene_has_medium(medium: Option<Res<Medium>>) -> bool {
-    medium.is_some()
-}
-
 /// Run condition: the map's emission stage ran.
 pub fn map_emitted<M: MapKind>(rays: Option<Res<PhotonRays<M>>>) -> bool {
     rays.is_some()
@@ -65,27 +54,17 @@ pub fn map_emitted<M: MapKind>(rays: Option<Res<PhotonRays<M>>>) -> bool {
 pub fn precomputed_irradiance_enabled(
     settings: Res<RenderSettings>,
     map: Option<Res<PhotonMap<Global>>>,
+    effects: Option<Res<Effects>>,
 ) -> bool {
-    settings.irradiance_stride > 0 && settings.gather_rays > 0 && map.is_some_and(|m| !m.is_empty())
+    settings.irradiance_stride > 0
+        && settings.gather_rays > 0
+        && map.is_some_and(|m| !m.is_empty())
+        && effects.is_some_and(|e| e.indirect_diffuse.on)
 }
 
 /// Run condition: the map's photons were traced.
 pub fn map_traced<M: MapKind>(stored: Option<Res<StoredPhotons<M>>>) -> bool {
     stored.is_some()
-}
-
-/// Writes which optional effects run, and why, into [`RenderStats`].
-pub fn report_effects(geom: Res<SceneGeometry>, medium: Option<Res<Medium>>, mut stats: ResMut<RenderStats>) {
-    let caustics = if geom.specular_bounds.is_empty() {
-        "off: no specular material".to_string()
-    } else {
-        format!("on: {} specular object(s)", geom.specular_bounds.len())
-    };
-    let media = match medium {
-        Some(m) => format!("on: homogeneous medium, sigma_t {:?} /m", m.sigma_t().to_array()),
-        None => "off: no medium in the scene".to_string(),
-    };
-    stats.effects = vec![("caustics".to_string(), caustics), ("media".to_string(), media)];
 }
 
 /// The render schedule for `settings`: build the scene, both photon passes, gather, write.
@@ -96,9 +75,11 @@ pub fn render_schedule(settings: &RenderSettings) -> Schedule {
     s.set_executor(SingleThreadedExecutor::new());
     s.configure_sets((BuildScene, Emit, Bounce, BuildMaps, Gather, Write).chain());
     s.add_systems((
-        (build_scene_bvh, report_effects).chain().in_set(BuildScene),
-        emit_photons::<Global>.in_set(Emit),
-        emit_photons::<Caustic>.in_set(Emit).run_if(scene_has_specular),
+        (build_scene_bvh, analyze_scene_effects)
+            .chain()
+            .in_set(BuildScene),
+        emit_photons::<Global>.in_set(Emit).run_if(global_pass_enabled),
+        emit_photons::<Caustic>.in_set(Emit).run_if(caustics_enabled),
         build_photon_map::<Global>
             .in_set(BuildMaps)
             .run_if(map_traced::<Global>),
@@ -109,7 +90,7 @@ pub fn render_schedule(settings: &RenderSettings) -> Schedule {
             .in_set(BuildMaps)
             .after(build_photon_map::<Global>)
             .run_if(precomputed_irradiance_enabled),
-        build_volume_map.in_set(BuildMaps).run_if(scene_has_medium),
+        build_volume_map.in_set(BuildMaps).run_if(media_enabled),
         render_image.in_set(Gather),
         write_film.in_set(Write),
     ));
@@ -138,6 +119,7 @@ pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: Outpu
     world.insert_resource(outputs);
     world.insert_resource(progress);
     world.init_resource::<StageTimes>();
+    world.init_resource::<EffectOverrides>();
     world.init_resource::<RenderStats>();
     world.init_resource::<WriteErrors>();
 }

@@ -21,6 +21,7 @@ use rayon::prelude::*;
 
 use crate::Spectrum;
 use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
+use crate::effects::Effects;
 use crate::geometry::SceneGeometry;
 use crate::math::Frame;
 use crate::medium::{Medium, sample_henyey_greenstein};
@@ -89,6 +90,7 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     rays: Res<PhotonRays<M>>,
     geom: Res<SceneGeometry>,
     medium: Option<Res<Medium>>,
+    effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
     progress: Res<Progress>,
     mut stats: ResMut<RenderStats>,
@@ -103,9 +105,12 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     };
     let ctx = PathContext {
         geom: &geom,
-        medium: medium.as_deref().filter(|m| m.sampling_sigma() > 0.0),
+        medium: medium
+            .as_deref()
+            .filter(|_| effects.as_ref().is_some_and(|e| e.media.on)),
         max_depth: settings.max_depth,
-        volume_caustics_elsewhere: settings.caustic_photons > 0 && !geom.specular_bounds.is_empty(),
+        volume_caustics_elsewhere: settings.caustic_photons > 0
+            && effects.as_ref().is_some_and(|e| e.caustics.on),
     };
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
     let chunks: Vec<(StoredPhotons<M>, StoredPhotons<Volume>, u64)> = (0..rays.len().div_ceil(CHUNK))
@@ -144,7 +149,7 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
         / n;
     stats.photon_power.push((M::NAME.to_string(), mean, var));
     stats.photon_segments.push((M::NAME.to_string(), segments));
-    if medium.is_some() {
+    if ctx.medium.is_some() {
         stats
             .stored
             .push((format!("volume (from the {} pass)", M::NAME), volume.len() as u64));

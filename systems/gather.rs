@@ -24,6 +24,7 @@ use rayon::prelude::*;
 
 use crate::Spectrum;
 use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
+use crate::effects::Effects;
 use crate::estimate::{Filter, irradiance};
 use crate::film::Film;
 use crate::geometry::SceneGeometry;
@@ -52,6 +53,8 @@ pub struct Integrator<'a> {
     pub lights: &'a LightSet,
     /// Global map, if built.
     pub global: Option<&'a PhotonMap<Global>>,
+    /// Final gathering runs (the scene has diffuse interreflection).
+    pub final_gather: bool,
     /// Caustic map, if built.
     pub caustic: Option<&'a PhotonMap<Caustic>>,
     /// Precomputed irradiance at radiance photons, if built (fast final gathering).
@@ -237,7 +240,7 @@ impl Integrator<'_> {
             }
         }
         // ---- Indirect diffuse: final gathering against the global map ----
-        if self.global.is_some() && s.gather_rays > 0 {
+        if self.final_gather && self.global.is_some() && s.gather_rays > 0 {
             let n = s.gather_rays;
             let side = (n as f32).sqrt().floor().max(1.0) as u32;
             let frame = Frame::from_normal(ns);
@@ -425,6 +428,7 @@ pub fn render_image(
     irradiance_map: Option<Res<PhotonMap<Irradiance>>>,
     volume: Option<Res<PhotonMap<Volume>>>,
     medium: Option<Res<Medium>>,
+    effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
     progress: Res<Progress>,
     mut times: ResMut<StageTimes>,
@@ -440,10 +444,13 @@ pub fn render_image(
         geom: &geom,
         lights: &lights,
         global: global.as_deref().filter(|m| !m.is_empty()),
+        final_gather: effects.as_ref().is_some_and(|e| e.indirect_diffuse.on),
         caustic: caustic.as_deref().filter(|m| !m.is_empty()),
         irradiance: irradiance_map.as_deref().filter(|m| !m.is_empty()),
         volume: volume.as_deref().filter(|m| !m.is_empty()),
-        medium: medium.as_deref().filter(|m| m.sampling_sigma() > 0.0),
+        medium: medium
+            .as_deref()
+            .filter(|_| effects.as_ref().is_some_and(|e| e.media.on)),
         settings: &settings,
         max_r2: max_r * max_r,
     };

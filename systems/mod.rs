@@ -4,6 +4,7 @@
 //! | set | system | reads | writes |
 //! |---|---|---|---|
 //! | `BuildScene` | [`build_bvh::build_scene_bvh`] | mesh entities, lights | `SceneGeometry`, `LightSet` |
+//! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `Medium` | `Effects` |
 //! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet` | `PhotonRays<M>` |
 //! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>` |
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
@@ -11,6 +12,7 @@
 //! | `Gather` | [`gather::render_image`] | maps, geometry, camera | `Film` |
 //! | `Write` | [`write_film::write_film`] | `Film`, `OutputPaths` | files |
 
+pub mod analyze_effects;
 pub mod bounce;
 pub mod build_bvh;
 pub mod build_maps;

@@ -6,6 +6,7 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
+use photonmap::effects::{EffectName, EffectOverrides};
 use photonmap::estimate::{Estimate, Filter, irradiance};
 use photonmap::geometry::SceneGeometry;
 use photonmap::kdtree::{KnnScratch, PhotonMap};
@@ -46,6 +47,12 @@ fn plane_world() -> World {
 #[test]
 fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
     let mut world = plane_world();
+    // A lone plane has no interreflection, so the analysis turns the global map off; this
+    // test wants the map, so it forces it (and checks the analysis first).
+    world.insert_resource(EffectOverrides {
+        force: vec![EffectName::IndirectDiffuse],
+        disable: vec![],
+    });
     let settings = RenderSettings {
         global_photons: 1_000_000,
         caustic_photons: 0,
@@ -59,6 +66,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         geom,
         lights,
         global: None,
+        final_gather: false,
         caustic: None,
         irradiance: None,
         volume: None,

@@ -1,0 +1,155 @@
+//! Stage `BuildScene` (after the BVH): scene analysis. Decides which effects the scene
+//! calls for and writes [`Effects`].
+//!
+//! Reads: [`SceneGeometry`], [`LightSet`], `Medium`, [`EffectOverrides`]. Writes: [`Effects`].
+//! Cost: a few thousand probe rays.
+//!
+//! * caustics: a mirror or glass surface exists and a light reaches it (probe rays from
+//!   each light towards each specular object's bounding sphere hit a specular surface first);
+//! * indirect diffuse: some diffuse surface sees another (cosine probe rays from a sample of
+//!   diffuse triangles hit a diffuse surface);
+//! * media: a medium with σ_t > 0 is present;
+//! * glass absorption: some glass has a non-zero absorption coefficient;
+//! * dispersion: no material is dispersive (not modelled).
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use glam::Vec2;
+
+use crate::bsdf::Material;
+use crate::effects::{Effect, EffectOverrides, Effects};
+use crate::geometry::SceneGeometry;
+use crate::lights::LightSet;
+use crate::math::{Frame, spawn_origin};
+use crate::medium::Medium;
+use crate::report::{RenderStats, StageTimes};
+use crate::rng::kronecker;
+use crate::sampling::cosine_hemisphere;
+
+/// Diffuse triangles probed for interreflection (spread over the scene).
+const PROBE_TRIANGLES: usize = 256;
+/// Probe rays per triangle side, and per light and specular object.
+const PROBE_RAYS: u64 = 16;
+
+/// Writes [`Effects`] for the scene, applying the user's overrides.
+pub fn analyze_scene_effects(
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    medium: Option<Res<Medium>>,
+    overrides: Option<Res<EffectOverrides>>,
+    mut stats: ResMut<RenderStats>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    let lit = lights.power.iter().any(|p| p.max_element() > 0.0);
+    let caustics = if geom.specular_bounds.is_empty() {
+        Effect::off("no specular material")
+    } else if !lit {
+        Effect::off("no light has power")
+    } else if !light_reaches_specular(&geom, &lights) {
+        Effect::off("no light reaches a specular surface")
+    } else {
+        Effect::on(format!("{} specular object(s) lit", geom.specular_bounds.len()))
+    };
+    let indirect_diffuse = if !lit {
+        Effect::off("no light has power")
+    } else if diffuse_sees_diffuse(&geom) {
+        Effect::on("diffuse surfaces see each other")
+    } else {
+        Effect::off("no diffuse surface sees another")
+    };
+    let media = match medium.as_deref() {
+        Some(m) if m.sampling_sigma() > 0.0 => Effect::on(format!(
+            "homogeneous medium, sigma_t {:?} /m",
+            m.sigma_t().to_array()
+        )),
+        Some(_) => Effect::off("the medium has sigma_t = 0"),
+        None => Effect::off("no medium in the scene"),
+    };
+    let absorbing = geom
+        .surfaces
+        .iter()
+        .any(|s| matches!(s.material, Material::Glass { absorption, .. } if absorption.max_element() > 0.0));
+    let glass_absorption = if absorbing {
+        Effect::on("glass with KHR_materials_volume attenuation")
+    } else {
+        Effect::off("no absorbing glass")
+    };
+    let dispersion = Effect::off("no dispersive material (RGB transport, no spectral sampling)");
+    let mut effects = Effects {
+        caustics,
+        indirect_diffuse,
+        media,
+        glass_absorption,
+        dispersion,
+    };
+    if let Some(o) = overrides {
+        for &name in &o.force {
+            *effects.get_mut(name) = Effect::on("forced by --force-effect");
+        }
+        for &name in &o.disable {
+            *effects.get_mut(name) = Effect::off("disabled by --disable-effect");
+        }
+    }
+    stats.effects = effects.lines();
+    commands.insert_resource(effects);
+    times.record("analyze_scene_effects", start.elapsed());
+}
+
+/// Probe rays from every emitter towards every specular object: does one hit a specular
+/// surface first?
+fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet) -> bool {
+    for emitter in &lights.emitters {
+        for target in &geom.specular_bounds {
+            for i in 0..PROBE_RAYS {
+                let u = [0, 1, 2, 3].map(|d| kronecker(i, d, 0.5));
+                let ray = emitter.sample_emission(geom, target, u);
+                // Aim at a point of the target sphere from the sampled origin.
+                let aim = target.center + (Vec2::new(u[2], u[3]) - 0.5).extend(0.0) * target.radius;
+                let d = (aim - ray.origin).normalize_or_zero();
+                if d == glam::Vec3::ZERO {
+                    continue;
+                }
+                if let Some(hit) = geom.intersect(ray.origin, d, f32::INFINITY) {
+                    let sp = geom.surface_point(&hit);
+                    if geom.record(&sp).material.is_specular() {
+                        return true;
+                    }
+                }
+            }
+        }
+    }
+    false
+}
+
+/// Cosine probe rays from a sample of diffuse triangles, on both sides: does one hit a
+/// diffuse surface?
+fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
+    let diffuse: Vec<usize> = (0..geom.len())
+        .filter(|&t| !geom.surfaces[geom.surface_of[t] as usize].material.is_specular())
+        .collect();
+    let stride = diffuse.len().div_ceil(PROBE_TRIANGLES).max(1);
+    for &t in diffuse.iter().step_by(stride) {
+        let [a, b, c] = geom.verts[t];
+        let p = (a + b + c) / 3.0;
+        for side in [1.0f32, -1.0] {
+            let n = geom.ng[t] * side;
+            let frame = Frame::from_normal(n);
+            for i in 0..PROBE_RAYS {
+                let w = frame.to_world(cosine_hemisphere(Vec2::new(
+                    kronecker(i, 0, 0.5),
+                    kronecker(i, 1, 0.5),
+                )));
+                if let Some(hit) = geom.intersect(spawn_origin(p, n, w), w, f32::INFINITY) {
+                    let sp = geom.surface_point(&hit);
+                    if !geom.record(&sp).material.is_specular() {
+                        return true;
+                    }
+                }
+            }
+        }
+    }
+    false
+}

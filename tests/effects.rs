@@ -1,0 +1,140 @@
+//! Effect gating: a scene gets only the photon maps and stages its light transport calls
+//! for, the report says why, and the user's overrides win.
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use photonmap::effects::{EffectName, EffectOverrides, Effects};
+use photonmap::kdtree::PhotonMap;
+use photonmap::loader::load_gltf;
+use photonmap::photon::{Caustic, Global, PhotonRays, StoredPhotons, Volume};
+use photonmap::report::RenderStats;
+use photonmap::scene::Material;
+use photonmap::settings::RenderSettings;
+
+fn quick() -> RenderSettings {
+    RenderSettings {
+        global_photons: 5000,
+        caustic_photons: 5000,
+        spp: 1,
+        gather_rays: 1,
+        ..RenderSettings::default()
+    }
+}
+
+/// The default Cornell box without its two spheres: diffuse surfaces only.
+fn diffuse_box() -> World {
+    let mut world = World::new();
+    photonmap::scenes::cornell_box(&mut world);
+    let specular: Vec<Entity> = world
+        .query::<(Entity, &Material)>()
+        .iter(&world)
+        .filter(|(_, m)| m.is_specular())
+        .map(|(e, _)| e)
+        .collect();
+    for e in specular {
+        world.despawn(e);
+    }
+    common::set_resolution(&mut world, 16, 16);
+    world
+}
+
+#[test]
+fn diffuse_only_scene_traces_no_caustic_photons_and_allocates_no_caustic_map() {
+    let mut world = diffuse_box();
+    common::render(&mut world, quick());
+    let effects = world.resource::<Effects>();
+    assert!(!effects.caustics.on && effects.caustics.reason == "no specular material");
+    assert!(effects.indirect_diffuse.on);
+    assert!(world.get_resource::<PhotonRays<Caustic>>().is_none());
+    assert!(world.get_resource::<StoredPhotons<Caustic>>().is_none());
+    assert!(world.get_resource::<PhotonMap<Caustic>>().is_none());
+    assert!(world.get_resource::<PhotonMap<Volume>>().is_none());
+    let stats = world.resource::<RenderStats>();
+    assert!(
+        stats.emitted.iter().all(|(m, _)| m != "caustic"),
+        "{:?}",
+        stats.emitted
+    );
+    assert!(
+        stats
+            .effects
+            .contains(&("caustics".to_string(), "off: no specular material".to_string()))
+    );
+}
+
+#[test]
+fn a_lone_plane_has_no_indirect_diffuse_and_traces_no_global_photons() {
+    let mut world = World::new();
+    world.spawn(photonmap::scene::SurfaceBundle {
+        mesh: photonmap::scenes::quad([
+            glam::Vec3::new(-1.0, 0.0, 1.0),
+            glam::Vec3::new(1.0, 0.0, 1.0),
+            glam::Vec3::new(1.0, 0.0, -1.0),
+            glam::Vec3::new(-1.0, 0.0, -1.0),
+        ]),
+        transform: Default::default(),
+        material: Material::Diffuse {
+            albedo: photonmap::Spectrum::splat(0.5),
+        },
+        label: photonmap::scene::Label("plane".into()),
+    });
+    world.spawn(photonmap::scene::Light::Point {
+        position: glam::Vec3::Y,
+        intensity: photonmap::Spectrum::ONE,
+    });
+    common::render(&mut world, quick());
+    let e = world.resource::<Effects>();
+    assert!(!e.indirect_diffuse.on && e.indirect_diffuse.reason == "no diffuse surface sees another");
+    assert!(world.get_resource::<PhotonMap<Global>>().is_none());
+}
+
+#[test]
+fn disabling_an_effect_removes_its_map() {
+    let mut world = World::new();
+    photonmap::scenes::cornell_box(&mut world);
+    common::set_resolution(&mut world, 16, 16);
+    world.insert_resource(EffectOverrides {
+        force: vec![],
+        disable: vec![EffectName::Caustics],
+    });
+    common::render(&mut world, quick());
+    assert!(world.get_resource::<PhotonMap<Caustic>>().is_none());
+    assert!(world.get_resource::<PhotonMap<Global>>().is_some());
+    assert_eq!(
+        world.resource::<Effects>().caustics.reason,
+        "disabled by --disable-effect"
+    );
+}
+
+#[test]
+fn effects_of_the_shared_scenes() {
+    let Some(refs) = common::shared_refs() else { return };
+    // (scene, caustics, media)
+    for (name, caustics, media) in [
+        ("cornell-diffuse", false, false),
+        ("cornell-spheres", true, false),
+        ("cornell-fog", true, true),
+    ] {
+        let mut world = World::new();
+        load_gltf(&refs.join(format!("scenes/{name}.gltf")), &mut world).unwrap();
+        common::set_resolution(&mut world, 4, 4);
+        common::render(&mut world, quick());
+        let e = world.resource::<Effects>();
+        assert_eq!(
+            (e.caustics.on, e.media.on, e.indirect_diffuse.on),
+            (caustics, media, true),
+            "{name}: {e:?}"
+        );
+        assert_eq!(
+            world.get_resource::<PhotonMap<Caustic>>().is_some(),
+            caustics,
+            "{name}"
+        );
+        assert_eq!(
+            world.get_resource::<PhotonMap<Volume>>().is_some(),
+            media,
+            "{name}"
+        );
+    }
+}
