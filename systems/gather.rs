@@ -418,15 +418,25 @@ pub fn camera_ray(camera: &Camera, x: f32, y: f32) -> (Vec3, Vec3) {
     (origin, dir)
 }
 
+/// The photon maps the render reads, each present only if its effect ran.
+#[derive(bevy_ecs::system::SystemParam)]
+pub struct RenderMaps<'w> {
+    /// Global map.
+    pub global: Option<Res<'w, PhotonMap<Global>>>,
+    /// Caustic map.
+    pub caustic: Option<Res<'w, PhotonMap<Caustic>>>,
+    /// Precomputed irradiance.
+    pub irradiance: Option<Res<'w, PhotonMap<Irradiance>>>,
+    /// Volume map.
+    pub volume: Option<Res<'w, PhotonMap<Volume>>>,
+}
+
 /// Renders the film from the first camera.
 pub fn render_image(
     cameras: Query<&Camera>,
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
-    global: Option<Res<PhotonMap<Global>>>,
-    caustic: Option<Res<PhotonMap<Caustic>>>,
-    irradiance_map: Option<Res<PhotonMap<Irradiance>>>,
-    volume: Option<Res<PhotonMap<Volume>>>,
+    maps: RenderMaps,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
@@ -443,11 +453,11 @@ pub fn render_image(
     let integrator = Integrator {
         geom: &geom,
         lights: &lights,
-        global: global.as_deref().filter(|m| !m.is_empty()),
+        global: maps.global.as_deref().filter(|m| !m.is_empty()),
         final_gather: effects.as_ref().is_some_and(|e| e.indirect_diffuse.on),
-        caustic: caustic.as_deref().filter(|m| !m.is_empty()),
-        irradiance: irradiance_map.as_deref().filter(|m| !m.is_empty()),
-        volume: volume.as_deref().filter(|m| !m.is_empty()),
+        caustic: maps.caustic.as_deref().filter(|m| !m.is_empty()),
+        irradiance: maps.irradiance.as_deref().filter(|m| !m.is_empty()),
+        volume: maps.volume.as_deref().filter(|m| !m.is_empty()),
         medium: medium
             .as_deref()
             .filter(|_| effects.as_ref().is_some_and(|e| e.media.on)),
