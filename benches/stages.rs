@@ -1,21 +1,41 @@
-//! Stage benches on the default scene (one criterion group per stage, with throughput).
-//! Run: `cargo bench --bench stages`.
+//! Stage benches on the default scene: one criterion group per stage, each with its
+//! throughput, and the peers side by side in the same run:
+//!
+//! * `emit`: photons emitted per second;
+//! * `bounce`: global photon paths per second, and the same run counted in ray segments;
+//! * `obvhs_raw`: closest-hit rays per second of the bare obvhs CWBVH on the same scene and
+//!   the same photon rays: the floor for photon tracing;
+//! * `build_map`: kd-tree balancing at 1e4..1e7 photons (n log n);
+//! * `knn`: k = 20/50/100 queries on 1e5 and 1e6 photons, ours against `kiddo`'s
+//!   ImmutableKdTree on the same positions;
+//! * `final_gather`: gather rays per second of the render stage.
+//!
+//! Run: `cargo bench --bench stages` (add `-- knn` to run one group).
+
+use std::num::NonZero;
 
 use bevy_ecs::prelude::*;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use obvhs::ray::{Ray, RayHit};
+use photonmap::geometry::SceneGeometry;
 use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::photon::{Global, StoredPhotons};
-use photonmap::pipeline::{RenderSet, prepare_world};
+use photonmap::photon::{Global, PhotonRays, StoredPhotons};
+use photonmap::pipeline::{RenderSet, prepare_world, render_schedule};
+use photonmap::report::RenderStats;
 use photonmap::rng::{Domain, Rng};
+use photonmap::scene::Camera;
 use photonmap::settings::RenderSettings;
-use photonmap::systems::{
-    bounce::{MaxPower, trace_photon_bounces},
-    build_bvh::build_scene_bvh,
-    emit::emit_photons,
-};
+use photonmap::systems::analyze_effects::analyze_scene_effects;
+use photonmap::systems::bounce::{MaxPower, trace_photon_bounces};
+use photonmap::systems::build_bvh::build_scene_bvh;
+use photonmap::systems::emit::emit_photons;
+use photonmap::systems::gather::render_image;
 
-/// The default scene with its geometry built and `n` global photons emitted.
+const PHOTONS: u32 = 200_000;
+
+/// The default scene with geometry, effects and `n` emitted global photons.
 fn world_with_photons(n: u32) -> World {
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
@@ -27,27 +47,74 @@ fn world_with_photons(n: u32) -> World {
     let mut s = Schedule::default();
     s.configure_sets((RenderSet::BuildScene, RenderSet::Emit).chain());
     s.add_systems((
-        build_scene_bvh.in_set(RenderSet::BuildScene),
+        (build_scene_bvh, analyze_scene_effects)
+            .chain()
+            .in_set(RenderSet::BuildScene),
         emit_photons::<Global>.in_set(RenderSet::Emit),
     ));
     s.run(&mut world);
     world
 }
 
-fn photon_tracing(c: &mut Criterion) {
-    let n = 100_000;
-    let mut world = world_with_photons(n);
-    let mut trace = Schedule::default();
-    trace.add_systems(trace_photon_bounces::<Global, MaxPower>);
-    let mut g = c.benchmark_group("bounce");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements(n as u64));
-    g.bench_function("global_photon_paths", |b| b.iter(|| trace.run(&mut world)));
+fn emission(c: &mut Criterion) {
+    let mut world = world_with_photons(PHOTONS);
+    let mut emit = Schedule::default();
+    emit.add_systems(emit_photons::<Global>);
+    let mut g = c.benchmark_group("emit");
+    g.throughput(Throughput::Elements(PHOTONS as u64));
+    g.bench_function("global_photons", |b| b.iter(|| emit.run(&mut world)));
     g.finish();
 }
 
-fn random_photons(n: usize) -> StoredPhotons<Global> {
-    let mut r = Rng::new(1, Domain::Pixel, 0);
+fn photon_tracing(c: &mut Criterion) {
+    let mut world = world_with_photons(PHOTONS);
+    let mut trace = Schedule::default();
+    trace.add_systems(trace_photon_bounces::<Global, MaxPower>);
+    trace.run(&mut world);
+    let segments = world
+        .resource::<RenderStats>()
+        .photon_segments
+        .last()
+        .map_or(0, |s| s.1);
+    let mut g = c.benchmark_group("bounce");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(PHOTONS as u64));
+    g.bench_function("photon_paths", |b| b.iter(|| trace.run(&mut world)));
+    g.throughput(Throughput::Elements(segments));
+    g.bench_function("photon_segments", |b| b.iter(|| trace.run(&mut world)));
+    g.finish();
+
+    // Peer: the same first-segment photon rays through the bare CWBVH, closest hit only.
+    let geom = world.resource::<SceneGeometry>();
+    let rays = world.resource::<PhotonRays<Global>>();
+    let bvh = geom.bvh.as_ref().expect("scene has triangles");
+    let mut g = c.benchmark_group("obvhs_raw");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(rays.len() as u64));
+    g.bench_function("closest_hit", |b| {
+        b.iter(|| {
+            use rayon::prelude::*;
+            (0..rays.len())
+                .into_par_iter()
+                .map(|i| {
+                    let ray = Ray::new(
+                        Vec3A::from(rays.origin[i]),
+                        Vec3A::from(rays.dir[i]),
+                        0.0,
+                        f32::INFINITY,
+                    );
+                    let mut hit = RayHit::none();
+                    bvh.ray_traverse(ray, &mut hit, |r, id| geom.tris[id].intersect(r));
+                    hit.t
+                })
+                .sum::<f32>()
+        })
+    });
+    g.finish();
+}
+
+fn random_photons(n: usize, seed: u64) -> StoredPhotons<Global> {
+    let mut r = Rng::new(seed, Domain::Pixel, 0);
     let mut s = StoredPhotons::default();
     for _ in 0..n {
         s.push(
@@ -61,35 +128,83 @@ fn random_photons(n: usize) -> StoredPhotons<Global> {
     s
 }
 
-fn map_build_and_query(c: &mut Criterion) {
+fn map_build(c: &mut Criterion) {
     let mut g = c.benchmark_group("build_map");
     g.sample_size(10);
-    for n in [10_000usize, 100_000, 1_000_000] {
-        let stored = random_photons(n);
+    for n in [10_000usize, 100_000, 1_000_000, 10_000_000] {
+        let stored = random_photons(n, 1);
         g.throughput(Throughput::Elements(n as u64));
         g.bench_with_input(BenchmarkId::from_parameter(n), &stored, |b, s| {
             b.iter(|| PhotonMap::build(s))
         });
     }
     g.finish();
+}
+
+fn knn(c: &mut Criterion) {
+    let queries: Vec<Vec3> = random_photons(10_000, 2).position;
     let mut g = c.benchmark_group("knn");
-    let map = PhotonMap::build(&random_photons(1_000_000));
-    let queries: Vec<Vec3> = random_photons(1000).position;
-    for k in [20usize, 50, 100] {
-        g.throughput(Throughput::Elements(queries.len() as u64));
-        g.bench_with_input(BenchmarkId::new("1e6", k), &k, |b, &k| {
-            let mut scratch = KnnScratch::default();
-            b.iter(|| {
-                let mut acc = 0.0;
-                for q in &queries {
-                    acc += map.knn(*q, k, f32::INFINITY, &mut scratch, |_| true);
-                }
-                acc
-            })
-        });
+    for n in [100_000usize, 1_000_000] {
+        let map = PhotonMap::build(&random_photons(n, 3));
+        // kiddo indexes the very positions our map stores (after quantisation).
+        let pts: Vec<[f32; 3]> = (0..map.len() as u32)
+            .map(|i| map.position(i).to_array())
+            .collect();
+        let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&pts).expect("kiddo build");
+        for k in [20usize, 50, 100] {
+            g.throughput(Throughput::Elements(queries.len() as u64));
+            g.bench_with_input(BenchmarkId::new(format!("photonmap/{n}"), k), &k, |b, &k| {
+                let mut scratch = KnnScratch::default();
+                b.iter(|| {
+                    queries
+                        .iter()
+                        .map(|q| map.knn(*q, k, f32::INFINITY, &mut scratch, |_| true))
+                        .sum::<f32>()
+                })
+            });
+            g.bench_with_input(BenchmarkId::new(format!("kiddo/{n}"), k), &k, |b, &k| {
+                let qty = NonZero::new(k).unwrap();
+                b.iter(|| {
+                    queries
+                        .iter()
+                        .map(|q| {
+                            tree.query(&q.to_array())
+                                .nearest_n::<SquaredEuclidean<f32>>(qty)
+                                .execute()
+                                .len()
+                        })
+                        .sum::<usize>()
+                })
+            });
+        }
     }
     g.finish();
 }
 
-criterion_group!(benches, photon_tracing, map_build_and_query);
+fn final_gather(c: &mut Criterion) {
+    let (size, gather_rays) = (64u32, 16u32);
+    let mut world = World::new();
+    photonmap::scenes::cornell_box(&mut world);
+    for mut cam in world.query::<&mut Camera>().iter_mut(&mut world) {
+        cam.width = size;
+        cam.height = size;
+    }
+    let settings = RenderSettings {
+        spp: 1,
+        gather_rays,
+        ..RenderSettings::default()
+    };
+    let mut full = render_schedule(&settings);
+    prepare_world(&mut world, settings, Default::default(), Default::default());
+    full.run(&mut world);
+    let mut gather = Schedule::default();
+    gather.add_systems(render_image);
+    let mut g = c.benchmark_group("final_gather");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements((size * size * gather_rays) as u64));
+    g.bench_function("gather_rays", |b| b.iter(|| gather.run(&mut world)));
+    g.finish();
+}
+
+criterion_group!(benches, emission, photon_tracing, map_build, knn, final_gather);
 criterion_main!(benches);

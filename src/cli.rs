@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use bevy_ecs::prelude::*;
 use clap::{Parser, Subcommand};
 use serde::Serialize;
 
@@ -12,8 +11,8 @@ use crate::error::{Error, Result};
 use crate::estimate::{Estimate, Filter};
 use crate::film::{Film, OutputPaths};
 use crate::kdtree::{BYTES_PER_PHOTON, PhotonMap};
-use crate::photon::{Caustic, Global};
-use crate::pipeline::{prepare_world, render_schedule, run as run_schedule};
+use crate::photon::{Caustic, Global, Volume};
+use crate::pipeline::render_scene;
 use crate::report::{Progress, RenderStats, StageTimes};
 use crate::settings::{Interaction, RenderSettings, ShowMap};
 
@@ -31,6 +30,9 @@ pub struct Cli {
 pub enum Command {
     /// Render a glTF scene (or the embedded Cornell box) to EXR and PNG.
     Render(RenderArgs),
+    /// Measure what accuracy costs: render parameter variations, score each against a
+    /// reference, write DIR/sweep.csv and DIR/sweep.png (relMSE against seconds).
+    Sweep(crate::sweep::SweepArgs),
 }
 
 /// Arguments of `photonmap render`. Defaults render the shared 256x256 scenes in well under
@@ -79,8 +81,9 @@ pub struct RenderArgs {
     /// Photons the caustic estimate counts.
     #[arg(long, value_enum, default_value_t = Estimate::Sphere)]
     pub caustic_estimate: Estimate,
-    /// Photons the global estimate counts (final gathering).
-    #[arg(long, value_enum, default_value_t = Estimate::Sphere)]
+    /// Photons the global estimate counts (final gathering); the disk keeps photons on the
+    /// far side of thin walls out of the estimate.
+    #[arg(long, value_enum, default_value_t = Estimate::Disk)]
     pub global_estimate: Estimate,
     /// Russian-roulette rule of the photon bounce.
     #[arg(long, value_enum, default_value_t = Interaction::Max)]
@@ -94,6 +97,13 @@ pub struct RenderArgs {
     /// Turn an effect off whatever the scene analysis says (repeatable; wins over force).
     #[arg(long, value_enum)]
     pub disable_effect: Vec<EffectName>,
+    /// Pick photons, gather rays and spp so the whole render takes about this many seconds
+    /// (a calibrated cost model; the choice is printed and reported). Overrides those knobs.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_budget: Option<f64>,
+    /// `photonmap sweep` CSV to fit the error model the budget planner minimises.
+    #[arg(long, value_name = "CSV", requires = "time_budget")]
+    pub sweep_data: Option<PathBuf>,
     /// Seed of every random number (same seed, same image, any thread count).
     #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u64,
@@ -157,32 +167,64 @@ pub struct Report {
     pub height: u32,
     /// Mean radiance of the image, W/(m² sr), RGB.
     pub mean_radiance: [f32; 3],
-}
-
-/// Loads the scene of `args` (or the embedded default) into a fresh world.
-pub fn load_scene(args: &RenderArgs) -> Result<World> {
-    let mut world = World::new();
-    match &args.scene {
-        Some(path) => {
-            crate::loader::load_gltf(path, &mut world)?;
-        }
-        None => crate::scenes::cornell_box(&mut world),
-    }
-    Ok(world)
+    /// What `--time-budget` chose, and why.
+    pub budget: Option<crate::budget::BudgetPlan>,
 }
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render(&args),
+        Command::Sweep(args) => crate::sweep::sweep(&args),
     }
 }
 
 /// `photonmap render`.
 pub fn render(args: &RenderArgs) -> Result<()> {
     let start = Instant::now();
-    let settings = args.settings();
+    let mut settings = args.settings();
     settings.validate()?;
+    let overrides = EffectOverrides {
+        force: args.force_effect.clone(),
+        disable: args.disable_effect.clone(),
+    };
+    let budget = match args.time_budget {
+        Some(seconds) => {
+            if !(seconds.is_finite() && seconds > 0.0) {
+                return Err(Error::Settings(format!(
+                    "--time-budget {seconds}: must be a positive number of seconds"
+                )));
+            }
+            let model = match &args.sweep_data {
+                Some(csv) => crate::budget::ErrorModel::from_sweep_csv(csv)?,
+                None => crate::budget::ErrorModel::default(),
+            };
+            let plan = crate::budget::plan(
+                args.scene.as_deref(),
+                &settings,
+                seconds,
+                model,
+                &overrides,
+                args.threads,
+            )?;
+            if !args.quiet {
+                let s = &plan.settings;
+                eprintln!(
+                    "time budget {seconds} s: {} + {} photons, {} gather rays, {} spp (predicted {:.1} s after {:.1} s of calibration, relMSE {:.2e})",
+                    s.global_photons,
+                    s.caustic_photons,
+                    s.gather_rays,
+                    s.spp,
+                    plan.predicted_seconds,
+                    plan.calibration_seconds,
+                    plan.predicted_relmse
+                );
+            }
+            settings = plan.settings.clone();
+            Some(plan)
+        }
+        None => None,
+    };
     for p in std::iter::once(&args.output)
         .chain(args.png.as_ref())
         .chain(args.report.as_ref())
@@ -192,26 +234,21 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             return Err(Error::output(p, format!("folder {} does not exist", d.display())));
         }
     }
-    let mut world = load_scene(args)?;
     let png = args
         .png
         .clone()
         .unwrap_or_else(|| args.output.with_extension("png"));
-    prepare_world(
-        &mut world,
-        settings.clone(),
+    let world = render_scene(
+        args.scene.as_deref(),
+        &settings,
+        overrides,
         OutputPaths {
             exr: Some(args.output.clone()),
             png: Some(png.clone()),
         },
         Progress { enabled: !args.quiet },
-    );
-    world.insert_resource(EffectOverrides {
-        force: args.force_effect.clone(),
-        disable: args.disable_effect.clone(),
-    });
-    let mut schedule = render_schedule(&settings);
-    run_schedule(&mut world, &mut schedule, args.threads)?;
+        args.threads,
+    )?;
     let total = start.elapsed().as_secs_f64();
 
     let film = world.resource::<Film>();
@@ -222,6 +259,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     )];
     if let Some(m) = world.get_resource::<PhotonMap<Caustic>>() {
         map_photons.push(("caustic".to_string(), m.len()));
+    }
+    if let Some(m) = world.get_resource::<PhotonMap<Volume>>() {
+        map_photons.push(("volume".to_string(), m.len()));
     }
     let mean = film.mean();
     let report = Report {
@@ -239,6 +279,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         width: film.width,
         height: film.height,
         mean_radiance: mean.to_array(),
+        budget,
     };
     if !args.quiet {
         for (name, secs) in &report.stages {

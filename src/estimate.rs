@@ -28,6 +28,11 @@ pub const GAUSS_ALPHA: f32 = 0.918;
 /// Pavicic's Gaussian filter constants.
 pub const GAUSS_BETA: f32 = 1.953;
 
+/// Smallest cosine between a photon's surface normal (on its arrival side) and the query
+/// normal for the photon to count: rejects photons from behind the surface and from
+/// surfaces meeting it at a corner, keeps gently curved ones.
+pub const NORMAL_AGREEMENT: f32 = 0.5;
+
 /// Half-thickness of the disk estimate, as a fraction of the search radius.
 pub const DISK_THICKNESS: f32 = 0.15;
 
@@ -83,7 +88,8 @@ impl Filter {
     }
 }
 
-/// Irradiance E (W/m²) at `p` from photons arriving on the side of unit normal `n`:
+/// Irradiance E (W/m²) at `p` from photons arriving on the side of unit normal `n` (on a
+/// surface whose normal agrees with `n`, see [`NORMAL_AGREEMENT`]):
 /// Σ w_p Φ_p / (norm · π r²), r the distance of the k-th photon (or `max_r2` where fewer
 /// than k photons are near). For a Lambertian surface the outgoing radiance is ρ/π · E.
 #[inline]
@@ -98,7 +104,7 @@ pub fn irradiance<M: MapKind>(
     filter: Filter,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
-    let r2 = map.knn(p, k, max_r2, scratch, |i| map.wi(i).dot(n) > 0.0);
+    let r2 = map.knn(p, k, max_r2, scratch, |i| map.dir(i).dot(n) > NORMAL_AGREEMENT);
     if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Spectrum::ZERO;
     }

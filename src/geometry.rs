@@ -76,14 +76,8 @@ pub struct SurfacePoint {
     pub surface: u32,
     /// Triangle index in BVH order.
     pub prim: u32,
-}
-
-impl SurfacePoint {
-    /// Origin for a ray leaving this point in direction `w`.
-    #[inline]
-    pub fn spawn(&self, w: Vec3) -> Vec3 {
-        spawn_origin(self.p, self.ng, w)
-    }
+    /// Barycentrics of the point, P = (1-u-v) v0 + u v1 + v v2.
+    pub uv: Vec2,
 }
 
 /// Flat, BVH-ordered triangle tables and the acceleration structure.
@@ -109,7 +103,17 @@ pub struct SceneGeometry {
     pub bounds: Sphere,
     /// Bounding spheres of specular meshes (targets of caustic photons).
     pub specular_bounds: Vec<Sphere>,
+    /// The BVH holds the triangles in a normalised frame, (x - `bvh_center`) · `bvh_scale`,
+    /// in which the scene's radius is [`BVH_RADIUS`]: obvhs culls nodes nearer than 1e-4
+    /// along a ray (an absolute epsilon), which would lose every hit in a sub-millimetre
+    /// scene and hits near a ray's origin in any scene.
+    pub bvh_center: Vec3,
+    /// See `bvh_center`.
+    pub bvh_scale: f32,
 }
+
+/// Radius of the scene in the BVH's normalised frame.
+pub const BVH_RADIUS: f32 = 1e4;
 
 impl Default for Sphere {
     fn default() -> Self {
@@ -125,12 +129,16 @@ impl SceneGeometry {
     #[inline]
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
-        let ray = Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax);
+        let ray = self.bvh_ray(o, d, tmax);
         let mut hit = RayHit::none();
         if bvh.ray_traverse(ray, &mut hit, |r, id| self.tris[id].intersect(r)) {
             let prim = hit.primitive_id;
             let uv = self.tris[prim as usize].compute_barycentric(&ray);
-            Some(Hit { prim, t: hit.t, uv })
+            Some(Hit {
+                prim,
+                t: hit.t / self.bvh_scale,
+                uv,
+            })
         } else {
             None
         }
@@ -142,10 +150,23 @@ impl SceneGeometry {
         match &self.bvh {
             None => true,
             Some(bvh) => {
-                let ray = Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax);
+                let ray = self.bvh_ray(o, d, tmax);
                 bvh.ray_traverse_miss(ray, |r, id| self.tris[id].intersect(r))
             }
         }
+    }
+
+    /// The world ray (`o`, unit `d`, up to `tmax` m) in the BVH's normalised frame.
+    #[inline]
+    fn bvh_ray(&self, o: Vec3, d: Vec3, tmax: f32) -> Ray {
+        let o = (o - self.bvh_center) * self.bvh_scale;
+        Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax * self.bvh_scale)
+    }
+
+    /// Origin for a ray leaving surface point `p` (geometric normal `ng`) along `w`.
+    #[inline]
+    pub fn spawn(&self, p: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
+        spawn_origin(p, ng, w, self.bounds.radius)
     }
 
     /// Surface geometry at a hit; the position comes from the barycentrics (exact on the
@@ -169,6 +190,35 @@ impl SceneGeometry {
             ns,
             surface: self.surface_of[i],
             prim: hit.prim,
+            uv: Vec2::new(u, v),
+        }
+    }
+
+    /// Origin for rays leaving a smooth-shaded point on the side of `ng` (oriented to the
+    /// viewer): the point lifted onto the curved surface its vertex normals describe
+    /// (Hanika, "Hacking the shadow terminator", 2021). Shadow rays from the flat facet
+    /// itself would hit the neighbouring facets near the terminator of a coarse sphere and
+    /// paint it black; from the lifted point they see what the smooth surface sees. Flat
+    /// triangles, and points the lift would move to the other side, keep `sp.p`.
+    #[inline]
+    pub fn shading_origin(&self, sp: &SurfacePoint, ng: Vec3) -> Vec3 {
+        let i = sp.prim as usize;
+        let [n0, n1, n2] = self.ns[i];
+        let g = self.ng[i];
+        if n0 == g && n1 == g && n2 == g {
+            return sp.p;
+        }
+        let [v0, v1, v2] = self.verts[i];
+        let (u, v) = (sp.uv.x, sp.uv.y);
+        let w = 1.0 - u - v;
+        // Vertex normals turned to the side being shaded.
+        let side = if g.dot(ng) >= 0.0 { 1.0 } else { -1.0 };
+        let lift = |vi: Vec3, ni: Vec3| sp.p - (sp.p - vi).dot(ni * side).min(0.0) * ni * side;
+        let lifted = w * lift(v0, n0) + u * lift(v1, n1) + v * lift(v2, n2);
+        if (lifted - sp.p).dot(ng) > 0.0 && lifted.is_finite() {
+            lifted
+        } else {
+            sp.p
         }
     }
 

@@ -2,8 +2,9 @@
 //! of node i are 2i+1 and 2i+2, no pointers), over compact structure-of-arrays columns.
 //!
 //! Bytes per photon: position 8 (three 21-bit coordinates quantised over the map's
-//! bounding box, error below extent / 2^22), power 4 (RGBE), incident direction 2
-//! (octahedral), flags and split axis 1: **15 bytes**, against Jensen's 20.
+//! bounding box, error below extent / 2^22), power 4 (RGBE), a direction 2 (octahedral:
+//! the surface normal, or wi in the volume map), flags and split axis 1: **15 bytes**,
+//! against Jensen's 20.
 
 use std::marker::PhantomData;
 
@@ -20,6 +21,10 @@ const QMAX: u32 = (1 << QBITS) - 1;
 
 /// Bytes one stored photon occupies in a [`PhotonMap`].
 pub const BYTES_PER_PHOTON: usize = 8 + 4 + 2 + 1;
+const _: () = assert!(
+    BYTES_PER_PHOTON <= 16,
+    "the map must beat Jensen's 20 bytes a photon"
+);
 
 /// A balanced kd-tree photon map.
 #[derive(Resource)]
@@ -175,9 +180,14 @@ impl<M: MapKind> PhotonMap<M> {
             .iter()
             .map(|&i| encode_rgbe(stored.power[i as usize]))
             .collect();
+        let dirs = if M::KEEPS_NORMAL {
+            &stored.normal
+        } else {
+            &stored.wi
+        };
         map.dir = heap
             .iter()
-            .map(|&i| encode_octahedral(stored.wi[i as usize]))
+            .map(|&i| encode_octahedral(dirs[i as usize]))
             .collect();
         map.flags = heap
             .iter()
@@ -220,9 +230,11 @@ impl<M: MapKind> PhotonMap<M> {
         decode_rgbe(self.power[i as usize])
     }
 
-    /// Incident direction (towards the photon's source) of node `i`.
+    /// The direction column of node `i`: the arrival-side surface normal for surface maps,
+    /// the incident direction (towards the photon's source) for the volume map (see
+    /// [`MapKind::KEEPS_NORMAL`]).
     #[inline]
-    pub fn wi(&self, i: u32) -> Vec3 {
+    pub fn dir(&self, i: u32) -> Vec3 {
         decode_octahedral(self.dir[i as usize])
     }
 

@@ -57,6 +57,7 @@
 //! ```
 
 pub mod bsdf;
+pub mod budget;
 pub mod cli;
 pub mod effects;
 pub mod error;
@@ -75,6 +76,7 @@ pub mod rng;
 pub mod sampling;
 pub mod scene;
 pub mod settings;
+pub mod sweep;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;

@@ -173,7 +173,7 @@ impl Emitter {
                     return None;
                 }
                 // Shorten the shadow ray so it stops just before the emitter's surface.
-                let y_off = offset_ray_origin(y, ny);
+                let y_off = offset_ray_origin(y, ny, geom.bounds.radius);
                 let dist = (y_off - p).length() * (1.0 - 1e-5);
                 Some(LightSample {
                     wi,
@@ -249,7 +249,7 @@ impl Emitter {
                 let ny = geom.ng[tri];
                 let dir = Frame::from_normal(ny).to_world(cosine_hemisphere(u23));
                 EmittedRay {
-                    origin: offset_ray_origin(y, ny),
+                    origin: offset_ray_origin(y, ny, geom.bounds.radius),
                     dir,
                     weight: 1.0,
                 }

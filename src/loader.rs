@@ -57,8 +57,89 @@ struct RenderExtras {
 
 /// Loads a `.gltf` or `.glb` file into `world`.
 pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
+    // The gltf crate indexes some arrays unchecked while validating (a POSITION accessor
+    // index past the end panics in gltf-json 1.4.1): a panic there is a malformed file,
+    // reported like any other fault, and never reaches the user as a backtrace.
+    let mut scratch = World::new();
+    match guard_panics(|| load_into(path, &mut scratch)) {
+        Ok(Ok(scene)) => {
+            move_entities(&mut scratch, world);
+            Ok(scene)
+        }
+        Ok(Err(e)) => Err(e),
+        Err(reason) => Err(Error::scene(
+            path,
+            format!("malformed glTF: the parser failed ({reason})"),
+        )),
+    }
+}
+
+/// Moves the scene components and the medium from `from` into `to`.
+fn move_entities(from: &mut World, to: &mut World) {
+    let meshes: Vec<Entity> = from
+        .query_filtered::<Entity, With<TriangleMesh>>()
+        .iter(from)
+        .collect();
+    for e in meshes {
+        let mesh = from.entity_mut(e).take::<TriangleMesh>().expect("queried");
+        let xf = from.entity_mut(e).take::<Transform>().unwrap_or_default();
+        let material = from
+            .entity_mut(e)
+            .take::<Material>()
+            .expect("every mesh has a material");
+        let label = from.entity_mut(e).take::<Label>().unwrap_or(Label(String::new()));
+        let mut spawned = to.spawn((mesh, xf, material, label));
+        if let Some(em) = from.entity_mut(e).take::<Emissive>() {
+            spawned.insert(em);
+        }
+    }
+    let lights: Vec<Entity> = from.query_filtered::<Entity, With<Light>>().iter(from).collect();
+    for e in lights {
+        let light = from.entity_mut(e).take::<Light>().expect("queried");
+        let label = from.entity_mut(e).take::<Label>().unwrap_or(Label(String::new()));
+        to.spawn((light, label));
+    }
+    let cameras: Vec<Camera> = from.query::<&Camera>().iter(from).copied().collect();
+    for c in cameras {
+        to.spawn(c);
+    }
+    if let Some(m) = from.remove_resource::<Medium>() {
+        to.insert_resource(m);
+    }
+}
+
+thread_local! {
+    /// Set while a guarded call runs on this thread: its panics are reported as errors.
+    static GUARDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, turning a panic into `Err(message)` without printing it.
+fn guard_panics<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !GUARDED.with(|g| g.get()) {
+                previous(info);
+            }
+        }));
+    });
+    GUARDED.with(|g| g.set(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(false));
+    result.map_err(|p| {
+        p.downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "panic".to_string())
+    })
+}
+
+/// The loader proper, into a fresh world.
+fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
     let err = |reason: String| Error::scene(path, reason);
     let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    let bytes = check_required_extensions(bytes).map_err(err)?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty());
     let buffers =
@@ -176,6 +257,88 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     Ok(out)
 }
 
+/// Extensions the loader implements.
+pub const SUPPORTED_EXTENSIONS: [&str; 5] = [
+    "KHR_lights_punctual",
+    "KHR_materials_transmission",
+    "KHR_materials_ior",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_volume",
+];
+
+/// Refuses a file that requires an extension we do not implement. gltf-json refuses a
+/// *required* KHR_materials_volume although it parses it, so for JSON files that one is
+/// taken off the required list (we do implement it).
+fn check_required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
+    if bytes.starts_with(b"glTF") {
+        return Ok(bytes);
+    }
+    let Ok(mut json) = serde_json::from_slice::<serde_json::Value>(&bytes) else {
+        return Ok(bytes); // not JSON (GLB) or malformed: gltf reports it
+    };
+    let Some(required) = json.get_mut("extensionsRequired").and_then(|r| r.as_array_mut()) else {
+        return Ok(bytes);
+    };
+    if let Some(bad) = required
+        .iter()
+        .filter_map(|e| e.as_str())
+        .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
+    {
+        return Err(format!(
+            "requires extension {bad}, which photonmap does not support"
+        ));
+    }
+    let before = required.len();
+    required.retain(|e| e.as_str() != Some("KHR_materials_volume"));
+    if required.len() == before {
+        return Ok(bytes);
+    }
+    serde_json::to_vec(&json).map_err(|e| e.to_string())
+}
+
+/// Checks that an accessor's bytes lie inside its buffer view and the view inside its
+/// buffer, so reading it cannot go out of bounds.
+fn check_accessor(acc: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> std::result::Result<(), String> {
+    if acc.sparse().is_some() {
+        return Err(format!(
+            "accessor {}: sparse accessors are not supported",
+            acc.index()
+        ));
+    }
+    let view = acc
+        .view()
+        .ok_or_else(|| format!("accessor {} has no buffer view", acc.index()))?;
+    let elem = acc.size();
+    let stride = view.stride().unwrap_or(elem).max(elem);
+    let need = if acc.count() == 0 {
+        0
+    } else {
+        acc.offset() + stride * (acc.count() - 1) + elem
+    };
+    if need > view.length() {
+        return Err(format!(
+            "accessor {} needs {need} bytes but buffer view {} holds {}",
+            acc.index(),
+            view.index(),
+            view.length()
+        ));
+    }
+    let buf = buffers
+        .get(view.buffer().index())
+        .ok_or_else(|| format!("buffer {} is missing", view.buffer().index()))?;
+    if view.offset() + view.length() > buf.len() {
+        return Err(format!(
+            "buffer view {} (bytes {}..{}) exceeds buffer {} of {} bytes",
+            view.index(),
+            view.offset(),
+            view.offset() + view.length(),
+            view.buffer().index(),
+            buf.len()
+        ));
+    }
+    Ok(())
+}
+
 /// Reads one primitive: mesh, material, emitted radiance.
 fn read_primitive(
     prim: &gltf::Primitive,
@@ -186,6 +349,32 @@ fn read_primitive(
             "primitive mode {:?} is not supported (triangles only)",
             prim.mode()
         ));
+    }
+    let pos_acc = prim
+        .get(&gltf::Semantic::Positions)
+        .ok_or("no POSITION attribute")?;
+    use gltf::accessor::{DataType, Dimensions};
+    let vec3 = |a: &gltf::Accessor, what: &str| {
+        if a.dimensions() == Dimensions::Vec3 && a.data_type() == DataType::F32 {
+            check_accessor(a, buffers)
+        } else {
+            Err(format!("{what} accessor {} must be float VEC3", a.index()))
+        }
+    };
+    vec3(&pos_acc, "POSITION")?;
+    if let Some(n) = prim.get(&gltf::Semantic::Normals) {
+        vec3(&n, "NORMAL")?;
+    }
+    if let Some(i) = prim.indices() {
+        if i.dimensions() != Dimensions::Scalar
+            || !matches!(i.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+        {
+            return Err(format!(
+                "index accessor {} must be an unsigned integer SCALAR",
+                i.index()
+            ));
+        }
+        check_accessor(&i, buffers)?;
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<Vec3> = reader

@@ -42,25 +42,25 @@ impl Frame {
 }
 
 /// Moves a ray origin `p` off the surface with unit geometric normal `ng`, to the side `ng`
-/// points to, by a distance proportional to the largest coordinate of `p`: the error of a
-/// computed hit point is a few ulps of that coordinate (pbrt-v4's bound is
-/// γ₇ · max|p| ≈ 4e-7 max|p|), so 8e-6 max|p| leaves a 20x margin and is scale invariant:
-/// the same code works for a millimetre and a kilometre scene. Flip `ng` for the other side.
+/// points to. The error of a computed hit point is a few ulps of the largest coordinate
+/// involved, the point's or the triangle's (pbrt-v4 bounds it by γ₇ · max|p| ≈ 4e-7 max|p|),
+/// so the offset is 8e-6 (max|p| + `scale`) with `scale` the scene's radius: a 20x margin,
+/// and scale invariant, so a millimetre and a kilometre scene behave alike.
+/// Flip `ng` for the other side.
 #[inline]
-pub fn offset_ray_origin(p: Vec3, ng: Vec3) -> Vec3 {
+pub fn offset_ray_origin(p: Vec3, ng: Vec3, scale: f32) -> Vec3 {
     const RELATIVE: f32 = 8e-6;
-    let scale = p.abs().max_element().max(1e-30);
-    p + ng * (RELATIVE * scale)
+    p + ng * (RELATIVE * (p.abs().max_element() + scale))
 }
 
 /// Origin for a ray leaving a surface point `p` in direction `w`: offset to the side of the
-/// geometric normal `ng` that `w` points into.
+/// geometric normal `ng` that `w` points into (`scale`: the scene's radius).
 #[inline]
-pub fn spawn_origin(p: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
+pub fn spawn_origin(p: Vec3, ng: Vec3, w: Vec3, scale: f32) -> Vec3 {
     if ng.dot(w) >= 0.0 {
-        offset_ray_origin(p, ng)
+        offset_ray_origin(p, ng, scale)
     } else {
-        offset_ray_origin(p, -ng)
+        offset_ray_origin(p, -ng, scale)
     }
 }
 
@@ -103,7 +103,8 @@ mod tests {
     fn offset_moves_to_the_normal_side_at_any_scale() {
         for scale in [1e-4f32, 1.0, 1e4] {
             let p = Vec3::new(0.3, 0.5, 0.7) * scale;
-            let q = offset_ray_origin(p, Vec3::Y);
+            let scale = 0.5 * scale;
+            let q = offset_ray_origin(p, Vec3::Y, scale);
             assert!(q.y > p.y, "scale {scale}");
             assert!((q - p).length() < 1e-4 * p.length());
         }

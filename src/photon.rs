@@ -18,6 +18,11 @@ pub trait MapKind: Send + Sync + 'static {
     /// True for a map that keeps only L S+ D paths: its photons are aimed at specular
     /// objects, discarded if their first hit is diffuse, and end at their first diffuse hit.
     const CAUSTIC_PATHS_ONLY: bool;
+    /// The direction column of the balanced map: the surface normal on the side the photon
+    /// arrived from (surface maps: Lambertian estimates need no incident direction, and the
+    /// normal keeps photons of an adjacent wall or a wall's far side out of an estimate), or
+    /// the incident direction wi (the volume map, for the phase function).
+    const KEEPS_NORMAL: bool = true;
 }
 
 /// The global map: every photon stored at a diffuse surface by the global pass, including
@@ -52,6 +57,7 @@ pub struct Volume;
 impl MapKind for Volume {
     const NAME: &'static str = "volume";
     const CAUSTIC_PATHS_ONLY: bool = false;
+    const KEEPS_NORMAL: bool = false;
 }
 
 /// Volume photons found by the photon pass of map `M`; the volume map merges every pass's.

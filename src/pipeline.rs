@@ -128,6 +128,7 @@ pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: Outpu
 /// then returns the first write error, if any.
 pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -> Result<()> {
     world.resource::<RenderSettings>().validate()?;
+    world.resource::<RenderSettings>().check_memory()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
@@ -136,5 +137,53 @@ pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -
     match world.resource_mut::<WriteErrors>().0.drain(..).next() {
         Some(e) => Err(e),
         None => Ok(()),
+    }
+}
+
+/// Loads `scene` (a glTF file, or the embedded Cornell box for `None`), renders it with
+/// `settings` and returns the world with every stage's resources.
+pub fn render_scene(
+    scene: Option<&std::path::Path>,
+    settings: &RenderSettings,
+    overrides: EffectOverrides,
+    outputs: OutputPaths,
+    progress: Progress,
+    threads: Option<usize>,
+) -> Result<World> {
+    settings.validate()?;
+    let mut world = load_scene(scene)?;
+    prepare_world(&mut world, settings.clone(), outputs, progress);
+    world.insert_resource(overrides);
+    let mut schedule = render_schedule(settings);
+    run(&mut world, &mut schedule, threads)?;
+    Ok(world)
+}
+
+/// A fresh world with `scene` (a glTF file, or the embedded Cornell box for `None`).
+pub fn load_scene(scene: Option<&std::path::Path>) -> Result<World> {
+    let mut world = World::new();
+    match scene {
+        Some(path) => {
+            crate::loader::load_gltf(path, &mut world)?;
+        }
+        None => crate::scenes::cornell_box(&mut world),
+    }
+    Ok(world)
+}
+
+/// Image size of the first camera (0x0 without one).
+pub fn camera_size(world: &mut World) -> (u32, u32) {
+    world
+        .query::<&crate::scene::Camera>()
+        .iter(world)
+        .next()
+        .map_or((0, 0), |c| (c.width, c.height))
+}
+
+/// Sets the image size of every camera.
+pub fn set_camera_size(world: &mut World, width: u32, height: u32) {
+    for mut c in world.query::<&mut crate::scene::Camera>().iter_mut(world) {
+        c.width = width;
+        c.height = height;
     }
 }

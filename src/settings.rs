@@ -34,8 +34,12 @@ pub struct RenderSettings {
     pub spp: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,
-    /// Longest photon or camera path, in segments (Russian roulette ends most earlier).
+    /// Longest camera path, in specular bounces (mirror and glass recursion).
     pub max_depth: u32,
+    /// Longest photon path, in segments: a guard against photons trapped forever (total
+    /// internal reflection in a sphere); Russian roulette ends nearly all paths long before
+    /// (albedo 0.999 needs ~1000 bounces on average). Default 10 000.
+    pub max_photon_segments: u32,
     /// Seed of every random number.
     pub seed: u64,
     /// Filter of the caustic map's estimate (seen directly). Default cone.
@@ -43,7 +47,8 @@ pub struct RenderSettings {
     /// Photons the caustic estimate counts. Default sphere.
     pub caustic_estimate: Estimate,
     /// Photons the global estimate counts (final gathering, precomputed irradiance).
-    /// Default sphere.
+    /// Default disk: photons off the tangent plane (the far side of a thin wall, the
+    /// adjacent wall in a corner) do not leak into the estimate.
     pub global_estimate: Estimate,
     /// Russian-roulette probabilities of the photon bounce. Default max.
     pub interaction: Interaction,
@@ -85,10 +90,11 @@ impl Default for RenderSettings {
             spp: 32,
             shadow_rays: 1,
             max_depth: 64,
+            max_photon_segments: 10_000,
             seed: 1,
             filter: Filter::Cone,
             caustic_estimate: Estimate::Sphere,
-            global_estimate: Estimate::Sphere,
+            global_estimate: Estimate::Disk,
             interaction: Interaction::Max,
             show: None,
         }
@@ -108,9 +114,48 @@ impl RenderSettings {
         if self.spp == 0 {
             return bad("spp must be at least 1");
         }
+        if self.max_photon_segments == 0 {
+            return bad("max photon segments must be at least 1");
+        }
         if self.max_depth == 0 {
             return bad("max depth must be at least 1");
         }
         Ok(())
     }
+
+    /// Upper estimate of the memory the photon passes need, in bytes: per global photon
+    /// 36 B in flight plus up to 4 stored photons of 52 B (full precision), 21 B of
+    /// balancing scratch and 15 B in the map; per caustic photon the same with one stored.
+    pub fn photon_bytes(&self) -> u64 {
+        const GLOBAL: u64 = 36 + 4 * (52 + 21 + 15);
+        const CAUSTIC: u64 = 36 + 52 + 21 + 15;
+        self.global_photons as u64 * GLOBAL + self.caustic_photons as u64 * CAUSTIC
+    }
+
+    /// Refuses a photon request that would not fit in the available memory, before any
+    /// allocation, with the bytes it would need.
+    pub fn check_memory(&self) -> Result<()> {
+        let need = self.photon_bytes();
+        if let Some(avail) = available_memory()
+            && need > avail
+        {
+            let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+            return Err(Error::Settings(format!(
+                "{} global + {} caustic photons need about {need} bytes ({:.1} GiB) but only {avail} bytes ({:.1} GiB) of memory are available",
+                self.global_photons,
+                self.caustic_photons,
+                gib(need),
+                gib(avail)
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// `MemAvailable` from /proc/meminfo, in bytes (None where there is no such file).
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }

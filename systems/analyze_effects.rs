@@ -21,7 +21,7 @@ use crate::bsdf::Material;
 use crate::effects::{Effect, EffectOverrides, Effects};
 use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
-use crate::math::{Frame, spawn_origin};
+use crate::math::Frame;
 use crate::medium::Medium;
 use crate::report::{RenderStats, StageTimes};
 use crate::rng::kronecker;
@@ -142,7 +142,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     kronecker(i, 0, 0.5),
                     kronecker(i, 1, 0.5),
                 )));
-                if let Some(hit) = geom.intersect(spawn_origin(p, n, w), w, f32::INFINITY) {
+                if let Some(hit) = geom.intersect(geom.spawn(p, n, w), w, f32::INFINITY) {
                     let sp = geom.surface_point(&hit);
                     if !geom.record(&sp).material.is_specular() {
                         return true;

@@ -10,7 +10,7 @@
 //! rescaled by d / P_d (or s / P_s), so the expected power is unchanged.
 //! Photons are stored only at diffuse hits: the global map stores every diffuse hit,
 //! direct photons included; the caustic map stores the first diffuse hit of an L S+ D path
-//! and ends it there. Paths longer than `max_depth` segments end (trapped photons, e.g.
+//! and ends it there. Paths longer than `max_photon_segments` end (trapped photons, e.g.
 //! total internal reflection forever, cannot loop).
 
 use std::time::Instant;
@@ -108,7 +108,7 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
         medium: medium
             .as_deref()
             .filter(|_| effects.as_ref().is_some_and(|e| e.media.on)),
-        max_depth: settings.max_depth,
+        max_depth: settings.max_photon_segments,
         volume_caustics_elsewhere: settings.caustic_photons > 0
             && effects.as_ref().is_some_and(|e| e.caustics.on),
     };
@@ -272,7 +272,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 if wi.dot(ng) <= 0.0 {
                     wi = Frame::from_normal(ng).to_world(cosine_hemisphere(rng.uniform2()));
                 }
-                o = sp.spawn(wi);
+                o = geom.spawn(sp.p, sp.ng, wi);
                 d = wi;
                 diffuse_bounces += 1;
             }
@@ -285,7 +285,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 if wi.dot(ng) <= 0.0 {
                     wi = reflect(wo, ng);
                 }
-                o = sp.spawn(wi);
+                o = geom.spawn(sp.p, sp.ng, wi);
                 d = wi;
                 specular_bounces += 1;
             }
@@ -302,7 +302,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                     }
                     _ => reflect(wo, ns),
                 };
-                o = sp.spawn(wi);
+                o = geom.spawn(sp.p, sp.ng, wi);
                 d = wi;
                 specular_bounces += 1;
             }

@@ -8,13 +8,13 @@
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
-use glam::{Mat3, Vec3};
+use glam::{Mat3, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
 
-use crate::geometry::{SceneGeometry, Sphere, SurfaceRecord};
+use crate::geometry::{BVH_RADIUS, SceneGeometry, Sphere, SurfaceRecord};
 use crate::lights::{AreaLight, Emitter, LightSet};
 use crate::report::StageTimes;
 use crate::sampling::Distribution1D;
@@ -29,7 +29,6 @@ pub fn build_scene_bvh(
 ) {
     let start = Instant::now();
     let mut geom = SceneGeometry::default();
-    let mut tris: Vec<Triangle> = Vec::new();
     let mut verts = Vec::new();
     let mut ns = Vec::new();
     let mut surface_of = Vec::new();
@@ -61,11 +60,6 @@ pub fn build_scene_bvh(
                 mlo = mlo.min(p);
                 mhi = mhi.max(p);
             }
-            tris.push(Triangle {
-                v0: v[0].into(),
-                v1: v[1].into(),
-                v2: v[2].into(),
-            });
             verts.push(v);
             ns.push(n);
             surface_of.push(surface as u32);
@@ -80,7 +74,20 @@ pub fn build_scene_bvh(
             geom.specular_bounds.push(Sphere::around(mlo, mhi));
         }
     }
-    if !tris.is_empty() {
+    if !verts.is_empty() {
+        // The BVH works in a normalised frame (see `SceneGeometry::bvh_center`).
+        geom.bounds = Sphere::around(lo, hi);
+        geom.bvh_center = geom.bounds.center;
+        geom.bvh_scale = BVH_RADIUS / geom.bounds.radius.max(f32::MIN_POSITIVE);
+        let to_bvh = |v: Vec3| Vec3A::from((v - geom.bvh_center) * geom.bvh_scale);
+        let tris: Vec<Triangle> = verts
+            .iter()
+            .map(|[a, b, c]| Triangle {
+                v0: to_bvh(*a),
+                v1: to_bvh(*b),
+                v2: to_bvh(*c),
+            })
+            .collect();
         let bvh = build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
         let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
         geom.tris = order.iter().map(|&i| RtTriangle::from(&tris[i])).collect();
@@ -97,7 +104,6 @@ pub fn build_scene_bvh(
             .iter()
             .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
             .collect();
-        geom.bounds = Sphere::around(lo, hi);
         geom.bvh = Some(bvh);
     }
 

@@ -25,12 +25,12 @@ use rayon::prelude::*;
 use crate::Spectrum;
 use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
 use crate::effects::Effects;
-use crate::estimate::{Filter, irradiance};
+use crate::estimate::{DISK_THICKNESS, Filter, NORMAL_AGREEMENT, irradiance};
 use crate::film::Film;
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::{Emitter, LightSet};
-use crate::math::{Frame, sanitize, spawn_origin};
+use crate::math::{Frame, sanitize};
 use crate::medium::{Medium, henyey_greenstein};
 use crate::photon::{Caustic, Global, Irradiance, Volume, flags};
 use crate::report::{Progress, StageTimes};
@@ -38,7 +38,7 @@ use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
 use crate::scene::Camera;
 use crate::settings::{RenderSettings, ShowMap};
-use crate::systems::precompute_irradiance::NORMAL_AGREEMENT;
+use crate::systems::precompute_irradiance::NORMAL_AGREEMENT as IRRADIANCE_NORMAL_AGREEMENT;
 
 /// Glass hits (along a camera path) at which both Fresnel branches are traced.
 const SPLIT_DEPTH: u32 = 2;
@@ -114,11 +114,21 @@ impl Integrator<'_> {
             _ => Spectrum::ZERO,
         };
         match rec.material {
-            Material::Diffuse { albedo } => ls += self.diffuse_radiance(sp.p, ng, ns, albedo, st),
+            Material::Diffuse { albedo } => {
+                let p = self.geom.shading_origin(&sp, ng);
+                ls += self.diffuse_radiance(p, ng, ns, albedo, st)
+            }
             Material::Mirror { reflectance } => {
                 let wi = specular_reflection(wo, ns, ng);
                 ls += reflectance
-                    * self.camera_radiance(spawn_origin(sp.p, ng, wi), wi, depth + 1, glass_hits, inside, st);
+                    * self.camera_radiance(
+                        self.geom.spawn(sp.p, ng, wi),
+                        wi,
+                        depth + 1,
+                        glass_hits,
+                        inside,
+                        st,
+                    );
             }
             Material::Glass { ior, absorption } => {
                 let eta = if front { ior } else { 1.0 / ior };
@@ -129,7 +139,14 @@ impl Integrator<'_> {
                 // the glass, leaving from the back puts it outside.
                 let through = if front { Some(absorption) } else { None };
                 let trace = |w: Vec3, ins: Option<Spectrum>, st: &mut PathState| {
-                    self.camera_radiance(spawn_origin(sp.p, ng, w), w, depth + 1, glass_hits + 1, ins, st)
+                    self.camera_radiance(
+                        self.geom.spawn(sp.p, ng, w),
+                        w,
+                        depth + 1,
+                        glass_hits + 1,
+                        ins,
+                        st,
+                    )
                 };
                 match t {
                     None => ls += trace(r, inside, st),
@@ -198,7 +215,7 @@ impl Integrator<'_> {
                 if !st.scratch.is_empty() && r2 > 0.0 {
                     let mut sum = Spectrum::ZERO;
                     for (j, _) in st.scratch.found() {
-                        sum += map.power(j) * henyey_greenstein(map.wi(j).dot(d), m.g);
+                        sum += map.power(j) * henyey_greenstein(map.dir(j).dot(d), m.g);
                     }
                     source += sum / (4.0 / 3.0 * PI * r2 * r2.sqrt());
                 }
@@ -232,7 +249,7 @@ impl Integrator<'_> {
         if let (Some(map), Some(_)) = (self.global, self.medium) {
             let k = s.k_global as usize;
             let r2 = map.knn(p, k, self.max_r2, &mut st.scratch, |i| {
-                map.photon_flags(i) & flags::MEDIUM_LAST != 0 && map.wi(i).dot(ns) > 0.0
+                map.photon_flags(i) & flags::MEDIUM_LAST != 0 && map.dir(i).dot(ns) > NORMAL_AGREEMENT
             });
             let e: Spectrum = st.scratch.found().map(|(i, _)| map.power(i)).sum();
             if r2 > 0.0 {
@@ -257,7 +274,7 @@ impl Integrator<'_> {
                 if wi.dot(ng) <= 0.0 {
                     continue;
                 }
-                sum += self.gather_radiance(spawn_origin(p, ng, wi), wi, st);
+                sum += self.gather_radiance(self.geom.spawn(p, ng, wi), wi, st);
             }
             // Estimator ρ/π L cos / (cos/π) = ρ L, averaged over the rays.
             l += albedo * sum / n as f32;
@@ -282,7 +299,10 @@ impl Integrator<'_> {
                 if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
                     continue;
                 }
-                if self.geom.unoccluded(spawn_origin(p, ng, ls.wi), ls.wi, ls.dist) {
+                if self
+                    .geom
+                    .unoccluded(self.geom.spawn(p, ng, ls.wi), ls.wi, ls.dist)
+                {
                     let t = self.medium.map_or(Spectrum::ONE, |md| md.transmittance(ls.dist));
                     e += t * ls.li_over_pdf * (cos / m as f32);
                 }
@@ -297,8 +317,12 @@ impl Integrator<'_> {
     #[inline]
     fn gathered_irradiance(&self, p: Vec3, n: Vec3, st: &mut PathState) -> Spectrum {
         if let Some(cache) = self.irradiance {
+            // The nearest radiance photon with an agreeing normal that lies near the tangent
+            // plane (within the disk estimate's slab), so a wall's far side does not answer.
             cache.knn(p, 1, self.max_r2, &mut st.scratch, |i| {
-                cache.wi(i).dot(n) > NORMAL_AGREEMENT
+                let off = (cache.position(i) - p).dot(n);
+                cache.dir(i).dot(n) > IRRADIANCE_NORMAL_AGREEMENT
+                    && off * off <= DISK_THICKNESS * DISK_THICKNESS * self.max_r2
             });
             if let Some((i, _)) = st.scratch.found().next() {
                 return cache.power(i);
@@ -383,7 +407,7 @@ impl Integrator<'_> {
                     };
                 }
             }
-            o = spawn_origin(sp.p, ng, d);
+            o = self.geom.spawn(sp.p, ng, d);
         }
         Spectrum::ZERO
     }

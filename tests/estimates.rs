@@ -18,7 +18,7 @@ fn grid(stored: &mut StoredPhotons<Caustic>, z: f32, x_max: f32, wi: Vec3) {
         for j in 0..N {
             let p = Vec3::new((i as f32 + 0.5) / N as f32, (j as f32 + 0.5) / N as f32, z);
             if p.x < x_max {
-                stored.push(p, phi, wi, Vec3::Z, 0);
+                stored.push(p, phi, wi, wi, 0);
             }
         }
     }

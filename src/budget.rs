@@ -1,0 +1,327 @@
+//! `--time-budget`: pick photon counts, gather rays and samples per pixel so a render fits
+//! a wall-clock budget with the lowest predicted error.
+//!
+//! * **Cost model**, fitted to stage times measured on this machine and scene: two quick
+//!   calibration renders at 1/8 resolution (1 spp, with and without final gathering) give
+//!   seconds per photon `c_p`, per camera sample `c_s` and per gather ray `c_g`:
+//!   `T = c_p N + pixels spp (c_s + c_g g)`.
+//! * **Error model** `relMSE = a / spp + b / (spp g) + c / N`, fitted by relative least
+//!   squares to a `photonmap sweep` CSV (`--sweep-data`), or the constants fitted to the
+//!   project's cornell-diffuse sweep when none is given.
+//!
+//! The plan minimises the predicted relMSE over N in {1, 2, 4} x 10^5 and g in
+//! {4, 8, 16, 32, 64}, with spp as large as the remaining budget allows.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::effects::EffectOverrides;
+use crate::error::{Error, Result};
+use crate::film::OutputPaths;
+use crate::report::{Progress, StageTimes};
+use crate::settings::RenderSettings;
+
+/// relMSE = a / spp + b / (spp g) + c / N.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct ErrorModel {
+    /// Camera-sample noise coefficient.
+    pub a: f64,
+    /// Final-gather noise coefficient.
+    pub b: f64,
+    /// Photon-count coefficient.
+    pub c: f64,
+}
+
+impl Default for ErrorModel {
+    /// Fitted to the cornell-diffuse measurements at 256x256 (spp 64 with 4, 8 and 16
+    /// gather rays; photons 5e4 to 8e5).
+    fn default() -> Self {
+        Self {
+            a: 0.019,
+            b: 0.126,
+            c: 8.7,
+        }
+    }
+}
+
+impl ErrorModel {
+    /// Predicted relMSE.
+    pub fn predict(&self, spp: f64, gather: f64, photons: f64) -> f64 {
+        self.a / spp + self.b / (spp * gather.max(1.0)) + self.c / photons.max(1.0)
+    }
+
+    /// Relative least-squares fit to rows (spp, gather rays, global photons, relMSE); the
+    /// coefficients are clamped to be non-negative.
+    pub fn fit(rows: &[(f64, f64, f64, f64)]) -> Option<Self> {
+        let mut ata = [[0.0f64; 3]; 3];
+        let mut atb = [0.0f64; 3];
+        for &(spp, g, n, e) in rows {
+            if e <= 0.0 {
+                continue;
+            }
+            let f = [1.0 / spp, 1.0 / (spp * g.max(1.0)), 1.0 / n.max(1.0)].map(|x| x / e);
+            for i in 0..3 {
+                for j in 0..3 {
+                    ata[i][j] += f[i] * f[j];
+                }
+                atb[i] += f[i];
+            }
+        }
+        let x = solve3(ata, atb)?;
+        Some(Self {
+            a: x[0].max(0.0),
+            b: x[1].max(0.0),
+            c: x[2].max(0.0),
+        })
+    }
+
+    /// Fits the model to a `photonmap sweep` CSV.
+    pub fn from_sweep_csv(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::scene(path, e.to_string()))?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| {
+            header
+                .iter()
+                .position(|h| *h == name)
+                .ok_or_else(|| Error::scene(path, format!("no column {name}")))
+        };
+        let (ispp, ig, ip, ie) = (col("spp")?, col("gather_rays")?, col("photons")?, col("relmse")?);
+        let rows: Vec<(f64, f64, f64, f64)> = lines
+            .filter_map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+                Some((num(ispp)?, num(ig)?, num(ip)?, num(ie)?))
+            })
+            .collect();
+        Self::fit(&rows).ok_or_else(|| Error::scene(path, "too few rows to fit the error model"))
+    }
+}
+
+/// Gaussian elimination with partial pivoting for a 3x3 system.
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+    for c in 0..3 {
+        let p = (c..3).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..3 {
+            let f = a[r][c] / a[c][c];
+            let pivot = a[c];
+            for (x, p) in a[r].iter_mut().zip(pivot).skip(c) {
+                *x -= f * p;
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; 3];
+    for c in (0..3).rev() {
+        x[c] = (b[c] - (c + 1..3).map(|k| a[c][k] * x[k]).sum::<f64>()) / a[c][c];
+    }
+    Some(x)
+}
+
+/// Measured costs of the scene on this machine.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct CostModel {
+    /// Seconds per emitted photon (emission, tracing, map builds), both maps together.
+    pub per_photon: f64,
+    /// Seconds per camera sample without final gathering.
+    pub per_sample: f64,
+    /// Seconds per final-gather ray.
+    pub per_gather_ray: f64,
+    /// Seconds that do not scale (BVH, effects, file writing).
+    pub fixed: f64,
+}
+
+impl CostModel {
+    /// Predicted wall time of a render with `pixels` pixels, s.
+    pub fn predict(&self, s: &RenderSettings, pixels: f64) -> f64 {
+        let photons = (s.global_photons + s.caustic_photons) as f64;
+        self.fixed
+            + self.per_photon * photons
+            + pixels * s.spp as f64 * (self.per_sample + self.per_gather_ray * s.gather_rays as f64)
+    }
+}
+
+/// The choice made for a budget, for the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct BudgetPlan {
+    /// The budget, s.
+    pub budget_seconds: f64,
+    /// Time spent calibrating, s (part of the budget).
+    pub calibration_seconds: f64,
+    /// Measured costs.
+    pub cost: CostModel,
+    /// Error model used.
+    pub error_model: ErrorModel,
+    /// Predicted render time of the chosen settings, s.
+    pub predicted_seconds: f64,
+    /// Predicted relMSE of the chosen settings.
+    pub predicted_relmse: f64,
+    /// The chosen knobs.
+    pub settings: RenderSettings,
+}
+
+fn photon_seconds(times: &StageTimes) -> f64 {
+    times
+        .stages
+        .iter()
+        .filter(|(n, _)| {
+            n.starts_with("emit_")
+                || n.starts_with("trace_")
+                || n.starts_with("build_") && n.ends_with("_map")
+                || n == "precompute_irradiance"
+        })
+        .map(|(_, t)| t)
+        .sum()
+}
+
+/// Calibrates on `scene` and plans settings for `budget` seconds, starting from `base`.
+pub fn plan(
+    scene: Option<&Path>,
+    base: &RenderSettings,
+    budget: f64,
+    model: ErrorModel,
+    overrides: &EffectOverrides,
+    threads: Option<usize>,
+) -> Result<BudgetPlan> {
+    let start = Instant::now();
+    let calibrate = |gather_rays: u32| -> Result<(StageTimes, f64)> {
+        let s = RenderSettings {
+            spp: 1,
+            gather_rays,
+            ..base.clone()
+        };
+        let mut world = crate::pipeline::load_scene(scene)?;
+        let (w, h) = crate::pipeline::camera_size(&mut world);
+        crate::pipeline::set_camera_size(&mut world, (w / 8).max(8), (h / 8).max(8));
+        let px = ((w / 8).max(8) * (h / 8).max(8)) as f64;
+        let world = render_scene_in(world, &s, overrides, threads)?;
+        Ok((world.resource::<StageTimes>().clone(), px))
+    };
+    let (with_gather, px_small) = calibrate(16)?;
+    let (without, _) = calibrate(0)?;
+    let photons = (base.global_photons + base.caustic_photons).max(1) as f64;
+    let render = |t: &StageTimes| t.get("render_image").unwrap_or(0.0);
+    let per_sample = render(&without) / px_small;
+    let per_gather_ray = ((render(&with_gather) - render(&without)) / (px_small * 16.0)).max(0.0);
+    let per_photon = photon_seconds(&with_gather).min(photon_seconds(&without)) / photons;
+    let fixed = with_gather.total() - photon_seconds(&with_gather) - render(&with_gather);
+    let cost = CostModel {
+        per_photon,
+        per_sample,
+        per_gather_ray,
+        fixed: fixed.max(0.0),
+    };
+    let calibration_seconds = start.elapsed().as_secs_f64();
+    let pixels = {
+        let mut world = crate::pipeline::load_scene(scene)?;
+        let (w, h) = crate::pipeline::camera_size(&mut world);
+        (w * h) as f64
+    };
+    let remaining = (budget - calibration_seconds).max(0.0);
+    let mut best: Option<(f64, f64, RenderSettings)> = None;
+    for n in [100_000u32, 200_000, 400_000] {
+        for g in [4u32, 8, 16, 32, 64] {
+            let mut s = RenderSettings {
+                global_photons: n,
+                caustic_photons: n * 5 / 2,
+                gather_rays: g,
+                spp: 1,
+                ..base.clone()
+            };
+            let per_spp = pixels * (cost.per_sample + cost.per_gather_ray * g as f64);
+            let left =
+                remaining - cost.fixed - cost.per_photon * (s.global_photons + s.caustic_photons) as f64;
+            if left < per_spp {
+                continue;
+            }
+            s.spp = ((left / per_spp).floor() as u32).clamp(1, 4096);
+            let e = model.predict(s.spp as f64, g as f64, n as f64);
+            if best.as_ref().is_none_or(|b| e < b.0) {
+                best = Some((e, cost.predict(&s, pixels), s));
+            }
+        }
+    }
+    let (predicted_relmse, predicted_seconds, settings) = best.unwrap_or_else(|| {
+        // The budget cannot fit even one sample at the smallest settings: do the minimum.
+        let s = RenderSettings {
+            global_photons: 100_000,
+            caustic_photons: 250_000,
+            gather_rays: 4,
+            spp: 1,
+            ..base.clone()
+        };
+        (model.predict(1.0, 4.0, 1e5), cost.predict(&s, pixels), s)
+    });
+    Ok(BudgetPlan {
+        budget_seconds: budget,
+        calibration_seconds,
+        cost,
+        error_model: model,
+        predicted_seconds,
+        predicted_relmse,
+        settings,
+    })
+}
+
+fn render_scene_in(
+    mut world: bevy_ecs::world::World,
+    s: &RenderSettings,
+    overrides: &EffectOverrides,
+    threads: Option<usize>,
+) -> Result<bevy_ecs::world::World> {
+    crate::pipeline::prepare_world(&mut world, s.clone(), OutputPaths::default(), Progress::default());
+    world.insert_resource(overrides.clone());
+    let mut schedule = crate::pipeline::render_schedule(s);
+    crate::pipeline::run(&mut world, &mut schedule, threads)?;
+    Ok(world)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn error_model_fit_recovers_its_coefficients() {
+        let truth = ErrorModel {
+            a: 0.02,
+            b: 0.1,
+            c: 5.0,
+        };
+        let mut rows = Vec::new();
+        for spp in [4.0, 16.0, 64.0] {
+            for g in [4.0, 16.0] {
+                for n in [5e4, 2e5] {
+                    rows.push((spp, g, n, truth.predict(spp, g, n)));
+                }
+            }
+        }
+        let fit = ErrorModel::fit(&rows).unwrap();
+        assert!((fit.a / truth.a - 1.0).abs() < 1e-6 && (fit.b / truth.b - 1.0).abs() < 1e-6);
+        assert!((fit.c / truth.c - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn cost_model_is_linear_in_samples_and_photons() {
+        let c = CostModel {
+            per_photon: 1e-6,
+            per_sample: 1e-6,
+            per_gather_ray: 1e-7,
+            fixed: 0.5,
+        };
+        let s = RenderSettings {
+            global_photons: 100_000,
+            caustic_photons: 0,
+            spp: 10,
+            gather_rays: 10,
+            ..Default::default()
+        };
+        assert!((c.predict(&s, 1000.0) - (0.5 + 0.1 + 1000.0 * 10.0 * 2e-6)).abs() < 1e-9);
+    }
+}

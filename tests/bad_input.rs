@@ -1,0 +1,277 @@
+//! Bad input through the binary: every fault exits non-zero with one line that names the
+//! file and the fault (no panic, no backtrace), and an existing output is never truncated.
+
+#[path = "common/gltf.rs"]
+mod gltf_writer;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::{Value, json};
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("photonmap-bad-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `photonmap render SCENE -o OUT` with tiny settings; returns (success, stderr).
+fn render(scene: &Path, out: &Path, extra: &[&str]) -> (bool, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .arg("render")
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .args([
+            "--quiet",
+            "--spp",
+            "1",
+            "--gather-rays",
+            "1",
+            "--photons",
+            "200",
+            "--caustic-photons",
+            "200",
+        ])
+        .args(extra)
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .expect("run photonmap");
+    (o.status.success(), String::from_utf8_lossy(&o.stderr).to_string())
+}
+
+/// Writes `json` (or raw bytes) as `name` and checks the binary refuses it cleanly with a
+/// message naming the file and containing `fault`.
+fn refuses(name: &str, contents: &[u8], fault: &str) {
+    let dir = tmpdir(name);
+    let scene = dir.join(format!("{name}.gltf"));
+    std::fs::write(&scene, contents).unwrap();
+    let out = dir.join("out.exr");
+    let (ok, err) = render(&scene, &out, &[]);
+    assert!(!ok, "{name}: accepted");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{name}: expected one line, got:\n{err}");
+    assert!(
+        err.contains(&scene.display().to_string()),
+        "{name}: message does not name the file: {err}"
+    );
+    assert!(
+        err.to_lowercase().contains(&fault.to_lowercase()),
+        "{name}: expected '{fault}' in: {err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{name}: {err}"
+    );
+    assert!(!out.exists(), "{name}: wrote an output");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn with(mut v: Value, edit: impl FnOnce(&mut Value)) -> Vec<u8> {
+    edit(&mut v);
+    serde_json::to_vec(&v).unwrap()
+}
+
+#[test]
+fn a_valid_minimal_scene_renders() {
+    let dir = tmpdir("valid");
+    let scene = dir.join("ok.gltf");
+    std::fs::write(&scene, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
+    let out = dir.join("ok.exr");
+    let (ok, err) = render(&scene, &out, &[]);
+    assert!(ok, "{err}");
+    assert!(
+        std::fs::read(&out)
+            .unwrap()
+            .starts_with(&[0x76, 0x2f, 0x31, 0x01]),
+        "not an EXR"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn malformed_json() {
+    refuses(
+        "malformed",
+        br#"{"asset": {"version": "2.0"}, "scenes": [ "#,
+        "EOF",
+    );
+}
+
+#[test]
+fn missing_buffer() {
+    let v = with(gltf_writer::scene(None), |v| {
+        v["buffers"][0]["uri"] = json!("does-not-exist.bin")
+    });
+    refuses("missing-buffer", &v, "");
+}
+
+#[test]
+fn out_of_range_accessor() {
+    let v = with(gltf_writer::scene(None), |v| {
+        v["accessors"][0]["count"] = json!(400)
+    });
+    refuses("accessor-range", &v, "accessor 0 needs");
+}
+
+#[test]
+fn out_of_range_index() {
+    let mut s = gltf_writer::scene(None);
+    // Point the index view at a buffer holding index 7 for a 4-vertex mesh.
+    let mut buf = Vec::new();
+    for c in [0.0f32; 12] {
+        buf.extend_from_slice(&c.to_le_bytes());
+    }
+    for i in [0u32, 1, 7, 0, 2, 3] {
+        buf.extend_from_slice(&i.to_le_bytes());
+    }
+    s["buffers"][0]["uri"] = json!(format!(
+        "data:application/octet-stream;base64,{}",
+        gltf_writer::base64(&buf)
+    ));
+    refuses(
+        "index-range",
+        &serde_json::to_vec(&s).unwrap(),
+        "index 7 out of range",
+    );
+}
+
+#[test]
+fn nan_and_inf_positions() {
+    let nan = gltf_writer::scene(Some([
+        [f32::NAN, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ]));
+    refuses("nan", &serde_json::to_vec(&nan).unwrap(), "non-finite position");
+    let inf = gltf_writer::scene(Some([
+        [-1.0, -1.0, 0.0],
+        [f32::INFINITY, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ]));
+    refuses("inf", &serde_json::to_vec(&inf).unwrap(), "non-finite position");
+}
+
+#[test]
+fn unsupported_required_extension() {
+    let v = with(gltf_writer::scene(None), |v| {
+        v["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+        v["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    });
+    refuses("extension", &v, "KHR_draco_mesh_compression");
+}
+
+#[test]
+fn non_triangle_primitive() {
+    let v = with(gltf_writer::scene(None), |v| {
+        v["meshes"][0]["primitives"][0]["mode"] = json!(1)
+    });
+    refuses("lines", &v, "triangles only");
+}
+
+#[test]
+fn negative_ior() {
+    let v = with(gltf_writer::scene(None), |v| {
+        v["extensionsUsed"] = json!(["KHR_materials_transmission", "KHR_materials_ior"]);
+        v["materials"][0]["extensions"] = json!({
+            "KHR_materials_transmission": {"transmissionFactor": 1.0},
+            "KHR_materials_ior": {"ior": -1.5}
+        });
+    });
+    refuses("ior", &v, "ior");
+}
+
+#[test]
+fn empty_scene() {
+    let v = with(gltf_writer::scene(None), |v| v["scenes"][0]["nodes"] = json!([1]));
+    refuses("empty", &v, "no triangles");
+}
+
+#[test]
+fn scene_without_camera() {
+    let v = with(gltf_writer::scene(None), |v| v["scenes"][0]["nodes"] = json!([0]));
+    refuses("camera", &v, "no perspective camera");
+}
+
+#[test]
+fn missing_file() {
+    let dir = tmpdir("missing");
+    let scene = dir.join("nothing-here.gltf");
+    let (ok, err) = render(&scene, &dir.join("o.exr"), &[]);
+    assert!(
+        !ok && err.lines().count() == 1 && err.contains("nothing-here.gltf") && !err.contains("panicked"),
+        "{err}"
+    );
+}
+
+#[test]
+fn output_folder_that_does_not_exist() {
+    let dir = tmpdir("outdir");
+    let scene = dir.join("ok.gltf");
+    std::fs::write(&scene, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
+    let out = dir.join("no/such/folder/out.exr");
+    let (ok, err) = render(&scene, &out, &[]);
+    assert!(!ok && err.lines().count() == 1, "{err}");
+    assert!(err.contains("out.exr") && err.contains("does not exist"), "{err}");
+}
+
+#[test]
+fn photon_request_beyond_memory_is_refused_before_allocation() {
+    let dir = tmpdir("memory");
+    let scene = dir.join("ok.gltf");
+    std::fs::write(&scene, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
+    let start = std::time::Instant::now();
+    let o = Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .args([
+            "render",
+            "--quiet",
+            "--photons",
+            "4000000000",
+            "--caustic-photons",
+            "4000000000",
+            "-o",
+        ])
+        .arg(dir.join("o.exr"))
+        .arg(&scene)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("bytes") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(
+        start.elapsed().as_secs() < 10,
+        "refusal must come before any work"
+    );
+}
+
+#[test]
+fn an_existing_output_is_never_truncated() {
+    let dir = tmpdir("atomic");
+    let out = dir.join("keep.exr");
+    std::fs::write(&out, b"previous image").unwrap();
+    let bad = dir.join("bad.gltf");
+    std::fs::write(&bad, b"{ not json").unwrap();
+    let (ok, _) = render(&bad, &out, &[]);
+    assert!(!ok);
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous image");
+    // A good render replaces it whole, and leaves no temporary file behind.
+    let good = dir.join("good.gltf");
+    std::fs::write(&good, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
+    let (ok, err) = render(&good, &out, &[]);
+    assert!(ok, "{err}");
+    assert!(
+        std::fs::read(&out)
+            .unwrap()
+            .starts_with(&[0x76, 0x2f, 0x31, 0x01])
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
