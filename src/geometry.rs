@@ -103,16 +103,16 @@ pub struct SceneGeometry {
     pub bounds: Sphere,
     /// Bounding spheres of specular meshes (targets of caustic photons).
     pub specular_bounds: Vec<Sphere>,
-    /// The BVH holds the triangles in a normalised frame, (x - `bvh_center`) · `bvh_scale`,
-    /// in which the scene's radius is [`BVH_RADIUS`]: obvhs culls nodes nearer than 1e-4
-    /// along a ray (an absolute epsilon), which would lose every hit in a sub-millimetre
-    /// scene and hits near a ray's origin in any scene.
+    /// The BVH holds the triangles in a normalised frame, (x - `bvh_center`) · `bvh_scale`
+    /// (a power of two), in which the scene's largest coordinate is about [`BVH_RADIUS`]:
+    /// obvhs culls nodes nearer than 1e-4 along a ray (an absolute epsilon), which would
+    /// lose every hit in a sub-millimetre scene and hits near a ray's origin in any scene.
     pub bvh_center: Vec3,
     /// See `bvh_center`.
     pub bvh_scale: f32,
 }
 
-/// Radius of the scene in the BVH's normalised frame.
+/// Largest coordinate of the scene in the BVH's normalised frame (to within a factor 2).
 pub const BVH_RADIUS: f32 = 1e4;
 
 impl Default for Sphere {
@@ -160,6 +160,9 @@ impl SceneGeometry {
     #[inline]
     fn bvh_ray(&self, o: Vec3, d: Vec3, tmax: f32) -> Ray {
         let o = (o - self.bvh_center) * self.bvh_scale;
+        // obvhs's CWBVH misses exactly axis-aligned rays against flat axis-aligned nodes
+        // (a floor seen straight down); a 1e-9 tilt changes no physics and avoids it.
+        let d = d.map(|c| if c == 0.0 { 1e-9 } else { c });
         Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax * self.bvh_scale)
     }
 

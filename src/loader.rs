@@ -385,6 +385,14 @@ fn read_primitive(
     if let Some(bad) = positions.iter().position(|p| !p.is_finite()) {
         return Err(format!("vertex {bad} has a non-finite position"));
     }
+    // f32 geometry beyond this is meaningless next to anything of human scale.
+    const MAX_COORD: f32 = 1e12;
+    if let Some(bad) = positions.iter().position(|p| p.abs().max_element() > MAX_COORD) {
+        return Err(format!(
+            "vertex {bad} at {} m is farther than {MAX_COORD:e} m from the origin",
+            positions[bad]
+        ));
+    }
     let normals: Vec<Vec3> = match reader.read_normals() {
         Some(n) => n.map(|v| Vec3::from(v).normalize_or_zero()).collect(),
         None => Vec::new(),

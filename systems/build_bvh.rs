@@ -3,7 +3,8 @@
 //!
 //! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light` components.
 //! Writes: [`SceneGeometry`], [`LightSet`]. Cost: O(T log T) for T triangles; ~10 ms at 20k.
-//! Zero-area triangles are dropped here: they cannot be hit and have no normal.
+//! Zero-area triangles are dropped here (they cannot be hit and have no normal), and so
+//! are exact duplicates.
 
 use std::time::{Duration, Instant};
 
@@ -33,6 +34,7 @@ pub fn build_scene_bvh(
     let mut ns = Vec::new();
     let mut surface_of = Vec::new();
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    let mut seen = std::collections::HashSet::new();
     for (surface, (mesh, xf, material, emissive)) in meshes.iter().enumerate() {
         let m = xf.copied().unwrap_or_default().0;
         let normal_m = Mat3::from_mat4(m).inverse().transpose();
@@ -47,6 +49,13 @@ pub fn build_scene_bvh(
             let v = [world[*a as usize], world[*b as usize], world[*c as usize]];
             let ng = (v[1] - v[0]).cross(v[2] - v[0]);
             if !ng.is_finite() || ng.length_squared() <= 0.0 {
+                continue;
+            }
+            // An exact duplicate (same vertices, either winding) adds nothing but would
+            // chain the BVH: obvhs's converter recurses once per duplicate.
+            let mut key = v.map(|p| p.to_array().map(f32::to_bits));
+            key.sort_unstable();
+            if !seen.insert(key) {
                 continue;
             }
             let ng = ng.normalize();
@@ -77,8 +86,11 @@ pub fn build_scene_bvh(
     if !verts.is_empty() {
         // The BVH works in a normalised frame (see `SceneGeometry::bvh_center`).
         geom.bounds = Sphere::around(lo, hi);
-        geom.bvh_center = geom.bounds.center;
-        geom.bvh_scale = BVH_RADIUS / geom.bounds.radius.max(f32::MIN_POSITIVE);
+        // A power of two and no translation: the mapping is exact, so no two distinct
+        // vertices merge (a far outlier vertex must not collapse the rest of the scene).
+        let extent = lo.abs().max(hi.abs()).max_element().max(f32::MIN_POSITIVE);
+        geom.bvh_center = Vec3::ZERO;
+        geom.bvh_scale = (BVH_RADIUS / extent).log2().floor().clamp(-120.0, 120.0).exp2();
         let to_bvh = |v: Vec3| Vec3A::from((v - geom.bvh_center) * geom.bvh_scale);
         let tris: Vec<Triangle> = verts
             .iter()

@@ -615,3 +615,37 @@ fn medium_with_huge_extinction_is_opaque() {
         film.mean()
     );
 }
+
+#[test]
+fn thousands_of_identical_triangles_and_a_far_outlier_vertex() {
+    // 20 000 copies of one triangle (the BVH cannot split them) ...
+    let mut mesh = plane(1.0);
+    let n = mesh.positions.len() as u32;
+    mesh.positions.extend([
+        Vec3::new(-0.5, 0.1, -0.5),
+        Vec3::new(0.5, 0.1, -0.5),
+        Vec3::new(0.0, 0.1, 0.5),
+    ]);
+    mesh.indices
+        .extend(std::iter::repeat_n([n, n + 2, n + 1], 20_000));
+    // ... and a sliver with a vertex 100 km away, which must not collapse the rest.
+    let mut far = plane(0.1);
+    far.positions[0] = Vec3::new(-1e5, 0.0, 0.0);
+    let mut world = World::new();
+    world.spawn(surface(mesh, diffuse(0.5)));
+    world.spawn(surface(far, diffuse(0.5)));
+    world.spawn(Light::Point {
+        position: Vec3::Y,
+        intensity: Spectrum::ONE,
+    });
+    world.spawn(Camera::look_at(Vec3::new(0.0, 1.0, 1.0), Vec3::ZERO, 0.8, 8, 8));
+    common::render(&mut world, quick());
+    let geom = world.resource::<SceneGeometry>();
+    // Straight down (an exactly axis-aligned ray onto a flat node) and tilted.
+    for d in [-Vec3::Y, Vec3::new(0.01, -1.0, 0.02).normalize()] {
+        let hit = geom
+            .intersect(Vec3::new(0.7, 1.0, -0.6), d, f32::INFINITY)
+            .expect("the plane must stay hittable");
+        assert!((hit.t - 1.0).abs() < 1e-3, "t = {}", hit.t);
+    }
+}
