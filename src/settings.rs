@@ -73,6 +73,8 @@ pub enum ShowMap {
     Global,
     /// The caustic map's estimate ρ/π E_c.
     Caustic,
+    /// The volume map's in-scattered radiance along camera rays (black without a medium).
+    Volume,
 }
 
 impl Default for RenderSettings {

@@ -104,6 +104,9 @@ impl Integrator<'_> {
         let Some(hit) = hit else {
             return l;
         };
+        if self.settings.show == Some(ShowMap::Volume) {
+            return l;
+        }
         let sp = self.geom.surface_point(&hit);
         let rec = *self.geom.record(&sp);
         let wo = -d;
@@ -184,6 +187,10 @@ impl Integrator<'_> {
         if sigma <= 0.0 {
             return (Spectrum::ZERO, Spectrum::ONE);
         }
+        // Surface-map debug views keep the medium's attenuation but not its glow.
+        if matches!(self.settings.show, Some(ShowMap::Global | ShowMap::Caustic)) {
+            return (Spectrum::ZERO, m.transmittance(t_end));
+        }
         // Rays leaving the scene march until the transmittance falls below 1e-3.
         let t_max = t_end.min(6.9 / sigma);
         let n = self.settings.march_steps.max(1);
@@ -194,7 +201,8 @@ impl Integrator<'_> {
             let x = o + d * t;
             let mut source = Spectrum::ZERO;
             // ---- Single scattering: shadow rays through the medium ----
-            for emitter in &self.lights.emitters {
+            let single = self.settings.show != Some(ShowMap::Volume);
+            for emitter in self.lights.emitters.iter().filter(|_| single) {
                 let Some(ls) = emitter.sample_li(self.geom, x, st.rng.uniform2()) else {
                     continue;
                 };
@@ -239,6 +247,7 @@ impl Integrator<'_> {
         match s.show {
             Some(ShowMap::Global) => return albedo / PI * self.global_irradiance(p, ns, st),
             Some(ShowMap::Caustic) => return albedo / PI * self.caustic_irradiance(p, ns, st),
+            Some(ShowMap::Volume) => return Spectrum::ZERO,
             None => {}
         }
         let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);

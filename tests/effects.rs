@@ -138,3 +138,51 @@ fn effects_of_the_shared_scenes() {
         );
     }
 }
+
+#[test]
+fn show_modes_render_one_map_directly() {
+    use photonmap::settings::ShowMap;
+    // Diffuse only: the caustic view is black except for the light seen directly.
+    let mut world = diffuse_box();
+    let film = common::render(
+        &mut world,
+        RenderSettings {
+            show: Some(ShowMap::Caustic),
+            ..quick()
+        },
+    );
+    assert!(
+        film.pixels
+            .iter()
+            .all(|p| p.max_element() == 0.0 || p.max_element() > 1.0),
+        "caustic view of a diffuse box"
+    );
+    // With the glass sphere the caustic view lights the floor, and the global view shows
+    // every wall (no direct light term, so it differs from the full render).
+    let mut world = World::new();
+    photonmap::scenes::cornell_box(&mut world);
+    common::set_resolution(&mut world, 16, 16);
+    let caustic = common::render(
+        &mut world,
+        RenderSettings {
+            show: Some(ShowMap::Caustic),
+            ..quick()
+        },
+    );
+    assert!(
+        caustic.pixels[12 * 16..]
+            .iter()
+            .any(|p| p.max_element() > 0.0 && p.max_element() < 1.0)
+    );
+    let mut world = World::new();
+    photonmap::scenes::cornell_box(&mut world);
+    common::set_resolution(&mut world, 16, 16);
+    let global = common::render(
+        &mut world,
+        RenderSettings {
+            show: Some(ShowMap::Global),
+            ..quick()
+        },
+    );
+    assert!(global.pixels.iter().filter(|p| p.max_element() > 0.0).count() > 200);
+}
