@@ -207,3 +207,108 @@ fn scenes_without_a_medium_allocate_no_volume_map() {
     assert!(world.get_resource::<PhotonMap<Volume>>().is_none());
     assert!(world.get_resource::<StoredPhotons<Volume>>().is_none());
 }
+
+/// An absorbing glass sphere of ior 1 (no refraction, no Fresnel) of radius 1 at the
+/// origin, absorption `sigma` per metre.
+fn absorbing_glass(sigma: f32) -> SurfaceBundle {
+    SurfaceBundle {
+        mesh: icosphere(Vec3::ZERO, 1.0, 4, false),
+        transform: Transform::default(),
+        material: Material::Glass {
+            ior: 1.0,
+            absorption: Spectrum::new(sigma, 2.0 * sigma, 0.0),
+        },
+        label: Label("absorbing glass".into()),
+    }
+}
+
+#[test]
+fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
+    let sigma = 0.4f32;
+    // Camera rays: an emitter behind the sphere seen through its centre (chord 2 m).
+    let mut world = World::new();
+    world.spawn(absorbing_glass(sigma));
+    world.spawn((
+        SurfaceBundle {
+            mesh: quad([
+                Vec3::new(1.0, -1.0, 3.0),
+                Vec3::new(-1.0, -1.0, 3.0),
+                Vec3::new(-1.0, 1.0, 3.0),
+                Vec3::new(1.0, 1.0, 3.0),
+            ]),
+            transform: Transform::default(),
+            material: Material::Diffuse {
+                albedo: Spectrum::ZERO,
+            },
+            label: Label("emitter".into()),
+        },
+        Emissive {
+            radiance: Spectrum::ONE,
+        },
+    ));
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 0.0, -3.0),
+        Vec3::ZERO,
+        0.005,
+        4,
+        4,
+    ));
+    let film = common::render(
+        &mut world,
+        RenderSettings {
+            global_photons: 1000,
+            caustic_photons: 1000,
+            spp: 4,
+            ..RenderSettings::default()
+        },
+    );
+    let expected = Spectrum::new((-2.0 * sigma).exp(), (-4.0 * sigma).exp(), 1.0);
+    for p in &film.pixels {
+        for c in 0..3 {
+            assert!((p[c] / expected[c] - 1.0).abs() < 0.005, "{p} vs {expected}");
+        }
+    }
+    // Photons: a point light on the axis, a black receiver behind the sphere; photons that
+    // crossed the centre carry exp(-σ 2R) of their power.
+    let mut world = World::new();
+    world.spawn(absorbing_glass(sigma));
+    world.spawn(SurfaceBundle {
+        mesh: quad([
+            Vec3::new(3.0, -3.0, 1.5),
+            Vec3::new(-3.0, -3.0, 1.5),
+            Vec3::new(-3.0, 3.0, 1.5),
+            Vec3::new(3.0, 3.0, 1.5),
+        ]),
+        transform: Transform::default(),
+        material: Material::Diffuse {
+            albedo: Spectrum::ZERO,
+        },
+        label: Label("receiver".into()),
+    });
+    world.spawn(Light::Point {
+        position: Vec3::new(0.0, 0.0, -3.0),
+        intensity: Spectrum::ONE,
+    });
+    common::render(
+        &mut world,
+        RenderSettings {
+            global_photons: 200_000,
+            caustic_photons: 200_000,
+            ..RenderSettings::default()
+        },
+    );
+    let caustic = world.resource::<StoredPhotons<photonmap::photon::Caustic>>();
+    let axis: Vec<Spectrum> = (0..caustic.len())
+        .filter(|&i| caustic.position[i].truncate().length() < 0.05)
+        .map(|i| caustic.power[i])
+        .collect();
+    assert!(axis.len() > 10, "{} photons near the axis", axis.len());
+    let clear = caustic.power.iter().map(|p| p.z).fold(0.0f32, f32::max); // blue is not absorbed
+    for p in axis {
+        let t = p / clear;
+        assert!(
+            (t.x / expected.x - 1.0).abs() < 0.005 && (t.y / expected.y - 1.0).abs() < 0.005,
+            "{t} vs {expected}"
+        );
+    }
+}
