@@ -26,15 +26,7 @@ fn quick() -> RenderSettings {
 fn diffuse_box() -> World {
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    let specular: Vec<Entity> = world
-        .query::<(Entity, &Material)>()
-        .iter(&world)
-        .filter(|(_, m)| m.is_specular())
-        .map(|(e, _)| e)
-        .collect();
-    for e in specular {
-        world.despawn(e);
-    }
+    common::remove_specular(&mut world);
     common::set_resolution(&mut world, 16, 16);
     world
 }

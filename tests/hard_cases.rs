@@ -218,15 +218,7 @@ fn total_internal_reflection_trapped_photons_terminate() {
 
 fn cornell_with_glass(ior: Option<f32>) -> World {
     let mut world = cornell(24);
-    let specular: Vec<Entity> = world
-        .query::<(Entity, &Material)>()
-        .iter(&world)
-        .filter(|(_, m)| m.is_specular())
-        .map(|(e, _)| e)
-        .collect();
-    for e in specular {
-        world.despawn(e);
-    }
+    common::remove_specular(&mut world);
     if let Some(ior) = ior {
         world.spawn(surface(
             icosphere(Vec3::new(0.2, 0.1, 0.2), 0.1, 3, false),

@@ -44,3 +44,16 @@ pub fn shared_refs() -> Option<PathBuf> {
 pub fn render(world: &mut World, settings: RenderSettings) -> Film {
     render_threads(world, settings, None)
 }
+
+/// Despawns every mirror and glass mesh (the default box then has diffuse surfaces only).
+pub fn remove_specular(world: &mut World) {
+    let specular: Vec<Entity> = world
+        .query::<(Entity, &photonmap::scene::Material)>()
+        .iter(world)
+        .filter(|(_, m)| m.is_specular())
+        .map(|(e, _)| e)
+        .collect();
+    for e in specular {
+        world.despawn(e);
+    }
+}
