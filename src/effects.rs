@@ -121,6 +121,14 @@ pub fn media_enabled(effects: Option<Res<Effects>>) -> bool {
     effects.is_some_and(|e| e.media.on)
 }
 
+/// The medium the stages simulate: the scene's medium if the media effect is on.
+pub fn active_medium<'a>(
+    medium: Option<&'a crate::medium::Medium>,
+    effects: Option<&Effects>,
+) -> Option<&'a crate::medium::Medium> {
+    medium.filter(|_| effects.is_some_and(|e| e.media.on))
+}
+
 /// User overrides of the analysis (`--force-effect`, `--disable-effect`).
 #[derive(Resource, Clone, Debug, Default, Serialize, PartialEq)]
 pub struct EffectOverrides {

@@ -125,6 +125,11 @@ impl RenderSettings {
         Ok(())
     }
 
+    /// The maximum estimate radius in metres for a scene of bounding radius `scene_radius`.
+    pub fn search_radius(&self, scene_radius: f32) -> f32 {
+        self.max_radius * scene_radius
+    }
+
     /// Upper estimate of the memory the photon passes need, in bytes: per global photon
     /// 36 B in flight plus up to 4 stored photons of 52 B (full precision), 21 B of
     /// balancing scratch and 15 B in the map; per caustic photon the same with one stored.

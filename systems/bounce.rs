@@ -105,9 +105,7 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     };
     let ctx = PathContext {
         geom: &geom,
-        medium: medium
-            .as_deref()
-            .filter(|_| effects.as_ref().is_some_and(|e| e.media.on)),
+        medium: crate::effects::active_medium(medium.as_deref(), effects.as_deref()),
         max_depth: settings.max_photon_segments,
         volume_caustics_elsewhere: settings.caustic_photons > 0
             && effects.as_ref().is_some_and(|e| e.caustics.on),

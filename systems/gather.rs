@@ -77,7 +77,24 @@ pub struct PathState {
     pub scratch: KnnScratch,
 }
 
-impl Integrator<'_> {
+impl<'a> Integrator<'a> {
+    /// An integrator with no photon maps and no medium: direct lighting and specular
+    /// recursion only (for probing the scene outside the render stage, e.g. in tests).
+    pub fn direct_only(geom: &'a SceneGeometry, lights: &'a LightSet, settings: &'a RenderSettings) -> Self {
+        Integrator {
+            geom,
+            lights,
+            global: None,
+            final_gather: false,
+            caustic: None,
+            irradiance: None,
+            volume: None,
+            medium: None,
+            settings,
+            max_r2: 0.0,
+        }
+    }
+
     /// Radiance arriving at the camera along the ray (`o`, unit `d`). `inside` is the
     /// absorption coefficient of the glass the ray travels in, if any (glass is clear of the
     /// medium); outside glass the ray marches the medium.
@@ -482,7 +499,7 @@ pub fn render_image(
         commands.insert_resource(Film::default());
         return;
     };
-    let max_r = settings.max_radius * geom.bounds.radius;
+    let max_r = settings.search_radius(geom.bounds.radius);
     let integrator = Integrator {
         geom: &geom,
         lights: &lights,
@@ -491,9 +508,7 @@ pub fn render_image(
         caustic: maps.caustic.as_deref().filter(|m| !m.is_empty()),
         irradiance: maps.irradiance.as_deref().filter(|m| !m.is_empty()),
         volume: maps.volume.as_deref().filter(|m| !m.is_empty()),
-        medium: medium
-            .as_deref()
-            .filter(|_| effects.as_ref().is_some_and(|e| e.media.on)),
+        medium: crate::effects::active_medium(medium.as_deref(), effects.as_deref()),
         settings: &settings,
         max_r2: max_r * max_r,
     };

@@ -30,7 +30,7 @@ pub fn precompute_irradiance(
 ) {
     let start = Instant::now();
     let stride = settings.irradiance_stride.max(1) as usize;
-    let max_r = settings.max_radius * geom.bounds.radius;
+    let max_r = settings.search_radius(geom.bounds.radius);
     let k = settings.k_global as usize;
     let picked: Vec<usize> = (0..stored.len()).step_by(stride).collect();
     let e: Vec<_> = picked

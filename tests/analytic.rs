@@ -62,18 +62,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
     let map = world.resource::<PhotonMap<Global>>();
     let geom = world.resource::<SceneGeometry>();
     let lights = world.resource::<LightSet>();
-    let integrator = Integrator {
-        geom,
-        lights,
-        global: None,
-        final_gather: false,
-        caustic: None,
-        irradiance: None,
-        volume: None,
-        medium: None,
-        settings: &settings,
-        max_r2: 1.0,
-    };
+    let integrator = Integrator::direct_only(geom, lights, &settings);
     let mut scratch = KnnScratch::default();
     let mut rng = Rng::new(1, Domain::Pixel, 0);
     for x in [0.0f32, 0.4, 0.8, 1.2] {

@@ -77,18 +77,11 @@ fn cornell(width: u32) -> World {
 
 fn integrator_check(world: &World, f: impl FnOnce(&Integrator)) {
     let settings = world.resource::<RenderSettings>().clone();
-    let it = Integrator {
-        geom: world.resource::<SceneGeometry>(),
-        lights: world.resource::<LightSet>(),
-        global: None,
-        final_gather: false,
-        caustic: None,
-        irradiance: None,
-        volume: None,
-        medium: None,
-        settings: &settings,
-        max_r2: 1.0,
-    };
+    let it = Integrator::direct_only(
+        world.resource::<SceneGeometry>(),
+        world.resource::<LightSet>(),
+        &settings,
+    );
     f(&it);
 }
 
