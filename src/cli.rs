@@ -10,7 +10,7 @@ use crate::effects::{EffectName, EffectOverrides};
 use crate::error::{Error, Result};
 use crate::estimate::{Estimate, Filter};
 use crate::film::{Film, OutputPaths};
-use crate::kdtree::{BYTES_PER_PHOTON, PhotonMap};
+use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, Volume};
 use crate::pipeline::render_scene;
 use crate::report::{Progress, RenderStats, StageTimes};
@@ -153,10 +153,8 @@ pub struct Report {
     pub total_seconds: f64,
     /// Counters of the photon passes and the effects that ran.
     pub stats: RenderStats,
-    /// Photons in each balanced map.
-    pub map_photons: Vec<(String, usize)>,
-    /// Bytes per stored photon in the balanced maps.
-    pub bytes_per_photon: usize,
+    /// Each balanced map: name, photons, bytes held.
+    pub maps: Vec<(String, usize, usize)>,
     /// Knobs used (the seed among them).
     pub settings: RenderSettings,
     /// Worker threads.
@@ -253,15 +251,15 @@ pub fn render(args: &RenderArgs) -> Result<()> {
 
     let film = world.resource::<Film>();
     let times = world.resource::<StageTimes>();
-    let mut map_photons = vec![(
-        "global".to_string(),
-        world.get_resource::<PhotonMap<Global>>().map_or(0, |m| m.len()),
-    )];
+    let mut maps = Vec::new();
+    if let Some(m) = world.get_resource::<PhotonMap<Global>>() {
+        maps.push(("global".to_string(), m.len(), m.bytes()));
+    }
     if let Some(m) = world.get_resource::<PhotonMap<Caustic>>() {
-        map_photons.push(("caustic".to_string(), m.len()));
+        maps.push(("caustic".to_string(), m.len(), m.bytes()));
     }
     if let Some(m) = world.get_resource::<PhotonMap<Volume>>() {
-        map_photons.push(("volume".to_string(), m.len()));
+        maps.push(("volume".to_string(), m.len(), m.bytes()));
     }
     let mean = film.mean();
     let report = Report {
@@ -272,8 +270,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         stages: times.stages.clone(),
         total_seconds: total,
         stats: world.resource::<RenderStats>().clone(),
-        map_photons,
-        bytes_per_photon: BYTES_PER_PHOTON,
+        maps,
         settings,
         threads: args.threads.unwrap_or_else(rayon::current_num_threads),
         width: film.width,
@@ -285,8 +282,12 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         for (name, secs) in &report.stages {
             eprintln!("{name:>24} {secs:8.3} s");
         }
-        for (name, n) in &report.map_photons {
-            eprintln!("{:>24} {n} photons x {BYTES_PER_PHOTON} B", format!("{name} map"));
+        for (name, n, bytes) in &report.maps {
+            let per = *bytes as f64 / (*n).max(1) as f64;
+            eprintln!(
+                "{:>24} {n} photons, {bytes} B ({per:.2} B a photon)",
+                format!("{name} map")
+            );
         }
         for (name, why) in &report.stats.effects {
             eprintln!("{name:>24} {why}");

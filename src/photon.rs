@@ -86,8 +86,6 @@ pub mod flags {
     pub const CAUSTIC: u8 = 1 << 3;
     /// Surface photons: the last event before this hit was a scattering in the medium.
     pub const MEDIUM_LAST: u8 = 1 << 4;
-    /// The low two bits hold a kd-tree node's split axis.
-    pub const AXIS_MASK: u8 = 0b11;
 
     /// Volume photons: `base` flags plus the number of earlier scatterings in the medium
     /// (saturating at 15) in the high four bits.

@@ -131,11 +131,11 @@ impl RenderSettings {
     }
 
     /// Upper estimate of the memory the photon passes need, in bytes: per global photon
-    /// 36 B in flight plus up to 4 stored photons of 52 B (full precision), 21 B of
+    /// 36 B in flight plus up to 4 stored photons of 52 B (full precision), 24 B of
     /// balancing scratch and 15 B in the map; per caustic photon the same with one stored.
     pub fn photon_bytes(&self) -> u64 {
-        const GLOBAL: u64 = 36 + 4 * (52 + 21 + 15);
-        const CAUSTIC: u64 = 36 + 52 + 21 + 15;
+        const GLOBAL: u64 = 36 + 4 * (52 + 24 + 15);
+        const CAUSTIC: u64 = 36 + 52 + 24 + 15;
         self.global_photons as u64 * GLOBAL + self.caustic_photons as u64 * CAUSTIC
     }
 

@@ -1,4 +1,4 @@
-//! The compact photon map (15 bytes a photon: quantised position, RGBE power, octahedral
+//! The compact photon map (at most 15 bytes a photon: quantised position, RGBE power, octahedral
 //! direction) against full-precision photons: the radiance estimates agree to well under
 //! 0.5% RMS.
 

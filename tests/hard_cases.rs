@@ -346,11 +346,19 @@ fn thousands_of_coincident_photons() {
         s.push(Vec3::splat(0.5), Spectrum::ONE, Vec3::Y, Vec3::Y, 0);
     }
     s.push(Vec3::ZERO, Spectrum::ONE, Vec3::Y, Vec3::Y, 0);
+    // A pool of its own: the map build would otherwise queue behind renders of other tests
+    // on the global pool, and the time bound would measure them.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
     let start = std::time::Instant::now();
-    let map = PhotonMap::build(&s);
+    let map = pool.install(|| PhotonMap::build(&s));
     let mut scratch = KnnScratch::default();
     for _ in 0..200 {
-        assert_eq!(map.knn(Vec3::splat(0.5), 50, 1.0, &mut scratch, |_| true), 0.0);
+        // Zero up to the quantisation of the leaf that also holds the outlier (0.5 m / 2^17).
+        let r2 = map.knn(Vec3::splat(0.5), 50, 1.0, &mut scratch, |_| true);
+        assert!(r2 < 1e-10, "radius² {r2}");
         assert_eq!(scratch.len(), 50);
     }
     assert!(

@@ -103,15 +103,19 @@ fn accept_predicate_filters_before_counting() {
 }
 
 #[test]
-fn quantised_positions_are_within_a_micrometre() {
-    let pts = random_points(1000, 9);
-    let map = map_of(&pts);
-    let mut stored: Vec<Vec3> = (0..map.len() as u32).map(|i| map.position(i)).collect();
-    let mut orig = pts.clone();
-    let key = |p: &Vec3| (p.x * 1e6) as i64;
-    stored.sort_by_key(key);
-    orig.sort_by_key(key);
-    for (a, b) in stored.iter().zip(&orig) {
-        assert!(a.distance(*b) < 1e-6, "{a} vs {b}");
+fn quantised_positions_are_within_a_ten_thousandth_of_the_photon_spacing() {
+    // Positions are quantised to 16 bits over their leaf's box, so the error scales with the
+    // local photon spacing (n^-1/3 in a unit cube), not with the map's extent.
+    for (n, seed) in [(1000, 9), (100_000, 10)] {
+        let pts = random_points(n, seed);
+        let map = map_of(&pts);
+        let spacing = (n as f32).powf(-1.0 / 3.0);
+        let mut scratch = KnnScratch::default();
+        let worst = pts
+            .iter()
+            .map(|p| map.knn(*p, 1, f32::INFINITY, &mut scratch, |_| true).sqrt())
+            .fold(0.0, f32::max);
+        eprintln!("n {n}: worst quantisation error {worst:.3e} m, spacing {spacing:.3e} m");
+        assert!(worst < 1e-4 * spacing, "n {n}: error {worst} m");
     }
 }
