@@ -149,6 +149,9 @@ pub struct Report {
     pub scene: String,
     /// Wall time of every stage, s.
     pub stages: Vec<(String, f64)>,
+    /// The render stage's wall time split into its parts (camera and specular rays, direct
+    /// light, caustics, final gathering, volume, filter), s.
+    pub gather_parts: Vec<(String, f64)>,
     /// Wall time of the whole render including loading, s.
     pub total_seconds: f64,
     /// Counters of the photon passes and the effects that ran.
@@ -268,6 +271,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             .as_ref()
             .map_or("embedded:cornell-box".to_string(), |p| p.display().to_string()),
         stages: times.stages.clone(),
+        gather_parts: times.gather_parts.clone(),
         total_seconds: total,
         stats: world.resource::<RenderStats>().clone(),
         maps,
@@ -281,6 +285,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     if !args.quiet {
         for (name, secs) in &report.stages {
             eprintln!("{name:>24} {secs:8.3} s");
+            if name == "render_image" {
+                for (part, secs) in &report.gather_parts {
+                    eprintln!("{:>24} {secs:8.3} s", format!("- {part}"));
+                }
+            }
         }
         for (name, n, bytes) in &report.maps {
             let per = *bytes as f64 / (*n).max(1) as f64;

@@ -104,7 +104,36 @@ pub fn irradiance<M: MapKind>(
     filter: Filter,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
-    let r2 = map.knn(p, k, max_r2, scratch, |i| map.dir(i).dot(n) > NORMAL_AGREEMENT);
+    let r2 = nearest_photons(map, p, n, k, max_r2, scratch);
+    filtered_irradiance(map, p, n, r2, estimate, filter, scratch)
+}
+
+/// The first half of [`irradiance`]: the k nearest photons to `p` whose normal agrees with
+/// `n`, into `scratch`; returns the squared search radius, m².
+#[inline]
+pub fn nearest_photons<M: MapKind>(
+    map: &PhotonMap<M>,
+    p: Vec3,
+    n: Vec3,
+    k: usize,
+    max_r2: f32,
+    scratch: &mut KnnScratch,
+) -> f32 {
+    map.knn(p, k, max_r2, scratch, |i| map.dir(i).dot(n) > NORMAL_AGREEMENT)
+}
+
+/// The second half of [`irradiance`]: the filtered estimate over the photons in `scratch`
+/// found within squared radius `r2`, W/m².
+#[inline]
+pub fn filtered_irradiance<M: MapKind>(
+    map: &PhotonMap<M>,
+    p: Vec3,
+    n: Vec3,
+    r2: f32,
+    estimate: Estimate,
+    filter: Filter,
+    scratch: &mut KnnScratch,
+) -> Spectrum {
     if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Spectrum::ZERO;
     }

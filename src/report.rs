@@ -1,6 +1,7 @@
 //! What a render measured: stage wall times, photon counts, bytes per photon, settings.
 
-use std::time::Duration;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::Resource;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -11,6 +12,9 @@ use serde::Serialize;
 pub struct StageTimes {
     /// (stage name, seconds).
     pub stages: Vec<(String, f64)>,
+    /// The render stage split into its parts, (part name, seconds): the wall time of
+    /// `render_image` apportioned by the CPU time the threads spent in each part.
+    pub gather_parts: Vec<(String, f64)>,
 }
 
 impl StageTimes {
@@ -27,6 +31,109 @@ impl StageTimes {
     /// Sum over all stages, s.
     pub fn total(&self) -> f64 {
         self.stages.iter().map(|(_, s)| s).sum()
+    }
+}
+
+/// The parts of the render stage a [`PartClock`] tells apart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GatherPart {
+    /// Camera rays and the mirror and glass recursion (everything not below).
+    Specular,
+    /// Shadow rays to the emitters at diffuse points.
+    Direct,
+    /// The caustic map's k-NN queries.
+    Caustic,
+    /// Final gathering: gather rays and their global-map (or irradiance) lookups.
+    FinalGather,
+    /// Ray marching the medium and the volume map, and medium-scattered light on surfaces.
+    Volume,
+    /// Weighting the photons a query found by the estimate's filter.
+    Filter,
+}
+
+impl GatherPart {
+    /// Every part, in report order.
+    pub const ALL: [GatherPart; 6] = [
+        GatherPart::Specular,
+        GatherPart::Direct,
+        GatherPart::Caustic,
+        GatherPart::FinalGather,
+        GatherPart::Volume,
+        GatherPart::Filter,
+    ];
+
+    /// Name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            GatherPart::Specular => "camera_and_specular",
+            GatherPart::Direct => "direct",
+            GatherPart::Caustic => "caustic",
+            GatherPart::FinalGather => "final_gather",
+            GatherPart::Volume => "volume",
+            GatherPart::Filter => "filter",
+        }
+    }
+}
+
+/// Exclusive time per [`GatherPart`] on one thread: [`PartClock::switch`] charges the time
+/// since the last switch to the part that was running and starts the next (one clock read
+/// a switch, about 20 ns).
+#[derive(Clone, Debug)]
+pub struct PartClock {
+    current: GatherPart,
+    since: Instant,
+    spent: [Duration; GatherPart::ALL.len()],
+}
+
+impl Default for PartClock {
+    fn default() -> Self {
+        Self {
+            current: GatherPart::Specular,
+            since: Instant::now(),
+            spent: [Duration::ZERO; GatherPart::ALL.len()],
+        }
+    }
+}
+
+impl PartClock {
+    /// Starts `part`; returns the part that was running (switch back to it when done).
+    #[inline]
+    pub fn switch(&mut self, part: GatherPart) -> GatherPart {
+        let now = Instant::now();
+        self.spent[self.current as usize] += now - self.since;
+        self.since = now;
+        std::mem::replace(&mut self.current, part)
+    }
+
+    /// Adds the time charged so far to `totals` (nanoseconds per part) and starts over.
+    pub fn flush(&mut self, totals: &PartTotals) {
+        self.switch(self.current);
+        for (t, d) in totals.0.iter().zip(&mut self.spent) {
+            t.fetch_add(d.as_nanos() as u64, Ordering::Relaxed);
+            *d = Duration::ZERO;
+        }
+    }
+}
+
+/// CPU nanoseconds per [`GatherPart`], summed over threads.
+#[derive(Debug, Default)]
+pub struct PartTotals([AtomicU64; GatherPart::ALL.len()]);
+
+impl PartTotals {
+    /// The parts' shares of `wall` (s), in proportion to their CPU time.
+    pub fn apportion(&self, wall: f64) -> Vec<(String, f64)> {
+        let ns: Vec<f64> = self.0.iter().map(|t| t.load(Ordering::Relaxed) as f64).collect();
+        let total: f64 = ns.iter().sum();
+        GatherPart::ALL
+            .iter()
+            .zip(ns)
+            .map(|(p, t)| {
+                (
+                    p.name().to_string(),
+                    if total > 0.0 { wall * t / total } else { 0.0 },
+                )
+            })
+            .collect()
     }
 }
 

@@ -104,7 +104,7 @@ pub struct SweepRow {
     pub param: String,
     /// The knobs of this render.
     pub settings: RenderSettings,
-    /// Wall time of every stage, s.
+    /// Wall time of every stage, then of the render stage's parts (`gather.*`), s.
     pub stages: Vec<(String, f64)>,
     /// Wall time of the whole render, s.
     pub total: f64,
@@ -192,7 +192,14 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         let lum = |f: &Film| crate::math::luminance(f.mean()) as f64;
         let row = SweepRow {
             param,
-            stages: world.resource::<StageTimes>().stages.clone(),
+            stages: {
+                let times = world.resource::<StageTimes>();
+                let parts = times
+                    .gather_parts
+                    .iter()
+                    .map(|(n, t)| (format!("gather.{n}"), *t));
+                times.stages.iter().cloned().chain(parts).collect()
+            },
             settings,
             total,
             relmse,

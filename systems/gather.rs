@@ -13,7 +13,10 @@
 //!
 //! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`PhotonMap<Global>`],
 //! [`PhotonMap<Caustic>`] (each optional), [`RenderSettings`]. Writes: [`Film`].
-//! Cost: pixels · spp · (gather_rays k-NN queries + rays); the dominant stage.
+//! Cost: pixels · spp · (gather_rays k-NN queries + rays); the dominant stage. Each thread's
+//! [`PartClock`] splits the stage's time into camera and specular rays, direct light,
+//! caustics, final gathering, volume and filtering, reported as
+//! [`StageTimes::gather_parts`].
 
 use std::f32::consts::PI;
 use std::time::Instant;
@@ -25,7 +28,9 @@ use rayon::prelude::*;
 use crate::Spectrum;
 use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
 use crate::effects::Effects;
-use crate::estimate::{DISK_THICKNESS, Filter, NORMAL_AGREEMENT, irradiance};
+use crate::estimate::{
+    DISK_THICKNESS, Filter, NORMAL_AGREEMENT, filtered_irradiance, irradiance, nearest_photons,
+};
 use crate::film::Film;
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
@@ -33,7 +38,7 @@ use crate::lights::{Emitter, LightSet};
 use crate::math::{Frame, sanitize};
 use crate::medium::{Medium, henyey_greenstein};
 use crate::photon::{Caustic, Global, Irradiance, Volume, flags};
-use crate::report::{Progress, StageTimes};
+use crate::report::{GatherPart, PartClock, PartTotals, Progress, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
 use crate::scene::Camera;
@@ -75,6 +80,8 @@ pub struct PathState {
     pub rng: Rng,
     /// k-NN buffers.
     pub scratch: KnnScratch,
+    /// Time per part of the stage.
+    pub clock: PartClock,
 }
 
 impl<'a> Integrator<'a> {
@@ -115,7 +122,12 @@ impl<'a> Integrator<'a> {
         // ---- The segment: glass absorption, or the medium's in-scattering and transmittance ----
         let (mut l, beta) = match (inside, self.medium) {
             (Some(sigma), _) => (Spectrum::ZERO, beer_lambert(sigma, t_hit)),
-            (None, Some(m)) => self.march_medium(m, o, d, t_hit, st),
+            (None, Some(m)) => {
+                let prev = st.clock.switch(GatherPart::Volume);
+                let marched = self.march_medium(m, o, d, t_hit, st);
+                st.clock.switch(prev);
+                marched
+            }
             (None, None) => (Spectrum::ZERO, Spectrum::ONE),
         };
         let Some(hit) = hit else {
@@ -267,12 +279,14 @@ impl<'a> Integrator<'a> {
             Some(ShowMap::Volume) => return Spectrum::ZERO,
             None => {}
         }
+        let prev = st.clock.switch(GatherPart::Direct);
         let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);
         // ---- Caustics: the caustic map's estimate ----
         l += albedo / PI * self.caustic_irradiance(p, ns, st);
         // ---- Light scattered by the medium onto the surface: global photons whose last
         // event was in the medium, read directly (gather rays only see surfaces) ----
         if let (Some(map), Some(_)) = (self.global, self.medium) {
+            st.clock.switch(GatherPart::Volume);
             let k = s.k_global as usize;
             let r2 = map.knn(p, k, self.max_r2, &mut st.scratch, |i| {
                 map.photon_flags(i) & flags::MEDIUM_LAST != 0 && map.dir(i).dot(ns) > NORMAL_AGREEMENT
@@ -284,6 +298,7 @@ impl<'a> Integrator<'a> {
         }
         // ---- Indirect diffuse: final gathering against the global map ----
         if self.final_gather && self.global.is_some() && s.gather_rays > 0 {
+            st.clock.switch(GatherPart::FinalGather);
             let n = s.gather_rays;
             let side = (n as f32).sqrt().floor().max(1.0) as u32;
             let frame = Frame::from_normal(ns);
@@ -305,6 +320,7 @@ impl<'a> Integrator<'a> {
             // Estimator ρ/π L cos / (cos/π) = ρ L, averaged over the rays.
             l += albedo * sum / n as f32;
         }
+        st.clock.switch(prev);
         l
     }
 
@@ -361,18 +377,15 @@ impl<'a> Integrator<'a> {
     #[inline]
     pub fn caustic_irradiance(&self, p: Vec3, n: Vec3, st: &mut PathState) -> Spectrum {
         let s = self.settings;
-        self.caustic.map_or(Spectrum::ZERO, |map| {
-            irradiance(
-                map,
-                p,
-                n,
-                s.k_caustic as usize,
-                self.max_r2,
-                s.caustic_estimate,
-                s.filter,
-                &mut st.scratch,
-            )
-        })
+        let Some(map) = self.caustic else {
+            return Spectrum::ZERO;
+        };
+        let prev = st.clock.switch(GatherPart::Caustic);
+        let r2 = nearest_photons(map, p, n, s.k_caustic as usize, self.max_r2, &mut st.scratch);
+        st.clock.switch(GatherPart::Filter);
+        let e = filtered_irradiance(map, p, n, r2, s.caustic_estimate, s.filter, &mut st.scratch);
+        st.clock.switch(prev);
+        e
     }
 
     /// The global map's irradiance estimate (zero without a global map), W/m².
@@ -517,16 +530,19 @@ pub fn render_image(
     let side = (spp as f32).sqrt().floor().max(1.0) as u32;
     let bar = progress.bar(h as u64, "rendering");
     let mut film = Film::new(w, h);
+    let parts = PartTotals::default();
     film.pixels
         .par_chunks_mut(w as usize)
         .enumerate()
         .for_each(|(y, row)| {
             let mut scratch = KnnScratch::default();
+            let mut clock = PartClock::default();
             for (x, px) in row.iter_mut().enumerate() {
                 let index = y as u64 * w as u64 + x as u64;
                 let mut st = PathState {
                     rng: Rng::new(settings.seed, Domain::Pixel, index),
                     scratch: std::mem::take(&mut scratch),
+                    clock: std::mem::take(&mut clock),
                 };
                 let mut sum = Spectrum::ZERO;
                 for s in 0..spp {
@@ -540,11 +556,14 @@ pub fn render_image(
                     sum += sanitize(integrator.camera_radiance(o, d, 0, 0, None, &mut st));
                 }
                 *px = sum / spp as f32;
-                scratch = st.scratch;
+                (scratch, clock) = (st.scratch, st.clock);
             }
+            clock.flush(&parts);
             bar.inc(1);
         });
     bar.finish_and_clear();
     commands.insert_resource(film);
-    times.record("render_image", start.elapsed());
+    let elapsed = start.elapsed();
+    times.record("render_image", elapsed);
+    times.gather_parts = parts.apportion(elapsed.as_secs_f64());
 }

@@ -178,3 +178,56 @@ fn show_modes_render_one_map_directly() {
     );
     assert!(global.pixels.iter().filter(|p| p.max_element() > 0.0).count() > 200);
 }
+
+/// The render stage's parts: every part is reported, they add up to the stage, and a part
+/// whose effect is off costs nothing.
+#[test]
+fn render_stage_is_split_into_timed_parts() {
+    let part = |world: &World, name: &str| {
+        let times = world.resource::<photonmap::report::StageTimes>();
+        times
+            .gather_parts
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("no part {name} in {:?}", times.gather_parts))
+            .1
+    };
+    let mut spheres = World::new();
+    photonmap::scenes::cornell_box(&mut spheres);
+    common::set_resolution(&mut spheres, 16, 16);
+    common::render(&mut spheres, quick());
+    let times = spheres.resource::<photonmap::report::StageTimes>();
+    let names: Vec<&str> = times.gather_parts.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "camera_and_specular",
+            "direct",
+            "caustic",
+            "final_gather",
+            "volume",
+            "filter"
+        ]
+    );
+    let sum: f64 = times.gather_parts.iter().map(|(_, t)| t).sum();
+    let stage = times.get("render_image").expect("render stage");
+    assert!(
+        (sum / stage - 1.0).abs() < 1e-6,
+        "parts {sum} s vs stage {stage} s"
+    );
+    for name in [
+        "camera_and_specular",
+        "direct",
+        "caustic",
+        "final_gather",
+        "filter",
+    ] {
+        assert!(part(&spheres, name) > 0.0, "{name} took no time");
+    }
+    assert_eq!(part(&spheres, "volume"), 0.0, "no medium, yet volume time");
+
+    let mut diffuse = diffuse_box();
+    common::render(&mut diffuse, quick());
+    assert_eq!(part(&diffuse, "caustic"), 0.0, "no caustic map, yet caustic time");
+    assert_eq!(part(&diffuse, "filter"), 0.0);
+}
