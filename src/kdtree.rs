@@ -165,7 +165,7 @@ impl<M: MapKind> PhotonMap<M> {
         }
         let filled = n.div_ceil(LEAF);
         let leaves = filled.next_power_of_two();
-        let mut items: Vec<(Vec3, u32)> = stored.position.iter().copied().zip(0..n as u32).collect();
+        let mut items: Vec<(Vec3, u32)> = stored.position.par_iter().copied().zip(0..n as u32).collect();
         let nodes = NodeSlots {
             split: (0..leaves - 1)
                 .map(|_| AtomicU32::new(f32::INFINITY.to_bits()))
@@ -212,8 +212,8 @@ impl<M: MapKind> PhotonMap<M> {
             })
             .collect();
         map.len = n;
-        map.leaves = blocks.iter().map(|b| b.0).collect();
-        map.pos = blocks.iter().flat_map(|b| b.1).collect();
+        map.leaves = blocks.par_iter().map(|b| b.0).collect();
+        map.pos = blocks.par_iter().flat_map_iter(|b| b.1).collect();
         debug_assert_eq!(map.leaves.len(), filled);
         map.power = items
             .par_iter()
@@ -228,7 +228,7 @@ impl<M: MapKind> PhotonMap<M> {
             .par_iter()
             .map(|&(_, i)| encode_octahedral(dirs[i as usize]))
             .collect();
-        map.flags = items.iter().map(|&(_, i)| stored.flags[i as usize]).collect();
+        map.flags = items.par_iter().map(|&(_, i)| stored.flags[i as usize]).collect();
         map
     }
 

@@ -191,13 +191,17 @@ impl<M: MapKind> StoredPhotons<M> {
         self.flags.push(flag);
     }
 
-    /// Appends all photons of `other`, keeping their order.
-    pub fn append(&mut self, other: &mut Self) {
-        self.position.append(&mut other.position);
-        self.power.append(&mut other.power);
-        self.wi.append(&mut other.wi);
-        self.normal.append(&mut other.normal);
-        self.flags.append(&mut other.flags);
+    /// The photons of `parts` in order, one column per task (the merge of a parallel pass).
+    pub fn concat(parts: &[Self]) -> Self {
+        let mut out = Self::default();
+        rayon::scope(|s| {
+            s.spawn(|_| out.position = parts.iter().flat_map(|p| p.position.iter().copied()).collect());
+            s.spawn(|_| out.power = parts.iter().flat_map(|p| p.power.iter().copied()).collect());
+            s.spawn(|_| out.wi = parts.iter().flat_map(|p| p.wi.iter().copied()).collect());
+            s.spawn(|_| out.normal = parts.iter().flat_map(|p| p.normal.iter().copied()).collect());
+            out.flags = parts.iter().flat_map(|p| p.flags.iter().copied()).collect();
+        });
+        out
     }
 }
 

@@ -128,20 +128,23 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
         })
         .collect();
     bar.finish_and_clear();
-    let mut stored = StoredPhotons::<M>::default();
-    let mut volume = StoredPhotons::<Volume>::default();
-    let mut segments = 0;
-    for (mut part, mut vpart, s) in chunks {
-        stored.append(&mut part);
-        volume.append(&mut vpart);
-        segments += s;
-    }
+    let segments = chunks.iter().map(|c| c.2).sum();
+    let (parts, vparts): (Vec<_>, Vec<_>) = chunks.into_iter().map(|(p, v, _)| (p, v)).unzip();
+    let (stored, volume) = rayon::join(
+        || StoredPhotons::concat(&parts),
+        || StoredPhotons::concat(&vparts),
+    );
     stats.stored.push((M::NAME.to_string(), stored.len() as u64));
     let n = stored.len().max(1) as f64;
-    let mean = stored.power.iter().map(|p| p.element_sum() as f64).sum::<f64>() / n;
+    let mean = stored
+        .power
+        .par_iter()
+        .map(|p| p.element_sum() as f64)
+        .sum::<f64>()
+        / n;
     let var = stored
         .power
-        .iter()
+        .par_iter()
         .map(|p| (p.element_sum() as f64 - mean).powi(2))
         .sum::<f64>()
         / n;

@@ -80,13 +80,13 @@ pub fn emit_photons<M: MapKind>(
                     (None, MAX_ATTEMPTS)
                 })
                 .collect();
-            let attempts: u64 = samples.iter().map(|s| s.1).sum();
+            let attempts: u64 = samples.par_iter().map(|s| s.1).sum();
             let per_photon = lights.power[li] / attempts as f32;
-            for ray in samples.into_iter().filter_map(|s| s.0) {
-                rays.origin.push(ray.origin);
-                rays.dir.push(ray.dir);
-                rays.power.push(per_photon * ray.weight);
-            }
+            let kept: Vec<_> = samples.into_par_iter().filter_map(|s| s.0).collect();
+            rays.origin.par_extend(kept.par_iter().map(|r| r.origin));
+            rays.dir.par_extend(kept.par_iter().map(|r| r.dir));
+            rays.power
+                .par_extend(kept.par_iter().map(|r| per_photon * r.weight));
             rays.emitted += attempts;
         }
     }

@@ -49,9 +49,11 @@ pub fn precompute_irradiance(
         })
         .collect();
     let mut cache = StoredPhotons::<Irradiance>::default();
-    for (&i, e) in picked.iter().zip(e) {
-        cache.push(stored.position[i], e, stored.normal[i], stored.normal[i], 0);
-    }
+    cache.position = picked.par_iter().map(|&i| stored.position[i]).collect();
+    cache.normal = picked.par_iter().map(|&i| stored.normal[i]).collect();
+    cache.wi = cache.normal.clone();
+    cache.flags = vec![0; picked.len()];
+    cache.power = e;
     commands.insert_resource(PhotonMap::build(&cache));
     times.record("precompute_irradiance", start.elapsed());
 }
