@@ -3,8 +3,9 @@
 //!
 //! * `emit`: photons emitted per second;
 //! * `bounce`: global photon paths per second, and the same run counted in ray segments;
-//! * `obvhs_raw`: closest-hit rays per second of the bare obvhs CWBVH on the same scene and
-//!   the same photon rays: the floor for photon tracing;
+//! * `obvhs_raw`: closest-hit rays per second of the bare obvhs CWBVH on the very segment
+//!   rays the global photon pass traces (`photon_segment_rays`): the floor for photon
+//!   tracing;
 //! * `build_map`: kd-tree balancing at 1e4..1e7 photons (n log n);
 //! * `knn`: k = 20/50/100 queries on 1e5 and 1e6 photons, ours against `kiddo`'s
 //!   ImmutableKdTree on the same positions;
@@ -16,19 +17,19 @@ use std::num::NonZero;
 
 use bevy_ecs::prelude::*;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use obvhs::ray::{Ray, RayHit};
+use obvhs::ray::RayHit;
 use photonmap::geometry::SceneGeometry;
 use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::photon::{Global, PhotonRays, StoredPhotons};
+use photonmap::photon::{Global, StoredPhotons};
 use photonmap::pipeline::{RenderSet, prepare_world, render_schedule};
 use photonmap::report::RenderStats;
 use photonmap::rng::{Domain, Rng};
 use photonmap::scene::Camera;
 use photonmap::settings::RenderSettings;
 use photonmap::systems::analyze_effects::analyze_scene_effects;
-use photonmap::systems::bounce::{MaxPower, trace_photon_bounces};
+use photonmap::systems::bounce::{MaxPower, photon_segment_rays, trace_photon_bounces};
 use photonmap::systems::build_bvh::build_scene_bvh;
 use photonmap::systems::emit::emit_photons;
 use photonmap::systems::gather::render_image;
@@ -84,25 +85,21 @@ fn photon_tracing(c: &mut Criterion) {
     g.bench_function("photon_segments", |b| b.iter(|| trace.run(&mut world)));
     g.finish();
 
-    // Peer: the same first-segment photon rays through the bare CWBVH, closest hit only.
+    // Peer: the bare CWBVH, closest hit only, on the very segment rays the pass traces.
+    let segment_rays = photon_segment_rays::<Global, MaxPower>(&world);
+    assert_eq!(segment_rays.len() as u64, segments);
     let geom = world.resource::<SceneGeometry>();
-    let rays = world.resource::<PhotonRays<Global>>();
     let bvh = geom.bvh.as_ref().expect("scene has triangles");
     let mut g = c.benchmark_group("obvhs_raw");
     g.sample_size(20);
-    g.throughput(Throughput::Elements(rays.len() as u64));
+    g.throughput(Throughput::Elements(segment_rays.len() as u64));
     g.bench_function("closest_hit", |b| {
         b.iter(|| {
             use rayon::prelude::*;
-            (0..rays.len())
-                .into_par_iter()
-                .map(|i| {
-                    let ray = Ray::new(
-                        Vec3A::from(rays.origin[i]),
-                        Vec3A::from(rays.dir[i]),
-                        0.0,
-                        f32::INFINITY,
-                    );
+            segment_rays
+                .par_iter()
+                .map(|&(o, d)| {
+                    let ray = geom.bvh_ray(o, d, f32::INFINITY);
                     let mut hit = RayHit::none();
                     bvh.ray_traverse(ray, &mut hit, |r, id| geom.tris[id].intersect(r));
                     hit.t

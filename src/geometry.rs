@@ -156,9 +156,10 @@ impl SceneGeometry {
         }
     }
 
-    /// The world ray (`o`, unit `d`, up to `tmax` m) in the BVH's normalised frame.
+    /// The world ray (`o`, unit `d`, up to `tmax` m) in the BVH's normalised frame: what
+    /// [`Self::bvh`] traverses (peers benchmarking the bare BVH need it too).
     #[inline]
-    fn bvh_ray(&self, o: Vec3, d: Vec3, tmax: f32) -> Ray {
+    pub fn bvh_ray(&self, o: Vec3, d: Vec3, tmax: f32) -> Ray {
         let o = (o - self.bvh_center) * self.bvh_scale;
         // obvhs's CWBVH misses exactly axis-aligned rays against flat axis-aligned nodes
         // (a floor seen straight down); a 1e-9 tilt changes no physics and avoids it.

@@ -191,6 +191,18 @@ impl<M: MapKind> StoredPhotons<M> {
         self.flags.push(flag);
     }
 
+    /// An empty set with room for `n` photons.
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            position: Vec::with_capacity(n),
+            power: Vec::with_capacity(n),
+            wi: Vec::with_capacity(n),
+            normal: Vec::with_capacity(n),
+            flags: Vec::with_capacity(n),
+            _kind: PhantomData,
+        }
+    }
+
     /// The photons of `parts` in order, one column per task (the merge of a parallel pass).
     pub fn concat(parts: &[Self]) -> Self {
         let mut out = Self::default();

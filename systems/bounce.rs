@@ -103,25 +103,24 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     } else {
         Domain::GlobalPhotons
     };
-    let ctx = PathContext {
-        geom: &geom,
-        medium: crate::effects::active_medium(medium.as_deref(), effects.as_deref()),
-        max_depth: settings.max_photon_segments,
-        volume_caustics_elsewhere: settings.caustic_photons > 0
-            && effects.as_ref().is_some_and(|e| e.caustics.on),
-    };
+    let ctx = PathContext::new(&geom, medium.as_deref(), effects.as_deref(), &settings);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
     let chunks: Vec<(StoredPhotons<M>, StoredPhotons<Volume>, u64)> = (0..rays.len().div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
-            let mut out = StoredPhotons::<M>::default();
+            // About two stored photons a global path in a closed diffuse scene.
+            let mut out = StoredPhotons::<M>::with_capacity(if M::CAUSTIC_PATHS_ONLY {
+                CHUNK / 4
+            } else {
+                2 * CHUNK
+            });
             let mut vol = StoredPhotons::<Volume>::default();
             let mut segments = 0;
             let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
             for i in range.clone() {
                 let mut rng = Rng::new(settings.seed, domain, i as u64);
                 let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
-                segments += trace_path::<M, R>(&ctx, photon, &mut rng, &mut out, &mut vol);
+                segments += trace_path::<M, R>(&ctx, photon, &mut rng, &mut out, &mut vol, &mut |_, _| {});
             }
             bar.inc(range.len() as u64);
             (out, vol, segments)
@@ -170,13 +169,61 @@ struct PathContext<'a> {
     volume_caustics_elsewhere: bool,
 }
 
+impl<'a> PathContext<'a> {
+    fn new(
+        geom: &'a SceneGeometry,
+        medium: Option<&'a Medium>,
+        effects: Option<&Effects>,
+        settings: &RenderSettings,
+    ) -> Self {
+        PathContext {
+            geom,
+            medium: crate::effects::active_medium(medium, effects),
+            max_depth: settings.max_photon_segments,
+            volume_caustics_elsewhere: settings.caustic_photons > 0 && effects.is_some_and(|e| e.caustics.on),
+        }
+    }
+}
+
+/// The ray (origin, unit direction) of every segment the pass of `M` with rule `R`
+/// traces, in order, from the world's [`PhotonRays<M>`]: the very rays of
+/// [`trace_photon_bounces`], for benchmarking the bare BVH against the tracer.
+pub fn photon_segment_rays<M: MapKind, R: InteractionRule>(world: &World) -> Vec<(Vec3, Vec3)> {
+    let geom = world.resource::<SceneGeometry>();
+    let rays = world.resource::<PhotonRays<M>>();
+    let settings = world.resource::<RenderSettings>();
+    let ctx = PathContext::new(
+        geom,
+        world.get_resource::<Medium>(),
+        world.get_resource::<Effects>(),
+        settings,
+    );
+    let domain = if M::CAUSTIC_PATHS_ONLY {
+        Domain::CausticPhotons
+    } else {
+        Domain::GlobalPhotons
+    };
+    let (mut out, mut vol) = (StoredPhotons::<M>::default(), StoredPhotons::<Volume>::default());
+    let mut segments = Vec::new();
+    for i in 0..rays.len() {
+        let mut rng = Rng::new(settings.seed, domain, i as u64);
+        let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
+        trace_path::<M, R>(&ctx, photon, &mut rng, &mut out, &mut vol, &mut |o, d| {
+            segments.push((o, d))
+        });
+    }
+    segments
+}
+
 /// One photon path (origin, direction, power); returns the number of segments traced.
+/// `segment` sees each segment's ray before it is traced.
 fn trace_path<M: MapKind, R: InteractionRule>(
     ctx: &PathContext,
     (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
     rng: &mut Rng,
     out: &mut StoredPhotons<M>,
     vol: &mut StoredPhotons<Volume>,
+    segment: &mut impl FnMut(Vec3, Vec3),
 ) -> u64 {
     let geom = ctx.geom;
     let mut specular_bounces = 0u32;
@@ -187,6 +234,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
     // the medium).
     let mut inside_glass: Option<Spectrum> = None;
     for depth in 0..ctx.max_depth {
+        segment(o, d);
         let hit = geom.intersect(o, d, f32::INFINITY);
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
         // ---- The segment: Beer-Lambert inside glass, free flight in the medium ----
