@@ -303,7 +303,7 @@ impl<M: MapKind> PhotonMap<M> {
             q,
             q4: q.extend(0.0).to_array(),
             k,
-            cap: 2 * k + 32,
+            cap: k + 32,
             accept: &accept,
         };
         let mut r2 = max_dist2;
@@ -339,10 +339,12 @@ impl<M: MapKind> PhotonMap<M> {
         } else {
             (2 * node + 1, 2 * node + 2)
         };
-        if near >= internal {
-            // Both children are leaves: start fetching them before either is tested.
-            self.prefetch_leaf(2 * node + 1 - internal);
-            self.prefetch_leaf(2 * node + 2 - internal);
+        if 2 * near + 1 >= internal && near < internal {
+            // The grandchildren are leaves: start fetching all four before any is tested.
+            let first = 4 * node + 3 - internal;
+            for leaf in first..first + 4 {
+                self.prefetch_leaf(leaf);
+            }
         }
         self.search(near, off, qy, r2, s);
         let mut far_off = off;
