@@ -410,9 +410,14 @@ impl<M: MapKind> PhotonMap<M> {
             m += (d < *r2) as usize;
         }
         for &j in &inside[..m] {
-            let slot = (start + j as usize) as u32;
-            if (qy.accept)(slot) {
-                s.found.push(pack(d2[j as usize], slot));
+            let (slot, d) = ((start + j as usize) as u32, d2[j as usize]);
+            // The nearest-photon query (k = 1) tightens the radius at every find, so the
+            // predicate runs only on photons nearer than the best so far.
+            if d < *r2 && (qy.accept)(slot) {
+                s.found.push(pack(d, slot));
+                if qy.k == 1 {
+                    *r2 = d;
+                }
             }
         }
         let len = s.found.len();

@@ -88,18 +88,24 @@ fn accept_predicate_filters_before_counting() {
     let pts = random_points(2000, 8);
     let map = map_of(&pts);
     let mut scratch = KnnScratch::default();
-    let q = Vec3::splat(0.5);
-    // Accept only photons in the upper half: the result equals brute force over that half.
-    map.knn(q, 30, f32::INFINITY, &mut scratch, |i| map.position(i).y > 0.5);
-    let mut got: Vec<f32> = scratch.found().map(|(_, d)| d).collect();
-    got.sort_by(f32::total_cmp);
-    let mut want: Vec<f32> = (0..map.len() as u32)
-        .filter(|&i| map.position(i).y > 0.5)
-        .map(|i| map.position(i).distance_squared(q))
-        .collect();
-    want.sort_by(f32::total_cmp);
-    want.truncate(30);
-    assert_eq!(got, want);
+    // Accept only photons in the upper half: the result equals brute force over that half
+    // (k = 1 takes its own path: the radius tightens at every find).
+    for (q, k) in [
+        (Vec3::splat(0.5), 30),
+        (Vec3::splat(0.5), 1),
+        (Vec3::new(0.3, 0.2, 0.7), 1),
+    ] {
+        map.knn(q, k, f32::INFINITY, &mut scratch, |i| map.position(i).y > 0.5);
+        let mut got: Vec<f32> = scratch.found().map(|(_, d)| d).collect();
+        got.sort_by(f32::total_cmp);
+        let mut want: Vec<f32> = (0..map.len() as u32)
+            .filter(|&i| map.position(i).y > 0.5)
+            .map(|i| map.position(i).distance_squared(q))
+            .collect();
+        want.sort_by(f32::total_cmp);
+        want.truncate(k);
+        assert_eq!(got, want, "q {q}, k {k}");
+    }
 }
 
 #[test]
