@@ -165,8 +165,10 @@ fn knn(c: &mut Criterion) {
                     queries
                         .iter()
                         .map(|q| {
+                            // Unsorted, like ours: the estimates need the set, not the order.
                             tree.query(&q.to_array())
                                 .nearest_n::<SquaredEuclidean<f32>>(qty)
+                                .unsorted()
                                 .execute()
                                 .len()
                         })
