@@ -10,6 +10,7 @@
 use std::time::Instant;
 
 use bevy_ecs::prelude::*;
+use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::estimate::{Filter, irradiance};
@@ -32,7 +33,11 @@ pub fn precompute_irradiance(
     let stride = settings.irradiance_stride.max(1) as usize;
     let max_r = settings.search_radius(geom.bounds.radius);
     let k = settings.k_global as usize;
-    let picked: Vec<usize> = (0..stored.len()).step_by(stride).collect();
+    // Estimated in Morton order of position: neighbouring queries touch the same leaves,
+    // which keeps the map in cache (the set, and so every estimate, is unchanged).
+    let mut picked: Vec<usize> = (0..stored.len()).step_by(stride).collect();
+    let (lo, size) = (geom.bounds.center - geom.bounds.radius, 2.0 * geom.bounds.radius);
+    picked.par_sort_by_cached_key(|&i| morton_key((stored.position[i] - lo) / size));
     let e: Vec<_> = picked
         .par_iter()
         .map_init(KnnScratch::default, |scratch, &i| {
@@ -56,6 +61,18 @@ pub fn precompute_irradiance(
     cache.power = e;
     commands.insert_resource(PhotonMap::build(&cache));
     times.record("precompute_irradiance", start.elapsed());
+}
+
+/// Morton (Z-order) key of a point in the unit cube, 10 bits an axis.
+fn morton_key(u: Vec3) -> u32 {
+    let spread = |c: f32| {
+        let mut x = (c.clamp(0.0, 1.0) * 1023.0) as u32;
+        x = (x | (x << 16)) & 0x0300_00ff;
+        x = (x | (x << 8)) & 0x0300_f00f;
+        x = (x | (x << 4)) & 0x030c_30c3;
+        (x | (x << 2)) & 0x0924_9249
+    };
+    spread(u.x) | (spread(u.y) << 1) | (spread(u.z) << 2)
 }
 
 /// Cosine between a radiance photon's normal and the query normal above which it may
