@@ -98,12 +98,7 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let domain = if M::CAUSTIC_PATHS_ONLY {
-        Domain::CausticPhotons
-    } else {
-        Domain::GlobalPhotons
-    };
-    let ctx = PathContext::new(&geom, medium.as_deref(), effects.as_deref(), &settings);
+    let ctx = PathContext::new::<M>(&geom, medium.as_deref(), effects.as_deref(), &settings);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
     let chunks: Vec<(StoredPhotons<M>, StoredPhotons<Volume>, u64)> = (0..rays.len().div_ceil(CHUNK))
         .into_par_iter()
@@ -118,9 +113,7 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
             let mut segments = 0;
             let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
             for i in range.clone() {
-                let mut rng = Rng::new(settings.seed, domain, i as u64);
-                let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
-                segments += trace_path::<M, R>(&ctx, photon, &mut rng, &mut out, &mut vol, &mut |_, _| {});
+                segments += ctx.trace::<M, R>(&rays, i, &mut out, &mut vol, &mut |_, _| {});
             }
             bar.inc(range.len() as u64);
             (out, vol, segments)
@@ -167,10 +160,13 @@ struct PathContext<'a> {
     max_depth: u32,
     /// The caustic pass stores L S+ M volume photons, so the global pass must not.
     volume_caustics_elsewhere: bool,
+    /// Seed and stream domain of the pass's random numbers.
+    seed: u64,
+    domain: Domain,
 }
 
 impl<'a> PathContext<'a> {
-    fn new(
+    fn new<M: MapKind>(
         geom: &'a SceneGeometry,
         medium: Option<&'a Medium>,
         effects: Option<&Effects>,
@@ -181,7 +177,28 @@ impl<'a> PathContext<'a> {
             medium: crate::effects::active_medium(medium, effects),
             max_depth: settings.max_photon_segments,
             volume_caustics_elsewhere: settings.caustic_photons > 0 && effects.is_some_and(|e| e.caustics.on),
+            seed: settings.seed,
+            domain: if M::CAUSTIC_PATHS_ONLY {
+                Domain::CausticPhotons
+            } else {
+                Domain::GlobalPhotons
+            },
         }
+    }
+
+    /// Traces photon `i` of `rays` with its own random stream; returns its segments.
+    #[inline]
+    fn trace<M: MapKind, R: InteractionRule>(
+        &self,
+        rays: &PhotonRays<M>,
+        i: usize,
+        out: &mut StoredPhotons<M>,
+        vol: &mut StoredPhotons<Volume>,
+        segment: &mut impl FnMut(Vec3, Vec3),
+    ) -> u64 {
+        let mut rng = Rng::new(self.seed, self.domain, i as u64);
+        let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
+        trace_path::<M, R>(self, photon, &mut rng, out, vol, segment)
     }
 }
 
@@ -192,25 +209,16 @@ pub fn photon_segment_rays<M: MapKind, R: InteractionRule>(world: &World) -> Vec
     let geom = world.resource::<SceneGeometry>();
     let rays = world.resource::<PhotonRays<M>>();
     let settings = world.resource::<RenderSettings>();
-    let ctx = PathContext::new(
+    let ctx = PathContext::new::<M>(
         geom,
         world.get_resource::<Medium>(),
         world.get_resource::<Effects>(),
         settings,
     );
-    let domain = if M::CAUSTIC_PATHS_ONLY {
-        Domain::CausticPhotons
-    } else {
-        Domain::GlobalPhotons
-    };
     let (mut out, mut vol) = (StoredPhotons::<M>::default(), StoredPhotons::<Volume>::default());
     let mut segments = Vec::new();
     for i in 0..rays.len() {
-        let mut rng = Rng::new(settings.seed, domain, i as u64);
-        let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
-        trace_path::<M, R>(&ctx, photon, &mut rng, &mut out, &mut vol, &mut |o, d| {
-            segments.push((o, d))
-        });
+        ctx.trace::<M, R>(rays, i, &mut out, &mut vol, &mut |o, d| segments.push((o, d)));
     }
     segments
 }
