@@ -46,6 +46,85 @@ impl Material {
     }
 }
 
+/// What a path carries across an interface (Veach's thesis §5.2; pbrt-v4's TransportMode).
+/// Radiance divided by n² is invariant across a lossless refraction, so a camera path
+/// scales by (η_i/η_t)² when it refracts; photons carry flux and need no such factor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransportMode {
+    /// A path from the camera: the quantity is radiance.
+    Radiance,
+    /// A path from a light: the quantity is power (importance is transported back).
+    Importance,
+}
+
+/// One sampled direction of a mirror or glass (a delta lobe).
+#[derive(Clone, Copy, Debug)]
+pub struct SpecularSample {
+    /// Unit direction of the scattered ray, away from the surface.
+    pub wi: Vec3,
+    /// Throughput factor of the sample: f · |cos| / (pdf · P(lobe)) per channel.
+    pub weight: Spectrum,
+    /// The ray crossed the interface (refraction) instead of reflecting.
+    pub transmitted: bool,
+}
+
+impl Material {
+    /// Samples the delta lobe of a mirror or glass seen from `wo`, with `ns`/`ng` the shading
+    /// and geometric normals turned to the side of `wo` and `front` telling whether that is
+    /// the outside (glass: the normal side, ior 1). Glass picks reflection with probability
+    /// equal to the Fresnel reflectance, with `u` in [0, 1); a refraction that the shading
+    /// normal bends to the wrong side of the geometric surface reflects instead. `None`
+    /// for diffuse materials.
+    #[inline]
+    pub fn sample_specular(
+        &self,
+        wo: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        front: bool,
+        u: f32,
+        mode: TransportMode,
+    ) -> Option<SpecularSample> {
+        match *self {
+            Material::Diffuse { .. } => None,
+            Material::Mirror { reflectance } => Some(SpecularSample {
+                wi: specular_reflection(wo, ns, ng),
+                weight: reflectance,
+                transmitted: false,
+            }),
+            Material::Glass { ior, .. } => {
+                // eta = η_t / η_i for a ray crossing from the side of `wo`.
+                let eta = if front { ior } else { 1.0 / ior };
+                let f = fresnel_dielectric(wo.dot(ns), eta);
+                let reflected = SpecularSample {
+                    wi: specular_reflection(wo, ns, ng),
+                    weight: Spectrum::ONE,
+                    transmitted: false,
+                };
+                match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
+                    Some(t) if u >= f => Some(SpecularSample {
+                        wi: t,
+                        weight: Spectrum::splat(match mode {
+                            TransportMode::Radiance => 1.0 / (eta * eta),
+                            TransportMode::Importance => 1.0,
+                        }),
+                        transmitted: true,
+                    }),
+                    _ => Some(reflected),
+                }
+            }
+        }
+    }
+}
+
+/// Mirror reflection about the shading normal, falling back to the geometric normal when
+/// the shading normal would send the ray into the surface.
+#[inline]
+pub fn specular_reflection(wo: Vec3, ns: Vec3, ng: Vec3) -> Vec3 {
+    let r = reflect(wo, ns);
+    if r.dot(ng) > 0.0 { r } else { reflect(wo, ng) }
+}
+
 /// Mirror reflection of `wo` about `n`.
 #[inline]
 pub fn reflect(wo: Vec3, n: Vec3) -> Vec3 {

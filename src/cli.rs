@@ -14,7 +14,7 @@ use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, Volume};
 use crate::pipeline::render_scene;
 use crate::report::{Progress, RenderStats, StageTimes};
-use crate::settings::{Interaction, RenderSettings, ShowMap};
+use crate::settings::{Interaction, Method, RenderSettings, ShowMap};
 
 /// photonmap: two-pass photon mapping (Jensen) on a bevy_ecs schedule.
 #[derive(Parser, Debug)]
@@ -47,6 +47,11 @@ pub struct RenderArgs {
     /// sRGB PNG preview [default: the EXR path with .png].
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Light-transport algorithm: photon mapping, or the path-tracing oracle (unbiased; only
+    /// --spp, --seed and --threads apply; cannot see caustics of point, spot or directional
+    /// lights).
+    #[arg(long, value_enum, default_value_t = Method::Photon)]
+    pub method: Method,
     /// Photons for the global map.
     #[arg(long, default_value_t = RenderSettings::default().global_photons)]
     pub photons: u32,
@@ -122,6 +127,7 @@ impl RenderArgs {
     /// The render settings these arguments ask for.
     pub fn settings(&self) -> RenderSettings {
         RenderSettings {
+            method: self.method,
             global_photons: self.photons,
             caustic_photons: self.caustic_photons,
             k_global: self.k,

@@ -21,6 +21,19 @@ pub struct Film {
     pub pixels: Vec<Spectrum>,
 }
 
+/// Variance of each pixel's estimate (the sample variance over the pixel's samples divided
+/// by their count), (W/(m² sr))² per channel: what the path-tracing oracle knows about its
+/// own noise, for tests and comparisons that need standard errors.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct FilmVariance {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Variance of the pixel mean, per channel, row-major like [`Film::pixels`].
+    pub pixels: Vec<Spectrum>,
+}
+
 /// Where the film goes; `None` fields are not written.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct OutputPaths {

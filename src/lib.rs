@@ -9,6 +9,9 @@
 //! * **Pass 2** (render): [`systems::gather`] traces camera rays and combines direct light,
 //!   specular recursion, the caustic map and final gathering against the global map;
 //!   [`systems::write_film`] writes the EXR and PNG.
+//! * **The oracle** (`--method path`): [`path`] is an unbiased path tracer over the same
+//!   scene, emitters and materials and none of the photon maps; the test suite judges the
+//!   photon mapper against it.
 //!
 //! The stages are systems in one [`bevy_ecs::schedule::Schedule`], ordered by the
 //! [`pipeline::RenderSet`] sets; [`pipeline::render_schedule`] is the table of contents.
@@ -69,6 +72,7 @@ pub mod lights;
 pub mod loader;
 pub mod math;
 pub mod medium;
+pub mod path;
 pub mod photon;
 pub mod pipeline;
 pub mod report;

@@ -43,6 +43,20 @@ pub struct AreaLight {
     pub radiance: Spectrum,
 }
 
+impl AreaLight {
+    /// Solid-angle pdf (sr⁻¹) with which [`Emitter::sample_li`] picks a point of this light
+    /// at squared distance `d2` (m²) whose normal makes cosine `cos_y` with the direction
+    /// back to the shading point: the uniform area density 1/A turned into solid angle.
+    #[inline]
+    pub fn pdf_li(&self, d2: f32, cos_y: f32) -> f32 {
+        if cos_y <= 0.0 {
+            0.0
+        } else {
+            d2 / (cos_y * self.area)
+        }
+    }
+}
+
 /// Incident light at a point from one emitter sample.
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
@@ -54,6 +68,9 @@ pub struct LightSample {
     /// Incident radiance over the solid-angle pdf, L_i / p(ω), in W/(m² sr) / sr⁻¹; the
     /// estimator of reflected radiance is f · `li_over_pdf` · |cos θ_i|.
     pub li_over_pdf: Spectrum,
+    /// Solid-angle pdf of `wi`, sr⁻¹; `f32::INFINITY` for punctual and directional lights
+    /// (a delta distribution, which no other strategy can sample).
+    pub pdf: f32,
 }
 
 /// A photon leaving an emitter.
@@ -123,6 +140,7 @@ impl Emitter {
                     wi: d / dist,
                     dist,
                     li_over_pdf: *intensity / d2,
+                    pdf: f32::INFINITY,
                 })
             }
             Emitter::Punctual(Light::Spot {
@@ -144,6 +162,7 @@ impl Emitter {
                     wi,
                     dist,
                     li_over_pdf: *intensity * f / d2,
+                    pdf: f32::INFINITY,
                 })
             }
             Emitter::Punctual(Light::Directional {
@@ -153,6 +172,7 @@ impl Emitter {
                 wi: -*direction,
                 dist: f32::INFINITY,
                 li_over_pdf: *irradiance,
+                pdf: f32::INFINITY,
             }),
             Emitter::Area(a) => {
                 let (k, _, ux) = a.by_area.sample_remap(u.x);
@@ -172,13 +192,17 @@ impl Emitter {
                 if cos_y <= 0.0 {
                     return None;
                 }
-                // Shorten the shadow ray so it stops just before the emitter's surface.
-                let y_off = offset_ray_origin(y, ny, geom.bounds.radius);
-                let dist = (y_off - p).length() * (1.0 - 1e-5);
+                // The shadow ray stops where it is still two ray offsets off the emitter's
+                // plane (its origin may sit one offset closer). A fixed fraction of its length
+                // would end within rounding of the plane at grazing angles, and the emitter
+                // would shadow itself: 2% of the light on a wall 3 mm under the ceiling.
+                let off = (offset_ray_origin(y, ny, geom.bounds.radius) - y).length();
+                let dist = (dist - 2.0 * off / cos_y).max(0.0);
                 Some(LightSample {
                     wi,
                     dist,
                     li_over_pdf: a.radiance * (cos_y * a.area / d2),
+                    pdf: a.pdf_li(d2, cos_y),
                 })
             }
         }

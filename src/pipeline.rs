@@ -16,14 +16,15 @@ use crate::film::OutputPaths;
 use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
 use crate::report::{Progress, RenderStats, StageTimes};
-use crate::settings::Interaction;
 use crate::settings::RenderSettings;
+use crate::settings::{Interaction, Method};
 use crate::systems::analyze_effects::analyze_scene_effects;
 use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower, trace_photon_bounces};
 use crate::systems::build_bvh::build_scene_bvh;
 use crate::systems::build_maps::{build_photon_map, build_volume_map};
 use crate::systems::emit::emit_photons;
 use crate::systems::gather::render_image;
+use crate::systems::path_trace::render_path_traced;
 use crate::systems::precompute_irradiance::precompute_irradiance;
 use crate::systems::write_film::{WriteErrors, write_film};
 
@@ -68,12 +69,22 @@ pub fn map_traced<M: MapKind>(stored: Option<Res<StoredPhotons<M>>>) -> bool {
 }
 
 /// The render schedule for `settings`: build the scene, both photon passes, gather, write.
-/// Choices made at build time (the interaction rule) pick which systems go in.
+/// Choices made at build time (the method, the interaction rule) pick which systems go in;
+/// `--method path` runs only `BuildScene`, `Gather` (the path-tracing oracle) and `Write`.
 pub fn render_schedule(settings: &RenderSettings) -> Schedule {
     use RenderSet::*;
     let mut s = Schedule::default();
     s.set_executor(SingleThreadedExecutor::new());
     s.configure_sets((BuildScene, Emit, Bounce, BuildMaps, Gather, Write).chain());
+    if settings.method == Method::Path {
+        // The oracle: the scene, then the film by path tracing; no photon pass, no maps.
+        s.add_systems((
+            build_scene_bvh.in_set(BuildScene),
+            render_path_traced.in_set(Gather),
+            write_film.in_set(Write),
+        ));
+        return s;
+    }
     s.add_systems((
         (build_scene_bvh, analyze_scene_effects)
             .chain()

@@ -150,6 +150,8 @@ pub struct RenderStats {
     pub photon_power: Vec<(String, f64, f64)>,
     /// Which optional effects ran, with the reason.
     pub effects: Vec<(String, String)>,
+    /// Camera samples whose radiance had a NaN or infinite channel (dropped from the film).
+    pub non_finite_samples: u64,
 }
 
 /// Whether the stages show progress bars (off for `--quiet` and in tests).

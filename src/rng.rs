@@ -22,6 +22,8 @@ pub enum Domain {
     Pixel = 3,
     /// Cranley-Patterson shifts of the quasi-random emission sequence.
     EmissionShift = 4,
+    /// Camera samples of the path-tracing oracle (`--method path`).
+    PathPixel = 5,
 }
 
 /// PCG32 (O'Neill 2014): 64-bit state, 32-bit output, one stream per (seed, domain, index).

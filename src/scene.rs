@@ -86,6 +86,22 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// Primary ray (origin, unit direction) through image position (`x`, `y`) in pixels,
+    /// y down from the top row.
+    #[inline]
+    pub fn ray(&self, x: f32, y: f32) -> (Vec3, Vec3) {
+        let tan_half = (0.5 * self.yfov).tan();
+        let aspect = self.width as f32 / self.height as f32;
+        let px = (2.0 * x / self.width as f32 - 1.0) * tan_half * aspect;
+        let py = (1.0 - 2.0 * y / self.height as f32) * tan_half;
+        let origin = self.world_from_camera.transform_point3(Vec3::ZERO);
+        let dir = self
+            .world_from_camera
+            .transform_vector3(Vec3::new(px, py, -1.0))
+            .normalize();
+        (origin, dir)
+    }
+
     /// Camera at `eye` looking at `target` with +Y up.
     pub fn look_at(eye: Vec3, target: Vec3, yfov: f32, width: u32, height: u32) -> Self {
         Self {

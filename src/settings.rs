@@ -9,6 +9,8 @@ use crate::estimate::{Estimate, Filter};
 /// All quality knobs of a render, with the defaults of `photonmap render`.
 #[derive(Resource, Clone, Debug, Serialize, PartialEq)]
 pub struct RenderSettings {
+    /// How the image is computed. Default photon mapping.
+    pub method: Method,
     /// Photons emitted for the global map (all lights together). Default 200 000.
     pub global_photons: u32,
     /// Photons emitted towards specular objects for the caustic map. Default 500 000.
@@ -34,7 +36,8 @@ pub struct RenderSettings {
     pub spp: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,
-    /// Longest camera path, in specular bounces (mirror and glass recursion).
+    /// Longest camera path, in specular bounces (mirror and glass recursion); for
+    /// `--method path`, in scattering vertices of any kind. Default 64.
     pub max_depth: u32,
     /// Longest photon path, in segments: a guard against photons trapped forever (total
     /// internal reflection in a sphere); Russian roulette ends nearly all paths long before
@@ -55,6 +58,26 @@ pub struct RenderSettings {
     /// Debug view: show a map's radiance estimate at the first diffuse hit instead of the
     /// full solution.
     pub show: Option<ShowMap>,
+}
+
+/// The light-transport algorithm of a render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+pub enum Method {
+    /// Two-pass photon mapping (Jensen): the product.
+    Photon,
+    /// The path-tracing oracle ([`crate::path`]): unbiased, no photon maps; only `spp`,
+    /// `max_depth` and `seed` apply.
+    Path,
+}
+
+impl Method {
+    /// Name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Photon => "photon",
+            Method::Path => "path",
+        }
+    }
 }
 
 /// Which rule turns reflectance and photon power into a survival probability.
@@ -80,6 +103,7 @@ pub enum ShowMap {
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
+            method: Method::Photon,
             global_photons: 200_000,
             caustic_photons: 500_000,
             k_global: 50,

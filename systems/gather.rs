@@ -26,7 +26,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
+use crate::bsdf::{Material, fresnel_dielectric, refract, specular_reflection};
 use crate::effects::Effects;
 use crate::estimate::{
     DISK_THICKNESS, Filter, NORMAL_AGREEMENT, filtered_irradiance, irradiance, nearest_photons,
@@ -458,29 +458,6 @@ fn beer_lambert(sigma: Spectrum, d: f32) -> Spectrum {
     (-sigma * d).exp().map(|x| if x.is_finite() { x } else { 0.0 })
 }
 
-/// Mirror reflection about the shading normal, falling back to the geometric normal when
-/// the shading normal would send the ray into the surface.
-#[inline]
-fn specular_reflection(wo: Vec3, ns: Vec3, ng: Vec3) -> Vec3 {
-    let r = reflect(wo, ns);
-    if r.dot(ng) > 0.0 { r } else { reflect(wo, ng) }
-}
-
-/// Primary ray through image position (`x`, `y`) in pixels (y down), from `camera`.
-#[inline]
-pub fn camera_ray(camera: &Camera, x: f32, y: f32) -> (Vec3, Vec3) {
-    let tan_half = (0.5 * camera.yfov).tan();
-    let aspect = camera.width as f32 / camera.height as f32;
-    let px = (2.0 * x / camera.width as f32 - 1.0) * tan_half * aspect;
-    let py = (1.0 - 2.0 * y / camera.height as f32) * tan_half;
-    let origin = camera.world_from_camera.transform_point3(Vec3::ZERO);
-    let dir = camera
-        .world_from_camera
-        .transform_vector3(Vec3::new(px, py, -1.0))
-        .normalize();
-    (origin, dir)
-}
-
 /// The photon maps the render reads, each present only if its effect ran.
 #[derive(bevy_ecs::system::SystemParam)]
 pub struct RenderMaps<'w> {
@@ -552,7 +529,7 @@ pub fn render_image(
                     } else {
                         j
                     };
-                    let (o, d) = camera_ray(&camera, x as f32 + u.x, y as f32 + u.y);
+                    let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
                     sum += sanitize(integrator.camera_radiance(o, d, 0, 0, None, &mut st));
                 }
                 *px = sum / spp as f32;

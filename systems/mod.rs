@@ -10,6 +10,7 @@
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
 //! | `BuildMaps` | [`precompute_irradiance::precompute_irradiance`] | `PhotonMap<Global>` | `PhotonMap<Irradiance>` |
 //! | `Gather` | [`gather::render_image`] | maps, geometry, camera | `Film` |
+//! | `Gather` (`--method path`) | [`path_trace::render_path_traced`] | geometry, lights, medium, camera | `Film`, `FilmVariance` |
 //! | `Write` | [`write_film::write_film`] | `Film`, `OutputPaths` | files |
 
 pub mod analyze_effects;
@@ -18,5 +19,6 @@ pub mod build_bvh;
 pub mod build_maps;
 pub mod emit;
 pub mod gather;
+pub mod path_trace;
 pub mod precompute_irradiance;
 pub mod write_film;

@@ -1,0 +1,290 @@
+//! The path-tracing oracle (`--method path`): an unbiased unidirectional path tracer, the
+//! project's independent judge of the photon mapper.
+//!
+//! * **Next-event estimation** at every diffuse and medium vertex: one emitter chosen in
+//!   proportion to its power, one shadow ray. For area lights it is combined with BSDF or
+//!   phase-function sampling by multiple importance sampling (power heuristic, Veach 1995);
+//!   punctual and directional lights are delta lights that only next-event estimation
+//!   reaches.
+//! * **Mirrors and glass** by [`Material::sample_specular`] in [`TransportMode::Radiance`]:
+//!   Fresnel picks reflection or refraction, and a refraction scales radiance by (η_i/η_t)².
+//! * **The medium** (homogeneous, filling all space outside closed objects) by free flights
+//!   with the single-sample channel mixture (pbrt-v4's spectral MIS with one channel chosen
+//!   uniformly): a flight samples t with σ_t,c of a uniformly chosen channel c, and every
+//!   channel k of the throughput is multiplied at a collision at t by
+//!   σ_s,k e^(−σ_t,k t) / (⅓ Σ_j σ_t,j e^(−σ_t,j t)) (absorption folded into the weight), and
+//!   past the segment end d by e^(−σ_t,k d) / (⅓ Σ_j e^(−σ_t,j d)). Glass interiors are
+//!   clear of the medium and attenuate by their Beer-Lambert absorption.
+//! * **Russian roulette** on the throughput from vertex [`RR_DEPTH`] on; `max_depth`
+//!   vertices at most (64 by default, as the shared references).
+//!
+//! It shares the scene ([`SceneGeometry`]), the emitters ([`LightSet`]), the materials'
+//! scattering and the film with the photon mapper, and nothing of the photon maps, the
+//! photon pass or the medium march, so a bug there cannot hide in both.
+//!
+//! **What a unidirectional tracer cannot sample.** Light from a point, spot or directional
+//! light that reaches a diffuse surface through mirrors or glass (L S+ D from a delta light:
+//! a point light's caustic) has probability zero and is missing from the oracle's image;
+//! build caustic test scenes with area lights. Caustics of small area lights are found only
+//! when a BSDF-sampled ray happens to hit the light through the chain: right on average, and
+//! noisy.
+
+use std::f32::consts::PI;
+
+use glam::Vec3;
+
+use crate::Spectrum;
+use crate::bsdf::{Material, TransportMode};
+use crate::geometry::{INVALID, SceneGeometry};
+use crate::lights::{Emitter, LightSet};
+use crate::math::Frame;
+use crate::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
+use crate::rng::Rng;
+use crate::sampling::{Distribution1D, cosine_hemisphere};
+
+/// Vertices after which Russian roulette may end a path (pbrt-v4 and the shared
+/// references start it after a few bounces so short paths keep their full weight).
+pub const RR_DEPTH: u32 = 5;
+
+/// Everything a camera path of the oracle reads, borrowed from the world.
+pub struct PathTracer<'a> {
+    geom: &'a SceneGeometry,
+    lights: &'a LightSet,
+    /// The medium outside closed objects, if it scatters or absorbs at all.
+    medium: Option<&'a Medium>,
+    /// Longest path, in scattering vertices (surface and medium).
+    max_depth: u32,
+    /// Next-event estimation picks an emitter in proportion to its power (sum of channels).
+    light_pick: Distribution1D,
+    /// Emitter index of each triangle (BVH order) of an area light, [`INVALID`] elsewhere.
+    tri_emitter: Vec<u32>,
+}
+
+/// Power heuristic (β = 2) weight of a strategy with pdf `a` against one with pdf `b`.
+#[inline]
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    if a.is_infinite() {
+        return 1.0;
+    }
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
+}
+
+/// Beer-Lambert transmittance e^(−σ d) per channel; a channel with σ = 0 transmits fully,
+/// also over an infinite distance.
+#[inline]
+fn beer(sigma: Spectrum, d: f32) -> Spectrum {
+    Spectrum::from_array(
+        sigma
+            .to_array()
+            .map(|s| if s > 0.0 { (-s * d).exp() } else { 1.0 }),
+    )
+}
+
+impl<'a> PathTracer<'a> {
+    /// An oracle over the scene's geometry, emitters and medium, with paths of at most
+    /// `max_depth` scattering vertices.
+    pub fn new(
+        geom: &'a SceneGeometry,
+        lights: &'a LightSet,
+        medium: Option<&'a Medium>,
+        max_depth: u32,
+    ) -> Self {
+        let weights: Vec<f32> = lights.power.iter().map(|p| p.element_sum()).collect();
+        let mut tri_emitter = vec![INVALID; geom.len()];
+        for (i, e) in lights.emitters.iter().enumerate() {
+            if let Emitter::Area(a) = e {
+                for &t in &a.tris {
+                    tri_emitter[t as usize] = i as u32;
+                }
+            }
+        }
+        Self {
+            geom,
+            lights,
+            medium: medium.filter(|m| m.sigma_t().max_element() > 0.0),
+            max_depth,
+            light_pick: Distribution1D::new(&weights),
+            tri_emitter,
+        }
+    }
+
+    /// Radiance arriving at `o` from direction −`d` (a camera ray from `o` along unit `d`),
+    /// W/(m² sr): one sample of the path-space integral.
+    pub fn radiance(&self, o: Vec3, d: Vec3, rng: &mut Rng) -> Spectrum {
+        let (mut o, mut d) = (o, d);
+        let mut l = Spectrum::ZERO;
+        let mut beta = Spectrum::ONE;
+        // (η_t/η_i)² of every refraction so far: Russian roulette looks at the throughput
+        // without the radiance scaling, which the way back out undoes.
+        let mut eta_scale = 1.0f32;
+        // Absorption of the glass the path is inside (the medium is outside glass only).
+        let mut glass: Option<Spectrum> = None;
+        // The last scattering vertex and the solid-angle pdf of the direction it sampled,
+        // for MIS at emitters; `None` after the camera and after specular bounces.
+        let mut prev: Option<(Vec3, f32)> = None;
+        for depth in 0..self.max_depth {
+            let hit = self.geom.intersect(o, d, f32::INFINITY);
+            let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
+            // ---- The segment: glass absorption, or a free flight through the medium ----
+            match (glass, self.medium) {
+                (Some(sigma), _) => beta *= beer(sigma, t_hit),
+                (None, Some(m)) => {
+                    let sigma_t = m.sigma_t();
+                    let c = ((rng.uniform() * 3.0) as usize).min(2);
+                    let u = rng.uniform();
+                    let t = if sigma_t[c] > 0.0 {
+                        -(1.0 - u).ln() / sigma_t[c]
+                    } else {
+                        f32::INFINITY
+                    };
+                    if t < t_hit {
+                        // ---- A collision: scatter (absorption is in the weight) ----
+                        let tr = beer(sigma_t, t);
+                        beta *= m.sigma_s * tr / ((sigma_t * tr).element_sum() / 3.0);
+                        let x = o + d * t;
+                        l += beta
+                            * self.next_event(x, x, None, rng, |wi| {
+                                let p = henyey_greenstein(wi.dot(d), m.g);
+                                (p, p)
+                            });
+                        let wi = sample_henyey_greenstein(d, m.g, rng.uniform2());
+                        prev = Some((x, henyey_greenstein(wi.dot(d), m.g)));
+                        (o, d) = (x, wi);
+                        if !roulette(&mut beta, eta_scale, depth, rng) {
+                            break;
+                        }
+                        continue;
+                    }
+                    let tr = beer(sigma_t, t_hit);
+                    let p_pass = tr.element_sum() / 3.0;
+                    if p_pass <= 0.0 {
+                        break;
+                    }
+                    beta *= tr / p_pass;
+                }
+                (None, None) => {}
+            }
+            let Some(hit) = hit else {
+                break;
+            };
+            let sp = self.geom.surface_point(&hit);
+            let rec = *self.geom.record(&sp);
+            let wo = -d;
+            let front = wo.dot(sp.ng) >= 0.0;
+            let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+            // ---- Emission, weighted against next-event estimation ----
+            if let Some(le) = rec.emission
+                && front
+            {
+                let e = self.tri_emitter[hit.prim as usize];
+                let w = match (prev, self.lights.emitters.get(e as usize)) {
+                    (Some((p, pdf_b)), Some(Emitter::Area(a))) => {
+                        let d2 = (sp.p - p).length_squared();
+                        let pdf_l = self.light_pick.pmf(e as usize) * a.pdf_li(d2, wo.dot(sp.ng));
+                        power_heuristic(pdf_b, pdf_l)
+                    }
+                    _ => 1.0,
+                };
+                l += beta * le * w;
+            }
+            match rec.material {
+                Material::Diffuse { albedo } => {
+                    // ---- Next-event estimation, then a cosine-sampled bounce ----
+                    let origin = |wi: Vec3| self.geom.spawn(sp.p, ng, wi);
+                    l += beta * albedo / PI
+                        * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
+                            let cos = wi.dot(ns);
+                            (cos.max(0.0), cos.max(0.0) / PI)
+                        });
+                    let wi = Frame::from_normal(ns).to_world(cosine_hemisphere(rng.uniform2()));
+                    if wi.dot(ng) <= 0.0 {
+                        break;
+                    }
+                    beta *= albedo;
+                    prev = Some((sp.p, wi.dot(ns) / PI));
+                    (o, d) = (origin(wi), wi);
+                }
+                m => {
+                    let Some(s) =
+                        m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance)
+                    else {
+                        break;
+                    };
+                    beta *= s.weight;
+                    if let (true, Material::Glass { ior, absorption }) = (s.transmitted, m) {
+                        glass = front.then_some(absorption);
+                        let eta = if front { ior } else { 1.0 / ior };
+                        eta_scale *= eta * eta;
+                    }
+                    prev = None;
+                    (o, d) = (self.geom.spawn(sp.p, ng, s.wi), s.wi);
+                }
+            }
+            if !roulette(&mut beta, eta_scale, depth, rng) {
+                break;
+            }
+        }
+        l
+    }
+
+    /// Next-event estimation from the scattering point `at` (shadow rays leave from
+    /// `origin`): light arriving from one emitter, times `scatter(wi)` = (f, pdf), the
+    /// scattering function's value (|cos θ| for a surface, without its constant ρ/π; the
+    /// phase function in the medium) and its sampling pdf for the MIS weight. `surface` is
+    /// the geometric normal turned to the viewer and the glass the point is inside, for
+    /// surface points; medium points pass `None`.
+    #[inline]
+    fn next_event(
+        &self,
+        at: Vec3,
+        origin: Vec3,
+        surface: Option<(Vec3, Option<Spectrum>)>,
+        rng: &mut Rng,
+        scatter: impl Fn(Vec3) -> (f32, f32),
+    ) -> Spectrum {
+        if self.lights.emitters.is_empty() {
+            return Spectrum::ZERO;
+        }
+        let (e, pick) = self.light_pick.sample(rng.uniform());
+        let u = rng.uniform2();
+        if pick <= 0.0 {
+            return Spectrum::ZERO;
+        }
+        let Some(ls) = self.lights.emitters[e].sample_li(self.geom, at, u) else {
+            return Spectrum::ZERO;
+        };
+        let (f, pdf_s) = scatter(ls.wi);
+        let glass = match surface {
+            Some((ng, glass)) if ng.dot(ls.wi) > 0.0 => glass,
+            Some(_) => return Spectrum::ZERO,
+            None => None,
+        };
+        if f <= 0.0 || !self.geom.unoccluded(origin, ls.wi, ls.dist) {
+            return Spectrum::ZERO;
+        }
+        let tr = match (glass, self.medium) {
+            (Some(sigma), _) => beer(sigma, ls.dist),
+            (None, Some(m)) => beer(m.sigma_t(), ls.dist),
+            (None, None) => Spectrum::ONE,
+        };
+        let w = power_heuristic(pick * ls.pdf, pdf_s);
+        tr * ls.li_over_pdf * (f * w / pick)
+    }
+}
+
+/// Russian roulette after vertex `depth`: survives with probability min(max β η², 0.95)
+/// (β without the radiance scaling of refractions) and divides β by it. False when the
+/// path ends.
+#[inline]
+fn roulette(beta: &mut Spectrum, eta_scale: f32, depth: u32, rng: &mut Rng) -> bool {
+    if depth + 1 < RR_DEPTH {
+        return true;
+    }
+    let q = (beta.max_element() * eta_scale).min(0.95);
+    if q.is_nan() || q <= 0.0 || rng.uniform() >= q {
+        return false;
+    }
+    *beta /= q;
+    true
+}

@@ -1,0 +1,107 @@
+//! Stage `Gather` of `--method path`: the path-tracing oracle ([`crate::path`]) renders the
+//! film directly, with no photon pass. `spp` stratified camera samples a pixel (box filter,
+//! the same stratification as the photon mapper's camera); the pixel's value is their mean,
+//! its [`FilmVariance`] their sample variance over the count. A sample with a non-finite
+//! channel is dropped and counted in [`RenderStats::non_finite_samples`].
+//!
+//! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`Medium`], [`RenderSettings`].
+//! Writes: [`Film`], [`FilmVariance`], [`RenderStats`]. Cost: pixels · spp · path length
+//! rays (two a vertex: the bounce and the shadow ray).
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use glam::{DVec3, Vec2};
+use rayon::prelude::*;
+
+use crate::Spectrum;
+use crate::film::{Film, FilmVariance};
+use crate::geometry::SceneGeometry;
+use crate::lights::LightSet;
+use crate::medium::Medium;
+use crate::path::PathTracer;
+use crate::report::{Progress, RenderStats, StageTimes};
+use crate::rng::{Domain, Rng};
+use crate::scene::Camera;
+use crate::settings::RenderSettings;
+
+/// Renders the film from the first camera by path tracing.
+#[allow(clippy::too_many_arguments)]
+pub fn render_path_traced(
+    cameras: Query<&Camera>,
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    medium: Option<Res<Medium>>,
+    settings: Res<RenderSettings>,
+    progress: Res<Progress>,
+    mut stats: ResMut<RenderStats>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    stats.effects.push((
+        "method".into(),
+        "path: unidirectional path tracing with NEE and MIS; no photon maps".into(),
+    ));
+    let Some(camera) = cameras.iter().next().copied() else {
+        commands.insert_resource(Film::default());
+        commands.insert_resource(FilmVariance::default());
+        return;
+    };
+    let tracer = PathTracer::new(&geom, &lights, medium.as_deref(), settings.max_depth);
+    let (w, h) = (camera.width, camera.height);
+    let spp = settings.spp;
+    let side = (spp as f32).sqrt().floor().max(1.0) as u32;
+    let bar = progress.bar(h as u64, "path tracing");
+    let mut film = Film::new(w, h);
+    let mut var = FilmVariance {
+        width: w,
+        height: h,
+        pixels: vec![Spectrum::ZERO; (w * h) as usize],
+    };
+    let non_finite = AtomicU64::new(0);
+    film.pixels
+        .par_chunks_mut(w as usize)
+        .zip(var.pixels.par_chunks_mut(w as usize))
+        .enumerate()
+        .for_each(|(y, (row, var_row))| {
+            let mut bad = 0u64;
+            for (x, (px, pv)) in row.iter_mut().zip(var_row.iter_mut()).enumerate() {
+                let mut rng = Rng::new(settings.seed, Domain::PathPixel, y as u64 * w as u64 + x as u64);
+                let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
+                for s in 0..spp {
+                    let j = rng.uniform2();
+                    let u = if s < side * side {
+                        (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
+                    } else {
+                        j
+                    };
+                    let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
+                    let l = tracer.radiance(o, d, &mut rng);
+                    if !l.is_finite() {
+                        bad += 1;
+                        continue;
+                    }
+                    let l = l.as_dvec3();
+                    sum += l;
+                    sum2 += l * l;
+                }
+                let n = spp as f64;
+                let mean = sum / n;
+                *px = mean.as_vec3();
+                *pv = if spp > 1 {
+                    ((sum2 / n - mean * mean).max(DVec3::ZERO) / (n - 1.0)).as_vec3()
+                } else {
+                    Spectrum::ZERO
+                };
+            }
+            non_finite.fetch_add(bad, Ordering::Relaxed);
+            bar.inc(1);
+        });
+    bar.finish_and_clear();
+    stats.non_finite_samples += non_finite.into_inner();
+    commands.insert_resource(film);
+    commands.insert_resource(var);
+    times.record("path_trace", start.elapsed());
+}
