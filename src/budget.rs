@@ -307,21 +307,85 @@ mod tests {
         assert!((fit.c / truth.c - 1.0).abs() < 1e-6);
     }
 
+    /// The render stage's cost model, `pixels · spp · (c_s + c_g g)`, against the render
+    /// times measured by `photonmap sweep` (`docs/sweeps/*.csv`, 256x256, independent of
+    /// this code): fitted to two rows that differ in both knobs (g = 4 at 32 spp, g = 16 at
+    /// 128 spp), it must predict every other row that varies only spp or g (64 gather rays,
+    /// 8 spp, and the repeated defaults). Bound: the CSVs repeat the default settings in
+    /// every parameter group, and those repeats' spread is the timing noise of one row; 3
+    /// relative standard deviations of them (about 21% on cornell-diffuse, 36% on
+    /// cornell-spheres, whose repeats vary more).
     #[test]
-    fn cost_model_is_linear_in_samples_and_photons() {
-        let c = CostModel {
-            per_photon: 1e-6,
-            per_sample: 1e-6,
-            per_gather_ray: 1e-7,
-            fixed: 0.5,
-        };
-        let s = RenderSettings {
-            global_photons: 100_000,
-            caustic_photons: 0,
-            spp: 10,
-            gather_rays: 10,
-            ..Default::default()
-        };
-        assert!((c.predict(&s, 1000.0) - (0.5 + 0.1 + 1000.0 * 10.0 * 2e-6)).abs() < 1e-9);
+    fn render_cost_is_linear_in_samples_and_gather_rays_as_measured() {
+        for scene in ["cornell-diffuse", "cornell-spheres"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("docs/sweeps/{scene}.csv"));
+            let text = std::fs::read_to_string(&path).expect("sweep CSV");
+            let mut lines = text.lines();
+            let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+            let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+            let (ip, ik, ig, is, it) = (
+                col("photons"),
+                col("k"),
+                col("gather_rays"),
+                col("spp"),
+                col("render_image_s"),
+            );
+            // (photons, k, gather rays, spp, render seconds)
+            let rows: Vec<[f64; 5]> = lines
+                .map(|l| {
+                    let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+                    [f[ip], f[ik], f[ig], f[is], f[it]]
+                })
+                .collect();
+            let defaults: Vec<f64> = rows
+                .iter()
+                .filter(|r| r[..4] == [200_000.0, 50.0, 16.0, 32.0])
+                .map(|r| r[4])
+                .collect();
+            assert!(defaults.len() >= 3, "{scene}: {defaults:?}");
+            let mean = defaults.iter().sum::<f64>() / defaults.len() as f64;
+            let var = defaults.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (defaults.len() - 1) as f64;
+            let tolerance = 3.0 * var.sqrt() / mean;
+            let at = |g: f64, spp: f64| rows.iter().find(|r| r[..4] == [200_000.0, 50.0, g, spp]).unwrap()[4];
+            let pixels = 256.0 * 256.0;
+            // Seconds a camera sample at 4 and at 16 gather rays: c_s + 4 c_g, c_s + 16 c_g.
+            let (a, b) = (
+                at(4.0, 32.0) / (pixels * 32.0),
+                at(16.0, 128.0) / (pixels * 128.0),
+            );
+            let per_gather_ray = (b - a) / 12.0;
+            let cost = CostModel {
+                per_photon: 0.0,
+                per_sample: a - 4.0 * per_gather_ray,
+                per_gather_ray,
+                fixed: 0.0,
+            };
+            let mut checked = 0;
+            for r in rows
+                .iter()
+                .filter(|r| r[..2] == [200_000.0, 50.0] && r[2..4] != [4.0, 32.0] && r[2..4] != [16.0, 128.0])
+            {
+                let s = RenderSettings {
+                    gather_rays: r[2] as u32,
+                    spp: r[3] as u32,
+                    global_photons: 0,
+                    caustic_photons: 0,
+                    ..Default::default()
+                };
+                let predicted = cost.predict(&s, pixels);
+                let rel = predicted / r[4] - 1.0;
+                assert!(
+                    rel.abs() < tolerance,
+                    "{scene}, g {} spp {}: predicted {predicted:.2} s, measured {:.2} s ({:+.0}%, noise bound {:.0}%)",
+                    r[2],
+                    r[3],
+                    r[4],
+                    rel * 100.0,
+                    tolerance * 100.0
+                );
+                checked += 1;
+            }
+            assert!(checked >= 4, "{scene}: {checked} rows");
+        }
     }
 }

@@ -103,7 +103,10 @@ fn missing_buffer() {
     let v = with(gltf_writer::scene(None), |v| {
         v["buffers"][0]["uri"] = json!("does-not-exist.bin")
     });
-    refuses("missing-buffer", &v, "");
+    // The fault is the missing buffer file. The loader's message names the scene and the
+    // OS error ("No such file or directory"), not the buffer's URI; an empty pattern here
+    // would accept any message at all.
+    refuses("missing-buffer", &v, "no such file or directory");
 }
 
 #[test]

@@ -167,5 +167,15 @@ fn mutated_scenes_never_panic() {
     let _ = std::panic::take_hook();
     eprintln!("fuzz: {runs} executions in {seconds} s, {loaded} loaded and rendered, no panic");
     std::fs::remove_dir_all(&dir).ok();
-    assert!(runs > 0);
+    // "Never panics" says something only if both paths ran: mutants the loader refuses, and
+    // mutants it accepts, which go on through the whole render (about 6% of them with
+    // these mutations, so hundreds in 20 s; one in a 1 s run is all but certain).
+    assert!(
+        loaded > 0,
+        "no mutant loaded: the fuzzer never reached the renderer ({runs} executions)"
+    );
+    assert!(
+        loaded < runs,
+        "every mutant loaded: the loader's refusals were never exercised"
+    );
 }

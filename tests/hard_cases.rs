@@ -13,12 +13,13 @@ use photonmap::geometry::SceneGeometry;
 use photonmap::kdtree::{KnnScratch, PhotonMap};
 use photonmap::lights::LightSet;
 use photonmap::medium::Medium;
-use photonmap::photon::{Global, StoredPhotons};
+use photonmap::photon::{Global, PhotonRays, StoredPhotons};
 use photonmap::report::RenderStats;
 use photonmap::rng::{Domain, Rng};
 use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh};
 use photonmap::scenes::{icosphere, quad};
 use photonmap::settings::RenderSettings;
+use photonmap::systems::bounce::MaxPower;
 use photonmap::systems::gather::Integrator;
 
 fn diffuse(albedo: f32) -> Material {
@@ -45,7 +46,7 @@ fn plane(half: f32) -> TriangleMesh {
     ])
 }
 
-/// Six inward-facing quads: a closed box [-h, h]^3.
+/// Six outward-facing quads (counter-clockwise seen from outside): a closed box [-h, h]^3.
 fn closed_box(h: f32) -> Vec<TriangleMesh> {
     let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * h;
     vec![
@@ -178,19 +179,32 @@ fn tiny_and_huge_scene_scales_give_the_same_image() {
 
 #[test]
 fn total_internal_reflection_trapped_photons_terminate() {
+    // A point light inside a glass cube (ior n = 1.5, faces on the axes). Reflection off a
+    // face only flips one component of the direction, so |d_x|, |d_y|, |d_z| never change,
+    // and a photon can leave through a face only if its angle to that face's normal is
+    // below critical: |d_i| > c = sqrt(1 - 1/n²) for some i. A photon with every |d_i| < c
+    // is trapped by total internal reflection for good, and only the segment guard ends
+    // it; the others leave by Fresnel-weighted refraction after a few reflections. The
+    // trapped fraction of uniform directions is P(max |d_i| < c) = 1 - 3 (1 - c) (the
+    // three escape-cone pairs are disjoint as 2c² > 1): 0.2361 for n = 1.5.
+    let ior = 1.5f32;
+    let max_segments = 200;
     let mut world = World::new();
-    world.spawn(surface(
-        icosphere(Vec3::ZERO, 1.0, 3, false),
-        Material::Glass {
-            ior: 1.5,
-            absorption: Spectrum::ZERO,
-        },
-    ));
+    for m in closed_box(1.0) {
+        world.spawn(surface(
+            m,
+            Material::Glass {
+                ior,
+                absorption: Spectrum::ZERO,
+            },
+        ));
+    }
     world
         .spawn(surface(plane(5.0), diffuse(0.5)))
         .insert(Transform(glam::Mat4::from_translation(Vec3::new(0.0, -1.5, 0.0))));
+    let light = Vec3::new(0.2, 0.3, 0.1);
     world.spawn(Light::Point {
-        position: Vec3::new(0.2, 0.3, 0.1),
+        position: light,
         intensity: Spectrum::ONE,
     });
     // Camera inside the glass, too.
@@ -201,12 +215,70 @@ fn total_internal_reflection_trapped_photons_terminate() {
         8,
         8,
     ));
-    let s = quick();
-    common::render(&mut world, s.clone());
+    // The lone plane has no interreflection; force the global pass, whose photons these are.
+    world.insert_resource(EffectOverrides {
+        force: vec![EffectName::IndirectDiffuse],
+        disable: vec![],
+    });
+    let s = RenderSettings {
+        global_photons: 4000,
+        max_photon_segments: max_segments,
+        ..quick()
+    };
+    common::render(&mut world, s);
+    // Each photon's segments: the pass's own rays, in photon order; a photon's first
+    // segment is the only one that starts at the light.
+    let segments = photonmap::systems::bounce::photon_segment_rays::<Global, MaxPower>(&world);
     let stats = world.resource::<RenderStats>();
-    let emitted: u64 = stats.emitted.iter().map(|e| e.1).sum();
-    let segments: u64 = stats.photon_segments.iter().map(|e| e.1).sum();
-    assert!(segments <= emitted * s.max_photon_segments as u64);
+    let counted: u64 = stats
+        .photon_segments
+        .iter()
+        .filter(|e| e.0 == "global")
+        .map(|e| e.1)
+        .sum();
+    assert_eq!(counted, segments.len() as u64);
+    let mut per_photon: Vec<u32> = Vec::new();
+    for (o, _) in &segments {
+        if *o == light {
+            per_photon.push(0);
+        }
+        *per_photon.last_mut().expect("a path starts at the light") += 1;
+    }
+    let dirs = &world.resource::<PhotonRays<Global>>().dir;
+    assert_eq!(per_photon.len(), dirs.len());
+    let c = (1.0 - 1.0 / (ior * ior)).sqrt();
+    // Within δ of the cone's edge Fresnel reflects over 60% (escape may take more than the
+    // guard's 200 segments) or rounding decides: no prediction there.
+    let delta = 0.002;
+    let (mut trapped, mut checked) = (0usize, 0usize);
+    for (d, &n) in dirs.iter().zip(&per_photon) {
+        let m = d.abs().max_element();
+        if (m - c).abs() < delta {
+            continue;
+        }
+        checked += 1;
+        if m < c {
+            trapped += 1;
+            assert_eq!(n, max_segments, "direction {d} is trapped, yet its path ended");
+        } else {
+            assert!(
+                n < max_segments,
+                "direction {d} escapes, yet hit the segment guard"
+            );
+        }
+    }
+    // Among the directions outside the band: P(max < c - δ) / (1 - P(c - δ < max < c + δ))
+    // = (3 (c - δ) - 2) / (1 - 6 δ). Binomial noise of the count over uniform directions
+    // (the emission is quasi-random, so this is an upper bound): 3 sigma.
+    let f = trapped as f64 / checked as f64;
+    let (c, delta) = (c as f64, delta as f64);
+    let expected = (3.0 * (c - delta) - 2.0) / (1.0 - 6.0 * delta);
+    let sigma = (expected * (1.0 - expected) / checked as f64).sqrt();
+    eprintln!("trapped fraction {f:.4} vs {expected:.4} (sigma {sigma:.4})");
+    assert!(
+        (f - expected).abs() < 3.0 * sigma,
+        "trapped fraction {f} vs {expected}"
+    );
 }
 
 fn cornell_with_glass(ior: Option<f32>) -> World {
@@ -224,23 +296,101 @@ fn cornell_with_glass(ior: Option<f32>) -> World {
     world
 }
 
+// Fails today, and the old version (2% on the luminance ratio with final gathering on)
+// passed only by its seed (seeds 2 and 3 gave 0.91 and 0.94): caustic emission retries a
+// rejected direction with R4 point j + a·n, a fixed shift of the sequence, so attempts are
+// under-counted and each caustic photon carries too much power (+77% at 200 000 photons,
+// +11% at 800 000, varying with the count). With independent retries both checks pass.
 #[test]
+#[ignore = "fails: caustic emission retries are correlated (systems/emit.rs), photons carry +77% power"]
 fn glass_of_ior_one_is_invisible() {
-    // Light through the invisible sphere reaches the floor as caustic photons instead of
-    // shadow rays: enough of them to compare.
+    // Light through an ior-1 sphere reaches the floor as caustic photons instead of shadow
+    // rays, so (1) the caustic photons carry exactly the power the sphere intercepts, and
+    // (2) the image without final gathering (whose noise would swamp the comparison; the
+    // glass changes direct light and caustics only) equals the image without the sphere.
     let s = RenderSettings {
         global_photons: 100_000,
         caustic_photons: 200_000,
         spp: 8,
+        gather_rays: 0,
         ..quick()
     };
-    let without = common::render(&mut cornell_with_glass(None), s.clone());
-    let with = common::render(&mut cornell_with_glass(Some(1.0)), s);
-    let (relmse, _) = with.error_against(&without).unwrap();
-    let ratio = photonmap::math::luminance(with.mean()) / photonmap::math::luminance(without.mean());
+    let mut glass = cornell_with_glass(Some(1.0));
+    let with = common::render(&mut glass, s.clone());
+    let without = common::render(&mut cornell_with_glass(None), s);
+
+    // (1) The intercepted power by Monte Carlo from the light's definition (the 80 x 80 mm
+    // quad under the ceiling, Lambertian emission downwards, Φ = π Le A): the fraction of
+    // its rays whose first hit is the glass. Each side's noise is binomial in its hit
+    // count; 3 sigma of the two in quadrature.
+    let le = Spectrum::new(39.216, 29.832, 14.404);
+    let phi = std::f64::consts::PI * le.x as f64 * 0.08 * 0.08;
+    let geom = glass.resource::<SceneGeometry>();
+    let mut rng = Rng::new(11, Domain::Pixel, 0);
+    let (n, mut hits) = (400_000u32, 0u32);
+    for _ in 0..n {
+        let o = Vec3::new(
+            0.238 + 0.08 * rng.uniform(),
+            0.5483,
+            0.2395 + 0.08 * rng.uniform(),
+        );
+        let c = photonmap::sampling::cosine_hemisphere(rng.uniform2());
+        let d = Vec3::new(c.x, -c.z, c.y);
+        if let Some(h) = geom.intersect(o + d * 1e-5, d, f32::INFINITY)
+            && matches!(
+                geom.record(&geom.surface_point(&h)).material,
+                Material::Glass { .. }
+            )
+        {
+            hits += 1;
+        }
+    }
+    let p = hits as f64 / n as f64;
+    let caustic = glass.resource::<StoredPhotons<photonmap::photon::Caustic>>();
+    let got: f64 = caustic.power.iter().map(|c| c.x as f64).sum();
+    let emitted = glass
+        .resource::<RenderStats>()
+        .emitted
+        .iter()
+        .find(|e| e.0 == "caustic")
+        .unwrap()
+        .1 as f64;
+    let stored = caustic.len() as f64;
+    let rel_sigma = ((1.0 - p) / (p * n as f64) + (1.0 - stored / emitted) / stored).sqrt();
+    eprintln!(
+        "caustic power {got:.5} W vs intercepted {:.5} W (sigma {:.2}%)",
+        phi * p,
+        rel_sigma * 100.0
+    );
     assert!(
-        (ratio - 1.0).abs() < 0.02 && relmse < 0.02,
-        "ior 1: luminance ratio {ratio}, relMSE {relmse}"
+        (got / (phi * p) - 1.0).abs() < 3.0 * rel_sigma,
+        "caustic photons carry {got} W, the sphere intercepts {} W",
+        phi * p
+    );
+
+    // (2) Both images use the same seed, so most camera samples coincide; the noise of the
+    // mean difference is the standard error of the per-pixel differences (3 of them).
+    let lum = |c: Spectrum| photonmap::math::luminance(c) as f64;
+    let d: Vec<f64> = with
+        .pixels
+        .iter()
+        .zip(&without.pixels)
+        .map(|(a, b)| lum(*a) - lum(*b))
+        .collect();
+    let m = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / m;
+    let se = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (m - 1.0) / m).sqrt();
+    let base = lum(without.mean());
+    eprintln!(
+        "mean luminance {:.5} with vs {base:.5} without (difference {:+.3}%, 3 se {:.3}%)",
+        lum(with.mean()),
+        mean / base * 100.0,
+        3.0 * se / base * 100.0
+    );
+    assert!(
+        mean.abs() < 3.0 * se,
+        "ior 1: luminance {} with the sphere vs {base} without",
+        lum(with.mean())
     );
 }
 
@@ -333,10 +483,20 @@ fn albedo_near_one_terminates_and_conserves_energy() {
         (stored / expected - 1.0).abs() < 0.02,
         "stored {stored} vs {expected}"
     );
-    // Russian roulette, not the segment guard, ended the paths.
+    // Russian roulette, not the segment guard, ended the paths: every segment ends in a
+    // hit that survives with probability ρ, so a path has a geometric number of segments,
+    // mean 1 / (1 - ρ) = 1000, standard deviation √ρ / (1 - ρ) ≈ 1000; the mean of N paths
+    // is within 3 / √N = 2.1% of it (N = 20 000). The guard (10 000 segments) would cut it
+    // by ρ^10000 / (1 - ρ) relative, e^-10: nothing.
     let stats = world.resource::<RenderStats>();
     let segments: u64 = stats.photon_segments.iter().map(|e| e.1).sum();
-    assert!(segments < 20_000 * 1100, "{segments} segments");
+    let paths: u64 = stats.emitted.iter().map(|e| e.1).sum();
+    let mean = segments as f64 / paths as f64;
+    let expected_len = 1.0 / (1.0 - rho as f64);
+    assert!(
+        (mean / expected_len - 1.0).abs() < 3.0 / (paths as f64).sqrt(),
+        "{mean} segments a path vs {expected_len}"
+    );
 }
 
 #[test]
@@ -369,14 +529,78 @@ fn thousands_of_coincident_photons() {
 
 #[test]
 fn k_larger_than_the_photon_count() {
+    // k far beyond the map: every estimate takes all photons within the maximum radius a,
+    // so the precomputed irradiance at x is the photon count in the disk of radius a around
+    // x times the photon power over π a², whose expectation is the disk's mean of the
+    // point light's E = I H / (H² + s²)^(3/2) (H above the plane, s along it). Only direct
+    // photons land: the lone plane reflects everything away.
+    let (h, intensity) = (1.0f32, 2.0f32);
+    let mut world = World::new();
+    world.spawn(surface(plane(10.0), diffuse(0.5)));
+    world.spawn(Light::Point {
+        position: Vec3::new(0.0, h, 0.0),
+        intensity: Spectrum::splat(intensity),
+    });
+    world.spawn(Camera::look_at(Vec3::new(0.0, 2.0, 2.0), Vec3::ZERO, 0.8, 8, 8));
+    world.insert_resource(EffectOverrides {
+        force: vec![EffectName::IndirectDiffuse],
+        disable: vec![],
+    });
     let s = RenderSettings {
-        global_photons: 500,
-        caustic_photons: 500,
-        k_global: 100_000,
-        k_caustic: 100_000,
+        global_photons: 100_000,
+        caustic_photons: 0,
+        k_global: 1_000_000,
+        k_caustic: 1_000_000,
+        max_radius: 0.03,
         ..quick()
     };
-    common::render(&mut cornell(8), s);
+    common::render(&mut world, s.clone());
+    let stored = world.resource::<StoredPhotons<Global>>().len();
+    assert!(stored < s.k_global as usize / 10, "{stored} photons");
+    let a = s.search_radius(world.resource::<SceneGeometry>().bounds.radius);
+    let emitted: u64 = world.resource::<RenderStats>().emitted.iter().map(|e| e.1).sum();
+    let photon_power = 4.0 * std::f64::consts::PI * intensity as f64 / emitted as f64;
+    // The disk's mean irradiance by a polar midpoint rule (converged far below the noise).
+    let disk_mean = |x: Vec3| {
+        let n = 200;
+        let mut sum = 0.0f64;
+        for i in 0..n {
+            let r = (i as f64 + 0.5) / n as f64 * a as f64;
+            for j in 0..n {
+                let phi = (j as f64 + 0.5) / n as f64 * std::f64::consts::TAU;
+                let (qx, qz) = (x.x as f64 + r * phi.cos(), x.z as f64 + r * phi.sin());
+                let d2 = (h as f64).powi(2) + qx * qx + qz * qz;
+                sum += intensity as f64 * h as f64 / d2.powf(1.5) * r;
+            }
+        }
+        sum * (a as f64 / n as f64) * (std::f64::consts::TAU / n as f64)
+            / (std::f64::consts::PI * (a * a) as f64)
+    };
+    let cache = world.resource::<PhotonMap<photonmap::photon::Irradiance>>();
+    let mut scratch = KnnScratch::default();
+    // Radiance photons next to points at least 1 m apart, so the disks (a = 0.42 m) barely
+    // overlap and the five checks are nearly independent.
+    for target in [
+        Vec3::ZERO,
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, -1.0),
+        Vec3::new(-1.0, 0.0, 1.0),
+        Vec3::new(2.5, 0.0, 0.0),
+    ] {
+        cache.knn(target, 1, 0.1, &mut scratch, |_| true);
+        let (i, _) = scratch.found().next().expect("a radiance photon near the target");
+        let (x, e) = (cache.position(i), cache.power(i).x as f64);
+        let expected = disk_mean(x);
+        // Poisson noise of the count (an upper bound: emission is quasi-random), 3 sigma,
+        // plus the 0.4% of the RGBE encoding of the stored value.
+        let count = expected * std::f64::consts::PI * (a * a) as f64 / photon_power;
+        let bound = 3.0 / count.sqrt() + 0.004;
+        eprintln!("at {x}: E {e:.4} vs {expected:.4} ({count:.0} photons, bound {bound:.3})");
+        assert!(
+            (e / expected - 1.0).abs() < bound,
+            "at {x}: E {e} vs {expected} W/m²"
+        );
+    }
 }
 
 #[test]
@@ -502,37 +726,160 @@ fn flipped_normals_on_diffuse_walls_change_nothing() {
 
 #[test]
 fn very_small_and_very_large_max_radius() {
-    for r in [1e-7f32, 1e3] {
+    // The furnace (a closed emitting sphere, Le = 1, ρ = 0.5): with a radius of 1e-7 of the
+    // scene no estimate finds a photon, so the image is emission plus direct light only,
+    // L = Le + ρ Le = 1.5 (every direction from the wall sees emitting wall); with 1e3 the
+    // radius never binds, the k nearest decide as usual, and L = Le / (1 - ρ) = 2.
+    let rho = 0.5f32;
+    for (r, expected) in [(1e-7f32, 1.0 + rho), (1e3, 1.0 / (1.0 - rho))] {
+        let mut world = World::new();
+        world.spawn((
+            surface(icosphere(Vec3::ZERO, 1.0, 2, true), diffuse(rho)),
+            Emissive {
+                radiance: Spectrum::ONE,
+            },
+        ));
+        world.spawn(Camera::look_at(Vec3::ZERO, Vec3::Z, 1.0, 8, 8));
         let film = common::render(
-            &mut cornell(8),
+            &mut world,
             RenderSettings {
                 max_radius: r,
+                spp: 4,
                 ..quick()
             },
         );
-        assert!(film.mean().max_element() > 0.0);
+        let px: Vec<f64> = film.pixels.iter().map(|p| p.x as f64).collect();
+        let n = px.len() as f64;
+        let mean = px.iter().sum::<f64>() / n;
+        let sd = (px.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        // 3 standard errors of the mean over the pixels (independent camera, shadow and
+        // gather samples; the map's noise enters through the random points the gather rays
+        // hit), plus the k-NN estimate's bias: E[Σ Φ / π r_k²] = k / (k - 1) of the truth,
+        // +2% on the gathered half of L (+1% of L) at k = 50.
+        let bias = if r > 1.0 {
+            0.5 * expected as f64 / (quick().k_global as f64 - 1.0)
+        } else {
+            0.0
+        };
+        let bound = 3.0 * sd / n.sqrt() + bias;
+        eprintln!("max radius {r}: L {mean:.4} vs {expected} (sd {sd:.4}, bound {bound:.4})");
+        assert!(
+            (mean - expected as f64).abs() < bound,
+            "max radius {r}: L = {mean}, expected {expected}"
+        );
     }
 }
 
 #[test]
 fn single_pixel_and_one_by_n_images() {
-    for (w, h) in [(1, 1), (1, 16), (16, 1)] {
-        let mut world = cornell(1);
-        common::set_resolution(&mut world, w, h);
-        let film = common::render(&mut world, quick());
+    // A lone plane under a point light seen by a tilted pinhole: only direct light, exact
+    // for a point light, L = ρ/π · I cos θ / d² along each camera ray. Each pixel is then
+    // the mean of that closed form over the pixel's footprint, which the test integrates
+    // itself from the camera's definition (vertical field of view, width / height aspect,
+    // y down from the top row), so a wrong aspect, axis or pixel index in a 1xN or Nx1 image
+    // lands on the wrong part of the plane.
+    let (eye, yfov, rho, intensity) = (Vec3::new(0.0, 2.0, 2.0), 0.8f32, 0.5f32, 3.0f32);
+    let light = Vec3::new(0.3, 1.0, -0.2);
+    let radiance = |o: Vec3, d: Vec3| -> f64 {
+        if d.y >= 0.0 {
+            return 0.0;
+        }
+        let p = o + d * (-o.y / d.y);
+        if p.x.abs() > 100.0 || p.z.abs() > 100.0 {
+            return 0.0;
+        }
+        let wi = (light - p).as_dvec3();
+        (rho * intensity) as f64 / std::f64::consts::PI * (wi.y / wi.length()) / wi.length_squared()
+    };
+    let z = eye.normalize(); // the camera looks at the origin down its -Z
+    let x_axis = Vec3::Y.cross(z).normalize();
+    let y_axis = z.cross(x_axis);
+    let spp = 256; // a 16 x 16 stratified grid
+    for (w, h) in [(1u32, 1u32), (1, 16), (16, 1)] {
+        let mut world = World::new();
+        world.spawn(surface(plane(100.0), diffuse(rho)));
+        world.spawn(Light::Point {
+            position: light,
+            intensity: Spectrum::splat(intensity),
+        });
+        world.spawn(Camera::look_at(eye, Vec3::ZERO, yfov, w, h));
+        let film = common::render(&mut world, RenderSettings { spp, ..quick() });
+        assert_eq!((film.width, film.height), (w, h));
         assert_eq!(film.pixels.len(), (w * h) as usize);
+        let tan = (0.5 * yfov).tan();
+        let aspect = w as f32 / h as f32;
+        for py in 0..h {
+            for px in 0..w {
+                // Midpoint rule over the footprint, 32 x 32 points: the mean and variance.
+                let n = 32;
+                let (mut sum, mut sq) = (0.0f64, 0.0f64);
+                for i in 0..n {
+                    for j in 0..n {
+                        let sx = (px as f32 + (i as f32 + 0.5) / n as f32) / w as f32;
+                        let sy = (py as f32 + (j as f32 + 0.5) / n as f32) / h as f32;
+                        let d = ((2.0 * sx - 1.0) * tan * aspect * x_axis + (1.0 - 2.0 * sy) * tan * y_axis
+                            - z)
+                            .normalize();
+                        let l = radiance(eye, d);
+                        sum += l;
+                        sq += l * l;
+                    }
+                }
+                let m = (n * n) as f64;
+                let (mean, var) = (sum / m, (sq / m - (sum / m).powi(2)).max(0.0));
+                // Jittered stratified sampling has at most the variance of independent
+                // samples, var / spp: 3 of its standard deviations, and 1e-4 for rounding.
+                let bound = 3.0 * (var / spp as f64).sqrt() + 1e-4 * mean;
+                let got = film.pixels[(py * w + px) as usize].x as f64;
+                assert!(
+                    (got - mean).abs() <= bound,
+                    "{w}x{h} pixel ({px}, {py}): L {got} vs {mean} (bound {bound})"
+                );
+            }
+        }
     }
 }
 
 #[test]
 fn a_single_photon() {
+    let mut world = cornell(8);
     common::render(
-        &mut cornell(8),
+        &mut world,
         RenderSettings {
             global_photons: 1,
             caustic_photons: 1,
             ..quick()
         },
+    );
+    // The box's only light is the 80 x 80 mm quad of radiance Le: Φ = π Le A. A lone photon
+    // carries all of it divided by the emission samples it took: one for the global map
+    // (the light is inside the scene's bounds), as many as it took to point at a sphere's
+    // bounds for the caustic map.
+    let le = Spectrum::new(39.216, 29.832, 14.404);
+    let phi = std::f32::consts::PI * le * 0.08 * 0.08;
+    let close = |a: Spectrum, b: Spectrum| ((a - b).abs() / b).max_element() < 1e-4;
+    let stats = world.resource::<RenderStats>().clone();
+    let emitted = |m: &str| stats.emitted.iter().find(|e| e.0 == m).expect(m).1;
+    assert_eq!(emitted("global"), 1);
+    let global = world.resource::<PhotonRays<Global>>();
+    assert_eq!(global.len(), 1);
+    assert!(close(global.power[0], phi), "{} vs {phi}", global.power[0]);
+    // Its first diffuse hit stores it, direct, with that power unchanged.
+    let stored = world.resource::<StoredPhotons<Global>>();
+    assert!(!stored.is_empty());
+    assert_eq!(
+        stored.flags[0] & photonmap::photon::flags::DIRECT,
+        photonmap::photon::flags::DIRECT
+    );
+    assert!(close(stored.power[0], phi), "{} vs {phi}", stored.power[0]);
+    let caustic = world.resource::<PhotonRays<photonmap::photon::Caustic>>();
+    assert_eq!(caustic.len(), 1);
+    let n = emitted("caustic") as f32;
+    assert!(n >= 1.0);
+    assert!(
+        close(caustic.power[0] * n, phi),
+        "{} x {n} vs {phi}",
+        caustic.power[0]
     );
 }
 

@@ -63,7 +63,23 @@ fn photon_transmittance_through_an_absorbing_medium_is_exp_minus_sigma_d() {
         "transmitted power {got:.5} W vs {expected:.5} W ({:+.3}%)",
         rel * 100.0
     );
-    assert!(rel.abs() < 0.005, "transmittance off by {:.3}%", rel * 100.0);
+    // Free flights absorb a photon with probability 1 - T, independently (uniform random
+    // numbers), so the surviving count is binomial: relative sigma sqrt((1 - T) / (T N)),
+    // 0.18% for T = exp(-0.5) and N = 200 000 emitted; 3 sigma.
+    let t = (-sigma).exp() as f64;
+    let emitted: f64 = world
+        .resource::<photonmap::report::RenderStats>()
+        .emitted
+        .iter()
+        .map(|e| e.1 as f64)
+        .sum();
+    let bound = 3.0 * ((1.0 - t) / (t * emitted)).sqrt();
+    assert!(
+        rel.abs() < bound,
+        "transmittance off by {:.3}% (bound {:.3}%)",
+        rel * 100.0,
+        bound * 100.0
+    );
     assert!((absorbing(0.44).transmittance(2.0).x - (-0.88f32).exp()).abs() < 1e-6);
 }
 
@@ -174,6 +190,12 @@ fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k() {
     common::render(&mut world, settings);
     let stored = world.resource::<StoredPhotons<Volume>>();
     let power = 4.0 * PI as f64;
+    let emitted: f64 = world
+        .resource::<photonmap::report::RenderStats>()
+        .emitted
+        .iter()
+        .map(|e| e.1 as f64)
+        .sum();
     for k in 1..=5u32 {
         let got: f64 = stored
             .power
@@ -182,10 +204,18 @@ fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k() {
             .filter(|(_, f)| flags::order(**f) == k)
             .map(|(p, _)| p.x as f64)
             .sum();
-        let expected = power * (a as f64).powi(k as i32);
-        eprintln!("order {k}: {got:.4} W vs {expected:.4} W");
+        let ak = (a as f64).powi(k as i32);
+        let expected = power * ak;
+        // Every photon keeps its power and survives each scattering with probability a
+        // (independent uniforms), so the order-k count is binomial(N, a^k): relative sigma
+        // sqrt((1 - a^k) / (N a^k)), 0.11% (k = 1) to 0.32% (k = 5); 3 sigma.
+        let bound = 3.0 * ((1.0 - ak) / (emitted * ak)).sqrt();
+        eprintln!(
+            "order {k}: {got:.4} W vs {expected:.4} W (bound {:.2}%)",
+            bound * 100.0
+        );
         assert!(
-            (got / expected - 1.0).abs() < 0.02,
+            (got / expected - 1.0).abs() < bound,
             "order {k}: {got} vs {expected}"
         );
     }

@@ -32,10 +32,14 @@ fn roulette_preserves_mean_power_for_chromatic_albedos() {
         }
         let mean = sum / n as f32;
         let want = d * phi;
+        // Each trial scatters Φ d / P with probability P, so the mean's relative sigma is
+        // sqrt((1 - P) / (P n)) in every channel (0.17%, 0.40% and 0.005% here); 3 sigma.
+        let p = MaxPower::probability(d, phi) as f64;
+        let bound = 3.0 * ((1.0 - p) / (p * n as f64)).sqrt();
         for c in 0..3 {
             assert!(
-                (mean[c] / want[c] - 1.0).abs() < 0.01,
-                "d {d} phi {phi}: mean {mean} vs {want}"
+                ((mean[c] / want[c] - 1.0).abs() as f64) < bound,
+                "d {d} phi {phi}: mean {mean} vs {want} (bound {bound})"
             );
         }
     }
@@ -61,7 +65,13 @@ fn total_power_rule_is_unbiased_too() {
         }
     }
     let mean = sum / n as f32;
+    // Relative sigma sqrt((1 - P) / (P n)) = 0.18% (P = 0.443); 3 sigma.
+    let p = TotalPower::probability(d, phi) as f64;
+    let bound = 3.0 * ((1.0 - p) / (p * n as f64)).sqrt();
     for c in 0..3 {
-        assert!((mean[c] / (d * phi)[c] - 1.0).abs() < 0.01, "{mean}");
+        assert!(
+            (((mean[c] / (d * phi)[c] - 1.0).abs()) as f64) < bound,
+            "{mean} (bound {bound})"
+        );
     }
 }
