@@ -21,7 +21,7 @@ use crate::effects::EffectOverrides;
 use crate::error::{Error, Result};
 use crate::film::OutputPaths;
 use crate::report::{Progress, StageTimes};
-use crate::settings::RenderSettings;
+use crate::settings::{Method, RenderSettings};
 
 /// relMSE = a / spp + b / (spp g) + c / N.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
@@ -89,9 +89,15 @@ impl ErrorModel {
                 .ok_or_else(|| Error::scene(path, format!("no column {name}")))
         };
         let (ispp, ig, ip, ie) = (col("spp")?, col("gather_rays")?, col("photons")?, col("relmse")?);
+        // Rows of the path-tracing oracle (a `method` column, from `sweep --method`) do not
+        // follow the photon mapper's error model.
+        let imethod = col("method").ok();
         let rows: Vec<(f64, f64, f64, f64)> = lines
             .filter_map(|l| {
                 let f: Vec<&str> = l.split(',').collect();
+                if imethod.is_some_and(|i| f.get(i) != Some(&"photon")) {
+                    return None;
+                }
                 let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
                 Some((num(ispp)?, num(ig)?, num(ip)?, num(ie)?))
             })
@@ -190,6 +196,9 @@ pub fn plan(
     overrides: &EffectOverrides,
     threads: Option<usize>,
 ) -> Result<BudgetPlan> {
+    if base.method == Method::Path {
+        return plan_path(scene, base, budget, overrides, threads);
+    }
     let start = Instant::now();
     let calibrate = |gather_rays: u32| -> Result<(StageTimes, f64)> {
         let s = RenderSettings {
@@ -266,6 +275,56 @@ pub fn plan(
         error_model: model,
         predicted_seconds,
         predicted_relmse,
+        settings,
+    })
+}
+
+/// The plan for `--method path`: the oracle's only cost is its samples, so one calibration
+/// render at 1/8 resolution (4 spp) gives seconds per sample and the budget buys as many
+/// samples a pixel as fit (its relMSE falls as 1/spp; no error model is fitted, the
+/// prediction is left at 0).
+fn plan_path(
+    scene: Option<&Path>,
+    base: &RenderSettings,
+    budget: f64,
+    overrides: &EffectOverrides,
+    threads: Option<usize>,
+) -> Result<BudgetPlan> {
+    let start = Instant::now();
+    let mut world = crate::pipeline::load_scene(scene)?;
+    let (w, h) = crate::pipeline::camera_size(&mut world);
+    let (sw, sh) = ((w / 8).max(8), (h / 8).max(8));
+    crate::pipeline::set_camera_size(&mut world, sw, sh);
+    let calib = RenderSettings {
+        spp: 4,
+        ..base.clone()
+    };
+    let world = render_scene_in(world, &calib, overrides, threads)?;
+    let times = world.resource::<StageTimes>();
+    let per_sample = times.get("path_trace").unwrap_or(0.0) / (sw * sh * 4) as f64;
+    let fixed = (times.total() - times.get("path_trace").unwrap_or(0.0)).max(0.0);
+    let calibration_seconds = start.elapsed().as_secs_f64();
+    let pixels = (w * h) as f64;
+    let left = (budget - calibration_seconds - fixed).max(0.0);
+    let spp = ((left / (per_sample * pixels).max(1e-12)).floor() as u32).clamp(1, 1 << 20);
+    let cost = CostModel {
+        per_photon: 0.0,
+        per_sample,
+        per_gather_ray: 0.0,
+        fixed,
+    };
+    let settings = RenderSettings { spp, ..base.clone() };
+    Ok(BudgetPlan {
+        budget_seconds: budget,
+        calibration_seconds,
+        predicted_seconds: fixed + per_sample * pixels * spp as f64,
+        cost,
+        error_model: ErrorModel {
+            a: 0.0,
+            b: 0.0,
+            c: 0.0,
+        },
+        predicted_relmse: 0.0,
         settings,
     })
 }

@@ -176,6 +176,10 @@ pub struct Report {
     pub mean_radiance: [f32; 3],
     /// What `--time-budget` chose, and why.
     pub budget: Option<crate::budget::BudgetPlan>,
+    /// `--method path`: camera samples per pixel per second of the path-tracing stage.
+    pub spp_per_second: Option<f64>,
+    /// Camera samples dropped for a non-finite channel.
+    pub non_finite_samples: u64,
 }
 
 /// Runs a parsed command line.
@@ -271,6 +275,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         maps.push(("volume".to_string(), m.len(), m.bytes()));
     }
     let mean = film.mean();
+    let spp_per_second = times
+        .get("path_trace")
+        .filter(|t| *t > 0.0)
+        .map(|t| settings.spp as f64 / t);
+    let non_finite_samples = world.resource::<RenderStats>().non_finite_samples;
     let report = Report {
         scene: args
             .scene
@@ -287,6 +296,8 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         height: film.height,
         mean_radiance: mean.to_array(),
         budget,
+        spp_per_second,
+        non_finite_samples,
     };
     if !args.quiet {
         for (name, secs) in &report.stages {
@@ -306,6 +317,18 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         }
         for (name, why) in &report.stats.effects {
             eprintln!("{name:>24} {why}");
+        }
+        if let Some(rate) = report.spp_per_second {
+            eprintln!(
+                "{:>24} {rate:.2} spp/s ({} spp)",
+                "path tracing", report.settings.spp
+            );
+        }
+        if report.non_finite_samples > 0 {
+            eprintln!(
+                "{:>24} {} samples dropped for a NaN or infinite value",
+                "warning", report.non_finite_samples
+            );
         }
         eprintln!(
             "{:>24} {total:8.3} s -> {} and {}",

@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::film::{Film, OutputPaths};
 use crate::pipeline::render_scene;
 use crate::report::{Progress, StageTimes};
-use crate::settings::RenderSettings;
+use crate::settings::{Method, RenderSettings};
 
 /// Arguments of `photonmap sweep`.
 #[derive(clap::Args, Debug, Clone)]
@@ -35,6 +35,11 @@ pub struct SweepArgs {
     /// Every combination instead of one knob at a time around the defaults.
     #[arg(long)]
     pub grid: bool,
+    /// Methods to sweep, e.g. `photon,path`: each renders the whole plan, so the plot
+    /// compares photon mapping and the path-tracing oracle at equal time (the oracle only
+    /// reads spp; sweep it with `--param spp=...`).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "photon")]
+    pub method: Vec<Method>,
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -165,7 +170,20 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     };
     let reference = Film::read_exr(&args.reference)?;
     std::fs::create_dir_all(&args.output).map_err(|e| Error::output(&args.output, e))?;
-    let runs = plan(&params, args.grid)?;
+    let mut runs = Vec::new();
+    for &method in &args.method {
+        for (param, settings) in plan(&params, args.grid)? {
+            // Knobs the oracle does not read give it nothing to sweep.
+            if method == Method::Path && !matches!(param.as_str(), "spp" | "grid") {
+                continue;
+            }
+            let param = match method {
+                Method::Photon => param,
+                Method::Path => format!("path:{param}"),
+            };
+            runs.push((param, RenderSettings { method, ..settings }));
+        }
+    }
     let mut rows = Vec::new();
     for (i, (param, settings)) in runs.into_iter().enumerate() {
         let start = Instant::now();
@@ -240,7 +258,7 @@ fn knob_value(row: &SweepRow) -> String {
         "k" => s.k_global.to_string(),
         "k-caustic" => s.k_caustic.to_string(),
         "gather-rays" => s.gather_rays.to_string(),
-        "spp" => s.spp.to_string(),
+        "spp" | "path:spp" => s.spp.to_string(),
         "max-radius" => s.max_radius.to_string(),
         "precompute-every" => s.irradiance_stride.to_string(),
         "march-steps" => s.march_steps.to_string(),
@@ -259,8 +277,9 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
             }
         }
     }
-    let mut out =
-        String::from("param,photons,caustic_photons,k,k_caustic,gather_rays,spp,max_radius,precompute_every");
+    let mut out = String::from(
+        "param,method,photons,caustic_photons,k,k_caustic,gather_rays,spp,max_radius,precompute_every",
+    );
     for n in &stage_names {
         out.push_str(&format!(",{n}_s"));
     }
@@ -268,8 +287,9 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
     for r in rows {
         let s = &r.settings;
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{}",
             r.param,
+            s.method.name(),
             s.global_photons,
             s.caustic_photons,
             s.k_global,

@@ -1,0 +1,303 @@
+//! Each transport class of the photon mapper against the path-tracing oracle, on a small
+//! scene that isolates it: direct light, L S+ D caustics, L D S+ D (interreflection only
+//! via a mirror), L M S+ D (fog focused by glass), single and multiple scattering in a
+//! medium, and radiance across one refractive interface.
+//!
+//! A test compares the mean luminance of the whole image (every light path that reaches it
+//! stays in it: the scenes keep their bright parts well inside the frame, so the estimates'
+//! blur moves no energy across the border, and the predicted bias is 0). Both methods run
+//! with `SEEDS` independent seeds each; a method's standard error is the seeds' standard
+//! deviation over √SEEDS, which sees fireflies and photon-map noise alike. The test asserts
+//! |PM − oracle| ≤ 3 √(SE_PM² + SE_oracle²) and that this tolerance is at most 1% of the
+//! mean, so a 1% error cannot pass. Where today's code fails because of a bug the
+//! exact-transport issue lists, the test stays exact and is ignored with that reason.
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use photonmap::Spectrum;
+use photonmap::medium::Medium;
+use photonmap::scene::{Camera, Emissive, Label, Material, SurfaceBundle, Transform, TriangleMesh};
+use photonmap::scenes::{icosphere, quad};
+use photonmap::settings::RenderSettings;
+
+/// Independent seeds per method.
+const SEEDS: u64 = 4;
+
+fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
+    SurfaceBundle {
+        mesh,
+        transform: Transform::default(),
+        material,
+        label: Label(label.into()),
+    }
+}
+
+fn diffuse(rho: f32) -> Material {
+    Material::Diffuse {
+        albedo: Spectrum::splat(rho),
+    }
+}
+
+/// A horizontal square of half-size `s` at height `y`, front facing +Y (`up`) or −Y.
+fn square(s: f32, y: f32, up: bool) -> TriangleMesh {
+    let c = [
+        Vec3::new(-s, y, s),
+        Vec3::new(s, y, s),
+        Vec3::new(s, y, -s),
+        Vec3::new(-s, y, -s),
+    ];
+    let mut q = quad(c);
+    if !up {
+        q.indices.iter_mut().for_each(|t| t.swap(1, 2));
+    }
+    q
+}
+
+/// The base of every scene: a 4 x 4 m floor (ρ = 0.7) and a 0.6 x 0.6 m light facing down
+/// at height 1 (L_e = 10, black on its back), seen from (0, 1.3, −1.9) towards the floor's
+/// centre at 32 x 32.
+fn base() -> World {
+    let mut world = World::new();
+    world.spawn(surface("floor", square(2.0, 0.0, true), diffuse(0.7)));
+    world.spawn((
+        surface("light", square(0.3, 1.0, false), diffuse(0.0)),
+        Emissive {
+            radiance: Spectrum::splat(10.0),
+        },
+    ));
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 1.3, -1.9),
+        Vec3::new(0.0, 0.0, 0.2),
+        0.9,
+        32,
+        32,
+    ));
+    world
+}
+
+/// Mean luminance of an image and the standard error of that mean over `SEEDS` renders.
+fn seeded_mean(mut render: impl FnMut(u64) -> f64) -> (f64, f64) {
+    let v: Vec<f64> = (1..=SEEDS).map(&mut render).collect();
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+fn image_luminance(film: &photonmap::film::Film) -> f64 {
+    common::luminance(film.mean().as_dvec3())
+}
+
+/// Photon mapping (with `pm`, seeds 1..=SEEDS) against the oracle (`spp`, seeds offset by
+/// 100) on `build()`'s scene.
+fn compare(name: &str, build: impl Fn() -> World, pm: RenderSettings, spp: u32) {
+    let (pm_mean, pm_se) = seeded_mean(|seed| {
+        let mut world = build();
+        image_luminance(&common::render(&mut world, RenderSettings { seed, ..pm.clone() }))
+    });
+    let (pt_mean, pt_se) = seeded_mean(|seed| {
+        let mut world = build();
+        image_luminance(&common::path_trace(&mut world, spp, 100 + seed).0)
+    });
+    let tol = 3.0 * (pm_se * pm_se + pt_se * pt_se).sqrt();
+    let diff = pm_mean - pt_mean;
+    eprintln!(
+        "{name}: photon mapping {pm_mean:.5} ± {pm_se:.5}, oracle {pt_mean:.5} ± {pt_se:.5}: \
+         {:+.2}% ({:.1}σ; tolerance {:.2}% of the mean)",
+        100.0 * diff / pt_mean,
+        diff.abs() / (pm_se * pm_se + pt_se * pt_se).sqrt(),
+        100.0 * tol / pt_mean
+    );
+    assert!(
+        tol <= 0.01 * pt_mean,
+        "{name}: the tolerance {tol:.3e} is over 1% of the mean {pt_mean:.3e}: add samples"
+    );
+    assert!(
+        diff.abs() <= tol,
+        "{name}: photon mapping {pm_mean:.5} vs oracle {pt_mean:.5} ({:+.2}%), beyond 3σ = {tol:.2e}",
+        100.0 * diff / pt_mean
+    );
+}
+
+fn pm(global: u32, caustic: u32, spp: u32) -> RenderSettings {
+    RenderSettings {
+        global_photons: global,
+        caustic_photons: caustic,
+        spp,
+        gather_rays: 16,
+        ..RenderSettings::default()
+    }
+}
+
+#[test]
+fn direct_light() {
+    // The floor under the light and nothing else: L D and the light itself.
+    compare("direct", base, pm(20_000, 0, 64), 256);
+}
+
+/// A glass sphere (ior 1.5, radius 0.3) on the floor under the light.
+fn glass_on_the_floor() -> World {
+    let mut world = base();
+    world.spawn(surface(
+        "glass",
+        icosphere(Vec3::new(0.0, 0.35, 0.2), 0.3, 4, false),
+        Material::Glass {
+            ior: 1.5,
+            absorption: Spectrum::ZERO,
+        },
+    ));
+    world
+}
+
+#[test]
+#[ignore = "fails (+0.8%, 3.9σ): caustic emission retries reuse the quasi-random sequence with a fixed shift and undercount attempts (systems/emit.rs; the robustness issue's projection maps replace them)"]
+fn caustic_through_glass() {
+    // L S+ D: the light focused by the sphere onto the floor, plus everything else the
+    // scene has (direct light, the sphere's reflections and refractions).
+    compare("L S+ D", glass_on_the_floor, pm(20_000, 400_000, 64), 512);
+}
+
+/// A floor whose only diffuse interreflection goes through a mirror: the base scene with
+/// a 4 x 4 m mirror ceiling (reflectance 0.9) at height 1.5, and the light's own surface a
+/// black mirror instead of a black diffuser, so no diffuse surface sees another: the floor
+/// is the only one. (An area light, so the oracle can sample the L S D caustic the
+/// ceiling also casts.)
+fn mirror_ceiling() -> World {
+    let mut world = base();
+    let light: Vec<Entity> = world
+        .query::<(Entity, &Label)>()
+        .iter(&world)
+        .filter(|(_, l)| l.0 == "light")
+        .map(|(e, _)| e)
+        .collect();
+    world.entity_mut(light[0]).insert(Material::Mirror {
+        reflectance: Spectrum::ZERO,
+    });
+    world.spawn(surface(
+        "mirror",
+        square(2.0, 1.5, false),
+        Material::Mirror {
+            reflectance: Spectrum::splat(0.9),
+        },
+    ));
+    world
+}
+
+#[test]
+#[ignore = "fails: L D S+ D is dropped when no diffuse surface sees another (exact-transport issue, item 3)"]
+fn interreflection_via_a_mirror() {
+    compare("L D S+ D", mirror_ceiling, pm(200_000, 200_000, 64), 256);
+}
+
+/// Fog (σ_s = 0.3, σ_a = 0.05 /m) around the glass sphere on the floor.
+fn glass_in_fog() -> World {
+    let mut world = glass_on_the_floor();
+    world.insert_resource(Medium {
+        sigma_a: Spectrum::splat(0.05),
+        sigma_s: Spectrum::splat(0.3),
+        g: 0.0,
+    });
+    world
+}
+
+#[test]
+#[ignore = "fails: L M S+ D is counted nowhere, and the volume estimate is 1/albedo too large (exact-transport issue, items 2 and 3)"]
+fn fog_focused_by_glass() {
+    compare("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024);
+}
+
+/// The light in a thin, mostly absorbing medium (σ_s = 0.1, σ_a = 0.4 /m: albedo 0.2, so
+/// single scattering is most of the glow) over a black floor.
+fn thin_fog() -> World {
+    let mut world = base();
+    let floor: Vec<Entity> = world
+        .query::<(Entity, &Label)>()
+        .iter(&world)
+        .filter(|(_, l)| l.0 == "floor")
+        .map(|(e, _)| e)
+        .collect();
+    world.entity_mut(floor[0]).insert(diffuse(0.0));
+    world.insert_resource(Medium {
+        sigma_a: Spectrum::splat(0.4),
+        sigma_s: Spectrum::splat(0.1),
+        g: 0.3,
+    });
+    world
+}
+
+#[test]
+#[ignore = "fails: the volume estimate is 1/albedo too large (exact-transport issue, item 2)"]
+fn single_scattering_in_a_medium() {
+    compare("volume, single", thin_fog, pm(400_000, 0, 256), 2048);
+}
+
+/// The light in dense, bright fog (σ_s = 1.8, σ_a = 0.2 /m: albedo 0.9) over the floor:
+/// multiple scattering is most of what the camera sees.
+fn dense_fog() -> World {
+    let mut world = base();
+    world.insert_resource(Medium {
+        sigma_a: Spectrum::splat(0.2),
+        sigma_s: Spectrum::splat(1.8),
+        g: 0.0,
+    });
+    world
+}
+
+#[test]
+#[ignore = "fails: the volume estimate is 1/albedo too large (exact-transport issue, item 2)"]
+fn multiple_scattering_in_a_medium() {
+    compare("volume, multiple", dense_fog, pm(1_000_000, 0, 256), 4096);
+}
+
+/// The floor under 0.3 m of water (a closed slab, ior 1.33, overlapping the floor), lit
+/// and seen from the air.
+fn floor_under_water() -> World {
+    let mut world = base();
+    let s = 2.1;
+    let v = [
+        Vec3::new(-s, -0.02, -s),
+        Vec3::new(s, -0.02, -s),
+        Vec3::new(s, 0.3, -s),
+        Vec3::new(-s, 0.3, -s),
+        Vec3::new(-s, -0.02, s),
+        Vec3::new(s, -0.02, s),
+        Vec3::new(s, 0.3, s),
+        Vec3::new(-s, 0.3, s),
+    ];
+    // Outward-facing box.
+    let indices = vec![
+        [0, 2, 1],
+        [0, 3, 2],
+        [4, 5, 6],
+        [4, 6, 7],
+        [0, 5, 4],
+        [0, 1, 5],
+        [3, 6, 2],
+        [3, 7, 6],
+        [0, 7, 3],
+        [0, 4, 7],
+        [1, 6, 5],
+        [1, 2, 6],
+    ];
+    world.spawn(surface(
+        "water",
+        TriangleMesh {
+            positions: v.to_vec(),
+            normals: Vec::new(),
+            indices,
+        },
+        Material::Glass {
+            ior: 1.33,
+            absorption: Spectrum::ZERO,
+        },
+    ));
+    world
+}
+
+#[test]
+#[ignore = "fails: camera paths do not divide radiance by n² when they refract (exact-transport issue, item 1)"]
+fn refraction_across_one_interface() {
+    compare("refraction", floor_under_water, pm(100_000, 400_000, 64), 4096);
+}
