@@ -6,8 +6,8 @@
 //!
 //! * caustics: a mirror or glass surface exists and a light reaches it (probe rays from
 //!   each light towards each specular object's bounding sphere hit a specular surface first);
-//! * indirect diffuse: some diffuse surface sees another (cosine probe rays from a sample of
-//!   diffuse triangles hit a diffuse surface);
+//! * indirect diffuse: some diffuse surface sees another, directly or through mirrors and
+//!   glass (cosine probe rays from a sample of diffuse triangles reach a diffuse surface);
 //! * media: a medium with σ_t > 0 is present;
 //! * glass absorption: some glass has a non-zero absorption coefficient;
 //! * dispersion: no material is dispersive (not modelled).
@@ -17,7 +17,7 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use crate::bsdf::Material;
+use crate::bsdf::{Material, TransportMode};
 use crate::effects::{Effect, EffectOverrides, Effects};
 use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
@@ -56,7 +56,7 @@ pub fn analyze_scene_effects(
     let indirect_diffuse = if !lit {
         Effect::off("no light has power")
     } else if diffuse_sees_diffuse(&geom) {
-        Effect::on("diffuse surfaces see each other")
+        Effect::on("diffuse surfaces see each other (directly or through mirrors and glass)")
     } else {
         Effect::off("no diffuse surface sees another")
     };
@@ -124,8 +124,13 @@ fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet) -> bool {
     false
 }
 
-/// Cosine probe rays from a sample of diffuse triangles, on both sides: does one hit a
-/// diffuse surface?
+/// Mirror and glass bounces a probe ray follows before it gives up.
+const PROBE_SPECULAR_DEPTH: u32 = 8;
+
+/// Cosine probe rays from a sample of diffuse triangles, on both sides: does one reach a
+/// diffuse surface, directly or through mirrors and glass (L D S+ D: a floor lit again by
+/// its own light off a mirror, or under water by total internal reflection)? At glass the
+/// probe takes the Fresnel-chosen branch, like a photon.
 fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
     let diffuse: Vec<usize> = (0..geom.len())
         .filter(|&t| !geom.surfaces[geom.surface_of[t] as usize].material.is_specular())
@@ -142,10 +147,20 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     kronecker(i, 0, 0.5),
                     kronecker(i, 1, 0.5),
                 )));
-                if let Some(hit) = geom.intersect(geom.spawn(p, n, w), w, f32::INFINITY) {
+                let (mut o, mut d) = (geom.spawn(p, n, w), w);
+                for bounce in 0..PROBE_SPECULAR_DEPTH {
+                    let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
+                        break;
+                    };
                     let sp = geom.surface_point(&hit);
-                    if !geom.record(&sp).material.is_specular() {
-                        return true;
+                    let material = geom.record(&sp).material;
+                    let wo = -d;
+                    let front = wo.dot(sp.ng) >= 0.0;
+                    let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+                    let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);
+                    match material.sample_specular(wo, ns, ng, front, u, TransportMode::Importance) {
+                        None => return true,
+                        Some(s) => (o, d) = (geom.spawn(sp.p, ng, s.wi), s.wi),
                     }
                 }
             }

@@ -26,7 +26,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::bsdf::{Material, fresnel_dielectric, refract, specular_reflection};
+use crate::bsdf::{Material, TransportMode, fresnel_dielectric, refract, specular_reflection};
 use crate::effects::Effects;
 use crate::estimate::{
     DISK_THICKNESS, Filter, NORMAL_AGREEMENT, filtered_irradiance, irradiance, nearest_photons,
@@ -168,8 +168,11 @@ impl<'a> Integrator<'a> {
                 let r = specular_reflection(wo, ns, ng);
                 let t = refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0);
                 // Refraction crosses the interface: entering from the front puts the ray in
-                // the glass, leaving from the back puts it outside.
+                // the glass, leaving from the back puts it outside. Radiance over n² is what
+                // crosses unchanged, so the radiance arriving from the far side is divided
+                // by (η_t/η_i)² (photons carry flux and get no such factor).
                 let through = if front { Some(absorption) } else { None };
+                let radiance_scale = 1.0 / (eta * eta);
                 let trace = |w: Vec3, ins: Option<Spectrum>, st: &mut PathState| {
                     self.camera_radiance(
                         self.geom.spawn(sp.p, ng, w),
@@ -184,13 +187,13 @@ impl<'a> Integrator<'a> {
                     None => ls += trace(r, inside, st),
                     Some(t) if glass_hits < SPLIT_DEPTH => {
                         ls += f * trace(r, inside, st);
-                        ls += (1.0 - f) * trace(t, through, st);
+                        ls += (1.0 - f) * radiance_scale * trace(t, through, st);
                     }
                     Some(t) => {
                         ls += if st.rng.uniform() < f {
                             trace(r, inside, st)
                         } else {
-                            trace(t, through, st)
+                            radiance_scale * trace(t, through, st)
                         };
                     }
                 }
@@ -430,20 +433,17 @@ impl<'a> Integrator<'a> {
                 Material::Diffuse { albedo } => {
                     return beta * albedo / PI * self.gathered_irradiance(sp.p, ns, st);
                 }
-                Material::Mirror { reflectance } => {
-                    beta *= reflectance;
-                    d = specular_reflection(wo, ns, ng);
-                }
-                Material::Glass { ior, absorption } => {
-                    let eta = if front { ior } else { 1.0 / ior };
-                    let f = fresnel_dielectric(wo.dot(ns), eta);
-                    d = match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
-                        Some(t) if st.rng.uniform() >= f => {
-                            inside = front.then_some(absorption);
-                            t
-                        }
-                        _ => specular_reflection(wo, ns, ng),
+                m => {
+                    let Some(s) =
+                        m.sample_specular(wo, ns, ng, front, st.rng.uniform(), TransportMode::Radiance)
+                    else {
+                        return Spectrum::ZERO;
                     };
+                    beta *= s.weight;
+                    if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
+                        inside = front.then_some(absorption);
+                    }
+                    d = s.wi;
                 }
             }
             o = self.geom.spawn(sp.p, ng, d);

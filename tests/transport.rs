@@ -186,7 +186,6 @@ fn mirror_ceiling() -> World {
 }
 
 #[test]
-#[ignore = "fails: L D S+ D is dropped when no diffuse surface sees another (exact-transport issue, item 3)"]
 fn interreflection_via_a_mirror() {
     compare("L D S+ D", mirror_ceiling, pm(200_000, 200_000, 64), 256);
 }
@@ -297,7 +296,6 @@ fn floor_under_water() -> World {
 }
 
 #[test]
-#[ignore = "fails: camera paths do not divide radiance by n² when they refract (exact-transport issue, item 1)"]
 fn refraction_across_one_interface() {
     compare("refraction", floor_under_water, pm(100_000, 400_000, 64), 4096);
 }

@@ -1,0 +1,177 @@
+//! Exact light transport in the photon mapper, item by item against closed forms: every
+//! path counted once at its true weight.
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use photonmap::Spectrum;
+use photonmap::bsdf::fresnel_dielectric;
+use photonmap::estimate::{Estimate, Filter, irradiance};
+use photonmap::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::Caustic;
+use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh};
+use photonmap::scenes::quad;
+use photonmap::settings::RenderSettings;
+
+fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
+    SurfaceBundle {
+        mesh,
+        transform: Transform::default(),
+        material,
+        label: Label(label.into()),
+    }
+}
+
+/// A 1.8 x 1.8 m floor at y = 0 (front up), emitting `le` when given.
+fn floor(world: &mut World, albedo: f32, le: Option<f32>) {
+    let mesh = quad([
+        Vec3::new(-0.9, 0.0, 0.9),
+        Vec3::new(0.9, 0.0, 0.9),
+        Vec3::new(0.9, 0.0, -0.9),
+        Vec3::new(-0.9, 0.0, -0.9),
+    ]);
+    let mut e = world.spawn(surface(
+        "floor",
+        mesh,
+        Material::Diffuse {
+            albedo: Spectrum::splat(albedo),
+        },
+    ));
+    if let Some(le) = le {
+        e.insert(Emissive {
+            radiance: Spectrum::splat(le),
+        });
+    }
+}
+
+/// A closed water slab (ior `n`) over x, z in [−1, 1], from y = −0.05 (below the floor: no
+/// air gap) to y = 0.2, outward-facing.
+fn water(world: &mut World, n: f32) {
+    let v: Vec<Vec3> = [
+        (-1.0, -0.05, -1.0),
+        (1.0, -0.05, -1.0),
+        (1.0, 0.2, -1.0),
+        (-1.0, 0.2, -1.0),
+        (-1.0, -0.05, 1.0),
+        (1.0, -0.05, 1.0),
+        (1.0, 0.2, 1.0),
+        (-1.0, 0.2, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z))
+    .collect();
+    let indices = vec![
+        [0, 2, 1],
+        [0, 3, 2],
+        [4, 5, 6],
+        [4, 6, 7],
+        [0, 5, 4],
+        [0, 1, 5],
+        [3, 6, 2],
+        [3, 7, 6],
+        [0, 7, 3],
+        [0, 4, 7],
+        [1, 6, 5],
+        [1, 2, 6],
+    ];
+    world.spawn(surface(
+        "water",
+        TriangleMesh {
+            positions: v,
+            normals: Vec::new(),
+            indices,
+        },
+        Material::Glass {
+            ior: n,
+            absorption: Spectrum::ZERO,
+        },
+    ));
+}
+
+#[test]
+fn radiance_seen_through_water_is_divided_by_n_squared() {
+    // An emitting black floor (ρ = 0, L_e) immersed in water, seen from the air through the
+    // flat top: L = (1 − R(θ)) L_e / n² (Veach's thesis §5.2: L/n² crosses a lossless
+    // interface unchanged). Without the factor the image is n² = 1.77 times too bright.
+    // The camera pass splits both Fresnel branches at the first glass hits, so the only
+    // noise is the pixel jitter: R(θ) at the pixel centre is within 1e-4 of its mean.
+    let (n, le) = (1.33f32, 3.0f32);
+    let mut world = World::new();
+    floor(&mut world, 0.0, Some(le));
+    water(&mut world, n);
+    let camera = Camera::look_at(Vec3::new(0.2, 1.5, 1.2), Vec3::ZERO, 0.3, 8, 8);
+    world.spawn(camera);
+    let settings = RenderSettings {
+        global_photons: 1000,
+        caustic_photons: 1000,
+        spp: 16,
+        ..RenderSettings::default()
+    };
+    let film = common::render(&mut world, settings);
+    for y in 0..8 {
+        for x in 0..8 {
+            let (_, d) = camera.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let expected = (1.0 - fresnel_dielectric(-d.y, n)) * le / (n * n);
+            let got = film.at(x, y).x;
+            assert!(
+                (got / expected - 1.0).abs() < 1e-3,
+                "pixel ({x}, {y}): {got} vs (1 − R) L_e / n² = {expected} (ratio {:.3})",
+                got / expected
+            );
+        }
+    }
+}
+
+#[test]
+fn photons_through_water_keep_their_flux() {
+    // A directional light 30° off the vertical over the same slab and a white floor in it:
+    // the caustic map's irradiance on the floor is (1 − R(θ_i)) E_0, E_0 = E⊥ cos θ_i the
+    // irradiance of the bare floor. Photons carry flux: no n² (the guard against applying
+    // the camera's factor to them). 2000 photons an estimate at 9 points (0.2 m apart, far
+    // from the slab's walls) give a relative standard error of 1/√18000 = 0.75%.
+    let (n, e_perp) = (1.33f32, 2.0f32);
+    let theta = 30f32.to_radians();
+    let mut world = World::new();
+    floor(&mut world, 0.8, None);
+    water(&mut world, n);
+    world.spawn(Light::Directional {
+        direction: Vec3::new(theta.sin(), -theta.cos(), 0.0),
+        irradiance: Spectrum::splat(e_perp),
+    });
+    world.spawn(Camera::look_at(Vec3::new(0.0, 1.5, 1.2), Vec3::ZERO, 0.3, 2, 2));
+    let settings = RenderSettings {
+        global_photons: 1000,
+        caustic_photons: 2_000_000,
+        spp: 1,
+        ..RenderSettings::default()
+    };
+    common::render(&mut world, settings);
+    let map = world.resource::<PhotonMap<Caustic>>();
+    let mut scratch = KnnScratch::default();
+    let mut sum = 0.0f64;
+    for i in -1..=1 {
+        for j in -1..=1 {
+            let p = Vec3::new(0.2 * i as f32, 0.0, 0.2 * j as f32);
+            sum += irradiance(
+                map,
+                p,
+                Vec3::Y,
+                2000,
+                0.04,
+                Estimate::Disk,
+                Filter::None,
+                &mut scratch,
+            )
+            .x as f64;
+        }
+    }
+    let got = sum / 9.0;
+    let expected = ((1.0 - fresnel_dielectric(theta.cos(), n)) * e_perp * theta.cos()) as f64;
+    eprintln!("caustic irradiance under water {got:.4} vs (1 − R) E_0 = {expected:.4}");
+    assert!(
+        (got / expected - 1.0).abs() < 3.0 * 0.0075,
+        "caustic irradiance {got} vs {expected} ({:+.2}%)",
+        100.0 * (got / expected - 1.0)
+    );
+}
