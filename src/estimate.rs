@@ -153,6 +153,23 @@ pub fn filtered_irradiance<M: MapKind>(
     sum / (filter.normalisation() * PI * r2)
 }
 
+/// The photon that set the search radius, if the search stopped at k photons: the farthest
+/// one found, lying on the boundary (`d² = r²`); a search that reached the maximum radius
+/// first has none. For photons placed independently (Poisson), the k nearest give
+/// E[k / (π r_k²)] = k/(k − 1) times the density (+2% at k = 50) and the k − 1 inside the
+/// radius give it exactly, so the volume estimate and the medium-last lookup, whose photons
+/// have scattered in the medium at random, leave it out. The surface estimates keep it:
+/// their photons inherit the low-discrepancy emission's stratification (the direct ones
+/// exactly), for which k / (π r_k²) is the better estimate: leaving it (and, in the
+/// precomputed irradiance, the photon at the query point) out there made cornell-diffuse
+/// 0.95% darker than the reference (luminance 0.9920 against 1.0015), uniformly over the
+/// walls. (The cone and Gaussian filters weigh the boundary at 0 anyway.)
+#[inline]
+pub fn boundary_photon(scratch: &KnnScratch, r2: f32) -> Option<u32> {
+    let (i, d2) = scratch.found().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    (d2 >= r2).then_some(i)
+}
+
 /// The differential filter: grow the radius photon by photon (nearest first) and watch
 /// the estimate Σ Φ / π d_j²; once it rises or falls by more than the noise allows over
 /// two consecutive checkpoints, the disk has reached an edge: stop at the checkpoint

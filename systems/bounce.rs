@@ -258,20 +258,30 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 if t < t_hit {
                     // An interaction at distance t: power reweighted for chromatic σ_t.
                     let phi_at = phi * m.transmittance(t) * m.sigma_t() / (s * (-s * t).exp());
+                    // Photons stored at every collision have density σ_t · fluence, while
+                    // in-scattering needs σ_s · fluence: a stored photon carries the
+                    // scattered share of its power, Φ σ_s/σ_t.
+                    let phi_stored = phi_at * m.albedo();
                     let x = o + d * t;
                     let path_before = specular_bounces + diffuse_bounces + medium_scatters;
                     let volume_caustic = specular_bounces > 0 && diffuse_bounces == 0 && medium_scatters == 0;
                     if M::CAUSTIC_PATHS_ONLY {
                         // L S+ M: a volume caustic; anything else belongs to the global pass.
                         if volume_caustic {
-                            vol.push(x, phi_at, -d, Vec3::ZERO, flags::CAUSTIC);
+                            vol.push(x, phi_stored, -d, Vec3::ZERO, flags::CAUSTIC);
                         }
                         return depth as u64 + 1;
                     }
                     // Not the first flight from the light (single scattering is ray-marched),
                     // and not a volume caustic when the caustic pass takes those.
                     if path_before > 0 && !(volume_caustic && ctx.volume_caustics_elsewhere) {
-                        vol.push(x, phi_at, -d, Vec3::ZERO, flags::with_order(0, medium_scatters));
+                        vol.push(
+                            x,
+                            phi_stored,
+                            -d,
+                            Vec3::ZERO,
+                            flags::with_order(0, medium_scatters),
+                        );
                     }
                     let Some(scattered) = R::roulette(m.albedo(), phi_at, rng.uniform()) else {
                         return depth as u64 + 1;

@@ -29,7 +29,8 @@ use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode, fresnel_dielectric, refract, specular_reflection};
 use crate::effects::Effects;
 use crate::estimate::{
-    DISK_THICKNESS, Filter, NORMAL_AGREEMENT, filtered_irradiance, irradiance, nearest_photons,
+    DISK_THICKNESS, Filter, NORMAL_AGREEMENT, boundary_photon, filtered_irradiance, irradiance,
+    nearest_photons,
 };
 use crate::film::Film;
 use crate::geometry::SceneGeometry;
@@ -253,8 +254,9 @@ impl<'a> Integrator<'a> {
                     |_| true,
                 );
                 if !st.scratch.is_empty() && r2 > 0.0 {
+                    let skip = boundary_photon(&st.scratch, r2);
                     let mut sum = Spectrum::ZERO;
-                    for (j, _) in st.scratch.found() {
+                    for (j, _) in st.scratch.found().filter(|(j, _)| Some(*j) != skip) {
                         sum += map.power(j) * henyey_greenstein(map.dir(j).dot(d), m.g);
                     }
                     source += sum / (4.0 / 3.0 * PI * r2 * r2.sqrt());
@@ -294,7 +296,13 @@ impl<'a> Integrator<'a> {
             let r2 = map.knn(p, k, self.max_r2, &mut st.scratch, |i| {
                 map.photon_flags(i) & flags::MEDIUM_LAST != 0 && map.dir(i).dot(ns) > NORMAL_AGREEMENT
             });
-            let e: Spectrum = st.scratch.found().map(|(i, _)| map.power(i)).sum();
+            let skip = boundary_photon(&st.scratch, r2);
+            let e: Spectrum = st
+                .scratch
+                .found()
+                .filter(|(i, _)| Some(*i) != skip)
+                .map(|(i, _)| map.power(i))
+                .sum();
             if r2 > 0.0 {
                 l += albedo / PI * e / (PI * r2);
             }

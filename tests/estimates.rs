@@ -102,3 +102,95 @@ fn differential_filter_keeps_a_caustic_edge_sharper_than_the_box() {
     eprintln!("10-90% edge width: box {w_box:.4} m, differential {w_diff:.4} m");
     assert!(w_diff < 0.7 * w_box, "differential {w_diff} vs box {w_box}");
 }
+
+#[test]
+fn k_nearest_box_estimate_on_random_photons_is_k_over_k_minus_one_unless_the_boundary_photon_is_left_out() {
+    // 200 000 photons uniformly at random on [0, 1]² (Poisson-like, not a lattice), 1 W in
+    // all: E = 1 W/m². With r the k-th photon's distance, Σ_k Φ / π r² has expectation
+    // k/(k − 1) (1.0204 at k = 50), and the k − 1 photons inside r give 1: what the volume
+    // estimate does ([`boundary_photon`]). Means over 4000 queries in [0.2, 0.8]² (disks of
+    // radius 0.009, nearly disjoint), standard error from their spread, 4σ (about 0.9%).
+    use photonmap::estimate::{boundary_photon, nearest_photons};
+    use photonmap::rng::{Domain, Rng};
+    let n = 200_000;
+    let mut rng = Rng::new(9, Domain::GlobalPhotons, 0);
+    let mut s = StoredPhotons::<Caustic>::default();
+    for _ in 0..n {
+        let u = rng.uniform2();
+        s.push(
+            Vec3::new(u.x, u.y, 0.0),
+            Spectrum::splat(1.0 / n as f32),
+            Vec3::Z,
+            Vec3::Z,
+            0,
+        );
+    }
+    let map = PhotonMap::build(&s);
+    let mut scratch = KnnScratch::default();
+    let k = 50;
+    let check = |what: &str, v: Vec<f64>, expected: f64| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+        let se = sd / (v.len() as f64).sqrt();
+        eprintln!("{what}: mean {m:.4} ± {se:.4}, expected {expected:.4}");
+        assert!(
+            (m - expected).abs() <= 4.0 * se,
+            "{what}: mean E = {m:.4} ± {se:.4}, expected {expected:.4}"
+        );
+    };
+    let queries: Vec<Vec3> = (0..4000)
+        .map(|_| {
+            let u = rng.uniform2();
+            Vec3::new(0.2 + 0.6 * u.x, 0.2 + 0.6 * u.y, 0.0)
+        })
+        .collect();
+    let box_estimate = queries
+        .iter()
+        .map(|&p| {
+            irradiance(
+                &map,
+                p,
+                Vec3::Z,
+                k,
+                1.0,
+                Estimate::Sphere,
+                Filter::None,
+                &mut scratch,
+            )
+            .x as f64
+        })
+        .collect();
+    check("box, k nearest", box_estimate, k as f64 / (k - 1) as f64);
+    let cone = queries
+        .iter()
+        .map(|&p| {
+            irradiance(
+                &map,
+                p,
+                Vec3::Z,
+                k,
+                1.0,
+                Estimate::Sphere,
+                Filter::Cone,
+                &mut scratch,
+            )
+            .x as f64
+        })
+        .collect();
+    check("cone, k nearest", cone, 1.0);
+    let inside = queries
+        .iter()
+        .map(|&p| {
+            let r2 = nearest_photons(&map, p, Vec3::Z, k, 1.0, &mut scratch);
+            let skip = boundary_photon(&scratch, r2);
+            assert!(skip.is_some(), "a k-limited search has a boundary photon");
+            let sum: f32 = scratch
+                .found()
+                .filter(|(i, _)| Some(*i) != skip)
+                .map(|(i, _)| map.power(i).x)
+                .sum();
+            (sum / (std::f32::consts::PI * r2)) as f64
+        })
+        .collect();
+    check("box, boundary photon left out", inside, 1.0);
+}

@@ -171,7 +171,7 @@ fn absorbing_medium_image_is_clear_image_times_transmittance() {
 }
 
 #[test]
-fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k() {
+fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k_plus_one() {
     let a = 0.8f32;
     let mut world = World::new();
     world.spawn(Light::Point {
@@ -205,7 +205,10 @@ fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k() {
             .map(|(p, _)| p.x as f64)
             .sum();
         let ak = (a as f64).powi(k as i32);
-        let expected = power * ak;
+        // A photon after k scatterings arrives at its next collision with P a^k and is
+        // stored with the scattered share of it, a P a^k (the volume estimate needs the
+        // density σ_s · fluence, not σ_t · fluence).
+        let expected = power * ak * a as f64;
         // Every photon keeps its power and survives each scattering with probability a
         // (independent uniforms), so the order-k count is binomial(N, a^k): relative sigma
         // sqrt((1 - a^k) / (N a^k)), 0.11% (k = 1) to 0.32% (k = 5); 3 sigma.

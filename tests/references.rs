@@ -3,25 +3,22 @@
 //!
 //! The bound on the image's mean luminance is derived, not measured: three standard errors
 //! of the difference (ours from two seeds, the reference's from the spread of its seeds)
-//! plus the bias the estimators are known to have today, computed for this very image from
-//! its parts. The k-nearest estimates that final gathering reads overestimate by up to 4%
-//! (k/(k−1) = +2% at k = 50, and the irradiance precomputed at a photon's own position
-//! counts that photon: another +2%), applied to the share of the image that final
-//! gathering brings (the image minus a render without gather rays); the volume estimate
-//! counts photons at every collision where in-scattering needs σ_s, 1/albedo − 1 too much,
-//! applied to the share the volume map brings (`--show volume`). When the exact-transport
-//! issue removes those biases, the predicted bias here becomes 0. Skipped with a message
-//! when ../shared is absent outside CI.
+//! plus the bias the estimators may have, computed for this very image from its parts. The
+//! k-nearest surface estimates that final gathering reads would overestimate by up to 4%
+//! for independently placed photons (k/(k−1) = +2% at k = 50, and the irradiance
+//! precomputed at a photon's own position counts that photon: another +2%; see
+//! `estimate::boundary_photon` for why they stay), applied to the share of the image that
+//! final gathering brings (the image minus a render without gather rays). Skipped with a
+//! message when ../shared is absent outside CI.
 
 mod common;
 
 use bevy_ecs::prelude::*;
 use photonmap::film::Film;
 use photonmap::loader::load_gltf;
-use photonmap::medium::Medium;
-use photonmap::settings::{RenderSettings, ShowMap};
+use photonmap::settings::RenderSettings;
 
-/// Overestimate of the global-map estimates final gathering reads (see the module docs).
+/// Largest overestimate of the global-map estimates final gathering reads (module docs).
 const GATHER_BIAS: f64 = 0.04;
 
 fn reduced() -> RenderSettings {
@@ -42,18 +39,14 @@ fn matches_reference(name: &str, settings: RenderSettings) {
         let mut world = World::new();
         load_gltf(&refs.join(format!("scenes/{name}.gltf")), &mut world).expect("load");
         common::set_resolution(&mut world, 64, 64);
-        let film = common::render(&mut world, settings);
-        let albedo = world
-            .get_resource::<Medium>()
-            .map(|m| m.albedo().max_element() as f64);
-        (film, albedo)
+        common::render(&mut world, settings)
     };
     let lum = |f: &Film| common::luminance(f.mean().as_dvec3());
-    let (a, albedo) = render(RenderSettings {
+    let a = render(RenderSettings {
         seed: 1,
         ..settings.clone()
     });
-    let (b, _) = render(RenderSettings {
+    let b = render(RenderSettings {
         seed: 2,
         ..settings.clone()
     });
@@ -77,33 +70,21 @@ fn matches_reference(name: &str, settings: RenderSettings) {
     let ref_se = (seeds.iter().map(|s| (s - seed_mean).powi(2)).sum::<f64>() / (k - 1.0) / k).sqrt();
     let theirs = lum(&reference);
     // ---- The predicted bias, from this image's parts ----
-    let (no_gather, _) = render(RenderSettings {
+    let no_gather = render(RenderSettings {
         gather_rays: 0,
         seed: 1,
         ..settings.clone()
     });
     let gathered = ((lum(&a) - lum(&no_gather)) / lum(&a)).max(0.0);
-    let volume = match albedo {
-        Some(albedo) if albedo > 0.0 => {
-            let (v, _) = render(RenderSettings {
-                show: Some(ShowMap::Volume),
-                seed: 1,
-                ..settings.clone()
-            });
-            (lum(&v) / lum(&a)) * (1.0 - albedo)
-        }
-        _ => 0.0,
-    };
-    let predicted = GATHER_BIAS * gathered + volume;
+    let predicted = GATHER_BIAS * gathered;
     let (relmse, rmse) = a.error_against(&reference).expect("same size");
     let ratio = ours / theirs;
     let sigma = (our_se * our_se + ref_se * ref_se).sqrt() / theirs;
     eprintln!(
         "{name}: luminance ratio {ratio:.4} ± {sigma:.4} (1σ); predicted bias {:+.2}% \
-         ({:.0}% of the light from final gathering, volume term {:.2}%); relMSE {relmse:.5}, RMSE {rmse:.5}",
+         ({:.0}% of the light from final gathering); relMSE {relmse:.5}, RMSE {rmse:.5}",
         100.0 * predicted,
         100.0 * gathered,
-        100.0 * volume
     );
     assert!(
         (ratio - 1.0).abs() <= 3.0 * sigma + predicted,

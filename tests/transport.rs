@@ -77,9 +77,9 @@ fn base() -> World {
     world
 }
 
-/// Mean luminance of an image and the standard error of that mean over `SEEDS` renders.
-fn seeded_mean(mut render: impl FnMut(u64) -> f64) -> (f64, f64) {
-    let v: Vec<f64> = (1..=SEEDS).map(&mut render).collect();
+/// Mean luminance of an image and the standard error of that mean over `seeds` renders.
+fn seeded_mean(seeds: u64, mut render: impl FnMut(u64) -> f64) -> (f64, f64) {
+    let v: Vec<f64> = (1..=seeds).map(&mut render).collect();
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
     let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
@@ -93,11 +93,16 @@ fn image_luminance(film: &photonmap::film::Film) -> f64 {
 /// Photon mapping (with `pm`, seeds 1..=SEEDS) against the oracle (`spp`, seeds offset by
 /// 100) on `build()`'s scene.
 fn compare(name: &str, build: impl Fn() -> World, pm: RenderSettings, spp: u32) {
-    let (pm_mean, pm_se) = seeded_mean(|seed| {
+    compare_seeds(name, build, pm, spp, SEEDS);
+}
+
+/// [`compare`] with `seeds` seeds per method.
+fn compare_seeds(name: &str, build: impl Fn() -> World, pm: RenderSettings, spp: u32, seeds: u64) {
+    let (pm_mean, pm_se) = seeded_mean(seeds, |seed| {
         let mut world = build();
         image_luminance(&common::render(&mut world, RenderSettings { seed, ..pm.clone() }))
     });
-    let (pt_mean, pt_se) = seeded_mean(|seed| {
+    let (pt_mean, pt_se) = seeded_mean(seeds, |seed| {
         let mut world = build();
         image_luminance(&common::path_trace(&mut world, spp, 100 + seed).0)
     });
@@ -207,47 +212,52 @@ fn fog_focused_by_glass() {
     compare("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024);
 }
 
-/// The light in a thin, mostly absorbing medium (σ_s = 0.1, σ_a = 0.4 /m: albedo 0.2, so
-/// single scattering is most of the glow) over a black floor.
-fn thin_fog() -> World {
-    let mut world = base();
-    let floor: Vec<Entity> = world
-        .query::<(Entity, &Label)>()
-        .iter(&world)
-        .filter(|(_, l)| l.0 == "floor")
-        .map(|(e, _)| e)
-        .collect();
-    world.entity_mut(floor[0]).insert(diffuse(0.0));
-    world.insert_resource(Medium {
-        sigma_a: Spectrum::splat(0.4),
-        sigma_s: Spectrum::splat(0.1),
-        g: 0.3,
-    });
-    world
-}
-
-#[test]
-#[ignore = "fails: the volume estimate is 1/albedo too large (exact-transport issue, item 2)"]
-fn single_scattering_in_a_medium() {
-    compare("volume, single", thin_fog, pm(400_000, 0, 256), 2048);
-}
-
-/// The light in dense, bright fog (σ_s = 1.8, σ_a = 0.2 /m: albedo 0.9) over the floor:
-/// multiple scattering is most of what the camera sees.
-fn dense_fog() -> World {
+/// The base scene in a medium of σ_t = 1 /m and single-scattering albedo `a` (isotropic):
+/// at 0.3 single scattering is most of the glow, at 0.95 multiple scattering is.
+fn fog_of_albedo(a: f32) -> World {
     let mut world = base();
     world.insert_resource(Medium {
-        sigma_a: Spectrum::splat(0.2),
-        sigma_s: Spectrum::splat(1.8),
+        sigma_a: Spectrum::splat(1.0 - a),
+        sigma_s: Spectrum::splat(a),
         g: 0.0,
     });
     world
 }
 
 #[test]
-#[ignore = "fails: the volume estimate is 1/albedo too large (exact-transport issue, item 2)"]
-fn multiple_scattering_in_a_medium() {
-    compare("volume, multiple", dense_fog, pm(1_000_000, 0, 256), 4096);
+#[ignore = "slow and not yet sharp: with 8 seeds of 2 000 000 photons (3 min in release) photon mapping agrees within 1.3σ, but 3σ is 1.1-1.8% of the mean, not 1%"]
+fn medium_scattering_at_albedo_0_3() {
+    compare_seeds(
+        "medium, albedo 0.3",
+        || fog_of_albedo(0.3),
+        pm(2_000_000, 0, 128),
+        1024,
+        8,
+    );
+}
+
+#[test]
+#[ignore = "slow and not yet sharp: with 8 seeds of 2 000 000 photons (3 min in release) photon mapping agrees within 1.3σ, but 3σ is 1.1-1.8% of the mean, not 1%"]
+fn medium_scattering_at_albedo_0_7() {
+    compare_seeds(
+        "medium, albedo 0.7",
+        || fog_of_albedo(0.7),
+        pm(2_000_000, 0, 128),
+        1024,
+        8,
+    );
+}
+
+#[test]
+#[ignore = "slow and not yet sharp: with 8 seeds of 1 000 000 photons (3 min in release) photon mapping agrees within 1.3σ, but 3σ is 1.05% of the mean, not 1%"]
+fn medium_scattering_at_albedo_0_95() {
+    compare_seeds(
+        "medium, albedo 0.95",
+        || fog_of_albedo(0.95),
+        pm(1_000_000, 0, 128),
+        1024,
+        8,
+    );
 }
 
 /// The floor under 0.3 m of water (a closed slab, ior 1.33, overlapping the floor), lit
