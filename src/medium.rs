@@ -48,17 +48,56 @@ impl Medium {
         )
     }
 
-    /// Beer-Lambert transmittance exp(-σ_t d) over `d` metres (0 for d = ∞ where σ_t > 0).
+    /// Beer-Lambert transmittance exp(−σ_t d) over `d` metres per channel. A channel with
+    /// σ_t = 0 transmits fully over any distance, d = ∞ included; the others transmit 0 there.
     #[inline]
     pub fn transmittance(&self, d: f32) -> Spectrum {
-        let t = self.sigma_t() * d;
-        Spectrum::new((-t.x).exp(), (-t.y).exp(), (-t.z).exp()).map(|x| if x.is_finite() { x } else { 0.0 })
+        Spectrum::from_array(
+            self.sigma_t()
+                .to_array()
+                .map(|s| if s > 0.0 { (-s * d).exp() } else { 1.0 }),
+        )
     }
 
-    /// The extinction used to sample free flights: the channel mean of σ_t, 1/m.
+    /// The channel mean of σ_t, 1/m: zero when the medium does nothing at all.
     #[inline]
     pub fn sampling_sigma(&self) -> f32 {
         self.sigma_t().element_sum() / 3.0
+    }
+
+    // ---- Free flights: the single-sample channel mixture ----
+    // A flight picks a channel c uniformly and samples t with density σ_t,c e^(−σ_t,c t), so
+    // the flight's pdf is the mixture p(t) = ⅓ Σ_j σ_t,j e^(−σ_t,j t) and every channel's
+    // weight stays bounded (a single mean σ as the pdf gives unbounded weights to the
+    // channels far from it).
+
+    /// A free-flight distance, m, from two uniforms: `u_channel` picks the channel, `u` the
+    /// distance; ∞ when the chosen channel has σ_t = 0.
+    #[inline]
+    pub fn sample_distance(&self, u_channel: f32, u: f32) -> f32 {
+        let c = ((u_channel * 3.0) as usize).min(2);
+        let s = self.sigma_t()[c];
+        if s > 0.0 {
+            -(1.0 - u).ln() / s
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// Throughput factor per channel of a collision at `t`:
+    /// σ_t,k e^(−σ_t,k t) / (⅓ Σ_j σ_t,j e^(−σ_t,j t)).
+    #[inline]
+    pub fn collision_weight(&self, t: f32) -> Spectrum {
+        let f = self.sigma_t() * self.transmittance(t);
+        f / (f.element_sum() / 3.0)
+    }
+
+    /// Throughput factor per channel of a flight that passes a segment of `d` metres:
+    /// e^(−σ_t,k d) / (⅓ Σ_j e^(−σ_t,j d)).
+    #[inline]
+    pub fn pass_weight(&self, d: f32) -> Spectrum {
+        let tr = self.transmittance(d);
+        tr / (tr.element_sum() / 3.0)
     }
 
     /// Checks the parameters; the reason on failure.

@@ -253,11 +253,11 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                     .map(|x| if x.is_finite() { x } else { 0.0 })
             }
             (None, Some(m)) => {
-                let s = m.sampling_sigma();
-                let t = -(1.0 - rng.uniform()).ln() / s;
+                let (uc, u) = (rng.uniform(), rng.uniform());
+                let t = m.sample_distance(uc, u);
                 if t < t_hit {
                     // An interaction at distance t: power reweighted for chromatic σ_t.
-                    let phi_at = phi * m.transmittance(t) * m.sigma_t() / (s * (-s * t).exp());
+                    let phi_at = phi * m.collision_weight(t);
                     // Photons stored at every collision have density σ_t · fluence, while
                     // in-scattering needs σ_s · fluence: a stored photon carries the
                     // scattered share of its power, Φ σ_s/σ_t.
@@ -294,7 +294,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                     continue;
                 }
                 if t_hit.is_finite() {
-                    phi *= m.transmittance(t_hit) / (-s * t_hit).exp();
+                    phi *= m.pass_weight(t_hit);
                 }
             }
             (None, None) => {}

@@ -224,8 +224,15 @@ impl<'a> Integrator<'a> {
         if matches!(self.settings.show, Some(ShowMap::Global | ShowMap::Caustic)) {
             return (Spectrum::ZERO, m.transmittance(t_end));
         }
-        // Rays leaving the scene march until the transmittance falls below 1e-3.
-        let t_max = t_end.min(6.9 / sigma);
+        // Rays leaving the scene march until the transmittance of the clearest channel that
+        // scatters at all falls below 1e-3 (a channel with σ_t = 0 has σ_s = 0: no glow).
+        let sigma_min = m
+            .sigma_t()
+            .to_array()
+            .into_iter()
+            .filter(|s| *s > 0.0)
+            .fold(f32::INFINITY, f32::min);
+        let t_max = t_end.min(6.9 / sigma_min);
         let n = self.settings.march_steps.max(1);
         let dt = t_max / n as f32;
         let mut l = Spectrum::ZERO;

@@ -175,3 +175,42 @@ fn photons_through_water_keep_their_flux() {
         100.0 * (got / expected - 1.0)
     );
 }
+
+#[test]
+fn a_clear_channel_of_a_chromatic_medium_transmits_light_from_infinity() {
+    // A directional light through an unbounded medium that absorbs green and blue
+    // (σ_a = (0, 0.5, 1) /m) onto a floor: a light at infinity is extinguished in every
+    // absorbing channel and reaches the floor unattenuated in the clear one, so the floor's
+    // radiance is exactly (ρ/π E cos θ, 0, 0) (T(∞) = 1 where σ = 0). The camera sees it
+    // through 1.5 m of the same medium: red unattenuated. Deterministic up to the pixel
+    // jitter (a shadow ray a sample): bound 1e-3.
+    use photonmap::medium::Medium;
+    let (rho, e) = (0.5f32, 2.0f32);
+    let theta = 20f32.to_radians();
+    let mut world = World::new();
+    floor(&mut world, rho, None);
+    world.spawn(Light::Directional {
+        direction: Vec3::new(theta.sin(), -theta.cos(), 0.0),
+        irradiance: Spectrum::splat(e),
+    });
+    world.spawn(Camera::look_at(Vec3::new(0.0, 1.5, 0.01), Vec3::ZERO, 0.2, 4, 4));
+    world.insert_resource(Medium {
+        sigma_a: Spectrum::new(0.0, 0.5, 1.0),
+        sigma_s: Spectrum::ZERO,
+        g: 0.0,
+    });
+    let settings = RenderSettings {
+        global_photons: 20_000,
+        caustic_photons: 0,
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    let film = common::render(&mut world, settings);
+    let expected = rho / std::f32::consts::PI * e * theta.cos();
+    let got = film.mean();
+    eprintln!("floor through a clear channel: {got} vs ({expected}, 0, 0)");
+    assert!(
+        (got.x / expected - 1.0).abs() < 1e-3 && got.y.abs() < 1e-6 && got.z.abs() < 1e-6,
+        "floor radiance {got} vs ({expected}, 0, 0)"
+    );
+}
