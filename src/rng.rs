@@ -24,6 +24,8 @@ pub enum Domain {
     EmissionShift = 4,
     /// Camera samples of the path-tracing oracle (`--method path`).
     PathPixel = 5,
+    /// Emission retries after a direction missed the map's target.
+    EmissionRetry = 6,
 }
 
 /// PCG32 (O'Neill 2014): 64-bit state, 32-bit output, one stream per (seed, domain, index).

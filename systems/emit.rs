@@ -8,8 +8,9 @@
 //! including directions that were skipped because they miss the map's target: the scene's
 //! bounding sphere for the global map (no photons wasted on empty space), the bounding
 //! spheres of the specular objects for the caustic map (Jensen's projection maps). The first
-//! four dimensions of emission come from a shifted R_4 low-discrepancy sequence (sample j of
-//! attempt a is point j + a n_i), which stratifies the photons over the light.
+//! four dimensions of emission come from a shifted R_4 low-discrepancy sequence (photon j's
+//! first attempt is point j), which stratifies the photons over the light; retries after a
+//! miss are independent random samples.
 
 use std::time::Instant;
 
@@ -69,9 +70,25 @@ pub fn emit_photons<M: MapKind>(
             let samples: Vec<(Option<crate::lights::EmittedRay>, u64)> = (0..n)
                 .into_par_iter()
                 .map(|j| {
+                    let mut retry = None;
                     for a in 0..MAX_ATTEMPTS {
-                        let idx = j + a * n;
-                        let u = std::array::from_fn(|d| kronecker(idx, d, shift[d]));
+                        // The first attempt is point j of the sequence; retries are
+                        // independent, so the accepted directions are distributed like the
+                        // emission restricted to the target (a fixed shift of the sequence,
+                        // point j + a n, moves every miss by the same vector and piles the
+                        // retries up where that vector lands: +77% caustic power at 200k).
+                        let u = if a == 0 {
+                            std::array::from_fn(|d| kronecker(j, d, shift[d]))
+                        } else {
+                            let rng = retry.get_or_insert_with(|| {
+                                Rng::new(
+                                    settings.seed,
+                                    Domain::EmissionRetry,
+                                    (li as u64) << 40 | j << 1 | M::CAUSTIC_PATHS_ONLY as u64,
+                                )
+                            });
+                            std::array::from_fn(|_| rng.uniform())
+                        };
                         let ray = emitter.sample_emission(&geom, &geom.bounds, u);
                         if ray.weight > 0.0 && targets.iter().any(|s| s.hit_by(ray.origin, ray.dir)) {
                             return (Some(ray), a + 1);

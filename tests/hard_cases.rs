@@ -302,7 +302,6 @@ fn cornell_with_glass(ior: Option<f32>) -> World {
 // under-counted and each caustic photon carries too much power (+77% at 200 000 photons,
 // +11% at 800 000, varying with the count). With independent retries both checks pass.
 #[test]
-#[ignore = "fails: caustic emission retries are correlated (systems/emit.rs), photons carry +77% power"]
 fn glass_of_ior_one_is_invisible() {
     // Light through an ior-1 sphere reaches the floor as caustic photons instead of shadow
     // rays, so (1) the caustic photons carry exactly the power the sphere intercepts, and

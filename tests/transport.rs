@@ -157,7 +157,6 @@ fn glass_on_the_floor() -> World {
 }
 
 #[test]
-#[ignore = "fails (+0.8%, 3.9σ): caustic emission retries reuse the quasi-random sequence with a fixed shift and undercount attempts (systems/emit.rs; the robustness issue's projection maps replace them)"]
 fn caustic_through_glass() {
     // L S+ D: the light focused by the sphere onto the floor, plus everything else the
     // scene has (direct light, the sphere's reflections and refractions).
@@ -207,7 +206,7 @@ fn glass_in_fog() -> World {
 }
 
 #[test]
-#[ignore = "fails: L M S+ D is counted nowhere, and the volume estimate is 1/albedo too large (exact-transport issue, items 2 and 3)"]
+#[ignore = "fails: L M S+ D is counted nowhere (exact-transport issue, item 3)"]
 fn fog_focused_by_glass() {
     compare("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024);
 }
