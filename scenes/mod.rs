@@ -4,12 +4,13 @@
 //! * [`cornell_box`]: the measured Cornell box of `../shared/refs` with a chrome sphere and
 //!   a glass sphere (the embedded default scene, same geometry as `cornell-spheres.gltf`).
 //! * [`icosphere`]: a subdivided icosahedron with radial normals, for spheres.
+//! * [`quad`] and [`cuboid`]: flat quads and closed boxes.
 
 use bevy_ecs::prelude::*;
 use glam::{Mat4, Quat, Vec3};
 
 use crate::Spectrum;
-use crate::scene::{Camera, Emissive, Label, Material, SurfaceBundle, Transform, TriangleMesh};
+use crate::scene::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
 
 /// A flat quad (two triangles) with corners in counter-clockwise order seen from the front.
 pub fn quad(corners: [Vec3; 4]) -> TriangleMesh {
@@ -90,13 +91,45 @@ pub fn icosphere(center: Vec3, radius: f32, levels: u32, inward: bool) -> Triang
     }
 }
 
-fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
-    SurfaceBundle {
-        mesh,
-        transform: Transform::default(),
-        material,
-        label: Label(label.to_string()),
+/// A closed axis-aligned box from `min` to `max` (m), flat, 12 triangles, every face's
+/// front outwards (a solid: glass, water) or inwards (`inward`: a room, a furnace).
+pub fn cuboid(min: Vec3, max: Vec3, inward: bool) -> TriangleMesh {
+    let v: Vec<Vec3> = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 { min.x } else { max.x },
+                if i & 2 == 0 { min.y } else { max.y },
+                if i & 4 == 0 { min.z } else { max.z },
+            )
+        })
+        .collect();
+    // Outward, counter-clockwise seen from outside: -z, +z, -y, +y, -x, +x.
+    let mut indices = vec![
+        [0, 2, 3],
+        [0, 3, 1],
+        [4, 5, 7],
+        [4, 7, 6],
+        [0, 1, 5],
+        [0, 5, 4],
+        [2, 6, 7],
+        [2, 7, 3],
+        [0, 4, 6],
+        [0, 6, 2],
+        [1, 3, 7],
+        [1, 7, 5],
+    ];
+    if inward {
+        indices.iter_mut().for_each(|t| t.swap(1, 2));
     }
+    TriangleMesh {
+        positions: v,
+        normals: Vec::new(),
+        indices,
+    }
+}
+
+fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
+    SurfaceBundle::new(label, mesh, material)
 }
 
 /// Spawns the Cornell box with a chrome and a glass sphere (radius 0.1 m) and the small

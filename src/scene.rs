@@ -131,3 +131,15 @@ pub struct SurfaceBundle {
     /// Name.
     pub label: Label,
 }
+
+impl SurfaceBundle {
+    /// A surface named `label` with `mesh` in world space (identity transform).
+    pub fn new(label: &str, mesh: TriangleMesh, material: Material) -> Self {
+        Self {
+            mesh,
+            transform: Transform::default(),
+            material,
+            label: Label(label.to_string()),
+        }
+    }
+}

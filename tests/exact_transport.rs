@@ -10,18 +10,9 @@ use photonmap::bsdf::fresnel_dielectric;
 use photonmap::estimate::{Estimate, Filter, irradiance};
 use photonmap::kdtree::{KnnScratch, PhotonMap};
 use photonmap::photon::Caustic;
-use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh};
-use photonmap::scenes::quad;
+use photonmap::scene::{Camera, Emissive, Light, Material, SurfaceBundle};
+use photonmap::scenes::{cuboid, quad};
 use photonmap::settings::RenderSettings;
-
-fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
-    SurfaceBundle {
-        mesh,
-        transform: Transform::default(),
-        material,
-        label: Label(label.into()),
-    }
-}
 
 /// A 1.8 x 1.8 m floor at y = 0 (front up), emitting `le` when given.
 fn floor(world: &mut World, albedo: f32, le: Option<f32>) {
@@ -31,7 +22,7 @@ fn floor(world: &mut World, albedo: f32, le: Option<f32>) {
         Vec3::new(0.9, 0.0, -0.9),
         Vec3::new(-0.9, 0.0, -0.9),
     ]);
-    let mut e = world.spawn(surface(
+    let mut e = world.spawn(SurfaceBundle::new(
         "floor",
         mesh,
         Material::Diffuse {
@@ -48,40 +39,9 @@ fn floor(world: &mut World, albedo: f32, le: Option<f32>) {
 /// A closed water slab (ior `n`) over x, z in [−1, 1], from y = −0.05 (below the floor: no
 /// air gap) to y = 0.2, outward-facing.
 fn water(world: &mut World, n: f32) {
-    let v: Vec<Vec3> = [
-        (-1.0, -0.05, -1.0),
-        (1.0, -0.05, -1.0),
-        (1.0, 0.2, -1.0),
-        (-1.0, 0.2, -1.0),
-        (-1.0, -0.05, 1.0),
-        (1.0, -0.05, 1.0),
-        (1.0, 0.2, 1.0),
-        (-1.0, 0.2, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z))
-    .collect();
-    let indices = vec![
-        [0, 2, 1],
-        [0, 3, 2],
-        [4, 5, 6],
-        [4, 6, 7],
-        [0, 5, 4],
-        [0, 1, 5],
-        [3, 6, 2],
-        [3, 7, 6],
-        [0, 7, 3],
-        [0, 4, 7],
-        [1, 6, 5],
-        [1, 2, 6],
-    ];
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "water",
-        TriangleMesh {
-            positions: v,
-            normals: Vec::new(),
-            indices,
-        },
+        cuboid(Vec3::new(-1.0, -0.05, -1.0), Vec3::new(1.0, 0.2, 1.0), false),
         Material::Glass {
             ior: n,
             absorption: Spectrum::ZERO,

@@ -15,20 +15,11 @@ use photonmap::bsdf::fresnel_dielectric;
 use photonmap::film::Film;
 use photonmap::loader::load_gltf;
 use photonmap::medium::Medium;
-use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh};
-use photonmap::scenes::{icosphere, quad};
+use photonmap::scene::{Camera, Emissive, Light, Material, SurfaceBundle, TriangleMesh};
+use photonmap::scenes::{cuboid, icosphere, quad};
 
 /// Standard errors a closed-form check may be off by (a 4σ event has probability 6e-5).
 const Z: f64 = 4.0;
-
-fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
-    SurfaceBundle {
-        mesh,
-        transform: Transform::default(),
-        material,
-        label: Label(label.into()),
-    }
-}
 
 fn diffuse(rho: f32) -> Material {
     Material::Diffuse {
@@ -38,36 +29,9 @@ fn diffuse(rho: f32) -> Material {
 
 /// A closed cube of half-size `s` around the origin, flat, every face's front inside.
 fn inward_cube(s: f32) -> TriangleMesh {
-    let v = [
-        Vec3::new(-s, -s, -s),
-        Vec3::new(s, -s, -s),
-        Vec3::new(s, s, -s),
-        Vec3::new(-s, s, -s),
-        Vec3::new(-s, -s, s),
-        Vec3::new(s, -s, s),
-        Vec3::new(s, s, s),
-        Vec3::new(-s, s, s),
-    ];
-    let mesh = TriangleMesh {
-        positions: v.to_vec(),
-        normals: Vec::new(),
-        indices: vec![
-            [0, 1, 2],
-            [0, 2, 3],
-            [4, 6, 5],
-            [4, 7, 6],
-            [0, 4, 5],
-            [0, 5, 1],
-            [3, 2, 6],
-            [3, 6, 7],
-            [0, 3, 7],
-            [0, 7, 4],
-            [1, 5, 6],
-            [1, 6, 2],
-        ],
-    };
+    let mesh = cuboid(Vec3::splat(-s), Vec3::splat(s), true);
     for t in &mesh.indices {
-        let [a, b, c] = t.map(|i| v[i as usize]);
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
         let centre = (a + b + c) / 3.0;
         assert!(
             (b - a).cross(c - a).dot(-centre) > 0.0,
@@ -103,7 +67,7 @@ fn assert_within(what: &str, got: DVec3, expected: DVec3, se: DVec3, bias: f64) 
 fn furnace(rho: f32, le: f32) -> World {
     let mut world = World::new();
     world.spawn((
-        surface("walls", inward_cube(1.0), diffuse(rho)),
+        SurfaceBundle::new("walls", inward_cube(1.0), diffuse(rho)),
         Emissive {
             radiance: Spectrum::splat(le),
         },
@@ -132,7 +96,7 @@ fn furnace_stays_uniform_around_glass_a_perfect_mirror_and_a_chromatic_scatterin
     // uniform, isotropic radiance field as it is: every block of the image sees L_e/(1 − ρ).
     // Chromatic σ_s exercises the channel mixture of the free flights.
     let mut world = furnace(0.5, 1.0);
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "glass",
         icosphere(Vec3::new(-0.3, 0.2, 0.6), 0.25, 3, false),
         Material::Glass {
@@ -140,7 +104,7 @@ fn furnace_stays_uniform_around_glass_a_perfect_mirror_and_a_chromatic_scatterin
             absorption: Spectrum::ZERO,
         },
     ));
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "mirror",
         icosphere(Vec3::new(0.3, 0.3, 0.7), 0.2, 3, false),
         Material::Mirror {
@@ -181,7 +145,7 @@ fn furnace_stays_uniform_around_glass_a_perfect_mirror_and_a_chromatic_scatterin
 fn plane_seen_from_above(rho: f32, height: f32) -> World {
     let mut world = World::new();
     let s = 10.0;
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "plane",
         quad([
             Vec3::new(-s, 0.0, s),
@@ -267,7 +231,7 @@ fn radiance_through_a_chromatic_absorbing_medium_follows_beer_lambert() {
     let mut world = World::new();
     let s = 5.0;
     world.spawn((
-        surface(
+        SurfaceBundle::new(
             "wall",
             quad([
                 Vec3::new(-s, -s, 0.0),
@@ -310,7 +274,7 @@ fn radiance_seen_through_water_is_divided_by_n_squared() {
     let (n, le) = (1.33f32, 3.0f32);
     let mut world = World::new();
     world.spawn((
-        surface(
+        SurfaceBundle::new(
             "floor",
             quad([
                 Vec3::new(-0.9, 0.0, 0.9),
@@ -329,7 +293,7 @@ fn radiance_seen_through_water_is_divided_by_n_squared() {
     slab.positions
         .iter_mut()
         .for_each(|p| p.y = if p.y > 0.0 { 0.2 } else { -0.05 });
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "water",
         slab,
         Material::Glass {
@@ -363,7 +327,7 @@ fn direct_light_through_an_absorbing_medium_matches_quadrature() {
     // wholly on the floor; the light's black surface returns nothing.
     let (sigma, rho, le) = (0.44f32, 0.8f32, 10.0f32);
     let mut world = World::new();
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "floor",
         quad([
             Vec3::new(-1.0, 0.0, 1.0),
@@ -375,7 +339,7 @@ fn direct_light_through_an_absorbing_medium_matches_quadrature() {
     ));
     let l = 0.15;
     world.spawn((
-        surface(
+        SurfaceBundle::new(
             "light",
             quad([
                 Vec3::new(-l, 1.0, -l),

@@ -18,21 +18,12 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::medium::Medium;
-use photonmap::scene::{Camera, Emissive, Label, Material, SurfaceBundle, Transform, TriangleMesh};
-use photonmap::scenes::{icosphere, quad};
+use photonmap::scene::{Camera, Emissive, Label, Material, SurfaceBundle, TriangleMesh};
+use photonmap::scenes::{cuboid, icosphere, quad};
 use photonmap::settings::RenderSettings;
 
 /// Independent seeds per method.
 const SEEDS: u64 = 4;
-
-fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
-    SurfaceBundle {
-        mesh,
-        transform: Transform::default(),
-        material,
-        label: Label(label.into()),
-    }
-}
 
 fn diffuse(rho: f32) -> Material {
     Material::Diffuse {
@@ -60,9 +51,9 @@ fn square(s: f32, y: f32, up: bool) -> TriangleMesh {
 /// centre at 32 x 32.
 fn base() -> World {
     let mut world = World::new();
-    world.spawn(surface("floor", square(2.0, 0.0, true), diffuse(0.7)));
+    world.spawn(SurfaceBundle::new("floor", square(2.0, 0.0, true), diffuse(0.7)));
     world.spawn((
-        surface("light", square(0.3, 1.0, false), diffuse(0.0)),
+        SurfaceBundle::new("light", square(0.3, 1.0, false), diffuse(0.0)),
         Emissive {
             radiance: Spectrum::splat(10.0),
         },
@@ -145,7 +136,7 @@ fn direct_light() {
 /// A glass sphere (ior 1.5, radius 0.3) on the floor under the light.
 fn glass_on_the_floor() -> World {
     let mut world = base();
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "glass",
         icosphere(Vec3::new(0.0, 0.35, 0.2), 0.3, 4, false),
         Material::Glass {
@@ -179,7 +170,7 @@ fn mirror_ceiling() -> World {
     world.entity_mut(light[0]).insert(Material::Mirror {
         reflectance: Spectrum::ZERO,
     });
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "mirror",
         square(2.0, 1.5, false),
         Material::Mirror {
@@ -263,39 +254,9 @@ fn medium_scattering_at_albedo_0_95() {
 /// and seen from the air.
 fn floor_under_water() -> World {
     let mut world = base();
-    let s = 2.1;
-    let v = [
-        Vec3::new(-s, -0.02, -s),
-        Vec3::new(s, -0.02, -s),
-        Vec3::new(s, 0.3, -s),
-        Vec3::new(-s, 0.3, -s),
-        Vec3::new(-s, -0.02, s),
-        Vec3::new(s, -0.02, s),
-        Vec3::new(s, 0.3, s),
-        Vec3::new(-s, 0.3, s),
-    ];
-    // Outward-facing box.
-    let indices = vec![
-        [0, 2, 1],
-        [0, 3, 2],
-        [4, 5, 6],
-        [4, 6, 7],
-        [0, 5, 4],
-        [0, 1, 5],
-        [3, 6, 2],
-        [3, 7, 6],
-        [0, 7, 3],
-        [0, 4, 7],
-        [1, 6, 5],
-        [1, 2, 6],
-    ];
-    world.spawn(surface(
+    world.spawn(SurfaceBundle::new(
         "water",
-        TriangleMesh {
-            positions: v.to_vec(),
-            normals: Vec::new(),
-            indices,
-        },
+        cuboid(Vec3::new(-2.1, -0.02, -2.1), Vec3::new(2.1, 0.3, 2.1), false),
         Material::Glass {
             ior: 1.33,
             absorption: Spectrum::ZERO,
