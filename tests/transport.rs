@@ -154,6 +154,32 @@ fn caustic_through_glass() {
     compare("L S+ D", glass_on_the_floor, pm(20_000, 400_000, 64), 512);
 }
 
+/// A coarse glass sphere (80 facets with smooth vertex normals) on the floor under the
+/// light: at its vertices the shading normal differs from the facet's by up to 20°, where a
+/// photon's power needs the shading-normal adjoint factor (Veach's thesis §5.3).
+fn coarse_glass_on_the_floor() -> World {
+    let mut world = base();
+    world.spawn(SurfaceBundle::new(
+        "glass",
+        icosphere(Vec3::new(0.0, 0.35, 0.2), 0.3, 1, false),
+        Material::Glass {
+            ior: 1.5,
+            absorption: Spectrum::ZERO,
+        },
+    ));
+    world
+}
+
+#[test]
+fn caustic_through_a_coarse_smooth_shaded_sphere() {
+    compare(
+        "L S+ D, coarse smooth sphere",
+        coarse_glass_on_the_floor,
+        pm(20_000, 400_000, 64),
+        512,
+    );
+}
+
 /// A floor whose only diffuse interreflection goes through a mirror: the base scene with
 /// a 4 x 4 m mirror ceiling (reflectance 0.9) at height 1.5, and the light's own surface a
 /// black mirror instead of a black diffuser, so no diffuse surface sees another: the floor
