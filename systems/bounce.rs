@@ -20,7 +20,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::bsdf::{Material, fresnel_dielectric, reflect, refract};
+use crate::bsdf::{Material, TransportMode};
 use crate::effects::Effects;
 use crate::geometry::SceneGeometry;
 use crate::math::Frame;
@@ -343,38 +343,49 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 d = wi;
                 diffuse_bounces += 1;
             }
-            Material::Mirror { reflectance } => {
-                let Some(scattered) = R::roulette(reflectance, phi, xi) else {
+            m => {
+                // Mirrors and glass by the rule every pass uses, in importance mode (photons
+                // carry flux: no 1/η² at a refraction). A mirror's reflectance is its
+                // specular coefficient s: the roulette keeps the photon with P_s and scales
+                // its power by s/P_s; glass has s = 1 and Fresnel picks the lobe.
+                let front = wo.dot(sp.ng) >= 0.0;
+                let Some(s) = m.sample_specular(wo, ns, ng, front, xi, TransportMode::Importance) else {
                     return depth as u64 + 1;
                 };
-                phi = scattered;
-                let mut wi = reflect(wo, ns);
-                if wi.dot(ng) <= 0.0 {
-                    wi = reflect(wo, ng);
+                if let Material::Mirror { reflectance } = m {
+                    let Some(scattered) = R::roulette(reflectance, phi, xi) else {
+                        return depth as u64 + 1;
+                    };
+                    phi = scattered;
+                } else {
+                    phi *= s.weight;
                 }
-                o = geom.spawn(sp.p, sp.ng, wi);
-                d = wi;
-                specular_bounces += 1;
-            }
-            Material::Glass { ior, absorption } => {
-                // s = 1 at the interface: P_s = 1, the power is unchanged; Fresnel picks the
-                // lobe. Absorption inside is applied along the next segment.
-                let entering = wo.dot(sp.ng) >= 0.0;
-                let eta = if entering { ior } else { 1.0 / ior };
-                let f = fresnel_dielectric(wo.dot(ns), eta);
-                let wi = match refract(wo, ns, eta) {
-                    Some(t) if xi >= f => {
-                        inside_glass = entering.then_some(absorption);
-                        t
-                    }
-                    _ => reflect(wo, ns),
-                };
-                o = geom.spawn(sp.p, sp.ng, wi);
-                d = wi;
+                if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
+                    inside_glass = front.then_some(absorption);
+                }
+                // Shading normals are not reciprocal: a photon leaving a smooth-shaded vertex
+                // carries |ωo·n_s| |ωi·n_g| / (|ωo·n_g| |ωi·n_s|) (Veach's thesis §5.3), ωo
+                // back along the arriving photon, ωi the scattered direction.
+                phi *= shading_normal_adjoint(wo, s.wi, sp.ns, sp.ng);
+                o = geom.spawn(sp.p, sp.ng, s.wi);
+                d = s.wi;
                 specular_bounces += 1;
             }
         }
         last_event_in_medium = false;
     }
     ctx.max_depth as u64
+}
+
+/// Veach's adjoint factor for importance transport at a vertex with shading normal `ns` and
+/// geometric normal `ng`: |ωo·n_s| |ωi·n_g| / (|ωo·n_g| |ωi·n_s|); 1 on flat surfaces, and
+/// 1 where a cosine vanishes (grazing directions, which carry no power).
+#[inline]
+pub fn shading_normal_adjoint(wo: Vec3, wi: Vec3, ns: Vec3, ng: Vec3) -> f32 {
+    let den = wo.dot(ng).abs() * wi.dot(ns).abs();
+    if den > 0.0 {
+        wo.dot(ns).abs() * wi.dot(ng).abs() / den
+    } else {
+        1.0
+    }
 }
