@@ -84,7 +84,8 @@ pub mod flags {
     pub const DIRECT: u8 = 1 << 2;
     /// Its path so far is L S+ D (a caustic photon).
     pub const CAUSTIC: u8 = 1 << 3;
-    /// Surface photons: the last event before this hit was a scattering in the medium.
+    /// Surface photons: the last event before this hit other than mirror or glass bounces
+    /// was a scattering in the medium (L … M S* D).
     pub const MEDIUM_LAST: u8 = 1 << 4;
 
     /// Volume photons: `base` flags plus the number of earlier scatterings in the medium

@@ -342,6 +342,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 o = geom.spawn(sp.p, sp.ng, wi);
                 d = wi;
                 diffuse_bounces += 1;
+                last_event_in_medium = false;
             }
             m => {
                 // Mirrors and glass by the rule every pass uses, in importance mode (photons
@@ -370,9 +371,11 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 o = geom.spawn(sp.p, sp.ng, s.wi);
                 d = s.wi;
                 specular_bounces += 1;
+                // Mirrors and glass keep `last_event_in_medium`: light scattered by the
+                // medium and then focused by glass (L M S+ D) reaches the camera's diffuse
+                // points through the same direct lookup as L M D.
             }
         }
-        last_event_in_medium = false;
     }
     ctx.max_depth as u64
 }

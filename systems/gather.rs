@@ -295,8 +295,9 @@ impl<'a> Integrator<'a> {
         let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);
         // ---- Caustics: the caustic map's estimate ----
         l += albedo / PI * self.caustic_irradiance(p, ns, st);
-        // ---- Light scattered by the medium onto the surface: global photons whose last
-        // event was in the medium, read directly (gather rays only see surfaces) ----
+        // ---- Light scattered by the medium onto the surface, directly or through mirrors
+        // and glass (L M S* D): global photons whose last event other than a specular
+        // bounce was in the medium, read directly (gather rays only see surfaces) ----
         if let (Some(map), Some(_)) = (self.global, self.medium) {
             st.clock.switch(GatherPart::Volume);
             let k = s.k_global as usize;

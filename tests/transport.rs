@@ -223,7 +223,6 @@ fn glass_in_fog() -> World {
 }
 
 #[test]
-#[ignore = "L M S+ D is counted nowhere (exact-transport issue, item 3), but here it is only −0.72% (2.6σ, inside 3σ): needs a scene where it dominates"]
 fn fog_focused_by_glass() {
     compare("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024);
 }
