@@ -18,6 +18,24 @@
 //! Scenes, lights, materials and cameras are entities with components ([`scene`]); photons
 //! live in structure-of-arrays resources ([`photon`]), never one entity each.
 //!
+//! ## Every light path counted once
+//! Camera paths follow mirrors and glass (S*) to their first diffuse point x; what reaches
+//! the camera is split by the last events before x (Heckbert's notation, L light, D diffuse,
+//! S mirror or glass, M a scattering in the medium), each class by exactly one term:
+//!
+//! | path class (ending at x) | counted by |
+//! |---|---|
+//! | L_e seen directly (through S*) | the camera path |
+//! | L D | shadow rays (through the medium's transmittance) |
+//! | L S+ D | the caustic map (caustic pass: no medium events) |
+//! | L … M S* D | global photons flagged `MEDIUM_LAST`, read directly at x |
+//! | L … D S* D | final gathering: gather rays through S* to a diffuse x₂ and the global map's estimate there (gather rays that reach an emitter, directly or through S*, add nothing: the two rows above hold those paths) |
+//! | L M (along a camera segment) | ray-marched shadow rays |
+//! | L (D, S or M)+ M (along a camera segment) | the volume map: global photons after their first flight, L S+ M from the caustic pass |
+//!
+//! The oracle ([`path`]) counts all of them with one estimator, and `tests/transport.rs`
+//! compares the two class by class.
+//!
 //! ## Conventions (stated once, used everywhere)
 //! * Lengths in metres; glTF's right-handed frame with +Y up; a camera looks down its local -Z.
 //! * Colours are linear Rec.709 RGB, each channel transported independently ([`Spectrum`]).
