@@ -76,12 +76,23 @@ pub fn luminance(c: Spectrum) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
-/// Replaces every non-finite or negative channel by zero: the last guard before a value
-/// enters the film, so no NaN or Inf can reach an image.
+/// Beer-Lambert transmittance exp(−σ d) per channel over `d` metres. A channel with σ = 0
+/// transmits fully over any distance, d = ∞ included; the others transmit 0 there.
 #[inline]
-pub fn sanitize(c: Spectrum) -> Spectrum {
-    let f = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
-    Spectrum::new(f(c.x), f(c.y), f(c.z))
+pub fn beer_lambert(sigma: Spectrum, d: f32) -> Spectrum {
+    Spectrum::from_array(
+        sigma
+            .to_array()
+            .map(|s| if s > 0.0 { (-s * d).exp() } else { 1.0 }),
+    )
+}
+
+/// A camera sample the film can take: every channel finite and non-negative (RGB
+/// transport makes no negative radiance). Samples that fail are dropped and counted
+/// ([`crate::report::RenderStats::non_finite_samples`]), never clamped into the image.
+#[inline]
+pub fn is_valid_sample(c: Spectrum) -> bool {
+    c.is_finite() && c.min_element() >= 0.0
 }
 
 #[cfg(test)]

@@ -52,11 +52,7 @@ impl Medium {
     /// σ_t = 0 transmits fully over any distance, d = ∞ included; the others transmit 0 there.
     #[inline]
     pub fn transmittance(&self, d: f32) -> Spectrum {
-        Spectrum::from_array(
-            self.sigma_t()
-                .to_array()
-                .map(|s| if s > 0.0 { (-s * d).exp() } else { 1.0 }),
-        )
+        crate::math::beer_lambert(self.sigma_t(), d)
     }
 
     /// The channel mean of σ_t, 1/m: zero when the medium does nothing at all.

@@ -24,6 +24,7 @@ use crate::bsdf::{Material, TransportMode};
 use crate::effects::Effects;
 use crate::geometry::SceneGeometry;
 use crate::math::Frame;
+use crate::math::beer_lambert;
 use crate::medium::{Medium, sample_henyey_greenstein};
 use crate::photon::{MapKind, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
 use crate::report::{Progress, RenderStats, StageTimes};
@@ -247,11 +248,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
         // ---- The segment: Beer-Lambert inside glass, free flight in the medium ----
         match (inside_glass, ctx.medium) {
-            (Some(sigma), _) => {
-                phi *= (-sigma * t_hit)
-                    .exp()
-                    .map(|x| if x.is_finite() { x } else { 0.0 })
-            }
+            (Some(sigma), _) => phi *= beer_lambert(sigma, t_hit),
             (None, Some(m)) => {
                 let (uc, u) = (rng.uniform(), rng.uniform());
                 let t = m.sample_distance(uc, u);

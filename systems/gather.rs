@@ -12,13 +12,16 @@
 //!   seen by gather rays are skipped because the two terms above already hold them.
 //!
 //! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`PhotonMap<Global>`],
-//! [`PhotonMap<Caustic>`] (each optional), [`RenderSettings`]. Writes: [`Film`].
+//! [`PhotonMap<Caustic>`] (each optional), [`RenderSettings`]. Writes: [`Film`], and in
+//! [`RenderStats::non_finite_samples`] the camera samples dropped for a non-finite or
+//! negative channel (counted, never clamped into the image).
 //! Cost: pixels · spp · (gather_rays k-NN queries + rays); the dominant stage. Each thread's
 //! [`PartClock`] splits the stage's time into camera and specular rays, direct light,
 //! caustics, final gathering, volume and filtering, reported as
 //! [`StageTimes::gather_parts`].
 
 use std::f32::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use bevy_ecs::prelude::*;
@@ -36,10 +39,10 @@ use crate::film::Film;
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::{Emitter, LightSet};
-use crate::math::{Frame, sanitize};
+use crate::math::{Frame, beer_lambert, is_valid_sample};
 use crate::medium::{Medium, henyey_greenstein};
 use crate::photon::{Caustic, Global, Irradiance, Volume, flags};
-use crate::report::{GatherPart, PartClock, PartTotals, Progress, StageTimes};
+use crate::report::{GatherPart, PartClock, PartTotals, Progress, RenderStats, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
 use crate::scene::Camera;
@@ -468,12 +471,6 @@ impl<'a> Integrator<'a> {
     }
 }
 
-/// Beer-Lambert transmittance exp(-σ d) per channel (0 for an infinite distance).
-#[inline]
-fn beer_lambert(sigma: Spectrum, d: f32) -> Spectrum {
-    (-sigma * d).exp().map(|x| if x.is_finite() { x } else { 0.0 })
-}
-
 /// The photon maps the render reads, each present only if its effect ran.
 #[derive(bevy_ecs::system::SystemParam)]
 pub struct RenderMaps<'w> {
@@ -488,6 +485,7 @@ pub struct RenderMaps<'w> {
 }
 
 /// Renders the film from the first camera.
+#[allow(clippy::too_many_arguments)]
 pub fn render_image(
     cameras: Query<&Camera>,
     geom: Res<SceneGeometry>,
@@ -497,6 +495,7 @@ pub fn render_image(
     effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
     progress: Res<Progress>,
+    mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
@@ -524,12 +523,14 @@ pub fn render_image(
     let bar = progress.bar(h as u64, "rendering");
     let mut film = Film::new(w, h);
     let parts = PartTotals::default();
+    let non_finite = AtomicU64::new(0);
     film.pixels
         .par_chunks_mut(w as usize)
         .enumerate()
         .for_each(|(y, row)| {
             let mut scratch = KnnScratch::default();
             let mut clock = PartClock::default();
+            let mut invalid = 0u64;
             for (x, px) in row.iter_mut().enumerate() {
                 let index = y as u64 * w as u64 + x as u64;
                 let mut st = PathState {
@@ -546,15 +547,22 @@ pub fn render_image(
                         j
                     };
                     let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
-                    sum += sanitize(integrator.camera_radiance(o, d, 0, 0, None, &mut st));
+                    let l = integrator.camera_radiance(o, d, 0, 0, None, &mut st);
+                    if is_valid_sample(l) {
+                        sum += l;
+                    } else {
+                        invalid += 1;
+                    }
                 }
                 *px = sum / spp as f32;
                 (scratch, clock) = (st.scratch, st.clock);
             }
             clock.flush(&parts);
+            non_finite.fetch_add(invalid, Ordering::Relaxed);
             bar.inc(1);
         });
     bar.finish_and_clear();
+    stats.non_finite_samples += non_finite.into_inner();
     commands.insert_resource(film);
     let elapsed = start.elapsed();
     times.record("render_image", elapsed);

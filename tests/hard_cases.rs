@@ -988,3 +988,46 @@ fn thousands_of_identical_triangles_and_a_far_outlier_vertex() {
         assert!((hit.t - 1.0).abs() < 1e-3, "t = {}", hit.t);
     }
 }
+
+#[test]
+fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
+    // A plane whose albedo is NaN (bundles are not validated yet, so it reaches the render)
+    // under a point light fills the frame: every camera sample is invalid. Both methods count
+    // them, and no NaN reaches the film. (Every other test asserts the count is 0.)
+    use photonmap::film::OutputPaths;
+    use photonmap::pipeline::{prepare_world, render_schedule, run};
+    use photonmap::report::{Progress, RenderStats};
+    use photonmap::settings::Method;
+    for method in [Method::Photon, Method::Path] {
+        let mut world = World::new();
+        world.spawn(surface(
+            quad([
+                Vec3::new(-5.0, -5.0, 0.0),
+                Vec3::new(5.0, -5.0, 0.0),
+                Vec3::new(5.0, 5.0, 0.0),
+                Vec3::new(-5.0, 5.0, 0.0),
+            ]),
+            diffuse(f32::NAN),
+        ));
+        world.spawn(Light::Point {
+            position: Vec3::new(0.0, 0.0, 0.5),
+            intensity: Spectrum::ONE,
+        });
+        world.spawn(Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, 0.5, 4, 4));
+        let settings = RenderSettings {
+            method,
+            spp: 2,
+            ..quick()
+        };
+        let mut schedule = render_schedule(&settings);
+        prepare_world(&mut world, settings, OutputPaths::default(), Progress::default());
+        run(&mut world, &mut schedule, None).expect("render");
+        let film = world.resource::<photonmap::film::Film>();
+        assert_eq!(film.non_finite_pixels(), 0, "{method:?}: a NaN reached the film");
+        assert_eq!(
+            world.resource::<RenderStats>().non_finite_samples,
+            4 * 4 * 2,
+            "{method:?}: every sample of the NaN emitter is counted"
+        );
+    }
+}

@@ -20,6 +20,11 @@ pub fn render_threads(world: &mut World, settings: RenderSettings, threads: Opti
     run(world, &mut schedule, threads).expect("render");
     let film = world.resource::<Film>().clone();
     assert_eq!(film.non_finite_pixels(), 0, "NaN or Inf in a test image");
+    assert_eq!(
+        world.resource::<RenderStats>().non_finite_samples,
+        0,
+        "camera samples dropped for a NaN, Inf or negative value"
+    );
     film
 }
 
@@ -60,11 +65,6 @@ pub fn path_trace(world: &mut World, spp: u32, seed: u64) -> (Film, FilmVariance
         ..RenderSettings::default()
     };
     let film = render(world, settings);
-    assert_eq!(
-        world.resource::<RenderStats>().non_finite_samples,
-        0,
-        "non-finite samples"
-    );
     (film, world.resource::<FilmVariance>().clone())
 }
 
