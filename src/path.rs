@@ -37,7 +37,7 @@ use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
 use crate::geometry::{INVALID, SceneGeometry};
 use crate::lights::{Emitter, LightSet};
-use crate::math::Frame;
+use crate::math::{Frame, beer_lambert};
 use crate::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
 use crate::rng::Rng;
 use crate::sampling::{Distribution1D, cosine_hemisphere};
@@ -68,17 +68,6 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
     }
     let (a2, b2) = (a * a, b * b);
     if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
-}
-
-/// Beer-Lambert transmittance e^(−σ d) per channel; a channel with σ = 0 transmits fully,
-/// also over an infinite distance.
-#[inline]
-fn beer(sigma: Spectrum, d: f32) -> Spectrum {
-    Spectrum::from_array(
-        sigma
-            .to_array()
-            .map(|s| if s > 0.0 { (-s * d).exp() } else { 1.0 }),
-    )
 }
 
 impl<'a> PathTracer<'a> {
@@ -128,7 +117,7 @@ impl<'a> PathTracer<'a> {
             let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
             // ---- The segment: glass absorption, or a free flight through the medium ----
             match (glass, self.medium) {
-                (Some(sigma), _) => beta *= beer(sigma, t_hit),
+                (Some(sigma), _) => beta *= beer_lambert(sigma, t_hit),
                 (None, Some(m)) => {
                     let sigma_t = m.sigma_t();
                     let c = ((rng.uniform() * 3.0) as usize).min(2);
@@ -140,7 +129,7 @@ impl<'a> PathTracer<'a> {
                     };
                     if t < t_hit {
                         // ---- A collision: scatter (absorption is in the weight) ----
-                        let tr = beer(sigma_t, t);
+                        let tr = beer_lambert(sigma_t, t);
                         beta *= m.sigma_s * tr / ((sigma_t * tr).element_sum() / 3.0);
                         let x = o + d * t;
                         l += beta
@@ -156,7 +145,7 @@ impl<'a> PathTracer<'a> {
                         }
                         continue;
                     }
-                    let tr = beer(sigma_t, t_hit);
+                    let tr = beer_lambert(sigma_t, t_hit);
                     let p_pass = tr.element_sum() / 3.0;
                     if p_pass <= 0.0 {
                         break;
@@ -264,8 +253,8 @@ impl<'a> PathTracer<'a> {
             return Spectrum::ZERO;
         }
         let tr = match (glass, self.medium) {
-            (Some(sigma), _) => beer(sigma, ls.dist),
-            (None, Some(m)) => beer(m.sigma_t(), ls.dist),
+            (Some(sigma), _) => beer_lambert(sigma, ls.dist),
+            (None, Some(m)) => beer_lambert(m.sigma_t(), ls.dist),
             (None, None) => Spectrum::ONE,
         };
         let w = power_heuristic(pick * ls.pdf, pdf_s);

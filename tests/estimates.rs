@@ -144,40 +144,18 @@ fn k_nearest_box_estimate_on_random_photons_is_k_over_k_minus_one_unless_the_bou
             Vec3::new(0.2 + 0.6 * u.x, 0.2 + 0.6 * u.y, 0.0)
         })
         .collect();
-    let box_estimate = queries
-        .iter()
-        .map(|&p| {
-            irradiance(
-                &map,
-                p,
-                Vec3::Z,
-                k,
-                1.0,
-                Estimate::Sphere,
-                Filter::None,
-                &mut scratch,
-            )
-            .x as f64
-        })
-        .collect();
-    check("box, k nearest", box_estimate, k as f64 / (k - 1) as f64);
-    let cone = queries
-        .iter()
-        .map(|&p| {
-            irradiance(
-                &map,
-                p,
-                Vec3::Z,
-                k,
-                1.0,
-                Estimate::Sphere,
-                Filter::Cone,
-                &mut scratch,
-            )
-            .x as f64
-        })
-        .collect();
-    check("cone, k nearest", cone, 1.0);
+    let estimates = |filter: Filter, scratch: &mut KnnScratch| -> Vec<f64> {
+        queries
+            .iter()
+            .map(|&p| irradiance(&map, p, Vec3::Z, k, 1.0, Estimate::Sphere, filter, scratch).x as f64)
+            .collect()
+    };
+    check(
+        "box, k nearest",
+        estimates(Filter::None, &mut scratch),
+        k as f64 / (k - 1) as f64,
+    );
+    check("cone, k nearest", estimates(Filter::Cone, &mut scratch), 1.0);
     let inside = queries
         .iter()
         .map(|&p| {
