@@ -33,6 +33,7 @@ use photonmap::systems::bounce::{MaxPower, photon_segment_rays, trace_photon_bou
 use photonmap::systems::build_bvh::build_scene_bvh;
 use photonmap::systems::emit::emit_photons;
 use photonmap::systems::gather::render_image;
+use photonmap::triangle::ShearedRay;
 
 const PHOTONS: u32 = 200_000;
 
@@ -100,8 +101,13 @@ fn photon_tracing(c: &mut Criterion) {
                 .par_iter()
                 .map(|&(o, d)| {
                     let ray = geom.bvh_ray(o, d, f32::INFINITY);
+                    let sheared = ShearedRay::new(ray.origin, ray.direction);
                     let mut hit = RayHit::none();
-                    bvh.ray_traverse(ray, &mut hit, |r, id| geom.tris[id].intersect(r));
+                    bvh.ray_traverse(ray, &mut hit, |r, id| {
+                        sheared
+                            .intersect(&geom.tris[id], r.tmax)
+                            .map_or(f32::INFINITY, |h| h.t)
+                    });
                     hit.t
                 })
                 .sum::<f32>()

@@ -58,6 +58,10 @@ pub struct RenderArgs {
     /// Photons for the caustic map (aimed at specular objects).
     #[arg(long, default_value_t = RenderSettings::default().caustic_photons)]
     pub caustic_photons: u32,
+    /// Most volume photons a photon pass keeps; past it the store is thinned without bias
+    /// (each photon kept with probability 1/2, twice its power).
+    #[arg(long, default_value_t = RenderSettings::default().max_volume_photons)]
+    pub max_volume_photons: u32,
     /// Photons per global-map estimate (k nearest).
     #[arg(long, default_value_t = RenderSettings::default().k_global)]
     pub k: u32,
@@ -130,6 +134,7 @@ impl RenderArgs {
             method: self.method,
             global_photons: self.photons,
             caustic_photons: self.caustic_photons,
+            max_volume_photons: self.max_volume_photons,
             k_global: self.k,
             k_caustic: self.k_caustic,
             max_radius: self.max_radius,
@@ -178,6 +183,8 @@ pub struct Report {
     pub budget: Option<crate::budget::BudgetPlan>,
     /// `--method path`: camera samples per pixel per second of the path-tracing stage.
     pub spp_per_second: Option<f64>,
+    /// World position of the render-space origin (the camera), m.
+    pub render_origin: [f64; 3],
     /// Camera samples dropped for a non-finite channel.
     pub non_finite_samples: u64,
 }
@@ -297,6 +304,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         mean_radiance: mean.to_array(),
         budget,
         spp_per_second,
+        render_origin: world
+            .get_resource::<crate::scene::RenderOrigin>()
+            .map_or([0.0; 3], |o| o.0.to_array()),
         non_finite_samples,
     };
     if !args.quiet {
@@ -326,9 +336,21 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         }
         if report.non_finite_samples > 0 {
             eprintln!(
-                "{:>24} {} samples dropped for a NaN or infinite value",
+                "{:>24} {} samples dropped for a NaN, infinite or negative value",
                 "warning", report.non_finite_samples
             );
+        }
+        for (map, n) in report.stats.non_finite_photons.iter().filter(|(_, n)| *n > 0) {
+            eprintln!(
+                "{:>24} {n} {map} photons ended for a NaN, infinite or negative power",
+                "warning"
+            );
+        }
+        if let Some(v) = &report.stats.first_invalid {
+            eprintln!("{:>24} first: {} {:?}, {:?}", "warning", v.kind, v.at, v.value);
+            for step in &v.path {
+                eprintln!("{:>24}   {step}", "");
+            }
         }
         eprintln!(
             "{:>24} {total:8.3} s -> {} and {}",

@@ -1,15 +1,18 @@
-//! The scene's ray-tracing view: every mesh's triangles in world space, flattened into BVH
-//! order (obvhs CWBVH), with per-triangle normals and surface records. Built once by
-//! [`crate::systems::build_bvh`]; read by every tracing stage.
+//! The scene's ray-tracing view: every mesh's triangles in render space (see
+//! [`crate::scene`]), flattened into BVH order (obvhs CWBVH), with per-triangle normals and
+//! surface records. Built once by [`crate::systems::build_bvh`]; read by every tracing
+//! stage. Rays meet triangles by the watertight test of [`crate::triangle`], and leave a
+//! surface from a point offset by its own rounding-error bound
+//! ([`SceneGeometry::spawn`]).
 
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
-use obvhs::rt_triangle::RtTriangle;
 
 use crate::Spectrum;
 use crate::bsdf::Material;
-use crate::math::spawn_origin;
+use crate::math::offset_ray_origin;
+use crate::triangle::{ShearedRay, interpolate_with_error};
 
 /// Sentinel for "no index" in the flat tables.
 pub const INVALID: u32 = u32::MAX;
@@ -63,11 +66,29 @@ pub struct Hit {
     pub uv: Vec2,
 }
 
+/// A point rays leave from: its position and the bound on its rounding error per axis, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Origin {
+    /// Position, m.
+    pub p: Vec3,
+    /// Bound on the absolute rounding error of `p` per axis, m.
+    pub error: Vec3,
+}
+
+impl Origin {
+    /// A point known exactly (a test's chosen point, a light's position).
+    pub fn exact(p: Vec3) -> Self {
+        Self { p, error: Vec3::ZERO }
+    }
+}
+
 /// Local geometry at a hit.
 #[derive(Clone, Copy, Debug)]
 pub struct SurfacePoint {
     /// Position, m.
     pub p: Vec3,
+    /// Bound on the absolute rounding error of `p` per axis, m.
+    pub p_error: Vec3,
     /// Unit geometric normal (front side, by winding).
     pub ng: Vec3,
     /// Unit shading normal, on the same side as `ng`.
@@ -85,8 +106,9 @@ pub struct SurfacePoint {
 pub struct SceneGeometry {
     /// The CWBVH over all triangles (`None` for an empty scene).
     pub bvh: Option<CwBvh>,
-    /// Intersection form of each triangle.
-    pub tris: Vec<RtTriangle>,
+    /// Vertices of each triangle in the BVH's frame (see `bvh_center`), for the watertight
+    /// test.
+    pub tris: Vec<[Vec3A; 3]>,
     /// World-space vertices of each triangle.
     pub verts: Vec<[Vec3; 3]>,
     /// Unit geometric normal of each triangle, (v1 - v0) × (v2 - v0).
@@ -115,6 +137,17 @@ pub struct SceneGeometry {
 /// Largest coordinate of the scene in the BVH's normalised frame (to within a factor 2).
 pub const BVH_RADIUS: f32 = 1e4;
 
+impl SurfacePoint {
+    /// The point as a ray origin.
+    #[inline]
+    pub fn origin(&self) -> Origin {
+        Origin {
+            p: self.p,
+            error: self.p_error,
+        }
+    }
+}
+
 impl Default for Sphere {
     fn default() -> Self {
         Self {
@@ -130,18 +163,23 @@ impl SceneGeometry {
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let ray = self.bvh_ray(o, d, tmax);
+        let sheared = ShearedRay::new(ray.origin, ray.direction);
         let mut hit = RayHit::none();
-        if bvh.ray_traverse(ray, &mut hit, |r, id| self.tris[id].intersect(r)) {
-            let prim = hit.primitive_id;
-            let uv = self.tris[prim as usize].compute_barycentric(&ray);
-            Some(Hit {
-                prim,
-                t: hit.t / self.bvh_scale,
-                uv,
-            })
-        } else {
-            None
+        let test = |r: &Ray, id: usize| {
+            sheared
+                .intersect(&self.tris[id], r.tmax)
+                .map_or(f32::INFINITY, |h| h.t)
+        };
+        if !bvh.ray_traverse(ray, &mut hit, test) {
+            return None;
         }
+        let prim = hit.primitive_id;
+        let b = sheared.intersect(&self.tris[prim as usize], f32::INFINITY)?.b;
+        Some(Hit {
+            prim,
+            t: hit.t / self.bvh_scale,
+            uv: Vec2::new(b[1], b[2]),
+        })
     }
 
     /// True when nothing blocks the segment from `o` along unit `d` up to `tmax`.
@@ -151,7 +189,12 @@ impl SceneGeometry {
             None => true,
             Some(bvh) => {
                 let ray = self.bvh_ray(o, d, tmax);
-                bvh.ray_traverse_miss(ray, |r, id| self.tris[id].intersect(r))
+                let sheared = ShearedRay::new(ray.origin, ray.direction);
+                bvh.ray_traverse_miss(ray, |r, id| {
+                    sheared
+                        .intersect(&self.tris[id], r.tmax)
+                        .map_or(f32::INFINITY, |h| h.t)
+                })
             }
         }
     }
@@ -167,10 +210,18 @@ impl SceneGeometry {
         Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax * self.bvh_scale)
     }
 
-    /// Origin for a ray leaving surface point `p` (geometric normal `ng`) along `w`.
+    /// Origin for a ray leaving the surface point `o` (unit geometric normal `ng`) along
+    /// `w`: [`offset_ray_origin`].
     #[inline]
-    pub fn spawn(&self, p: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
-        spawn_origin(p, ng, w, self.bounds.radius)
+    pub fn spawn(&self, o: Origin, ng: Vec3, w: Vec3) -> Vec3 {
+        offset_ray_origin(o.p, o.error, ng, w)
+    }
+
+    /// The point of triangle `prim` (BVH order) at barycentrics `b` of its vertices 0, 1, 2.
+    #[inline]
+    pub fn triangle_point(&self, prim: usize, b: [f32; 3]) -> Origin {
+        let (p, error) = interpolate_with_error(&self.verts[prim], b);
+        Origin { p, error }
     }
 
     /// Surface geometry at a hit; the position comes from the barycentrics (exact on the
@@ -181,7 +232,7 @@ impl SceneGeometry {
         let [v0, v1, v2] = self.verts[i];
         let (u, v) = (hit.uv.x.clamp(0.0, 1.0), hit.uv.y.clamp(0.0, 1.0));
         let w = (1.0 - u - v).max(0.0);
-        let p = w * v0 + u * v1 + v * v2;
+        let (p, p_error) = interpolate_with_error(&[v0, v1, v2], [w, u, v]);
         let ng = self.ng[i];
         let [n0, n1, n2] = self.ns[i];
         let mut ns = (w * n0 + u * n1 + v * n2).normalize_or(ng);
@@ -190,6 +241,7 @@ impl SceneGeometry {
         }
         SurfacePoint {
             p,
+            p_error,
             ng,
             ns,
             surface: self.surface_of[i],
@@ -203,14 +255,15 @@ impl SceneGeometry {
     /// (Hanika, "Hacking the shadow terminator", 2021). Shadow rays from the flat facet
     /// itself would hit the neighbouring facets near the terminator of a coarse sphere and
     /// paint it black; from the lifted point they see what the smooth surface sees. Flat
-    /// triangles, and points the lift would move to the other side, keep `sp.p`.
+    /// triangles, and points the lift would move to the other side, keep `sp.p`. Returns
+    /// the point with the bound on its rounding error (that of `sp.p` plus the lift's).
     #[inline]
-    pub fn shading_origin(&self, sp: &SurfacePoint, ng: Vec3) -> Vec3 {
+    pub fn shading_origin(&self, sp: &SurfacePoint, ng: Vec3) -> Origin {
         let i = sp.prim as usize;
         let [n0, n1, n2] = self.ns[i];
         let g = self.ng[i];
         if n0 == g && n1 == g && n2 == g {
-            return sp.p;
+            return sp.origin();
         }
         let [v0, v1, v2] = self.verts[i];
         let (u, v) = (sp.uv.x, sp.uv.y);
@@ -218,11 +271,15 @@ impl SceneGeometry {
         // Vertex normals turned to the side being shaded.
         let side = if g.dot(ng) >= 0.0 { 1.0 } else { -1.0 };
         let lift = |vi: Vec3, ni: Vec3| sp.p - (sp.p - vi).dot(ni * side).min(0.0) * ni * side;
-        let lifted = w * lift(v0, n0) + u * lift(v1, n1) + v * lift(v2, n2);
+        let (lifted, lift_error) =
+            interpolate_with_error(&[lift(v0, n0), lift(v1, n1), lift(v2, n2)], [w, u, v]);
         if (lifted - sp.p).dot(ng) > 0.0 && lifted.is_finite() {
-            lifted
+            Origin {
+                p: lifted,
+                error: lift_error + 2.0 * sp.p_error,
+            }
         } else {
-            sp.p
+            sp.origin()
         }
     }
 

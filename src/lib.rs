@@ -99,6 +99,7 @@ pub mod sampling;
 pub mod scene;
 pub mod settings;
 pub mod sweep;
+pub mod triangle;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;

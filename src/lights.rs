@@ -15,7 +15,7 @@ use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
 use crate::geometry::{SceneGeometry, Sphere};
-use crate::math::{Frame, offset_ray_origin};
+use crate::math::Frame;
 use crate::sampling::{
     Distribution1D, cone_solid_angle, cosine_hemisphere, uniform_cone, uniform_sphere, uniform_triangle,
 };
@@ -29,6 +29,12 @@ pub enum Emitter {
     /// An emissive mesh.
     Area(AreaLight),
 }
+
+/// Fraction of a shadow ray's length left untested at the emitter's end: it covers the
+/// rounding of the hit distance (a few ulps of the coordinates, ~1e-7 relative) with a
+/// wide margin, and hides occluders only within 0.1 mm of a light a metre away (pbrt-v4's
+/// `ShadowEpsilon`).
+pub const SHADOW_EPSILON: f32 = 1e-4;
 
 /// An emissive mesh: its triangles (BVH order) and an area-weighted distribution over them.
 #[derive(Clone, Debug)]
@@ -178,10 +184,9 @@ impl Emitter {
                 let (k, _, ux) = a.by_area.sample_remap(u.x);
                 let tri = a.tris[k] as usize;
                 let b = uniform_triangle(Vec2::new(ux, u.y));
-                let [v0, v1, v2] = geom.verts[tri];
-                let y = (1.0 - b.x - b.y) * v0 + b.x * v1 + b.y * v2;
+                let y = geom.triangle_point(tri, [1.0 - b.x - b.y, b.x, b.y]);
                 let ny = geom.ng[tri];
-                let d = y - p;
+                let d = y.p - p;
                 let d2 = d.length_squared();
                 if d2 <= 0.0 {
                     return None;
@@ -192,12 +197,13 @@ impl Emitter {
                 if cos_y <= 0.0 {
                     return None;
                 }
-                // The shadow ray stops where it is still two ray offsets off the emitter's
-                // plane (its origin may sit one offset closer). A fixed fraction of its length
-                // would end within rounding of the plane at grazing angles, and the emitter
-                // would shadow itself: 2% of the light on a wall 3 mm under the ceiling.
-                let off = (offset_ray_origin(y, ny, geom.bounds.radius) - y).length();
-                let dist = (dist - 2.0 * off / cos_y).max(0.0);
+                // The shadow ray stops short of the emitter by two of its ray offsets along the
+                // ray (the offsets bound the rounding of the point) plus `SHADOW_EPSILON` of
+                // its length (which bounds the rounding of the hit distance and of `dist`):
+                // short of that, the emitter, or its neighbour on a curved emitter, shadows
+                // its own light (2% on a wall 3 mm under the ceiling, 2% inside a sphere).
+                let off = (geom.spawn(y, ny, ny) - y.p).length();
+                let dist = (dist * (1.0 - SHADOW_EPSILON) - 2.0 * off / cos_y).max(0.0);
                 Some(LightSample {
                     wi,
                     dist,
@@ -268,12 +274,11 @@ impl Emitter {
                 let (k, _, ux) = a.by_area.sample_remap(u[0]);
                 let tri = a.tris[k] as usize;
                 let b = uniform_triangle(Vec2::new(ux, u[1]));
-                let [v0, v1, v2] = geom.verts[tri];
-                let y = (1.0 - b.x - b.y) * v0 + b.x * v1 + b.y * v2;
+                let y = geom.triangle_point(tri, [1.0 - b.x - b.y, b.x, b.y]);
                 let ny = geom.ng[tri];
                 let dir = Frame::from_normal(ny).to_world(cosine_hemisphere(u23));
                 EmittedRay {
-                    origin: offset_ray_origin(y, ny, geom.bounds.radius),
+                    origin: geom.spawn(y, ny, dir),
                     dir,
                     weight: 1.0,
                 }

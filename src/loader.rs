@@ -2,7 +2,10 @@
 //! `../shared/refs/README.md`:
 //!
 //! * triangles only (mode 4); POSITION required, NORMAL used as the shading normal;
-//! * node hierarchies: world = parent · local (matrix or T·R·S);
+//! * node hierarchies: world = parent · local (matrix or T·R·S), composed in f64 and then
+//!   moved to **render space**, the world translated so the camera sits at the origin
+//!   (pbrt-v4's camera-world frame): a scene 15 km from the world origin keeps the f32
+//!   precision of one at the origin, because only render-space coordinates reach f32;
 //! * materials: `KHR_materials_transmission` > 0 → glass with `KHR_materials_ior` (default
 //!   1.5); metallic ≥ 0.5 → mirror with reflectance baseColor; else Lambertian with albedo
 //!   baseColor; emission = emissiveFactor · `KHR_materials_emissive_strength`, front side;
@@ -16,13 +19,13 @@
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
-use glam::{Mat4, Vec3};
+use glam::{DMat4, DVec3, Mat4, Vec3};
 use serde::Deserialize;
 
 use crate::Spectrum;
 use crate::error::{Error, Result};
 use crate::medium::Medium;
-use crate::scene::{Camera, Emissive, Label, Light, Material, Transform, TriangleMesh};
+use crate::scene::{Camera, Emissive, Label, Light, Material, RenderOrigin, Transform, TriangleMesh};
 
 /// What the loader found, for the report.
 #[derive(Clone, Debug, Default)]
@@ -33,6 +36,8 @@ pub struct LoadedScene {
     pub triangles: usize,
     /// Punctual lights spawned.
     pub lights: usize,
+    /// World position of the render-space origin (the camera), m: render = world − origin.
+    pub render_origin: DVec3,
 }
 
 #[derive(Deserialize, Default)]
@@ -106,6 +111,9 @@ fn move_entities(from: &mut World, to: &mut World) {
     if let Some(m) = from.remove_resource::<Medium>() {
         to.insert_resource(m);
     }
+    if let Some(o) = from.remove_resource::<RenderOrigin>() {
+        to.insert_resource(o);
+    }
 }
 
 thread_local! {
@@ -167,20 +175,39 @@ fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
         return Err(err(format!("image size {width}x{height} out of range")));
     }
 
-    let mut out = LoadedScene::default();
-    let mut camera = None;
-    let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
-    let mut visited = 0usize;
+    // World transforms in f64, in the order the nodes are visited.
+    let mut nodes: Vec<(gltf::Node, DMat4)> = Vec::new();
+    let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
     while let Some((node, parent)) = stack.pop() {
-        visited += 1;
-        if visited > 1_000_000 {
+        if nodes.len() >= 1_000_000 {
             return Err(err("node hierarchy too deep or cyclic".into()));
         }
-        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let m = parent * local;
         if !m.is_finite() {
             return Err(err(format!("node {}: non-finite transform", node.index())));
         }
+        stack.extend(node.children().map(|c| (c, m)));
+        nodes.push((node, m));
+    }
+    // Render space: the first perspective camera at the origin.
+    let is_camera = |n: &gltf::Node| {
+        n.camera()
+            .is_some_and(|c| matches!(c.projection(), gltf::camera::Projection::Perspective(_)))
+    };
+    let origin = nodes
+        .iter()
+        .find(|(n, _)| is_camera(n))
+        .map_or(DVec3::ZERO, |(_, m)| m.transform_point3(DVec3::ZERO));
+    let render_from_world = DMat4::from_translation(-origin);
+
+    let mut out = LoadedScene {
+        render_origin: origin,
+        ..LoadedScene::default()
+    };
+    let mut camera = None;
+    for (node, world_m) in nodes {
+        let m: Mat4 = (render_from_world * world_m).as_mat4();
         let name = node.name().unwrap_or("").to_string();
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
@@ -247,13 +274,13 @@ fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
             world.spawn((l, Label(name.clone())));
             out.lights += 1;
         }
-        stack.extend(node.children().map(|c| (c, m)));
     }
     let camera = camera.ok_or_else(|| err("no perspective camera in the scene".into()))?;
     if out.triangles == 0 {
         return Err(err("the scene has no triangles".into()));
     }
     world.spawn(camera);
+    world.insert_resource(RenderOrigin(origin));
     Ok(out)
 }
 

@@ -41,27 +41,27 @@ impl Frame {
     }
 }
 
-/// Moves a ray origin `p` off the surface with unit geometric normal `ng`, to the side `ng`
-/// points to. The error of a computed hit point is a few ulps of the largest coordinate
-/// involved, the point's or the triangle's (pbrt-v4 bounds it by γ₇ · max|p| ≈ 4e-7 max|p|),
-/// so the offset is 8e-6 (max|p| + `scale`) with `scale` the scene's radius: a 20x margin,
-/// and scale invariant, so a millimetre and a kilometre scene behave alike.
-/// Flip `ng` for the other side.
+/// Origin for a ray leaving a surface point `p` along `w`, where `err` bounds the absolute
+/// rounding error of `p` per axis (m, from [`crate::triangle::interpolate_with_error`]):
+/// moved along the unit geometric normal `ng`, to the side `w` points into, by the error
+/// projected on the normal, |ng|·err, then rounded away from `p` (pbrt-v4 §6.8.6). The
+/// true surface lies within the error box around `p`, so the ray cannot hit it again, and
+/// the offset is as small as the arithmetic allows, wherever the point is.
 #[inline]
-pub fn offset_ray_origin(p: Vec3, ng: Vec3, scale: f32) -> Vec3 {
-    const RELATIVE: f32 = 8e-6;
-    p + ng * (RELATIVE * (p.abs().max_element() + scale))
-}
-
-/// Origin for a ray leaving a surface point `p` in direction `w`: offset to the side of the
-/// geometric normal `ng` that `w` points into (`scale`: the scene's radius).
-#[inline]
-pub fn spawn_origin(p: Vec3, ng: Vec3, w: Vec3, scale: f32) -> Vec3 {
-    if ng.dot(w) >= 0.0 {
-        offset_ray_origin(p, ng, scale)
-    } else {
-        offset_ray_origin(p, -ng, scale)
-    }
+pub fn offset_ray_origin(p: Vec3, err: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
+    let d = ng.abs().dot(err);
+    let off = if w.dot(ng) >= 0.0 { ng * d } else { -ng * d };
+    let po = p + off;
+    let away = |c: f32, o: f32| {
+        if o > 0.0 {
+            c.next_up()
+        } else if o < 0.0 {
+            c.next_down()
+        } else {
+            c
+        }
+    };
+    Vec3::new(away(po.x, off.x), away(po.y, off.y), away(po.z, off.z))
 }
 
 /// Largest channel of a colour.
@@ -111,13 +111,15 @@ mod tests {
     }
 
     #[test]
-    fn offset_moves_to_the_normal_side_at_any_scale() {
+    fn offset_moves_to_the_side_of_w_at_any_scale() {
         for scale in [1e-4f32, 1.0, 1e4] {
             let p = Vec3::new(0.3, 0.5, 0.7) * scale;
-            let scale = 0.5 * scale;
-            let q = offset_ray_origin(p, Vec3::Y, scale);
-            assert!(q.y > p.y, "scale {scale}");
-            assert!((q - p).length() < 1e-4 * p.length());
+            let err = crate::triangle::gamma(7) * p.abs();
+            let up = offset_ray_origin(p, err, Vec3::Y, Vec3::new(0.1, 1.0, 0.0));
+            let down = offset_ray_origin(p, err, Vec3::Y, Vec3::new(0.1, -1.0, 0.0));
+            assert!(up.y > p.y + err.y && down.y < p.y - err.y, "scale {scale}");
+            assert!((up - p).length() < 1e-5 * p.length());
+            assert_eq!((up.x, up.z, down.x, down.z), (p.x, p.z, p.x, p.z));
         }
     }
 }

@@ -180,7 +180,7 @@ impl<'a> PathTracer<'a> {
             match rec.material {
                 Material::Diffuse { albedo } => {
                     // ---- Next-event estimation, then a cosine-sampled bounce ----
-                    let origin = |wi: Vec3| self.geom.spawn(sp.p, ng, wi);
+                    let origin = |wi: Vec3| self.geom.spawn(sp.origin(), ng, wi);
                     l += beta * albedo / PI
                         * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
                             let cos = wi.dot(ns);
@@ -207,7 +207,7 @@ impl<'a> PathTracer<'a> {
                         eta_scale *= eta * eta;
                     }
                     prev = None;
-                    (o, d) = (self.geom.spawn(sp.p, ng, s.wi), s.wi);
+                    (o, d) = (self.geom.spawn(sp.origin(), ng, s.wi), s.wi);
                 }
             }
             if !roulette(&mut beta, eta_scale, depth, rng) {

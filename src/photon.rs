@@ -192,6 +192,15 @@ impl<M: MapKind> StoredPhotons<M> {
         self.flags.push(flag);
     }
 
+    /// Moves every photon of `other` to the end of `self`.
+    pub fn append(&mut self, mut other: Self) {
+        self.position.append(&mut other.position);
+        self.power.append(&mut other.power);
+        self.wi.append(&mut other.wi);
+        self.normal.append(&mut other.normal);
+        self.flags.append(&mut other.flags);
+    }
+
     /// An empty set with room for `n` photons.
     pub fn with_capacity(n: usize) -> Self {
         Self {

@@ -139,7 +139,8 @@ pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: Outpu
 /// then returns the first write error, if any.
 pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -> Result<()> {
     world.resource::<RenderSettings>().validate()?;
-    world.resource::<RenderSettings>().check_memory()?;
+    let medium = world.contains_resource::<crate::medium::Medium>();
+    world.resource::<RenderSettings>().check_memory(medium)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

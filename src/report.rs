@@ -150,8 +150,42 @@ pub struct RenderStats {
     pub photon_power: Vec<(String, f64, f64)>,
     /// Which optional effects ran, with the reason.
     pub effects: Vec<(String, String)>,
-    /// Camera samples whose radiance had a NaN or infinite channel (dropped from the film).
+    /// Camera samples whose radiance had a NaN, infinite or negative channel (dropped from
+    /// the film).
     pub non_finite_samples: u64,
+    /// Photon paths ended because their power turned NaN, infinite or negative (nothing of
+    /// them stored from that vertex on), by map name.
+    pub non_finite_photons: Vec<(String, u64)>,
+    /// Passes whose volume store outgrew `max_volume_photons`: the probability each of
+    /// their volume photons was kept with (its power scaled by the inverse), by map name.
+    pub volume_keep_probability: Vec<(String, f64)>,
+    /// The first invalid value met (the lowest pixel, or the lowest photon index of the
+    /// first pass that met one): where, and how to reproduce it.
+    pub first_invalid: Option<InvalidValue>,
+}
+
+/// Where an invalid (NaN, infinite or negative) value appeared, for the report.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct InvalidValue {
+    /// "camera sample" or "<map> photon".
+    pub kind: String,
+    /// Pixel (x, y from the top) for a camera sample; (photon index, segment) for a photon.
+    pub at: [u64; 2],
+    /// The camera sample's index in its pixel; for a photon, 0.
+    pub sample: u32,
+    /// The path up to the value: its vertices, in order.
+    pub path: Vec<String>,
+    /// The value itself (radiance or power), RGB.
+    pub value: [f32; 3],
+}
+
+impl RenderStats {
+    /// Keeps `v` as [`Self::first_invalid`] unless one is already recorded.
+    pub fn note_invalid(&mut self, v: Option<InvalidValue>) {
+        if self.first_invalid.is_none() {
+            self.first_invalid = v;
+        }
+    }
 }
 
 /// Whether the stages show progress bars (off for `--quiet` and in tests).

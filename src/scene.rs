@@ -1,5 +1,10 @@
 //! Scene components: what a glTF file or a Rust builder spawns. Entities hold the few,
 //! varied things (meshes, lights, cameras); the stages turn them into flat resources.
+//!
+//! Positions are in **render space**: world space translated so the camera is near the
+//! origin, which keeps f32 coordinates precise wherever the scene sits in the world (the
+//! glTF loader composes its node transforms in f64 and records the shift in
+//! [`RenderOrigin`]; a Rust builder far from the origin should do the same).
 
 use bevy_ecs::prelude::*;
 use glam::{Mat4, Vec3};
@@ -19,7 +24,12 @@ pub struct TriangleMesh {
     pub indices: Vec<[u32; 3]>,
 }
 
-/// Local-to-world transform of a mesh (the product of its node hierarchy).
+/// World position of the render-space origin, m (render = world − origin): reported, so a
+/// render-space point can be placed back in the world.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderOrigin(pub glam::DVec3);
+
+/// Local-to-render-space transform of a mesh (the product of its node hierarchy).
 #[derive(Component, Clone, Copy, Debug)]
 pub struct Transform(pub Mat4);
 

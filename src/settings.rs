@@ -43,6 +43,11 @@ pub struct RenderSettings {
     /// internal reflection in a sphere); Russian roulette ends nearly all paths long before
     /// (albedo 0.999 needs ~1000 bounces on average). Default 10 000.
     pub max_photon_segments: u32,
+    /// Most volume photons one photon pass keeps: past it, the store is thinned without
+    /// bias (each photon kept with probability ½, twice its power; see
+    /// `systems::bounce`), so a high-albedo medium cannot exhaust memory. Default 4 M
+    /// (about 370 MB in flight and in the map).
+    pub max_volume_photons: u32,
     /// Seed of every random number.
     pub seed: u64,
     /// Filter of the caustic map's estimate (seen directly). Default cone.
@@ -117,6 +122,7 @@ impl Default for RenderSettings {
             shadow_rays: 1,
             max_depth: 64,
             max_photon_segments: 10_000,
+            max_volume_photons: 4_000_000,
             seed: 1,
             filter: Filter::Cone,
             caustic_estimate: Estimate::Sphere,
@@ -140,6 +146,9 @@ impl RenderSettings {
         if self.spp == 0 {
             return bad("spp must be at least 1");
         }
+        if self.max_volume_photons == 0 {
+            return bad("max volume photons must be at least 1");
+        }
         if self.max_photon_segments == 0 {
             return bad("max photon segments must be at least 1");
         }
@@ -156,17 +165,25 @@ impl RenderSettings {
 
     /// Upper estimate of the memory the photon passes need, in bytes: per global photon
     /// 36 B in flight plus up to 4 stored photons of 52 B (full precision), 24 B of
-    /// balancing scratch and 15 B in the map; per caustic photon the same with one stored.
-    pub fn photon_bytes(&self) -> u64 {
+    /// balancing scratch and 15 B in the map; per caustic photon the same with one stored;
+    /// with a medium (`medium`), each pass's volume store at its bound
+    /// (`max_volume_photons`) plus one wave of chunks over it, and the merged volume map.
+    pub fn photon_bytes(&self, medium: bool) -> u64 {
         const GLOBAL: u64 = 36 + 4 * (52 + 24 + 15);
         const CAUSTIC: u64 = 36 + 52 + 24 + 15;
-        self.global_photons as u64 * GLOBAL + self.caustic_photons as u64 * CAUSTIC
+        const VOLUME: u64 = 52 + 24 + 15;
+        let volume = if medium {
+            2 * (self.max_volume_photons as u64 + self.max_volume_photons as u64 / 2) * VOLUME
+        } else {
+            0
+        };
+        self.global_photons as u64 * GLOBAL + self.caustic_photons as u64 * CAUSTIC + volume
     }
 
     /// Refuses a photon request that would not fit in the available memory, before any
-    /// allocation, with the bytes it would need.
-    pub fn check_memory(&self) -> Result<()> {
-        let need = self.photon_bytes();
+    /// allocation, with the bytes it would need (`medium`: the scene has one).
+    pub fn check_memory(&self, medium: bool) -> Result<()> {
+        let need = self.photon_bytes(medium);
         if let Some(avail) = available_memory()
             && need > avail
         {

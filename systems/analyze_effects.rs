@@ -137,8 +137,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
         .collect();
     let stride = diffuse.len().div_ceil(PROBE_TRIANGLES).max(1);
     for &t in diffuse.iter().step_by(stride) {
-        let [a, b, c] = geom.verts[t];
-        let p = (a + b + c) / 3.0;
+        let centre = geom.triangle_point(t, [1.0 / 3.0; 3]);
         for side in [1.0f32, -1.0] {
             let n = geom.ng[t] * side;
             let frame = Frame::from_normal(n);
@@ -147,7 +146,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     kronecker(i, 0, 0.5),
                     kronecker(i, 1, 0.5),
                 )));
-                let (mut o, mut d) = (geom.spawn(p, n, w), w);
+                let (mut o, mut d) = (geom.spawn(centre, n, w), w);
                 for bounce in 0..PROBE_SPECULAR_DEPTH {
                     let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
                         break;
@@ -160,7 +159,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);
                     match material.sample_specular(wo, ns, ng, front, u, TransportMode::Importance) {
                         None => return true,
-                        Some(s) => (o, d) = (geom.spawn(sp.p, ng, s.wi), s.wi),
+                        Some(s) => (o, d) = (geom.spawn(sp.origin(), ng, s.wi), s.wi),
                     }
                 }
             }

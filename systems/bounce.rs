@@ -24,16 +24,43 @@ use crate::bsdf::{Material, TransportMode};
 use crate::effects::Effects;
 use crate::geometry::SceneGeometry;
 use crate::math::Frame;
-use crate::math::beer_lambert;
+use crate::math::{beer_lambert, is_valid_sample};
 use crate::medium::{Medium, sample_henyey_greenstein};
 use crate::photon::{MapKind, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
-use crate::report::{Progress, RenderStats, StageTimes};
-use crate::rng::{Domain, Rng};
+use crate::report::{InvalidValue, Progress, RenderStats, StageTimes};
+use crate::rng::{Domain, Rng, mix64};
 use crate::sampling::cosine_hemisphere;
 use crate::settings::RenderSettings;
 
 /// Photons per work item; fixed, so the result does not depend on the thread count.
 const CHUNK: usize = 4096;
+
+/// Chunks traced between two checks of the volume store against
+/// `RenderSettings::max_volume_photons`. When the store is over budget, each photon in it
+/// is kept with probability ½ and twice its power, and the chunks after keep theirs with
+/// half the probability of those before (power scaled to match): unbiased, and, decided
+/// by a hash of the photon's index at these fixed boundaries, the same for any thread
+/// count. Memory stays within the budget plus one wave's photons.
+const VOLUME_WAVE: usize = 16;
+
+/// Each photon of `vol` kept with probability ½ (decided by a hash of `seed`, `stream`,
+/// `level` and its index), its power doubled.
+fn thin_half(vol: StoredPhotons<Volume>, seed: u64, stream: u64, level: u32) -> StoredPhotons<Volume> {
+    let key = mix64(seed ^ mix64(stream ^ mix64(level as u64 + 1)));
+    let mut out = StoredPhotons::with_capacity(vol.len() / 2 + 1);
+    for i in 0..vol.len() {
+        if mix64(key ^ i as u64) >> 63 == 0 {
+            out.push(
+                vol.position[i],
+                vol.power[i] * 2.0,
+                vol.wi[i],
+                vol.normal[i],
+                vol.flags[i],
+            );
+        }
+    }
+    out
+}
 
 /// A Russian-roulette rule: the probability that a photon of power `phi` takes a lobe of
 /// reflectance `r`. Implement it to try a new bounce rule without touching the tracer.
@@ -101,32 +128,81 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
     let start = Instant::now();
     let ctx = PathContext::new::<M>(&geom, medium.as_deref(), effects.as_deref(), &settings);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
-    let chunks: Vec<(StoredPhotons<M>, StoredPhotons<Volume>, u64)> = (0..rays.len().div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            // About two stored photons a global path in a closed diffuse scene.
-            let mut out = StoredPhotons::<M>::with_capacity(if M::CAUSTIC_PATHS_ONLY {
-                CHUNK / 4
-            } else {
-                2 * CHUNK
-            });
-            let mut vol = StoredPhotons::<Volume>::default();
-            let mut segments = 0;
-            let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
-            for i in range.clone() {
-                segments += ctx.trace::<M, R>(&rays, i, &mut out, &mut vol, &mut |_, _| {});
-            }
-            bar.inc(range.len() as u64);
-            (out, vol, segments)
-        })
-        .collect();
+    type Chunk<M> = (StoredPhotons<M>, u64, u64, Option<(usize, PhotonFault)>);
+    let n_chunks = rays.len().div_ceil(CHUNK);
+    let budget = settings.max_volume_photons as usize;
+    let mut volume = StoredPhotons::<Volume>::default();
+    // Volume photons are kept with probability 2^-level (power × 2^level): see
+    // `VOLUME_WAVE`.
+    let mut level = 0u32;
+    let mut chunks: Vec<Chunk<M>> = Vec::with_capacity(n_chunks);
+    for wave in (0..n_chunks).step_by(VOLUME_WAVE) {
+        let traced: Vec<(Chunk<M>, StoredPhotons<Volume>)> = (wave..(wave + VOLUME_WAVE).min(n_chunks))
+            .into_par_iter()
+            .map(|c| {
+                // About two stored photons a global path in a closed diffuse scene.
+                let mut out = StoredPhotons::<M>::with_capacity(if M::CAUSTIC_PATHS_ONLY {
+                    CHUNK / 4
+                } else {
+                    2 * CHUNK
+                });
+                let mut vol = StoredPhotons::<Volume>::default();
+                let (mut segments, mut invalid, mut first) = (0, 0, None);
+                let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
+                for i in range.clone() {
+                    let mut fault = None;
+                    segments += ctx.trace::<M, R>(&rays, i, &mut out, &mut vol, &mut |_, _| {}, &mut fault);
+                    if let Some(f) = fault {
+                        invalid += 1;
+                        first = first.or(Some((i, f)));
+                    }
+                }
+                for l in 0..level {
+                    vol = thin_half(vol, settings.seed, c as u64, l);
+                }
+                bar.inc(range.len() as u64);
+                ((out, segments, invalid, first), vol)
+            })
+            .collect();
+        for (chunk, vol) in traced {
+            volume.append(vol);
+            chunks.push(chunk);
+        }
+        while volume.len() > budget {
+            volume = thin_half(volume, settings.seed, u64::MAX, level);
+            level += 1;
+        }
+    }
     bar.finish_and_clear();
-    let segments = chunks.iter().map(|c| c.2).sum();
-    let (parts, vparts): (Vec<_>, Vec<_>) = chunks.into_iter().map(|(p, v, _)| (p, v)).unzip();
-    let (stored, volume) = rayon::join(
-        || StoredPhotons::concat(&parts),
-        || StoredPhotons::concat(&vparts),
-    );
+    let segments = chunks.iter().map(|c| c.1).sum();
+    stats
+        .non_finite_photons
+        .push((M::NAME.to_string(), chunks.iter().map(|c| c.2).sum()));
+    stats.note_invalid(chunks.iter().find_map(|c| c.3).map(|(i, f)| InvalidValue {
+        kind: format!("{} photon", M::NAME),
+        at: [i as u64, f.segment],
+        sample: 0,
+        path: vec![
+            format!(
+                "emitted (photon {i} of the {} pass, seed {})",
+                M::NAME,
+                settings.seed
+            ),
+            format!(
+                "{} diffuse, {} specular and {} medium events",
+                f.events[0], f.events[1], f.events[2]
+            ),
+            format!("invalid after the {}", f.after),
+        ],
+        value: f.power.to_array(),
+    }));
+    if level > 0 {
+        stats
+            .volume_keep_probability
+            .push((M::NAME.to_string(), 0.5f64.powi(level as i32)));
+    }
+    let parts: Vec<_> = chunks.into_iter().map(|c| c.0).collect();
+    let stored = StoredPhotons::concat(&parts);
     stats.stored.push((M::NAME.to_string(), stored.len() as u64));
     let n = stored.len().max(1) as f64;
     let mean = stored
@@ -196,10 +272,11 @@ impl<'a> PathContext<'a> {
         out: &mut StoredPhotons<M>,
         vol: &mut StoredPhotons<Volume>,
         segment: &mut impl FnMut(Vec3, Vec3),
+        fault: &mut Option<PhotonFault>,
     ) -> u64 {
         let mut rng = Rng::new(self.seed, self.domain, i as u64);
         let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
-        trace_path::<M, R>(self, photon, &mut rng, out, vol, segment)
+        trace_path::<M, R>(self, photon, &mut rng, out, vol, segment, fault)
     }
 }
 
@@ -219,13 +296,34 @@ pub fn photon_segment_rays<M: MapKind, R: InteractionRule>(world: &World) -> Vec
     let (mut out, mut vol) = (StoredPhotons::<M>::default(), StoredPhotons::<Volume>::default());
     let mut segments = Vec::new();
     for i in 0..rays.len() {
-        ctx.trace::<M, R>(rays, i, &mut out, &mut vol, &mut |o, d| segments.push((o, d)));
+        ctx.trace::<M, R>(
+            rays,
+            i,
+            &mut out,
+            &mut vol,
+            &mut |o, d| segments.push((o, d)),
+            &mut None,
+        );
     }
     segments
 }
 
+/// Where a photon's power turned invalid (NaN, infinite or negative): the path ends there.
+#[derive(Clone, Copy, Debug)]
+struct PhotonFault {
+    /// The segment about to be traced or stored, 0 for the emitted photon.
+    segment: u64,
+    /// The vertex the power was computed at.
+    after: &'static str,
+    /// Diffuse, specular and medium events before it.
+    events: [u32; 3],
+    power: Spectrum,
+}
+
 /// One photon path (origin, direction, power); returns the number of segments traced.
-/// `segment` sees each segment's ray before it is traced.
+/// `segment` sees each segment's ray before it is traced. A power that turns NaN,
+/// infinite or negative ends the path, with the place in `fault`; nothing invalid is stored.
+#[allow(clippy::too_many_arguments)]
 fn trace_path<M: MapKind, R: InteractionRule>(
     ctx: &PathContext,
     (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
@@ -233,6 +331,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
     out: &mut StoredPhotons<M>,
     vol: &mut StoredPhotons<Volume>,
     segment: &mut impl FnMut(Vec3, Vec3),
+    fault: &mut Option<PhotonFault>,
 ) -> u64 {
     let geom = ctx.geom;
     let mut specular_bounces = 0u32;
@@ -242,7 +341,22 @@ fn trace_path<M: MapKind, R: InteractionRule>(
     // Absorption coefficient of the glass the photon is inside, if any (glass is clear of
     // the medium).
     let mut inside_glass: Option<Spectrum> = None;
+    let mut after = "emission";
+    macro_rules! check {
+        ($power:expr, $depth:expr) => {
+            if !is_valid_sample($power) {
+                *fault = Some(PhotonFault {
+                    segment: $depth as u64,
+                    after,
+                    events: [diffuse_bounces, specular_bounces, medium_scatters],
+                    power: $power,
+                });
+                return $depth as u64;
+            }
+        };
+    }
     for depth in 0..ctx.max_depth {
+        check!(phi, depth);
         segment(o, d);
         let hit = geom.intersect(o, d, f32::INFINITY);
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
@@ -259,6 +373,8 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                     // in-scattering needs σ_s · fluence: a stored photon carries the
                     // scattered share of its power, Φ σ_s/σ_t.
                     let phi_stored = phi_at * m.albedo();
+                    after = "medium collision";
+                    check!(phi_stored, depth + 1);
                     let x = o + d * t;
                     let path_before = specular_bounces + diffuse_bounces + medium_scatters;
                     let volume_caustic = specular_bounces > 0 && diffuse_bounces == 0 && medium_scatters == 0;
@@ -284,6 +400,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                         return depth as u64 + 1;
                     };
                     phi = scattered;
+                    after = "medium scattering";
                     d = sample_henyey_greenstein(d, m.g, rng.uniform2());
                     o = x;
                     medium_scatters += 1;
@@ -296,6 +413,12 @@ fn trace_path<M: MapKind, R: InteractionRule>(
             }
             (None, None) => {}
         }
+        after = if inside_glass.is_some() {
+            "segment in glass"
+        } else {
+            "segment"
+        };
+        check!(phi, depth + 1);
         let Some(hit) = hit else {
             return depth as u64 + 1;
         };
@@ -332,11 +455,12 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                     return depth as u64 + 1;
                 };
                 phi = scattered;
+                after = "diffuse vertex";
                 let mut wi = Frame::from_normal(ns).to_world(cosine_hemisphere(rng.uniform2()));
                 if wi.dot(ng) <= 0.0 {
                     wi = Frame::from_normal(ng).to_world(cosine_hemisphere(rng.uniform2()));
                 }
-                o = geom.spawn(sp.p, sp.ng, wi);
+                o = geom.spawn(sp.origin(), sp.ng, wi);
                 d = wi;
                 diffuse_bounces += 1;
                 last_event_in_medium = false;
@@ -365,7 +489,8 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 // carries |ωo·n_s| |ωi·n_g| / (|ωo·n_g| |ωi·n_s|) (Veach's thesis §5.3), ωo
                 // back along the arriving photon, ωi the scattered direction.
                 phi *= shading_normal_adjoint(wo, s.wi, sp.ns, sp.ng);
-                o = geom.spawn(sp.p, sp.ng, s.wi);
+                after = "specular vertex";
+                o = geom.spawn(sp.origin(), sp.ng, s.wi);
                 d = s.wi;
                 specular_bounces += 1;
                 // Mirrors and glass keep `last_event_in_medium`: light scattered by the

@@ -12,7 +12,6 @@ use bevy_ecs::prelude::*;
 use glam::{Mat3, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
-use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
 
 use crate::geometry::{BVH_RADIUS, SceneGeometry, Sphere, SurfaceRecord};
@@ -102,7 +101,10 @@ pub fn build_scene_bvh(
             .collect();
         let bvh = build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
         let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
-        geom.tris = order.iter().map(|&i| RtTriangle::from(&tris[i])).collect();
+        geom.tris = order
+            .iter()
+            .map(|&i| [tris[i].v0, tris[i].v1, tris[i].v2])
+            .collect();
         geom.verts = order.iter().map(|&i| verts[i]).collect();
         geom.ns = order.iter().map(|&i| ns[i]).collect();
         geom.surface_of = order.iter().map(|&i| surface_of[i]).collect();

@@ -36,13 +36,13 @@ use crate::estimate::{
     nearest_photons,
 };
 use crate::film::Film;
-use crate::geometry::SceneGeometry;
+use crate::geometry::{Origin, SceneGeometry};
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::{Emitter, LightSet};
 use crate::math::{Frame, beer_lambert, is_valid_sample};
 use crate::medium::{Medium, henyey_greenstein};
 use crate::photon::{Caustic, Global, Irradiance, Volume, flags};
-use crate::report::{GatherPart, PartClock, PartTotals, Progress, RenderStats, StageTimes};
+use crate::report::{GatherPart, InvalidValue, PartClock, PartTotals, Progress, RenderStats, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
 use crate::scene::Camera;
@@ -86,6 +86,9 @@ pub struct PathState {
     pub scratch: KnnScratch,
     /// Time per part of the stage.
     pub clock: PartClock,
+    /// When set, the camera path's vertices are written here (to report where an invalid
+    /// sample came from).
+    pub trace: Option<Vec<String>>,
 }
 
 impl<'a> Integrator<'a> {
@@ -142,6 +145,12 @@ impl<'a> Integrator<'a> {
         }
         let sp = self.geom.surface_point(&hit);
         let rec = *self.geom.record(&sp);
+        if let Some(trace) = st.trace.as_mut() {
+            trace.push(format!(
+                "{:?} at {} (depth {depth}), medium and glass: {l} x {beta}",
+                rec.material, sp.p
+            ));
+        }
         let wo = -d;
         let front = wo.dot(sp.ng) >= 0.0;
         let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
@@ -158,7 +167,7 @@ impl<'a> Integrator<'a> {
                 let wi = specular_reflection(wo, ns, ng);
                 ls += reflectance
                     * self.camera_radiance(
-                        self.geom.spawn(sp.p, ng, wi),
+                        self.geom.spawn(sp.origin(), ng, wi),
                         wi,
                         depth + 1,
                         glass_hits,
@@ -179,7 +188,7 @@ impl<'a> Integrator<'a> {
                 let radiance_scale = 1.0 / (eta * eta);
                 let trace = |w: Vec3, ins: Option<Spectrum>, st: &mut PathState| {
                     self.camera_radiance(
-                        self.geom.spawn(sp.p, ng, w),
+                        self.geom.spawn(sp.origin(), ng, w),
                         w,
                         depth + 1,
                         glass_hits + 1,
@@ -280,13 +289,14 @@ impl<'a> Integrator<'a> {
     /// Outgoing radiance of a Lambertian point (albedo ρ) towards the side of `ng`.
     pub fn diffuse_radiance(
         &self,
-        p: Vec3,
+        o: Origin,
         ng: Vec3,
         ns: Vec3,
         albedo: Spectrum,
         st: &mut PathState,
     ) -> Spectrum {
         let s = self.settings;
+        let p = o.p;
         // ---- Debug view: a map's estimate seen directly ----
         match s.show {
             Some(ShowMap::Global) => return albedo / PI * self.global_irradiance(p, ns, st),
@@ -295,7 +305,7 @@ impl<'a> Integrator<'a> {
             None => {}
         }
         let prev = st.clock.switch(GatherPart::Direct);
-        let mut l = albedo / PI * self.direct_irradiance(p, ng, ns, &mut st.rng);
+        let mut l = albedo / PI * self.direct_irradiance(o, ng, ns, &mut st.rng);
         // ---- Caustics: the caustic map's estimate ----
         l += albedo / PI * self.caustic_irradiance(p, ns, st);
         // ---- Light scattered by the medium onto the surface, directly or through mirrors
@@ -337,7 +347,7 @@ impl<'a> Integrator<'a> {
                 if wi.dot(ng) <= 0.0 {
                     continue;
                 }
-                sum += self.gather_radiance(self.geom.spawn(p, ng, wi), wi, st);
+                sum += self.gather_radiance(self.geom.spawn(o, ng, wi), wi, st);
             }
             // Estimator ρ/π L cos / (cos/π) = ρ L, averaged over the rays.
             l += albedo * sum / n as f32;
@@ -346,8 +356,8 @@ impl<'a> Integrator<'a> {
         l
     }
 
-    /// Irradiance at `p` from all emitters by shadow rays, W/m².
-    pub fn direct_irradiance(&self, p: Vec3, ng: Vec3, ns: Vec3, rng: &mut Rng) -> Spectrum {
+    /// Irradiance at the surface point `o` from all emitters by shadow rays, W/m².
+    pub fn direct_irradiance(&self, o: Origin, ng: Vec3, ns: Vec3, rng: &mut Rng) -> Spectrum {
         let mut e = Spectrum::ZERO;
         for emitter in &self.lights.emitters {
             let m = if matches!(emitter, Emitter::Area(_)) {
@@ -356,7 +366,7 @@ impl<'a> Integrator<'a> {
                 1
             };
             for _ in 0..m {
-                let Some(ls) = emitter.sample_li(self.geom, p, rng.uniform2()) else {
+                let Some(ls) = emitter.sample_li(self.geom, o.p, rng.uniform2()) else {
                     continue;
                 };
                 let cos = ns.dot(ls.wi);
@@ -365,7 +375,7 @@ impl<'a> Integrator<'a> {
                 }
                 if self
                     .geom
-                    .unoccluded(self.geom.spawn(p, ng, ls.wi), ls.wi, ls.dist)
+                    .unoccluded(self.geom.spawn(o, ng, ls.wi), ls.wi, ls.dist)
                 {
                     let t = self.medium.map_or(Spectrum::ONE, |md| md.transmittance(ls.dist));
                     e += t * ls.li_over_pdf * (cos / m as f32);
@@ -465,7 +475,7 @@ impl<'a> Integrator<'a> {
                     d = s.wi;
                 }
             }
-            o = self.geom.spawn(sp.p, ng, d);
+            o = self.geom.spawn(sp.origin(), ng, d);
         }
         Spectrum::ZERO
     }
@@ -524,34 +534,41 @@ pub fn render_image(
     let mut film = Film::new(w, h);
     let parts = PartTotals::default();
     let non_finite = AtomicU64::new(0);
+    // The first invalid sample: (pixel index, sample), lowest pixel first.
+    let first_invalid = std::sync::Mutex::new(None::<(u64, u32)>);
+    let sample = |st: &mut PathState, x: u32, y: u32, s: u32| {
+        let j = st.rng.uniform2();
+        let u = if s < side * side {
+            (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
+        } else {
+            j
+        };
+        let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
+        integrator.camera_radiance(o, d, 0, 0, None, st)
+    };
     film.pixels
         .par_chunks_mut(w as usize)
         .enumerate()
         .for_each(|(y, row)| {
             let mut scratch = KnnScratch::default();
             let mut clock = PartClock::default();
-            let mut invalid = 0u64;
+            let (mut invalid, mut first) = (0u64, None);
             for (x, px) in row.iter_mut().enumerate() {
                 let index = y as u64 * w as u64 + x as u64;
                 let mut st = PathState {
                     rng: Rng::new(settings.seed, Domain::Pixel, index),
                     scratch: std::mem::take(&mut scratch),
                     clock: std::mem::take(&mut clock),
+                    trace: None,
                 };
                 let mut sum = Spectrum::ZERO;
                 for s in 0..spp {
-                    let j = st.rng.uniform2();
-                    let u = if s < side * side {
-                        (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
-                    } else {
-                        j
-                    };
-                    let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
-                    let l = integrator.camera_radiance(o, d, 0, 0, None, &mut st);
+                    let l = sample(&mut st, x as u32, y as u32, s);
                     if is_valid_sample(l) {
                         sum += l;
                     } else {
                         invalid += 1;
+                        first = first.or(Some((index, s)));
                     }
                 }
                 *px = sum / spp as f32;
@@ -559,10 +576,40 @@ pub fn render_image(
             }
             clock.flush(&parts);
             non_finite.fetch_add(invalid, Ordering::Relaxed);
+            if let Some(f) = first {
+                let mut g = first_invalid.lock().expect("no panics while held");
+                *g = Some(g.map_or(f, |a| a.min(f)));
+            }
             bar.inc(1);
         });
     bar.finish_and_clear();
     stats.non_finite_samples += non_finite.into_inner();
+    // Replay the first invalid sample with the path recorded (the pixel's stream is
+    // deterministic): where it happened, for the report.
+    if let Some((index, s)) = first_invalid.into_inner().expect("no panics while held") {
+        let (x, y) = ((index % w as u64) as u32, (index / w as u64) as u32);
+        let mut st = PathState {
+            rng: Rng::new(settings.seed, Domain::Pixel, index),
+            scratch: KnnScratch::default(),
+            clock: PartClock::default(),
+            trace: None,
+        };
+        for k in 0..s {
+            sample(&mut st, x, y, k);
+        }
+        st.trace = Some(vec![format!(
+            "camera ray, pixel ({x}, {y}), sample {s}, seed {}",
+            settings.seed
+        )]);
+        let l = sample(&mut st, x, y, s);
+        stats.note_invalid(Some(InvalidValue {
+            kind: "camera sample".to_string(),
+            at: [x as u64, y as u64],
+            sample: s,
+            path: st.trace.unwrap_or_default(),
+            value: l.to_array(),
+        }));
+    }
     commands.insert_resource(film);
     let elapsed = start.elapsed();
     times.record("render_image", elapsed);

@@ -8,7 +8,7 @@ use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::effects::{EffectName, EffectOverrides};
 use photonmap::estimate::{Estimate, Filter, irradiance};
-use photonmap::geometry::SceneGeometry;
+use photonmap::geometry::{Origin, SceneGeometry};
 use photonmap::kdtree::{KnnScratch, PhotonMap};
 use photonmap::lights::LightSet;
 use photonmap::photon::Global;
@@ -93,7 +93,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
             rel * 100.0
         );
         // Shadow rays: exact for a point light.
-        let d = integrator.direct_irradiance(p, Vec3::Y, Vec3::Y, &mut rng);
+        let d = integrator.direct_irradiance(Origin::exact(p), Vec3::Y, Vec3::Y, &mut rng);
         assert!(
             (d.x / expected - 1.0).abs() < 1e-4,
             "direct at x = {x}: {} vs {expected}",
@@ -145,6 +145,10 @@ fn furnace_radiance_is_emission_over_one_minus_albedo() {
     }
     // Every pixel, not just the mean, sees the same radiance.
     for p in &film.pixels {
-        assert!((p.x / expected - 1.0).abs() < 0.06, "pixel {p} vs {expected}");
+        assert!(
+            (p.x / expected - 1.0).abs() < 0.06,
+            "pixel {p} vs {expected}: {:?}",
+            film.pixels.iter().map(|p| p.x).collect::<Vec<_>>()
+        );
     }
 }

@@ -9,7 +9,7 @@ use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::effects::{EffectName, EffectOverrides, Effects};
 use photonmap::film::Film;
-use photonmap::geometry::SceneGeometry;
+use photonmap::geometry::{Origin, SceneGeometry};
 use photonmap::kdtree::{KnnScratch, PhotonMap};
 use photonmap::lights::LightSet;
 use photonmap::medium::Medium;
@@ -105,7 +105,12 @@ fn grazing_light_and_camera() {
     common::render(&mut world, quick());
     integrator_check(&world, |it| {
         let p = Vec3::new(1.0, 0.0, 0.0);
-        let e = it.direct_irradiance(p, Vec3::Y, Vec3::Y, &mut Rng::new(1, Domain::Pixel, 0));
+        let e = it.direct_irradiance(
+            Origin::exact(p),
+            Vec3::Y,
+            Vec3::Y,
+            &mut Rng::new(1, Domain::Pixel, 0),
+        );
         let r2 = 1.0 + 1e-12f32;
         let expected = 1e-6 / r2;
         assert!(
@@ -118,35 +123,52 @@ fn grazing_light_and_camera() {
 
 #[test]
 fn rays_leaving_a_surface_do_not_hit_it_and_box_corners_do_not_leak() {
-    let mut world = World::new();
-    for m in closed_box(1.0) {
-        world.spawn(surface(m, diffuse(0.5)));
-    }
-    // Light outside the closed box, camera inside looking into a corner.
-    world.spawn(Light::Point {
-        position: Vec3::new(1.5, 1.5, 1.5),
-        intensity: Spectrum::splat(100.0),
-    });
-    world.spawn(Camera::look_at(Vec3::ZERO, Vec3::new(1.0, 1.0, 1.0), 0.3, 16, 16));
-    // Shadow rays spawned at the corner let nothing in, and neither do the photon
-    // estimates: photons on the outside of the adjacent wall have a disagreeing normal.
-    let film = common::render(&mut world, quick());
-    assert_eq!(
-        film.pixels.iter().map(|p| p.max_element()).fold(0.0, f32::max),
-        0.0,
-        "light leaked into the box"
-    );
-    let geom = world.resource::<SceneGeometry>();
-    let mut rng = Rng::new(3, Domain::Pixel, 1);
-    for _ in 0..10_000 {
-        // From random points of the floor, rays into the box must not hit the floor itself.
-        let p = Vec3::new(rng.uniform() * 2.0 - 1.0, -1.0, rng.uniform() * 2.0 - 1.0);
-        let w = (Vec3::new(rng.uniform() - 0.5, 1e-3 + rng.uniform(), rng.uniform() - 0.5)).normalize();
-        let hit = geom
-            .intersect(geom.spawn(p, Vec3::Y, w), w, f32::INFINITY)
-            .expect("closed box");
-        let q = geom.surface_point(&hit).p;
-        assert!(q.y > -1.0 + 1e-6, "the ray from {p} re-hit the floor at {q}");
+    // At the origin, and 16 km away in f32 world coordinates (no render space: a Rust
+    // scene placed there as is), where a coordinate's ulp is 2 mm: the offsets follow each
+    // point's rounding-error bound, and the triangle test is watertight.
+    for far in [Vec3::ZERO, Vec3::new(12_000.0, 5_000.0, 9_000.0)] {
+        let mut world = World::new();
+        for m in closed_box(1.0) {
+            world.spawn(SurfaceBundle {
+                transform: Transform(glam::Mat4::from_translation(far)),
+                ..surface(m, diffuse(0.5))
+            });
+        }
+        // Light outside the closed box, camera inside looking into a corner.
+        world.spawn(Light::Point {
+            position: far + Vec3::new(1.5, 1.5, 1.5),
+            intensity: Spectrum::splat(100.0),
+        });
+        world.spawn(Camera::look_at(far, far + Vec3::new(1.0, 1.0, 1.0), 0.3, 16, 16));
+        // Shadow rays spawned at the corner let nothing in, and neither do the photon
+        // estimates: photons on the outside of the adjacent wall have a disagreeing normal.
+        let film = common::render(&mut world, quick());
+        assert_eq!(
+            film.pixels.iter().map(|p| p.max_element()).fold(0.0, f32::max),
+            0.0,
+            "light leaked into the box at {far}"
+        );
+        let geom = world.resource::<SceneGeometry>();
+        let mut rng = Rng::new(3, Domain::Pixel, 1);
+        let inside = far + Vec3::new(0.1, 0.3, -0.2);
+        for _ in 0..10_000 {
+            // From random points of the floor (found by a ray, with their rounding error; 5 cm
+            // or more from its edges, which a 2 mm grid would put on the walls), rays into
+            // the box must not hit the floor itself.
+            let target = far + Vec3::new(rng.uniform() * 1.9 - 0.95, -1.0, rng.uniform() * 1.9 - 0.95);
+            let down = (target - inside).normalize();
+            let floor = geom.intersect(inside, down, f32::INFINITY).expect("closed box");
+            let p = geom.surface_point(&floor);
+            let w = (Vec3::new(rng.uniform() - 0.5, 1e-3 + rng.uniform(), rng.uniform() - 0.5)).normalize();
+            let hit = geom
+                .intersect(geom.spawn(p.origin(), p.ng, w), w, f32::INFINITY)
+                .unwrap_or_else(|| panic!("a ray from {} along {w} left the closed box", p.p));
+            assert_ne!(
+                geom.surface_of[hit.prim as usize], p.surface,
+                "the ray from {} along {w} re-hit the floor",
+                p.p
+            );
+        }
     }
 }
 
@@ -664,13 +686,18 @@ fn point_light_exactly_on_a_surface() {
     common::render(&mut world, quick());
     integrator_check(&world, |it| {
         let e = it.direct_irradiance(
-            Vec3::new(0.5, 0.0, 0.0),
+            Origin::exact(Vec3::new(0.5, 0.0, 0.0)),
             Vec3::Y,
             Vec3::Y,
             &mut Rng::new(1, Domain::Pixel, 0),
         );
         assert_eq!(e, Spectrum::ZERO, "a light in the plane does not light the plane");
-        let at = it.direct_irradiance(Vec3::ZERO, Vec3::Y, Vec3::Y, &mut Rng::new(1, Domain::Pixel, 0));
+        let at = it.direct_irradiance(
+            Origin::exact(Vec3::ZERO),
+            Vec3::Y,
+            Vec3::Y,
+            &mut Rng::new(1, Domain::Pixel, 0),
+        );
         assert!(at.is_finite());
     });
 }
@@ -1029,5 +1056,73 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
             4 * 4 * 2,
             "{method:?}: every sample of the NaN emitter is counted"
         );
+        if method == Method::Photon {
+            let first = world
+                .resource::<RenderStats>()
+                .first_invalid
+                .clone()
+                .expect("recorded");
+            assert_eq!(
+                (first.kind.as_str(), first.at, first.sample),
+                ("camera sample", [0, 0], 0)
+            );
+            assert!(
+                first.path.len() >= 2 && first.path[1].contains("Diffuse"),
+                "{:?}",
+                first.path
+            );
+        }
     }
+}
+
+/// Test-only stage: one emitted global photon's power becomes NaN, after the scene was
+/// validated and the photons emitted.
+fn poison_photon_7(rays: Option<ResMut<photonmap::photon::PhotonRays<Global>>>) {
+    if let Some(mut rays) = rays {
+        rays.power[7] = Spectrum::new(0.1, f32::NAN, 0.1);
+    }
+}
+
+#[test]
+fn an_injected_nan_photon_is_counted_once_and_located() {
+    use photonmap::film::OutputPaths;
+    use photonmap::pipeline::{RenderSet, prepare_world, render_schedule, run};
+    use photonmap::report::Progress;
+    let mut world = World::new();
+    world.spawn(surface(plane(1.0), diffuse(0.5)));
+    world.spawn(Light::Point {
+        position: Vec3::new(0.0, 1.0, 0.0),
+        intensity: Spectrum::ONE,
+    });
+    world.spawn(Camera::look_at(Vec3::new(0.0, 2.0, 2.0), Vec3::ZERO, 0.8, 8, 8));
+    // The lone plane has no interreflection; force the global pass, whose photon is poisoned.
+    world.insert_resource(EffectOverrides {
+        force: vec![EffectName::IndirectDiffuse],
+        disable: vec![],
+    });
+    let settings = quick();
+    let mut schedule = render_schedule(&settings);
+    schedule.add_systems(poison_photon_7.after(RenderSet::Emit).before(RenderSet::Bounce));
+    prepare_world(&mut world, settings, OutputPaths::default(), Progress::default());
+    run(&mut world, &mut schedule, None).expect("render");
+    let stats = world.resource::<RenderStats>();
+    let count = |map: &str| {
+        stats
+            .non_finite_photons
+            .iter()
+            .find(|(m, _)| m == map)
+            .map(|(_, n)| *n)
+    };
+    assert_eq!(count("global"), Some(1), "{:?}", stats.non_finite_photons);
+    let first = stats.first_invalid.clone().expect("recorded");
+    assert_eq!((first.kind.as_str(), first.at), ("global photon", [7, 0]));
+    assert!(
+        first.value[1].is_nan() && first.path[2].contains("emission"),
+        "{first:?}"
+    );
+    assert_eq!(
+        stats.non_finite_samples, 0,
+        "the bad photon reached no camera sample"
+    );
+    assert_eq!(world.resource::<Film>().non_finite_pixels(), 0);
 }

@@ -345,3 +345,69 @@ fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
         );
     }
 }
+
+/// A high-albedo medium fills the volume store past `max_volume_photons`: the store is
+/// thinned (each photon kept with probability ½, twice its power, as often as needed) and
+/// stays within the bound plus one wave, the total stored power keeps its closed form, and
+/// the thinning is the same for any thread count.
+#[test]
+fn volume_store_is_bounded_without_bias_for_any_thread_count() {
+    let a = 0.99f64;
+    let run = |threads: usize| {
+        let mut world = World::new();
+        world.spawn(Light::Point {
+            position: Vec3::ZERO,
+            intensity: Spectrum::ONE,
+        });
+        world.insert_resource(Medium {
+            sigma_a: Spectrum::splat(1.0 - a as f32),
+            sigma_s: Spectrum::splat(a as f32),
+            g: 0.0,
+        });
+        let settings = RenderSettings {
+            global_photons: 20_000,
+            max_volume_photons: 100_000,
+            spp: 1,
+            ..RenderSettings::default()
+        };
+        common::render_threads(&mut world, settings, Some(threads));
+        world
+    };
+    let world = run(2);
+    let stored = world.resource::<StoredPhotons<Volume>>();
+    let stats = world.resource::<photonmap::report::RenderStats>();
+    let p = stats
+        .volume_keep_probability
+        .iter()
+        .find(|k| k.0 == "global")
+        .expect("thinned")
+        .1;
+    let emitted: f64 = stats.emitted.iter().map(|e| e.1 as f64).sum();
+    // Each path stores K photons after its first flight, P(K >= k) = a^k, each with
+    // a · P0: E[K] = a/(1 − a) (≈ 2 M photons here, 1/p of them kept).
+    let unthinned = emitted * a / (1.0 - a);
+    assert!(stored.len() <= 100_000, "{} volume photons kept", stored.len());
+    assert!(
+        (stored.len() as f64 / (unthinned * p) - 1.0).abs() < 0.05,
+        "{} kept of about {unthinned:.0} at p = {p}",
+        stored.len()
+    );
+    let got: f64 = stored.power.iter().map(|c| c.x as f64).sum();
+    let expected = 4.0 * std::f64::consts::PI * a * a / (1.0 - a);
+    // Relative variance: the path count's, Var K / (N E[K]²) = 1/(a N), plus the thinning's,
+    // (1/p − 1) / (number of photons before thinning); four sigma.
+    let bound = 4.0 * (1.0 / (a * emitted) + (1.0 / p - 1.0) / unthinned).sqrt();
+    eprintln!(
+        "kept {} at p = {p}: {got:.2} W vs {expected:.2} W ({:+.2}%, bound {:.2}%)",
+        stored.len(),
+        (got / expected - 1.0) * 100.0,
+        bound * 100.0
+    );
+    assert!((got / expected - 1.0).abs() < bound, "{got} vs {expected}");
+    let one = run(1);
+    let single = one.resource::<StoredPhotons<Volume>>();
+    assert!(
+        single.position == stored.position && single.power == stored.power,
+        "the thinned store depends on the thread count"
+    );
+}

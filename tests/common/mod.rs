@@ -25,6 +25,11 @@ pub fn render_threads(world: &mut World, settings: RenderSettings, threads: Opti
         0,
         "camera samples dropped for a NaN, Inf or negative value"
     );
+    let photons = &world.resource::<RenderStats>().non_finite_photons;
+    assert!(
+        photons.iter().all(|(_, n)| *n == 0),
+        "photons ended for a NaN, Inf or negative power: {photons:?}"
+    );
     film
 }
 
