@@ -31,6 +31,7 @@ use photonmap::settings::RenderSettings;
 use photonmap::systems::analyze_effects::analyze_scene_effects;
 use photonmap::systems::bounce::{MaxPower, photon_segment_rays, trace_photon_bounces};
 use photonmap::systems::build_bvh::build_scene_bvh;
+use photonmap::systems::build_projection_maps::build_projection_maps;
 use photonmap::systems::emit::emit_photons;
 use photonmap::systems::gather::render_image;
 use photonmap::triangle::ShearedRay;
@@ -49,7 +50,7 @@ fn world_with_photons(n: u32) -> World {
     let mut s = Schedule::default();
     s.configure_sets((RenderSet::BuildScene, RenderSet::Emit).chain());
     s.add_systems((
-        (build_scene_bvh, analyze_scene_effects)
+        (build_scene_bvh, build_projection_maps, analyze_scene_effects)
             .chain()
             .in_set(RenderSet::BuildScene),
         emit_photons::<Global>.in_set(RenderSet::Emit),

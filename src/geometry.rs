@@ -125,6 +125,9 @@ pub struct SceneGeometry {
     pub bounds: Sphere,
     /// Bounding spheres of specular meshes (targets of caustic photons).
     pub specular_bounds: Vec<Sphere>,
+    /// What global photons are aimed at: the bounding sphere of every mesh, or, past
+    /// [`MAX_GLOBAL_TARGETS`] meshes, the scene's alone.
+    pub global_targets: Vec<Sphere>,
     /// The BVH holds the triangles in a normalised frame, (x - `bvh_center`) · `bvh_scale`
     /// (a power of two), in which the scene's largest coordinate is about [`BVH_RADIUS`]:
     /// obvhs culls nodes nearer than 1e-4 along a ray (an absolute epsilon), which would
@@ -133,6 +136,10 @@ pub struct SceneGeometry {
     /// See `bvh_center`.
     pub bvh_scale: f32,
 }
+
+/// Most meshes whose bounding spheres the global photons are aimed at one by one (each
+/// emission sample tests them all).
+pub const MAX_GLOBAL_TARGETS: usize = 64;
 
 /// Largest coordinate of the scene in the BVH's normalised frame (to within a factor 2).
 pub const BVH_RADIUS: f32 = 1e4;

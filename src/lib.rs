@@ -93,6 +93,7 @@ pub mod medium;
 pub mod path;
 pub mod photon;
 pub mod pipeline;
+pub mod projection;
 pub mod report;
 pub mod rng;
 pub mod sampling;

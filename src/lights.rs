@@ -8,6 +8,9 @@
 //! | spot | ∫ I(ω) dω over the outer cone | position | uniform in the outer cone, weighted by falloff |
 //! | directional | E · π R² (scene's bounding disk) | uniform on the disk | parallel |
 //! | area | π L_e A | uniform on the surface | cosine-weighted about the front normal |
+//!
+//! Photons go only where the light's projection maps ([`crate::projection`]) say they can
+//! reach the map's targets; the emitted share of the power is the maps' coverage.
 
 use std::f32::consts::PI;
 
@@ -16,8 +19,9 @@ use glam::{Vec2, Vec3};
 use crate::Spectrum;
 use crate::geometry::{SceneGeometry, Sphere};
 use crate::math::Frame;
+use crate::projection::EmitterProjection;
 use crate::sampling::{
-    Distribution1D, cone_solid_angle, cosine_hemisphere, uniform_cone, uniform_sphere, uniform_triangle,
+    Distribution1D, cone_solid_angle, cosine_hemisphere_polar, uniform_cone, uniform_triangle,
 };
 use crate::scene::Light;
 
@@ -214,33 +218,29 @@ impl Emitter {
         }
     }
 
-    /// Samples an emitted photon ray from four uniforms. `bounds` is the sphere the photons
-    /// should reach: point lights outside it aim a cone at it, directional lights cover its
-    /// disk. The returned weight scales the photon's share of the emitter's power.
+    /// Samples an emitted photon ray from four uniforms, into the marked cells of `proj`.
+    /// `aim` is the sphere the photons should reach (`None`: anywhere): point lights
+    /// outside it emit into a cone at it ([`point_emission_cone`]), directional lights
+    /// cover its disk (the scene's bounds if `None`). Directions (and the directional
+    /// disk) are polar in the two uniforms the projection grid covers: u₀ sets θ (or the
+    /// radius), u₁ the angle φ. The returned weight scales the photon's share of the
+    /// emitter's emitted power, `proj.coverage` times its power.
     #[inline]
-    pub fn sample_emission(&self, geom: &SceneGeometry, bounds: &Sphere, u: [f32; 4]) -> EmittedRay {
+    pub fn sample_emission(
+        &self,
+        geom: &SceneGeometry,
+        aim: Option<&Sphere>,
+        u: [f32; 4],
+        proj: &EmitterProjection,
+    ) -> EmittedRay {
         let u01 = Vec2::new(u[0], u[1]);
-        let u23 = Vec2::new(u[2], u[3]);
         match self {
             Emitter::Punctual(Light::Point { position, .. }) => {
-                let to_c = bounds.center - *position;
-                let dist = to_c.length();
-                if dist > bounds.radius * 1.0001 {
-                    // Cone towards the bounding sphere: power scales by Ω / 4π.
-                    let cos_max = (1.0 - (bounds.radius / dist).powi(2)).max(0.0).sqrt();
-                    let frame = Frame::from_normal(to_c / dist);
-                    let dir = frame.to_world(uniform_cone(u01, cos_max));
-                    EmittedRay {
-                        origin: *position,
-                        dir,
-                        weight: cone_solid_angle(cos_max) / (4.0 * PI),
-                    }
-                } else {
-                    EmittedRay {
-                        origin: *position,
-                        dir: uniform_sphere(u01),
-                        weight: 1.0,
-                    }
+                let (frame, cos_max) = point_emission_cone(*position, aim);
+                EmittedRay {
+                    origin: *position,
+                    dir: frame.to_world(uniform_cone(proj.maps[0].remap(u01), cos_max)),
+                    weight: 1.0,
                 }
             }
             Emitter::Punctual(Light::Spot {
@@ -251,7 +251,7 @@ impl Emitter {
                 ..
             }) => {
                 let frame = Frame::from_normal(*direction);
-                let local = uniform_cone(u01, *cos_outer);
+                let local = uniform_cone(proj.maps[0].remap(u01), *cos_outer);
                 let f = spot_falloff(local.z, *cos_inner, *cos_outer);
                 EmittedRay {
                     origin: *position,
@@ -260,8 +260,9 @@ impl Emitter {
                 }
             }
             Emitter::Punctual(Light::Directional { direction, .. }) => {
+                let bounds = aim.unwrap_or(&geom.bounds);
                 let frame = Frame::from_normal(*direction);
-                let disk = crate::sampling::concentric_disk(u01) * bounds.radius;
+                let disk = crate::sampling::polar_disk(proj.maps[0].remap(u01)) * bounds.radius;
                 let origin =
                     bounds.center - *direction * (bounds.radius * 1.01) + frame.s * disk.x + frame.t * disk.y;
                 EmittedRay {
@@ -271,12 +272,13 @@ impl Emitter {
                 }
             }
             Emitter::Area(a) => {
-                let (k, _, ux) = a.by_area.sample_remap(u[0]);
+                let (k, _, ux) = proj.by_weight.sample_remap(u[0]);
                 let tri = a.tris[k] as usize;
                 let b = uniform_triangle(Vec2::new(ux, u[1]));
                 let y = geom.triangle_point(tri, [1.0 - b.x - b.y, b.x, b.y]);
                 let ny = geom.ng[tri];
-                let dir = Frame::from_normal(ny).to_world(cosine_hemisphere(u23));
+                let local = cosine_hemisphere_polar(proj.maps[k].remap(Vec2::new(u[2], u[3])));
+                let dir = Frame::from_normal(ny).to_world(local);
                 EmittedRay {
                     origin: geom.spawn(y, ny, dir),
                     dir,
@@ -284,6 +286,20 @@ impl Emitter {
                 }
             }
         }
+    }
+}
+
+/// The cone a point light at `position` emits into: towards `aim` when outside it, else
+/// the whole sphere (cos_max = −1): its frame (+Z the axis) and cosine of the half-angle.
+pub fn point_emission_cone(position: Vec3, aim: Option<&Sphere>) -> (Frame, f32) {
+    match aim {
+        Some(s) if (s.center - position).length() > s.radius * 1.0001 => {
+            let to_c = s.center - position;
+            let dist = to_c.length();
+            let cos_max = (1.0 - (s.radius / dist).powi(2)).max(0.0).sqrt();
+            (Frame::from_normal(to_c / dist), cos_max)
+        }
+        _ => (Frame::from_normal(Vec3::Z), -1.0),
     }
 }
 

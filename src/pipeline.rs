@@ -22,6 +22,7 @@ use crate::systems::analyze_effects::analyze_scene_effects;
 use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower, trace_photon_bounces};
 use crate::systems::build_bvh::build_scene_bvh;
 use crate::systems::build_maps::{build_photon_map, build_volume_map};
+use crate::systems::build_projection_maps::build_projection_maps;
 use crate::systems::emit::emit_photons;
 use crate::systems::gather::render_image;
 use crate::systems::path_trace::render_path_traced;
@@ -31,8 +32,8 @@ use crate::systems::write_film::{WriteErrors, write_film};
 /// The coarse phases of a render, run in this order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RenderSet {
-    /// After this set, `SceneGeometry` and `LightSet` exist and `Effects` says which optional
-    /// effects will run, and why.
+    /// After this set, `SceneGeometry`, `LightSet` and every light's `ProjectionMaps` exist
+    /// and `Effects` says which optional effects will run, and why.
     BuildScene,
     /// After this set, each enabled map has its `PhotonRays` leaving the lights.
     Emit,
@@ -86,7 +87,7 @@ pub fn render_schedule(settings: &RenderSettings) -> Schedule {
         return s;
     }
     s.add_systems((
-        (build_scene_bvh, analyze_scene_effects)
+        (build_scene_bvh, build_projection_maps, analyze_scene_effects)
             .chain()
             .in_set(BuildScene),
         emit_photons::<Global>.in_set(Emit).run_if(global_pass_enabled),

@@ -148,6 +148,9 @@ pub struct RenderStats {
     pub photon_segments: Vec<(String, u64)>,
     /// Mean and variance of the stored photons' power (sum of channels, W), by map name.
     pub photon_power: Vec<(String, f64, f64)>,
+    /// Each light's coverage: the share of its power its projection maps let out, for the
+    /// global and the caustic map (light name, global, caustic).
+    pub light_coverage: Vec<(String, f64, f64)>,
     /// Which optional effects ran, with the reason.
     pub effects: Vec<(String, String)>,
     /// Camera samples whose radiance had a NaN, infinite or negative channel (dropped from

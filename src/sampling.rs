@@ -31,6 +31,24 @@ pub fn cosine_hemisphere(u: Vec2) -> Vec3 {
     Vec3::new(d.x, d.y, z)
 }
 
+/// Uniform point on the unit disk by the polar map r = √u₀, φ = 2π u₁ (cells of u map to
+/// annular sectors, which the projection maps bound; the concentric map distorts less).
+#[inline]
+pub fn polar_disk(u: Vec2) -> Vec2 {
+    let r = u.x.max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec2::new(r * phi.cos(), r * phi.sin())
+}
+
+/// Cosine-weighted direction about +Z by the polar map (sin θ = √u₀, φ = 2π u₁);
+/// pdf = cos θ / π.
+#[inline]
+pub fn cosine_hemisphere_polar(u: Vec2) -> Vec3 {
+    let d = polar_disk(u);
+    let z = (1.0 - d.length_squared()).max(0.0).sqrt();
+    Vec3::new(d.x, d.y, z)
+}
+
 /// Uniform direction on the unit sphere; pdf = 1 / (4π).
 #[inline]
 pub fn uniform_sphere(u: Vec2) -> Vec3 {

@@ -63,6 +63,20 @@ pub struct RenderSettings {
     /// Debug view: show a map's radiance estimate at the first diffuse hit instead of the
     /// full solution.
     pub show: Option<ShowMap>,
+    /// How photons are aimed. Default projection maps; rejection sampling alone is kept as
+    /// the unbiased-by-construction reference the tests compare them with (not on the
+    /// command line).
+    pub emission: Emission,
+}
+
+/// How emission aims photons at a map's targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Emission {
+    /// Only into the cells of the projection maps that can reach a target
+    /// ([`crate::projection`]), retrying the misses within them.
+    ProjectionMaps,
+    /// Anywhere the light emits, retrying every miss (up to 4096 tries a photon).
+    Rejection,
 }
 
 /// The light-transport algorithm of a render.
@@ -129,6 +143,7 @@ impl Default for RenderSettings {
             global_estimate: Estimate::Disk,
             interaction: Interaction::Max,
             show: None,
+            emission: Emission::ProjectionMaps,
         }
     }
 }

@@ -1,11 +1,13 @@
 //! Stage `BuildScene` (after the BVH): scene analysis. Decides which effects the scene
 //! calls for and writes [`Effects`].
 //!
-//! Reads: [`SceneGeometry`], [`LightSet`], `Medium`, [`EffectOverrides`]. Writes: [`Effects`].
+//! Reads: [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`], `Medium`, [`EffectOverrides`].
+//! Writes: [`Effects`].
 //! Cost: a few thousand probe rays.
 //!
-//! * caustics: a mirror or glass surface exists and a light reaches it (probe rays from
-//!   each light towards each specular object's bounding sphere hit a specular surface first);
+//! * caustics: a mirror or glass surface exists and a light reaches it: its caustic
+//!   projection map marks a cell ([`ProjectionMaps`]) and probe rays from the light towards
+//!   a specular object's bounding sphere hit a specular surface first;
 //! * indirect diffuse: some diffuse surface sees another, directly or through mirrors and
 //!   glass (cosine probe rays from a sample of diffuse triangles reach a diffuse surface);
 //! * media: a medium with σ_t > 0 is present;
@@ -23,6 +25,7 @@ use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
 use crate::math::Frame;
 use crate::medium::Medium;
+use crate::projection::ProjectionMaps;
 use crate::report::{RenderStats, StageTimes};
 use crate::rng::kronecker;
 use crate::sampling::cosine_hemisphere;
@@ -36,6 +39,7 @@ const PROBE_RAYS: u64 = 16;
 pub fn analyze_scene_effects(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
+    projection: Res<ProjectionMaps>,
     medium: Option<Res<Medium>>,
     overrides: Option<Res<EffectOverrides>>,
     mut stats: ResMut<RenderStats>,
@@ -43,18 +47,22 @@ pub fn analyze_scene_effects(
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let lit = lights.power.iter().any(|p| p.max_element() > 0.0);
+    let powered = |i: usize| lights.power[i].max_element() > 0.0;
+    let lit = (0..lights.emitters.len()).any(|i| powered(i) && projection.global[i].coverage > 0.0);
+    let aimed = (0..lights.emitters.len()).any(|i| powered(i) && projection.caustic[i].coverage > 0.0);
     let caustics = if geom.specular_bounds.is_empty() {
         Effect::off("no specular material")
-    } else if !lit {
+    } else if !lights.power.iter().any(|p| p.max_element() > 0.0) {
         Effect::off("no light has power")
-    } else if !light_reaches_specular(&geom, &lights) {
+    } else if !aimed {
+        Effect::off("no light's projection map reaches a specular object")
+    } else if !light_reaches_specular(&geom, &lights, &projection) {
         Effect::off("no light reaches a specular surface")
     } else {
         Effect::on(format!("{} specular object(s) lit", geom.specular_bounds.len()))
     };
     let indirect_diffuse = if !lit {
-        Effect::off("no light has power")
+        Effect::off("no light with power reaches the scene")
     } else if diffuse_sees_diffuse(&geom) {
         Effect::on("diffuse surfaces see each other (directly or through mirrors and glass)")
     } else {
@@ -98,14 +106,17 @@ pub fn analyze_scene_effects(
     times.record("analyze_scene_effects", start.elapsed());
 }
 
-/// Probe rays from every emitter towards every specular object: does one hit a specular
-/// surface first?
-fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet) -> bool {
-    for emitter in &lights.emitters {
+/// Probe rays from every emitter whose caustic projection map marks a cell, from its
+/// emission origins towards every specular object: does one hit a specular surface first?
+fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet, projection: &ProjectionMaps) -> bool {
+    for (emitter, proj) in lights.emitters.iter().zip(&projection.caustic) {
+        if proj.coverage <= 0.0 {
+            continue;
+        }
         for target in &geom.specular_bounds {
             for i in 0..PROBE_RAYS {
                 let u = [0, 1, 2, 3].map(|d| kronecker(i, d, 0.5));
-                let ray = emitter.sample_emission(geom, target, u);
+                let ray = emitter.sample_emission(geom, Some(target), u, proj);
                 // Aim at a point of the target sphere from the sampled origin.
                 let aim = target.center + (Vec2::new(u[2], u[3]) - 0.5).extend(0.0) * target.radius;
                 let d = (aim - ray.origin).normalize_or_zero();

@@ -14,7 +14,7 @@ use obvhs::BvhBuildParams;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::triangle::Triangle;
 
-use crate::geometry::{BVH_RADIUS, SceneGeometry, Sphere, SurfaceRecord};
+use crate::geometry::{BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord};
 use crate::lights::{AreaLight, Emitter, LightSet};
 use crate::report::StageTimes;
 use crate::sampling::Distribution1D;
@@ -78,13 +78,19 @@ pub fn build_scene_bvh(
             material: *material,
             emission: emissive.map(|e| e.radiance).filter(|r| r.max_element() > 0.0),
         });
-        if material.is_specular() && mlo.x <= mhi.x {
-            geom.specular_bounds.push(Sphere::around(mlo, mhi));
+        if mlo.x <= mhi.x {
+            geom.global_targets.push(Sphere::around(mlo, mhi));
+            if material.is_specular() {
+                geom.specular_bounds.push(Sphere::around(mlo, mhi));
+            }
         }
     }
     if !verts.is_empty() {
         // The BVH works in a normalised frame (see `SceneGeometry::bvh_center`).
         geom.bounds = Sphere::around(lo, hi);
+        if geom.global_targets.len() > MAX_GLOBAL_TARGETS {
+            geom.global_targets = vec![geom.bounds];
+        }
         // A power of two and no translation: the mapping is exact, so no two distinct
         // vertices merge (a far outlier vertex must not collapse the rest of the scene).
         let extent = lo.abs().max(hi.abs()).max_element().max(f32::MIN_POSITIVE);

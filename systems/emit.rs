@@ -1,16 +1,20 @@
 //! Stage `Emit`: photons leave the lights.
 //!
-//! Reads: [`SceneGeometry`], [`LightSet`], [`RenderSettings`]. Writes: [`PhotonRays<M>`].
+//! Reads: [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`], [`RenderSettings`], `Medium`.
+//! Writes: [`PhotonRays<M>`].
 //! Cost: O(n) samples; no rays are traced here.
 //!
-//! The photon budget of a map is split among the emitters by power (sum of channels). Each
-//! photon of emitter i carries Φ_i / n_i, where n_i counts every emission sample taken,
-//! including directions that were skipped because they miss the map's target: the scene's
-//! bounding sphere for the global map (no photons wasted on empty space), the bounding
-//! spheres of the specular objects for the caustic map (Jensen's projection maps). The first
-//! four dimensions of emission come from a shifted R_4 low-discrepancy sequence (photon j's
-//! first attempt is point j), which stratifies the photons over the light; retries after a
-//! miss are independent random samples.
+//! Photons leave each light only into the cells of its projection map
+//! ([`ProjectionMaps`]) that can reach the map's targets: the meshes' bounding spheres for
+//! the global map (every direction with an unbounded medium), the bounding spheres of the
+//! specular objects for the caustic map. The photon budget of a map is split among the
+//! emitters by power (sum of channels) times coverage, so a light aimed away from the scene
+//! takes none. Each photon of emitter i carries c_i Φ_i / n_i, with c_i its coverage and
+//! n_i every emission sample taken in the marked cells, including directions skipped
+//! because they still miss the target. The first four dimensions of emission come from a
+//! shifted R_4 low-discrepancy sequence (photon j's first attempt is point j), which
+//! stratifies the photons over the light; retries after a miss are independent random
+//! samples.
 
 use std::time::Instant;
 
@@ -20,6 +24,7 @@ use rayon::prelude::*;
 use crate::geometry::{SceneGeometry, Sphere};
 use crate::lights::LightSet;
 use crate::photon::{MapKind, PhotonRays};
+use crate::projection::ProjectionMaps;
 use crate::report::{RenderStats, StageTimes};
 use crate::rng::{Domain, Rng, kronecker};
 use crate::settings::RenderSettings;
@@ -31,6 +36,7 @@ const MAX_ATTEMPTS: u64 = 4096;
 pub fn emit_photons<M: MapKind>(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
+    projection: Res<ProjectionMaps>,
     settings: Res<RenderSettings>,
     medium: Option<Res<crate::medium::Medium>>,
     mut stats: ResMut<RenderStats>,
@@ -43,19 +49,30 @@ pub fn emit_photons<M: MapKind>(
     } else {
         settings.global_photons
     } as u64;
+    let maps = if M::CAUSTIC_PATHS_ONLY {
+        &projection.caustic
+    } else {
+        &projection.global
+    };
     let weights: Vec<f64> = lights
         .power
         .iter()
-        .map(|p| p.element_sum().max(0.0) as f64)
+        .zip(maps)
+        .map(|(p, m)| p.element_sum().max(0.0) as f64 * m.coverage)
         .collect();
     let total: f64 = weights.iter().sum();
-    let targets: Vec<Sphere> = if M::CAUSTIC_PATHS_ONLY {
-        geom.specular_bounds.clone()
+    // Where a photon must be aimed: none of this with an unbounded medium, which scatters
+    // photons back from anywhere.
+    let (targets, aim): (Option<Vec<Sphere>>, Option<&Sphere>) = if M::CAUSTIC_PATHS_ONLY {
+        (Some(geom.specular_bounds.clone()), Some(&geom.bounds))
+    } else if projection.unbounded_medium {
+        (None, None)
     } else {
-        vec![geom.bounds]
+        (Some(geom.global_targets.clone()), Some(&geom.bounds))
     };
     let mut rays = PhotonRays::<M>::default();
-    if total > 0.0 && (!geom.is_empty() || medium.is_some()) && !targets.is_empty() {
+    if total > 0.0 && (!geom.is_empty() || medium.is_some()) && targets.as_ref().is_none_or(|t| !t.is_empty())
+    {
         for (li, emitter) in lights.emitters.iter().enumerate() {
             let n = ((budget as f64) * weights[li] / total).round() as u64;
             if n == 0 {
@@ -89,8 +106,11 @@ pub fn emit_photons<M: MapKind>(
                             });
                             std::array::from_fn(|_| rng.uniform())
                         };
-                        let ray = emitter.sample_emission(&geom, &geom.bounds, u);
-                        if ray.weight > 0.0 && targets.iter().any(|s| s.hit_by(ray.origin, ray.dir)) {
+                        let ray = emitter.sample_emission(&geom, aim, u, &maps[li]);
+                        let reaches = targets
+                            .as_ref()
+                            .is_none_or(|t| t.iter().any(|s| s.hit_by(ray.origin, ray.dir)));
+                        if ray.weight > 0.0 && reaches {
                             return (Some(ray), a + 1);
                         }
                     }
@@ -98,7 +118,7 @@ pub fn emit_photons<M: MapKind>(
                 })
                 .collect();
             let attempts: u64 = samples.par_iter().map(|s| s.1).sum();
-            let per_photon = lights.power[li] / attempts as f32;
+            let per_photon = lights.power[li] * (maps[li].coverage / attempts as f64) as f32;
             let kept: Vec<_> = samples.into_par_iter().filter_map(|s| s.0).collect();
             rays.origin.par_extend(kept.par_iter().map(|r| r.origin));
             rays.dir.par_extend(kept.par_iter().map(|r| r.dir));

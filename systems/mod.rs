@@ -4,8 +4,9 @@
 //! | set | system | reads | writes |
 //! |---|---|---|---|
 //! | `BuildScene` | [`build_bvh::build_scene_bvh`] | mesh entities, lights | `SceneGeometry`, `LightSet` |
-//! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `Medium` | `Effects` |
-//! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet` | `PhotonRays<M>` |
+//! | `BuildScene` | [`build_projection_maps::build_projection_maps`] | `SceneGeometry`, `LightSet`, `Medium` | `ProjectionMaps` |
+//! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `ProjectionMaps`, `Medium` | `Effects` |
+//! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet`, `ProjectionMaps` | `PhotonRays<M>` |
 //! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>` |
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
 //! | `BuildMaps` | [`precompute_irradiance::precompute_irradiance`] | `PhotonMap<Global>` | `PhotonMap<Irradiance>` |
@@ -17,6 +18,7 @@ pub mod analyze_effects;
 pub mod bounce;
 pub mod build_bvh;
 pub mod build_maps;
+pub mod build_projection_maps;
 pub mod emit;
 pub mod gather;
 pub mod path_trace;

@@ -452,7 +452,8 @@ fn albedo_zero_absorbs_every_photon() {
 fn albedo_near_one_terminates_and_conserves_energy() {
     use photonmap::pipeline::{RenderSet, prepare_world};
     use photonmap::systems::{
-        analyze_effects::analyze_scene_effects, bounce::*, build_bvh::build_scene_bvh, emit::emit_photons,
+        analyze_effects::analyze_scene_effects, bounce::*, build_bvh::build_scene_bvh, build_projection_maps,
+        emit::emit_photons,
     };
     let rho = 0.999f32;
     let mut world = World::new();
@@ -478,7 +479,11 @@ fn albedo_near_one_terminates_and_conserves_energy() {
     let mut s = Schedule::default();
     s.configure_sets((RenderSet::BuildScene, RenderSet::Emit, RenderSet::Bounce).chain());
     s.add_systems((
-        (build_scene_bvh, analyze_scene_effects)
+        (
+            build_scene_bvh,
+            build_projection_maps::build_projection_maps,
+            analyze_scene_effects,
+        )
             .chain()
             .in_set(RenderSet::BuildScene),
         emit_photons::<Global>.in_set(RenderSet::Emit),
@@ -869,6 +874,16 @@ fn single_pixel_and_one_by_n_images() {
 #[test]
 fn a_single_photon() {
     let mut world = cornell(8);
+    // Close the box's open front, so the lone photon cannot leave it unstored.
+    world.spawn(surface(
+        quad([
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.556, 0.0, 0.0),
+            Vec3::new(0.556, 0.5488, 0.0),
+            Vec3::new(0.0, 0.5488, 0.0),
+        ]),
+        diffuse(0.5),
+    ));
     common::render(
         &mut world,
         RenderSettings {
@@ -879,8 +894,9 @@ fn a_single_photon() {
     );
     // The box's only light is the 80 x 80 mm quad of radiance Le: Φ = π Le A. A lone photon
     // carries all of it divided by the emission samples it took: one for the global map
-    // (the light is inside the scene's bounds), as many as it took to point at a sphere's
-    // bounds for the caustic map.
+    // (the light is inside the box: every direction reaches it), and for the caustic map
+    // the emitted share of it, the light's caustic coverage, divided by the samples it took
+    // in the marked cells to point at a sphere's bounds.
     let le = Spectrum::new(39.216, 29.832, 14.404);
     let phi = std::f32::consts::PI * le * 0.08 * 0.08;
     let close = |a: Spectrum, b: Spectrum| ((a - b).abs() / b).max_element() < 1e-4;
@@ -902,9 +918,11 @@ fn a_single_photon() {
     assert_eq!(caustic.len(), 1);
     let n = emitted("caustic") as f32;
     assert!(n >= 1.0);
+    let coverage = stats.light_coverage[0].2 as f32;
+    assert!(coverage > 0.0 && coverage < 1.0, "caustic coverage {coverage}");
     assert!(
-        close(caustic.power[0] * n, phi),
-        "{} x {n} vs {phi}",
+        close(caustic.power[0] * n, phi * coverage),
+        "{} x {n} vs {phi} x {coverage}",
         caustic.power[0]
     );
 }

@@ -1,0 +1,59 @@
+//! Stage `BuildScene` (after the BVH, before scene analysis): every light's projection
+//! maps for both photon maps ([`crate::projection`]).
+//!
+//! Reads: [`SceneGeometry`], [`LightSet`], `Medium`, [`RenderSettings`]. Writes:
+//! [`ProjectionMaps`], each light's coverage in [`RenderStats`]. Cost: 1024 cone tests per
+//! light and target (per triangle of an area light); well under a millisecond for the
+//! shared scenes.
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+
+use crate::geometry::SceneGeometry;
+use crate::lights::{Emitter, LightSet};
+use crate::medium::Medium;
+use crate::projection::ProjectionMaps;
+use crate::report::{RenderStats, StageTimes};
+use crate::scene::Light;
+use crate::settings::{Emission, RenderSettings};
+
+/// Builds [`ProjectionMaps`] and reports each light's coverage.
+pub fn build_projection_maps(
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    medium: Option<Res<Medium>>,
+    settings: Res<RenderSettings>,
+    mut stats: ResMut<RenderStats>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    let unbounded_medium = medium.is_some_and(|m| m.sampling_sigma() > 0.0);
+    let maps = ProjectionMaps::build(
+        &geom,
+        &lights,
+        unbounded_medium,
+        settings.emission == Emission::Rejection,
+    );
+    stats.light_coverage = lights
+        .emitters
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let kind = match e {
+                Emitter::Area(_) => "area",
+                Emitter::Punctual(Light::Point { .. }) => "point",
+                Emitter::Punctual(Light::Spot { .. }) => "spot",
+                Emitter::Punctual(Light::Directional { .. }) => "directional",
+            };
+            (
+                format!("{kind} light {i}"),
+                maps.global[i].coverage,
+                maps.caustic[i].coverage,
+            )
+        })
+        .collect();
+    commands.insert_resource(maps);
+    times.record("build_projection_maps", start.elapsed());
+}
