@@ -203,26 +203,61 @@ pub fn interpolate_with_error(v: &[Vec3; 3], b: [f32; 3]) -> (Vec3, Vec3) {
 mod tests {
     use super::*;
 
-    /// Rays through the shared diagonal of a unit square split into two triangles hit one
-    /// of them, whatever the rounding: no ray passes between.
+    /// Rays at the shared diagonal of planar convex quads 100 m from the origin (2 m across,
+    /// from random origins up to 5 m away, not grazing) hit one of the two triangles: no
+    /// ray passes between. Möller-Trumbore, as obvhs implements it, lets some through on
+    /// the same rays (the control: this test can fail).
     #[test]
-    fn shared_edge_is_watertight() {
-        let a = Vec3A::new(0.3, 0.0, 0.1);
-        let b = Vec3A::new(1.7, 0.0, 0.3);
-        let c = Vec3A::new(1.9, 0.0, 1.3);
-        let d = Vec3A::new(0.1, 0.0, 1.1);
-        let (t1, t2) = ([a, b, c], [a, c, d]);
-        let mut misses = 0;
-        for i in 0..10_000 {
-            let s = i as f32 / 10_000.0;
-            let on_edge = a + (c - a) * s;
-            let origin = on_edge + Vec3A::new(0.37, 3.0, -0.21) * (1.0 + s);
-            let dir = (on_edge - origin).normalize();
-            let ray = ShearedRay::new(origin, dir);
-            if ray.intersect(&t1, f32::INFINITY).is_none() && ray.intersect(&t2, f32::INFINITY).is_none() {
-                misses += 1;
+    fn shared_edge_is_watertight_where_moller_trumbore_leaks() {
+        use obvhs::ray::Ray;
+        use obvhs::rt_triangle::RtTriangle;
+        use obvhs::triangle::Triangle;
+        let mut rng = crate::rng::Rng::new(1, crate::rng::Domain::Pixel, 0);
+        let mut p = || Vec3A::new(rng.uniform(), rng.uniform(), rng.uniform()) * 2.0 - 1.0;
+        // A uniform in [0, 1) from the same stream.
+        let u = |p: &mut dyn FnMut() -> Vec3A| (p().x + 1.0) * 0.5;
+        let (mut ours, mut mt, mut rays) = (0, 0, 0);
+        for _ in 0..1000 {
+            let centre = p().normalize() * 100.0;
+            let e1 = p().normalize();
+            let e2 = (p() - e1 * e1.dot(p())).normalize();
+            let n = e1.cross(e2).normalize();
+            let q = |x: f32, y: f32| centre + e1 * x + e2 * y;
+            let (a, b, c, d) = (
+                q(-1.0 - u(&mut p), -0.3 * u(&mut p)),
+                q(0.2 * u(&mut p), -1.0 - u(&mut p)),
+                q(1.0 + u(&mut p), 0.3 * u(&mut p)),
+                q(-0.2 * u(&mut p), 1.0 + u(&mut p)),
+            );
+            let (t1, t2) = ([a, b, c], [a, c, d]);
+            let (m1, m2) = (
+                RtTriangle::from(&Triangle { v0: a, v1: b, v2: c }),
+                RtTriangle::from(&Triangle { v0: a, v1: c, v2: d }),
+            );
+            for _ in 0..200 {
+                let on_edge = a + (c - a) * (0.05 + 0.9 * u(&mut p));
+                let origin = centre + p() * 5.0;
+                let dir = (on_edge - origin).normalize();
+                if dir.dot(n).abs() < 0.01 {
+                    continue;
+                }
+                rays += 1;
+                let ray = ShearedRay::new(origin, dir);
+                if ray.intersect(&t1, f32::INFINITY).is_none() && ray.intersect(&t2, f32::INFINITY).is_none()
+                {
+                    ours += 1;
+                }
+                let r = Ray::new(origin, dir, 0.0, f32::INFINITY);
+                if m1.intersect(&r) == f32::INFINITY && m2.intersect(&r) == f32::INFINITY {
+                    mt += 1;
+                }
             }
         }
-        assert_eq!(misses, 0);
+        assert!(rays > 150_000, "{rays} rays");
+        assert!(mt > 0, "the control: Möller-Trumbore should leak somewhere");
+        assert_eq!(
+            ours, 0,
+            "{ours} of {rays} rays passed between (Möller-Trumbore: {mt})"
+        );
     }
 }
