@@ -68,12 +68,70 @@ pub struct SpecularSample {
     pub transmitted: bool,
 }
 
+/// The delta lobes of a mirror or glass at one vertex, each with the probability
+/// [`Material::sample_specular`] picks it with: a caller follows one, or every lobe with its
+/// sample's weight times that probability (the camera pass's split at the first glass hits).
+pub type SpecularLobes = [Option<(SpecularSample, f32)>; 2];
+
 impl Material {
-    /// Samples the delta lobe of a mirror or glass seen from `wo`, with `ns`/`ng` the shading
-    /// and geometric normals turned to the side of `wo` and `front` telling whether that is
-    /// the outside (glass: the normal side, ior 1). Glass picks reflection with probability
-    /// equal to the Fresnel reflectance, with `u` in [0, 1); a refraction that the shading
-    /// normal bends to the wrong side of the geometric surface reflects instead. `None`
+    /// The delta lobes of a mirror or glass seen from `wo`, with `ns`/`ng` the shading and
+    /// geometric normals turned to the side of `wo` and `front` telling whether that is the
+    /// outside (glass: the normal side, ior 1): reflection, then refraction with the
+    /// Fresnel split as their probabilities. A refraction that the shading normal bends to
+    /// the wrong side of the geometric surface, or total internal reflection, leaves
+    /// reflection alone with probability 1. `None` for diffuse materials. The one rule
+    /// every pass uses for mirrors and glass.
+    #[inline]
+    pub fn specular_lobes(
+        &self,
+        wo: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        front: bool,
+        mode: TransportMode,
+    ) -> Option<SpecularLobes> {
+        match *self {
+            Material::Diffuse { .. } => None,
+            Material::Mirror { reflectance } => Some([
+                Some((
+                    SpecularSample {
+                        wi: specular_reflection(wo, ns, ng),
+                        weight: reflectance,
+                        transmitted: false,
+                    },
+                    1.0,
+                )),
+                None,
+            ]),
+            Material::Glass { ior, .. } => {
+                // eta = η_t / η_i for a ray crossing from the side of `wo`.
+                let eta = if front { ior } else { 1.0 / ior };
+                let reflected = SpecularSample {
+                    wi: specular_reflection(wo, ns, ng),
+                    weight: Spectrum::ONE,
+                    transmitted: false,
+                };
+                Some(match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
+                    None => [Some((reflected, 1.0)), None],
+                    Some(t) => {
+                        let f = fresnel_dielectric(wo.dot(ns), eta);
+                        let transmitted = SpecularSample {
+                            wi: t,
+                            weight: Spectrum::splat(match mode {
+                                TransportMode::Radiance => 1.0 / (eta * eta),
+                                TransportMode::Importance => 1.0,
+                            }),
+                            transmitted: true,
+                        };
+                        [Some((reflected, f)), Some((transmitted, 1.0 - f))]
+                    }
+                })
+            }
+        }
+    }
+
+    /// Samples one of [`Self::specular_lobes`] with `u` in [0, 1): reflection when
+    /// `u` < its probability (the Fresnel reflectance for glass), else refraction. `None`
     /// for diffuse materials.
     #[inline]
     pub fn sample_specular(
@@ -85,34 +143,10 @@ impl Material {
         u: f32,
         mode: TransportMode,
     ) -> Option<SpecularSample> {
-        match *self {
-            Material::Diffuse { .. } => None,
-            Material::Mirror { reflectance } => Some(SpecularSample {
-                wi: specular_reflection(wo, ns, ng),
-                weight: reflectance,
-                transmitted: false,
-            }),
-            Material::Glass { ior, .. } => {
-                // eta = η_t / η_i for a ray crossing from the side of `wo`.
-                let eta = if front { ior } else { 1.0 / ior };
-                let f = fresnel_dielectric(wo.dot(ns), eta);
-                let reflected = SpecularSample {
-                    wi: specular_reflection(wo, ns, ng),
-                    weight: Spectrum::ONE,
-                    transmitted: false,
-                };
-                match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
-                    Some(t) if u >= f => Some(SpecularSample {
-                        wi: t,
-                        weight: Spectrum::splat(match mode {
-                            TransportMode::Radiance => 1.0 / (eta * eta),
-                            TransportMode::Importance => 1.0,
-                        }),
-                        transmitted: true,
-                    }),
-                    _ => Some(reflected),
-                }
-            }
+        match self.specular_lobes(wo, ns, ng, front, mode)? {
+            [Some((r, p)), Some((t, _))] => Some(if u < p { r } else { t }),
+            [Some((r, _)), None] => Some(r),
+            _ => None,
         }
     }
 }

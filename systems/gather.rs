@@ -29,7 +29,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::bsdf::{Material, TransportMode, fresnel_dielectric, refract, specular_reflection};
+use crate::bsdf::{Material, SpecularSample, TransportMode};
 use crate::effects::Effects;
 use crate::estimate::{
     DISK_THICKNESS, Filter, NORMAL_AGREEMENT, boundary_photon, filtered_irradiance, irradiance,
@@ -163,51 +163,44 @@ impl<'a> Integrator<'a> {
                 let p = self.geom.shading_origin(&sp, ng);
                 ls += self.diffuse_radiance(p, ng, ns, albedo, st)
             }
-            Material::Mirror { reflectance } => {
-                let wi = specular_reflection(wo, ns, ng);
-                ls += reflectance
-                    * self.camera_radiance(
-                        self.geom.spawn(sp.origin(), ng, wi),
-                        wi,
-                        depth + 1,
-                        glass_hits,
-                        inside,
-                        st,
-                    );
-            }
-            Material::Glass { ior, absorption } => {
-                let eta = if front { ior } else { 1.0 / ior };
-                let f = fresnel_dielectric(wo.dot(ns), eta);
-                let r = specular_reflection(wo, ns, ng);
-                let t = refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0);
-                // Refraction crosses the interface: entering from the front puts the ray in
-                // the glass, leaving from the back puts it outside. Radiance over n² is what
-                // crosses unchanged, so the radiance arriving from the far side is divided
-                // by (η_t/η_i)² (photons carry flux and get no such factor).
-                let through = if front { Some(absorption) } else { None };
-                let radiance_scale = 1.0 / (eta * eta);
-                let trace = |w: Vec3, ins: Option<Spectrum>, st: &mut PathState| {
-                    self.camera_radiance(
-                        self.geom.spawn(sp.origin(), ng, w),
-                        w,
-                        depth + 1,
-                        glass_hits + 1,
-                        ins,
-                        st,
-                    )
+            m => {
+                // Mirrors and glass by the rule every pass uses, in radiance mode (a
+                // refraction divides radiance by (η_t/η_i)²: radiance over n² is what crosses
+                // unchanged). At the first `SPLIT_DEPTH` glass hits both lobes are followed,
+                // each weighted by its probability; past them, one is sampled.
+                let lobes = m
+                    .specular_lobes(wo, ns, ng, front, TransportMode::Radiance)
+                    .expect("not diffuse");
+                let is_glass = matches!(m, Material::Glass { .. });
+                let trace = |s: &SpecularSample, st: &mut PathState| {
+                    // Refraction crosses the interface: entering from the front puts the ray
+                    // in the glass, leaving from the back puts it outside.
+                    let ins = match (s.transmitted, m) {
+                        (true, Material::Glass { absorption, .. }) => front.then_some(absorption),
+                        _ => inside,
+                    };
+                    s.weight
+                        * self.camera_radiance(
+                            self.geom.spawn(sp.origin(), ng, s.wi),
+                            s.wi,
+                            depth + 1,
+                            glass_hits + is_glass as u32,
+                            ins,
+                            st,
+                        )
                 };
-                match t {
-                    None => ls += trace(r, inside, st),
-                    Some(t) if glass_hits < SPLIT_DEPTH => {
-                        ls += f * trace(r, inside, st);
-                        ls += (1.0 - f) * radiance_scale * trace(t, through, st);
-                    }
-                    Some(t) => {
-                        ls += if st.rng.uniform() < f {
-                            trace(r, inside, st)
+                match lobes {
+                    [Some((r, p)), Some((t, _))] if glass_hits >= SPLIT_DEPTH => {
+                        ls += if st.rng.uniform() < p {
+                            trace(&r, st)
                         } else {
-                            radiance_scale * trace(t, through, st)
+                            trace(&t, st)
                         };
+                    }
+                    lobes => {
+                        for (s, p) in lobes.iter().flatten() {
+                            ls += *p * trace(s, st);
+                        }
                     }
                 }
             }

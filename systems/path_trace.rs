@@ -1,8 +1,9 @@
 //! Stage `Gather` of `--method path`: the path-tracing oracle ([`crate::path`]) renders the
 //! film directly, with no photon pass. `spp` stratified camera samples a pixel (box filter,
 //! the same stratification as the photon mapper's camera); the pixel's value is their mean,
-//! its [`FilmVariance`] their sample variance over the count. A sample with a non-finite
-//! channel is dropped and counted in [`RenderStats::non_finite_samples`].
+//! its [`FilmVariance`] their sample variance over the count. A sample with a NaN,
+//! infinite or negative channel is dropped and counted in
+//! [`RenderStats::non_finite_samples`], the first one located in `first_invalid`.
 //!
 //! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`Medium`], [`RenderSettings`].
 //! Writes: [`Film`], [`FilmVariance`], [`RenderStats`]. Cost: pixels · spp · path length
@@ -19,9 +20,10 @@ use crate::Spectrum;
 use crate::film::{Film, FilmVariance};
 use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
+use crate::math::is_valid_sample;
 use crate::medium::Medium;
 use crate::path::PathTracer;
-use crate::report::{Progress, RenderStats, StageTimes};
+use crate::report::{InvalidValue, Progress, RenderStats, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::scene::Camera;
 use crate::settings::RenderSettings;
@@ -61,14 +63,17 @@ pub fn render_path_traced(
         pixels: vec![Spectrum::ZERO; (w * h) as usize],
     };
     let non_finite = AtomicU64::new(0);
+    // The first invalid sample: (pixel index, sample, value), lowest pixel first.
+    let first_invalid = std::sync::Mutex::new(None::<(u64, u32, Spectrum)>);
     film.pixels
         .par_chunks_mut(w as usize)
         .zip(var.pixels.par_chunks_mut(w as usize))
         .enumerate()
         .for_each(|(y, (row, var_row))| {
-            let mut bad = 0u64;
+            let (mut bad, mut first) = (0u64, None);
             for (x, (px, pv)) in row.iter_mut().zip(var_row.iter_mut()).enumerate() {
-                let mut rng = Rng::new(settings.seed, Domain::PathPixel, y as u64 * w as u64 + x as u64);
+                let index = y as u64 * w as u64 + x as u64;
+                let mut rng = Rng::new(settings.seed, Domain::PathPixel, index);
                 let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
                 for s in 0..spp {
                     let j = rng.uniform2();
@@ -79,8 +84,9 @@ pub fn render_path_traced(
                     };
                     let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
                     let l = tracer.radiance(o, d, &mut rng);
-                    if !l.is_finite() {
+                    if !is_valid_sample(l) {
                         bad += 1;
+                        first = first.or(Some((index, s, l)));
                         continue;
                     }
                     let l = l.as_dvec3();
@@ -97,10 +103,27 @@ pub fn render_path_traced(
                 };
             }
             non_finite.fetch_add(bad, Ordering::Relaxed);
+            if let Some(f) = first {
+                let mut g = first_invalid.lock().expect("no panics while held");
+                *g = Some(g.map_or(f, |a| if a.0 <= f.0 { a } else { f }));
+            }
             bar.inc(1);
         });
     bar.finish_and_clear();
     stats.non_finite_samples += non_finite.into_inner();
+    if let Some((index, s, l)) = first_invalid.into_inner().expect("no panics while held") {
+        let (x, y) = (index % w as u64, index / w as u64);
+        stats.note_invalid(Some(InvalidValue {
+            kind: "camera sample".to_string(),
+            at: [x, y],
+            sample: s,
+            path: vec![format!(
+                "path-traced camera ray, pixel ({x}, {y}), sample {s}, seed {}",
+                settings.seed
+            )],
+            value: l.to_array(),
+        }));
+    }
     commands.insert_resource(film);
     commands.insert_resource(var);
     times.record("path_trace", start.elapsed());
