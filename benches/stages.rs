@@ -204,7 +204,7 @@ fn final_gather(c: &mut Criterion) {
     prepare_world(&mut world, settings, Default::default(), Default::default());
     full.run(&mut world);
     let mut gather = Schedule::default();
-    gather.add_systems(render_image);
+    gather.add_systems(render_image::<photonmap::estimate::Filter>);
     let mut g = c.benchmark_group("final_gather");
     g.sample_size(10);
     g.throughput(Throughput::Elements((size * size * gather_rays) as u64));

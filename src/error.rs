@@ -21,6 +21,14 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// A scene entity breaks a rule of `crate::validate` (whatever the scene's source).
+    #[error("invalid scene: {entity}: {reason}")]
+    InvalidScene {
+        /// The entity, by label where it has one.
+        entity: String,
+        /// The rule it breaks.
+        reason: String,
+    },
     /// A setting is out of range.
     #[error("invalid setting: {0}")]
     Settings(String),

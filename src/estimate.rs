@@ -59,6 +59,55 @@ pub enum Estimate {
     Disk,
 }
 
+/// A density-estimation filter: how much each photon found counts. Implement it to try a
+/// new filter without touching the estimator (`examples/custom_filter.rs`); [`Filter`], the
+/// built-in ones, implements it too. The caustic estimate is generic over it
+/// (`render_schedule_with`).
+pub trait PhotonFilter: Send + Sync + 'static {
+    /// Weight of a photon at squared distance `d2` (m²) in a search of squared radius `r2`.
+    fn weight(&self, d2: f32, r2: f32) -> f32;
+
+    /// (1 / π r²) ∫ w dA over the disk: what the disk area is multiplied by, so that a
+    /// constant photon density is estimated without bias.
+    fn normalisation(&self) -> f32;
+
+    /// The irradiance (W/m²) from the photons found, as (squared distance, power), within
+    /// squared radius `r2`: Σ w Φ / (norm · π r²). Override it for a filter that is not a
+    /// kernel (the differential filter picks its own radius).
+    #[inline]
+    fn estimate(&self, found: impl Iterator<Item = (f32, Spectrum)>, r2: f32) -> Spectrum
+    where
+        Self: Sized,
+    {
+        let sum: Spectrum = found.map(|(d2, phi)| phi * self.weight(d2, r2)).sum();
+        sum / (self.normalisation() * PI * r2)
+    }
+}
+
+/// The filter the caustic estimate uses, as a resource: `Filter` (from the settings) for
+/// the built-in ones, or a user's type with `render_schedule_with`.
+#[derive(bevy_ecs::prelude::Resource, Clone, Debug)]
+pub struct CausticFilter<F: PhotonFilter>(pub F);
+
+impl PhotonFilter for Filter {
+    #[inline]
+    fn weight(&self, d2: f32, r2: f32) -> f32 {
+        Filter::weight(*self, d2, r2)
+    }
+    #[inline]
+    fn normalisation(&self) -> f32 {
+        Filter::normalisation(*self)
+    }
+    #[inline]
+    fn estimate(&self, found: impl Iterator<Item = (f32, Spectrum)>, r2: f32) -> Spectrum {
+        if *self == Filter::Differential {
+            return differential(found, r2);
+        }
+        let sum: Spectrum = found.map(|(d2, phi)| phi * Filter::weight(*self, d2, r2)).sum();
+        sum / (Filter::normalisation(*self) * PI * r2)
+    }
+}
+
 impl Filter {
     /// Weight of a photon at squared distance `d2` in a search of squared radius `r2`.
     #[inline]
@@ -94,14 +143,14 @@ impl Filter {
 /// than k photons are near). For a Lambertian surface the outgoing radiance is ρ/π · E.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub fn irradiance<M: MapKind>(
+pub fn irradiance<M: MapKind, F: PhotonFilter>(
     map: &PhotonMap<M>,
     p: Vec3,
     n: Vec3,
     k: usize,
     max_r2: f32,
     estimate: Estimate,
-    filter: Filter,
+    filter: &F,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
     let r2 = nearest_photons(map, p, n, k, max_r2, scratch);
@@ -125,13 +174,13 @@ pub fn nearest_photons<M: MapKind>(
 /// The second half of [`irradiance`]: the filtered estimate over the photons in `scratch`
 /// found within squared radius `r2`, W/m².
 #[inline]
-pub fn filtered_irradiance<M: MapKind>(
+pub fn filtered_irradiance<M: MapKind, F: PhotonFilter>(
     map: &PhotonMap<M>,
     p: Vec3,
     n: Vec3,
     r2: f32,
     estimate: Estimate,
-    filter: Filter,
+    filter: &F,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
     if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
@@ -141,16 +190,11 @@ pub fn filtered_irradiance<M: MapKind>(
         Estimate::Sphere => true,
         Estimate::Disk => (map.position(i) - p).dot(n).powi(2) <= DISK_THICKNESS * DISK_THICKNESS * r2,
     };
-    if filter == Filter::Differential {
-        return differential(map, scratch, r2, in_disk);
-    }
-    let mut sum = Spectrum::ZERO;
-    for (i, d2) in scratch.found() {
-        if in_disk(i) {
-            sum += map.power(i) * filter.weight(d2, r2);
-        }
-    }
-    sum / (filter.normalisation() * PI * r2)
+    let found = scratch
+        .found()
+        .filter(|&(i, _)| in_disk(i))
+        .map(|(i, d2)| (d2, map.power(i)));
+    filter.estimate(found, r2)
 }
 
 /// The photon that set the search radius, if the search stopped at k photons: the farthest
@@ -173,18 +217,9 @@ pub fn boundary_photon(scratch: &KnnScratch, r2: f32) -> Option<u32> {
 /// The differential filter: grow the radius photon by photon (nearest first) and watch
 /// the estimate Σ Φ / π d_j²; once it rises or falls by more than the noise allows over
 /// two consecutive checkpoints, the disk has reached an edge: stop at the checkpoint
-/// before the trend.
-fn differential<M: MapKind>(
-    map: &PhotonMap<M>,
-    scratch: &mut KnnScratch,
-    r2: f32,
-    in_disk: impl Fn(u32) -> bool,
-) -> Spectrum {
-    let mut found: Vec<(f32, Spectrum)> = scratch
-        .found()
-        .filter(|(i, _)| in_disk(*i))
-        .map(|(i, d2)| (d2, map.power(i)))
-        .collect();
+/// before the trend. `found`: (squared distance, power) within squared radius `r2`.
+fn differential(found: impl Iterator<Item = (f32, Spectrum)>, r2: f32) -> Spectrum {
+    let mut found: Vec<(f32, Spectrum)> = found.collect();
     found.sort_by(|a, b| a.0.total_cmp(&b.0));
     let n = found.len();
     let first = (n / 4).max(8);

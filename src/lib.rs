@@ -101,6 +101,7 @@ pub mod scene;
 pub mod settings;
 pub mod sweep;
 pub mod triangle;
+pub mod validate;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;

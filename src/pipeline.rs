@@ -12,6 +12,7 @@ use bevy_ecs::schedule::SingleThreadedExecutor;
 
 use crate::effects::{EffectOverrides, Effects, caustics_enabled, global_pass_enabled, media_enabled};
 use crate::error::{Error, Result};
+use crate::estimate::{CausticFilter, Filter, PhotonFilter};
 use crate::film::OutputPaths;
 use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
@@ -27,13 +28,15 @@ use crate::systems::emit::emit_photons;
 use crate::systems::gather::render_image;
 use crate::systems::path_trace::render_path_traced;
 use crate::systems::precompute_irradiance::precompute_irradiance;
+use crate::systems::validate_scene::{InvalidScene, scene_is_valid, validate_scene};
 use crate::systems::write_film::{WriteErrors, write_film};
 
 /// The coarse phases of a render, run in this order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RenderSet {
-    /// After this set, `SceneGeometry`, `LightSet` and every light's `ProjectionMaps` exist
-    /// and `Effects` says which optional effects will run, and why.
+    /// After this set, the scene obeys `crate::validate` (or `InvalidScene` says why not and
+    /// nothing later runs), `SceneGeometry`, `LightSet` and every light's `ProjectionMaps`
+    /// exist and `Effects` says which optional effects will run, and why.
     BuildScene,
     /// After this set, each enabled map has its `PhotonRays` leaving the lights.
     Emit,
@@ -72,22 +75,44 @@ pub fn map_traced<M: MapKind>(stored: Option<Res<StoredPhotons<M>>>) -> bool {
 /// The render schedule for `settings`: build the scene, both photon passes, gather, write.
 /// Choices made at build time (the method, the interaction rule) pick which systems go in;
 /// `--method path` runs only `BuildScene`, `Gather` (the path-tracing oracle) and `Write`.
+/// The caustic filter is `settings.filter` (the world's `CausticFilter<Filter>`, which
+/// [`prepare_world`] inserts).
 pub fn render_schedule(settings: &RenderSettings) -> Schedule {
+    match settings.interaction {
+        Interaction::Max => render_schedule_with::<MaxPower, Filter>(settings),
+        Interaction::Total => render_schedule_with::<TotalPower, Filter>(settings),
+    }
+}
+
+/// [`render_schedule`] with the photon bounce's Russian-roulette rule `R` and the caustic
+/// estimate's filter `F` given as types: a user's rule or filter goes in here, with its
+/// value inserted as `CausticFilter(f)` (see `examples/custom_filter.rs`). The command line
+/// maps to the same call; `settings.interaction` and `settings.filter` are not read.
+pub fn render_schedule_with<R: InteractionRule, F: PhotonFilter>(settings: &RenderSettings) -> Schedule {
     use RenderSet::*;
     let mut s = Schedule::default();
     s.set_executor(SingleThreadedExecutor::new());
     s.configure_sets((BuildScene, Emit, Bounce, BuildMaps, Gather, Write).chain());
+    // An invalid scene stops after validation (`run` returns the error).
+    s.configure_sets((Emit, Bounce, BuildMaps, Gather, Write).run_if(scene_is_valid));
     if settings.method == Method::Path {
         // The oracle: the scene, then the film by path tracing; no photon pass, no maps.
         s.add_systems((
-            build_scene_bvh.in_set(BuildScene),
+            (validate_scene, build_scene_bvh.run_if(scene_is_valid))
+                .chain()
+                .in_set(BuildScene),
             render_path_traced.in_set(Gather),
             write_film.in_set(Write),
         ));
         return s;
     }
     s.add_systems((
-        (build_scene_bvh, build_projection_maps, analyze_scene_effects)
+        (
+            validate_scene,
+            (build_scene_bvh, build_projection_maps, analyze_scene_effects)
+                .chain()
+                .run_if(scene_is_valid),
+        )
             .chain()
             .in_set(BuildScene),
         emit_photons::<Global>.in_set(Emit).run_if(global_pass_enabled),
@@ -103,30 +128,21 @@ pub fn render_schedule(settings: &RenderSettings) -> Schedule {
             .after(build_photon_map::<Global>)
             .run_if(precomputed_irradiance_enabled),
         build_volume_map.in_set(BuildMaps).run_if(media_enabled),
-        render_image.in_set(Gather),
+        render_image::<F>.in_set(Gather),
         write_film.in_set(Write),
-    ));
-    match settings.interaction {
-        Interaction::Max => add_bounce_systems::<MaxPower>(&mut s),
-        Interaction::Total => add_bounce_systems::<TotalPower>(&mut s),
-    }
-    s
-}
-
-/// Adds both maps' bounce systems with interaction rule `R`.
-pub fn add_bounce_systems<R: InteractionRule>(s: &mut Schedule) {
-    s.add_systems((
         trace_photon_bounces::<Global, R>
-            .in_set(RenderSet::Bounce)
+            .in_set(Bounce)
             .run_if(map_emitted::<Global>),
         trace_photon_bounces::<Caustic, R>
-            .in_set(RenderSet::Bounce)
+            .in_set(Bounce)
             .run_if(map_emitted::<Caustic>),
     ));
+    s
 }
 
 /// Inserts the resources every stage expects (settings, outputs, counters).
 pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: OutputPaths, progress: Progress) {
+    world.insert_resource(CausticFilter(settings.filter));
     world.insert_resource(settings);
     world.insert_resource(outputs);
     world.insert_resource(progress);
@@ -147,6 +163,9 @@ pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -
         .build()
         .map_err(|e| Error::Settings(format!("thread pool: {e}")))?;
     pool.install(|| schedule.run(world));
+    if let Some(InvalidScene(e)) = world.remove_resource::<InvalidScene>() {
+        return Err(e);
+    }
     match world.resource_mut::<WriteErrors>().0.drain(..).next() {
         Some(e) => Err(e),
         None => Ok(()),

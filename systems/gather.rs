@@ -32,8 +32,8 @@ use crate::Spectrum;
 use crate::bsdf::{Material, SpecularSample, TransportMode};
 use crate::effects::Effects;
 use crate::estimate::{
-    DISK_THICKNESS, Filter, NORMAL_AGREEMENT, boundary_photon, filtered_irradiance, irradiance,
-    nearest_photons,
+    CausticFilter, DISK_THICKNESS, Filter, NORMAL_AGREEMENT, PhotonFilter, boundary_photon,
+    filtered_irradiance, irradiance, nearest_photons,
 };
 use crate::film::Film;
 use crate::geometry::{Origin, SceneGeometry};
@@ -54,8 +54,9 @@ const SPLIT_DEPTH: u32 = 2;
 /// Specular bounces a final-gather ray follows before it gives up.
 const GATHER_SPECULAR_DEPTH: u32 = 8;
 
-/// Everything a camera path reads, borrowed from the world for the length of the stage.
-pub struct Integrator<'a> {
+/// Everything a camera path reads, borrowed from the world for the length of the stage;
+/// `F` filters the caustic estimate.
+pub struct Integrator<'a, F: PhotonFilter = Filter> {
     /// Triangles and BVH.
     pub geom: &'a SceneGeometry,
     /// Emitters.
@@ -76,6 +77,8 @@ pub struct Integrator<'a> {
     pub settings: &'a RenderSettings,
     /// Squared maximum search radius, m².
     pub max_r2: f32,
+    /// Filter of the caustic estimate.
+    pub caustic_filter: &'a F,
 }
 
 /// Per-thread mutable state of a camera path.
@@ -91,11 +94,12 @@ pub struct PathState {
     pub trace: Option<Vec<String>>,
 }
 
-impl<'a> Integrator<'a> {
+impl<'a> Integrator<'a, Filter> {
     /// An integrator with no photon maps and no medium: direct lighting and specular
     /// recursion only (for probing the scene outside the render stage, e.g. in tests).
     pub fn direct_only(geom: &'a SceneGeometry, lights: &'a LightSet, settings: &'a RenderSettings) -> Self {
         Integrator {
+            caustic_filter: &settings.filter,
             geom,
             lights,
             global: None,
@@ -108,7 +112,9 @@ impl<'a> Integrator<'a> {
             max_r2: 0.0,
         }
     }
+}
 
+impl<'a, F: PhotonFilter> Integrator<'a, F> {
     /// Radiance arriving at the camera along the ray (`o`, unit `d`). `inside` is the
     /// absorption coefficient of the glass the ray travels in, if any (glass is clear of the
     /// medium); outside glass the ray marches the medium.
@@ -408,7 +414,15 @@ impl<'a> Integrator<'a> {
         let prev = st.clock.switch(GatherPart::Caustic);
         let r2 = nearest_photons(map, p, n, s.k_caustic as usize, self.max_r2, &mut st.scratch);
         st.clock.switch(GatherPart::Filter);
-        let e = filtered_irradiance(map, p, n, r2, s.caustic_estimate, s.filter, &mut st.scratch);
+        let e = filtered_irradiance(
+            map,
+            p,
+            n,
+            r2,
+            s.caustic_estimate,
+            self.caustic_filter,
+            &mut st.scratch,
+        );
         st.clock.switch(prev);
         e
     }
@@ -425,7 +439,7 @@ impl<'a> Integrator<'a> {
                 s.k_global as usize,
                 self.max_r2,
                 s.global_estimate,
-                Filter::None,
+                &Filter::None,
                 &mut st.scratch,
             )
         })
@@ -487,10 +501,12 @@ pub struct RenderMaps<'w> {
     pub volume: Option<Res<'w, PhotonMap<Volume>>>,
 }
 
-/// Renders the film from the first camera.
+/// Renders the film from the first camera, the caustic estimate filtered by `F` (the
+/// world's [`CausticFilter<F>`]).
 #[allow(clippy::too_many_arguments)]
-pub fn render_image(
+pub fn render_image<F: PhotonFilter>(
     cameras: Query<&Camera>,
+    filter: Res<CausticFilter<F>>,
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     maps: RenderMaps,
@@ -519,6 +535,7 @@ pub fn render_image(
         medium: crate::effects::active_medium(medium.as_deref(), effects.as_deref()),
         settings: &settings,
         max_r2: max_r * max_r,
+        caustic_filter: &filter.0,
     };
     let (w, h) = (camera.width, camera.height);
     let spp = settings.spp;

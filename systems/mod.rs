@@ -3,6 +3,7 @@
 //!
 //! | set | system | reads | writes |
 //! |---|---|---|---|
+//! | `BuildScene` | [`validate_scene::validate_scene`] | every scene entity, `Medium` | `InvalidScene` (on a violation) |
 //! | `BuildScene` | [`build_bvh::build_scene_bvh`] | mesh entities, lights | `SceneGeometry`, `LightSet` |
 //! | `BuildScene` | [`build_projection_maps::build_projection_maps`] | `SceneGeometry`, `LightSet`, `Medium` | `ProjectionMaps` |
 //! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `ProjectionMaps`, `Medium` | `Effects` |
@@ -23,4 +24,5 @@ pub mod emit;
 pub mod gather;
 pub mod path_trace;
 pub mod precompute_irradiance;
+pub mod validate_scene;
 pub mod write_film;

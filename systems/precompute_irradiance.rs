@@ -48,7 +48,7 @@ pub fn precompute_irradiance(
                 k,
                 max_r * max_r,
                 settings.global_estimate,
-                Filter::None,
+                &Filter::None,
                 scratch,
             )
         })

@@ -77,7 +77,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
             2000,
             0.25,
             Estimate::Sphere,
-            Filter::None,
+            &Filter::None,
             &mut scratch,
         );
         let rel = (e.x / expected - 1.0).abs();

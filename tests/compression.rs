@@ -53,7 +53,7 @@ fn compact_photons_change_the_estimate_by_under_half_a_percent() {
             50,
             r * r,
             Estimate::Sphere,
-            Filter::None,
+            &Filter::None,
             &mut scratch,
         );
         let b = exact(stored, p, nrm, 50, r * r);

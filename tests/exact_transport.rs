@@ -120,7 +120,7 @@ fn photons_through_water_keep_their_flux() {
                 2000,
                 0.04,
                 Estimate::Disk,
-                Filter::None,
+                &Filter::None,
                 &mut scratch,
             )
             .x as f64;

@@ -20,6 +20,7 @@ use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, 
 use photonmap::scenes::{icosphere, quad};
 use photonmap::settings::RenderSettings;
 use photonmap::systems::bounce::MaxPower;
+use photonmap::systems::build_bvh::build_scene_bvh;
 use photonmap::systems::gather::Integrator;
 
 fn diffuse(albedo: f32) -> Material {
@@ -1036,11 +1037,11 @@ fn thousands_of_identical_triangles_and_a_far_outlier_vertex() {
 
 #[test]
 fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
-    // A plane whose albedo is NaN (bundles are not validated yet, so it reaches the render)
-    // under a point light fills the frame: every camera sample is invalid. Both methods count
+    // A plane whose albedo turns NaN after validation (a test-only stage) under a point
+    // light fills the frame: every camera sample is invalid. Both methods count
     // them, and no NaN reaches the film. (Every other test asserts the count is 0.)
     use photonmap::film::OutputPaths;
-    use photonmap::pipeline::{prepare_world, render_schedule, run};
+    use photonmap::pipeline::{RenderSet, prepare_world, render_schedule, run};
     use photonmap::report::{Progress, RenderStats};
     use photonmap::settings::Method;
     for method in [Method::Photon, Method::Path] {
@@ -1052,7 +1053,7 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
                 Vec3::new(5.0, 5.0, 0.0),
                 Vec3::new(-5.0, 5.0, 0.0),
             ]),
-            diffuse(f32::NAN),
+            diffuse(0.5),
         ));
         world.spawn(Light::Point {
             position: Vec3::new(0.0, 0.0, 0.5),
@@ -1064,7 +1065,9 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
             spp: 2,
             ..quick()
         };
+        // The NaN goes in after validation, which would refuse it.
         let mut schedule = render_schedule(&settings);
+        schedule.add_systems(poison_albedo.after(build_scene_bvh).before(RenderSet::Emit));
         prepare_world(&mut world, settings, OutputPaths::default(), Progress::default());
         run(&mut world, &mut schedule, None).expect("render");
         let film = world.resource::<photonmap::film::Film>();
@@ -1090,6 +1093,84 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
                 first.path
             );
         }
+    }
+}
+
+/// Test-only stage: every surface's albedo becomes NaN, after the scene was validated.
+fn poison_albedo(mut geom: ResMut<SceneGeometry>) {
+    for s in &mut geom.surfaces {
+        s.material = diffuse(f32::NAN);
+    }
+}
+
+/// Scene validation refuses what the stages could not trust, whatever the scene's source,
+/// naming the entity: a NaN albedo, an ior of 0, a 0x0 camera, an index out of range.
+#[test]
+fn invalid_bundles_are_refused_by_validation_naming_the_entity() {
+    use photonmap::error::Error;
+    use photonmap::film::OutputPaths;
+    use photonmap::pipeline::{prepare_world, render_schedule, run};
+    use photonmap::report::Progress;
+    let glass = |ior: f32| Material::Glass {
+        ior,
+        absorption: Spectrum::ZERO,
+    };
+    let mut bad_index = plane(1.0);
+    bad_index.indices[0][2] = 99;
+    type Spawn = Box<dyn Fn(&mut World)>;
+    let cases: Vec<(&str, Spawn, &str)> = vec![
+        (
+            "nan-albedo",
+            Box::new(|w: &mut World| {
+                w.spawn(SurfaceBundle::new("nan-albedo", plane(1.0), diffuse(f32::NAN)));
+            }),
+            "albedo",
+        ),
+        (
+            "zero-ior",
+            Box::new(move |w: &mut World| {
+                w.spawn(SurfaceBundle::new("zero-ior", plane(1.0), glass(0.0)));
+            }),
+            "ior 0",
+        ),
+        (
+            "bad-index",
+            Box::new(move |w: &mut World| {
+                w.spawn(SurfaceBundle::new("bad-index", bad_index.clone(), diffuse(0.5)));
+            }),
+            "index 99 out of range",
+        ),
+        (
+            "camera",
+            Box::new(|w: &mut World| {
+                w.spawn(Camera::look_at(Vec3::Y, Vec3::ZERO, 0.8, 0, 0));
+            }),
+            "image size 0x0",
+        ),
+    ];
+    for (entity, spawn, reason) in cases {
+        let mut world = World::new();
+        world.spawn(surface(plane(1.0), diffuse(0.5)));
+        world.spawn(Light::Point {
+            position: Vec3::Y,
+            intensity: Spectrum::ONE,
+        });
+        world.spawn(Camera::look_at(Vec3::new(0.0, 2.0, 2.0), Vec3::ZERO, 0.8, 4, 4));
+        spawn(&mut world);
+        let settings = quick();
+        let mut schedule = render_schedule(&settings);
+        prepare_world(&mut world, settings, OutputPaths::default(), Progress::default());
+        match run(&mut world, &mut schedule, None) {
+            Err(e @ Error::InvalidScene { .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains(entity) && msg.contains(reason), "{msg}");
+            }
+            other => panic!("{entity}: expected an invalid scene, got {other:?}"),
+        }
+        assert!(
+            world.get_resource::<SceneGeometry>().is_none(),
+            "{entity}: stages ran on it"
+        );
     }
 }
 
