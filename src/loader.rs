@@ -13,8 +13,9 @@
 //!   times intensity, position and -Z axis from the node's world transform;
 //! * the first perspective camera; image size from `scenes[0].extras.render`.
 //!
-//! Everything is validated here (finite positions, indices in range, ior > 0), so the
-//! stages can trust the scene.
+//! Everything is validated here (finite positions, indices in range, ior > 0), naming the
+//! file, and nothing is spawned unless the whole file is valid; `validate_scene` checks the
+//! spawned entities again by the same rules (`crate::validate`), as it does any scene.
 
 use std::path::Path;
 
@@ -25,7 +26,9 @@ use serde::Deserialize;
 use crate::Spectrum;
 use crate::error::{Error, Result};
 use crate::medium::Medium;
-use crate::scene::{Camera, Emissive, Label, Light, Material, RenderOrigin, Transform, TriangleMesh};
+use crate::scene::{
+    Camera, Emissive, Label, Light, Material, RenderOrigin, SurfaceBundle, Transform, TriangleMesh,
+};
 
 /// What the loader found, for the report.
 #[derive(Clone, Debug, Default)]
@@ -60,60 +63,45 @@ struct RenderExtras {
     height: u32,
 }
 
-/// Loads a `.gltf` or `.glb` file into `world`.
+/// Loads a `.gltf` or `.glb` file into `world`: nothing is spawned unless the whole file
+/// is valid.
 pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     // The gltf crate indexes some arrays unchecked while validating (a POSITION accessor
     // index past the end panics in gltf-json 1.4.1): a panic there is a malformed file,
     // reported like any other fault, and never reaches the user as a backtrace.
-    let mut scratch = World::new();
-    match guard_panics(|| load_into(path, &mut scratch)) {
-        Ok(Ok(scene)) => {
-            move_entities(&mut scratch, world);
-            Ok(scene)
+    let (info, scene) = match guard_panics(|| parse(path)) {
+        Ok(r) => r?,
+        Err(reason) => {
+            return Err(Error::scene(
+                path,
+                format!("malformed glTF: the parser failed ({reason})"),
+            ));
         }
-        Ok(Err(e)) => Err(e),
-        Err(reason) => Err(Error::scene(
-            path,
-            format!("malformed glTF: the parser failed ({reason})"),
-        )),
+    };
+    for (surface, emissive) in scene.surfaces {
+        let mut e = world.spawn(surface);
+        if let Some(em) = emissive {
+            e.insert(em);
+        }
     }
+    for light in scene.lights {
+        world.spawn(light);
+    }
+    world.spawn(scene.camera);
+    if let Some(m) = scene.medium {
+        world.insert_resource(m);
+    }
+    world.insert_resource(scene.origin);
+    Ok(info)
 }
 
-/// Moves the scene components and the medium from `from` into `to`.
-fn move_entities(from: &mut World, to: &mut World) {
-    let meshes: Vec<Entity> = from
-        .query_filtered::<Entity, With<TriangleMesh>>()
-        .iter(from)
-        .collect();
-    for e in meshes {
-        let mesh = from.entity_mut(e).take::<TriangleMesh>().expect("queried");
-        let xf = from.entity_mut(e).take::<Transform>().unwrap_or_default();
-        let material = from
-            .entity_mut(e)
-            .take::<Material>()
-            .expect("every mesh has a material");
-        let label = from.entity_mut(e).take::<Label>().unwrap_or(Label(String::new()));
-        let mut spawned = to.spawn((mesh, xf, material, label));
-        if let Some(em) = from.entity_mut(e).take::<Emissive>() {
-            spawned.insert(em);
-        }
-    }
-    let lights: Vec<Entity> = from.query_filtered::<Entity, With<Light>>().iter(from).collect();
-    for e in lights {
-        let light = from.entity_mut(e).take::<Light>().expect("queried");
-        let label = from.entity_mut(e).take::<Label>().unwrap_or(Label(String::new()));
-        to.spawn((light, label));
-    }
-    let cameras: Vec<Camera> = from.query::<&Camera>().iter(from).copied().collect();
-    for c in cameras {
-        to.spawn(c);
-    }
-    if let Some(m) = from.remove_resource::<Medium>() {
-        to.insert_resource(m);
-    }
-    if let Some(o) = from.remove_resource::<RenderOrigin>() {
-        to.insert_resource(o);
-    }
+/// What a file describes, before anything is spawned.
+struct Parsed {
+    surfaces: Vec<(SurfaceBundle, Option<Emissive>)>,
+    lights: Vec<(Light, Label)>,
+    camera: Camera,
+    medium: Option<Medium>,
+    origin: RenderOrigin,
 }
 
 thread_local! {
@@ -143,8 +131,8 @@ fn guard_panics<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
     })
 }
 
-/// The loader proper, into a fresh world.
-fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
+/// The loader proper: the file's scene, validated, nothing spawned.
+fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
     let err = |reason: String| Error::scene(path, reason);
     let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
     let bytes = check_required_extensions(bytes).map_err(err)?;
@@ -162,14 +150,13 @@ fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
         None => SceneExtras::default(),
     };
     let (width, height) = extras.render.map(|r| (r.width, r.height)).unwrap_or((256, 256));
-    if let Some(m) = extras.medium {
-        let medium = Medium {
-            sigma_a: m.sigma_a.into(),
-            sigma_s: m.sigma_s.into(),
-            g: m.g,
-        };
-        medium.validate().map_err(|r| err(format!("scene extras: {r}")))?;
-        world.insert_resource(medium);
+    let medium = extras.medium.map(|m| Medium {
+        sigma_a: m.sigma_a.into(),
+        sigma_s: m.sigma_s.into(),
+        g: m.g,
+    });
+    if let Some(m) = &medium {
+        m.validate().map_err(|r| err(format!("scene extras: {r}")))?;
     }
     if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
         return Err(err(format!("image size {width}x{height} out of range")));
@@ -206,6 +193,7 @@ fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
         ..LoadedScene::default()
     };
     let mut camera = None;
+    let (mut surfaces, mut lights) = (Vec::new(), Vec::new());
     for (node, world_m) in nodes {
         let m: Mat4 = (render_from_world * world_m).as_mat4();
         let name = node.name().unwrap_or("").to_string();
@@ -220,10 +208,13 @@ fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
                 })?;
                 out.meshes += 1;
                 out.triangles += tri_mesh.indices.len();
-                let mut e = world.spawn((tri_mesh, Transform(m), material, Label(name.clone())));
-                if let Some(radiance) = emission {
-                    e.insert(Emissive { radiance });
-                }
+                let surface = SurfaceBundle {
+                    mesh: tri_mesh,
+                    transform: Transform(m),
+                    material,
+                    label: Label(name.clone()),
+                };
+                surfaces.push((surface, emission.map(|radiance| Emissive { radiance })));
             }
         }
         if let (Some(cam), None) = (node.camera(), camera.as_ref())
@@ -271,7 +262,7 @@ fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
                     irradiance: c,
                 },
             };
-            world.spawn((l, Label(name.clone())));
+            lights.push((l, Label(name.clone())));
             out.lights += 1;
         }
     }
@@ -279,9 +270,16 @@ fn load_into(path: &Path, world: &mut World) -> Result<LoadedScene> {
     if out.triangles == 0 {
         return Err(err("the scene has no triangles".into()));
     }
-    world.spawn(camera);
-    world.insert_resource(RenderOrigin(origin));
-    Ok(out)
+    Ok((
+        out,
+        Parsed {
+            surfaces,
+            lights,
+            camera,
+            medium,
+            origin: RenderOrigin(origin),
+        },
+    ))
 }
 
 /// Extensions the loader implements.
