@@ -454,6 +454,11 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                 let Some(scattered) = R::roulette(albedo, phi, xi) else {
                     return depth as u64 + 1;
                 };
+                // No shading-normal adjoint here: it would make photon transport follow the
+                // camera's shading-normal BSDF, which is not energy conserving (an albedo
+                // 0.999 smooth furnace lost 60% over its ~1000 bounces), and pbrt's SPPM
+                // leaves it out too; `transport::interreflection_off_a_coarse_smooth_shaded_
+                // diffuse_sphere` agrees with the oracle without it (+0.55%, 2.5σ).
                 phi = scattered;
                 after = "diffuse vertex";
                 let mut wi = Frame::from_normal(ns).to_world(cosine_hemisphere(rng.uniform2()));

@@ -180,6 +180,30 @@ fn caustic_through_a_coarse_smooth_shaded_sphere() {
     );
 }
 
+/// A coarse (80-facet) smooth-shaded white sphere (ρ = 0.9) on the floor: diffuse
+/// interreflection through vertices whose shading normals are up to 20° off the facets'.
+fn coarse_white_sphere_on_the_floor() -> World {
+    let mut world = base();
+    world.spawn(SurfaceBundle::new(
+        "white",
+        icosphere(Vec3::new(0.0, 0.35, 0.2), 0.3, 1, false),
+        diffuse(0.9),
+    ));
+    world
+}
+
+#[test]
+fn interreflection_off_a_coarse_smooth_shaded_diffuse_sphere() {
+    // Photons leaving its diffuse vertices carry no shading-normal adjoint (see
+    // `systems/bounce.rs`); the oracle's camera paths use the same shading-normal BSDF.
+    compare(
+        "L D D, coarse smooth diffuse sphere",
+        coarse_white_sphere_on_the_floor,
+        pm(200_000, 0, 64),
+        256,
+    );
+}
+
 /// A floor whose only diffuse interreflection goes through a mirror: the base scene with
 /// a 4 x 4 m mirror ceiling (reflectance 0.9) at height 1.5, and the light's own surface a
 /// black mirror instead of a black diffuser, so no diffuse surface sees another: the floor
