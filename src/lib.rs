@@ -14,7 +14,17 @@
 //!   photon mapper against it.
 //!
 //! The stages are systems in one [`bevy_ecs::schedule::Schedule`], ordered by the
-//! [`pipeline::RenderSet`] sets; [`pipeline::render_schedule`] is the table of contents.
+//! [`pipeline::RenderSet`] sets; [`pipeline::render_schedule_with`] is the table of
+//! contents:
+//!
+//! | set (postcondition) | systems, in order |
+//! |---|---|
+//! | `BuildScene`: the scene is valid; geometry, lights, projection maps and `Effects` exist | [`systems::validate_scene`], [`systems::build_bvh`], [`systems::build_projection_maps`], [`systems::analyze_effects`] |
+//! | `Emit`: each enabled map has photons leaving the lights | [`systems::emit`] (global, caustic) |
+//! | `Bounce`: every photon stored or absorbed, with rule `R` | [`systems::bounce`] (global, caustic) |
+//! | `BuildMaps`: balanced kd-trees | [`systems::build_maps`] (global, caustic, volume), [`systems::precompute_irradiance`] |
+//! | `Gather`: the film holds the radiance, caustics filtered by `F` | [`systems::gather`] (or [`systems::path_trace`] for `--method path`) |
+//! | `Write`: the files are on disk | [`systems::write_film`] |
 //! Scenes, lights, materials and cameras are entities with components ([`scene`]); photons
 //! live in structure-of-arrays resources ([`photon`]), never one entity each.
 //!
@@ -44,6 +54,37 @@
 //!   direction towards where it came from.
 //! * Every random number is derived from the seed and a photon, pixel or sample index, so a
 //!   render repeats bit for bit with any thread count.
+//!
+//! ## Swapping a filter or a roulette rule
+//! Both are types: implement [`estimate::PhotonFilter`] (or
+//! [`systems::bounce::InteractionRule`]) and name it in [`pipeline::render_schedule_with`];
+//! the filter's value goes in the world (`examples/custom_filter.rs`,
+//! `examples/custom_rule.rs`):
+//! ```
+//! use bevy_ecs::prelude::*;
+//! use photonmap::estimate::{CausticFilter, PhotonFilter};
+//! use photonmap::pipeline::{prepare_world, render_schedule_with, run};
+//! use photonmap::systems::bounce::MaxPower;
+//!
+//! /// Epanechnikov: w = 1 − d²/r², whose disk integral is half the disk's area.
+//! struct Epanechnikov;
+//! impl PhotonFilter for Epanechnikov {
+//!     fn weight(&self, d2: f32, r2: f32) -> f32 { (1.0 - d2 / r2).max(0.0) }
+//!     fn normalisation(&self) -> f32 { 0.5 }
+//! }
+//!
+//! let mut world = World::new();
+//! photonmap::scenes::cornell_box(&mut world);
+//! photonmap::pipeline::set_camera_size(&mut world, 8, 8);
+//! let settings = photonmap::settings::RenderSettings {
+//!     global_photons: 1000, caustic_photons: 10_000, spp: 1, gather_rays: 1,
+//!     ..Default::default()
+//! };
+//! let mut schedule = render_schedule_with::<MaxPower, Epanechnikov>(&settings);
+//! world.insert_resource(CausticFilter(Epanechnikov));
+//! prepare_world(&mut world, settings, Default::default(), Default::default());
+//! run(&mut world, &mut schedule, Some(1)).unwrap();
+//! ```
 //!
 //! ## Swapping a stage
 //! A stage is one system; remove it from the schedule and add a function of your own in the
