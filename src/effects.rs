@@ -6,7 +6,8 @@ use bevy_ecs::prelude::*;
 use serde::Serialize;
 
 /// An optional effect of the renderer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum EffectName {
     /// L S+ D paths through mirrors and glass: the caustic map.
     Caustics,

@@ -37,7 +37,8 @@ pub const NORMAL_AGREEMENT: f32 = 0.5;
 pub const DISK_THICKNESS: f32 = 0.15;
 
 /// Weighting of photons by their distance to the query point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Filter {
     /// Box: every photon weighs 1.
     None,
@@ -51,7 +52,8 @@ pub enum Filter {
 }
 
 /// Which photons near the query point count.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Estimate {
     /// The k nearest photons in a sphere.
     Sphere,

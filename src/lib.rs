@@ -120,6 +120,7 @@
 
 pub mod bsdf;
 pub mod budget;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod effects;
 pub mod error;
@@ -140,6 +141,7 @@ pub mod rng;
 pub mod sampling;
 pub mod scene;
 pub mod settings;
+#[cfg(feature = "cli")]
 pub mod sweep;
 pub mod triangle;
 pub mod validate;

@@ -4,7 +4,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::Resource;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 /// Wall time of every stage that ran, in schedule order.
@@ -199,18 +198,53 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// A bar over `len` items, or a hidden one.
-    pub fn bar(&self, len: u64, what: &str) -> ProgressBar {
-        if !self.enabled {
-            return ProgressBar::hidden();
-        }
-        let bar = ProgressBar::new(len);
-        bar.set_style(
-            ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}")
+    /// A bar over `len` items, or a hidden one (always hidden without the `cli` feature).
+    pub fn bar(&self, len: u64, what: &str) -> Bar {
+        #[cfg(feature = "cli")]
+        {
+            use indicatif::{ProgressBar, ProgressStyle};
+            if !self.enabled {
+                return Bar(None);
+            }
+            let bar = ProgressBar::new(len);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{msg:>16} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}",
+                )
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> "),
-        );
-        bar.set_message(what.to_string());
-        bar
+            );
+            bar.set_message(what.to_string());
+            Bar(Some(bar))
+        }
+        #[cfg(not(feature = "cli"))]
+        {
+            let _ = (len, what);
+            Bar()
+        }
+    }
+}
+
+/// A progress bar on stderr, or nothing.
+pub struct Bar(#[cfg(feature = "cli")] Option<indicatif::ProgressBar>);
+
+impl Bar {
+    /// Advances the bar by `n` items.
+    #[inline]
+    pub fn inc(&self, n: u64) {
+        #[cfg(feature = "cli")]
+        if let Some(b) = &self.0 {
+            b.inc(n);
+        }
+        #[cfg(not(feature = "cli"))]
+        let _ = n;
+    }
+
+    /// Removes the bar.
+    pub fn finish_and_clear(&self) {
+        #[cfg(feature = "cli")]
+        if let Some(b) = &self.0 {
+            b.finish_and_clear();
+        }
     }
 }

@@ -80,7 +80,8 @@ pub enum Emission {
 }
 
 /// The light-transport algorithm of a render.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Method {
     /// Two-pass photon mapping (Jensen): the product.
     Photon,
@@ -100,7 +101,8 @@ impl Method {
 }
 
 /// Which rule turns reflectance and photon power into a survival probability.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Interaction {
     /// P = max(r Φ) / max(Φ) (Jensen's chromatic rule).
     Max,
@@ -109,7 +111,8 @@ pub enum Interaction {
 }
 
 /// A photon map to look at directly (`--show`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ShowMap {
     /// The global map's estimate ρ/π E_g: all light, blotchy.
     Global,
