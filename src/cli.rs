@@ -264,7 +264,10 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             exr: Some(args.output.clone()),
             png: Some(png.clone()),
         },
-        Progress { enabled: !args.quiet },
+        Progress {
+            enabled: !args.quiet,
+            profile_parts: !args.quiet || args.report.is_some(),
+        },
         args.threads,
     )?;
     let total = start.elapsed().as_secs_f64();

@@ -76,9 +76,11 @@ impl GatherPart {
 
 /// Exclusive time per [`GatherPart`] on one thread: [`PartClock::switch`] charges the time
 /// since the last switch to the part that was running and starts the next (one clock read
-/// a switch, about 20 ns).
+/// a switch, about 20 ns; a dozen switches a camera sample). A clock that is off
+/// ([`PartClock::off`], the default) reads no clock at all.
 #[derive(Clone, Debug)]
 pub struct PartClock {
+    on: bool,
     current: GatherPart,
     since: Instant,
     spent: [Duration; GatherPart::ALL.len()],
@@ -86,18 +88,35 @@ pub struct PartClock {
 
 impl Default for PartClock {
     fn default() -> Self {
+        Self::off()
+    }
+}
+
+impl PartClock {
+    /// A clock that times the parts.
+    pub fn on() -> Self {
         Self {
+            on: true,
             current: GatherPart::Specular,
             since: Instant::now(),
             spent: [Duration::ZERO; GatherPart::ALL.len()],
         }
     }
-}
 
-impl PartClock {
+    /// A clock that keeps track of the part but times nothing.
+    pub fn off() -> Self {
+        Self {
+            on: false,
+            ..Self::on()
+        }
+    }
+
     /// Starts `part`; returns the part that was running (switch back to it when done).
     #[inline]
     pub fn switch(&mut self, part: GatherPart) -> GatherPart {
+        if !self.on {
+            return std::mem::replace(&mut self.current, part);
+        }
         let now = Instant::now();
         self.spent[self.current as usize] += now - self.since;
         self.since = now;
@@ -190,11 +209,14 @@ impl RenderStats {
     }
 }
 
-/// Whether the stages show progress bars (off for `--quiet` and in tests).
+/// What the stages report while they run (both off for `--quiet` without `--report`, and
+/// in tests).
 #[derive(Resource, Clone, Copy, Debug, Default)]
 pub struct Progress {
     /// Show bars on stderr.
     pub enabled: bool,
+    /// Time the render stage's parts (`StageTimes::gather_parts`); off, they cost nothing.
+    pub profile_parts: bool,
 }
 
 impl Progress {

@@ -192,7 +192,10 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             &settings,
             EffectOverrides::default(),
             OutputPaths::default(),
-            Progress { enabled: false },
+            Progress {
+                enabled: false,
+                profile_parts: true,
+            },
             args.threads,
         )?;
         let total = start.elapsed().as_secs_f64();

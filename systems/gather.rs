@@ -561,7 +561,11 @@ pub fn render_image<F: PhotonFilter>(
         .enumerate()
         .for_each(|(y, row)| {
             let mut scratch = KnnScratch::default();
-            let mut clock = PartClock::default();
+            let mut clock = if progress.profile_parts {
+                PartClock::on()
+            } else {
+                PartClock::off()
+            };
             let (mut invalid, mut first) = (0u64, None);
             for (x, px) in row.iter_mut().enumerate() {
                 let index = y as u64 * w as u64 + x as u64;
@@ -623,5 +627,7 @@ pub fn render_image<F: PhotonFilter>(
     commands.insert_resource(film);
     let elapsed = start.elapsed();
     times.record("render_image", elapsed);
-    times.gather_parts = parts.apportion(elapsed.as_secs_f64());
+    if progress.profile_parts {
+        times.gather_parts = parts.apportion(elapsed.as_secs_f64());
+    }
 }
