@@ -20,7 +20,7 @@ use serde::Serialize;
 use crate::effects::EffectOverrides;
 use crate::error::{Error, Result};
 use crate::film::OutputPaths;
-use crate::report::{Progress, StageTimes};
+use crate::report::{Progress, Stage, StageTimes};
 use crate::settings::{Method, RenderSettings};
 
 /// relMSE = a / spp + b / (spp g) + c / N.
@@ -173,20 +173,6 @@ pub struct BudgetPlan {
     pub settings: RenderSettings,
 }
 
-fn photon_seconds(times: &StageTimes) -> f64 {
-    times
-        .stages
-        .iter()
-        .filter(|(n, _)| {
-            n.starts_with("emit_")
-                || n.starts_with("trace_")
-                || n.starts_with("build_") && n.ends_with("_map")
-                || n == "precompute_irradiance"
-        })
-        .map(|(_, t)| t)
-        .sum()
-}
-
 /// Calibrates on `scene` and plans settings for `budget` seconds, starting from `base`.
 pub fn plan(
     scene: Option<&Path>,
@@ -216,11 +202,11 @@ pub fn plan(
     let (with_gather, px_small) = calibrate(16)?;
     let (without, _) = calibrate(0)?;
     let photons = (base.global_photons + base.caustic_photons).max(1) as f64;
-    let render = |t: &StageTimes| t.get("render_image").unwrap_or(0.0);
+    let render = |t: &StageTimes| t.get(Stage::RenderImage).unwrap_or(0.0);
     let per_sample = render(&without) / px_small;
     let per_gather_ray = ((render(&with_gather) - render(&without)) / (px_small * 16.0)).max(0.0);
-    let per_photon = photon_seconds(&with_gather).min(photon_seconds(&without)) / photons;
-    let fixed = with_gather.total() - photon_seconds(&with_gather) - render(&with_gather);
+    let per_photon = with_gather.photon_pass().min(without.photon_pass()) / photons;
+    let fixed = with_gather.total() - with_gather.photon_pass() - render(&with_gather);
     let cost = CostModel {
         per_photon,
         per_sample,
@@ -301,8 +287,8 @@ fn plan_path(
     };
     let world = render_scene_in(world, &calib, overrides, threads)?;
     let times = world.resource::<StageTimes>();
-    let per_sample = times.get("path_trace").unwrap_or(0.0) / (sw * sh * 4) as f64;
-    let fixed = (times.total() - times.get("path_trace").unwrap_or(0.0)).max(0.0);
+    let per_sample = times.get(Stage::PathTrace).unwrap_or(0.0) / (sw * sh * 4) as f64;
+    let fixed = (times.total() - times.get(Stage::PathTrace).unwrap_or(0.0)).max(0.0);
     let calibration_seconds = start.elapsed().as_secs_f64();
     let pixels = (w * h) as f64;
     let left = (budget - calibration_seconds - fixed).max(0.0);

@@ -13,7 +13,7 @@ use crate::film::{Film, OutputPaths};
 use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, Volume};
 use crate::pipeline::render_scene;
-use crate::report::{Progress, RenderStats, StageTimes};
+use crate::report::{Progress, RenderStats, Stage, StageTimes};
 use crate::settings::{Interaction, Method, RenderSettings, ShowMap};
 
 /// photonmap: two-pass photon mapping (Jensen) on a bevy_ecs schedule.
@@ -286,7 +286,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     }
     let mean = film.mean();
     let spp_per_second = times
-        .get("path_trace")
+        .get(Stage::PathTrace)
         .filter(|t| *t > 0.0)
         .map(|t| settings.spp as f64 / t);
     let non_finite_samples = world.resource::<RenderStats>().non_finite_samples;

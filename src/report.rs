@@ -6,11 +6,77 @@ use std::time::{Duration, Instant};
 use bevy_ecs::prelude::Resource;
 use serde::Serialize;
 
+/// Every stage a render times. Its [`Stage::name`] is what the report prints
+/// (`emit_global_photons`); code asks the enum, never the name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Scene validation.
+    ValidateScene,
+    /// Triangles, BVH and emitters.
+    BuildSceneBvh,
+    /// Every light's projection maps.
+    BuildProjectionMaps,
+    /// Which effects the scene calls for.
+    AnalyzeSceneEffects,
+    /// Emission of a photon map's photons (the map's name).
+    EmitPhotons(&'static str),
+    /// Tracing a photon map's photons.
+    TracePhotons(&'static str),
+    /// Balancing a photon map's kd-tree.
+    BuildMap(&'static str),
+    /// Merging and balancing the volume map.
+    BuildVolumeMap,
+    /// Irradiance precomputed at global photons.
+    PrecomputeIrradiance,
+    /// The photon mapper's render stage.
+    RenderImage,
+    /// The path-tracing oracle's render stage.
+    PathTrace,
+    /// Writing the files.
+    WriteFilm,
+}
+
+impl Stage {
+    /// Name in reports.
+    pub fn name(self) -> String {
+        match self {
+            Stage::ValidateScene => "validate_scene".into(),
+            Stage::BuildSceneBvh => "build_scene_bvh".into(),
+            Stage::BuildProjectionMaps => "build_projection_maps".into(),
+            Stage::AnalyzeSceneEffects => "analyze_scene_effects".into(),
+            Stage::EmitPhotons(m) => format!("emit_{m}_photons"),
+            Stage::TracePhotons(m) => format!("trace_{m}_photons"),
+            Stage::BuildMap(m) => format!("build_{m}_map"),
+            Stage::BuildVolumeMap => "build_volume_map".into(),
+            Stage::PrecomputeIrradiance => "precompute_irradiance".into(),
+            Stage::RenderImage => "render_image".into(),
+            Stage::PathTrace => "path_trace".into(),
+            Stage::WriteFilm => "write_film".into(),
+        }
+    }
+
+    /// Part of the photon pass (emission, tracing, map building, precomputation): the
+    /// time that scales with the photon count.
+    pub fn is_photon_pass(self) -> bool {
+        matches!(
+            self,
+            Stage::EmitPhotons(_)
+                | Stage::TracePhotons(_)
+                | Stage::BuildMap(_)
+                | Stage::BuildVolumeMap
+                | Stage::PrecomputeIrradiance
+        )
+    }
+}
+
 /// Wall time of every stage that ran, in schedule order.
 #[derive(Resource, Default, Clone, Debug, Serialize)]
 pub struct StageTimes {
-    /// (stage name, seconds).
+    /// (stage name, seconds), as the report prints them.
     pub stages: Vec<(String, f64)>,
+    /// The stage of each entry of `stages`.
+    #[serde(skip)]
+    pub kinds: Vec<Stage>,
     /// The render stage split into its parts, (part name, seconds): the wall time of
     /// `render_image` apportioned by the CPU time the threads spent in each part.
     pub gather_parts: Vec<(String, f64)>,
@@ -18,13 +84,27 @@ pub struct StageTimes {
 
 impl StageTimes {
     /// Adds a stage's wall time.
-    pub fn record(&mut self, name: &str, elapsed: Duration) {
-        self.stages.push((name.to_string(), elapsed.as_secs_f64()));
+    pub fn record(&mut self, stage: Stage, elapsed: Duration) {
+        self.stages.push((stage.name(), elapsed.as_secs_f64()));
+        self.kinds.push(stage);
     }
 
-    /// Seconds of the named stage, if it ran.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        self.stages.iter().find(|(n, _)| n == name).map(|(_, s)| *s)
+    /// Seconds of `stage`, if it ran.
+    pub fn get(&self, stage: Stage) -> Option<f64> {
+        self.kinds
+            .iter()
+            .position(|k| *k == stage)
+            .map(|i| self.stages[i].1)
+    }
+
+    /// Seconds of the photon pass ([`Stage::is_photon_pass`]).
+    pub fn photon_pass(&self) -> f64 {
+        self.kinds
+            .iter()
+            .zip(&self.stages)
+            .filter(|(k, _)| k.is_photon_pass())
+            .map(|(_, (_, t))| t)
+            .sum()
     }
 
     /// Sum over all stages, s.

@@ -26,7 +26,7 @@ use crate::lights::LightSet;
 use crate::math::Frame;
 use crate::medium::Medium;
 use crate::projection::ProjectionMaps;
-use crate::report::{RenderStats, StageTimes};
+use crate::report::{RenderStats, Stage, StageTimes};
 use crate::rng::kronecker;
 use crate::sampling::cosine_hemisphere;
 
@@ -103,7 +103,7 @@ pub fn analyze_scene_effects(
     }
     stats.effects = effects.lines();
     commands.insert_resource(effects);
-    times.record("analyze_scene_effects", start.elapsed());
+    times.record(Stage::AnalyzeSceneEffects, start.elapsed());
 }
 
 /// Probe rays from every emitter whose caustic projection map marks a cell, from its

@@ -27,7 +27,7 @@ use crate::math::Frame;
 use crate::math::{beer_lambert, is_valid_sample};
 use crate::medium::{Medium, sample_henyey_greenstein};
 use crate::photon::{MapKind, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
-use crate::report::{InvalidValue, Progress, RenderStats, StageTimes};
+use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, mix64};
 use crate::sampling::cosine_hemisphere;
 use crate::settings::RenderSettings;
@@ -226,7 +226,7 @@ pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
         commands.insert_resource(VolumeScatter::<M>::new(volume));
     }
     commands.insert_resource(stored);
-    times.record(&format!("trace_{}_photons", M::NAME), start.elapsed());
+    times.record(Stage::TracePhotons(M::NAME), start.elapsed());
 }
 
 /// What every photon path of a pass reads.

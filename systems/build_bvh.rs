@@ -16,7 +16,7 @@ use obvhs::triangle::Triangle;
 
 use crate::geometry::{BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord};
 use crate::lights::{AreaLight, Emitter, LightSet};
-use crate::report::StageTimes;
+use crate::report::{Stage, StageTimes};
 use crate::sampling::Distribution1D;
 use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh};
 
@@ -153,5 +153,5 @@ pub fn build_scene_bvh(
 
     commands.insert_resource(geom);
     commands.insert_resource(set);
-    times.record("build_scene_bvh", start.elapsed());
+    times.record(Stage::BuildSceneBvh, start.elapsed());
 }

@@ -9,7 +9,7 @@ use bevy_ecs::prelude::*;
 
 use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, MapKind, StoredPhotons, Volume, VolumeScatter};
-use crate::report::StageTimes;
+use crate::report::{Stage, StageTimes};
 
 /// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`].
 pub fn build_photon_map<M: MapKind>(
@@ -19,7 +19,7 @@ pub fn build_photon_map<M: MapKind>(
 ) {
     let start = Instant::now();
     commands.insert_resource(PhotonMap::<M>::build(&stored));
-    times.record(&format!("build_{}_map", M::NAME), start.elapsed());
+    times.record(Stage::BuildMap(M::NAME), start.elapsed());
 }
 
 /// Merges the volume photons of both passes (global first, then caustic) and balances
@@ -47,5 +47,5 @@ pub fn build_volume_map(
     }
     commands.insert_resource(PhotonMap::<Volume>::build(&stored));
     commands.insert_resource(stored);
-    times.record("build_volume_map", start.elapsed());
+    times.record(Stage::BuildVolumeMap, start.elapsed());
 }

@@ -14,7 +14,7 @@ use crate::geometry::SceneGeometry;
 use crate::lights::{Emitter, LightSet};
 use crate::medium::Medium;
 use crate::projection::ProjectionMaps;
-use crate::report::{RenderStats, StageTimes};
+use crate::report::{RenderStats, Stage, StageTimes};
 use crate::scene::Light;
 use crate::settings::{Emission, RenderSettings};
 
@@ -55,5 +55,5 @@ pub fn build_projection_maps(
         })
         .collect();
     commands.insert_resource(maps);
-    times.record("build_projection_maps", start.elapsed());
+    times.record(Stage::BuildProjectionMaps, start.elapsed());
 }

@@ -25,7 +25,7 @@ use crate::geometry::{SceneGeometry, Sphere};
 use crate::lights::LightSet;
 use crate::photon::{MapKind, PhotonRays};
 use crate::projection::ProjectionMaps;
-use crate::report::{RenderStats, StageTimes};
+use crate::report::{RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, kronecker};
 use crate::settings::RenderSettings;
 
@@ -129,5 +129,5 @@ pub fn emit_photons<M: MapKind>(
     }
     stats.emitted.push((M::NAME.to_string(), rays.emitted));
     commands.insert_resource(rays);
-    times.record(&format!("emit_{}_photons", M::NAME), start.elapsed());
+    times.record(Stage::EmitPhotons(M::NAME), start.elapsed());
 }

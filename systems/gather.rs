@@ -42,7 +42,9 @@ use crate::lights::{Emitter, LightSet};
 use crate::math::{Frame, beer_lambert, is_valid_sample};
 use crate::medium::{Medium, henyey_greenstein};
 use crate::photon::{Caustic, Global, Irradiance, Volume, flags};
-use crate::report::{GatherPart, InvalidValue, PartClock, PartTotals, Progress, RenderStats, StageTimes};
+use crate::report::{
+    GatherPart, InvalidValue, PartClock, PartTotals, Progress, RenderStats, Stage, StageTimes,
+};
 use crate::rng::{Domain, Rng};
 use crate::sampling::cosine_hemisphere;
 use crate::scene::Camera;
@@ -626,7 +628,7 @@ pub fn render_image<F: PhotonFilter>(
     }
     commands.insert_resource(film);
     let elapsed = start.elapsed();
-    times.record("render_image", elapsed);
+    times.record(Stage::RenderImage, elapsed);
     if progress.profile_parts {
         times.gather_parts = parts.apportion(elapsed.as_secs_f64());
     }

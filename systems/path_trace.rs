@@ -23,7 +23,7 @@ use crate::lights::LightSet;
 use crate::math::is_valid_sample;
 use crate::medium::Medium;
 use crate::path::PathTracer;
-use crate::report::{InvalidValue, Progress, RenderStats, StageTimes};
+use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::scene::Camera;
 use crate::settings::RenderSettings;
@@ -126,5 +126,5 @@ pub fn render_path_traced(
     }
     commands.insert_resource(film);
     commands.insert_resource(var);
-    times.record("path_trace", start.elapsed());
+    times.record(Stage::PathTrace, start.elapsed());
 }

@@ -17,7 +17,7 @@ use crate::estimate::{Filter, irradiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::{Global, Irradiance, StoredPhotons};
-use crate::report::StageTimes;
+use crate::report::{Stage, StageTimes};
 use crate::settings::RenderSettings;
 
 /// Builds [`PhotonMap<Irradiance>`] from every `settings.irradiance_stride`-th global photon.
@@ -60,7 +60,7 @@ pub fn precompute_irradiance(
     cache.flags = vec![0; picked.len()];
     cache.power = e;
     commands.insert_resource(PhotonMap::build(&cache));
-    times.record("precompute_irradiance", start.elapsed());
+    times.record(Stage::PrecomputeIrradiance, start.elapsed());
 }
 
 /// Morton (Z-order) key of a point in the unit cube, 10 bits an axis.

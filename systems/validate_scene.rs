@@ -14,7 +14,7 @@ use bevy_ecs::prelude::*;
 
 use crate::error::Error;
 use crate::medium::Medium;
-use crate::report::StageTimes;
+use crate::report::{Stage, StageTimes};
 use crate::scene::{Camera, Emissive, Label, Light, Material, Transform, TriangleMesh};
 use crate::validate;
 
@@ -78,5 +78,5 @@ pub fn validate_scene(
     if let Some(error) = first {
         commands.insert_resource(InvalidScene(error));
     }
-    times.record("validate_scene", start.elapsed());
+    times.record(Stage::ValidateScene, start.elapsed());
 }

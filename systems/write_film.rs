@@ -7,7 +7,7 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::film::{Film, OutputPaths};
-use crate::report::StageTimes;
+use crate::report::{Stage, StageTimes};
 
 /// Errors of the write stage, for the caller to report (a system cannot return them).
 #[derive(Resource, Default, Debug)]
@@ -27,5 +27,5 @@ pub fn write_film(
     if let Some(Err(e)) = paths.png.as_ref().map(|p| film.write_png(p)) {
         errors.0.push(e);
     }
-    times.record("write_film", start.elapsed());
+    times.record(Stage::WriteFilm, start.elapsed());
 }

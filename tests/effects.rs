@@ -259,7 +259,9 @@ fn final_gather_and_direct_parts_match_the_time_their_work_adds() {
                 .1
         };
         [
-            times.get("render_image").expect("render stage"),
+            times
+                .get(photonmap::report::Stage::RenderImage)
+                .expect("render stage"),
             part("final_gather"),
             part("direct"),
         ]
