@@ -7,13 +7,8 @@
 
 use bevy_ecs::prelude::*;
 use glam::Vec3;
-use photonmap::Spectrum;
-use photonmap::film::{Film, OutputPaths};
-use photonmap::pipeline::{prepare_world, render_schedule, run};
-use photonmap::report::{Progress, RenderStats};
-use photonmap::scene::{Camera, Light, Material, SurfaceBundle};
+use photonmap::prelude::*;
 use photonmap::scenes::quad;
-use photonmap::settings::RenderSettings;
 
 fn main() -> Result<(), photonmap::error::Error> {
     let (albedo, intensity, height) = (0.6f32, 20.0f32, 2.0f32);

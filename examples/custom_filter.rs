@@ -7,12 +7,7 @@
 //! `cargo run --release --example custom_filter`
 
 use bevy_ecs::prelude::*;
-use photonmap::estimate::{CausticFilter, Filter, PhotonFilter};
-use photonmap::film::{Film, OutputPaths};
-use photonmap::pipeline::{prepare_world, render_schedule_with, run};
-use photonmap::report::Progress;
-use photonmap::settings::RenderSettings;
-use photonmap::systems::bounce::MaxPower;
+use photonmap::prelude::*;
 
 /// w = 1 − d²/r²: (1/πr²) ∫ w dA = 1/2.
 struct Epanechnikov;

@@ -8,13 +8,7 @@
 //! `cargo run --release --example custom_rule`
 
 use bevy_ecs::prelude::*;
-use photonmap::Spectrum;
-use photonmap::estimate::Filter;
-use photonmap::film::{Film, OutputPaths};
-use photonmap::pipeline::{prepare_world, render_schedule_with, run};
-use photonmap::report::{Progress, RenderStats};
-use photonmap::settings::RenderSettings;
-use photonmap::systems::bounce::{InteractionRule, MaxPower};
+use photonmap::prelude::*;
 
 /// P = mean reflectance.
 struct MeanReflectance;

@@ -154,3 +154,20 @@ pub mod scenes;
 
 /// Linear Rec.709 RGB; used for power (W), radiance (W/(m² sr)) and albedo alike.
 pub type Spectrum = glam::Vec3;
+
+/// What a scene author or a stage swapper needs, in one `use photonmap::prelude::*`.
+pub mod prelude {
+    pub use crate::Spectrum;
+    pub use crate::error::Error;
+    pub use crate::estimate::{CausticFilter, Filter, PhotonFilter};
+    pub use crate::film::{Film, OutputPaths};
+    pub use crate::loader::load_gltf;
+    pub use crate::medium::Medium;
+    pub use crate::pipeline::{RenderSet, prepare_world, render_schedule, render_schedule_with, run};
+    pub use crate::report::{Progress, RenderStats, StageTimes};
+    pub use crate::scene::{
+        Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh,
+    };
+    pub use crate::settings::RenderSettings;
+    pub use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower};
+}

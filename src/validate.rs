@@ -57,6 +57,23 @@ pub fn mesh(m: &TriangleMesh) -> Result<(), String> {
     Ok(())
 }
 
+/// The mesh placed by `m`: every vertex finite and within [`MAX_COORD`] of the origin
+/// (a finite transform can still carry finite local positions out of f32's reach).
+pub fn placed_mesh(mesh: &TriangleMesh, m: &Mat4) -> Result<(), String> {
+    let far = mesh
+        .positions
+        .iter()
+        .map(|p| m.transform_point3(*p))
+        .position(|p| !p.is_finite() || p.abs().max_element() > MAX_COORD);
+    match far {
+        Some(bad) => Err(format!(
+            "vertex {bad} placed at {} m, beyond {MAX_COORD:e} m from the origin",
+            m.transform_point3(mesh.positions[bad])
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Reflectances in [0, 1] (energy conserving), ior positive, absorption non-negative.
 pub fn material(m: &Material) -> Result<(), String> {
     let reflectance = |c: Spectrum, what: &str| {
@@ -105,10 +122,10 @@ pub fn transform(m: &Mat4) -> Result<(), String> {
 /// cones ordered within [−1, 1].
 pub fn light(l: &Light) -> Result<(), String> {
     let direction = |d: Vec3| {
-        if d.is_finite() && d.length_squared() > 0.0 {
+        if d.is_finite() && (d.length() - 1.0).abs() <= 1e-3 {
             Ok(())
         } else {
-            Err(format!("light direction {d} must be finite and non-zero"))
+            Err(format!("light direction {d} must be a unit vector"))
         }
     };
     let position = |p: Vec3| {

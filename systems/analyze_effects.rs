@@ -22,13 +22,14 @@ use glam::Vec2;
 use crate::bsdf::{Material, TransportMode};
 use crate::effects::{Effect, EffectOverrides, Effects};
 use crate::geometry::SceneGeometry;
-use crate::lights::LightSet;
+use crate::lights::{Emitter, LightSet};
 use crate::math::Frame;
 use crate::medium::Medium;
 use crate::projection::ProjectionMaps;
 use crate::report::{RenderStats, Stage, StageTimes};
 use crate::rng::kronecker;
 use crate::sampling::cosine_hemisphere;
+use crate::scene::Light;
 
 /// Diffuse triangles probed for interreflection (spread over the scene).
 const PROBE_TRIANGLES: usize = 256;
@@ -116,10 +117,17 @@ fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet, projection: &
         for target in &geom.specular_bounds {
             for i in 0..PROBE_RAYS {
                 let u = [0, 1, 2, 3].map(|d| kronecker(i, d, 0.5));
-                let ray = emitter.sample_emission(geom, Some(target), u, proj);
-                // Aim at a point of the target sphere from the sampled origin.
-                let aim = target.center + (Vec2::new(u[2], u[3]) - 0.5).extend(0.0) * target.radius;
-                let d = (aim - ray.origin).normalize_or_zero();
+                // The map was built aiming at the scene's bounds: sample it the same way.
+                let ray = emitter.sample_emission(geom, Some(&geom.bounds), u, proj);
+                // Aim at a point of the target sphere from the sampled origin; a
+                // directional light's rays keep its direction (its map's marked cells are
+                // the ones whose beam meets a target).
+                let d = if matches!(emitter, Emitter::Punctual(Light::Directional { .. })) {
+                    ray.dir
+                } else {
+                    let aim = target.center + (Vec2::new(u[2], u[3]) - 0.5).extend(0.0) * target.radius;
+                    (aim - ray.origin).normalize_or_zero()
+                };
                 if d == glam::Vec3::ZERO {
                     continue;
                 }

@@ -60,6 +60,9 @@ pub fn validate_scene(
         let what = name(e, label, "mesh");
         fail(what.clone(), validate::mesh(mesh));
         fail(what.clone(), xf.map_or(Ok(()), |t| validate::transform(&t.0)));
+        if let Some(t) = xf {
+            fail(what.clone(), validate::placed_mesh(mesh, &t.0));
+        }
         fail(what.clone(), validate::material(material));
         fail(
             what,

@@ -1104,7 +1104,8 @@ fn poison_albedo(mut geom: ResMut<SceneGeometry>) {
 }
 
 /// Scene validation refuses what the stages could not trust, whatever the scene's source,
-/// naming the entity: a NaN albedo, an ior of 0, a 0x0 camera, an index out of range.
+/// naming the entity: a NaN albedo, an ior of 0, an index out of range, a light direction
+/// that is not a unit vector, a mesh placed beyond f32's reach, a 0x0 camera.
 #[test]
 fn invalid_bundles_are_refused_by_validation_naming_the_entity() {
     use photonmap::error::Error;

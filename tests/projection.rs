@@ -158,3 +158,40 @@ fn spot_lit_scene_matches_rejection_sampling_and_the_upward_spot_costs_nothing()
         emitted(&projected)
     );
 }
+
+/// The floor and glass sphere of [`spot_scene`] under a point light outside the scene's
+/// bounding sphere (so it emits into a cone at it, whose share of its power the coverage
+/// folds in) and a slanted directional light (disk sectors).
+fn point_and_directional_scene(world: &mut World) {
+    spot_scene(world);
+    let spots: Vec<Entity> = world
+        .query::<(Entity, &Light)>()
+        .iter(world)
+        .map(|(e, _)| e)
+        .collect();
+    for e in spots {
+        world.despawn(e);
+    }
+    world.spawn(Light::Point {
+        position: Vec3::new(1.0, 4.0, 0.5),
+        intensity: Spectrum::splat(10.0),
+    });
+    world.spawn(Light::Directional {
+        direction: Vec3::new(0.3, -1.0, 0.2).normalize(),
+        irradiance: Spectrum::splat(1.0),
+    });
+}
+
+#[test]
+fn point_and_directional_lights_match_rejection_sampling() {
+    let [projected, _] = projection_matches_rejection("point and directional", point_and_directional_scene);
+    let coverage = &projected.resource::<RenderStats>().light_coverage;
+    assert_eq!(coverage.len(), 2);
+    // The point light emits only into the cone at the scene (under half its sphere); the
+    // caustic cells are a small part of that.
+    assert!(
+        coverage[0].1 < 0.5 && coverage[0].2 > 0.0 && coverage[0].2 < coverage[0].1,
+        "{coverage:?}"
+    );
+    assert!(coverage[1].2 > 0.0 && coverage[1].2 < 0.2, "{coverage:?}");
+}
