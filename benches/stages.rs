@@ -9,7 +9,11 @@
 //! * `build_map`: kd-tree balancing at 1e4..1e7 photons (n log n);
 //! * `knn`: k = 20/50/100 queries on 1e5 and 1e6 photons, ours against `kiddo`'s
 //!   ImmutableKdTree on the same positions;
-//! * `final_gather`: gather rays per second of the render stage.
+//! * `caustic_estimate`: caustic k-NN queries plus the cone filter per second, at the
+//!   caustic photons' own positions on the default scene's map;
+//! * `precompute_irradiance`: global photons whose irradiance is precomputed per second;
+//! * `render_stage`: the whole render stage (camera rays, direct light, caustics, final
+//!   gathering), in camera samples and in gather rays per second.
 //!
 //! Run: `cargo bench --bench stages` (add `-- knn` to run one group).
 
@@ -187,8 +191,9 @@ fn knn(c: &mut Criterion) {
     g.finish();
 }
 
-fn final_gather(c: &mut Criterion) {
-    let (size, gather_rays) = (64u32, 16u32);
+/// The default scene at 64x64 after its photon pass and map builds.
+fn rendered_default_scene(gather_rays: u32) -> World {
+    let size = 64u32;
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
     for mut cam in world.query::<&mut Camera>().iter_mut(&mut world) {
@@ -203,14 +208,75 @@ fn final_gather(c: &mut Criterion) {
     let mut full = render_schedule(&settings);
     prepare_world(&mut world, settings, Default::default(), Default::default());
     full.run(&mut world);
-    let mut gather = Schedule::default();
-    gather.add_systems(render_image::<photonmap::estimate::Filter>);
-    let mut g = c.benchmark_group("final_gather");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements((size * size * gather_rays) as u64));
-    g.bench_function("gather_rays", |b| b.iter(|| gather.run(&mut world)));
+    world
+}
+
+fn caustic_estimate(c: &mut Criterion) {
+    use photonmap::estimate::{Estimate, Filter, filtered_irradiance, nearest_photons};
+    use photonmap::photon::Caustic;
+    let world = rendered_default_scene(1);
+    let map = world.resource::<PhotonMap<Caustic>>();
+    let settings = world.resource::<RenderSettings>();
+    let max_r = settings.search_radius(world.resource::<SceneGeometry>().bounds.radius);
+    let stride = (map.len() / 20_000).max(1);
+    let queries: Vec<(Vec3, Vec3)> = (0..map.len())
+        .step_by(stride)
+        .map(|i| (map.position(i as u32), map.dir(i as u32)))
+        .collect();
+    let k = settings.k_caustic as usize;
+    let mut g = c.benchmark_group("caustic_estimate");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(queries.len() as u64));
+    g.bench_function("knn_and_cone_filter", |b| {
+        b.iter(|| {
+            use rayon::prelude::*;
+            queries
+                .par_iter()
+                .map_init(KnnScratch::default, |scratch, &(p, n)| {
+                    let r2 = nearest_photons(map, p, n, k, max_r * max_r, scratch);
+                    filtered_irradiance(map, p, n, r2, Estimate::Sphere, &Filter::Cone, scratch).x
+                })
+                .sum::<f32>()
+        })
+    });
     g.finish();
 }
 
-criterion_group!(benches, emission, photon_tracing, map_build, knn, final_gather);
+fn precompute(c: &mut Criterion) {
+    let mut world = rendered_default_scene(1);
+    let photons = world.resource::<PhotonMap<Global>>().len();
+    let stride = world.resource::<RenderSettings>().irradiance_stride.max(1) as usize;
+    let mut stage = Schedule::default();
+    stage.add_systems(photonmap::systems::precompute_irradiance::precompute_irradiance);
+    let mut g = c.benchmark_group("precompute_irradiance");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements((photons / stride) as u64));
+    g.bench_function("irradiance_photons", |b| b.iter(|| stage.run(&mut world)));
+    g.finish();
+}
+
+fn render_stage(c: &mut Criterion) {
+    let (size, gather_rays) = (64u32, 16u32);
+    let mut world = rendered_default_scene(gather_rays);
+    let mut stage = Schedule::default();
+    stage.add_systems(render_image::<photonmap::estimate::Filter>);
+    let mut g = c.benchmark_group("render_stage");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements((size * size) as u64));
+    g.bench_function("camera_samples", |b| b.iter(|| stage.run(&mut world)));
+    g.throughput(Throughput::Elements((size * size * gather_rays) as u64));
+    g.bench_function("gather_rays", |b| b.iter(|| stage.run(&mut world)));
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    emission,
+    photon_tracing,
+    map_build,
+    knn,
+    caustic_estimate,
+    precompute,
+    render_stage
+);
 criterion_main!(benches);
