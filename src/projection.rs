@@ -171,29 +171,14 @@ fn punctual_map(light: &Light, aim: Option<&Sphere>, targets: &[Sphere]) -> Proj
     match *light {
         Light::Point { position, .. } => {
             let (frame, cos_max) = crate::lights::point_emission_cone(position, aim);
-            let theta = |u: f32| (1.0 - u * (1.0 - cos_max)).clamp(-1.0, 1.0).acos();
-            ProjectionMap::build(|x, y| {
-                let (axis, alpha) = polar_patch(x, y, theta);
-                targets
-                    .iter()
-                    .any(|s| cone_meets_sphere(position, frame.to_world(axis), alpha, s, 0.0))
-            })
+            cone_map(position, frame, cos_max, targets)
         }
         Light::Spot {
             position,
             direction,
             cos_outer,
             ..
-        } => {
-            let frame = Frame::from_normal(direction);
-            let theta = |u: f32| (1.0 - u * (1.0 - cos_outer)).clamp(-1.0, 1.0).acos();
-            ProjectionMap::build(|x, y| {
-                let (axis, alpha) = polar_patch(x, y, theta);
-                targets
-                    .iter()
-                    .any(|s| cone_meets_sphere(position, frame.to_world(axis), alpha, s, 0.0))
-            })
-        }
+        } => cone_map(position, Frame::from_normal(direction), cos_outer, targets),
         Light::Directional { direction, .. } => {
             let Some(aim) = aim else {
                 return ProjectionMap::full();
@@ -218,6 +203,18 @@ fn punctual_map(light: &Light, aim: Option<&Sphere>, targets: &[Sphere]) -> Proj
             })
         }
     }
+}
+
+/// The map of directions sampled uniformly in the cone of half-angle acos(`cos_max`) about
+/// `frame`'s +Z from `apex` (`uniform_cone`: cos θ = 1 − u₀ (1 − cos_max), φ = 2π u₁).
+fn cone_map(apex: Vec3, frame: Frame, cos_max: f32, targets: &[Sphere]) -> ProjectionMap {
+    let theta = |u: f32| (1.0 - u * (1.0 - cos_max)).clamp(-1.0, 1.0).acos();
+    ProjectionMap::build(|x, y| {
+        let (axis, alpha) = polar_patch(x, y, theta);
+        targets
+            .iter()
+            .any(|s| cone_meets_sphere(apex, frame.to_world(axis), alpha, s, 0.0))
+    })
 }
 
 /// The centre direction (local frame, +Z the pole) and bounding half-angle of grid cell
