@@ -81,9 +81,20 @@ pub trait PhotonFilter: Send + Sync + 'static {
     where
         Self: Sized,
     {
-        let sum: Spectrum = found.map(|(d2, phi)| phi * self.weight(d2, r2)).sum();
-        sum / (self.normalisation() * PI * r2)
+        kernel_estimate(self, found, r2)
     }
+}
+
+/// Σ w Φ / (norm · π r²): the estimate of a kernel filter over the photons found, as
+/// (squared distance, power), within squared radius `r2`.
+#[inline]
+pub fn kernel_estimate<F: PhotonFilter>(
+    f: &F,
+    found: impl Iterator<Item = (f32, Spectrum)>,
+    r2: f32,
+) -> Spectrum {
+    let sum: Spectrum = found.map(|(d2, phi)| phi * f.weight(d2, r2)).sum();
+    sum / (f.normalisation() * PI * r2)
 }
 
 /// The filter the caustic estimate uses, as a resource: `Filter` (from the settings) for
@@ -105,8 +116,7 @@ impl PhotonFilter for Filter {
         if *self == Filter::Differential {
             return differential(found, r2);
         }
-        let sum: Spectrum = found.map(|(d2, phi)| phi * Filter::weight(*self, d2, r2)).sum();
-        sum / (Filter::normalisation(*self) * PI * r2)
+        kernel_estimate(self, found, r2)
     }
 }
 

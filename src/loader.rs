@@ -39,8 +39,6 @@ pub struct LoadedScene {
     pub triangles: usize,
     /// Punctual lights spawned.
     pub lights: usize,
-    /// World position of the render-space origin (the camera), m: render = world − origin.
-    pub render_origin: DVec3,
 }
 
 #[derive(Deserialize, Default)]
@@ -188,10 +186,7 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
         .map_or(DVec3::ZERO, |(_, m)| m.transform_point3(DVec3::ZERO));
     let render_from_world = DMat4::from_translation(-origin);
 
-    let mut out = LoadedScene {
-        render_origin: origin,
-        ..LoadedScene::default()
-    };
+    let mut out = LoadedScene::default();
     let mut camera = None;
     let (mut surfaces, mut lights) = (Vec::new(), Vec::new());
     for (node, world_m) in nodes {

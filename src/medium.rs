@@ -98,7 +98,7 @@ impl Medium {
 
     /// Checks the parameters; the reason on failure.
     pub fn validate(&self) -> Result<(), String> {
-        let ok = |c: Spectrum| c.is_finite() && c.min_element() >= 0.0;
+        use crate::math::is_valid_sample as ok;
         if !ok(self.sigma_a) || !ok(self.sigma_s) {
             return Err("medium sigma_a and sigma_s must be finite and non-negative".into());
         }

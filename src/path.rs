@@ -119,18 +119,12 @@ impl<'a> PathTracer<'a> {
             match (glass, self.medium) {
                 (Some(sigma), _) => beta *= beer_lambert(sigma, t_hit),
                 (None, Some(m)) => {
-                    let sigma_t = m.sigma_t();
-                    let c = ((rng.uniform() * 3.0) as usize).min(2);
-                    let u = rng.uniform();
-                    let t = if sigma_t[c] > 0.0 {
-                        -(1.0 - u).ln() / sigma_t[c]
-                    } else {
-                        f32::INFINITY
-                    };
+                    // The medium's own channel-mixture free flight, as the photon pass.
+                    let (uc, u) = (rng.uniform(), rng.uniform());
+                    let t = m.sample_distance(uc, u);
                     if t < t_hit {
                         // ---- A collision: scatter (absorption is in the weight) ----
-                        let tr = beer_lambert(sigma_t, t);
-                        beta *= m.sigma_s * tr / ((sigma_t * tr).element_sum() / 3.0);
+                        beta *= m.albedo() * m.collision_weight(t);
                         let x = o + d * t;
                         l += beta
                             * self.next_event(x, x, None, rng, |wi| {
@@ -145,12 +139,10 @@ impl<'a> PathTracer<'a> {
                         }
                         continue;
                     }
-                    let tr = beer_lambert(sigma_t, t_hit);
-                    let p_pass = tr.element_sum() / 3.0;
-                    if p_pass <= 0.0 {
+                    if m.transmittance(t_hit).max_element() <= 0.0 {
                         break;
                     }
-                    beta *= tr / p_pass;
+                    beta *= m.pass_weight(t_hit);
                 }
                 (None, None) => {}
             }

@@ -246,6 +246,24 @@ fn cone_meets_sphere(apex: Vec3, axis: Vec3, alpha: f32, s: &Sphere, extent: f32
     gamma <= alpha + beta
 }
 
+/// Where a photon map's photons are aimed: its targets (`None`: anywhere, as in an
+/// unbounded medium, which scatters photons back from every direction) and the sphere
+/// emission is confined to. The caustic map aims at the specular objects, the global map
+/// at every mesh; both confine emission to the scene's bounds.
+pub fn photon_targets(
+    geom: &SceneGeometry,
+    caustic: bool,
+    unbounded_medium: bool,
+) -> (Option<&[Sphere]>, Option<&Sphere>) {
+    if caustic {
+        (Some(&geom.specular_bounds), Some(&geom.bounds))
+    } else if unbounded_medium {
+        (None, None)
+    } else {
+        (Some(&geom.global_targets), Some(&geom.bounds))
+    }
+}
+
 /// Both photon maps' projections for every emitter of a scene, in [`LightSet`] order.
 #[derive(bevy_ecs::prelude::Resource, Clone, Debug)]
 pub struct ProjectionMaps {
@@ -277,14 +295,11 @@ impl ProjectionMaps {
                 })
                 .collect()
         };
-        let (global_targets, aim) = if medium {
-            (None, None)
-        } else {
-            (Some(&geom.global_targets[..]), Some(&geom.bounds))
-        };
+        let (global, global_aim) = photon_targets(geom, false, medium);
+        let (caustic, caustic_aim) = photon_targets(geom, true, medium);
         Self {
-            global: per(global_targets, aim),
-            caustic: per(Some(&geom.specular_bounds), Some(&geom.bounds)),
+            global: per(global, global_aim),
+            caustic: per(caustic, caustic_aim),
             unbounded_medium: medium,
         }
     }

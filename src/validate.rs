@@ -8,6 +8,7 @@ use glam::{Mat4, Vec3};
 
 use crate::Spectrum;
 use crate::bsdf::Material;
+use crate::math::is_valid_sample;
 use crate::scene::{Camera, Light, TriangleMesh};
 
 /// Largest coordinate a vertex may have, m: f32 geometry beyond it is meaningless next to
@@ -16,10 +17,6 @@ pub const MAX_COORD: f32 = 1e12;
 
 /// Largest image side, pixels.
 pub const MAX_IMAGE_SIDE: u32 = 1 << 15;
-
-fn non_negative(c: Spectrum) -> bool {
-    c.is_finite() && c.min_element() >= 0.0
-}
 
 /// Positions finite and within [`MAX_COORD`], normals one per vertex or none, indices in
 /// range.
@@ -77,7 +74,7 @@ pub fn placed_mesh(mesh: &TriangleMesh, m: &Mat4) -> Result<(), String> {
 /// Reflectances in [0, 1] (energy conserving), ior positive, absorption non-negative.
 pub fn material(m: &Material) -> Result<(), String> {
     let reflectance = |c: Spectrum, what: &str| {
-        if non_negative(c) && c.max_element() <= 1.0 {
+        if is_valid_sample(c) && c.max_element() <= 1.0 {
             Ok(())
         } else {
             Err(format!("{what} {c} must be in [0, 1]"))
@@ -90,7 +87,7 @@ pub fn material(m: &Material) -> Result<(), String> {
             if !(ior.is_finite() && ior > 0.0) {
                 return Err(format!("ior {ior} must be a positive number"));
             }
-            if !non_negative(absorption) {
+            if !is_valid_sample(absorption) {
                 return Err(format!(
                     "glass absorption {absorption} must be finite and non-negative"
                 ));
@@ -102,7 +99,7 @@ pub fn material(m: &Material) -> Result<(), String> {
 
 /// Emitted radiance finite and non-negative.
 pub fn emission(radiance: Spectrum) -> Result<(), String> {
-    if non_negative(radiance) {
+    if is_valid_sample(radiance) {
         Ok(())
     } else {
         Err(format!("emission {radiance} must be finite and non-negative"))
@@ -136,7 +133,7 @@ pub fn light(l: &Light) -> Result<(), String> {
         }
     };
     let power = |c: Spectrum| {
-        if non_negative(c) {
+        if is_valid_sample(c) {
             Ok(())
         } else {
             Err(format!("light power {c} must be finite and non-negative"))

@@ -21,10 +21,10 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::geometry::{SceneGeometry, Sphere};
+use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
 use crate::photon::{MapKind, PhotonRays};
-use crate::projection::ProjectionMaps;
+use crate::projection::{ProjectionMaps, photon_targets};
 use crate::report::{RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, kronecker};
 use crate::settings::RenderSettings;
@@ -61,15 +61,7 @@ pub fn emit_photons<M: MapKind>(
         .map(|(p, m)| p.element_sum().max(0.0) as f64 * m.coverage)
         .collect();
     let total: f64 = weights.iter().sum();
-    // Where a photon must be aimed: none of this with an unbounded medium, which scatters
-    // photons back from anywhere.
-    let (targets, aim): (Option<Vec<Sphere>>, Option<&Sphere>) = if M::CAUSTIC_PATHS_ONLY {
-        (Some(geom.specular_bounds.clone()), Some(&geom.bounds))
-    } else if projection.unbounded_medium {
-        (None, None)
-    } else {
-        (Some(geom.global_targets.clone()), Some(&geom.bounds))
-    };
+    let (targets, aim) = photon_targets(&geom, M::CAUSTIC_PATHS_ONLY, projection.unbounded_medium);
     let mut rays = PhotonRays::<M>::default();
     if total > 0.0 && (!geom.is_empty() || medium.is_some()) && targets.as_ref().is_none_or(|t| !t.is_empty())
     {
