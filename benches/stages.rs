@@ -12,8 +12,11 @@
 //! * `caustic_estimate`: caustic k-NN queries plus the cone filter per second, at the
 //!   caustic photons' own positions on the default scene's map;
 //! * `precompute_irradiance`: global photons whose irradiance is precomputed per second;
-//! * `render_stage`: the whole render stage (camera rays, direct light, caustics, final
-//!   gathering), in camera samples and in gather rays per second.
+//! * `render_stage`: each system of the render stage on one 64x64 tile of the default
+//!   scene (camera paths, direct light, caustic estimate, final gathering, composite), in
+//!   visible points per second, and the whole stage in camera samples and gather rays;
+//! * `march_media`: the ray march on the default scene filled with fog (σ_s = 0.4/m,
+//!   σ_a = 0.1/m), in camera segments per second.
 //!
 //! Run: `cargo bench --bench stages` (add `-- knn` to run one group).
 
@@ -27,17 +30,15 @@ use obvhs::ray::RayHit;
 use photonmap::geometry::SceneGeometry;
 use photonmap::kdtree::{KnnScratch, PhotonMap};
 use photonmap::photon::{Global, StoredPhotons};
-use photonmap::pipeline::{RenderSet, prepare_world, render_schedule};
+use photonmap::pipeline::{RenderSet, prepare_world, schedule_until};
 use photonmap::report::RenderStats;
 use photonmap::rng::{Domain, Rng};
-use photonmap::scene::Camera;
 use photonmap::settings::RenderSettings;
 use photonmap::systems::analyze_effects::analyze_scene_effects;
 use photonmap::systems::bounce::{MaxPower, photon_segment_rays, trace_photon_bounces};
 use photonmap::systems::build_bvh::build_scene_bvh;
 use photonmap::systems::build_projection_maps::build_projection_maps;
 use photonmap::systems::emit::emit_photons;
-use photonmap::systems::gather::render_image;
 use photonmap::triangle::ShearedRay;
 
 const PHOTONS: u32 = 200_000;
@@ -191,30 +192,57 @@ fn knn(c: &mut Criterion) {
     g.finish();
 }
 
-/// The default scene at 64x64 after its photon pass and map builds.
-fn rendered_default_scene(gather_rays: u32) -> World {
+/// The default scene at 64x64 (one camera tile at 1 spp), after its photon pass and map
+/// builds; `fog` fills it with a medium.
+fn rendered_default_scene(gather_rays: u32, fog: bool) -> World {
     let size = 64u32;
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    for mut cam in world.query::<&mut Camera>().iter_mut(&mut world) {
-        cam.width = size;
-        cam.height = size;
+    photonmap::pipeline::set_camera_size(&mut world, size, size);
+    if fog {
+        world.insert_resource(photonmap::medium::Medium {
+            sigma_a: Vec3::splat(0.1),
+            sigma_s: Vec3::splat(0.4),
+            g: 0.0,
+        });
     }
     let settings = RenderSettings {
         spp: 1,
         gather_rays,
         ..RenderSettings::default()
     };
-    let mut full = render_schedule(&settings);
+    let mut maps = schedule_until(&settings, RenderSet::BuildMaps);
     prepare_world(&mut world, settings, Default::default(), Default::default());
-    full.run(&mut world);
+    maps.run(&mut world);
     world
+}
+
+/// `world` (from [`rendered_default_scene`]) with its one tile's visible points traced.
+fn traced_tile(world: &mut World) {
+    use photonmap::visible::*;
+    let (w, h) = photonmap::pipeline::camera_size(world);
+    world.insert_resource(CameraTile {
+        first: 0,
+        count: w * h,
+        width: w,
+        spp: 1,
+    });
+    world.insert_resource(photonmap::film::Film::new(w, h));
+    world.init_resource::<VisiblePoints>();
+    world.init_resource::<Radiance<Direct>>();
+    world.init_resource::<Radiance<Caustics>>();
+    world.init_resource::<Radiance<Indirect>>();
+    world.init_resource::<Radiance<Media>>();
+    world.init_resource::<InScattered>();
+    let mut trace = Schedule::default();
+    trace.add_systems(photonmap::systems::trace_camera_paths::trace_camera_paths);
+    trace.run(world);
 }
 
 fn caustic_estimate(c: &mut Criterion) {
     use photonmap::estimate::{Estimate, Filter, filtered_irradiance, nearest_photons};
     use photonmap::photon::Caustic;
-    let world = rendered_default_scene(1);
+    let world = rendered_default_scene(1, false);
     let map = world.resource::<PhotonMap<Caustic>>();
     let settings = world.resource::<RenderSettings>();
     let max_r = settings.search_radius(world.resource::<SceneGeometry>().bounds.radius);
@@ -243,7 +271,7 @@ fn caustic_estimate(c: &mut Criterion) {
 }
 
 fn precompute(c: &mut Criterion) {
-    let mut world = rendered_default_scene(1);
+    let mut world = rendered_default_scene(1, false);
     let photons = world.resource::<PhotonMap<Global>>().len();
     let stride = world.resource::<RenderSettings>().irradiance_stride.max(1) as usize;
     let mut stage = Schedule::default();
@@ -256,16 +284,63 @@ fn precompute(c: &mut Criterion) {
 }
 
 fn render_stage(c: &mut Criterion) {
+    use photonmap::systems::{caustic_radiance, composite, direct_light, final_gather, trace_camera_paths};
     let (size, gather_rays) = (64u32, 16u32);
-    let mut world = rendered_default_scene(gather_rays);
-    let mut stage = Schedule::default();
-    stage.add_systems(render_image::<photonmap::estimate::Filter>);
+    let mut world = rendered_default_scene(gather_rays, false);
+    traced_tile(&mut world);
+    let points = world.resource::<photonmap::visible::VisiblePoints>().len() as u64;
     let mut g = c.benchmark_group("render_stage");
     g.sample_size(10);
-    g.throughput(Throughput::Elements((size * size) as u64));
-    g.bench_function("camera_samples", |b| b.iter(|| stage.run(&mut world)));
-    g.throughput(Throughput::Elements((size * size * gather_rays) as u64));
-    g.bench_function("gather_rays", |b| b.iter(|| stage.run(&mut world)));
+    let mut bench = |name: &str, mut stage: Schedule, n: u64| {
+        g.throughput(Throughput::Elements(n));
+        g.bench_function(name, |b| b.iter(|| stage.run(&mut world)));
+    };
+    bench(
+        "trace_camera_paths",
+        alone(trace_camera_paths::trace_camera_paths),
+        (size * size) as u64,
+    );
+    bench("direct_light", alone(direct_light::direct_light), points);
+    bench(
+        "caustic_radiance",
+        alone(caustic_radiance::caustic_radiance::<photonmap::estimate::Filter>),
+        points,
+    );
+    bench("final_gather", alone(final_gather::final_gather), points);
+    bench(
+        "final_gather_rays",
+        alone(final_gather::final_gather),
+        points * gather_rays as u64,
+    );
+    bench("composite", alone(composite::composite), points);
+    // The whole stage: every tile through the tile schedule.
+    let whole = alone(photonmap::systems::render_tiles::render_tiles(
+        photonmap::pipeline::tile_schedule::<photonmap::estimate::Filter>(),
+    ));
+    bench("whole_stage_camera_samples", whole, (size * size) as u64);
+    g.finish();
+}
+
+/// A schedule of one system.
+fn alone<M>(system: impl IntoScheduleConfigs<bevy_ecs::system::ScheduleSystem, M>) -> Schedule {
+    let mut s = Schedule::default();
+    s.add_systems(system);
+    s
+}
+
+fn march_media(c: &mut Criterion) {
+    let mut world = rendered_default_scene(16, true);
+    traced_tile(&mut world);
+    let segments = world
+        .resource::<photonmap::visible::VisiblePoints>()
+        .segments
+        .sample
+        .len();
+    let mut stage = alone(photonmap::systems::march_media::march_media);
+    let mut g = c.benchmark_group("march_media");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(segments as u64));
+    g.bench_function("camera_segments", |b| b.iter(|| stage.run(&mut world)));
     g.finish();
 }
 
@@ -277,6 +352,7 @@ criterion_group!(
     knn,
     caustic_estimate,
     precompute,
-    render_stage
+    render_stage,
+    march_media
 );
 criterion_main!(benches);

@@ -202,7 +202,7 @@ pub fn plan(
     let (with_gather, px_small) = calibrate(16)?;
     let (without, _) = calibrate(0)?;
     let photons = (base.global_photons + base.caustic_photons).max(1) as f64;
-    let render = |t: &StageTimes| t.get(Stage::RenderImage).unwrap_or(0.0);
+    let render = |t: &StageTimes| t.render_stage();
     let per_sample = render(&without) / px_small;
     let per_gather_ray = ((render(&with_gather) - render(&without)) / (px_small * 16.0)).max(0.0);
     let per_photon = with_gather.photon_pass().min(without.photon_pass()) / photons;
@@ -373,7 +373,12 @@ mod tests {
                 col("k"),
                 col("gather_rays"),
                 col("spp"),
-                col("render_image_s"),
+                // The render stage's seconds (`render_image_s` in sweeps before it was
+                // split into systems).
+                header
+                    .iter()
+                    .position(|h| *h == "render_stage_s" || *h == "render_image_s")
+                    .unwrap(),
             );
             // (photons, k, gather rays, spp, render seconds)
             let rows: Vec<[f64; 5]> = lines

@@ -62,6 +62,10 @@ pub struct RenderArgs {
     /// (each photon kept with probability 1/2, twice its power).
     #[arg(long, default_value_t = RenderSettings::default().max_volume_photons)]
     pub max_volume_photons: u32,
+    /// Camera samples the render stage holds at a time (bounds its memory; the image does
+    /// not depend on it).
+    #[arg(long, default_value_t = RenderSettings::default().tile_samples)]
+    pub tile_samples: u32,
     /// Photons per global-map estimate (k nearest).
     #[arg(long, default_value_t = RenderSettings::default().k_global)]
     pub k: u32,
@@ -135,6 +139,7 @@ impl RenderArgs {
             global_photons: self.photons,
             caustic_photons: self.caustic_photons,
             max_volume_photons: self.max_volume_photons,
+            tile_samples: self.tile_samples,
             k_global: self.k,
             k_caustic: self.k_caustic,
             max_radius: self.max_radius,
@@ -160,9 +165,6 @@ pub struct Report {
     pub scene: String,
     /// Wall time of every stage, s.
     pub stages: Vec<(String, f64)>,
-    /// The render stage's wall time split into its parts (camera and specular rays, direct
-    /// light, caustics, final gathering, volume, filter), s.
-    pub gather_parts: Vec<(String, f64)>,
     /// Wall time of the whole render including loading, s.
     pub total_seconds: f64,
     /// Counters of the photon passes and the effects that ran.
@@ -264,10 +266,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             exr: Some(args.output.clone()),
             png: Some(png.clone()),
         },
-        Progress {
-            enabled: !args.quiet,
-            profile_parts: !args.quiet || args.report.is_some(),
-        },
+        Progress { enabled: !args.quiet },
         args.threads,
     )?;
     let total = start.elapsed().as_secs_f64();
@@ -296,7 +295,6 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             .as_ref()
             .map_or("embedded:cornell-box".to_string(), |p| p.display().to_string()),
         stages: times.stages.clone(),
-        gather_parts: times.gather_parts.clone(),
         total_seconds: total,
         stats: world.resource::<RenderStats>().clone(),
         maps,
@@ -315,11 +313,6 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     if !args.quiet {
         for (name, secs) in &report.stages {
             eprintln!("{name:>24} {secs:8.3} s");
-            if name == "render_image" {
-                for (part, secs) in &report.gather_parts {
-                    eprintln!("{:>24} {secs:8.3} s", format!("- {part}"));
-                }
-            }
         }
         for (name, n, bytes) in &report.maps {
             let per = *bytes as f64 / (*n).max(1) as f64;

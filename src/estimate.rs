@@ -21,7 +21,8 @@ use serde::Serialize;
 
 use crate::Spectrum;
 use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::photon::MapKind;
+use crate::medium::henyey_greenstein;
+use crate::photon::{Global, Irradiance, MapKind, Volume, flags};
 
 /// Pavicic's Gaussian filter constants.
 pub const GAUSS_ALPHA: f32 = 0.918;
@@ -32,6 +33,11 @@ pub const GAUSS_BETA: f32 = 1.953;
 /// normal for the photon to count: rejects photons from behind the surface and from
 /// surfaces meeting it at a corner, keeps gently curved ones.
 pub const NORMAL_AGREEMENT: f32 = 0.5;
+
+/// Cosine between a radiance photon's normal and the query normal above which it may
+/// answer a precomputed-irradiance lookup (Christensen uses a similar test to keep
+/// corners apart).
+pub const IRRADIANCE_NORMAL_AGREEMENT: f32 = 0.9;
 
 /// Half-thickness of the disk estimate, as a fraction of the search radius.
 pub const DISK_THICKNESS: f32 = 0.15;
@@ -270,4 +276,79 @@ fn differential(found: impl Iterator<Item = (f32, Spectrum)>, r2: f32) -> Spectr
         trend = dir;
     }
     sum / (PI * r2)
+}
+
+/// The global map's `MEDIUM_LAST` photons at a surface point: irradiance (W/m²) from light
+/// whose last event other than a specular bounce was a scattering in the medium
+/// (L M S* D), Σ Φ / π r² over the k nearest such photons on the side of `n`, the
+/// boundary photon left out (see [`boundary_photon`]).
+#[inline]
+pub fn medium_last_irradiance(
+    map: &PhotonMap<Global>,
+    p: Vec3,
+    n: Vec3,
+    k: usize,
+    max_r2: f32,
+    scratch: &mut KnnScratch,
+) -> Spectrum {
+    let r2 = map.knn(p, k, max_r2, scratch, |i| {
+        map.photon_flags(i) & flags::MEDIUM_LAST != 0 && map.dir(i).dot(n) > NORMAL_AGREEMENT
+    });
+    if r2 <= 0.0 {
+        return Spectrum::ZERO;
+    }
+    let skip = boundary_photon(scratch, r2);
+    let e: Spectrum = scratch
+        .found()
+        .filter(|(i, _)| Some(*i) != skip)
+        .map(|(i, _)| map.power(i))
+        .sum();
+    e / (PI * r2)
+}
+
+/// The volume map's estimate of the radiance scattered into direction `-d` at `x`, per
+/// unit σ_s-free length: Σ p(ω_p · d) Φ_p / ((4/3) π r³), W/(m³ sr), over the k nearest
+/// photons, the boundary photon left out. Henyey-Greenstein phase with asymmetry `g`.
+/// (The stored powers already carry the scattering albedo: no σ_s factor here.)
+#[inline]
+pub fn in_scattered_radiance(
+    map: &PhotonMap<Volume>,
+    x: Vec3,
+    d: Vec3,
+    g: f32,
+    k: usize,
+    max_r2: f32,
+    scratch: &mut KnnScratch,
+) -> Spectrum {
+    let r2 = map.knn(x, k, max_r2, scratch, |_| true);
+    if scratch.is_empty() || r2 <= 0.0 {
+        return Spectrum::ZERO;
+    }
+    let skip = boundary_photon(scratch, r2);
+    let sum: Spectrum = scratch
+        .found()
+        .filter(|(j, _)| Some(*j) != skip)
+        .map(|(j, _)| map.power(j) * henyey_greenstein(map.dir(j).dot(d), g))
+        .sum();
+    sum / (4.0 / 3.0 * PI * r2 * r2.sqrt())
+}
+
+/// Precomputed irradiance (W/m²) at `p`: the value of the nearest radiance photon whose
+/// normal agrees with `n` ([`IRRADIANCE_NORMAL_AGREEMENT`]) and that lies near the tangent
+/// plane (within the disk estimate's slab, so a wall's far side does not answer), or
+/// `None` where no radiance photon is that near.
+#[inline]
+pub fn cached_irradiance(
+    cache: &PhotonMap<Irradiance>,
+    p: Vec3,
+    n: Vec3,
+    max_r2: f32,
+    scratch: &mut KnnScratch,
+) -> Option<Spectrum> {
+    cache.knn(p, 1, max_r2, scratch, |i| {
+        let off = (cache.position(i) - p).dot(n);
+        cache.dir(i).dot(n) > IRRADIANCE_NORMAL_AGREEMENT
+            && off * off <= DISK_THICKNESS * DISK_THICKNESS * max_r2
+    });
+    scratch.found().next().map(|(i, _)| cache.power(i))
 }

@@ -6,8 +6,10 @@
 //! * **Pass 1** (view independent): [`systems::emit`] sends photons from every light,
 //!   [`systems::bounce`] traces them with Russian roulette and stores them at diffuse hits,
 //!   [`systems::build_maps`] balances each map into an implicit-heap kd-tree ([`kdtree`]).
-//! * **Pass 2** (render): [`systems::gather`] traces camera rays and combines direct light,
-//!   specular recursion, the caustic map and final gathering against the global map;
+//! * **Pass 2** (render), one camera tile at a time: [`systems::trace_camera_paths`] follows
+//!   camera rays through mirrors and glass to visible points ([`visible`]); direct light,
+//!   the caustic map, final gathering against the global map and the medium's glow each
+//!   write their own radiance column; [`systems::composite`] sums them into the film and
 //!   [`systems::write_film`] writes the EXR and PNG.
 //! * **The oracle** (`--method path`): [`path`] is an unbiased path tracer over the same
 //!   scene, emitters and materials and none of the photon maps; the test suite judges the
@@ -23,8 +25,14 @@
 //! | `Emit`: each enabled map has photons leaving the lights | [`systems::emit`] (global, caustic) |
 //! | `Bounce`: every photon stored or absorbed, with rule `R` | [`systems::bounce`] (global, caustic) |
 //! | `BuildMaps`: balanced kd-trees | [`systems::build_maps`] (global, caustic, volume), [`systems::precompute_irradiance`] |
-//! | `Gather`: the film holds the radiance, caustics filtered by `F` | [`systems::gather`] (or [`systems::path_trace`] for `--method path`) |
+//! | `Render`: the film holds the radiance | [`systems::render_tiles`] runs [`pipeline::tile_schedule`] per camera tile (or [`systems::path_trace`] for `--method path`): |
+//! | ↳ `TraceCameraPaths`: the tile's visible points and medium segments | [`systems::trace_camera_paths`] |
+//! | ↳ `Shade`: one radiance column per effect | [`systems::direct_light`], [`systems::caustic_radiance`] (filter `F`), [`systems::final_gather`], [`systems::march_media`] |
+//! | ↳ `Composite`: the tile's pixels | [`systems::composite`] |
 //! | `Write`: the files are on disk | [`systems::write_film`] |
+//!
+//! Each system adds its wall time to [`report::StageTimes`] under its own name (the
+//! render stage's systems summed over tiles).
 //! Scenes, lights, materials and cameras are entities with components ([`scene`]); photons
 //! live in structure-of-arrays resources ([`photon`]), never one entity each.
 //!
@@ -120,16 +128,20 @@
 
 pub mod bsdf;
 pub mod budget;
+pub mod camera_path;
 #[cfg(feature = "cli")]
 pub mod cli;
+pub mod direct;
 pub mod effects;
 pub mod error;
 pub mod estimate;
 pub mod film;
+pub mod final_gather;
 pub mod geometry;
 pub mod kdtree;
 pub mod lights;
 pub mod loader;
+pub mod march;
 pub mod math;
 pub mod medium;
 pub mod path;
@@ -145,6 +157,7 @@ pub mod settings;
 pub mod sweep;
 pub mod triangle;
 pub mod validate;
+pub mod visible;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;

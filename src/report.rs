@@ -1,7 +1,6 @@
 //! What a render measured: stage wall times, photon counts, bytes per photon, settings.
 
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use bevy_ecs::prelude::Resource;
 use serde::Serialize;
@@ -28,8 +27,18 @@ pub enum Stage {
     BuildVolumeMap,
     /// Irradiance precomputed at global photons.
     PrecomputeIrradiance,
-    /// The photon mapper's render stage.
-    RenderImage,
+    /// Render stage: camera paths to the tile's visible points.
+    TraceCameraPaths,
+    /// Render stage: shadow rays at visible points.
+    DirectLight,
+    /// Render stage: the caustic map's filtered estimate at visible points.
+    CausticRadiance,
+    /// Render stage: final gathering at visible points.
+    FinalGather,
+    /// Render stage: ray marching the medium along camera segments.
+    MarchMedia,
+    /// Render stage: summing the columns into the film.
+    Composite,
     /// The path-tracing oracle's render stage.
     PathTrace,
     /// Writing the files.
@@ -49,10 +58,28 @@ impl Stage {
             Stage::BuildMap(m) => format!("build_{m}_map"),
             Stage::BuildVolumeMap => "build_volume_map".into(),
             Stage::PrecomputeIrradiance => "precompute_irradiance".into(),
-            Stage::RenderImage => "render_image".into(),
+            Stage::TraceCameraPaths => "trace_camera_paths".into(),
+            Stage::DirectLight => "direct_light".into(),
+            Stage::CausticRadiance => "caustic_radiance".into(),
+            Stage::FinalGather => "final_gather".into(),
+            Stage::MarchMedia => "march_media".into(),
+            Stage::Composite => "composite".into(),
             Stage::PathTrace => "path_trace".into(),
             Stage::WriteFilm => "write_film".into(),
         }
+    }
+
+    /// Part of the photon mapper's render stage (the systems run per camera tile).
+    pub fn is_render_stage(self) -> bool {
+        matches!(
+            self,
+            Stage::TraceCameraPaths
+                | Stage::DirectLight
+                | Stage::CausticRadiance
+                | Stage::FinalGather
+                | Stage::MarchMedia
+                | Stage::Composite
+        )
     }
 
     /// Part of the photon pass (emission, tracing, map building, precomputation): the
@@ -77,9 +104,6 @@ pub struct StageTimes {
     /// The stage of each entry of `stages`.
     #[serde(skip)]
     pub kinds: Vec<Stage>,
-    /// The render stage split into its parts, (part name, seconds): the wall time of
-    /// `render_image` apportioned by the CPU time the threads spent in each part.
-    pub gather_parts: Vec<(String, f64)>,
 }
 
 impl StageTimes {
@@ -89,12 +113,31 @@ impl StageTimes {
         self.kinds.push(stage);
     }
 
+    /// Adds `elapsed` to `stage`'s entry (a stage run once per tile sums its runs), or
+    /// records it if the stage has none yet.
+    pub fn add(&mut self, stage: Stage, elapsed: Duration) {
+        match self.kinds.iter().position(|k| *k == stage) {
+            Some(i) => self.stages[i].1 += elapsed.as_secs_f64(),
+            None => self.record(stage, elapsed),
+        }
+    }
+
     /// Seconds of `stage`, if it ran.
     pub fn get(&self, stage: Stage) -> Option<f64> {
         self.kinds
             .iter()
             .position(|k| *k == stage)
             .map(|i| self.stages[i].1)
+    }
+
+    /// Seconds of the photon mapper's render stage ([`Stage::is_render_stage`]).
+    pub fn render_stage(&self) -> f64 {
+        self.kinds
+            .iter()
+            .zip(&self.stages)
+            .filter(|(k, _)| k.is_render_stage())
+            .map(|(_, (_, t))| t)
+            .sum()
     }
 
     /// Seconds of the photon pass ([`Stage::is_photon_pass`]).
@@ -110,128 +153,6 @@ impl StageTimes {
     /// Sum over all stages, s.
     pub fn total(&self) -> f64 {
         self.stages.iter().map(|(_, s)| s).sum()
-    }
-}
-
-/// The parts of the render stage a [`PartClock`] tells apart.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GatherPart {
-    /// Camera rays and the mirror and glass recursion (everything not below).
-    Specular,
-    /// Shadow rays to the emitters at diffuse points.
-    Direct,
-    /// The caustic map's k-NN queries.
-    Caustic,
-    /// Final gathering: gather rays and their global-map (or irradiance) lookups.
-    FinalGather,
-    /// Ray marching the medium and the volume map, and medium-scattered light on surfaces.
-    Volume,
-    /// Weighting the photons a query found by the estimate's filter.
-    Filter,
-}
-
-impl GatherPart {
-    /// Every part, in report order.
-    pub const ALL: [GatherPart; 6] = [
-        GatherPart::Specular,
-        GatherPart::Direct,
-        GatherPart::Caustic,
-        GatherPart::FinalGather,
-        GatherPart::Volume,
-        GatherPart::Filter,
-    ];
-
-    /// Name in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            GatherPart::Specular => "camera_and_specular",
-            GatherPart::Direct => "direct",
-            GatherPart::Caustic => "caustic",
-            GatherPart::FinalGather => "final_gather",
-            GatherPart::Volume => "volume",
-            GatherPart::Filter => "filter",
-        }
-    }
-}
-
-/// Exclusive time per [`GatherPart`] on one thread: [`PartClock::switch`] charges the time
-/// since the last switch to the part that was running and starts the next (one clock read
-/// a switch, about 20 ns; a dozen switches a camera sample). A clock that is off
-/// ([`PartClock::off`], the default) reads no clock at all.
-#[derive(Clone, Debug)]
-pub struct PartClock {
-    on: bool,
-    current: GatherPart,
-    since: Instant,
-    spent: [Duration; GatherPart::ALL.len()],
-}
-
-impl Default for PartClock {
-    fn default() -> Self {
-        Self::off()
-    }
-}
-
-impl PartClock {
-    /// A clock that times the parts.
-    pub fn on() -> Self {
-        Self {
-            on: true,
-            current: GatherPart::Specular,
-            since: Instant::now(),
-            spent: [Duration::ZERO; GatherPart::ALL.len()],
-        }
-    }
-
-    /// A clock that keeps track of the part but times nothing.
-    pub fn off() -> Self {
-        Self {
-            on: false,
-            ..Self::on()
-        }
-    }
-
-    /// Starts `part`; returns the part that was running (switch back to it when done).
-    #[inline]
-    pub fn switch(&mut self, part: GatherPart) -> GatherPart {
-        if !self.on {
-            return std::mem::replace(&mut self.current, part);
-        }
-        let now = Instant::now();
-        self.spent[self.current as usize] += now - self.since;
-        self.since = now;
-        std::mem::replace(&mut self.current, part)
-    }
-
-    /// Adds the time charged so far to `totals` (nanoseconds per part) and starts over.
-    pub fn flush(&mut self, totals: &PartTotals) {
-        self.switch(self.current);
-        for (t, d) in totals.0.iter().zip(&mut self.spent) {
-            t.fetch_add(d.as_nanos() as u64, Ordering::Relaxed);
-            *d = Duration::ZERO;
-        }
-    }
-}
-
-/// CPU nanoseconds per [`GatherPart`], summed over threads.
-#[derive(Debug, Default)]
-pub struct PartTotals([AtomicU64; GatherPart::ALL.len()]);
-
-impl PartTotals {
-    /// The parts' shares of `wall` (s), in proportion to their CPU time.
-    pub fn apportion(&self, wall: f64) -> Vec<(String, f64)> {
-        let ns: Vec<f64> = self.0.iter().map(|t| t.load(Ordering::Relaxed) as f64).collect();
-        let total: f64 = ns.iter().sum();
-        GatherPart::ALL
-            .iter()
-            .zip(ns)
-            .map(|(p, t)| {
-                (
-                    p.name().to_string(),
-                    if total > 0.0 { wall * t / total } else { 0.0 },
-                )
-            })
-            .collect()
     }
 }
 
@@ -295,8 +216,6 @@ impl RenderStats {
 pub struct Progress {
     /// Show bars on stderr.
     pub enabled: bool,
-    /// Time the render stage's parts (`StageTimes::gather_parts`); off, they cost nothing.
-    pub profile_parts: bool,
 }
 
 impl Progress {

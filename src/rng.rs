@@ -26,6 +26,12 @@ pub enum Domain {
     PathPixel = 5,
     /// Emission retries after a direction missed the map's target.
     EmissionRetry = 6,
+    /// Shadow rays at a visible point (keyed by `VisiblePoints::key`).
+    DirectLight = 7,
+    /// Final-gather rays at a visible point.
+    FinalGather = 8,
+    /// Ray-marching points along a camera segment through the medium.
+    MarchMedia = 9,
 }
 
 /// PCG32 (O'Neill 2014): 64-bit state, 32-bit output, one stream per (seed, domain, index).

@@ -34,6 +34,10 @@ pub struct RenderSettings {
     pub march_steps: u32,
     /// Camera samples per pixel (stratified, box filter). Default 32.
     pub spp: u32,
+    /// Camera samples the render stage works on at a time (whole pixels, at least one):
+    /// bounds the visible points held in memory, about 150 B each (with the tile's
+    /// columns), whatever the image size; the image does not depend on it. Default 32 768.
+    pub tile_samples: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,
     /// Longest camera path, in specular bounces (mirror and glass recursion); for
@@ -136,6 +140,7 @@ impl Default for RenderSettings {
             k_volume: 50,
             march_steps: 4,
             spp: 32,
+            tile_samples: 1 << 15,
             shadow_rays: 1,
             max_depth: 64,
             max_photon_segments: 10_000,
@@ -157,6 +162,9 @@ impl RenderSettings {
         let bad = |what: &str| Err(Error::Settings(what.to_string()));
         if self.k_global == 0 || self.k_caustic == 0 {
             return bad("k must be at least 1");
+        }
+        if self.tile_samples == 0 {
+            return bad("tile_samples must be at least 1");
         }
         if !(self.max_radius.is_finite() && self.max_radius > 0.0) {
             return bad("max radius must be a positive number");

@@ -192,10 +192,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             &settings,
             EffectOverrides::default(),
             OutputPaths::default(),
-            Progress {
-                enabled: false,
-                profile_parts: true,
-            },
+            Progress { enabled: false },
             args.threads,
         )?;
         let total = start.elapsed().as_secs_f64();
@@ -214,12 +211,10 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         let row = SweepRow {
             param,
             stages: {
+                // Every stage, and the render stage's systems summed as `render_stage`.
                 let times = world.resource::<StageTimes>();
-                let parts = times
-                    .gather_parts
-                    .iter()
-                    .map(|(n, t)| (format!("gather.{n}"), *t));
-                times.stages.iter().cloned().chain(parts).collect()
+                let render = ("render_stage".to_string(), times.render_stage());
+                times.stages.iter().cloned().chain([render]).collect()
             },
             settings,
             total,

@@ -11,8 +11,14 @@
 //! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>` |
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
 //! | `BuildMaps` | [`precompute_irradiance::precompute_irradiance`] | `PhotonMap<Global>` | `PhotonMap<Irradiance>` |
-//! | `Gather` | [`gather::render_image`] | maps, geometry, camera | `Film` |
-//! | `Gather` (`--method path`) | [`path_trace::render_path_traced`] | geometry, lights, medium, camera | `Film`, `FilmVariance` |
+//! | `Render` | [`render_tiles::render_tiles`] | camera, settings | `Film`, by running per `CameraTile`: |
+//! | ↳ `TraceCameraPaths` | [`trace_camera_paths::trace_camera_paths`] | `CameraTile`, camera, geometry, `Medium` | `VisiblePoints` |
+//! | ↳ `Shade` | [`direct_light::direct_light`] | `VisiblePoints`, geometry, lights, `Medium` | `Radiance<Direct>` |
+//! | ↳ `Shade` | [`caustic_radiance::caustic_radiance`] | `VisiblePoints`, `PhotonMap<Caustic>`, `CausticFilter<F>` | `Radiance<Caustics>` |
+//! | ↳ `Shade` | [`final_gather::final_gather`] | `VisiblePoints`, `PhotonMap<Global>`, `PhotonMap<Irradiance>`, geometry | `Radiance<Indirect>` |
+//! | ↳ `Shade` | [`march_media::march_media`] | `VisiblePoints`, `Medium`, `PhotonMap<Volume>`, `PhotonMap<Global>`, geometry, lights | `InScattered`, `Radiance<Media>` |
+//! | ↳ `Composite` | [`composite::composite`] | `VisiblePoints`, the columns | the tile's `Film` pixels, `RenderStats` |
+//! | `Render` (`--method path`) | [`path_trace::render_path_traced`] | geometry, lights, medium, camera | `Film`, `FilmVariance` |
 //! | `Write` | [`write_film::write_film`] | `Film`, `OutputPaths` | files |
 
 pub mod analyze_effects;
@@ -20,9 +26,15 @@ pub mod bounce;
 pub mod build_bvh;
 pub mod build_maps;
 pub mod build_projection_maps;
+pub mod caustic_radiance;
+pub mod composite;
+pub mod direct_light;
 pub mod emit;
-pub mod gather;
+pub mod final_gather;
+pub mod march_media;
 pub mod path_trace;
 pub mod precompute_irradiance;
+pub mod render_tiles;
+pub mod trace_camera_paths;
 pub mod validate_scene;
 pub mod write_film;

@@ -74,7 +74,3 @@ fn morton_key(u: Vec3) -> u32 {
     };
     spread(u.x) | (spread(u.y) << 1) | (spread(u.z) << 2)
 }
-
-/// Cosine between a radiance photon's normal and the query normal above which it may
-/// answer the query (Christensen uses a similar test to keep corners apart).
-pub const NORMAL_AGREEMENT: f32 = 0.9;

@@ -6,6 +6,7 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
+use photonmap::direct::direct_irradiance;
 use photonmap::effects::{EffectName, EffectOverrides};
 use photonmap::estimate::{Estimate, Filter, irradiance};
 use photonmap::geometry::{Origin, SceneGeometry};
@@ -16,7 +17,6 @@ use photonmap::rng::{Domain, Rng};
 use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform};
 use photonmap::scenes::{icosphere, quad};
 use photonmap::settings::RenderSettings;
-use photonmap::systems::gather::Integrator;
 
 const H: f32 = 1.0;
 const I: f32 = 2.0;
@@ -62,7 +62,6 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
     let map = world.resource::<PhotonMap<Global>>();
     let geom = world.resource::<SceneGeometry>();
     let lights = world.resource::<LightSet>();
-    let integrator = Integrator::direct_only(geom, lights, &settings);
     let mut scratch = KnnScratch::default();
     let mut rng = Rng::new(1, Domain::Pixel, 0);
     for x in [0.0f32, 0.4, 0.8, 1.2] {
@@ -93,7 +92,8 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
             rel * 100.0
         );
         // Shadow rays: exact for a point light.
-        let d = integrator.direct_irradiance(Origin::exact(p), Vec3::Y, Vec3::Y, &mut rng);
+        let at = (Origin::exact(p), Vec3::Y, Vec3::Y);
+        let d = direct_irradiance(geom, lights, None, settings.shadow_rays, at, &mut rng);
         assert!(
             (d.x / expected - 1.0).abs() < 1e-4,
             "direct at x = {x}: {} vs {expected}",

@@ -179,140 +179,47 @@ fn show_modes_render_one_map_directly() {
     assert!(global.pixels.iter().filter(|p| p.max_element() > 0.0).count() > 200);
 }
 
-/// The render stage's parts: every part is reported, and a part whose effect is off costs
-/// nothing.
+/// The render stage's systems: each reports its own time, and a system whose effect is off
+/// does not run (no entry in the report).
 #[test]
-fn render_stage_is_split_into_timed_parts() {
-    let part = |world: &World, name: &str| {
+fn render_stage_systems_report_their_time_and_skip_what_is_off() {
+    let names = |world: &World| -> Vec<String> {
         let times = world.resource::<photonmap::report::StageTimes>();
         times
-            .gather_parts
+            .stages
             .iter()
-            .find(|(n, _)| n == name)
-            .unwrap_or_else(|| panic!("no part {name} in {:?}", times.gather_parts))
-            .1
+            .filter(|(_, t)| *t >= 0.0)
+            .zip(&times.kinds)
+            .filter(|(_, k)| k.is_render_stage())
+            .map(|((n, _), _)| n.clone())
+            .collect()
     };
     let mut spheres = World::new();
     photonmap::scenes::cornell_box(&mut spheres);
     common::set_resolution(&mut spheres, 16, 16);
     common::render(&mut spheres, quick());
-    let times = spheres.resource::<photonmap::report::StageTimes>();
-    let names: Vec<&str> = times.gather_parts.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(
-        names,
+        names(&spheres),
         [
-            "camera_and_specular",
-            "direct",
-            "caustic",
+            "trace_camera_paths",
+            "direct_light",
+            "caustic_radiance",
             "final_gather",
-            "volume",
-            "filter"
-        ]
+            "composite"
+        ],
+        "no medium: no march"
     );
-    // (The parts add up to the stage by construction: `PartTotals::apportion` scales them
-    // to its wall time. What can be checked is whether a part's share is right, below.)
-    for name in [
-        "camera_and_specular",
-        "direct",
-        "caustic",
-        "final_gather",
-        "filter",
-    ] {
-        assert!(part(&spheres, name) > 0.0, "{name} took no time");
+    let times = spheres.resource::<photonmap::report::StageTimes>();
+    for stage in ["direct_light", "caustic_radiance", "final_gather"] {
+        let t = times.stages.iter().find(|(n, _)| n == stage).expect("ran").1;
+        assert!(t > 0.0, "{stage} took no time");
     }
-    assert_eq!(part(&spheres, "volume"), 0.0, "no medium, yet volume time");
 
     let mut diffuse = diffuse_box();
     common::render(&mut diffuse, quick());
-    assert_eq!(part(&diffuse, "caustic"), 0.0, "no caustic map, yet caustic time");
-    assert_eq!(part(&diffuse, "filter"), 0.0);
-}
-
-/// Two parts against an independent measurement: what a part's work adds to the render
-/// stage's wall time when it is switched off (same scene, seed and samples; one thread, so
-/// the parts' CPU time is the stage's wall time). Gathering and shadow rays are both heavy
-/// here, so charging one's time to the other fails. Medians of 9 alternating runs (the
-/// other tests of this file share the cores for the first second or so).
-#[test]
-#[ignore = "wall-clock timing: reliable on a quiet machine only; run `cargo test --test effects -- --ignored`"]
-fn final_gather_and_direct_parts_match_the_time_their_work_adds() {
-    let run = |gather_rays: u32, shadow_rays: u32| {
-        let mut world = diffuse_box();
-        common::set_resolution(&mut world, 64, 64);
-        common::render_threads(
-            &mut world,
-            RenderSettings {
-                spp: 4,
-                gather_rays,
-                shadow_rays,
-                ..quick()
-            },
-            Some(1),
-        );
-        let times = world.resource::<photonmap::report::StageTimes>();
-        let part = |name: &str| {
-            times
-                .gather_parts
-                .iter()
-                .find(|(n, _)| n == name)
-                .unwrap_or_else(|| panic!("no part {name}"))
-                .1
-        };
-        [
-            times
-                .get(photonmap::report::Stage::RenderImage)
-                .expect("render stage"),
-            part("final_gather"),
-            part("direct"),
-        ]
-    };
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let (g, s) = (8, 32);
-    let (mut full, mut no_gather, mut one_shadow) = (vec![], vec![], vec![]);
-    for _ in 0..9 {
-        full.push(run(g, s));
-        no_gather.push(run(0, s));
-        one_shadow.push(run(g, 1));
-    }
     assert!(
-        no_gather.iter().all(|r| r[1] == 0.0),
-        "no gather rays, yet final-gather time"
-    );
-    let col = |runs: &[[f64; 3]], i: usize| runs.iter().map(|r| r[i]).collect::<Vec<f64>>();
-    // Standard error of a median of n runs, from their median absolute deviation (robust
-    // to the odd run a busy machine slows down): σ ≈ 1.4826 MAD, σ_median ≈ 1.253 σ / √n.
-    let se_median = |v: Vec<f64>| {
-        let m = median(v.clone());
-        let mad = median(v.iter().map(|x| (x - m).abs()).collect());
-        1.4826 * mad * 1.253 / (v.len() as f64).sqrt()
-    };
-    // A difference of two medians: 3 standard errors in quadrature, plus 2% of the full
-    // stage for what switching one part off does to the others (caches, the clock's reads).
-    let bound = |off: &[[f64; 3]]| {
-        3.0 * (se_median(col(&full, 0)).powi(2) + se_median(col(off, 0)).powi(2)).sqrt()
-            + 0.02 * median(col(&full, 0))
-    };
-    let added = median(col(&full, 0)) - median(col(&no_gather, 0));
-    let part = median(col(&full, 1));
-    eprintln!(
-        "final gather: switching it off saves {added:.4} s, its part says {part:.4} s (bound {:.4})",
-        bound(&no_gather)
-    );
-    assert!(
-        (added - part).abs() < bound(&no_gather),
-        "final gather: {added} s saved vs {part} s reported"
-    );
-    let added = median(col(&full, 0)) - median(col(&one_shadow, 0));
-    let part = median(col(&full, 2)) - median(col(&one_shadow, 2));
-    eprintln!(
-        "direct: {s} -> 1 shadow rays saves {added:.4} s, its part says {part:.4} s (bound {:.4})",
-        bound(&one_shadow)
-    );
-    assert!(
-        (added - part).abs() < bound(&one_shadow),
-        "direct: {added} s saved vs {part} s reported"
+        !names(&diffuse).iter().any(|n| n == "caustic_radiance"),
+        "no caustic map, yet the caustic estimate ran: {:?}",
+        names(&diffuse)
     );
 }

@@ -7,6 +7,7 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
+use photonmap::direct::direct_irradiance;
 use photonmap::effects::{EffectName, EffectOverrides, Effects};
 use photonmap::film::Film;
 use photonmap::geometry::{Origin, SceneGeometry};
@@ -21,7 +22,6 @@ use photonmap::scenes::{icosphere, quad};
 use photonmap::settings::RenderSettings;
 use photonmap::systems::bounce::MaxPower;
 use photonmap::systems::build_bvh::build_scene_bvh;
-use photonmap::systems::gather::Integrator;
 
 fn diffuse(albedo: f32) -> Material {
     Material::Diffuse {
@@ -77,14 +77,17 @@ fn cornell(width: u32) -> World {
     world
 }
 
-fn integrator_check(world: &World, f: impl FnOnce(&Integrator)) {
-    let settings = world.resource::<RenderSettings>().clone();
-    let it = Integrator::direct_only(
+/// Irradiance by shadow rays at `p` on a +Y-facing surface, from the rendered world's
+/// lights.
+fn direct_at(world: &World, p: Vec3) -> Spectrum {
+    direct_irradiance(
         world.resource::<SceneGeometry>(),
         world.resource::<LightSet>(),
-        &settings,
-    );
-    f(&it);
+        None,
+        world.resource::<RenderSettings>().shadow_rays,
+        (Origin::exact(p), Vec3::Y, Vec3::Y),
+        &mut Rng::new(1, Domain::Pixel, 0),
+    )
 }
 
 #[test]
@@ -104,22 +107,14 @@ fn grazing_light_and_camera() {
         16,
     ));
     common::render(&mut world, quick());
-    integrator_check(&world, |it| {
-        let p = Vec3::new(1.0, 0.0, 0.0);
-        let e = it.direct_irradiance(
-            Origin::exact(p),
-            Vec3::Y,
-            Vec3::Y,
-            &mut Rng::new(1, Domain::Pixel, 0),
-        );
-        let r2 = 1.0 + 1e-12f32;
-        let expected = 1e-6 / r2;
-        assert!(
-            (e.x / expected - 1.0).abs() < 1e-2,
-            "grazing E {} vs {expected}",
-            e.x
-        );
-    });
+    let e = direct_at(&world, Vec3::new(1.0, 0.0, 0.0));
+    let r2 = 1.0 + 1e-12f32;
+    let expected = 1e-6 / r2;
+    assert!(
+        (e.x / expected - 1.0).abs() < 1e-2,
+        "grazing E {} vs {expected}",
+        e.x
+    );
 }
 
 #[test]
@@ -690,22 +685,9 @@ fn point_light_exactly_on_a_surface() {
     });
     world.spawn(Camera::look_at(Vec3::new(0.0, 1.0, 1.0), Vec3::ZERO, 0.8, 8, 8));
     common::render(&mut world, quick());
-    integrator_check(&world, |it| {
-        let e = it.direct_irradiance(
-            Origin::exact(Vec3::new(0.5, 0.0, 0.0)),
-            Vec3::Y,
-            Vec3::Y,
-            &mut Rng::new(1, Domain::Pixel, 0),
-        );
-        assert_eq!(e, Spectrum::ZERO, "a light in the plane does not light the plane");
-        let at = it.direct_irradiance(
-            Origin::exact(Vec3::ZERO),
-            Vec3::Y,
-            Vec3::Y,
-            &mut Rng::new(1, Domain::Pixel, 0),
-        );
-        assert!(at.is_finite());
-    });
+    let e = direct_at(&world, Vec3::new(0.5, 0.0, 0.0));
+    assert_eq!(e, Spectrum::ZERO, "a light in the plane does not light the plane");
+    assert!(direct_at(&world, Vec3::ZERO).is_finite());
 }
 
 #[test]

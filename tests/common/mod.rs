@@ -16,11 +16,7 @@ use photonmap::settings::{Method, RenderSettings};
 /// Runs the default schedule on `world` with `settings` and `threads`, no files written.
 pub fn render_threads(world: &mut World, settings: RenderSettings, threads: Option<usize>) -> Film {
     let mut schedule = render_schedule(&settings);
-    // The render stage's parts timed, as with --report (some tests read them).
-    let progress = Progress {
-        enabled: false,
-        profile_parts: true,
-    };
+    let progress = Progress::default();
     prepare_world(world, settings, OutputPaths::default(), progress);
     run(world, &mut schedule, threads).expect("render");
     let film = world.resource::<Film>().clone();

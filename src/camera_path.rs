@@ -1,0 +1,185 @@
+//! Camera paths: from the lens, through mirrors and glass, to visible points. The specular
+//! interactions use the rule every pass uses ([`Material::specular_lobes`], radiance mode:
+//! a refraction divides radiance by (η_t/η_i)², radiance over n² is what crosses
+//! unchanged). At the first [`SPLIT_DEPTH`] glass hits both lobes are followed, each
+//! weighted by its probability; past them one is sampled. Emission seen on the way is
+//! added to the sample; medium segments outside glass are recorded for the march and
+//! attenuate the path by their transmittance.
+
+use glam::{Vec2, Vec3};
+
+use crate::Spectrum;
+use crate::bsdf::{Material, TransportMode};
+use crate::geometry::SceneGeometry;
+use crate::math::beer_lambert;
+use crate::medium::Medium;
+use crate::rng::Rng;
+use crate::scene::Camera;
+use crate::visible::VisiblePoints;
+
+/// Glass hits (along a camera path) at which both Fresnel branches are traced.
+pub const SPLIT_DEPTH: u32 = 2;
+
+/// What a camera path reads.
+pub struct CameraPaths<'a> {
+    /// Triangles and BVH.
+    pub geom: &'a SceneGeometry,
+    /// The medium outside closed objects, if simulated.
+    pub medium: Option<&'a Medium>,
+    /// Longest path, in specular bounces.
+    pub max_depth: u32,
+    /// Stop at the first surface, recording nothing there (the volume-map view).
+    pub media_only: bool,
+}
+
+/// A camera path's state at one vertex.
+#[derive(Clone, Copy)]
+struct Vertex {
+    o: Vec3,
+    d: Vec3,
+    weight: Spectrum,
+    depth: u32,
+    glass_hits: u32,
+    /// Absorption coefficient of the glass the ray travels in, if any, 1/m.
+    inside: Option<Spectrum>,
+}
+
+impl CameraPaths<'_> {
+    /// Traces camera sample `s` of pixel (`x`, `y`) of `camera` (stratified over a
+    /// √spp × √spp grid of the pixel, uniform past it) into `out`; `key` is the sample's
+    /// `pixel · spp + s`, `rng` the pixel's stream.
+    #[allow(clippy::too_many_arguments)]
+    pub fn trace_sample(
+        &self,
+        camera: &Camera,
+        (x, y): (u32, u32),
+        s: u32,
+        spp: u32,
+        key: u64,
+        rng: &mut Rng,
+        out: &mut VisiblePoints,
+    ) {
+        let side = (spp as f32).sqrt().floor().max(1.0) as u32;
+        let j = rng.uniform2();
+        let u = if s < side * side {
+            (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
+        } else {
+            j
+        };
+        let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
+        let sample = out.samples() as u32;
+        out.sample_pixel.push(y * camera.width + x);
+        out.sample_number.push(s);
+        out.emitted.push(Spectrum::ZERO);
+        let mut n = 0u64;
+        let mut stack = vec![Vertex {
+            o,
+            d,
+            weight: Spectrum::ONE,
+            depth: 0,
+            glass_hits: 0,
+            inside: None,
+        }];
+        while let Some(v) = stack.pop() {
+            self.extend(v, sample, key, &mut n, rng, out, &mut stack);
+        }
+    }
+
+    /// One segment of a path and what it meets: a visible point, emission, or the next
+    /// specular vertices (pushed on `stack`, in the order they are to be traced).
+    #[allow(clippy::too_many_arguments)]
+    fn extend(
+        &self,
+        v: Vertex,
+        sample: u32,
+        key: u64,
+        n: &mut u64,
+        rng: &mut Rng,
+        out: &mut VisiblePoints,
+        stack: &mut Vec<Vertex>,
+    ) {
+        if v.depth >= self.max_depth {
+            return;
+        }
+        let mut next_key = || {
+            *n += 1;
+            (key << 16) + *n - 1
+        };
+        let hit = self.geom.intersect(v.o, v.d, f32::INFINITY);
+        let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
+        // ---- The segment: glass absorption, or the medium's transmittance ----
+        let beta = match (v.inside, self.medium) {
+            (Some(sigma), _) => beer_lambert(sigma, t_hit),
+            (None, Some(m)) if m.sampling_sigma() > 0.0 => {
+                let seg = &mut out.segments;
+                seg.sample.push(sample);
+                seg.key.push(next_key());
+                seg.weight.push(v.weight);
+                seg.origin.push(v.o);
+                seg.dir.push(v.d);
+                seg.length.push(t_hit);
+                m.transmittance(t_hit)
+            }
+            _ => Spectrum::ONE,
+        };
+        let Some(hit) = hit else {
+            return;
+        };
+        if self.media_only {
+            return;
+        }
+        let weight = v.weight * beta;
+        let sp = self.geom.surface_point(&hit);
+        let rec = self.geom.record(&sp);
+        let wo = -v.d;
+        let front = wo.dot(sp.ng) >= 0.0;
+        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+        if let (Some(le), true) = (rec.emission, front) {
+            out.emitted[sample as usize] += weight * le;
+        }
+        let m = rec.material;
+        if let Material::Diffuse { .. } = m {
+            out.sample.push(sample);
+            out.key.push(next_key());
+            out.weight.push(weight);
+            out.origin.push(self.geom.shading_origin(&sp, ng));
+            out.ng.push(ng);
+            out.ns.push(ns);
+            out.wo.push(wo);
+            out.material.push(m);
+            return;
+        }
+        let lobes = m
+            .specular_lobes(wo, ns, ng, front, TransportMode::Radiance)
+            .expect("not diffuse");
+        let is_glass = matches!(m, Material::Glass { .. });
+        let follow = |s: &crate::bsdf::SpecularSample, p: f32| {
+            // Refraction crosses the interface: entering from the front puts the ray in
+            // the glass, leaving from the back puts it outside.
+            let inside = match (s.transmitted, m) {
+                (true, Material::Glass { absorption, .. }) => front.then_some(absorption),
+                _ => v.inside,
+            };
+            Vertex {
+                o: self.geom.spawn(sp.origin(), ng, s.wi),
+                d: s.wi,
+                weight: weight * s.weight * p,
+                depth: v.depth + 1,
+                glass_hits: v.glass_hits + is_glass as u32,
+                inside,
+            }
+        };
+        match lobes {
+            [Some((r, p)), Some((t, _))] if v.glass_hits >= SPLIT_DEPTH => {
+                let chosen = if rng.uniform() < p { r } else { t };
+                stack.push(follow(&chosen, 1.0));
+            }
+            lobes => {
+                // Pushed in reverse so the first lobe is traced first.
+                for (s, p) in lobes.iter().rev().flatten() {
+                    stack.push(follow(s, *p));
+                }
+            }
+        }
+    }
+}

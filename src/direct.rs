@@ -1,0 +1,46 @@
+//! Direct light at a surface point: shadow rays to every emitter, the one term of the
+//! render computed without photons (path class L D).
+
+use glam::Vec3;
+
+use crate::Spectrum;
+use crate::geometry::{Origin, SceneGeometry};
+use crate::lights::{Emitter, LightSet};
+use crate::medium::Medium;
+use crate::rng::Rng;
+
+/// Irradiance (W/m²) at the surface point `o` (geometric normal `ng`, shading normal `ns`,
+/// both on the lit side) from every emitter, by shadow rays: one per point light, spot
+/// and sun, `shadow_rays` per area light (soft shadows), each attenuated by the medium's
+/// transmittance if there is one.
+pub fn direct_irradiance(
+    geom: &SceneGeometry,
+    lights: &LightSet,
+    medium: Option<&Medium>,
+    shadow_rays: u32,
+    (o, ng, ns): (Origin, Vec3, Vec3),
+    rng: &mut Rng,
+) -> Spectrum {
+    let mut e = Spectrum::ZERO;
+    for emitter in &lights.emitters {
+        let m = if matches!(emitter, Emitter::Area(_)) {
+            shadow_rays.max(1)
+        } else {
+            1
+        };
+        for _ in 0..m {
+            let Some(ls) = emitter.sample_li(geom, o.p, rng.uniform2()) else {
+                continue;
+            };
+            let cos = ns.dot(ls.wi);
+            if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
+                continue;
+            }
+            if geom.unoccluded(geom.spawn(o, ng, ls.wi), ls.wi, ls.dist) {
+                let t = medium.map_or(Spectrum::ONE, |md| md.transmittance(ls.dist));
+                e += t * ls.li_over_pdf * (cos / m as f32);
+            }
+        }
+    }
+    e
+}

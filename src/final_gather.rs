@@ -1,0 +1,134 @@
+//! Final gathering (Jensen 1996): the indirect diffuse light at a visible point, from
+//! cosine-distributed gather rays whose first diffuse hit returns the global map's
+//! estimate ρ'/π E_g there (the map holds that point's complete incident light, direct
+//! photons included), or the precomputed irradiance of the nearest radiance photon
+//! (Christensen 1999). Gather rays follow mirrors and glass by the shared specular rule;
+//! emitters and caustic paths they see add nothing (shadow rays and the caustic map hold
+//! those paths).
+
+use glam::{Vec2, Vec3};
+
+use crate::Spectrum;
+use crate::bsdf::{Material, TransportMode};
+use crate::estimate::{Estimate, Filter, cached_irradiance, irradiance};
+use crate::geometry::{Origin, SceneGeometry};
+use crate::kdtree::{KnnScratch, PhotonMap};
+use crate::math::{Frame, beer_lambert};
+use crate::medium::Medium;
+use crate::photon::{Global, Irradiance};
+use crate::rng::Rng;
+use crate::sampling::cosine_hemisphere;
+
+/// Specular bounces a final-gather ray follows before it gives up.
+pub const GATHER_SPECULAR_DEPTH: u32 = 8;
+
+/// What final gathering reads.
+pub struct FinalGather<'a> {
+    /// Triangles and BVH.
+    pub geom: &'a SceneGeometry,
+    /// The global map.
+    pub global: &'a PhotonMap<Global>,
+    /// Precomputed irradiance at radiance photons, if built.
+    pub irradiance: Option<&'a PhotonMap<Irradiance>>,
+    /// The medium outside closed objects, if simulated (it only attenuates gather rays).
+    pub medium: Option<&'a Medium>,
+    /// k of the global estimate.
+    pub k: usize,
+    /// Photons the global estimate counts.
+    pub estimate: Estimate,
+    /// Squared maximum search radius, m².
+    pub max_r2: f32,
+}
+
+impl FinalGather<'_> {
+    /// Mean over `n` gather rays (stratified over a √n × √n grid, uniform past it) of the
+    /// radiance arriving at `o` from the hemisphere of `ns`, weighted cos/π: the irradiance
+    /// from indirect light over π, W/(m² sr). A Lambertian point of albedo ρ reflects ρ
+    /// times it.
+    pub fn incident(
+        &self,
+        (o, ng, ns): (Origin, Vec3, Vec3),
+        n: u32,
+        rng: &mut Rng,
+        scratch: &mut KnnScratch,
+    ) -> Spectrum {
+        let side = (n as f32).sqrt().floor().max(1.0) as u32;
+        let frame = Frame::from_normal(ns);
+        let mut sum = Spectrum::ZERO;
+        for i in 0..n {
+            let j = rng.uniform2();
+            let u = if i < side * side {
+                (Vec2::new((i % side) as f32, (i / side) as f32) + j) / side as f32
+            } else {
+                j
+            };
+            let wi = frame.to_world(cosine_hemisphere(u));
+            if wi.dot(ng) <= 0.0 {
+                continue;
+            }
+            sum += self.radiance(self.geom.spawn(o, ng, wi), wi, rng, scratch);
+        }
+        // Estimator L cos/π / (cos/π) = L, averaged over the rays.
+        sum / n.max(1) as f32
+    }
+
+    /// Radiance returned along a gather ray: the global map's estimate at its first
+    /// diffuse hit, through any mirrors and glass on the way. Outside glass, the medium
+    /// only attenuates the segment (light it scatters onto the gathering point is the
+    /// `MEDIUM_LAST` estimate).
+    fn radiance(&self, mut o: Vec3, mut d: Vec3, rng: &mut Rng, scratch: &mut KnnScratch) -> Spectrum {
+        let mut beta = Spectrum::ONE;
+        let mut inside: Option<Spectrum> = None;
+        for _ in 0..GATHER_SPECULAR_DEPTH {
+            let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
+                return Spectrum::ZERO;
+            };
+            beta *= match (inside, self.medium) {
+                (Some(sigma), _) => beer_lambert(sigma, hit.t),
+                (None, Some(m)) => m.transmittance(hit.t),
+                (None, None) => Spectrum::ONE,
+            };
+            let sp = self.geom.surface_point(&hit);
+            let wo = -d;
+            let front = wo.dot(sp.ng) >= 0.0;
+            let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+            match self.geom.record(&sp).material {
+                Material::Diffuse { albedo } => {
+                    let e = self
+                        .irradiance
+                        .and_then(|c| cached_irradiance(c, sp.p, ns, self.max_r2, scratch))
+                        .unwrap_or_else(|| self.global_irradiance(sp.p, ns, scratch));
+                    return beta * albedo / std::f32::consts::PI * e;
+                }
+                m => {
+                    let Some(s) =
+                        m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance)
+                    else {
+                        return Spectrum::ZERO;
+                    };
+                    beta *= s.weight;
+                    if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
+                        inside = front.then_some(absorption);
+                    }
+                    d = s.wi;
+                }
+            }
+            o = self.geom.spawn(sp.origin(), ng, d);
+        }
+        Spectrum::ZERO
+    }
+
+    /// The global map's irradiance estimate at `p` (normal `n`), W/m².
+    pub fn global_irradiance(&self, p: Vec3, n: Vec3, scratch: &mut KnnScratch) -> Spectrum {
+        irradiance(
+            self.global,
+            p,
+            n,
+            self.k,
+            self.max_r2,
+            self.estimate,
+            &Filter::None,
+            scratch,
+        )
+    }
+}

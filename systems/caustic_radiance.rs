@@ -1,0 +1,49 @@
+//! Render stage, set `Shade`: caustics at every visible point, ρ/π E_c from the caustic
+//! map's k nearest photons weighted by the filter `F` (path class L S+ D).
+//!
+//! Reads: [`VisiblePoints`], [`PhotonMap<Caustic>`], [`CausticFilter<F>`],
+//! [`SceneGeometry`] (the search radius), [`RenderSettings`]. Writes:
+//! [`Radiance<Caustics>`] (empty in the global and volume views). Runs only when the
+//! caustic map was built. Cost: one k-NN query and filter a visible point.
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::estimate::{CausticFilter, PhotonFilter, irradiance};
+use crate::geometry::SceneGeometry;
+use crate::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::Caustic;
+use crate::report::{Stage, StageTimes};
+use crate::settings::{RenderSettings, ShowMap};
+use crate::visible::{Caustics, Radiance, VisiblePoints};
+
+/// Fills [`Radiance<Caustics>`] for the tile's visible points.
+pub fn caustic_radiance<F: PhotonFilter>(
+    points: Res<VisiblePoints>,
+    map: Res<PhotonMap<Caustic>>,
+    filter: Res<CausticFilter<F>>,
+    geom: Res<SceneGeometry>,
+    settings: Res<RenderSettings>,
+    mut out: ResMut<Radiance<Caustics>>,
+    mut times: ResMut<StageTimes>,
+) {
+    let start = Instant::now();
+    out.values.clear();
+    if matches!(settings.show, None | Some(ShowMap::Caustic)) && !map.is_empty() {
+        let max_r = settings.search_radius(geom.bounds.radius);
+        let (k, estimate) = (settings.k_caustic as usize, settings.caustic_estimate);
+        let p = &*points;
+        (0..p.len())
+            .into_par_iter()
+            .map_init(KnnScratch::default, |scratch, i| {
+                let (x, n) = (p.origin[i].p, p.ns[i]);
+                let e = irradiance(&map, x, n, k, max_r * max_r, estimate, &filter.0, scratch);
+                p.material[i].diffuse_albedo() / PI * e
+            })
+            .collect_into_vec(&mut out.values);
+    }
+    times.add(Stage::CausticRadiance, start.elapsed());
+}

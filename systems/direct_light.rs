@@ -1,0 +1,52 @@
+//! Render stage, set `Shade`: direct light at every visible point by shadow rays
+//! ([`crate::direct`]), ρ/π E_direct (path class L D).
+//!
+//! Reads: [`VisiblePoints`], [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated),
+//! [`RenderSettings`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
+//! Cost: visible points · (point lights + shadow_rays · area lights) rays.
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::direct::direct_irradiance;
+use crate::effects::{Effects, active_medium};
+use crate::geometry::SceneGeometry;
+use crate::lights::LightSet;
+use crate::medium::Medium;
+use crate::report::{Stage, StageTimes};
+use crate::rng::{Domain, Rng};
+use crate::settings::RenderSettings;
+use crate::visible::{Direct, Radiance, VisiblePoints};
+
+/// Fills [`Radiance<Direct>`] for the tile's visible points.
+#[allow(clippy::too_many_arguments)]
+pub fn direct_light(
+    points: Res<VisiblePoints>,
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    medium: Option<Res<Medium>>,
+    effects: Option<Res<Effects>>,
+    settings: Res<RenderSettings>,
+    mut out: ResMut<Radiance<Direct>>,
+    mut times: ResMut<StageTimes>,
+) {
+    let start = Instant::now();
+    out.values.clear();
+    if settings.show.is_none() {
+        let medium = active_medium(medium.as_deref(), effects.as_deref());
+        let p = &*points;
+        (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut rng = Rng::new(settings.seed, Domain::DirectLight, p.key[i]);
+                let at = (p.origin[i], p.ng[i], p.ns[i]);
+                let e = direct_irradiance(&geom, &lights, medium, settings.shadow_rays, at, &mut rng);
+                p.material[i].diffuse_albedo() / PI * e
+            })
+            .collect_into_vec(&mut out.values);
+    }
+    times.add(Stage::DirectLight, start.elapsed());
+}

@@ -1,0 +1,71 @@
+//! Render stage, set `Shade`: indirect diffuse light at every visible point by final
+//! gathering against the global map ([`crate::final_gather`], path class L … D S* D).
+//! In the `--show global` view, the global map's estimate ρ/π E_g read directly instead.
+//!
+//! Reads: [`VisiblePoints`], [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if
+//! precomputed), [`Effects`] (whether the scene has interreflection), [`SceneGeometry`],
+//! [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Indirect>`]. Runs only
+//! when the global map was built. Cost: visible points · gather_rays rays and lookups.
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::effects::{Effects, active_medium};
+use crate::final_gather::FinalGather;
+use crate::geometry::SceneGeometry;
+use crate::kdtree::{KnnScratch, PhotonMap};
+use crate::medium::Medium;
+use crate::photon::{Global, Irradiance};
+use crate::report::{Stage, StageTimes};
+use crate::rng::{Domain, Rng};
+use crate::settings::{RenderSettings, ShowMap};
+use crate::visible::{Indirect, Radiance, VisiblePoints};
+
+/// Fills [`Radiance<Indirect>`] for the tile's visible points.
+#[allow(clippy::too_many_arguments)]
+pub fn final_gather(
+    points: Res<VisiblePoints>,
+    global: Res<PhotonMap<Global>>,
+    irradiance: Option<Res<PhotonMap<Irradiance>>>,
+    effects: Option<Res<Effects>>,
+    geom: Res<SceneGeometry>,
+    medium: Option<Res<Medium>>,
+    settings: Res<RenderSettings>,
+    mut out: ResMut<Radiance<Indirect>>,
+    mut times: ResMut<StageTimes>,
+) {
+    let start = Instant::now();
+    out.values.clear();
+    let max_r = settings.search_radius(geom.bounds.radius);
+    let gather = FinalGather {
+        geom: &geom,
+        global: &global,
+        irradiance: irradiance.as_deref().filter(|m| !m.is_empty()),
+        medium: active_medium(medium.as_deref(), effects.as_deref()),
+        k: settings.k_global as usize,
+        estimate: settings.global_estimate,
+        max_r2: max_r * max_r,
+    };
+    let interreflection = effects.as_ref().is_some_and(|e| e.indirect_diffuse.on);
+    let p = &*points;
+    let albedo = |i: usize| p.material[i].diffuse_albedo();
+    let show_global = settings.show == Some(ShowMap::Global);
+    let gathers = settings.show.is_none() && interreflection && settings.gather_rays > 0;
+    if !global.is_empty() && (show_global || gathers) {
+        (0..p.len())
+            .into_par_iter()
+            .map_init(KnnScratch::default, |scratch, i| {
+                if show_global {
+                    return albedo(i) / PI * gather.global_irradiance(p.origin[i].p, p.ns[i], scratch);
+                }
+                let mut rng = Rng::new(settings.seed, Domain::FinalGather, p.key[i]);
+                let at = (p.origin[i], p.ng[i], p.ns[i]);
+                albedo(i) * gather.incident(at, settings.gather_rays, &mut rng, scratch)
+            })
+            .collect_into_vec(&mut out.values);
+    }
+    times.add(Stage::FinalGather, start.elapsed());
+}

@@ -1,0 +1,82 @@
+//! Render stage, set `Shade`: the medium's glow. Along every camera segment through the
+//! medium, the ray march ([`crate::march`]: single scattering by shadow rays, multiple
+//! scattering from the volume map); at every visible point, light the medium scattered
+//! onto it (global photons flagged `MEDIUM_LAST`, read directly: gather rays only see
+//! surfaces), path class L … M S* D.
+//!
+//! Reads: [`VisiblePoints`], [`Medium`], [`PhotonMap<Volume>`] and [`PhotonMap<Global>`]
+//! (if built), [`SceneGeometry`], [`LightSet`], [`RenderSettings`]. Writes:
+//! [`InScattered`] (per segment) and [`Radiance<Media>`] (per visible point); in the
+//! volume view only the volume map's part, in the surface-map views nothing. Runs only
+//! when the scene's medium is simulated. Cost: segments · march_steps · (emitters rays +
+//! one k-NN query), plus one k-NN query a visible point.
+
+use std::f32::consts::PI;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::estimate::medium_last_irradiance;
+use crate::geometry::SceneGeometry;
+use crate::kdtree::{KnnScratch, PhotonMap};
+use crate::lights::LightSet;
+use crate::march::March;
+use crate::medium::Medium;
+use crate::photon::{Global, Volume};
+use crate::report::{Stage, StageTimes};
+use crate::rng::{Domain, Rng};
+use crate::settings::{RenderSettings, ShowMap};
+use crate::visible::{InScattered, Media, Radiance, VisiblePoints};
+
+/// Fills [`InScattered`] and [`Radiance<Media>`] for the tile.
+#[allow(clippy::too_many_arguments)]
+pub fn march_media(
+    points: Res<VisiblePoints>,
+    medium: Res<Medium>,
+    volume: Option<Res<PhotonMap<Volume>>>,
+    global: Option<Res<PhotonMap<Global>>>,
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    settings: Res<RenderSettings>,
+    mut in_scattered: ResMut<InScattered>,
+    mut on_surfaces: ResMut<Radiance<Media>>,
+    mut times: ResMut<StageTimes>,
+) {
+    let start = Instant::now();
+    in_scattered.values.clear();
+    on_surfaces.values.clear();
+    let max_r = settings.search_radius(geom.bounds.radius);
+    let (show, p) = (settings.show, &*points);
+    if matches!(show, None | Some(ShowMap::Volume)) {
+        let march = March::new(
+            &geom,
+            &lights,
+            &medium,
+            volume.as_deref().filter(|m| !m.is_empty()),
+            settings.march_steps,
+            settings.k_volume as usize,
+            max_r * max_r,
+            show.is_none(),
+        );
+        let s = &p.segments;
+        (0..s.sample.len())
+            .into_par_iter()
+            .map_init(KnnScratch::default, |scratch, i| {
+                let mut rng = Rng::new(settings.seed, Domain::MarchMedia, s.key[i]);
+                march.in_scattered(s.origin[i], s.dir[i], s.length[i], &mut rng, scratch)
+            })
+            .collect_into_vec(&mut in_scattered.values);
+    }
+    if let (None, Some(map)) = (show, global.as_deref().filter(|m| !m.is_empty())) {
+        let k = settings.k_global as usize;
+        (0..p.len())
+            .into_par_iter()
+            .map_init(KnnScratch::default, |scratch, i| {
+                let e = medium_last_irradiance(map, p.origin[i].p, p.ns[i], k, max_r * max_r, scratch);
+                p.material[i].diffuse_albedo() / PI * e
+            })
+            .collect_into_vec(&mut on_surfaces.values);
+    }
+    times.add(Stage::MarchMedia, start.elapsed());
+}

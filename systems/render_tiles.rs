@@ -1,0 +1,58 @@
+//! Render stage driver, set `Render`: the film from the first camera, one [`CameraTile`]
+//! after another, each run through the tile schedule
+//! ([`crate::pipeline::tile_schedule`]: trace camera paths, shade, composite).
+//!
+//! Reads: [`Camera`], [`RenderSettings`], [`Progress`]. Writes: [`Film`] (through the
+//! tile schedule's `composite`), [`CameraTile`], [`VisiblePoints`] and the radiance
+//! columns (left holding the last tile). Cost: that of the tile schedule; the driver
+//! itself only clears columns between tiles.
+
+use bevy_ecs::prelude::*;
+
+use crate::film::Film;
+use crate::report::Progress;
+use crate::scene::Camera;
+use crate::settings::RenderSettings;
+use crate::visible::{CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints};
+
+/// An exclusive system that renders the film tile by tile with `tiles`, a schedule over
+/// the current [`CameraTile`] (see [`crate::pipeline::tile_schedule`]).
+pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
+    move |world: &mut World| {
+        let camera = world.query::<&Camera>().iter(world).next().copied();
+        let Some(camera) = camera else {
+            world.insert_resource(Film::default());
+            return;
+        };
+        let settings = world.resource::<RenderSettings>();
+        let (spp, tile_samples) = (settings.spp.max(1), settings.tile_samples);
+        let (width, pixels) = (camera.width, camera.width * camera.height);
+        world.insert_resource(Film::new(camera.width, camera.height));
+        world.init_resource::<VisiblePoints>();
+        world.init_resource::<Radiance<Direct>>();
+        world.init_resource::<Radiance<Caustics>>();
+        world.init_resource::<Radiance<Indirect>>();
+        world.init_resource::<Radiance<Media>>();
+        world.init_resource::<InScattered>();
+        let per_tile = CameraTile::pixels_for(tile_samples, spp);
+        let bar = world.resource::<Progress>().bar(pixels as u64, "rendering");
+        for first in (0..pixels).step_by(per_tile as usize) {
+            let count = per_tile.min(pixels - first);
+            world.insert_resource(CameraTile {
+                first,
+                count,
+                width,
+                spp,
+            });
+            // A column whose system does not run this render reads as zero.
+            world.resource_mut::<Radiance<Direct>>().values.clear();
+            world.resource_mut::<Radiance<Caustics>>().values.clear();
+            world.resource_mut::<Radiance<Indirect>>().values.clear();
+            world.resource_mut::<Radiance<Media>>().values.clear();
+            world.resource_mut::<InScattered>().values.clear();
+            tiles.run(world);
+            bar.inc(count as u64);
+        }
+        bar.finish_and_clear();
+    }
+}

@@ -1,0 +1,69 @@
+//! Render stage, set `TraceCameraPaths`: each camera sample of the tile is traced through
+//! mirrors and glass ([`crate::camera_path`]) to its visible points.
+//!
+//! Reads: [`CameraTile`], [`Camera`] (the first), [`SceneGeometry`], [`Medium`] (if
+//! simulated), [`RenderSettings`]. Writes: [`VisiblePoints`] (the tile's samples, visible
+//! points and medium segments). Cost: one ray a specular vertex.
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::camera_path::CameraPaths;
+use crate::effects::{Effects, active_medium};
+use crate::geometry::SceneGeometry;
+use crate::medium::Medium;
+use crate::report::{Stage, StageTimes};
+use crate::rng::{Domain, Rng};
+use crate::scene::Camera;
+use crate::settings::{RenderSettings, ShowMap};
+use crate::visible::{CameraTile, VisiblePoints};
+
+/// Pixels a thread traces at a time.
+const CHUNK: u32 = 64;
+
+/// Fills [`VisiblePoints`] with the tile's camera paths.
+#[allow(clippy::too_many_arguments)]
+pub fn trace_camera_paths(
+    tile: Res<CameraTile>,
+    cameras: Query<&Camera>,
+    geom: Res<SceneGeometry>,
+    medium: Option<Res<Medium>>,
+    effects: Option<Res<Effects>>,
+    settings: Res<RenderSettings>,
+    mut points: ResMut<VisiblePoints>,
+    mut times: ResMut<StageTimes>,
+) {
+    let start = Instant::now();
+    points.clear();
+    let Some(camera) = cameras.iter().next() else {
+        return;
+    };
+    let paths = CameraPaths {
+        geom: &geom,
+        medium: active_medium(medium.as_deref(), effects.as_deref()),
+        max_depth: settings.max_depth,
+        media_only: settings.show == Some(ShowMap::Volume),
+    };
+    let spp = tile.spp;
+    let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = VisiblePoints::default();
+            let end = ((c + 1) * CHUNK).min(tile.count);
+            for index in tile.first + c * CHUNK..tile.first + end {
+                let mut rng = Rng::new(settings.seed, Domain::Pixel, index as u64);
+                for s in 0..spp {
+                    let key = index as u64 * spp as u64 + s as u64;
+                    paths.trace_sample(camera, tile.xy(index), s, spp, key, &mut rng, &mut out);
+                }
+            }
+            out
+        })
+        .collect();
+    for mut c in chunks {
+        points.append(&mut c);
+    }
+    times.add(Stage::TraceCameraPaths, start.elapsed());
+}
