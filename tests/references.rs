@@ -1,9 +1,10 @@
 //! Photon mapping on the shared reference scenes at reduced settings (64x64, compared with
 //! the 256x256 references box-filtered down by 4, which is exact for box-filtered pixels).
 //!
-//! The bound on the image's mean luminance is derived, not measured: three standard errors
-//! of the difference (ours from two seeds, the reference's from the spread of its seeds)
-//! plus the bias the estimators may have, computed for this very image from its parts. The
+//! The bound on the image's mean luminance is derived, not measured: the 3σ (99.73%)
+//! interval of the difference, from the spread of our [`SEEDS`] renders (with Student's t
+//! for their few degrees of freedom: two seeds, one degree, made "3σ" a coin toss) and of
+//! the reference's seed images, plus the bias the estimators may have, computed for this very image from its parts. The
 //! k-nearest surface estimates that final gathering reads would overestimate by up to 4%
 //! for independently placed photons (k/(k−1) = +2% at k = 50, and the irradiance
 //! precomputed at a photon's own position counts that photon: another +2%; see
@@ -20,6 +21,13 @@ use photonmap::settings::RenderSettings;
 
 /// Largest overestimate of the global-map estimates final gathering reads (module docs).
 const GATHER_BIAS: f64 = 0.04;
+
+/// Seeds each scene is rendered with.
+const SEEDS: u64 = 6;
+
+/// Student's t quantile for `SEEDS - 1` = 5 degrees of freedom at two-sided 99.73% (what
+/// 3σ covers for a normal variable).
+const T_3SIGMA: f64 = 5.507;
 
 fn reduced() -> RenderSettings {
     RenderSettings {
@@ -42,16 +50,19 @@ fn matches_reference(name: &str, settings: RenderSettings) {
         common::render(&mut world, settings)
     };
     let lum = |f: &Film| common::luminance(f.mean().as_dvec3());
-    let a = render(RenderSettings {
-        seed: 1,
-        ..settings.clone()
-    });
-    let b = render(RenderSettings {
-        seed: 2,
-        ..settings.clone()
-    });
-    let ours = 0.5 * (lum(&a) + lum(&b));
-    let our_se = 0.5 * (lum(&a) - lum(&b)).abs();
+    let films: Vec<Film> = (1..=SEEDS)
+        .map(|seed| {
+            render(RenderSettings {
+                seed,
+                ..settings.clone()
+            })
+        })
+        .collect();
+    let lums: Vec<f64> = films.iter().map(lum).collect();
+    let n = SEEDS as f64;
+    let ours = lums.iter().sum::<f64>() / n;
+    let our_se = (lums.iter().map(|l| (l - ours).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    let a = &films[0];
     // ---- The reference and its noise ----
     let reference = Film::read_exr(&refs.join(format!("{name}.exr")))
         .expect("reference")
@@ -75,22 +86,22 @@ fn matches_reference(name: &str, settings: RenderSettings) {
         seed: 1,
         ..settings.clone()
     });
-    let gathered = ((lum(&a) - lum(&no_gather)) / lum(&a)).max(0.0);
+    let gathered = ((lum(a) - lum(&no_gather)) / lum(a)).max(0.0);
     let predicted = GATHER_BIAS * gathered;
     let (relmse, rmse) = a.error_against(&reference).expect("same size");
     let ratio = ours / theirs;
     let sigma = (our_se * our_se + ref_se * ref_se).sqrt() / theirs;
     eprintln!(
-        "{name}: luminance ratio {ratio:.4} ± {sigma:.4} (1σ); predicted bias {:+.2}% \
+        "{name}: luminance ratio {ratio:.4} ± {sigma:.4} (1σ, {SEEDS} seeds); predicted bias {:+.2}% \
          ({:.0}% of the light from final gathering); relMSE {relmse:.5}, RMSE {rmse:.5}",
         100.0 * predicted,
         100.0 * gathered,
     );
     assert!(
-        (ratio - 1.0).abs() <= 3.0 * sigma + predicted,
-        "{name}: mean luminance off by {:+.2}%, beyond 3σ ({:.2}%) + the predicted bias ({:.2}%)",
+        (ratio - 1.0).abs() <= T_3SIGMA * sigma + predicted,
+        "{name}: mean luminance off by {:+.2}%, beyond the 3σ interval ({:.2}%) + the predicted bias ({:.2}%)",
         (ratio - 1.0) * 100.0,
-        300.0 * sigma,
+        100.0 * T_3SIGMA * sigma,
         100.0 * predicted
     );
 }

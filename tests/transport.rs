@@ -248,7 +248,10 @@ fn glass_in_fog() -> World {
 
 #[test]
 fn fog_focused_by_glass() {
-    compare("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024);
+    // Eight seeds: at four, the spread of the photon-map renders' luminance estimated from
+    // three degrees of freedom put the 3σ tolerance over 1% of the mean about as often as
+    // under it.
+    compare_seeds("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024, 8);
 }
 
 /// The base scene in a medium of σ_t = 1 /m and single-scattering albedo `a` (isotropic):
