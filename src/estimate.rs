@@ -22,7 +22,7 @@ use serde::Serialize;
 use crate::Spectrum;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::medium::henyey_greenstein;
-use crate::photon::{Global, Irradiance, MapKind, Volume, flags};
+use crate::photon::{Global, Irradiance, MapLayout, Volume, flags};
 
 /// Pavicic's Gaussian filter constants.
 pub const GAUSS_ALPHA: f32 = 0.918;
@@ -161,7 +161,7 @@ impl Filter {
 /// than k photons are near). For a Lambertian surface the outgoing radiance is ρ/π · E.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub fn irradiance<M: MapKind, F: PhotonFilter>(
+pub fn irradiance<M: MapLayout, F: PhotonFilter>(
     map: &PhotonMap<M>,
     p: Vec3,
     n: Vec3,
@@ -178,7 +178,7 @@ pub fn irradiance<M: MapKind, F: PhotonFilter>(
 /// The first half of [`irradiance`]: the k nearest photons to `p` whose normal agrees with
 /// `n`, into `scratch`; returns the squared search radius, m².
 #[inline]
-pub fn nearest_photons<M: MapKind>(
+pub fn nearest_photons<M: MapLayout>(
     map: &PhotonMap<M>,
     p: Vec3,
     n: Vec3,
@@ -192,7 +192,7 @@ pub fn nearest_photons<M: MapKind>(
 /// The second half of [`irradiance`]: the filtered estimate over the photons in `scratch`
 /// found within squared radius `r2`, W/m².
 #[inline]
-pub fn filtered_irradiance<M: MapKind, F: PhotonFilter>(
+pub fn filtered_irradiance<M: MapLayout, F: PhotonFilter>(
     map: &PhotonMap<M>,
     p: Vec3,
     n: Vec3,
@@ -292,7 +292,7 @@ pub fn medium_last_irradiance(
     scratch: &mut KnnScratch,
 ) -> Spectrum {
     let r2 = map.knn(p, k, max_r2, scratch, |i| {
-        map.photon_flags(i) & flags::MEDIUM_LAST != 0 && map.dir(i).dot(n) > NORMAL_AGREEMENT
+        map.photon_flags(i) & flags::surface::MEDIUM_LAST != 0 && map.dir(i).dot(n) > NORMAL_AGREEMENT
     });
     if r2 <= 0.0 {
         return Spectrum::ZERO;

@@ -23,7 +23,9 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::photon::{MapKind, StoredPhotons, decode_octahedral, decode_rgbe, encode_octahedral, encode_rgbe};
+use crate::photon::{
+    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, encode_octahedral, encode_rgbe,
+};
 
 /// log2 of the photons a leaf holds.
 const LEAF_BITS: u32 = 5;
@@ -48,7 +50,7 @@ const PARALLEL_BUILD: usize = 1 << 15;
 
 /// A balanced kd-tree photon map.
 #[derive(Resource)]
-pub struct PhotonMap<M: MapKind> {
+pub struct PhotonMap<M: MapLayout> {
     /// Quantised positions in their leaf's box, one block of [`LEAF`] x, then y, then z
     /// codes a leaf (only the last block is padded), so a leaf is three adjacent cache lines.
     pos: Vec<u16>,
@@ -67,7 +69,7 @@ pub struct PhotonMap<M: MapKind> {
     _kind: PhantomData<M>,
 }
 
-impl<M: MapKind> Default for PhotonMap<M> {
+impl<M: MapLayout> Default for PhotonMap<M> {
     fn default() -> Self {
         Self {
             pos: Vec::new(),
@@ -153,7 +155,7 @@ struct Query<'a, F> {
     accept: &'a F,
 }
 
-impl<M: MapKind> PhotonMap<M> {
+impl<M: MapLayout> PhotonMap<M> {
     /// Balances `stored` into a kd-tree. O(n log n), top levels in parallel; equal positions
     /// are fine (ties go to either side; the query visits both sides when the split
     /// distance is zero).
@@ -270,7 +272,7 @@ impl<M: MapKind> PhotonMap<M> {
 
     /// The direction column of slot `i`: the arrival-side surface normal for surface maps,
     /// the incident direction (towards the photon's source) for the volume map (see
-    /// [`MapKind::KEEPS_NORMAL`]).
+    /// [`MapLayout::KEEPS_NORMAL`]).
     #[inline]
     pub fn dir(&self, i: u32) -> Vec3 {
         decode_octahedral(self.dir[i as usize])

@@ -125,6 +125,40 @@
 //! run(&mut world, &mut schedule, Some(1)).unwrap();
 //! assert_eq!(world.resource::<StoredPhotons<Global>>().len(), 0);
 //! ```
+//!
+//! The render stage is a schedule of its own ([`pipeline::tile_schedule`], run once per
+//! camera tile), so one of its systems is swapped the same way; here direct light gives
+//! way to a system that adds none:
+//! ```
+//! use bevy_ecs::prelude::*;
+//! use bevy_ecs::schedule::ScheduleCleanupPolicy;
+//! use photonmap::pipeline::{prepare_world, render_schedule_with_tiles, run, tile_schedule, TileSet};
+//! use photonmap::systems::{bounce::MaxPower, direct_light::direct_light};
+//! use photonmap::visible::{Direct, Radiance};
+//!
+//! /// Direct light switched off: its column stays empty (zero).
+//! fn no_direct_light(mut column: ResMut<Radiance<Direct>>) {
+//!     column.values.clear();
+//! }
+//!
+//! let mut world = World::new();
+//! photonmap::scenes::cornell_box(&mut world);
+//! photonmap::pipeline::set_camera_size(&mut world, 8, 8);
+//! let settings = photonmap::settings::RenderSettings {
+//!     global_photons: 1000, caustic_photons: 1000, spp: 1, gather_rays: 1,
+//!     ..Default::default()
+//! };
+//! prepare_world(&mut world, settings.clone(), Default::default(), Default::default());
+//! let mut tiles = tile_schedule::<photonmap::estimate::Filter>();
+//! tiles
+//!     .remove_systems_in_set(direct_light, &mut world, ScheduleCleanupPolicy::RemoveSystemsOnly)
+//!     .unwrap();
+//! tiles.add_systems(no_direct_light.in_set(TileSet::Shade));
+//! let mut schedule = render_schedule_with_tiles::<MaxPower>(&settings, tiles);
+//! run(&mut world, &mut schedule, Some(1)).unwrap();
+//! let times = world.resource::<photonmap::report::StageTimes>();
+//! assert!(times.stages.iter().all(|(name, _)| name != "direct_light"));
+//! ```
 
 pub mod bsdf;
 pub mod budget;

@@ -6,16 +6,18 @@
 //!   moved to **render space**, the world translated so the camera sits at the origin
 //!   (pbrt-v4's camera-world frame): a scene 15 km from the world origin keeps the f32
 //!   precision of one at the origin, because only render-space coordinates reach f32;
-//! * materials: `KHR_materials_transmission` > 0 → glass with `KHR_materials_ior` (default
-//!   1.5); metallic ≥ 0.5 → mirror with reflectance baseColor; else Lambertian with albedo
-//!   baseColor; emission = emissiveFactor · `KHR_materials_emissive_strength`, front side;
+//! * materials: glass, mirror or Lambertian, and emission (`materials`);
 //! * `KHR_lights_punctual`: intensity in W/sr (point, spot) or W/m² (directional), colour
 //!   times intensity, position and -Z axis from the node's world transform;
 //! * the first perspective camera; image size from `scenes[0].extras.render`.
 //!
-//! Everything is validated here (finite positions, indices in range, ior > 0), naming the
-//! file, and nothing is spawned unless the whole file is valid; `validate_scene` checks the
-//! spawned entities again by the same rules (`crate::validate`), as it does any scene.
+//! Three steps: `checks` refuses what the gltf crate must not see (unknown required
+//! extensions, accessor indices out of range, which gltf-json 1.4.1 would index
+//! unchecked) and bounds every accessor; parsing reads nodes, meshes, the camera and
+//! lights into plain bundles; `materials` translates glTF materials. Meshes and materials
+//! are checked by `crate::validate`'s rules, naming the file, and nothing is spawned
+//! unless the whole file is valid (`validate_scene` checks the spawned entities again, as
+//! it does any scene). Loading has no side effect beyond the world it fills.
 
 use std::path::Path;
 
@@ -23,12 +25,18 @@ use bevy_ecs::prelude::*;
 use glam::{DMat4, DVec3, Mat4, Vec3};
 use serde::Deserialize;
 
+mod checks;
+mod materials;
+
+pub use checks::SUPPORTED_EXTENSIONS;
+
 use crate::Spectrum;
 use crate::error::{Error, Result};
 use crate::medium::Medium;
 use crate::scene::{
     Camera, Emissive, Label, Light, Material, RenderOrigin, SurfaceBundle, Transform, TriangleMesh,
 };
+use crate::validate;
 
 /// What the loader found, for the report.
 #[derive(Clone, Debug, Default)]
@@ -64,18 +72,7 @@ struct RenderExtras {
 /// Loads a `.gltf` or `.glb` file into `world`: nothing is spawned unless the whole file
 /// is valid.
 pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
-    // The gltf crate indexes some arrays unchecked while validating (a POSITION accessor
-    // index past the end panics in gltf-json 1.4.1): a panic there is a malformed file,
-    // reported like any other fault, and never reaches the user as a backtrace.
-    let (info, scene) = match guard_panics(|| parse(path)) {
-        Ok(r) => r?,
-        Err(reason) => {
-            return Err(Error::scene(
-                path,
-                format!("malformed glTF: the parser failed ({reason})"),
-            ));
-        }
-    };
+    let (info, scene) = parse(path)?;
     for (surface, emissive) in scene.surfaces {
         let mut e = world.spawn(surface);
         if let Some(em) = emissive {
@@ -102,38 +99,12 @@ struct Parsed {
     origin: RenderOrigin,
 }
 
-thread_local! {
-    /// Set while a guarded call runs on this thread: its panics are reported as errors.
-    static GUARDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Runs `f`, turning a panic into `Err(message)` without printing it.
-fn guard_panics<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
-    static HOOK: std::sync::Once = std::sync::Once::new();
-    HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if !GUARDED.with(|g| g.get()) {
-                previous(info);
-            }
-        }));
-    });
-    GUARDED.with(|g| g.set(true));
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
-    GUARDED.with(|g| g.set(false));
-    result.map_err(|p| {
-        p.downcast_ref::<String>()
-            .cloned()
-            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_else(|| "panic".to_string())
-    })
-}
-
 /// The loader proper: the file's scene, validated, nothing spawned.
 fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
     let err = |reason: String| Error::scene(path, reason);
     let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
-    let bytes = check_required_extensions(bytes).map_err(err)?;
+    let bytes = checks::required_extensions(bytes).map_err(err)?;
+    checks::indices(&bytes).map_err(err)?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty());
     let buffers =
@@ -277,88 +248,6 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
     ))
 }
 
-/// Extensions the loader implements.
-pub const SUPPORTED_EXTENSIONS: [&str; 5] = [
-    "KHR_lights_punctual",
-    "KHR_materials_transmission",
-    "KHR_materials_ior",
-    "KHR_materials_emissive_strength",
-    "KHR_materials_volume",
-];
-
-/// Refuses a file that requires an extension we do not implement. gltf-json refuses a
-/// *required* KHR_materials_volume although it parses it, so for JSON files that one is
-/// taken off the required list (we do implement it).
-fn check_required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
-    if bytes.starts_with(b"glTF") {
-        return Ok(bytes);
-    }
-    let Ok(mut json) = serde_json::from_slice::<serde_json::Value>(&bytes) else {
-        return Ok(bytes); // not JSON (GLB) or malformed: gltf reports it
-    };
-    let Some(required) = json.get_mut("extensionsRequired").and_then(|r| r.as_array_mut()) else {
-        return Ok(bytes);
-    };
-    if let Some(bad) = required
-        .iter()
-        .filter_map(|e| e.as_str())
-        .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
-    {
-        return Err(format!(
-            "requires extension {bad}, which photonmap does not support"
-        ));
-    }
-    let before = required.len();
-    required.retain(|e| e.as_str() != Some("KHR_materials_volume"));
-    if required.len() == before {
-        return Ok(bytes);
-    }
-    serde_json::to_vec(&json).map_err(|e| e.to_string())
-}
-
-/// Checks that an accessor's bytes lie inside its buffer view and the view inside its
-/// buffer, so reading it cannot go out of bounds.
-fn check_accessor(acc: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> std::result::Result<(), String> {
-    if acc.sparse().is_some() {
-        return Err(format!(
-            "accessor {}: sparse accessors are not supported",
-            acc.index()
-        ));
-    }
-    let view = acc
-        .view()
-        .ok_or_else(|| format!("accessor {} has no buffer view", acc.index()))?;
-    let elem = acc.size();
-    let stride = view.stride().unwrap_or(elem).max(elem);
-    let need = if acc.count() == 0 {
-        0
-    } else {
-        acc.offset() + stride * (acc.count() - 1) + elem
-    };
-    if need > view.length() {
-        return Err(format!(
-            "accessor {} needs {need} bytes but buffer view {} holds {}",
-            acc.index(),
-            view.index(),
-            view.length()
-        ));
-    }
-    let buf = buffers
-        .get(view.buffer().index())
-        .ok_or_else(|| format!("buffer {} is missing", view.buffer().index()))?;
-    if view.offset() + view.length() > buf.len() {
-        return Err(format!(
-            "buffer view {} (bytes {}..{}) exceeds buffer {} of {} bytes",
-            view.index(),
-            view.offset(),
-            view.offset() + view.length(),
-            view.buffer().index(),
-            buf.len()
-        ));
-    }
-    Ok(())
-}
-
 /// Reads one primitive: mesh, material, emitted radiance.
 fn read_primitive(
     prim: &gltf::Primitive,
@@ -376,7 +265,7 @@ fn read_primitive(
     use gltf::accessor::{DataType, Dimensions};
     let vec3 = |a: &gltf::Accessor, what: &str| {
         if a.dimensions() == Dimensions::Vec3 && a.data_type() == DataType::F32 {
-            check_accessor(a, buffers)
+            checks::accessor(a, buffers)
         } else {
             Err(format!("{what} accessor {} must be float VEC3", a.index()))
         }
@@ -394,7 +283,7 @@ fn read_primitive(
                 i.index()
             ));
         }
-        check_accessor(&i, buffers)?;
+        checks::accessor(&i, buffers)?;
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<Vec3> = reader
@@ -402,17 +291,6 @@ fn read_primitive(
         .ok_or("no POSITION attribute")?
         .map(Vec3::from)
         .collect();
-    if let Some(bad) = positions.iter().position(|p| !p.is_finite()) {
-        return Err(format!("vertex {bad} has a non-finite position"));
-    }
-    // f32 geometry beyond this is meaningless next to anything of human scale.
-    const MAX_COORD: f32 = 1e12;
-    if let Some(bad) = positions.iter().position(|p| p.abs().max_element() > MAX_COORD) {
-        return Err(format!(
-            "vertex {bad} at {} m is farther than {MAX_COORD:e} m from the origin",
-            positions[bad]
-        ));
-    }
     let normals: Vec<Vec3> = match reader.read_normals() {
         Some(n) => n.map(|v| Vec3::from(v).normalize_or_zero()).collect(),
         None => Vec::new(),
@@ -429,52 +307,14 @@ fn read_primitive(
     if !flat.len().is_multiple_of(3) {
         return Err(format!("{} indices is not a multiple of 3", flat.len()));
     }
-    if let Some(bad) = flat.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(format!("index {bad} out of range ({} vertices)", positions.len()));
-    }
     let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
 
-    let m = prim.material();
-    let pbr = m.pbr_metallic_roughness();
-    let base = pbr.base_color_factor();
-    let color = Spectrum::new(base[0], base[1], base[2]);
-    if !color.is_finite() || color.min_element() < 0.0 {
-        return Err("baseColorFactor must be finite and non-negative".into());
-    }
-    let color = color.min(Spectrum::ONE);
-    let material = if m.transmission().is_some_and(|t| t.transmission_factor() > 0.0) {
-        let ior = m.ior().unwrap_or(1.5);
-        if !(ior.is_finite() && ior > 0.0) {
-            return Err(format!("ior {ior} must be a positive number"));
-        }
-        // KHR_materials_volume: Beer-Lambert σ = -ln(attenuationColor) / attenuationDistance.
-        let absorption = m.volume().map_or(Spectrum::ZERO, |v| {
-            let c = Spectrum::from(v.attenuation_color()).clamp(Spectrum::splat(1e-6), Spectrum::ONE);
-            let dist = v.attenuation_distance();
-            if dist.is_finite() && dist > 0.0 {
-                -c.map(f32::ln) / dist
-            } else {
-                Spectrum::ZERO
-            }
-        });
-        Material::Glass { ior, absorption }
-    } else if pbr.metallic_factor() >= 0.5 {
-        Material::Mirror { reflectance: color }
-    } else {
-        Material::Diffuse { albedo: color }
+    let mesh = TriangleMesh {
+        positions,
+        normals,
+        indices,
     };
-    let e = Spectrum::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
-    if !e.is_finite() || e.min_element() < 0.0 {
-        return Err("emission must be finite and non-negative".into());
-    }
-    let emission = (e.max_element() > 0.0).then_some(e);
-    Ok((
-        TriangleMesh {
-            positions,
-            normals,
-            indices,
-        },
-        material,
-        emission,
-    ))
+    validate::mesh(&mesh)?;
+    let (material, emission) = materials::translate(&prim.material())?;
+    Ok((mesh, material, emission))
 }

@@ -1,8 +1,11 @@
 //! Photon storage: structure-of-arrays resources, one per map, and the compact encodings
 //! used by the balanced map ([`crate::kdtree::PhotonMap`]).
 //!
-//! A map's kind is a marker type ([`Global`], [`Caustic`]), so one generic system serves
-//! every map and the schedule still names each map's resource apart.
+//! A map's kind is a marker type ([`Global`], [`Caustic`], [`Volume`], [`Irradiance`]),
+//! so one generic system serves every map and the schedule still names each map's
+//! resource apart. Two traits say what a kind is: every map has a [`MapLayout`] (how its
+//! photons are stored); the maps photons are traced for are also a [`PhotonPass`] (how
+//! they are emitted and which paths they keep).
 
 use std::marker::PhantomData;
 
@@ -11,13 +14,11 @@ use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
 
-/// Marker of a photon map kind.
-pub trait MapKind: Send + Sync + 'static {
+/// How a map's photons are stored: its name and what its direction column holds. Flag
+/// bits are defined per layout too ([`flags::surface`], [`flags::volume`]).
+pub trait MapLayout: Send + Sync + 'static {
     /// Name used in reports ("global", "caustic").
     const NAME: &'static str;
-    /// True for a map that keeps only L S+ D paths: its photons are aimed at specular
-    /// objects, discarded if their first hit is diffuse, and end at their first diffuse hit.
-    const CAUSTIC_PATHS_ONLY: bool;
     /// The direction column of the balanced map: the surface normal on the side the photon
     /// arrived from (surface maps: Lambertian estimates need no incident direction, and the
     /// normal keeps photons of an adjacent wall or a wall's far side out of an estimate), or
@@ -25,19 +26,30 @@ pub trait MapKind: Send + Sync + 'static {
     const KEEPS_NORMAL: bool = true;
 }
 
+/// A photon pass: a map whose photons are emitted from the lights and traced.
+pub trait PhotonPass: MapLayout {
+    /// True for a map that keeps only L S+ D paths: its photons are aimed at specular
+    /// objects, discarded if their first hit is diffuse, and end at their first diffuse hit.
+    const CAUSTIC_PATHS_ONLY: bool;
+}
+
 /// The global map: every photon stored at a diffuse surface by the global pass, including
 /// direct (first-hit) photons, since final gathering reads it as the complete incident
 /// illumination one bounce away from the camera.
 pub struct Global;
-impl MapKind for Global {
+impl MapLayout for Global {
     const NAME: &'static str = "global";
+}
+impl PhotonPass for Global {
     const CAUSTIC_PATHS_ONLY: bool = false;
 }
 
 /// The caustic map: photons whose path is L S+ D, stored at their first diffuse hit.
 pub struct Caustic;
-impl MapKind for Caustic {
+impl MapLayout for Caustic {
     const NAME: &'static str = "caustic";
+}
+impl PhotonPass for Caustic {
     const CAUSTIC_PATHS_ONLY: bool = true;
 }
 
@@ -45,30 +57,28 @@ impl MapKind for Caustic {
 /// map's photons (Christensen's radiance photons). Its "power" column holds irradiance E
 /// (W/m²) and its direction column the surface normal.
 pub struct Irradiance;
-impl MapKind for Irradiance {
+impl MapLayout for Irradiance {
     const NAME: &'static str = "irradiance";
-    const CAUSTIC_PATHS_ONLY: bool = false;
 }
 
 /// The volume map: photons stored at scattering events in the medium, except a photon's
 /// first flight from the light (single scattering is ray-marched). Its "normal" column is
 /// unused (zero).
 pub struct Volume;
-impl MapKind for Volume {
+impl MapLayout for Volume {
     const NAME: &'static str = "volume";
-    const CAUSTIC_PATHS_ONLY: bool = false;
     const KEEPS_NORMAL: bool = false;
 }
 
 /// Volume photons found by the photon pass of map `M`; the volume map merges every pass's.
 #[derive(Resource)]
-pub struct VolumeScatter<M: MapKind> {
+pub struct VolumeScatter<M: PhotonPass> {
     /// The photons, in photon-index order.
     pub photons: StoredPhotons<Volume>,
     _kind: PhantomData<M>,
 }
 
-impl<M: MapKind> VolumeScatter<M> {
+impl<M: PhotonPass> VolumeScatter<M> {
     /// Wraps a pass's volume photons.
     pub fn new(photons: StoredPhotons<Volume>) -> Self {
         Self {
@@ -78,33 +88,40 @@ impl<M: MapKind> VolumeScatter<M> {
     }
 }
 
-/// Bit flags of a stored photon.
+/// Bit flags of a stored photon, defined per kind of map: a surface map's bits and the
+/// volume map's mean different things (and overlap).
 pub mod flags {
-    /// Stored at the first surface hit after leaving the light (direct illumination).
-    pub const DIRECT: u8 = 1 << 2;
-    /// Its path so far is L S+ D (a caustic photon).
-    pub const CAUSTIC: u8 = 1 << 3;
-    /// Surface photons: the last event before this hit other than mirror or glass bounces
-    /// was a scattering in the medium (L … M S* D).
-    pub const MEDIUM_LAST: u8 = 1 << 4;
-
-    /// Volume photons: `base` flags plus the number of earlier scatterings in the medium
-    /// (saturating at 15) in the high four bits.
-    #[inline]
-    pub fn with_order(base: u8, order: u32) -> u8 {
-        base | ((order.min(15) as u8) << 4)
+    /// Flags of surface photons (the global and caustic maps).
+    pub mod surface {
+        /// Stored at the first surface hit after leaving the light (direct illumination).
+        pub const DIRECT: u8 = 1 << 2;
+        /// Its path so far is L S+ D (a caustic photon).
+        pub const CAUSTIC: u8 = 1 << 3;
+        /// The last event before this hit other than mirror or glass bounces was a
+        /// scattering in the medium (L … M S* D).
+        pub const MEDIUM_LAST: u8 = 1 << 4;
     }
 
-    /// Volume photons: the scattering order stored by [`with_order`].
-    #[inline]
-    pub fn order(f: u8) -> u32 {
-        (f >> 4) as u32
+    /// Flags of volume photons.
+    pub mod volume {
+        /// The flags of a volume photon after `order` earlier scatterings in the medium
+        /// (saturating at 15), held in the high four bits.
+        #[inline]
+        pub fn with_order(order: u32) -> u8 {
+            (order.min(15) as u8) << 4
+        }
+
+        /// The scattering order stored by [`with_order`].
+        #[inline]
+        pub fn order(f: u8) -> u32 {
+            (f >> 4) as u32
+        }
     }
 }
 
 /// Photons leaving the lights, in flight (output of emission, input of bouncing).
 #[derive(Resource)]
-pub struct PhotonRays<M: MapKind> {
+pub struct PhotonRays<M: PhotonPass> {
     /// Origin, m.
     pub origin: Vec<Vec3>,
     /// Unit direction.
@@ -117,7 +134,7 @@ pub struct PhotonRays<M: MapKind> {
     _kind: PhantomData<M>,
 }
 
-impl<M: MapKind> Default for PhotonRays<M> {
+impl<M: PhotonPass> Default for PhotonRays<M> {
     fn default() -> Self {
         Self {
             origin: Vec::new(),
@@ -129,7 +146,7 @@ impl<M: MapKind> Default for PhotonRays<M> {
     }
 }
 
-impl<M: MapKind> PhotonRays<M> {
+impl<M: PhotonPass> PhotonRays<M> {
     /// Number of photons in flight.
     pub fn len(&self) -> usize {
         self.origin.len()
@@ -144,7 +161,7 @@ impl<M: MapKind> PhotonRays<M> {
 /// Photons stored at diffuse hits, full precision, in photon-index order (output of
 /// bouncing, input of the map build).
 #[derive(Resource)]
-pub struct StoredPhotons<M: MapKind> {
+pub struct StoredPhotons<M: MapLayout> {
     /// Position, m.
     pub position: Vec<Vec3>,
     /// Power Φ, W per channel.
@@ -158,7 +175,7 @@ pub struct StoredPhotons<M: MapKind> {
     _kind: PhantomData<M>,
 }
 
-impl<M: MapKind> Default for StoredPhotons<M> {
+impl<M: MapLayout> Default for StoredPhotons<M> {
     fn default() -> Self {
         Self {
             position: Vec::new(),
@@ -171,7 +188,7 @@ impl<M: MapKind> Default for StoredPhotons<M> {
     }
 }
 
-impl<M: MapKind> StoredPhotons<M> {
+impl<M: MapLayout> StoredPhotons<M> {
     /// Number of stored photons.
     pub fn len(&self) -> usize {
         self.position.len()

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::estimate::{CausticFilter, Filter, PhotonFilter};
 use crate::film::OutputPaths;
 use crate::kdtree::PhotonMap;
-use crate::photon::{Caustic, Global, MapKind, PhotonRays, StoredPhotons};
+use crate::photon::{Caustic, Global, MapLayout, PhotonPass, PhotonRays, StoredPhotons};
 use crate::report::{Progress, RenderStats, StageTimes};
 use crate::settings::RenderSettings;
 use crate::settings::{Interaction, Method};
@@ -78,7 +78,7 @@ pub enum TileSet {
 }
 
 /// Run condition: the map was built.
-pub fn map_built<M: MapKind>(map: Option<Res<PhotonMap<M>>>) -> bool {
+pub fn map_built<M: MapLayout>(map: Option<Res<PhotonMap<M>>>) -> bool {
     map.is_some()
 }
 
@@ -116,7 +116,7 @@ pub fn tile_schedule<F: PhotonFilter>() -> Schedule {
 }
 
 /// Run condition: the map's emission stage ran.
-pub fn map_emitted<M: MapKind>(rays: Option<Res<PhotonRays<M>>>) -> bool {
+pub fn map_emitted<M: PhotonPass>(rays: Option<Res<PhotonRays<M>>>) -> bool {
     rays.is_some()
 }
 
@@ -133,7 +133,7 @@ pub fn precomputed_irradiance_enabled(
 }
 
 /// Run condition: the map's photons were traced.
-pub fn map_traced<M: MapKind>(stored: Option<Res<StoredPhotons<M>>>) -> bool {
+pub fn map_traced<M: MapLayout>(stored: Option<Res<StoredPhotons<M>>>) -> bool {
     stored.is_some()
 }
 

@@ -26,7 +26,7 @@ use crate::geometry::SceneGeometry;
 use crate::math::Frame;
 use crate::math::{beer_lambert, is_valid_sample};
 use crate::medium::{Medium, sample_henyey_greenstein};
-use crate::photon::{MapKind, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
+use crate::photon::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
 use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, mix64};
 use crate::sampling::cosine_hemisphere;
@@ -114,7 +114,7 @@ impl InteractionRule for TotalPower {
 /// Traces the photons of map `M` with interaction rule `R` and stores them; in a scene with
 /// a [`Medium`], also the volume photons of this pass ([`VolumeScatter<M>`]).
 #[allow(clippy::too_many_arguments)]
-pub fn trace_photon_bounces<M: MapKind, R: InteractionRule>(
+pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     rays: Res<PhotonRays<M>>,
     geom: Res<SceneGeometry>,
     medium: Option<Res<Medium>>,
@@ -243,7 +243,7 @@ struct PathContext<'a> {
 }
 
 impl<'a> PathContext<'a> {
-    fn new<M: MapKind>(
+    fn new<M: PhotonPass>(
         geom: &'a SceneGeometry,
         medium: Option<&'a Medium>,
         effects: Option<&Effects>,
@@ -265,7 +265,7 @@ impl<'a> PathContext<'a> {
 
     /// Traces photon `i` of `rays` with its own random stream; returns its segments.
     #[inline]
-    fn trace<M: MapKind, R: InteractionRule>(
+    fn trace<M: PhotonPass, R: InteractionRule>(
         &self,
         rays: &PhotonRays<M>,
         i: usize,
@@ -283,7 +283,7 @@ impl<'a> PathContext<'a> {
 /// The ray (origin, unit direction) of every segment the pass of `M` with rule `R`
 /// traces, in order, from the world's [`PhotonRays<M>`]: the very rays of
 /// [`trace_photon_bounces`], for benchmarking the bare BVH against the tracer.
-pub fn photon_segment_rays<M: MapKind, R: InteractionRule>(world: &World) -> Vec<(Vec3, Vec3)> {
+pub fn photon_segment_rays<M: PhotonPass, R: InteractionRule>(world: &World) -> Vec<(Vec3, Vec3)> {
     let geom = world.resource::<SceneGeometry>();
     let rays = world.resource::<PhotonRays<M>>();
     let settings = world.resource::<RenderSettings>();
@@ -324,7 +324,7 @@ struct PhotonFault {
 /// `segment` sees each segment's ray before it is traced. A power that turns NaN,
 /// infinite or negative ends the path, with the place in `fault`; nothing invalid is stored.
 #[allow(clippy::too_many_arguments)]
-fn trace_path<M: MapKind, R: InteractionRule>(
+fn trace_path<M: PhotonPass, R: InteractionRule>(
     ctx: &PathContext,
     (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
     rng: &mut Rng,
@@ -381,7 +381,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                     if M::CAUSTIC_PATHS_ONLY {
                         // L S+ M: a volume caustic; anything else belongs to the global pass.
                         if volume_caustic {
-                            vol.push(x, phi_stored, -d, Vec3::ZERO, flags::CAUSTIC);
+                            vol.push(x, phi_stored, -d, Vec3::ZERO, flags::surface::CAUSTIC);
                         }
                         return depth as u64 + 1;
                     }
@@ -393,7 +393,7 @@ fn trace_path<M: MapKind, R: InteractionRule>(
                             phi_stored,
                             -d,
                             Vec3::ZERO,
-                            flags::with_order(0, medium_scatters),
+                            flags::volume::with_order(medium_scatters),
                         );
                     }
                     let Some(scattered) = R::roulette(m.albedo(), phi_at, rng.uniform()) else {
@@ -436,19 +436,19 @@ fn trace_path<M: MapKind, R: InteractionRule>(
             Material::Diffuse { albedo } => {
                 if M::CAUSTIC_PATHS_ONLY {
                     if specular_bounces > 0 && diffuse_bounces == 0 {
-                        out.push(sp.p, phi, wo, ns, flags::CAUSTIC);
+                        out.push(sp.p, phi, wo, ns, flags::surface::CAUSTIC);
                     }
                     return depth as u64 + 1;
                 }
                 let mut flag = if depth == 0 {
-                    flags::DIRECT
+                    flags::surface::DIRECT
                 } else if diffuse_bounces == 0 && medium_scatters == 0 {
-                    flags::CAUSTIC
+                    flags::surface::CAUSTIC
                 } else {
                     0
                 };
                 if last_event_in_medium {
-                    flag |= flags::MEDIUM_LAST;
+                    flag |= flags::surface::MEDIUM_LAST;
                 }
                 out.push(sp.p, phi, wo, ns, flag);
                 let Some(scattered) = R::roulette(albedo, phi, xi) else {

@@ -8,11 +8,11 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::kdtree::PhotonMap;
-use crate::photon::{Caustic, Global, MapKind, StoredPhotons, Volume, VolumeScatter};
+use crate::photon::{Caustic, Global, MapLayout, StoredPhotons, Volume, VolumeScatter};
 use crate::report::{Stage, StageTimes};
 
 /// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`].
-pub fn build_photon_map<M: MapKind>(
+pub fn build_photon_map<M: MapLayout>(
     stored: Res<StoredPhotons<M>>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,

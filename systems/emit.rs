@@ -23,7 +23,7 @@ use rayon::prelude::*;
 
 use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
-use crate::photon::{MapKind, PhotonRays};
+use crate::photon::{PhotonPass, PhotonRays};
 use crate::projection::{ProjectionMaps, photon_targets};
 use crate::report::{RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, kronecker};
@@ -33,7 +33,7 @@ use crate::settings::RenderSettings;
 const MAX_ATTEMPTS: u64 = 4096;
 
 /// Emits the photons of map `M` into [`PhotonRays<M>`].
-pub fn emit_photons<M: MapKind>(
+pub fn emit_photons<M: PhotonPass>(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     projection: Res<ProjectionMaps>,

@@ -118,6 +118,24 @@ fn out_of_range_accessor() {
 }
 
 #[test]
+fn position_accessor_past_the_end() {
+    // gltf-json 1.4.1 indexes this one unchecked while validating: the loader's own check
+    // must refuse it first (no panic hook, no backtrace).
+    let v = with(gltf_writer::scene(None), |v| {
+        v["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(99)
+    });
+    refuses("position-index", &v, "attribute POSITION names accessor 99");
+}
+
+#[test]
+fn empty_accessor() {
+    let v = with(gltf_writer::scene(None), |v| {
+        v["accessors"][0]["count"] = json!(0)
+    });
+    refuses("empty-accessor", &v, "accessor 0 is empty");
+}
+
+#[test]
 fn out_of_range_index() {
     let mut s = gltf_writer::scene(None);
     // Point the index view at a buffer holding index 7 for a 4-vertex mesh.

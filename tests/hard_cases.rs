@@ -440,7 +440,7 @@ fn albedo_zero_absorbs_every_photon() {
             .resource::<StoredPhotons<Global>>()
             .flags
             .iter()
-            .all(|f| f & photonmap::photon::flags::DIRECT != 0)
+            .all(|f| f & photonmap::photon::flags::surface::DIRECT != 0)
     );
 }
 
@@ -893,8 +893,8 @@ fn a_single_photon() {
     let stored = world.resource::<StoredPhotons<Global>>();
     assert!(!stored.is_empty());
     assert_eq!(
-        stored.flags[0] & photonmap::photon::flags::DIRECT,
-        photonmap::photon::flags::DIRECT
+        stored.flags[0] & photonmap::photon::flags::surface::DIRECT,
+        photonmap::photon::flags::surface::DIRECT
     );
     assert!(close(stored.power[0], phi), "{} vs {phi}", stored.power[0]);
     let caustic = world.resource::<PhotonRays<photonmap::photon::Caustic>>();

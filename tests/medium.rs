@@ -201,7 +201,7 @@ fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k_plus_one() {
             .power
             .iter()
             .zip(&stored.flags)
-            .filter(|(_, f)| flags::order(**f) == k)
+            .filter(|(_, f)| flags::volume::order(**f) == k)
             .map(|(p, _)| p.x as f64)
             .sum();
         let ak = (a as f64).powi(k as i32);
@@ -223,7 +223,7 @@ fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k_plus_one() {
         );
     }
     // The first flight from the light is never stored (single scattering is ray-marched).
-    assert!(stored.flags.iter().all(|f| flags::order(*f) >= 1));
+    assert!(stored.flags.iter().all(|f| flags::volume::order(*f) >= 1));
 }
 
 #[test]

@@ -8,7 +8,7 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::photon::{Caustic, Global, MapKind, StoredPhotons, flags};
+use photonmap::photon::{Caustic, Global, MapLayout, StoredPhotons, flags};
 use photonmap::report::RenderStats;
 use photonmap::scene::{Camera, Light, Material, SurfaceBundle};
 use photonmap::scenes::{cornell_box, icosphere, quad};
@@ -16,7 +16,7 @@ use photonmap::settings::{Emission, RenderSettings};
 
 /// Total power (sum of channels, W) of the photons of `M` on the floor (y ≈ 0, facing up)
 /// that pass `keep`, and the variance of that total as a sum of independent photons.
-fn floor_power<M: MapKind>(world: &World, keep: impl Fn(u8) -> bool) -> (f64, f64) {
+fn floor_power<M: MapLayout>(world: &World, keep: impl Fn(u8) -> bool) -> (f64, f64) {
     let Some(s) = world.get_resource::<StoredPhotons<M>>() else {
         return (0.0, 0.0);
     };
@@ -52,7 +52,8 @@ fn projection_matches_rejection(name: &str, build: impl Fn(&mut World)) -> [Worl
     for (what, get) in [
         (
             "direct global",
-            (|w: &World| floor_power::<Global>(w, |f| f & flags::DIRECT != 0)) as fn(&World) -> (f64, f64),
+            (|w: &World| floor_power::<Global>(w, |f| f & flags::surface::DIRECT != 0))
+                as fn(&World) -> (f64, f64),
         ),
         ("caustic", |w: &World| floor_power::<Caustic>(w, |_| true)),
     ] {

@@ -1,0 +1,137 @@
+//! The loader's checks on a file before and while the gltf crate reads it: required
+//! extensions, index references (gltf-json 1.4.1 indexes the POSITION accessor unchecked
+//! while validating, so an index past the end must be refused before it parses), and
+//! accessor bounds.
+
+use serde_json::Value;
+
+/// Extensions the loader implements.
+pub const SUPPORTED_EXTENSIONS: [&str; 5] = [
+    "KHR_lights_punctual",
+    "KHR_materials_transmission",
+    "KHR_materials_ior",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_volume",
+];
+
+/// Refuses a file that requires an extension we do not implement. gltf-json refuses a
+/// *required* KHR_materials_volume although it parses it, so for JSON files that one is
+/// taken off the required list (we do implement it).
+pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
+    if bytes.starts_with(b"glTF") {
+        return Ok(bytes);
+    }
+    let Ok(mut json) = serde_json::from_slice::<serde_json::Value>(&bytes) else {
+        return Ok(bytes); // not JSON (GLB) or malformed: gltf reports it
+    };
+    let Some(required) = json.get_mut("extensionsRequired").and_then(|r| r.as_array_mut()) else {
+        return Ok(bytes);
+    };
+    if let Some(bad) = required
+        .iter()
+        .filter_map(|e| e.as_str())
+        .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
+    {
+        return Err(format!(
+            "requires extension {bad}, which photonmap does not support"
+        ));
+    }
+    let before = required.len();
+    required.retain(|e| e.as_str() != Some("KHR_materials_volume"));
+    if required.len() == before {
+        return Ok(bytes);
+    }
+    serde_json::to_vec(&json).map_err(|e| e.to_string())
+}
+
+/// Checks that an accessor's bytes lie inside its buffer view and the view inside its
+/// buffer, so reading it cannot go out of bounds.
+pub fn accessor(acc: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> std::result::Result<(), String> {
+    if acc.sparse().is_some() {
+        return Err(format!(
+            "accessor {}: sparse accessors are not supported",
+            acc.index()
+        ));
+    }
+    let view = acc
+        .view()
+        .ok_or_else(|| format!("accessor {} has no buffer view", acc.index()))?;
+    let elem = acc.size();
+    let stride = view.stride().unwrap_or(elem).max(elem);
+    // glTF requires count ≥ 1 (the gltf crate's reader computes count − 1 unchecked).
+    if acc.count() == 0 {
+        return Err(format!("accessor {} is empty (count 0)", acc.index()));
+    }
+    let need = acc.offset() + stride * (acc.count() - 1) + elem;
+    if need > view.length() {
+        return Err(format!(
+            "accessor {} needs {need} bytes but buffer view {} holds {}",
+            acc.index(),
+            view.index(),
+            view.length()
+        ));
+    }
+    let buf = buffers
+        .get(view.buffer().index())
+        .ok_or_else(|| format!("buffer {} is missing", view.buffer().index()))?;
+    if view.offset() + view.length() > buf.len() {
+        return Err(format!(
+            "buffer view {} (bytes {}..{}) exceeds buffer {} of {} bytes",
+            view.index(),
+            view.offset(),
+            view.offset() + view.length(),
+            view.buffer().index(),
+            buf.len()
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a mesh primitive whose attribute, index or morph-target accessor does not
+/// exist, before gltf-json's validation indexes it. A file that is not JSON (GLB, or
+/// malformed) is checked on its JSON chunk, or left for the gltf crate to report.
+pub fn indices(bytes: &[u8]) -> std::result::Result<(), String> {
+    let Some(json) = json_of(bytes) else {
+        return Ok(());
+    };
+    let count = |key: &str| json.get(key).and_then(Value::as_array).map_or(0, Vec::len);
+    let accessors = count("accessors");
+    let check = |what: String, v: &Value| match v.as_u64() {
+        Some(i) if (i as usize) < accessors => Ok(()),
+        Some(i) => Err(format!("{what} names accessor {i}, but the file has {accessors}")),
+        None => Ok(()), // not an index: gltf-json reports the type error
+    };
+    let meshes = json.get("meshes").and_then(Value::as_array);
+    for (m, mesh) in meshes.into_iter().flatten().enumerate() {
+        let prims = mesh.get("primitives").and_then(Value::as_array);
+        for (p, prim) in prims.into_iter().flatten().enumerate() {
+            let at = || format!("mesh {m} primitive {p}");
+            let maps = prim.get("attributes").into_iter().chain(
+                prim.get("targets")
+                    .and_then(Value::as_array)
+                    .into_iter()
+                    .flatten(),
+            );
+            for map in maps.filter_map(Value::as_object) {
+                for (name, v) in map {
+                    check(format!("{} attribute {name}", at()), v)?;
+                }
+            }
+            if let Some(v) = prim.get("indices") {
+                check(format!("{} indices", at()), v)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The JSON of a `.gltf` file, or of a `.glb` file's first chunk.
+fn json_of(bytes: &[u8]) -> Option<Value> {
+    if let Some(rest) = bytes.strip_prefix(b"glTF") {
+        // GLB: version (4), length (4), then the JSON chunk's length (4) and type (4).
+        let len = u32::from_le_bytes(rest.get(8..12)?.try_into().ok()?) as usize;
+        let chunk = rest.get(16..16 + len)?;
+        return serde_json::from_slice(chunk).ok();
+    }
+    serde_json::from_slice(bytes).ok()
+}
