@@ -219,7 +219,7 @@ fn rendered_default_scene(gather_rays: u32, fog: bool) -> World {
 
 /// `world` (from [`rendered_default_scene`]) with its one tile's visible points traced.
 fn traced_tile(world: &mut World) {
-    use photonmap::visible::*;
+    use photonmap::visible::CameraTile;
     let (w, h) = photonmap::pipeline::camera_size(world);
     world.insert_resource(CameraTile {
         first: 0,
@@ -227,13 +227,7 @@ fn traced_tile(world: &mut World) {
         width: w,
         spp: 1,
     });
-    world.insert_resource(photonmap::film::Film::new(w, h));
-    world.init_resource::<VisiblePoints>();
-    world.init_resource::<Radiance<Direct>>();
-    world.init_resource::<Radiance<Caustics>>();
-    world.init_resource::<Radiance<Indirect>>();
-    world.init_resource::<Radiance<Media>>();
-    world.init_resource::<InScattered>();
+    photonmap::systems::render_tiles::insert_render_resources(world, w, h);
     let mut trace = Schedule::default();
     trace.add_systems(photonmap::systems::trace_camera_paths::trace_camera_paths);
     trace.run(world);

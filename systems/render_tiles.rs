@@ -27,13 +27,7 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
         let settings = world.resource::<RenderSettings>();
         let (spp, tile_samples) = (settings.spp.max(1), settings.tile_samples);
         let (width, pixels) = (camera.width, camera.width * camera.height);
-        world.insert_resource(Film::new(camera.width, camera.height));
-        world.init_resource::<VisiblePoints>();
-        world.init_resource::<Radiance<Direct>>();
-        world.init_resource::<Radiance<Caustics>>();
-        world.init_resource::<Radiance<Indirect>>();
-        world.init_resource::<Radiance<Media>>();
-        world.init_resource::<InScattered>();
+        insert_render_resources(world, camera.width, camera.height);
         let per_tile = CameraTile::pixels_for(tile_samples, spp);
         let bar = world.resource::<Progress>().bar(pixels as u64, "rendering");
         for first in (0..pixels).step_by(per_tile as usize) {
@@ -55,4 +49,16 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
         }
         bar.finish_and_clear();
     }
+}
+
+/// Inserts what the tile schedule reads and writes besides the scene and maps: a black
+/// `width` x `height` film and empty visible points and columns.
+pub fn insert_render_resources(world: &mut World, width: u32, height: u32) {
+    world.insert_resource(Film::new(width, height));
+    world.insert_resource(VisiblePoints::default());
+    world.insert_resource(Radiance::<Direct>::default());
+    world.insert_resource(Radiance::<Caustics>::default());
+    world.insert_resource(Radiance::<Indirect>::default());
+    world.insert_resource(Radiance::<Media>::default());
+    world.insert_resource(InScattered::default());
 }
