@@ -42,6 +42,64 @@ pub const IRRADIANCE_NORMAL_AGREEMENT: f32 = 0.9;
 /// Half-thickness of the disk estimate, as a fraction of the search radius.
 pub const DISK_THICKNESS: f32 = 0.15;
 
+/// How an estimate finds its photons: the k nearest within a maximum radius, or every
+/// photon within a fixed radius (a kernel estimate, as progressive passes need).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Search {
+    /// Photons the estimate counts at most (the k nearest); [`Search::ALL`] for a fixed
+    /// radius.
+    pub k: usize,
+    /// Squared radius, m²: the most a k-nearest search reaches, or the kernel's radius.
+    pub max_r2: f32,
+}
+
+impl Search {
+    /// `k` for "every photon within the radius".
+    pub const ALL: usize = u32::MAX as usize;
+
+    /// The `k` nearest photons within `max_r` (m).
+    pub fn nearest(k: u32, max_r: f32) -> Self {
+        Self {
+            k: k as usize,
+            max_r2: max_r * max_r,
+        }
+    }
+
+    /// Every photon within `r` (m).
+    pub fn within(r: f32) -> Self {
+        Self {
+            k: Self::ALL,
+            max_r2: r * r,
+        }
+    }
+}
+
+/// The searches the render's estimates use, per map (a resource): from the settings (k
+/// nearest within the maximum radius), or a progressive pass's radii.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Searches {
+    /// The caustic map's estimate.
+    pub caustic: Search,
+    /// The global map's estimates (final gathering, precomputed irradiance, the
+    /// `MEDIUM_LAST` lookup).
+    pub global: Search,
+    /// The volume map's estimate.
+    pub volume: Search,
+}
+
+impl Searches {
+    /// The k-nearest searches of `settings`, the maximum radius scaled to a scene of
+    /// bounding-sphere radius `scene_radius` (m).
+    pub fn from_settings(settings: &crate::settings::RenderSettings, scene_radius: f32) -> Self {
+        let max_r = settings.search_radius(scene_radius);
+        Self {
+            caustic: Search::nearest(settings.k_caustic, max_r),
+            global: Search::nearest(settings.k_global, max_r),
+            volume: Search::nearest(settings.k_volume, max_r),
+        }
+    }
+}
+
 /// Weighting of photons by their distance to the query point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]

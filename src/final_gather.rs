@@ -10,7 +10,7 @@ use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
-use crate::estimate::{Estimate, Filter, cached_irradiance, irradiance};
+use crate::estimate::{Estimate, Filter, Search, cached_irradiance, irradiance};
 use crate::geometry::{Origin, SceneGeometry};
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::math::{Frame, beer_lambert};
@@ -32,12 +32,11 @@ pub struct FinalGather<'a> {
     pub irradiance: Option<&'a PhotonMap<Irradiance>>,
     /// The medium outside closed objects, if simulated (it only attenuates gather rays).
     pub medium: Option<&'a Medium>,
-    /// k of the global estimate.
-    pub k: usize,
-    /// Photons the global estimate counts.
+    /// Which photons the global estimate counts (its radius also bounds the lookup of
+    /// precomputed irradiance).
+    pub search: Search,
+    /// Photons the global estimate counts, of those found.
     pub estimate: Estimate,
-    /// Squared maximum search radius, m².
-    pub max_r2: f32,
 }
 
 impl FinalGather<'_> {
@@ -96,7 +95,7 @@ impl FinalGather<'_> {
                 Material::Diffuse { albedo } => {
                     let e = self
                         .irradiance
-                        .and_then(|c| cached_irradiance(c, sp.p, ns, self.max_r2, scratch))
+                        .and_then(|c| cached_irradiance(c, sp.p, ns, self.search.max_r2, scratch))
                         .unwrap_or_else(|| self.global_irradiance(sp.p, ns, scratch));
                     return beta * albedo / std::f32::consts::PI * e;
                 }
@@ -124,8 +123,8 @@ impl FinalGather<'_> {
             self.global,
             p,
             n,
-            self.k,
-            self.max_r2,
+            self.search.k,
+            self.search.max_r2,
             self.estimate,
             &Filter::None,
             scratch,

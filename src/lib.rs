@@ -181,6 +181,7 @@ pub mod medium;
 pub mod path;
 pub mod photon;
 pub mod pipeline;
+pub mod progressive;
 pub mod projection;
 pub mod report;
 pub mod rng;

@@ -5,7 +5,7 @@
 use glam::Vec3;
 
 use crate::Spectrum;
-use crate::estimate::in_scattered_radiance;
+use crate::estimate::{Search, in_scattered_radiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::LightSet;
@@ -25,10 +25,8 @@ pub struct March<'a> {
     pub volume: Option<&'a PhotonMap<Volume>>,
     /// Points per segment.
     pub steps: u32,
-    /// k of the volume estimate.
-    pub k: usize,
-    /// Squared maximum search radius, m².
-    pub max_r2: f32,
+    /// Which photons the volume estimate counts.
+    pub search: Search,
     /// Shadow rays for single scattering (off for the volume-map view).
     pub single_scattering: bool,
     /// Farthest a segment is marched, m: where the transmittance of the clearest channel
@@ -45,8 +43,7 @@ impl<'a> March<'a> {
         medium: &'a Medium,
         volume: Option<&'a PhotonMap<Volume>>,
         steps: u32,
-        k: usize,
-        max_r2: f32,
+        search: Search,
         single_scattering: bool,
     ) -> Self {
         let sigma_min = medium
@@ -61,8 +58,7 @@ impl<'a> March<'a> {
             medium,
             volume,
             steps: steps.max(1),
-            k,
-            max_r2,
+            search,
             single_scattering,
             reach: 6.9 / sigma_min,
         }
@@ -98,7 +94,7 @@ impl<'a> March<'a> {
             }
             // ---- Multiple scattering (and volume caustics): the volume map ----
             if let Some(map) = self.volume {
-                source += in_scattered_radiance(map, x, d, m.g, self.k, self.max_r2, scratch);
+                source += in_scattered_radiance(map, x, d, m.g, self.search.k, self.search.max_r2, scratch);
             }
             l += m.transmittance(t) * source * dt;
         }

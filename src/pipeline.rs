@@ -34,6 +34,7 @@ use crate::systems::emit::emit_photons;
 use crate::systems::final_gather::final_gather;
 use crate::systems::march_media::march_media;
 use crate::systems::path_trace::render_path_traced;
+use crate::systems::plan_searches::plan_searches;
 use crate::systems::precompute_irradiance::precompute_irradiance;
 use crate::systems::render_tiles::render_tiles;
 use crate::systems::trace_camera_paths::trace_camera_paths;
@@ -199,7 +200,12 @@ fn build<R: InteractionRule>(settings: &RenderSettings, tiles: Schedule, last: R
     s.add_systems(
         (
             validate_scene,
-            (build_scene_bvh, build_projection_maps, analyze_scene_effects)
+            (
+                build_scene_bvh,
+                build_projection_maps,
+                analyze_scene_effects,
+                plan_searches,
+            )
                 .chain()
                 .run_if(scene_is_valid),
         )

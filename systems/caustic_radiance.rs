@@ -1,9 +1,10 @@
 //! Render stage, set `Shade`: caustics at every visible point, ρ/π E_c from the caustic
 //! map's k nearest photons weighted by the filter `F` (path class L S+ D).
 //!
-//! Reads: [`VisiblePoints`], [`PhotonMap<Caustic>`], [`CausticFilter<F>`],
-//! [`SceneGeometry`] (the search radius), [`RenderSettings`]. Writes:
-//! [`Radiance<Caustics>`] (empty in the global and volume views). Runs only when the
+//! Reads: [`VisiblePoints`], [`PhotonMap<Caustic>`], [`CausticFilter<F>`], [`Searches`],
+//! [`RenderSettings`]. Writes:
+//! [`Radiance<Caustics>`] (empty in the global and volume views); [`Searches`] says which
+//! photons count. Runs only when the
 //! caustic map was built. Cost: one k-NN query and filter a visible point.
 
 use std::f32::consts::PI;
@@ -12,8 +13,7 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::estimate::{CausticFilter, PhotonFilter, irradiance};
-use crate::geometry::SceneGeometry;
+use crate::estimate::{CausticFilter, PhotonFilter, Searches, irradiance};
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::Caustic;
 use crate::report::{Stage, StageTimes};
@@ -25,7 +25,7 @@ pub fn caustic_radiance<F: PhotonFilter>(
     points: Res<VisiblePoints>,
     map: Res<PhotonMap<Caustic>>,
     filter: Res<CausticFilter<F>>,
-    geom: Res<SceneGeometry>,
+    searches: Res<Searches>,
     settings: Res<RenderSettings>,
     mut out: ResMut<Radiance<Caustics>>,
     mut times: ResMut<StageTimes>,
@@ -33,14 +33,13 @@ pub fn caustic_radiance<F: PhotonFilter>(
     let start = Instant::now();
     out.values.clear();
     if matches!(settings.show, None | Some(ShowMap::Caustic)) && !map.is_empty() {
-        let max_r = settings.search_radius(geom.bounds.radius);
-        let (k, estimate) = (settings.k_caustic as usize, settings.caustic_estimate);
+        let (search, estimate) = (searches.caustic, settings.caustic_estimate);
         let p = &*points;
         (0..p.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
                 let (x, n) = (p.origin[i].p, p.ns[i]);
-                let e = irradiance(&map, x, n, k, max_r * max_r, estimate, &filter.0, scratch);
+                let e = irradiance(&map, x, n, search.k, search.max_r2, estimate, &filter.0, scratch);
                 p.material[i].diffuse_albedo() / PI * e
             })
             .collect_into_vec(&mut out.values);

@@ -3,7 +3,7 @@
 //! In the `--show global` view, the global map's estimate ρ/π E_g read directly instead.
 //!
 //! Reads: [`VisiblePoints`], [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if
-//! precomputed), [`Effects`] (whether the scene has interreflection), [`SceneGeometry`],
+//! precomputed), [`Effects`] (whether the scene has interreflection), [`Searches`], [`SceneGeometry`],
 //! [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Indirect>`]. Runs only
 //! when the global map was built. Cost: visible points · gather_rays rays and lookups.
 
@@ -14,6 +14,7 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 use crate::effects::{Effects, active_medium};
+use crate::estimate::Searches;
 use crate::final_gather::FinalGather;
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
@@ -31,6 +32,7 @@ pub fn final_gather(
     global: Res<PhotonMap<Global>>,
     irradiance: Option<Res<PhotonMap<Irradiance>>>,
     effects: Option<Res<Effects>>,
+    searches: Res<Searches>,
     geom: Res<SceneGeometry>,
     medium: Option<Res<Medium>>,
     settings: Res<RenderSettings>,
@@ -39,15 +41,13 @@ pub fn final_gather(
 ) {
     let start = Instant::now();
     out.values.clear();
-    let max_r = settings.search_radius(geom.bounds.radius);
     let gather = FinalGather {
         geom: &geom,
         global: &global,
         irradiance: irradiance.as_deref().filter(|m| !m.is_empty()),
         medium: active_medium(medium.as_deref(), effects.as_deref()),
-        k: settings.k_global as usize,
+        search: searches.global,
         estimate: settings.global_estimate,
-        max_r2: max_r * max_r,
     };
     let interreflection = effects.as_ref().is_some_and(|e| e.indirect_diffuse.on);
     let p = &*points;

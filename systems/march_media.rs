@@ -5,7 +5,7 @@
 //! surfaces), path class L … M S* D.
 //!
 //! Reads: [`VisiblePoints`], [`Medium`], [`PhotonMap<Volume>`] and [`PhotonMap<Global>`]
-//! (if built), [`SceneGeometry`], [`LightSet`], [`RenderSettings`]. Writes:
+//! (if built), [`Searches`], [`SceneGeometry`], [`LightSet`], [`RenderSettings`]. Writes:
 //! [`InScattered`] (per segment) and [`Radiance<Media>`] (per visible point); in the
 //! volume view only the volume map's part, in the surface-map views nothing. Runs only
 //! when the scene's medium is simulated. Cost: segments · march_steps · (emitters rays +
@@ -17,7 +17,7 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::estimate::medium_last_irradiance;
+use crate::estimate::{Searches, medium_last_irradiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::LightSet;
@@ -36,6 +36,7 @@ pub fn march_media(
     medium: Res<Medium>,
     volume: Option<Res<PhotonMap<Volume>>>,
     global: Option<Res<PhotonMap<Global>>>,
+    searches: Res<Searches>,
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     settings: Res<RenderSettings>,
@@ -46,7 +47,6 @@ pub fn march_media(
     let start = Instant::now();
     in_scattered.values.clear();
     on_surfaces.values.clear();
-    let max_r = settings.search_radius(geom.bounds.radius);
     let (show, p) = (settings.show, &*points);
     if matches!(show, None | Some(ShowMap::Volume)) {
         let march = March::new(
@@ -55,8 +55,7 @@ pub fn march_media(
             &medium,
             volume.as_deref().filter(|m| !m.is_empty()),
             settings.march_steps,
-            settings.k_volume as usize,
-            max_r * max_r,
+            searches.volume,
             show.is_none(),
         );
         let s = &p.segments;
@@ -69,11 +68,11 @@ pub fn march_media(
             .collect_into_vec(&mut in_scattered.values);
     }
     if let (None, Some(map)) = (show, global.as_deref().filter(|m| !m.is_empty())) {
-        let k = settings.k_global as usize;
+        let g = searches.global;
         (0..p.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
-                let e = medium_last_irradiance(map, p.origin[i].p, p.ns[i], k, max_r * max_r, scratch);
+                let e = medium_last_irradiance(map, p.origin[i].p, p.ns[i], g.k, g.max_r2, scratch);
                 p.material[i].diffuse_albedo() / PI * e
             })
             .collect_into_vec(&mut on_surfaces.values);

@@ -7,6 +7,7 @@
 //! | `BuildScene` | [`build_bvh::build_scene_bvh`] | mesh entities, lights | `SceneGeometry`, `LightSet` |
 //! | `BuildScene` | [`build_projection_maps::build_projection_maps`] | `SceneGeometry`, `LightSet`, `Medium` | `ProjectionMaps` |
 //! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `ProjectionMaps`, `Medium` | `Effects` |
+//! | `BuildScene` | [`plan_searches::plan_searches`] | `SceneGeometry`, `RenderSettings` | `Searches` |
 //! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet`, `ProjectionMaps` | `PhotonRays<M>` |
 //! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>` |
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
@@ -33,6 +34,7 @@ pub mod emit;
 pub mod final_gather;
 pub mod march_media;
 pub mod path_trace;
+pub mod plan_searches;
 pub mod precompute_irradiance;
 pub mod render_tiles;
 pub mod trace_camera_paths;

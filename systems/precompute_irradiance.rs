@@ -4,7 +4,7 @@
 //! normal; final-gather rays then look up the nearest radiance photon with a matching
 //! normal (a k = 1 search) instead of running a full k-nearest estimate.
 //!
-//! Reads: [`PhotonMap<Global>`], [`StoredPhotons<Global>`], [`RenderSettings`].
+//! Reads: [`PhotonMap<Global>`], [`StoredPhotons<Global>`], [`Searches`], [`RenderSettings`].
 //! Writes: [`PhotonMap<Irradiance>`]. Cost: n / stride k-NN estimates.
 
 use std::time::Instant;
@@ -13,7 +13,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::estimate::{Filter, irradiance};
+use crate::estimate::{Filter, Searches, irradiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::{Global, Irradiance, StoredPhotons};
@@ -25,14 +25,14 @@ pub fn precompute_irradiance(
     global: Res<PhotonMap<Global>>,
     stored: Res<StoredPhotons<Global>>,
     geom: Res<SceneGeometry>,
+    searches: Res<Searches>,
     settings: Res<RenderSettings>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
     let start = Instant::now();
     let stride = settings.irradiance_stride.max(1) as usize;
-    let max_r = settings.search_radius(geom.bounds.radius);
-    let k = settings.k_global as usize;
+    let g = searches.global;
     // Estimated in Morton order of position: neighbouring queries touch the same leaves,
     // which keeps the map in cache (the set, and so every estimate, is unchanged).
     let mut picked: Vec<usize> = (0..stored.len()).step_by(stride).collect();
@@ -45,8 +45,8 @@ pub fn precompute_irradiance(
                 &global,
                 stored.position[i],
                 stored.normal[i],
-                k,
-                max_r * max_r,
+                g.k,
+                g.max_r2,
                 settings.global_estimate,
                 &Filter::None,
                 scratch,
