@@ -104,6 +104,20 @@ pub struct RenderArgs {
     /// Debug view: a map's radiance estimate at the first diffuse hit.
     #[arg(long, value_enum)]
     pub show: Option<ShowMap>,
+    /// Progressive photon mapping (Knaus & Zwicker): `--passes` passes, each with photons
+    /// and camera samples of its own (`--photons`, `--spp` a pass) and fixed-radius
+    /// estimates that shrink pass by pass; the image is their mean.
+    #[arg(long)]
+    pub progressive: bool,
+    /// Passes of a progressive render.
+    #[arg(long, default_value_t = crate::progressive::Progressive::default().passes, requires = "progressive")]
+    pub passes: u32,
+    /// α of the surface radius schedule r²ᵢ₊₁ = r²ᵢ (i + α)/(i + 1).
+    #[arg(long, default_value_t = crate::progressive::Progressive::default().alpha, requires = "progressive")]
+    pub alpha: f64,
+    /// α of the volume radius schedule (on r³).
+    #[arg(long, default_value_t = crate::progressive::Progressive::default().alpha_volume, requires = "progressive")]
+    pub alpha_volume: f64,
     /// Turn an effect on whatever the scene analysis says (repeatable).
     #[arg(long, value_enum)]
     pub force_effect: Vec<EffectName>,
@@ -153,6 +167,11 @@ impl RenderArgs {
             global_estimate: self.global_estimate,
             interaction: self.interaction,
             show: self.show,
+            progressive: self.progressive.then_some(crate::progressive::Progressive {
+                passes: self.passes,
+                alpha: self.alpha,
+                alpha_volume: self.alpha_volume,
+            }),
             ..RenderSettings::default()
         }
     }
@@ -189,6 +208,8 @@ pub struct Report {
     pub render_origin: [f64; 3],
     /// Camera samples dropped for a non-finite channel.
     pub non_finite_samples: u64,
+    /// A progressive render's passes: each one's time and radii.
+    pub progressive: Option<crate::progressive::ProgressiveReport>,
 }
 
 /// Runs a parsed command line.
@@ -309,6 +330,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             .get_resource::<crate::scene::RenderOrigin>()
             .map_or([0.0; 3], |o| o.0.to_array()),
         non_finite_samples,
+        progressive: world
+            .get_resource::<crate::progressive::ProgressiveReport>()
+            .cloned(),
     };
     if !args.quiet {
         for (name, secs) in &report.stages {

@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use crate::Spectrum;
 use crate::photon::{
-    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, encode_octahedral, encode_rgbe,
+    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, encode_octahedral, encode_rgbe, rgbe_dither,
 };
 
 /// log2 of the photons a leaf holds.
@@ -219,7 +219,7 @@ impl<M: MapLayout> PhotonMap<M> {
         debug_assert_eq!(map.leaves.len(), filled);
         map.power = items
             .par_iter()
-            .map(|&(_, i)| encode_rgbe(stored.power[i as usize]))
+            .map(|&(_, i)| encode_rgbe(stored.power[i as usize], rgbe_dither(i)))
             .collect();
         let dirs = if M::KEEPS_NORMAL {
             &stored.normal

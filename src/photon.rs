@@ -244,21 +244,30 @@ impl<M: MapLayout> StoredPhotons<M> {
     }
 }
 
-/// Ward's shared-exponent RGBE: four bytes for a non-negative colour, ~0.4% relative error
-/// in the largest channel.
+/// Ward's shared-exponent RGBE: four bytes for a non-negative colour, at most 1/128 of
+/// the largest channel off. Each channel's mantissa is rounded up with probability equal
+/// to its fractional part (the dither `u` in [0, 1), one uniform number a photon), so the
+/// decoded value is exact *in expectation*: photons of equal power (every photon of a
+/// light) no longer share one rounding error, which a progressive render would never
+/// average away (it was up to 0.4% of every estimate).
 #[inline]
-pub fn encode_rgbe(c: Spectrum) -> u32 {
+pub fn encode_rgbe(c: Spectrum, u: f32) -> u32 {
     let m = c.max_element();
     if !m.is_finite() || m <= 1e-32 {
         return 0;
     }
-    let e = m.log2().floor() as i32 + 1;
-    let scale = (-e as f32).exp2() * 256.0;
-    let q = |x: f32| ((x.max(0.0) * scale) as u32).min(255);
+    let mut e = m.log2().floor() as i32 + 1;
+    let mut scale = (-e as f32).exp2() * 256.0;
+    // Room to round the largest channel up: its mantissa must stay below 255.
+    if m * scale >= 255.0 {
+        e += 1;
+        scale *= 0.5;
+    }
+    let q = |x: f32| ((x.max(0.0) * scale + u) as u32).min(255);
     q(c.x) | (q(c.y) << 8) | (q(c.z) << 16) | (((e + 128) as u32 & 0xff) << 24)
 }
 
-/// Inverse of [`encode_rgbe`] (mid-point reconstruction).
+/// Inverse of [`encode_rgbe`].
 #[inline]
 pub fn decode_rgbe(v: u32) -> Spectrum {
     let e = (v >> 24) as i32;
@@ -267,10 +276,17 @@ pub fn decode_rgbe(v: u32) -> Spectrum {
     }
     let f = ((e - 128 - 8) as f32).exp2();
     Spectrum::new(
-        ((v & 0xff) as f32 + 0.5) * f,
-        (((v >> 8) & 0xff) as f32 + 0.5) * f,
-        (((v >> 16) & 0xff) as f32 + 0.5) * f,
+        (v & 0xff) as f32 * f,
+        ((v >> 8) & 0xff) as f32 * f,
+        ((v >> 16) & 0xff) as f32 * f,
     )
+}
+
+/// The dither [`encode_rgbe`] uses for photon `i`: a uniform number in [0, 1) from a hash
+/// of the index.
+#[inline]
+pub fn rgbe_dither(i: u32) -> f32 {
+    (crate::rng::mix64(i as u64 ^ 0x5247_4245) >> 40) as f32 / (1u64 << 24) as f32
 }
 
 /// Octahedral encoding of a unit vector in two bytes (Cigolle et al. 2014).
@@ -308,16 +324,37 @@ mod tests {
             Spectrum::new(3e-7, 1e-7, 0.0),
             Spectrum::splat(123.0),
         ] {
-            let d = decode_rgbe(encode_rgbe(c));
-            assert!(
-                (d - c).abs().max_element() <= 0.01 * c.max_element(),
-                "{c} -> {d}"
-            );
+            for u in [0.0, 0.5, 0.999] {
+                let d = decode_rgbe(encode_rgbe(c, u));
+                assert!(
+                    (d - c).abs().max_element() <= 0.01 * c.max_element(),
+                    "{c} -> {d}"
+                );
+            }
         }
-        assert_eq!(decode_rgbe(encode_rgbe(Spectrum::ZERO)), Spectrum::ZERO);
+        assert_eq!(decode_rgbe(encode_rgbe(Spectrum::ZERO, 0.5)), Spectrum::ZERO);
         assert_eq!(
-            decode_rgbe(encode_rgbe(Spectrum::splat(f32::NAN))),
+            decode_rgbe(encode_rgbe(Spectrum::splat(f32::NAN), 0.5)),
             Spectrum::ZERO
+        );
+    }
+
+    #[test]
+    fn dithered_rgbe_is_exact_on_average() {
+        // One power for all photons (as a light gives): the mean of the decoded powers over
+        // many dithers converges to it, where one rounding would be off by up to 0.4%.
+        let c = Spectrum::new(0.123_456_7, 0.061_7, 0.0);
+        let n = 1 << 16;
+        let mean = (0..n)
+            .map(|i| decode_rgbe(encode_rgbe(c, rgbe_dither(i))))
+            .sum::<Spectrum>()
+            / n as f32;
+        let rel = ((mean - c) / c.max(Spectrum::splat(1e-30))).abs();
+        assert!(rel.x < 2e-4 && rel.y < 4e-4, "{mean} vs {c}");
+        let fixed = decode_rgbe(encode_rgbe(c, 0.0));
+        assert!(
+            (fixed.x / c.x - 1.0).abs() > 1e-3,
+            "one rounding would be visible: {fixed}"
         );
     }
 

@@ -150,9 +150,15 @@ pub fn render_schedule(settings: &RenderSettings) -> Schedule {
 /// [`render_schedule`] with only the sets up to and including `last`: for benches and
 /// tests that stop after the photon maps (`BuildMaps`) and run one stage on their own.
 pub fn schedule_until(settings: &RenderSettings, last: RenderSet) -> Schedule {
+    schedule_sets(settings, RenderSet::BuildScene, last)
+}
+
+/// [`render_schedule`] with only the sets from `first` to `last`, inclusive: a progressive
+/// pass runs `Emit` to `Render` on a scene built once.
+pub fn schedule_sets(settings: &RenderSettings, first: RenderSet, last: RenderSet) -> Schedule {
     match settings.interaction {
-        Interaction::Max => build::<MaxPower>(settings, tile_schedule::<Filter>(), last),
-        Interaction::Total => build::<TotalPower>(settings, tile_schedule::<Filter>(), last),
+        Interaction::Max => build::<MaxPower>(settings, tile_schedule::<Filter>(), first, last),
+        Interaction::Total => build::<TotalPower>(settings, tile_schedule::<Filter>(), first, last),
     }
 }
 
@@ -161,7 +167,12 @@ pub fn schedule_until(settings: &RenderSettings, last: RenderSet) -> Schedule {
 /// value inserted as `CausticFilter(f)` (see `examples/custom_filter.rs`). The command line
 /// maps to the same call; `settings.interaction` and `settings.filter` are not read.
 pub fn render_schedule_with<R: InteractionRule, F: PhotonFilter>(settings: &RenderSettings) -> Schedule {
-    build::<R>(settings, tile_schedule::<F>(), RenderSet::Write)
+    build::<R>(
+        settings,
+        tile_schedule::<F>(),
+        RenderSet::BuildScene,
+        RenderSet::Write,
+    )
 }
 
 /// [`render_schedule_with`] with the render stage given as a tile schedule (usually
@@ -170,25 +181,32 @@ pub fn render_schedule_with_tiles<R: InteractionRule>(
     settings: &RenderSettings,
     tiles: Schedule,
 ) -> Schedule {
-    build::<R>(settings, tiles, RenderSet::Write)
+    build::<R>(settings, tiles, RenderSet::BuildScene, RenderSet::Write)
 }
 
-/// The schedule's systems, set by set, up to `last`.
-fn build<R: InteractionRule>(settings: &RenderSettings, tiles: Schedule, last: RenderSet) -> Schedule {
+/// The schedule's systems, set by set, from `first` to `last`.
+fn build<R: InteractionRule>(
+    settings: &RenderSettings,
+    tiles: Schedule,
+    first: RenderSet,
+    last: RenderSet,
+) -> Schedule {
     use RenderSet::*;
     let mut s = Schedule::default();
     s.set_executor(SingleThreadedExecutor::new());
     s.configure_sets((BuildScene, Emit, Bounce, BuildMaps, Render, Write).chain());
     // An invalid scene stops after validation (`run` returns the error).
     s.configure_sets((Emit, Bounce, BuildMaps, Render, Write).run_if(scene_is_valid));
-    let upto = |set: RenderSet| set as u8 <= last as u8;
+    let upto = |set: RenderSet| first as u8 <= set as u8 && set as u8 <= last as u8;
     if settings.method == Method::Path {
         // The oracle: the scene, then the film by path tracing; no photon pass, no maps.
-        s.add_systems(
-            (validate_scene, build_scene_bvh.run_if(scene_is_valid))
-                .chain()
-                .in_set(BuildScene),
-        );
+        if upto(BuildScene) {
+            s.add_systems(
+                (validate_scene, build_scene_bvh.run_if(scene_is_valid))
+                    .chain()
+                    .in_set(BuildScene),
+            );
+        }
         if upto(Render) {
             s.add_systems(render_path_traced.in_set(Render));
         }
@@ -197,21 +215,23 @@ fn build<R: InteractionRule>(settings: &RenderSettings, tiles: Schedule, last: R
         }
         return s;
     }
-    s.add_systems(
-        (
-            validate_scene,
+    if upto(BuildScene) {
+        s.add_systems(
             (
-                build_scene_bvh,
-                build_projection_maps,
-                analyze_scene_effects,
-                plan_searches,
+                validate_scene,
+                (
+                    build_scene_bvh,
+                    build_projection_maps,
+                    analyze_scene_effects,
+                    plan_searches,
+                )
+                    .chain()
+                    .run_if(scene_is_valid),
             )
                 .chain()
-                .run_if(scene_is_valid),
-        )
-            .chain()
-            .in_set(BuildScene),
-    );
+                .in_set(BuildScene),
+        );
+    }
     if upto(Emit) {
         s.add_systems((
             emit_photons::<Global>.in_set(Emit).run_if(global_pass_enabled),
@@ -285,7 +305,8 @@ pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -
 }
 
 /// Loads `scene` (a glTF file, or the embedded Cornell box for `None`), renders it with
-/// `settings` and returns the world with every stage's resources.
+/// `settings` (all passes of a progressive render, [`crate::progressive::render_passes`])
+/// and returns the world with every stage's resources.
 pub fn render_scene(
     scene: Option<&std::path::Path>,
     settings: &RenderSettings,
@@ -298,6 +319,12 @@ pub fn render_scene(
     let mut world = load_scene(scene)?;
     prepare_world(&mut world, settings.clone(), outputs, progress);
     world.insert_resource(overrides);
+    if let Some(p) = &settings.progressive {
+        crate::progressive::render_passes(&mut world, 0..p.passes, threads)?;
+        let mut write = schedule_sets(settings, RenderSet::Write, RenderSet::Write);
+        run(&mut world, &mut write, threads)?;
+        return Ok(world);
+    }
     let mut schedule = render_schedule(settings);
     run(&mut world, &mut schedule, threads)?;
     Ok(world)

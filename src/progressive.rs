@@ -13,9 +13,197 @@
 //! Pass sums are accumulated in fixed point ([`PassSums`]): integer addition is exactly
 //! associative, so passes rendered in any order, on any machines, sum to the same bits.
 
-use bevy_ecs::prelude::Resource;
+use std::ops::Range;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use serde::Serialize;
 
 use crate::Spectrum;
+use crate::error::{Error, Result};
+use crate::estimate::{Search, Searches};
+use crate::film::Film;
+use crate::geometry::SceneGeometry;
+use crate::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::{Caustic, Global, MapLayout, Volume};
+use crate::pipeline::{RenderSet, schedule_sets};
+use crate::settings::RenderSettings;
+use crate::systems::validate_scene::InvalidScene;
+
+/// The knobs of a progressive render.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Progressive {
+    /// Passes, N. Default 16.
+    pub passes: u32,
+    /// α of the surface estimates' radius schedule, in (0, 1). Default 2/3.
+    pub alpha: f64,
+    /// α of the volume estimate's radius schedule, in (0, 1). Default 4/7.
+    pub alpha_volume: f64,
+}
+
+impl Default for Progressive {
+    fn default() -> Self {
+        Self {
+            passes: 16,
+            alpha: 2.0 / 3.0,
+            alpha_volume: 4.0 / 7.0,
+        }
+    }
+}
+
+impl Progressive {
+    /// Checks the knobs.
+    pub fn validate(&self) -> Result<()> {
+        if self.passes == 0 {
+            return Err(Error::Settings("passes must be at least 1".into()));
+        }
+        for a in [self.alpha, self.alpha_volume] {
+            if !(a > 0.0 && a < 1.0) {
+                return Err(Error::Settings(format!("alpha {a} must lie in (0, 1)")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One pass, for the report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PassRecord {
+    /// Pass index.
+    pub index: u32,
+    /// Wall time, s.
+    pub seconds: f64,
+    /// Kernel radii of the caustic, global and volume estimates, m.
+    pub radii: [f32; 3],
+}
+
+/// What a progressive render did, for the report (a resource).
+#[derive(Resource, Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ProgressiveReport {
+    /// First-pass radii of the caustic, global and volume estimates from the pilot, m.
+    pub first_radii: [f32; 3],
+    /// Every pass rendered, in order.
+    pub passes: Vec<PassRecord>,
+}
+
+/// The seed of pass `i` of a render seeded `seed` (and of the pilot, `u32::MAX`): every
+/// random number of the pass derives from it.
+pub fn pass_seed(seed: u64, i: u32) -> u64 {
+    crate::rng::mix64(seed ^ crate::rng::mix64(0x5045_5253_0000_0000 | i as u64))
+}
+
+/// Renders passes `range` of the progressive render that `world`'s settings describe
+/// (prepared with [`crate::pipeline::prepare_world`]; `settings.progressive` set), on a
+/// pool of `threads`. Builds the scene once, runs a pilot photon pass (seeded apart from
+/// every pass) whose k-nearest radii at its own photons (the median over up to 1024 of
+/// them, capped at the maximum radius) set each map's first radius, then each pass with
+/// its seed, its maps and its radii. Leaves the mean image in `Film`, the sums in
+/// [`PassSums`] and the passes in [`ProgressiveReport`]; returns the sums.
+pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize>) -> Result<PassSums> {
+    let base = world.resource::<RenderSettings>().clone();
+    base.validate()?;
+    let p = base
+        .progressive
+        .clone()
+        .ok_or_else(|| Error::Settings("not a progressive render".into()))?;
+    if range.start >= range.end || range.end > p.passes {
+        return Err(Error::Settings(format!(
+            "passes {}..{} are not a range within 0..{}",
+            range.start, range.end, p.passes
+        )));
+    }
+    let medium = world.contains_resource::<crate::medium::Medium>();
+    base.check_memory(medium)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Settings(format!("thread pool: {e}")))?;
+    pool.install(|| {
+        schedule_sets(&base, RenderSet::BuildScene, RenderSet::BuildScene).run(world);
+        if let Some(InvalidScene(e)) = world.remove_resource::<InvalidScene>() {
+            return Err(e);
+        }
+        // ---- The pilot: first radii from photons no pass uses ----
+        let pilot = RenderSettings {
+            seed: pass_seed(base.seed, u32::MAX),
+            ..base.clone()
+        };
+        world.insert_resource(pilot.clone());
+        schedule_sets(&pilot, RenderSet::Emit, RenderSet::BuildMaps).run(world);
+        let max = Searches::from_settings(&base, world.resource::<SceneGeometry>().bounds.radius);
+        let first = [
+            pilot_radius::<Caustic>(world, max.caustic),
+            pilot_radius::<Global>(world, max.global),
+            pilot_radius::<Volume>(world, max.volume),
+        ];
+        // ---- The passes ----
+        let mut report = ProgressiveReport {
+            first_radii: first,
+            passes: Vec::new(),
+        };
+        let mut sums: Option<PassSums> = None;
+        let mut schedule = schedule_sets(&base, RenderSet::Emit, RenderSet::Render);
+        for i in range.clone() {
+            let start = Instant::now();
+            let radii = [
+                pass_radius(first[0], p.alpha, 2, i),
+                pass_radius(first[1], p.alpha, 2, i),
+                pass_radius(first[2], p.alpha_volume, 3, i),
+            ];
+            world.insert_resource(RenderSettings {
+                seed: pass_seed(base.seed, i),
+                ..base.clone()
+            });
+            world.insert_resource(Searches {
+                caustic: Search::within(radii[0]),
+                global: Search::within(radii[1]),
+                volume: Search::within(radii[2]),
+            });
+            schedule.run(world);
+            let film = world.resource::<Film>();
+            let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height));
+            s.add_pass(&film.pixels);
+            report.passes.push(PassRecord {
+                index: i,
+                seconds: start.elapsed().as_secs_f64(),
+                radii,
+            });
+        }
+        let sums = sums.expect("at least one pass");
+        world.insert_resource(base.clone());
+        let mut film = Film::new(sums.width, sums.height);
+        film.pixels = sums.mean();
+        world.insert_resource(film);
+        world.insert_resource(sums.clone());
+        world.insert_resource(report);
+        Ok(sums)
+    })
+}
+
+/// The median k-nearest radius (m) of `search` at up to 1024 of map `M`'s own photons,
+/// capped at its maximum radius; the maximum radius for a map that was not built.
+fn pilot_radius<M: MapLayout>(world: &World, search: Search) -> f32 {
+    let max = search.max_r2.sqrt();
+    let Some(map) = world.get_resource::<PhotonMap<M>>().filter(|m| !m.is_empty()) else {
+        return max;
+    };
+    let stride = (map.len() / 1024).max(1);
+    let mut scratch = KnnScratch::default();
+    let mut r2: Vec<f32> = (0..map.len())
+        .step_by(stride)
+        .map(|i| {
+            map.knn(
+                map.position(i as u32),
+                search.k,
+                search.max_r2,
+                &mut scratch,
+                |_| true,
+            )
+        })
+        .collect();
+    r2.sort_by(f32::total_cmp);
+    r2[r2.len() / 2].sqrt().min(max)
+}
 
 /// The radius of pass `i` (0-based) of a schedule that starts at `r1` (m) and shrinks by
 /// the rule on r^`dim` (`dim` 2 for surfaces, 3 for the volume) with parameter `alpha`

@@ -107,18 +107,15 @@ pub struct StageTimes {
 }
 
 impl StageTimes {
-    /// Adds a stage's wall time.
+    /// Adds `elapsed` to `stage`'s entry (a stage run once per camera tile or per
+    /// progressive pass sums its runs), or records it if the stage has none yet.
     pub fn record(&mut self, stage: Stage, elapsed: Duration) {
-        self.stages.push((stage.name(), elapsed.as_secs_f64()));
-        self.kinds.push(stage);
-    }
-
-    /// Adds `elapsed` to `stage`'s entry (a stage run once per tile sums its runs), or
-    /// records it if the stage has none yet.
-    pub fn add(&mut self, stage: Stage, elapsed: Duration) {
         match self.kinds.iter().position(|k| *k == stage) {
             Some(i) => self.stages[i].1 += elapsed.as_secs_f64(),
-            None => self.record(stage, elapsed),
+            None => {
+                self.stages.push((stage.name(), elapsed.as_secs_f64()));
+                self.kinds.push(stage);
+            }
         }
     }
 

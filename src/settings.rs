@@ -67,6 +67,10 @@ pub struct RenderSettings {
     /// Debug view: show a map's radiance estimate at the first diffuse hit instead of the
     /// full solution.
     pub show: Option<ShowMap>,
+    /// Progressive photon mapping (`--progressive`): passes of their own photons and camera
+    /// samples with shrinking fixed-radius estimates, averaged. Default off (one pass of
+    /// k-nearest estimates).
+    pub progressive: Option<crate::progressive::Progressive>,
     /// How photons are aimed. Default projection maps; rejection sampling alone is kept as
     /// the unbiased-by-construction reference the tests compare them with (not on the
     /// command line).
@@ -151,6 +155,7 @@ impl Default for RenderSettings {
             global_estimate: Estimate::Disk,
             interaction: Interaction::Max,
             show: None,
+            progressive: None,
             emission: Emission::ProjectionMaps,
         }
     }
@@ -180,6 +185,15 @@ impl RenderSettings {
         }
         if self.max_depth == 0 {
             return bad("max depth must be at least 1");
+        }
+        if let Some(p) = &self.progressive {
+            p.validate()?;
+            if self.filter == Filter::Differential {
+                return bad(
+                    "the differential filter picks its radius from the photons it finds: \
+                     not allowed with --progressive (use cone, gaussian or none)",
+                );
+            }
         }
         Ok(())
     }

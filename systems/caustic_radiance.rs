@@ -44,5 +44,5 @@ pub fn caustic_radiance<F: PhotonFilter>(
             })
             .collect_into_vec(&mut out.values);
     }
-    times.add(Stage::CausticRadiance, start.elapsed());
+    times.record(Stage::CausticRadiance, start.elapsed());
 }

@@ -83,7 +83,7 @@ pub fn composite(
         film.pixels[index as usize] = sum / spp as f32;
     }
     stats.non_finite_samples += invalid;
-    times.add(Stage::Composite, start.elapsed());
+    times.record(Stage::Composite, start.elapsed());
 }
 
 /// The report's account of invalid camera sample `sample`: where it is, and each

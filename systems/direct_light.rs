@@ -48,5 +48,5 @@ pub fn direct_light(
             })
             .collect_into_vec(&mut out.values);
     }
-    times.add(Stage::DirectLight, start.elapsed());
+    times.record(Stage::DirectLight, start.elapsed());
 }

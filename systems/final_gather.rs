@@ -67,5 +67,5 @@ pub fn final_gather(
             })
             .collect_into_vec(&mut out.values);
     }
-    times.add(Stage::FinalGather, start.elapsed());
+    times.record(Stage::FinalGather, start.elapsed());
 }

@@ -77,5 +77,5 @@ pub fn march_media(
             })
             .collect_into_vec(&mut on_surfaces.values);
     }
-    times.add(Stage::MarchMedia, start.elapsed());
+    times.record(Stage::MarchMedia, start.elapsed());
 }

@@ -65,5 +65,5 @@ pub fn trace_camera_paths(
     for mut c in chunks {
         points.append(&mut c);
     }
-    times.add(Stage::TraceCameraPaths, start.elapsed());
+    times.record(Stage::TraceCameraPaths, start.elapsed());
 }

@@ -1,0 +1,215 @@
+//! Progressive photon mapping: passes merge bit for bit whatever the split, and the error
+//! of the average at points of a closed-form scene falls at the rate the radius schedule
+//! predicts.
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use photonmap::Spectrum;
+use photonmap::effects::{EffectName, EffectOverrides};
+use photonmap::film::OutputPaths;
+use photonmap::pipeline::prepare_world;
+use photonmap::progressive::{PassSums, Progressive, pass_radius, render_passes};
+use photonmap::report::Progress;
+use photonmap::scene::{Camera, Light, Material, SurfaceBundle};
+use photonmap::scenes::quad;
+use photonmap::settings::{RenderSettings, ShowMap};
+
+/// Renders passes `range` of a progressive render of `build()`'s scene.
+fn passes(build: &dyn Fn() -> World, settings: &RenderSettings, range: std::ops::Range<u32>) -> PassSums {
+    let mut world = build();
+    prepare_world(
+        &mut world,
+        settings.clone(),
+        OutputPaths::default(),
+        Progress::default(),
+    );
+    let sums = render_passes(&mut world, range, Some(2)).expect("progressive render");
+    assert_eq!(
+        world
+            .resource::<photonmap::report::RenderStats>()
+            .non_finite_samples,
+        0
+    );
+    sums
+}
+
+fn progressive(passes: u32) -> Option<Progressive> {
+    Some(Progressive {
+        passes,
+        ..Progressive::default()
+    })
+}
+
+#[test]
+fn passes_merge_bit_for_bit_whatever_the_split() {
+    let build = || {
+        let mut world = World::new();
+        photonmap::scenes::cornell_box(&mut world);
+        common::set_resolution(&mut world, 12, 12);
+        world
+    };
+    let settings = RenderSettings {
+        global_photons: 5_000,
+        caustic_photons: 10_000,
+        spp: 1,
+        gather_rays: 2,
+        progressive: progressive(5),
+        ..RenderSettings::default()
+    };
+    let all = passes(&build, &settings, 0..5);
+    let mut merged = passes(&build, &settings, 3..5);
+    merged.merge(&passes(&build, &settings, 0..1));
+    merged.merge(&passes(&build, &settings, 1..3));
+    assert_eq!(merged.passes, 5);
+    assert!(merged == all, "passes 3..5 + 0..1 + 1..3 differ from 0..5");
+    assert!(all.mean().iter().any(|p| p.max_element() > 0.0));
+}
+
+const H: f32 = 1.0;
+const I: f32 = 2.0;
+const ALBEDO: f32 = 0.5;
+
+/// A plane under a point light, seen from above; the global map forced on, so the
+/// `--show global` view shows ρ/π times its irradiance estimate, whose exact value is
+/// ρ/π · I h / d³.
+fn plane_under_light() -> World {
+    let mut world = World::new();
+    let s = 2.0;
+    world.spawn(SurfaceBundle::new(
+        "plane",
+        quad([
+            Vec3::new(-s, 0.0, s),
+            Vec3::new(s, 0.0, s),
+            Vec3::new(s, 0.0, -s),
+            Vec3::new(-s, 0.0, -s),
+        ]),
+        Material::Diffuse {
+            albedo: Spectrum::splat(ALBEDO),
+        },
+    ));
+    world.spawn(Light::Point {
+        position: Vec3::new(0.0, H, 0.0),
+        intensity: Spectrum::splat(I),
+    });
+    world.spawn(camera());
+    world.insert_resource(EffectOverrides {
+        force: vec![EffectName::IndirectDiffuse],
+        disable: vec![],
+    });
+    world
+}
+
+fn camera() -> Camera {
+    Camera::look_at(Vec3::new(0.2, 3.0, 0.1), Vec3::new(0.2, 0.0, 0.1), 0.8, 8, 8)
+}
+
+/// The exact pixel values: ρ/π E averaged over each pixel (16 x 16 points).
+fn exact_pixels() -> Vec<f64> {
+    let cam = camera();
+    let light = Vec3::new(0.0, H, 0.0);
+    let mut out = Vec::new();
+    for y in 0..cam.height {
+        for x in 0..cam.width {
+            let mut sum = 0.0f64;
+            for j in 0..16 {
+                for i in 0..16 {
+                    let (o, d) = cam.ray(
+                        x as f32 + (i as f32 + 0.5) / 16.0,
+                        y as f32 + (j as f32 + 0.5) / 16.0,
+                    );
+                    let p = o + d * (-o.y / d.y);
+                    let dist = (light - p).length() as f64;
+                    sum += ALBEDO as f64 / std::f64::consts::PI * I as f64 * H as f64 / dist.powi(3);
+                }
+            }
+            out.push(sum / 256.0);
+        }
+    }
+    out
+}
+
+/// MSE of the progressive average at N and 4N passes: its ratio is what the schedule
+/// predicts. Where variance dominates, MSE ∝ Σᵢ 1/r²ᵢ / N²; where bias does (the
+/// irradiance's curvature over the kernel), MSE ∝ (Σᵢ r²ᵢ / N)²; any mixture lies between
+/// the two ratios, and both tend to 4^(−2/3) = 0.397 for α = 2/3 (against 1 for a radius
+/// that does not shrink and is bias-bound, and 1/4 for pure variance at a fixed radius).
+/// The tolerance is three jackknife standard errors over the seeds.
+#[test]
+fn error_falls_as_the_radius_schedule_predicts() {
+    const SEEDS: u64 = 16;
+    let exact = exact_pixels();
+    let ns = [2u32, 8, 32];
+    // Squared error per seed, per N, summed over pixels.
+    let mut se = vec![[0.0f64; 3]; SEEDS as usize];
+    for seed in 0..SEEDS {
+        let settings = RenderSettings {
+            global_photons: 4_000,
+            caustic_photons: 0,
+            // The pilot's k: a first radius (~0.15 m) where the irradiance's curvature
+            // over the kernel is still its Taylor term, the regime the prediction is for.
+            k_global: 20,
+            spp: 1,
+            gather_rays: 0,
+            seed: 1000 + seed,
+            show: Some(ShowMap::Global),
+            progressive: progressive(ns[2]),
+            ..RenderSettings::default()
+        };
+        let mut sums = passes(&plane_under_light, &settings, 0..ns[0]);
+        for (k, w) in ns.windows(2).enumerate() {
+            let mean = sums.mean();
+            se[seed as usize][k] = mean
+                .iter()
+                .zip(&exact)
+                .map(|(p, e)| (p.x as f64 - e).powi(2))
+                .sum();
+            sums.merge(&passes(&plane_under_light, &settings, w[0]..w[1]));
+        }
+        let mean = sums.mean();
+        se[seed as usize][2] = mean
+            .iter()
+            .zip(&exact)
+            .map(|(p, e)| (p.x as f64 - e).powi(2))
+            .sum();
+    }
+    // Predicted ratios for the two extremes, from the schedule itself.
+    let alpha = Progressive::default().alpha;
+    let r2 = |i: u32| (pass_radius(1.0, alpha, 2, i) as f64).powi(2);
+    let var = |n: u32| (0..n).map(|i| 1.0 / r2(i)).sum::<f64>() / (n as f64).powi(2);
+    let bias2 = |n: u32| ((0..n).map(r2).sum::<f64>() / n as f64).powi(2);
+    for k in 0..2 {
+        let ratio_of = |skip: Option<usize>| {
+            let pick = |j: usize| -> f64 {
+                se.iter()
+                    .enumerate()
+                    .filter(|(s, _)| Some(*s) != skip)
+                    .map(|(_, e)| e[j])
+                    .sum()
+            };
+            pick(k + 1) / pick(k)
+        };
+        let ratio = ratio_of(None);
+        // Jackknife standard error over the seeds.
+        let m = SEEDS as f64;
+        let loo: Vec<f64> = (0..SEEDS as usize).map(|s| ratio_of(Some(s))).collect();
+        let mean_loo = loo.iter().sum::<f64>() / m;
+        let jse = ((m - 1.0) / m * loo.iter().map(|r| (r - mean_loo).powi(2)).sum::<f64>()).sqrt();
+        let (a, b) = (var(ns[k + 1]) / var(ns[k]), bias2(ns[k + 1]) / bias2(ns[k]));
+        let (lo, hi) = (a.min(b), a.max(b));
+        eprintln!(
+            "MSE({}) / MSE({}) = {ratio:.3} ± {jse:.3}; predicted {lo:.3} (variance) .. {hi:.3} (bias)",
+            ns[k + 1],
+            ns[k]
+        );
+        assert!(
+            ratio >= lo - 3.0 * jse && ratio <= hi + 3.0 * jse,
+            "MSE ratio {ratio:.3} ± {jse:.3} outside the predicted {lo:.3}..{hi:.3}"
+        );
+        assert!(
+            ratio + 3.0 * jse < 0.7,
+            "the error must fall: ratio {ratio:.3} ± {jse:.3} (a fixed radius, bias-bound, gives 1)"
+        );
+    }
+}
