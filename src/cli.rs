@@ -33,6 +33,52 @@ pub enum Command {
     /// Measure what accuracy costs: render parameter variations, score each against a
     /// reference, write DIR/sweep.csv and DIR/sweep.png (relMSE against seconds).
     Sweep(crate::sweep::SweepArgs),
+    /// Add the pass sums of a progressive render's parts (`render --only I..J`, in any
+    /// order, from any machines) into one image, bit-identical to rendering all passes.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `photonmap merge`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// Part files (`.sums`), each written by `render --progressive --only I..J`.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Linear float EXR output.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// sRGB PNG preview [default: the EXR path with .png].
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+/// Parses `I..J` (half-open).
+fn parse_range(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (i, j) = s.split_once("..").ok_or_else(|| format!("{s}: expected I..J"))?;
+    let n = |x: &str| x.trim().parse::<u32>().map_err(|e| format!("{s}: {e}"));
+    Ok((n(i)?, n(j)?))
+}
+
+/// `photonmap merge`.
+pub fn merge(args: &MergeArgs) -> Result<()> {
+    let (header, sums) = crate::progressive::merge_parts(&args.parts)?;
+    let mut film = Film::new(header.width, header.height);
+    film.pixels = sums.mean();
+    film.write_exr(&args.output)?;
+    let png = args
+        .png
+        .clone()
+        .unwrap_or_else(|| args.output.with_extension("png"));
+    film.write_png(&png)?;
+    eprintln!(
+        "merged {} parts: passes 0..{} of {} -> {} and {}",
+        args.parts.len(),
+        header.passes[1],
+        header.scene,
+        args.output.display(),
+        png.display()
+    );
+    Ok(())
 }
 
 /// Arguments of `photonmap render`. Defaults render the shared 256x256 scenes in well under
@@ -112,6 +158,10 @@ pub struct RenderArgs {
     /// Passes of a progressive render.
     #[arg(long, default_value_t = crate::progressive::Progressive::default().passes, requires = "progressive")]
     pub passes: u32,
+    /// Render only passes I to J−1 of the `--passes` and write their sums beside the EXR
+    /// (`OUTPUT.sums`) for `photonmap merge`.
+    #[arg(long, value_name = "I..J", value_parser = parse_range, requires = "progressive")]
+    pub only: Option<(u32, u32)>,
     /// α of the surface radius schedule r²ᵢ₊₁ = r²ᵢ (i + α)/(i + 1).
     #[arg(long, default_value_t = crate::progressive::Progressive::default().alpha, requires = "progressive")]
     pub alpha: f64,
@@ -169,6 +219,7 @@ impl RenderArgs {
             show: self.show,
             progressive: self.progressive.then_some(crate::progressive::Progressive {
                 passes: self.passes,
+                only: self.only,
                 alpha: self.alpha,
                 alpha_volume: self.alpha_volume,
             }),
@@ -217,6 +268,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render(&args),
         Command::Sweep(args) => crate::sweep::sweep(&args),
+        Command::Merge(args) => merge(&args),
     }
 }
 

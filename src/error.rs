@@ -29,6 +29,15 @@ pub enum Error {
         /// The rule it breaks.
         reason: String,
     },
+    /// A file of pass sums (`--only`) is unreadable, or does not fit the parts merged with
+    /// it.
+    #[error("{path}: {reason}")]
+    Part {
+        /// The part file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A setting is out of range.
     #[error("invalid setting: {0}")]
     Settings(String),

@@ -320,7 +320,13 @@ pub fn render_scene(
     prepare_world(&mut world, settings.clone(), outputs, progress);
     world.insert_resource(overrides);
     if let Some(p) = &settings.progressive {
-        crate::progressive::render_passes(&mut world, 0..p.passes, threads)?;
+        let sums = crate::progressive::render_passes(&mut world, p.range(), threads)?;
+        if let (Some(_), Some(exr)) = (p.only, &world.resource::<OutputPaths>().exr) {
+            let part = exr.with_extension("sums");
+            let header =
+                crate::progressive::PartHeader::new(scene, settings, p.range(), (sums.width, sums.height))?;
+            crate::progressive::write_part(&part, &header, &sums)?;
+        }
         let mut write = schedule_sets(settings, RenderSet::Write, RenderSet::Write);
         run(&mut world, &mut write, threads)?;
         return Ok(world);

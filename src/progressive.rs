@@ -35,6 +35,11 @@ use crate::systems::validate_scene::InvalidScene;
 pub struct Progressive {
     /// Passes, N. Default 16.
     pub passes: u32,
+    /// Render only passes `only.0..only.1` of the N and write their sums as a part for
+    /// `photonmap merge` (`--only I..J`); `None` renders all. Not part of the settings a
+    /// part records: parts of one render differ only here.
+    #[serde(skip)]
+    pub only: Option<(u32, u32)>,
     /// α of the surface estimates' radius schedule, in (0, 1). Default 2/3.
     pub alpha: f64,
     /// α of the volume estimate's radius schedule, in (0, 1). Default 4/7.
@@ -45,6 +50,7 @@ impl Default for Progressive {
     fn default() -> Self {
         Self {
             passes: 16,
+            only: None,
             alpha: 2.0 / 3.0,
             alpha_volume: 4.0 / 7.0,
         }
@@ -52,10 +58,23 @@ impl Default for Progressive {
 }
 
 impl Progressive {
+    /// The passes to render: `only`, or all N.
+    pub fn range(&self) -> Range<u32> {
+        self.only.map_or(0..self.passes, |(i, j)| i..j)
+    }
+
     /// Checks the knobs.
     pub fn validate(&self) -> Result<()> {
         if self.passes == 0 {
             return Err(Error::Settings("passes must be at least 1".into()));
+        }
+        if let Some((i, j)) = self.only
+            && !(i < j && j <= self.passes)
+        {
+            return Err(Error::Settings(format!(
+                "--only {i}..{j}: not a non-empty range within 0..{}",
+                self.passes
+            )));
         }
         for a in [self.alpha, self.alpha_volume] {
             if !(a > 0.0 && a < 1.0) {
@@ -285,6 +304,178 @@ impl PassSums {
             })
             .collect()
     }
+}
+
+/// Format tag of a part file.
+const PART_FORMAT: &str = "photonmap-pass-sums/1";
+
+/// What a part file says about itself (its first line, JSON).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PartHeader {
+    /// The format tag, `photonmap-pass-sums/1`.
+    pub format: String,
+    /// The scene file, as given (or "embedded:cornell-box").
+    pub scene: String,
+    /// FNV-1a hash of the scene file's bytes (of its name for the embedded scene), hex.
+    pub scene_hash: String,
+    /// Every render setting (the pass range aside), as JSON.
+    pub settings: serde_json::Value,
+    /// Passes summed: `passes[0]..passes[1]`.
+    pub passes: [u32; 2],
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+/// 64-bit FNV-1a of `bytes`, hex.
+fn fnv1a(bytes: &[u8]) -> String {
+    let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    });
+    format!("{h:016x}")
+}
+
+impl PartHeader {
+    /// The header of passes `range` of `scene` (a glTF file, or the embedded scene) under
+    /// `settings`, for an image of `width` x `height`.
+    pub fn new(
+        scene: Option<&std::path::Path>,
+        settings: &RenderSettings,
+        range: Range<u32>,
+        (width, height): (u32, u32),
+    ) -> Result<Self> {
+        let (name, hash) = match scene {
+            Some(p) => {
+                let bytes = std::fs::read(p).map_err(|e| Error::scene(p, e.to_string()))?;
+                (p.display().to_string(), fnv1a(&bytes))
+            }
+            None => ("embedded:cornell-box".to_string(), fnv1a(b"embedded:cornell-box")),
+        };
+        Ok(Self {
+            format: PART_FORMAT.to_string(),
+            scene: name,
+            scene_hash: hash,
+            settings: serde_json::to_value(settings).map_err(|e| Error::Settings(e.to_string()))?,
+            passes: [range.start, range.end],
+            width,
+            height,
+        })
+    }
+}
+
+/// Writes a part: the header as one JSON line, then the sums as little-endian i64, RGB
+/// per pixel, row-major. Written to a temporary file and renamed.
+pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) -> Result<()> {
+    let mut bytes = serde_json::to_vec(header).map_err(|e| Error::output(path, e))?;
+    bytes.push(b'\n');
+    for px in &sums.sums {
+        for c in px {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let tmp = path.with_extension("sums.tmp");
+    std::fs::write(&tmp, &bytes).map_err(|e| Error::output(path, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
+}
+
+/// Reads a part written by [`write_part`].
+pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
+    let bad = |reason: String| Error::Part {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+    let nl = bytes
+        .iter()
+        .position(|b| *b == b'\n')
+        .ok_or_else(|| bad("not a part file (no header line)".into()))?;
+    let header: PartHeader =
+        serde_json::from_slice(&bytes[..nl]).map_err(|e| bad(format!("not a part file: {e}")))?;
+    if header.format != PART_FORMAT {
+        return Err(bad(format!("format {} is not {PART_FORMAT}", header.format)));
+    }
+    let n = header.width as usize * header.height as usize;
+    let body = &bytes[nl + 1..];
+    if body.len() != n * 24 {
+        return Err(bad(format!(
+            "{} bytes of sums for a {}x{} image (expected {})",
+            body.len(),
+            header.width,
+            header.height,
+            n * 24
+        )));
+    }
+    let mut sums = PassSums::new(header.width, header.height);
+    for (px, chunk) in sums.sums.iter_mut().zip(body.chunks_exact(24)) {
+        for (c, b) in px.iter_mut().zip(chunk.chunks_exact(8)) {
+            *c = i64::from_le_bytes(b.try_into().expect("8 bytes"));
+        }
+    }
+    sums.passes = header.passes[1].saturating_sub(header.passes[0]);
+    Ok((header, sums))
+}
+
+/// Adds the parts in `paths` (any order) into the sums of one render: refused, naming the
+/// file, if a part is of another scene, settings or image size, or overlaps another, and
+/// refused if the parts do not cover all N passes.
+pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums)> {
+    let first = paths
+        .first()
+        .ok_or_else(|| Error::Settings("merge: no parts given".into()))?;
+    let mut parts = Vec::new();
+    for p in paths {
+        parts.push((p.clone(), read_part(p)?));
+    }
+    let h0 = parts[0].1.0.clone();
+    let total = h0.settings["progressive"]["passes"]
+        .as_u64()
+        .ok_or_else(|| Error::Part {
+            path: first.clone(),
+            reason: "its settings name no progressive pass count".into(),
+        })? as u32;
+    for (p, (h, _)) in &parts[1..] {
+        let differs = |what: &str| Error::Part {
+            path: p.clone(),
+            reason: format!("another {what} than {}", first.display()),
+        };
+        if h.scene_hash != h0.scene_hash {
+            return Err(differs("scene"));
+        }
+        if h.settings != h0.settings {
+            return Err(differs("settings"));
+        }
+        if (h.width, h.height) != (h0.width, h0.height) {
+            return Err(differs("image size"));
+        }
+    }
+    parts.sort_by_key(|(_, (h, _))| h.passes[0]);
+    let mut next = 0;
+    for (p, (h, _)) in &parts {
+        let [i, j] = h.passes;
+        if i < next {
+            return Err(Error::Part {
+                path: p.clone(),
+                reason: format!("passes {i}..{j} overlap another part's passes before {next}"),
+            });
+        }
+        if i > next {
+            return Err(Error::Settings(format!("merge: passes {next}..{i} are missing")));
+        }
+        next = j;
+    }
+    if next != total {
+        return Err(Error::Settings(format!(
+            "merge: passes {next}..{total} are missing"
+        )));
+    }
+    let mut sums = PassSums::new(h0.width, h0.height);
+    for (_, (_, s)) in &parts {
+        sums.merge(s);
+    }
+    let mut header = h0;
+    header.passes = [0, total];
+    Ok((header, sums))
 }
 
 #[cfg(test)]

@@ -65,6 +65,35 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     assert_eq!(merged.passes, 5);
     assert!(merged == all, "passes 3..5 + 0..1 + 1..3 differ from 0..5");
     assert!(all.mean().iter().any(|p| p.max_element() > 0.0));
+
+    // Through part files, as `photonmap merge` reads them; and the refusals.
+    use photonmap::progressive::{PartHeader, merge_parts, write_part};
+    let dir = std::env::temp_dir().join(format!("photonmap-parts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, s: &RenderSettings, r: std::ops::Range<u32>| {
+        let path = dir.join(name);
+        let header = PartHeader::new(None, s, r.clone(), (12, 12)).unwrap();
+        write_part(&path, &header, &passes(&build, s, r)).unwrap();
+        path
+    };
+    let (a, b) = (write("a.sums", &settings, 2..5), write("b.sums", &settings, 0..2));
+    let (header, from_files) = merge_parts(&[a.clone(), b.clone()]).expect("merge");
+    assert_eq!(header.passes, [0, 5]);
+    assert!(from_files == all, "merged part files differ from one run");
+    let err = |r: photonmap::error::Result<_>| r.err().map(|e| e.to_string()).unwrap_or_default();
+    let missing = err(merge_parts(std::slice::from_ref(&a)));
+    assert!(missing.contains("passes 0..2 are missing"), "{missing}");
+    let overlap = write("c.sums", &settings, 1..3);
+    let e = err(merge_parts(&[b.clone(), overlap.clone(), a.clone()]));
+    assert!(e.contains("c.sums") && e.contains("overlap"), "{e}");
+    let other = RenderSettings {
+        seed: 9,
+        ..settings.clone()
+    };
+    let foreign = write("d.sums", &other, 0..2);
+    let e = err(merge_parts(&[a.clone(), foreign]));
+    assert!(e.contains("d.sums") && e.contains("another settings"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 const H: f32 = 1.0;
