@@ -176,6 +176,7 @@ pub struct RenderArgs {
     pub disable_effect: Vec<EffectName>,
     /// Pick photons, gather rays and spp so the whole render takes about this many seconds
     /// (a calibrated cost model; the choice is printed and reported). Overrides those knobs.
+    /// With `--progressive`: run passes (of the knobs given) until the budget is spent.
     #[arg(long, value_name = "SECONDS")]
     pub time_budget: Option<f64>,
     /// `photonmap sweep` CSV to fit the error model the budget planner minimises.
@@ -218,8 +219,14 @@ impl RenderArgs {
             interaction: self.interaction,
             show: self.show,
             progressive: self.progressive.then_some(crate::progressive::Progressive {
-                passes: self.passes,
+                // Under a time budget the budget decides how many passes run.
+                passes: if self.time_budget.is_some() {
+                    100_000
+                } else {
+                    self.passes
+                },
                 only: self.only,
+                time_budget: self.time_budget,
                 alpha: self.alpha,
                 alpha_volume: self.alpha_volume,
             }),
@@ -281,13 +288,17 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         force: args.force_effect.clone(),
         disable: args.disable_effect.clone(),
     };
-    let budget = match args.time_budget {
+    if let Some(seconds) = args.time_budget
+        && !(seconds.is_finite() && seconds > 0.0)
+    {
+        return Err(Error::Settings(format!(
+            "--time-budget {seconds}: must be a positive number of seconds"
+        )));
+    }
+    // With --progressive the budget bounds the passes (`Progressive::time_budget`); else
+    // the planner picks photons, gather rays and spp for one pass.
+    let budget = match args.time_budget.filter(|_| !args.progressive) {
         Some(seconds) => {
-            if !(seconds.is_finite() && seconds > 0.0) {
-                return Err(Error::Settings(format!(
-                    "--time-budget {seconds}: must be a positive number of seconds"
-                )));
-            }
             let model = match &args.sweep_data {
                 Some(csv) => crate::budget::ErrorModel::from_sweep_csv(csv)?,
                 None => crate::budget::ErrorModel::default(),

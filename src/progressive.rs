@@ -27,6 +27,7 @@ use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::{Caustic, Global, MapLayout, Volume};
 use crate::pipeline::{RenderSet, schedule_sets};
+use crate::report::Progress;
 use crate::settings::RenderSettings;
 use crate::systems::validate_scene::InvalidScene;
 
@@ -40,6 +41,11 @@ pub struct Progressive {
     /// part records: parts of one render differ only here.
     #[serde(skip)]
     pub only: Option<(u32, u32)>,
+    /// Stop starting passes once this many seconds of passes are spent (`--time-budget`
+    /// with `--progressive`): a pass starts while the time spent plus half a mean pass
+    /// fits, so the render ends within half a pass of the budget. `None`: all passes.
+    #[serde(skip)]
+    pub time_budget: Option<f64>,
     /// α of the surface estimates' radius schedule, in (0, 1). Default 2/3.
     pub alpha: f64,
     /// α of the volume estimate's radius schedule, in (0, 1). Default 4/7.
@@ -51,6 +57,7 @@ impl Default for Progressive {
         Self {
             passes: 16,
             only: None,
+            time_budget: None,
             alpha: 2.0 / 3.0,
             alpha_volume: 4.0 / 7.0,
         }
@@ -162,7 +169,16 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
         };
         let mut sums: Option<PassSums> = None;
         let mut schedule = schedule_sets(&base, RenderSet::Emit, RenderSet::Render);
+        let (started, verbose) = (Instant::now(), world.resource::<Progress>().enabled);
         for i in range.clone() {
+            let spent = started.elapsed().as_secs_f64();
+            let mean = spent / report.passes.len().max(1) as f64;
+            if let Some(budget) = p.time_budget
+                && !report.passes.is_empty()
+                && spent + 0.5 * mean > budget
+            {
+                break;
+            }
             let start = Instant::now();
             let radii = [
                 pass_radius(first[0], p.alpha, 2, i),
@@ -187,6 +203,26 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                 seconds: start.elapsed().as_secs_f64(),
                 radii,
             });
+            if verbose {
+                let spent = started.elapsed().as_secs_f64();
+                let done = report.passes.len() as f64;
+                let left = match p.time_budget {
+                    Some(b) => (b - spent).max(0.0),
+                    None => spent / done * (range.end - i - 1) as f64,
+                };
+                let of = match p.time_budget {
+                    Some(b) => format!("(budget {b} s)"),
+                    None => format!("of {}", range.end),
+                };
+                eprintln!(
+                    "pass {} {of}: {:.2} s, radii caustic {:.4} global {:.4} volume {:.4} m, ~{left:.0} s left",
+                    i + 1,
+                    start.elapsed().as_secs_f64(),
+                    radii[0],
+                    radii[1],
+                    radii[2]
+                );
+            }
         }
         let sums = sums.expect("at least one pass");
         world.insert_resource(base.clone());
