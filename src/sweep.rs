@@ -97,6 +97,11 @@ pub fn apply(settings: &mut RenderSettings, name: &str, v: f64) -> Result<()> {
         "precompute-every" => settings.irradiance_stride = u,
         "march-steps" => settings.march_steps = u,
         "shadow-rays" => settings.shadow_rays = u,
+        // Progressive passes (each with the base settings' photons and spp).
+        "passes" => {
+            let p = settings.progressive.get_or_insert_with(Default::default);
+            p.passes = u.max(1);
+        }
         _ => return Err(Error::Settings(format!("unknown sweep knob '{name}'"))),
     }
     Ok(())
@@ -235,6 +240,20 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         rows.push(row);
         write_csv(&args.output.join("sweep.csv"), &rows)?;
     }
+    // The rate the error falls at over progressive passes, above the reference's own
+    // noise floor (`relmse_ref_estimate` in the reference's JSON, if there is one).
+    let floor = std::fs::read_to_string(args.reference.with_extension("json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["relmse_ref_estimate"].as_f64())
+        .unwrap_or(0.0);
+    let passes: Vec<&SweepRow> = rows.iter().filter(|r| r.param == "passes").collect();
+    if let Some(slope) = fitted_slope(&passes, floor) {
+        eprintln!(
+            "passes: log-log slope of (relMSE - {floor:.1e}) against seconds: {slope:.3} over {} renders",
+            passes.len()
+        );
+    }
     let png = args.output.join("sweep.png");
     plot(&png, &rows, &args.scene.display().to_string())?;
     if !args.quiet {
@@ -245,6 +264,26 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Least-squares slope of log(relMSE − `floor`) against log(seconds) over `rows` (at least
+/// two, each above the floor).
+pub fn fitted_slope(rows: &[&SweepRow], floor: f64) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.relmse > floor && r.total > 0.0)
+        .map(|r| (r.total.ln(), (r.relmse - floor).ln()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    (sxx > 0.0).then(|| pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx)
 }
 
 /// The value of the knob a row varies, for labels.
@@ -261,6 +300,7 @@ fn knob_value(row: &SweepRow) -> String {
         "precompute-every" => s.irradiance_stride.to_string(),
         "march-steps" => s.march_steps.to_string(),
         "shadow-rays" => s.shadow_rays.to_string(),
+        "passes" => s.progressive.as_ref().map_or(1, |p| p.passes).to_string(),
         _ => "combination".to_string(),
     }
 }
@@ -276,7 +316,7 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
         }
     }
     let mut out = String::from(
-        "param,method,photons,caustic_photons,k,k_caustic,gather_rays,spp,max_radius,precompute_every",
+        "param,method,photons,caustic_photons,k,k_caustic,gather_rays,spp,max_radius,precompute_every,passes",
     );
     for n in &stage_names {
         out.push_str(&format!(",{n}_s"));
@@ -285,7 +325,7 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
     for r in rows {
         let s = &r.settings;
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{}",
             r.param,
             s.method.name(),
             s.global_photons,
@@ -295,7 +335,8 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
             s.gather_rays,
             s.spp,
             s.max_radius,
-            s.irradiance_stride
+            s.irradiance_stride,
+            s.progressive.as_ref().map_or(1, |p| p.passes)
         ));
         for n in &stage_names {
             let t = r.stages.iter().find(|(m, _)| m == n).map_or(0.0, |(_, t)| *t);
@@ -479,5 +520,27 @@ mod tests {
             row(5.0, 0.01),
         ];
         assert_eq!(pareto_front(&rows), vec![0, 2, 4]);
+    }
+
+    #[test]
+    fn fitted_slope_recovers_a_power_law_above_the_floor() {
+        let row = |t: f64, e: f64| SweepRow {
+            param: "passes".into(),
+            settings: RenderSettings::default(),
+            stages: vec![],
+            total: t,
+            relmse: e,
+            rmse: 0.0,
+            lum_ratio: 1.0,
+        };
+        let floor = 1e-4;
+        let rows: Vec<SweepRow> = [10.0f64, 20.0, 40.0, 80.0]
+            .iter()
+            .map(|&t| row(t, floor + 0.01 * t.powf(-0.7)))
+            .collect();
+        let refs: Vec<&SweepRow> = rows.iter().collect();
+        let slope = fitted_slope(&refs, floor).expect("four rows");
+        assert!((slope + 0.7).abs() < 1e-9, "{slope}");
+        assert!(fitted_slope(&refs[..1], floor).is_none());
     }
 }
