@@ -75,6 +75,11 @@ impl Progressive {
         if self.passes == 0 {
             return Err(Error::Settings("passes must be at least 1".into()));
         }
+        if self.only.is_some() && self.time_budget.is_some() {
+            return Err(Error::Settings(
+                "--only renders a fixed range of passes for a merge; a time budget would stop it early: use one or the other".into(),
+            ));
+        }
         if let Some((i, j)) = self.only
             && !(i < j && j <= self.passes)
         {
@@ -197,7 +202,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             schedule.run(world);
             let film = world.resource::<Film>();
             let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height));
-            s.add_pass(&film.pixels);
+            s.add_pass(&film.pixels)?;
             report.passes.push(PassRecord {
                 index: i,
                 seconds: start.elapsed().as_secs_f64(),
@@ -271,6 +276,11 @@ pub fn pass_radius(r1: f32, alpha: f64, dim: i32, i: u32) -> f32 {
     (r1 as f64 * scale.powf(1.0 / dim as f64)) as f32
 }
 
+/// The error of a fixed-point sum that left the i64 range.
+fn overflow() -> Error {
+    Error::Settings("pass sums overflow: a pixel's radiance summed over the passes exceeds 5e11".into())
+}
+
 /// Fixed-point units a unit of radiance is stored in (2⁻²⁴: 6e-8 W/(m² sr) a step).
 const SCALE: f64 = (1u64 << 24) as f64;
 
@@ -300,19 +310,24 @@ impl PassSums {
         }
     }
 
-    /// Adds one pass's image (`pixels`, row-major radiance).
-    pub fn add_pass(&mut self, pixels: &[Spectrum]) {
+    /// Adds one pass's image (`pixels`, row-major radiance); refused if a sum would leave
+    /// the i64 range (a pixel's radiance summed over the passes beyond 5e11).
+    pub fn add_pass(&mut self, pixels: &[Spectrum]) -> Result<()> {
         assert_eq!(pixels.len(), self.sums.len(), "pass image of another size");
         for (s, p) in self.sums.iter_mut().zip(pixels) {
             for (c, v) in s.iter_mut().zip(p.to_array()) {
-                *c += (v as f64 * SCALE).round() as i64;
+                *c = c
+                    .checked_add((v as f64 * SCALE).round() as i64)
+                    .ok_or_else(overflow)?;
             }
         }
         self.passes += 1;
+        Ok(())
     }
 
-    /// Adds another set of sums of the same image size.
-    pub fn merge(&mut self, other: &PassSums) {
+    /// Adds another set of sums of the same image size (refused on overflow, as
+    /// [`PassSums::add_pass`]).
+    pub fn merge(&mut self, other: &PassSums) -> Result<()> {
         assert_eq!(
             (self.width, self.height),
             (other.width, other.height),
@@ -320,10 +335,11 @@ impl PassSums {
         );
         for (s, o) in self.sums.iter_mut().zip(&other.sums) {
             for (c, v) in s.iter_mut().zip(o) {
-                *c += v;
+                *c = c.checked_add(*v).ok_or_else(overflow)?;
             }
         }
         self.passes += other.passes;
+        Ok(())
     }
 
     /// The mean image over the passes summed.
@@ -507,7 +523,7 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
     }
     let mut sums = PassSums::new(h0.width, h0.height);
     for (_, (_, s)) in &parts {
-        sums.merge(s);
+        sums.merge(s)?;
     }
     let mut header = h0;
     header.passes = [0, total];
@@ -546,19 +562,19 @@ mod tests {
         };
         let mut all = PassSums::new(3, 2);
         for i in 0..8 {
-            all.add_pass(&pass(i));
+            all.add_pass(&pass(i)).unwrap();
         }
         // Parts 0..3, 3..5, 5..8, merged in reverse.
         let part = |r: std::ops::Range<u32>| {
             let mut s = PassSums::new(3, 2);
             for i in r {
-                s.add_pass(&pass(i));
+                s.add_pass(&pass(i)).unwrap();
             }
             s
         };
         let mut merged = part(5..8);
-        merged.merge(&part(3..5));
-        merged.merge(&part(0..3));
+        merged.merge(&part(3..5)).unwrap();
+        merged.merge(&part(0..3)).unwrap();
         assert_eq!(merged, all);
         let mean = all.mean();
         let direct: f64 = (0..8).map(|i| pass(i)[4].x as f64).sum::<f64>() / 8.0;

@@ -33,7 +33,7 @@ use crate::visible::{InScattered, Media, Radiance, VisiblePoints};
 #[allow(clippy::too_many_arguments)]
 pub fn march_media(
     points: Res<VisiblePoints>,
-    medium: Res<Medium>,
+    medium: Option<Res<Medium>>,
     volume: Option<Res<PhotonMap<Volume>>>,
     global: Option<Res<PhotonMap<Global>>>,
     searches: Res<Searches>,
@@ -47,6 +47,11 @@ pub fn march_media(
     let start = Instant::now();
     in_scattered.values.clear();
     on_surfaces.values.clear();
+    // Forced on (`--force-effect media`) in a scene without a medium: nothing to march.
+    let Some(medium) = medium else {
+        times.record(Stage::MarchMedia, start.elapsed());
+        return;
+    };
     let (show, p) = (settings.show, &*points);
     if matches!(show, None | Some(ShowMap::Volume)) {
         let march = March::new(

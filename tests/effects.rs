@@ -223,3 +223,23 @@ fn render_stage_systems_report_their_time_and_skip_what_is_off() {
         names(&diffuse)
     );
 }
+
+/// `--force-effect media` on a scene without a medium: the march has nothing to do and
+/// the render is the same as without the override (it once required the medium).
+#[test]
+fn forcing_media_without_a_medium_changes_nothing() {
+    let render = |force: Vec<EffectName>| {
+        let mut world = World::new();
+        photonmap::scenes::cornell_box(&mut world);
+        common::set_resolution(&mut world, 8, 8);
+        world.insert_resource(EffectOverrides {
+            force,
+            disable: vec![],
+        });
+        common::render(&mut world, quick())
+    };
+    let forced = render(vec![EffectName::Media]);
+    let plain = render(vec![]);
+    assert!(plain.mean().max_element() > 0.0);
+    assert_eq!(forced.pixels, plain.pixels);
+}

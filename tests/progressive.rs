@@ -60,8 +60,8 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     };
     let all = passes(&build, &settings, 0..5);
     let mut merged = passes(&build, &settings, 3..5);
-    merged.merge(&passes(&build, &settings, 0..1));
-    merged.merge(&passes(&build, &settings, 1..3));
+    merged.merge(&passes(&build, &settings, 0..1)).unwrap();
+    merged.merge(&passes(&build, &settings, 1..3)).unwrap();
     assert_eq!(merged.passes, 5);
     assert!(merged == all, "passes 3..5 + 0..1 + 1..3 differ from 0..5");
     assert!(all.mean().iter().any(|p| p.max_element() > 0.0));
@@ -194,7 +194,8 @@ fn error_falls_as_the_radius_schedule_predicts() {
                 .zip(&exact)
                 .map(|(p, e)| (p.x as f64 - e).powi(2))
                 .sum();
-            sums.merge(&passes(&plane_under_light, &settings, w[0]..w[1]));
+            sums.merge(&passes(&plane_under_light, &settings, w[0]..w[1]))
+                .unwrap();
         }
         let mean = sums.mean();
         se[seed as usize][2] = mean
