@@ -21,7 +21,7 @@
 //!
 //! | set (postcondition) | systems, in order |
 //! |---|---|
-//! | `BuildScene`: the scene is valid; geometry, lights, projection maps and `Effects` exist | [`systems::validate_scene`], [`systems::build_bvh`], [`systems::build_projection_maps`], [`systems::analyze_effects`] |
+//! | `BuildScene`: the scene is valid; geometry, lights, projection maps, `Effects` and the estimates' `Searches` exist | [`systems::validate_scene`], [`systems::build_bvh`], [`systems::build_projection_maps`], [`systems::analyze_effects`], [`systems::plan_searches`] |
 //! | `Emit`: each enabled map has photons leaving the lights | [`systems::emit`] (global, caustic) |
 //! | `Bounce`: every photon stored or absorbed, with rule `R` | [`systems::bounce`] (global, caustic) |
 //! | `BuildMaps`: balanced kd-trees | [`systems::build_maps`] (global, caustic, volume), [`systems::precompute_irradiance`] |

@@ -47,7 +47,8 @@ use crate::systems::write_film::{WriteErrors, write_film};
 pub enum RenderSet {
     /// After this set, the scene obeys `crate::validate` (or `InvalidScene` says why not and
     /// nothing later runs), `SceneGeometry`, `LightSet` and every light's `ProjectionMaps`
-    /// exist and `Effects` says which optional effects will run, and why.
+    /// exist, `Effects` says which optional effects will run, and why, and `Searches` which
+    /// photons each estimate counts.
     BuildScene,
     /// After this set, each enabled map has its `PhotonRays` leaving the lights.
     Emit,

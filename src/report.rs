@@ -186,7 +186,7 @@ pub struct RenderStats {
 /// Where an invalid (NaN, infinite or negative) value appeared, for the report.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct InvalidValue {
-    /// "camera sample" or "<map> photon".
+    /// "camera sample" or "`<map>` photon".
     pub kind: String,
     /// Pixel (x, y from the top) for a camera sample; (photon index, segment) for a photon.
     pub at: [u64; 2],
