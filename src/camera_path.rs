@@ -32,6 +32,11 @@ pub struct CameraPaths<'a> {
     pub media_only: bool,
 }
 
+/// The vertices of a camera sample still to trace, kept between samples so tracing one
+/// allocates nothing (one per thread).
+#[derive(Default)]
+pub struct PathStack(Vec<Vertex>);
+
 /// A camera path's state at one vertex.
 #[derive(Clone, Copy)]
 struct Vertex {
@@ -47,7 +52,7 @@ struct Vertex {
 impl CameraPaths<'_> {
     /// Traces camera sample `s` of pixel (`x`, `y`) of `camera` (stratified over a
     /// √spp × √spp grid of the pixel, uniform past it) into `out`; `key` is the sample's
-    /// `pixel · spp + s`, `rng` the pixel's stream.
+    /// `pixel · spp + s`, `rng` the pixel's stream, `stack` the thread's scratch.
     #[allow(clippy::too_many_arguments)]
     pub fn trace_sample(
         &self,
@@ -57,6 +62,7 @@ impl CameraPaths<'_> {
         spp: u32,
         key: u64,
         rng: &mut Rng,
+        stack: &mut PathStack,
         out: &mut VisiblePoints,
     ) {
         let side = (spp as f32).sqrt().floor().max(1.0) as u32;
@@ -72,16 +78,18 @@ impl CameraPaths<'_> {
         out.sample_number.push(s);
         out.emitted.push(Spectrum::ZERO);
         let mut n = 0u64;
-        let mut stack = vec![Vertex {
+        let stack = &mut stack.0;
+        stack.clear();
+        stack.push(Vertex {
             o,
             d,
             weight: Spectrum::ONE,
             depth: 0,
             glass_hits: 0,
             inside: None,
-        }];
+        });
         while let Some(v) = stack.pop() {
-            self.extend(v, sample, key, &mut n, rng, out, &mut stack);
+            self.extend(v, sample, key, &mut n, rng, out, stack);
         }
     }
 

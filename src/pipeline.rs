@@ -285,17 +285,22 @@ pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: Outpu
     world.init_resource::<WriteErrors>();
 }
 
+/// Checks the world's settings (every knob, and the photon passes' memory) and builds the
+/// rayon pool of `threads` threads (all cores if `None`) a render runs in.
+pub fn checked_pool(world: &World, threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let settings = world.resource::<RenderSettings>();
+    settings.validate()?;
+    settings.check_memory(world.contains_resource::<crate::medium::Medium>())?;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Settings(format!("thread pool: {e}")))
+}
+
 /// Runs `schedule` on `world` in a rayon pool of `threads` threads (all cores if `None`),
 /// then returns the first write error, if any.
 pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -> Result<()> {
-    world.resource::<RenderSettings>().validate()?;
-    let medium = world.contains_resource::<crate::medium::Medium>();
-    world.resource::<RenderSettings>().check_memory(medium)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Error::Settings(format!("thread pool: {e}")))?;
-    pool.install(|| schedule.run(world));
+    checked_pool(world, threads)?.install(|| schedule.run(world));
     if let Some(InvalidScene(e)) = world.remove_resource::<InvalidScene>() {
         return Err(e);
     }

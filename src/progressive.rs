@@ -131,8 +131,8 @@ pub fn pass_seed(seed: u64, i: u32) -> u64 {
 /// its seed, its maps and its radii. Leaves the mean image in `Film`, the sums in
 /// [`PassSums`] and the passes in [`ProgressiveReport`]; returns the sums.
 pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize>) -> Result<PassSums> {
+    let pool = crate::pipeline::checked_pool(world, threads)?;
     let base = world.resource::<RenderSettings>().clone();
-    base.validate()?;
     let p = base
         .progressive
         .clone()
@@ -143,12 +143,6 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             range.start, range.end, p.passes
         )));
     }
-    let medium = world.contains_resource::<crate::medium::Medium>();
-    base.check_memory(medium)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Error::Settings(format!("thread pool: {e}")))?;
     pool.install(|| {
         schedule_sets(&base, RenderSet::BuildScene, RenderSet::BuildScene).run(world);
         if let Some(InvalidScene(e)) = world.remove_resource::<InvalidScene>() {

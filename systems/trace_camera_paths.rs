@@ -10,7 +10,7 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::camera_path::CameraPaths;
+use crate::camera_path::{CameraPaths, PathStack};
 use crate::effects::{Effects, active_medium};
 use crate::geometry::SceneGeometry;
 use crate::medium::Medium;
@@ -50,13 +50,22 @@ pub fn trace_camera_paths(
     let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
-            let mut out = VisiblePoints::default();
+            let (mut out, mut stack) = (VisiblePoints::default(), PathStack::default());
             let end = ((c + 1) * CHUNK).min(tile.count);
             for index in tile.first + c * CHUNK..tile.first + end {
                 let mut rng = Rng::new(settings.seed, Domain::Pixel, index as u64);
                 for s in 0..spp {
                     let key = index as u64 * spp as u64 + s as u64;
-                    paths.trace_sample(camera, tile.xy(index), s, spp, key, &mut rng, &mut out);
+                    paths.trace_sample(
+                        camera,
+                        tile.xy(index),
+                        s,
+                        spp,
+                        key,
+                        &mut rng,
+                        &mut stack,
+                        &mut out,
+                    );
                 }
             }
             out
