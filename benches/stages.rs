@@ -227,7 +227,7 @@ fn traced_tile(world: &mut World) {
         width: w,
         spp: 1,
     });
-    photonmap::systems::render_tiles::insert_render_resources(world, w, h);
+    photonmap::systems::render_tiles::insert_render_resources(world, w, h, photonmap::aov::AovMode::All);
     let mut trace = Schedule::default();
     trace.add_systems(photonmap::systems::trace_camera_paths::trace_camera_paths);
     trace.run(world);

@@ -9,8 +9,10 @@
 //!   squares to a `photonmap sweep` CSV (`--sweep-data`), or the constants fitted to the
 //!   project's cornell-diffuse sweep when none is given.
 //!
-//! The plan minimises the predicted relMSE over N in {1, 2, 4} x 10^5 and g in
-//! {4, 8, 16, 32, 64}, with spp as large as the remaining budget allows.
+//! The default plan ([`plan_progressive`]) renders progressive passes until the budget is
+//! spent, each pass sized by the cost model. The one-pass plan (`--single-pass`, [`plan`])
+//! minimises the predicted relMSE over N in {1, 2, 4} x 10^5 and g in {4, 8, 16, 32, 64},
+//! with spp as large as the remaining budget allows.
 
 use std::path::Path;
 use std::time::Instant;
@@ -185,40 +187,7 @@ pub fn plan(
     if base.method == Method::Path {
         return plan_path(scene, base, budget, overrides, threads);
     }
-    let start = Instant::now();
-    let calibrate = |gather_rays: u32| -> Result<(StageTimes, f64)> {
-        let s = RenderSettings {
-            spp: 1,
-            gather_rays,
-            ..base.clone()
-        };
-        let mut world = crate::pipeline::load_scene(scene)?;
-        let (w, h) = crate::pipeline::camera_size(&mut world);
-        crate::pipeline::set_camera_size(&mut world, (w / 8).max(8), (h / 8).max(8));
-        let px = ((w / 8).max(8) * (h / 8).max(8)) as f64;
-        let world = render_scene_in(world, &s, overrides, threads)?;
-        Ok((world.resource::<StageTimes>().clone(), px))
-    };
-    let (with_gather, px_small) = calibrate(16)?;
-    let (without, _) = calibrate(0)?;
-    let photons = (base.global_photons + base.caustic_photons).max(1) as f64;
-    let render = |t: &StageTimes| t.render_stage();
-    let per_sample = render(&without) / px_small;
-    let per_gather_ray = ((render(&with_gather) - render(&without)) / (px_small * 16.0)).max(0.0);
-    let per_photon = with_gather.photon_pass().min(without.photon_pass()) / photons;
-    let fixed = with_gather.total() - with_gather.photon_pass() - render(&with_gather);
-    let cost = CostModel {
-        per_photon,
-        per_sample,
-        per_gather_ray,
-        fixed: fixed.max(0.0),
-    };
-    let calibration_seconds = start.elapsed().as_secs_f64();
-    let pixels = {
-        let mut world = crate::pipeline::load_scene(scene)?;
-        let (w, h) = crate::pipeline::camera_size(&mut world);
-        (w * h) as f64
-    };
+    let (cost, calibration_seconds, pixels) = calibrate(scene, base, overrides, threads)?;
     let remaining = (budget - calibration_seconds).max(0.0);
     let mut best: Option<(f64, f64, RenderSettings)> = None;
     for n in [100_000u32, 200_000, 400_000] {
@@ -262,6 +231,110 @@ pub fn plan(
         predicted_seconds,
         predicted_relmse,
         settings,
+    })
+}
+
+/// Measures the scene's costs on this machine: two renders at 1/8 resolution (1 spp, 16
+/// and 0 gather rays) with `base`'s photons. Returns the costs, the seconds the
+/// calibration took and the full image's pixel count.
+fn calibrate(
+    scene: Option<&Path>,
+    base: &RenderSettings,
+    overrides: &EffectOverrides,
+    threads: Option<usize>,
+) -> Result<(CostModel, f64, f64)> {
+    let start = Instant::now();
+    let run = |gather_rays: u32| -> Result<(StageTimes, f64)> {
+        let s = RenderSettings {
+            spp: 1,
+            gather_rays,
+            progressive: None,
+            ..base.clone()
+        };
+        let mut world = crate::pipeline::load_scene(scene)?;
+        let (w, h) = crate::pipeline::camera_size(&mut world);
+        crate::pipeline::set_camera_size(&mut world, (w / 8).max(8), (h / 8).max(8));
+        let px = ((w / 8).max(8) * (h / 8).max(8)) as f64;
+        let world = render_scene_in(world, &s, overrides, threads)?;
+        Ok((world.resource::<StageTimes>().clone(), px))
+    };
+    let (with_gather, px_small) = run(16)?;
+    let (without, _) = run(0)?;
+    let photons = (base.global_photons + base.caustic_photons).max(1) as f64;
+    let render = |t: &StageTimes| t.render_stage();
+    let per_sample = render(&without) / px_small;
+    let per_gather_ray = ((render(&with_gather) - render(&without)) / (px_small * 16.0)).max(0.0);
+    let per_photon = with_gather.photon_pass().min(without.photon_pass()) / photons;
+    let fixed = with_gather.total() - with_gather.photon_pass() - render(&with_gather);
+    let cost = CostModel {
+        per_photon,
+        per_sample,
+        per_gather_ray,
+        fixed: fixed.max(0.0),
+    };
+    let pixels = {
+        let mut world = crate::pipeline::load_scene(scene)?;
+        let (w, h) = crate::pipeline::camera_size(&mut world);
+        (w * h) as f64
+    };
+    Ok((cost, start.elapsed().as_secs_f64(), pixels))
+}
+
+/// Camera samples a pixel per progressive pass under a budget: few, so even a short
+/// budget holds many passes (measured on cornell-spheres at 30 to 240 s).
+pub const PASS_SPP: u32 = 4;
+
+/// Passes a progressive budget plans for at least: the error falls with the pass count, so
+/// a pass larger than 1/8 of the budget is shrunk.
+pub const MIN_PASSES: f64 = 8.0;
+
+/// The default plan under `--time-budget`: progressive passes ([`crate::progressive`]),
+/// as many as the budget holds. A pass has [`PASS_SPP`] samples a pixel and `base`'s
+/// photons and gather rays, unless the calibrated cost model predicts it longer than the
+/// budget left after calibration over [`MIN_PASSES`]: then its photons and samples shrink
+/// by that factor (samples to at least 1, photons to at least 1/16). The passes stop once
+/// the budget left after calibration is spent; settings are fixed before the first, so the
+/// passes could as well be split over machines. Nothing is predicted of the error (0).
+pub fn plan_progressive(
+    scene: Option<&Path>,
+    base: &RenderSettings,
+    budget: f64,
+    overrides: &EffectOverrides,
+    threads: Option<usize>,
+) -> Result<BudgetPlan> {
+    let (cost, calibration_seconds, pixels) = calibrate(scene, base, overrides, threads)?;
+    let left = (budget - calibration_seconds).max(0.0);
+    let mut s = RenderSettings {
+        spp: PASS_SPP,
+        progressive: None,
+        ..base.clone()
+    };
+    let pass = cost.predict(&s, pixels) - cost.fixed;
+    let scale = (left / MIN_PASSES / pass.max(1e-9)).min(1.0);
+    if scale < 1.0 {
+        let shrink = |n: u32| ((n as f64 * scale.max(1.0 / 16.0)).round() as u32).max(1);
+        s.global_photons = shrink(s.global_photons);
+        s.caustic_photons = shrink(s.caustic_photons);
+        s.spp = ((PASS_SPP as f64 * scale).round() as u32).max(1);
+    }
+    let pass = cost.predict(&s, pixels) - cost.fixed;
+    s.progressive = Some(crate::progressive::Progressive {
+        passes: crate::progressive::UNBOUNDED_PASSES,
+        time_budget: Some(left),
+        ..base.progressive.clone().unwrap_or_default()
+    });
+    Ok(BudgetPlan {
+        budget_seconds: budget,
+        calibration_seconds,
+        predicted_seconds: calibration_seconds + cost.fixed + pass * (left / pass.max(1e-9)).floor().max(1.0),
+        cost,
+        error_model: ErrorModel {
+            a: 0.0,
+            b: 0.0,
+            c: 0.0,
+        },
+        predicted_relmse: 0.0,
+        settings: s,
     })
 }
 

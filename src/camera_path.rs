@@ -77,6 +77,8 @@ impl CameraPaths<'_> {
         out.sample_pixel.push(y * camera.width + x);
         out.sample_number.push(s);
         out.emitted.push(Spectrum::ZERO);
+        out.first_depth.push(f32::INFINITY);
+        out.first_normal.push(Vec3::ZERO);
         let mut n = 0u64;
         let stack = &mut stack.0;
         stack.clear();
@@ -142,6 +144,10 @@ impl CameraPaths<'_> {
         let wo = -v.d;
         let front = wo.dot(sp.ng) >= 0.0;
         let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+        if v.depth == 0 {
+            out.first_depth[sample as usize] = hit.t;
+            out.first_normal[sample as usize] = ns;
+        }
         if let (Some(le), true) = (rec.emission, front) {
             out.emitted[sample as usize] += weight * le;
         }

@@ -6,6 +6,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 use serde::Serialize;
 
+use crate::aov::AovMode;
 use crate::effects::{EffectName, EffectOverrides};
 use crate::error::{Error, Result};
 use crate::estimate::{Estimate, Filter};
@@ -64,7 +65,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let (header, sums) = crate::progressive::merge_parts(&args.parts)?;
     let mut film = Film::new(header.width, header.height);
     film.pixels = sums.mean();
-    film.write_exr(&args.output)?;
+    crate::aov::write_exr(&args.output, &film, sums.aovs().as_ref())?;
     let png = args
         .png
         .clone()
@@ -168,17 +169,26 @@ pub struct RenderArgs {
     /// α of the volume radius schedule (on r³).
     #[arg(long, default_value_t = crate::progressive::Progressive::default().alpha_volume, requires = "progressive")]
     pub alpha_volume: f64,
+    /// Layers written beside the beauty in the EXR: all (emission, direct, caustic,
+    /// indirect, volume, albedo, normal, depth, variance, samples) or none.
+    #[arg(long, value_enum, default_value_t = AovMode::All)]
+    pub aov: AovMode,
     /// Turn an effect on whatever the scene analysis says (repeatable).
     #[arg(long, value_enum)]
     pub force_effect: Vec<EffectName>,
     /// Turn an effect off whatever the scene analysis says (repeatable; wins over force).
     #[arg(long, value_enum)]
     pub disable_effect: Vec<EffectName>,
-    /// Pick photons, gather rays and spp so the whole render takes about this many seconds
-    /// (a calibrated cost model; the choice is printed and reported). Overrides those knobs.
-    /// With `--progressive`: run passes (of the knobs given) until the budget is spent.
+    /// Render for about this many seconds: progressive passes until the budget is spent,
+    /// each of 4 spp and the photons given, shrunk if a pass would exceed 1/8 of the budget
+    /// (a calibrated cost model; the choice is printed and reported). With `--progressive`:
+    /// passes of the knobs given. With `--single-pass` (or `--method path`): photons,
+    /// gather rays and spp of one pass picked to fit.
     #[arg(long, value_name = "SECONDS")]
     pub time_budget: Option<f64>,
+    /// With `--time-budget`: plan one pass instead of progressive passes.
+    #[arg(long, requires = "time_budget", conflicts_with = "progressive")]
+    pub single_pass: bool,
     /// `photonmap sweep` CSV to fit the error model the budget planner minimises.
     #[arg(long, value_name = "CSV", requires = "time_budget")]
     pub sweep_data: Option<PathBuf>,
@@ -218,10 +228,11 @@ impl RenderArgs {
             global_estimate: self.global_estimate,
             interaction: self.interaction,
             show: self.show,
+            aov: self.aov,
             progressive: self.progressive.then_some(crate::progressive::Progressive {
                 // Under a time budget the budget decides how many passes run.
                 passes: if self.time_budget.is_some() {
-                    100_000
+                    crate::progressive::UNBOUNDED_PASSES
                 } else {
                     self.passes
                 },
@@ -295,26 +306,35 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             "--time-budget {seconds}: must be a positive number of seconds"
         )));
     }
-    // With --progressive the budget bounds the passes (`Progressive::time_budget`); else
-    // the planner picks photons, gather rays and spp for one pass.
+    // With --progressive the budget bounds the passes of the knobs given
+    // (`Progressive::time_budget`); else the planner sizes progressive passes (the
+    // default) or, with --single-pass or the oracle, one pass.
     let budget = match args.time_budget.filter(|_| !args.progressive) {
         Some(seconds) => {
             let model = match &args.sweep_data {
                 Some(csv) => crate::budget::ErrorModel::from_sweep_csv(csv)?,
                 None => crate::budget::ErrorModel::default(),
             };
-            let plan = crate::budget::plan(
-                args.scene.as_deref(),
-                &settings,
-                seconds,
-                model,
-                &overrides,
-                args.threads,
-            )?;
+            let plan = if args.single_pass || settings.method == Method::Path {
+                crate::budget::plan(
+                    args.scene.as_deref(),
+                    &settings,
+                    seconds,
+                    model,
+                    &overrides,
+                    args.threads,
+                )?
+            } else {
+                crate::budget::plan_progressive(args.scene.as_deref(), &settings, seconds, &overrides, args.threads)?
+            };
             if !args.quiet {
                 let s = &plan.settings;
+                let passes = match &s.progressive {
+                    Some(_) => "progressive passes of ",
+                    None => "",
+                };
                 eprintln!(
-                    "time budget {seconds} s: {} + {} photons, {} gather rays, {} spp (predicted {:.1} s after {:.1} s of calibration, relMSE {:.2e})",
+                    "time budget {seconds} s: {passes}{} + {} photons, {} gather rays, {} spp (predicted {:.1} s after {:.1} s of calibration, relMSE {:.2e})",
                     s.global_photons,
                     s.caustic_photons,
                     s.gather_rays,

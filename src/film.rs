@@ -21,19 +21,6 @@ pub struct Film {
     pub pixels: Vec<Spectrum>,
 }
 
-/// Variance of each pixel's estimate (the sample variance over the pixel's samples divided
-/// by their count), (W/(m² sr))² per channel: what the path-tracing oracle knows about its
-/// own noise, for tests and comparisons that need standard errors.
-#[derive(Resource, Clone, Debug, Default, PartialEq)]
-pub struct FilmVariance {
-    /// Width, pixels.
-    pub width: u32,
-    /// Height, pixels.
-    pub height: u32,
-    /// Variance of the pixel mean, per channel, row-major like [`Film::pixels`].
-    pub pixels: Vec<Spectrum>,
-}
-
 /// Where the film goes; `None` fields are not written.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct OutputPaths {
@@ -56,7 +43,10 @@ pub fn srgb8(x: f32) -> u8 {
 }
 
 /// Runs `write` on a temporary path next to `path`, then renames it over `path`.
-fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<(), String>) -> Result<()> {
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::result::Result<(), String>,
+) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -109,25 +99,10 @@ impl Film {
         self.pixels.iter().copied().sum::<Spectrum>() / self.pixels.len().max(1) as f32
     }
 
-    /// Writes a 32-bit float RGB EXR (ZIP compression).
+    /// Writes a 32-bit float RGB EXR (ZIP compression), the beauty alone (see
+    /// [`crate::aov::write_exr`] for the layers).
     pub fn write_exr(&self, path: &Path) -> Result<()> {
-        use exr::prelude::*;
-        let (w, h) = (self.width as usize, self.height as usize);
-        write_atomically(path, |tmp| {
-            let channels = SpecificChannels::rgb(|p: Vec2<usize>| {
-                let c = self.pixels[p.y() * w + p.x()];
-                (c.x, c.y, c.z)
-            });
-            Image::from_layer(Layer::new(
-                (w, h),
-                LayerAttributes::default(),
-                Encoding::SMALL_LOSSLESS,
-                channels,
-            ))
-            .write()
-            .to_file(tmp)
-            .map_err(|e| e.to_string())
-        })
+        crate::aov::write_exr(path, self, None)
     }
 
     /// Writes the 8-bit sRGB PNG preview (clamped, no exposure).

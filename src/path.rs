@@ -34,6 +34,7 @@ use std::f32::consts::PI;
 use glam::Vec3;
 
 use crate::Spectrum;
+use crate::aov::{PathClass, SampleValue};
 use crate::bsdf::{Material, TransportMode};
 use crate::geometry::{INVALID, SceneGeometry};
 use crate::lights::{Emitter, LightSet};
@@ -99,10 +100,14 @@ impl<'a> PathTracer<'a> {
     }
 
     /// Radiance arriving at `o` from direction −`d` (a camera ray from `o` along unit `d`),
-    /// W/(m² sr): one sample of the path-space integral.
-    pub fn radiance(&self, o: Vec3, d: Vec3, rng: &mut Rng) -> Spectrum {
+    /// W/(m² sr): one sample of the path-space integral, split by [`PathClass`], with the
+    /// albedo and first hit of the AOV layers ([`crate::aov`]).
+    pub fn radiance(&self, o: Vec3, d: Vec3, rng: &mut Rng) -> SampleValue {
         let (mut o, mut d) = (o, d);
-        let mut l = Spectrum::ZERO;
+        let mut out = SampleValue::default();
+        // Where the path is in the classification: still on the camera's specular prefix,
+        // past the first diffuse point (and through mirrors and glass since), or settled.
+        let mut class = Classify::Camera;
         let mut beta = Spectrum::ONE;
         // (η_t/η_i)² of every refraction so far: Russian roulette looks at the throughput
         // without the radiance scaling, which the way back out undoes.
@@ -115,6 +120,13 @@ impl<'a> PathTracer<'a> {
         for depth in 0..self.max_depth {
             let hit = self.geom.intersect(o, d, f32::INFINITY);
             let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
+            if depth == 0
+                && let Some(h) = hit
+            {
+                let sp = self.geom.surface_point(&h);
+                let ns = if d.dot(sp.ng) <= 0.0 { sp.ns } else { -sp.ns };
+                out.first_hit = Some((h.t, ns));
+            }
             // ---- The segment: glass absorption, or a free flight through the medium ----
             match (glass, self.medium) {
                 (Some(sigma), _) => beta *= beer_lambert(sigma, t_hit),
@@ -125,8 +137,10 @@ impl<'a> PathTracer<'a> {
                     if t < t_hit {
                         // ---- A collision: scatter (absorption is in the weight) ----
                         beta *= m.albedo() * m.collision_weight(t);
+                        let c = class.at_medium_collision();
+                        class = Classify::Settled(c);
                         let x = o + d * t;
-                        l += beta
+                        out.light[c as usize] += beta
                             * self.next_event(x, x, None, rng, |wi| {
                                 let p = henyey_greenstein(wi.dot(d), m.g);
                                 (p, p)
@@ -167,13 +181,25 @@ impl<'a> PathTracer<'a> {
                     }
                     _ => 1.0,
                 };
-                l += beta * le * w;
+                out.light[class.of_emitter() as usize] += beta * le * w;
             }
             match rec.material {
                 Material::Diffuse { albedo } => {
                     // ---- Next-event estimation, then a cosine-sampled bounce ----
+                    let nee = match class {
+                        Classify::Camera => {
+                            out.albedo += beta * albedo;
+                            class = Classify::Visible { specular: false };
+                            PathClass::Direct
+                        }
+                        Classify::Visible { .. } => {
+                            class = Classify::Settled(PathClass::Indirect);
+                            PathClass::Indirect
+                        }
+                        Classify::Settled(c) => c,
+                    };
                     let origin = |wi: Vec3| self.geom.spawn(sp.origin(), ng, wi);
-                    l += beta * albedo / PI
+                    out.light[nee as usize] += beta * albedo / PI
                         * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
                             let cos = wi.dot(ns);
                             (cos.max(0.0), cos.max(0.0) / PI)
@@ -193,6 +219,9 @@ impl<'a> PathTracer<'a> {
                         break;
                     };
                     beta *= s.weight;
+                    if let Classify::Visible { .. } = class {
+                        class = Classify::Visible { specular: true };
+                    }
                     if let (true, Material::Glass { ior, absorption }) = (s.transmitted, m) {
                         glass = front.then_some(absorption);
                         let eta = if front { ior } else { 1.0 / ior };
@@ -206,7 +235,7 @@ impl<'a> PathTracer<'a> {
                 break;
             }
         }
-        l
+        out
     }
 
     /// Next-event estimation from the scattering point `at` (shadow rays leave from
@@ -251,6 +280,40 @@ impl<'a> PathTracer<'a> {
         };
         let w = power_heuristic(pick * ls.pdf, pdf_s);
         tr * ls.li_over_pdf * (f * w / pick)
+    }
+}
+
+/// A path's place in the [`PathClass`] classification as it is traced from the camera.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Classify {
+    /// Only mirrors and glass so far (E S*).
+    Camera,
+    /// Past the first diffuse point x; `specular`: through mirrors or glass since.
+    Visible {
+        /// A mirror or glass was met after x.
+        specular: bool,
+    },
+    /// The class is fixed by an event already met.
+    Settled(PathClass),
+}
+
+impl Classify {
+    /// The class of light from an emitter hit now.
+    fn of_emitter(self) -> PathClass {
+        match self {
+            Classify::Camera => PathClass::Emission,
+            Classify::Visible { specular: false } => PathClass::Direct,
+            Classify::Visible { specular: true } => PathClass::Caustic,
+            Classify::Settled(c) => c,
+        }
+    }
+
+    /// The class of everything after a scattering in the medium now.
+    fn at_medium_collision(self) -> PathClass {
+        match self {
+            Classify::Settled(c) => c,
+            _ => PathClass::Volume,
+        }
     }
 }
 

@@ -329,8 +329,7 @@ pub fn render_scene(
         let sums = crate::progressive::render_passes(&mut world, p.range(), threads)?;
         if let (Some(_), Some(exr)) = (p.only, &world.resource::<OutputPaths>().exr) {
             let part = exr.with_extension("sums");
-            let header =
-                crate::progressive::PartHeader::new(scene, settings, p.range(), (sums.width, sums.height))?;
+            let header = crate::progressive::PartHeader::new(scene, settings, p.range(), &sums)?;
             crate::progressive::write_part(&part, &header, &sums)?;
         }
         let mut write = schedule_sets(settings, RenderSet::Write, RenderSet::Write);

@@ -20,6 +20,7 @@ use bevy_ecs::prelude::*;
 use serde::Serialize;
 
 use crate::Spectrum;
+use crate::aov::{AovPixel, Aovs};
 use crate::error::{Error, Result};
 use crate::estimate::{Search, Searches};
 use crate::film::Film;
@@ -31,6 +32,9 @@ use crate::report::Progress;
 use crate::settings::RenderSettings;
 use crate::systems::validate_scene::InvalidScene;
 
+/// The pass count of a render that a time budget ends: more than any budget holds.
+pub const UNBOUNDED_PASSES: u32 = 100_000;
+
 /// The knobs of a progressive render.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Progressive {
@@ -41,9 +45,10 @@ pub struct Progressive {
     /// part records: parts of one render differ only here.
     #[serde(skip)]
     pub only: Option<(u32, u32)>,
-    /// Stop starting passes once this many seconds of passes are spent (`--time-budget`
-    /// with `--progressive`): a pass starts while the time spent plus half a mean pass
-    /// fits, so the render ends within half a pass of the budget. `None`: all passes.
+    /// Stop starting passes once this many seconds are spent (`--time-budget`), counted from
+    /// the scene's build (the pilot included): a pass starts while the time spent plus half
+    /// a mean pass fits, so the render ends within half a pass of the budget. `None`: all
+    /// passes.
     #[serde(skip)]
     pub time_budget: Option<f64>,
     /// α of the surface estimates' radius schedule, in (0, 1). Default 2/3.
@@ -143,6 +148,8 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             range.start, range.end, p.passes
         )));
     }
+    // The budget counts from here: the scene's build and the pilot are part of it.
+    let started = Instant::now();
     pool.install(|| {
         schedule_sets(&base, RenderSet::BuildScene, RenderSet::BuildScene).run(world);
         if let Some(InvalidScene(e)) = world.remove_resource::<InvalidScene>() {
@@ -168,10 +175,10 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
         };
         let mut sums: Option<PassSums> = None;
         let mut schedule = schedule_sets(&base, RenderSet::Emit, RenderSet::Render);
-        let (started, verbose) = (Instant::now(), world.resource::<Progress>().enabled);
+        let verbose = world.resource::<Progress>().enabled;
         for i in range.clone() {
             let spent = started.elapsed().as_secs_f64();
-            let mean = spent / report.passes.len().max(1) as f64;
+            let mean = report.passes.iter().map(|p| p.seconds).sum::<f64>() / report.passes.len().max(1) as f64;
             if let Some(budget) = p.time_budget
                 && !report.passes.is_empty()
                 && spent + 0.5 * mean > budget
@@ -195,8 +202,9 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             });
             schedule.run(world);
             let film = world.resource::<Film>();
-            let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height));
-            s.add_pass(&film.pixels)?;
+            let aovs = world.get_resource::<Aovs>();
+            let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height, aovs.is_some()));
+            s.add_pass(&film.pixels, aovs)?;
             report.passes.push(PassRecord {
                 index: i,
                 seconds: start.elapsed().as_secs_f64(),
@@ -228,6 +236,9 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
         let mut film = Film::new(sums.width, sums.height);
         film.pixels = sums.mean();
         world.insert_resource(film);
+        if let Some(a) = sums.aovs() {
+            world.insert_resource(a);
+        }
         world.insert_resource(sums.clone());
         world.insert_resource(report);
         Ok(sums)
@@ -278,9 +289,18 @@ fn overflow() -> Error {
 /// Fixed-point units a unit of radiance is stored in (2⁻²⁴: 6e-8 W/(m² sr) a step).
 const SCALE: f64 = (1u64 << 24) as f64;
 
+/// Fixed-point units of a squared radiance in [`PassSums::squares`] (2⁻⁴⁰).
+const SQUARE_SCALE: f64 = (1u64 << 40) as f64;
+
+/// Fixed-point channels a pixel has with layers: the beauty, the five path classes, albedo
+/// and normal (RGB or XYZ each), depth.
+pub const LAYER_CHANNELS: usize = 3 + 15 + 3 + 3 + 1;
+
 /// Sums of pass images in fixed point: one i64 per channel and pixel, each pass's value
 /// rounded once to a multiple of 2⁻²⁴ (radiance up to 5e11 a pixel, summed over passes,
-/// stays in range). Adding passes, or other sums, is exact and order-free.
+/// stays in range). Adding passes, or other sums, is exact and order-free. With layers
+/// ([`crate::aov`]) it also sums every layer that is a mean, the beauty's squares (for the
+/// variance across passes) and the camera samples.
 #[derive(Resource, Clone, Debug, Default, PartialEq, Eq)]
 pub struct PassSums {
     /// Image width, pixels.
@@ -289,29 +309,72 @@ pub struct PassSums {
     pub height: u32,
     /// Passes summed.
     pub passes: u32,
-    /// RGB sums per pixel, row-major, in units of 2⁻²⁴.
-    pub sums: Vec<[i64; 3]>,
+    /// Fixed-point channels per pixel: 3 (the beauty) or, with layers, [`LAYER_CHANNELS`].
+    pub channels: usize,
+    /// Per pixel, `channels` sums in units of 2⁻²⁴, row-major: the beauty's RGB, then with
+    /// layers each path class's RGB, the albedo's RGB, the normal's XYZ and the depth.
+    pub sums: Vec<i64>,
+    /// With layers: per pixel, the beauty's squares summed over passes, RGB, in units of
+    /// 2⁻⁴⁰ (i128: a pass's radiance up to 1e13 stays in range).
+    pub squares: Vec<[i128; 3]>,
+    /// With layers: per pixel, the camera samples counted.
+    pub samples: Vec<u64>,
 }
 
 impl PassSums {
-    /// Empty sums for a `width` x `height` image.
-    pub fn new(width: u32, height: u32) -> Self {
+    /// Empty sums for a `width` x `height` image, with the layers' sums if `layers`.
+    pub fn new(width: u32, height: u32, layers: bool) -> Self {
+        let n = (width * height) as usize;
+        let channels = if layers { LAYER_CHANNELS } else { 3 };
         Self {
             width,
             height,
             passes: 0,
-            sums: vec![[0; 3]; (width * height) as usize],
+            channels,
+            sums: vec![0; n * channels],
+            squares: if layers { vec![[0; 3]; n] } else { Vec::new() },
+            samples: if layers { vec![0; n] } else { Vec::new() },
         }
     }
 
-    /// Adds one pass's image (`pixels`, row-major radiance); refused if a sum would leave
-    /// the i64 range (a pixel's radiance summed over the passes beyond 5e11).
-    pub fn add_pass(&mut self, pixels: &[Spectrum]) -> Result<()> {
-        assert_eq!(pixels.len(), self.sums.len(), "pass image of another size");
-        for (s, p) in self.sums.iter_mut().zip(pixels) {
-            for (c, v) in s.iter_mut().zip(p.to_array()) {
+    /// Whether the layers are summed.
+    pub fn has_layers(&self) -> bool {
+        self.channels == LAYER_CHANNELS
+    }
+
+    /// Adds one pass's image (`pixels`, row-major radiance) and, when these sums hold
+    /// layers, its `aovs`; refused if a sum would leave its integer range (a pixel's
+    /// radiance summed over the passes beyond 5e11).
+    pub fn add_pass(&mut self, pixels: &[Spectrum], aovs: Option<&Aovs>) -> Result<()> {
+        let n = (self.width * self.height) as usize;
+        assert_eq!(pixels.len(), n, "pass image of another size");
+        let aovs = match (self.has_layers(), aovs) {
+            (true, Some(a)) => Some(a),
+            (false, _) => None,
+            (true, None) => return Err(Error::Settings("a pass without the layers its sums hold".into())),
+        };
+        let mut values = Vec::with_capacity(self.channels);
+        for i in 0..n {
+            values.clear();
+            values.extend(pixels[i].to_array());
+            if let Some(a) = aovs {
+                for layer in &a.light {
+                    values.extend(layer[i].to_array());
+                }
+                values.extend(a.albedo[i].to_array());
+                values.extend(a.normal[i].to_array());
+                values.push(a.depth[i]);
+                for (q, v) in self.squares[i].iter_mut().zip(pixels[i].to_array()) {
+                    let v = v as f64;
+                    *q = q
+                        .checked_add((v * v * SQUARE_SCALE).round() as i128)
+                        .ok_or_else(overflow)?;
+                }
+                self.samples[i] += a.samples[i] as u64;
+            }
+            for (c, v) in self.sums[i * self.channels..].iter_mut().zip(&values) {
                 *c = c
-                    .checked_add((v as f64 * SCALE).round() as i64)
+                    .checked_add((*v as f64 * SCALE).round() as i64)
                     .ok_or_else(overflow)?;
             }
         }
@@ -319,46 +382,94 @@ impl PassSums {
         Ok(())
     }
 
-    /// Adds another set of sums of the same image size (refused on overflow, as
+    /// Adds another set of sums of the same image size and layout (refused on overflow, as
     /// [`PassSums::add_pass`]).
     pub fn merge(&mut self, other: &PassSums) -> Result<()> {
         assert_eq!(
-            (self.width, self.height),
-            (other.width, other.height),
-            "sums of another size"
+            (self.width, self.height, self.channels),
+            (other.width, other.height, other.channels),
+            "sums of another size or layout"
         );
-        for (s, o) in self.sums.iter_mut().zip(&other.sums) {
-            for (c, v) in s.iter_mut().zip(o) {
+        for (c, v) in self.sums.iter_mut().zip(&other.sums) {
+            *c = c.checked_add(*v).ok_or_else(overflow)?;
+        }
+        for (q, o) in self.squares.iter_mut().zip(&other.squares) {
+            for (c, v) in q.iter_mut().zip(o) {
                 *c = c.checked_add(*v).ok_or_else(overflow)?;
             }
+        }
+        for (c, v) in self.samples.iter_mut().zip(&other.samples) {
+            *c += v;
         }
         self.passes += other.passes;
         Ok(())
     }
 
+    /// Channel `c` of pixel `i`, the mean over the passes.
+    fn mean_of(&self, i: usize, c: usize) -> f32 {
+        (self.sums[i * self.channels + c] as f64 / (self.passes.max(1) as f64 * SCALE)) as f32
+    }
+
+    /// Channels `c..c + 3` of pixel `i`, means over the passes.
+    fn mean3(&self, i: usize, c: usize) -> Spectrum {
+        Spectrum::new(self.mean_of(i, c), self.mean_of(i, c + 1), self.mean_of(i, c + 2))
+    }
+
     /// The mean image over the passes summed.
     pub fn mean(&self) -> Vec<Spectrum> {
-        let n = self.passes.max(1) as f64 * SCALE;
-        self.sums
-            .iter()
-            .map(|s| {
-                Spectrum::new(
-                    (s[0] as f64 / n) as f32,
-                    (s[1] as f64 / n) as f32,
-                    (s[2] as f64 / n) as f32,
-                )
-            })
+        (0..(self.width * self.height) as usize)
+            .map(|i| self.mean3(i, 0))
             .collect()
+    }
+
+    /// The layers of the mean image, if summed: each a mean over the passes, but the
+    /// variance (across passes, of their mean: needs two passes, zero before) and the
+    /// samples (summed).
+    pub fn aovs(&self) -> Option<Aovs> {
+        if !self.has_layers() {
+            return None;
+        }
+        let mut out = Aovs::new(self.width, self.height);
+        let n = self.passes as f64;
+        for i in 0..(self.width * self.height) as usize {
+            let mut light = [Spectrum::ZERO; 5];
+            for (k, l) in light.iter_mut().enumerate() {
+                *l = self.mean3(i, 3 + 3 * k);
+            }
+            let variance = if self.passes > 1 {
+                let v: [f32; 3] = std::array::from_fn(|c| {
+                    let sum = self.sums[i * self.channels + c] as f64 / SCALE;
+                    let sq = self.squares[i][c] as f64 / SQUARE_SCALE;
+                    ((sq - sum * sum / n).max(0.0) / (n * (n - 1.0))) as f32
+                });
+                Spectrum::from_array(v)
+            } else {
+                Spectrum::ZERO
+            };
+            out.set(
+                i,
+                &AovPixel {
+                    beauty: self.mean3(i, 0),
+                    light,
+                    albedo: self.mean3(i, 18),
+                    normal: self.mean3(i, 21),
+                    depth: self.mean_of(i, 24),
+                    variance,
+                    samples: self.samples[i].min(u32::MAX as u64) as u32,
+                },
+            );
+        }
+        Some(out)
     }
 }
 
 /// Format tag of a part file.
-const PART_FORMAT: &str = "photonmap-pass-sums/1";
+const PART_FORMAT: &str = "photonmap-pass-sums/2";
 
 /// What a part file says about itself (its first line, JSON).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PartHeader {
-    /// The format tag, `photonmap-pass-sums/1`.
+    /// The format tag, `photonmap-pass-sums/2`.
     pub format: String,
     /// The scene file, as given (or "embedded:cornell-box").
     pub scene: String,
@@ -372,6 +483,8 @@ pub struct PartHeader {
     pub width: u32,
     /// Image height, pixels.
     pub height: u32,
+    /// Fixed-point channels per pixel ([`PassSums::channels`]).
+    pub channels: usize,
 }
 
 /// 64-bit FNV-1a of `bytes`, hex.
@@ -384,12 +497,12 @@ fn fnv1a(bytes: &[u8]) -> String {
 
 impl PartHeader {
     /// The header of passes `range` of `scene` (a glTF file, or the embedded scene) under
-    /// `settings`, for an image of `width` x `height`.
+    /// `settings`, for `sums`.
     pub fn new(
         scene: Option<&std::path::Path>,
         settings: &RenderSettings,
         range: Range<u32>,
-        (width, height): (u32, u32),
+        sums: &PassSums,
     ) -> Result<Self> {
         let (name, hash) = match scene {
             Some(p) => {
@@ -404,21 +517,27 @@ impl PartHeader {
             scene_hash: hash,
             settings: serde_json::to_value(settings).map_err(|e| Error::Settings(e.to_string()))?,
             passes: [range.start, range.end],
-            width,
-            height,
+            width: sums.width,
+            height: sums.height,
+            channels: sums.channels,
         })
     }
 }
 
-/// Writes a part: the header as one JSON line, then the sums as little-endian i64, RGB
-/// per pixel, row-major. Written to a temporary file and renamed.
+/// Writes a part: the header as one JSON line, then little-endian integers, each array
+/// row-major: the i64 sums (`channels` a pixel), then with layers the i128 squares (RGB a
+/// pixel) and the u64 sample counts. Written to a temporary file and renamed.
 pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) -> Result<()> {
     let mut bytes = serde_json::to_vec(header).map_err(|e| Error::output(path, e))?;
     bytes.push(b'\n');
-    for px in &sums.sums {
-        for c in px {
-            bytes.extend_from_slice(&c.to_le_bytes());
-        }
+    for c in &sums.sums {
+        bytes.extend_from_slice(&c.to_le_bytes());
+    }
+    for c in sums.squares.iter().flatten() {
+        bytes.extend_from_slice(&c.to_le_bytes());
+    }
+    for c in &sums.samples {
+        bytes.extend_from_slice(&c.to_le_bytes());
     }
     let tmp = path.with_extension("sums.tmp");
     std::fs::write(&tmp, &bytes).map_err(|e| Error::output(path, e))?;
@@ -441,22 +560,38 @@ pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
     if header.format != PART_FORMAT {
         return Err(bad(format!("format {} is not {PART_FORMAT}", header.format)));
     }
+    let layers = match header.channels {
+        3 => false,
+        LAYER_CHANNELS => true,
+        c => {
+            return Err(bad(format!(
+                "{c} channels a pixel: neither 3 nor {LAYER_CHANNELS}"
+            )));
+        }
+    };
     let n = header.width as usize * header.height as usize;
+    let mut sums = PassSums::new(header.width, header.height, layers);
+    let expected = n * (8 * header.channels + if layers { 3 * 16 + 8 } else { 0 });
     let body = &bytes[nl + 1..];
-    if body.len() != n * 24 {
+    if body.len() != expected {
         return Err(bad(format!(
-            "{} bytes of sums for a {}x{} image (expected {})",
+            "{} bytes of sums for a {}x{} image of {} channels (expected {expected})",
             body.len(),
             header.width,
             header.height,
-            n * 24
+            header.channels,
         )));
     }
-    let mut sums = PassSums::new(header.width, header.height);
-    for (px, chunk) in sums.sums.iter_mut().zip(body.chunks_exact(24)) {
-        for (c, b) in px.iter_mut().zip(chunk.chunks_exact(8)) {
-            *c = i64::from_le_bytes(b.try_into().expect("8 bytes"));
-        }
+    let (a, rest) = body.split_at(n * 8 * header.channels);
+    for (c, b) in sums.sums.iter_mut().zip(a.chunks_exact(8)) {
+        *c = i64::from_le_bytes(b.try_into().expect("8 bytes"));
+    }
+    let (q, counts) = rest.split_at(if layers { n * 48 } else { 0 });
+    for (c, b) in sums.squares.iter_mut().flatten().zip(q.chunks_exact(16)) {
+        *c = i128::from_le_bytes(b.try_into().expect("16 bytes"));
+    }
+    for (c, b) in sums.samples.iter_mut().zip(counts.chunks_exact(8)) {
+        *c = u64::from_le_bytes(b.try_into().expect("8 bytes"));
     }
     sums.passes = header.passes[1].saturating_sub(header.passes[0]);
     Ok((header, sums))
@@ -491,8 +626,8 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
         if h.settings != h0.settings {
             return Err(differs("settings"));
         }
-        if (h.width, h.height) != (h0.width, h0.height) {
-            return Err(differs("image size"));
+        if (h.width, h.height, h.channels) != (h0.width, h0.height, h0.channels) {
+            return Err(differs("image size or layout"));
         }
     }
     parts.sort_by_key(|(_, (h, _))| h.passes[0]);
@@ -515,7 +650,7 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
             "merge: passes {next}..{total} are missing"
         )));
     }
-    let mut sums = PassSums::new(h0.width, h0.height);
+    let mut sums = PassSums::new(h0.width, h0.height, h0.channels == LAYER_CHANNELS);
     for (_, (_, s)) in &parts {
         sums.merge(s)?;
     }
@@ -554,15 +689,15 @@ mod tests {
                 .map(|p| Spectrum::splat(((i * 7 + p) as f32 * 0.123_456_7).sin().abs() * 10.0 + 1e-7))
                 .collect()
         };
-        let mut all = PassSums::new(3, 2);
+        let mut all = PassSums::new(3, 2, false);
         for i in 0..8 {
-            all.add_pass(&pass(i)).unwrap();
+            all.add_pass(&pass(i), None).unwrap();
         }
         // Parts 0..3, 3..5, 5..8, merged in reverse.
         let part = |r: std::ops::Range<u32>| {
-            let mut s = PassSums::new(3, 2);
+            let mut s = PassSums::new(3, 2, false);
             for i in r {
-                s.add_pass(&pass(i)).unwrap();
+                s.add_pass(&pass(i), None).unwrap();
             }
             s
         };

@@ -75,6 +75,8 @@ pub struct RenderSettings {
     /// the unbiased-by-construction reference the tests compare them with (not on the
     /// command line).
     pub emission: Emission,
+    /// Layers written beside the beauty ([`crate::aov`]). Default all.
+    pub aov: crate::aov::AovMode,
 }
 
 /// How emission aims photons at a map's targets.
@@ -157,6 +159,7 @@ impl Default for RenderSettings {
             show: None,
             progressive: None,
             emission: Emission::ProjectionMaps,
+            aov: crate::aov::AovMode::All,
         }
     }
 }

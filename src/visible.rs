@@ -57,6 +57,11 @@ pub struct VisiblePoints {
     /// Per camera sample: emission seen along the path (emitters hit directly or through
     /// mirrors and glass), already weighted by the path throughput.
     pub emitted: Vec<Spectrum>,
+    /// Per camera sample: distance (m) from the camera to the first surface its ray meets,
+    /// infinite if none.
+    pub first_depth: Vec<f32>,
+    /// Per camera sample: shading normal of that surface, facing the camera (zero if none).
+    pub first_normal: Vec<Vec3>,
     /// Per visible point: the camera sample it belongs to (index into the sample columns).
     pub sample: Vec<u32>,
     /// Per visible point: a key unique in the frame, `(pixel · spp + sample) · 2¹⁶ + n`
@@ -103,6 +108,8 @@ impl VisiblePoints {
         self.sample_pixel.clear();
         self.sample_number.clear();
         self.emitted.clear();
+        self.first_depth.clear();
+        self.first_normal.clear();
         self.sample.clear();
         self.key.clear();
         self.weight.clear();
@@ -142,6 +149,8 @@ impl VisiblePoints {
         self.sample_pixel.append(&mut other.sample_pixel);
         self.sample_number.append(&mut other.sample_number);
         self.emitted.append(&mut other.emitted);
+        self.first_depth.append(&mut other.first_depth);
+        self.first_normal.append(&mut other.first_normal);
         self.sample.extend(other.sample.drain(..).map(|s| s + base));
         self.key.append(&mut other.key);
         self.weight.append(&mut other.weight);

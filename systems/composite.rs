@@ -1,12 +1,16 @@
 //! Render stage, set `Composite`: each camera sample's radiance is the emission its path
 //! saw, plus every visible point's columns times the point's weight, plus every medium
 //! segment's in-scattered radiance times its weight; a pixel is the mean of its samples
-//! (box filter). A sample with a NaN, infinite or negative channel is dropped from the
-//! film and counted in [`RenderStats::non_finite_samples`]; the first one is described
-//! in [`RenderStats::first_invalid`] with its visible points' columns.
+//! (box filter). Each sample's radiance is also split by path class ([`PathClass`]: the
+//! emission, the direct, caustic and indirect columns, the media column plus the segments)
+//! into the [`Aovs`] layers, with the albedo of its visible points and its first hit. A
+//! sample with a NaN, infinite or negative channel is dropped from the film and the layers
+//! and counted in [`RenderStats::non_finite_samples`]; the first one is described in
+//! [`RenderStats::first_invalid`] with its visible points' columns.
 //!
 //! Reads: [`CameraTile`], [`VisiblePoints`], the four [`Radiance`] columns, [`InScattered`],
-//! [`RenderSettings`]. Writes: the tile's pixels of [`Film`], [`RenderStats`].
+//! [`RenderSettings`]. Writes: the tile's pixels of [`Film`] and [`Aovs`] (if present),
+//! [`RenderStats`].
 //! Cost: one pass over the tile's columns.
 
 use std::time::Instant;
@@ -14,6 +18,8 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::Spectrum;
+use crate::aov::{Aovs, PathClass, PixelSums, SampleValue};
+use crate::bsdf::Material;
 use crate::film::Film;
 use crate::math::is_valid_sample;
 use crate::report::{InvalidValue, RenderStats, Stage, StageTimes};
@@ -35,52 +41,69 @@ pub struct Columns<'w> {
     pub in_scattered: Res<'w, InScattered>,
 }
 
-impl Columns<'_> {
-    /// Radiance visible point `i` sends towards the camera, before its weight.
-    #[inline]
-    pub fn point(&self, i: usize) -> Spectrum {
-        self.direct.get(i) + self.caustic.get(i) + self.indirect.get(i) + self.media.get(i)
-    }
-}
-
-/// Sums the tile's columns into its pixels of the film.
+/// Sums the tile's columns into its pixels of the film and, when written, of the layers.
+#[allow(clippy::too_many_arguments)]
 pub fn composite(
     tile: Res<CameraTile>,
     points: Res<VisiblePoints>,
     columns: Columns,
     settings: Res<RenderSettings>,
     mut film: ResMut<Film>,
+    mut aovs: Option<ResMut<Aovs>>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
     let p = &*points;
-    let mut radiance = p.emitted.clone();
+    let mut samples: Vec<SampleValue> = (0..p.samples())
+        .map(|s| {
+            let mut v = SampleValue {
+                first_hit: p.first_depth[s]
+                    .is_finite()
+                    .then(|| (p.first_depth[s], p.first_normal[s])),
+                ..SampleValue::default()
+            };
+            v.light[PathClass::Emission as usize] = p.emitted[s];
+            v
+        })
+        .collect();
     for i in 0..p.len() {
-        radiance[p.sample[i] as usize] += p.weight[i] * columns.point(i);
+        let (w, v) = (p.weight[i], &mut samples[p.sample[i] as usize]);
+        v.light[PathClass::Direct as usize] += w * columns.direct.get(i);
+        v.light[PathClass::Caustic as usize] += w * columns.caustic.get(i);
+        v.light[PathClass::Indirect as usize] += w * columns.indirect.get(i);
+        v.light[PathClass::Volume as usize] += w * columns.media.get(i);
+        if let Material::Diffuse { albedo } = p.material[i] {
+            v.albedo += w * albedo;
+        }
     }
     let s = &p.segments;
     for i in 0..s.sample.len() {
-        radiance[s.sample[i] as usize] +=
+        samples[s.sample[i] as usize].light[PathClass::Volume as usize] +=
             s.weight[i] * columns.in_scattered.values.get(i).copied().unwrap_or_default();
     }
     let spp = tile.spp.max(1) as usize;
     let mut invalid = 0;
-    for (n, samples) in radiance.chunks(spp).enumerate() {
-        let index = p.sample_pixel[n * spp];
-        let mut sum = Spectrum::ZERO;
-        for (j, l) in samples.iter().enumerate() {
-            if is_valid_sample(*l) {
-                sum += *l;
+    for (n, pixel) in samples.chunks(spp).enumerate() {
+        let index = p.sample_pixel[n * spp] as usize;
+        let mut sums = PixelSums::default();
+        for (j, v) in pixel.iter().enumerate() {
+            let l = v.total();
+            if is_valid_sample(l) {
+                sums.add(v, l);
             } else {
                 invalid += 1;
                 if stats.first_invalid.is_none() {
-                    let v = describe_invalid(&tile, p, &columns, n * spp + j, *l, settings.seed);
+                    let v = describe_invalid(&tile, p, &columns, n * spp + j, l, settings.seed);
                     stats.note_invalid(Some(v));
                 }
             }
         }
-        film.pixels[index as usize] = sum / spp as f32;
+        let px = sums.finish(spp as u32);
+        film.pixels[index] = px.beauty;
+        if let Some(a) = aovs.as_deref_mut() {
+            a.set(index, &px);
+        }
     }
     stats.non_finite_samples += invalid;
     times.record(Stage::Composite, start.elapsed());

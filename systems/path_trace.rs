@@ -1,23 +1,25 @@
 //! Stage `Gather` of `--method path`: the path-tracing oracle ([`crate::path`]) renders the
 //! film directly, with no photon pass. `spp` stratified camera samples a pixel (box filter,
 //! the same stratification as the photon mapper's camera); the pixel's value is their mean,
-//! its [`FilmVariance`] their sample variance over the count. A sample with a NaN,
+//! split by path class into the [`Aovs`] layers with its variance (the sample variance
+//! over the count). A sample with a NaN,
 //! infinite or negative channel is dropped and counted in
 //! [`RenderStats::non_finite_samples`], the first one located in `first_invalid`.
 //!
 //! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`Medium`], [`RenderSettings`].
-//! Writes: [`Film`], [`FilmVariance`], [`RenderStats`]. Cost: pixels · spp · path length
+//! Writes: [`Film`], [`Aovs`] (unless `--aov none`), [`RenderStats`]. Cost: pixels · spp · path length
 //! rays (two a vertex: the bounce and the shadow ray).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use bevy_ecs::prelude::*;
-use glam::{DVec3, Vec2};
+use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::film::{Film, FilmVariance};
+use crate::aov::{AovMode, AovPixel, Aovs, PixelSums};
+use crate::film::Film;
 use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
 use crate::math::is_valid_sample;
@@ -48,7 +50,6 @@ pub fn render_path_traced(
     ));
     let Some(camera) = cameras.iter().next().copied() else {
         commands.insert_resource(Film::default());
-        commands.insert_resource(FilmVariance::default());
         return;
     };
     let tracer = PathTracer::new(&geom, &lights, medium.as_deref(), settings.max_depth);
@@ -57,58 +58,40 @@ pub fn render_path_traced(
     let side = (spp as f32).sqrt().floor().max(1.0) as u32;
     let bar = progress.bar(h as u64, "path tracing");
     let mut film = Film::new(w, h);
-    let mut var = FilmVariance {
-        width: w,
-        height: h,
-        pixels: vec![Spectrum::ZERO; (w * h) as usize],
-    };
     let non_finite = AtomicU64::new(0);
     // The first invalid sample: (pixel index, sample, value), lowest pixel first.
     let first_invalid = std::sync::Mutex::new(None::<(u64, u32, Spectrum)>);
-    film.pixels
-        .par_chunks_mut(w as usize)
-        .zip(var.pixels.par_chunks_mut(w as usize))
-        .enumerate()
-        .for_each(|(y, (row, var_row))| {
-            let (mut bad, mut first) = (0u64, None);
-            for (x, (px, pv)) in row.iter_mut().zip(var_row.iter_mut()).enumerate() {
-                let index = y as u64 * w as u64 + x as u64;
-                let mut rng = Rng::new(settings.seed, Domain::PathPixel, index);
-                let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
-                for s in 0..spp {
-                    let j = rng.uniform2();
-                    let u = if s < side * side {
-                        (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
-                    } else {
-                        j
-                    };
-                    let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
-                    let l = tracer.radiance(o, d, &mut rng);
-                    if !is_valid_sample(l) {
-                        bad += 1;
-                        first = first.or(Some((index, s, l)));
-                        continue;
-                    }
-                    let l = l.as_dvec3();
-                    sum += l;
-                    sum2 += l * l;
-                }
-                let n = spp as f64;
-                let mean = sum / n;
-                *px = mean.as_vec3();
-                *pv = if spp > 1 {
-                    ((sum2 / n - mean * mean).max(DVec3::ZERO) / (n - 1.0)).as_vec3()
+    let pixels: Vec<AovPixel> = (0..w * h)
+        .into_par_iter()
+        .map(|index| {
+            let (x, y) = (index % w, index / w);
+            let mut rng = Rng::new(settings.seed, Domain::PathPixel, index as u64);
+            let mut sums = PixelSums::default();
+            for s in 0..spp {
+                let j = rng.uniform2();
+                let u = if s < side * side {
+                    (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
                 } else {
-                    Spectrum::ZERO
+                    j
                 };
+                let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
+                let v = tracer.radiance(o, d, &mut rng);
+                let l = v.total();
+                if !is_valid_sample(l) {
+                    non_finite.fetch_add(1, Ordering::Relaxed);
+                    let mut g = first_invalid.lock().expect("no panics while held");
+                    let f = (index as u64, s, l);
+                    *g = Some(g.map_or(f, |a| if a.0 <= f.0 { a } else { f }));
+                    continue;
+                }
+                sums.add(&v, l);
             }
-            non_finite.fetch_add(bad, Ordering::Relaxed);
-            if let Some(f) = first {
-                let mut g = first_invalid.lock().expect("no panics while held");
-                *g = Some(g.map_or(f, |a| if a.0 <= f.0 { a } else { f }));
+            if x + 1 == w {
+                bar.inc(1);
             }
-            bar.inc(1);
-        });
+            sums.finish(spp)
+        })
+        .collect();
     bar.finish_and_clear();
     stats.non_finite_samples += non_finite.into_inner();
     if let Some((index, s, l)) = first_invalid.into_inner().expect("no panics while held") {
@@ -124,7 +107,14 @@ pub fn render_path_traced(
             value: l.to_array(),
         }));
     }
+    let mut aovs = Aovs::new(w, h);
+    for (i, px) in pixels.iter().enumerate() {
+        film.pixels[i] = px.beauty;
+        aovs.set(i, px);
+    }
     commands.insert_resource(film);
-    commands.insert_resource(var);
+    if settings.aov == AovMode::All {
+        commands.insert_resource(aovs);
+    }
     times.record(Stage::PathTrace, start.elapsed());
 }

@@ -2,13 +2,14 @@
 //! after another, each run through the tile schedule
 //! ([`crate::pipeline::tile_schedule`]: trace camera paths, shade, composite).
 //!
-//! Reads: [`Camera`], [`RenderSettings`], [`Progress`]. Writes: [`Film`] (through the
+//! Reads: [`Camera`], [`RenderSettings`], [`Progress`]. Writes: [`Film`] and [`Aovs`] (through the
 //! tile schedule's `composite`), [`CameraTile`], [`VisiblePoints`] and the radiance
 //! columns (left holding the last tile). Cost: that of the tile schedule; the driver
 //! itself only clears columns between tiles.
 
 use bevy_ecs::prelude::*;
 
+use crate::aov::{AovMode, Aovs};
 use crate::film::Film;
 use crate::report::Progress;
 use crate::scene::Camera;
@@ -25,9 +26,9 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
             return;
         };
         let settings = world.resource::<RenderSettings>();
-        let (spp, tile_samples) = (settings.spp.max(1), settings.tile_samples);
+        let (spp, tile_samples, aov) = (settings.spp.max(1), settings.tile_samples, settings.aov);
         let (width, pixels) = (camera.width, camera.width * camera.height);
-        insert_render_resources(world, camera.width, camera.height);
+        insert_render_resources(world, camera.width, camera.height, aov);
         let per_tile = CameraTile::pixels_for(tile_samples, spp);
         let bar = world.resource::<Progress>().bar(pixels as u64, "rendering");
         for first in (0..pixels).step_by(per_tile as usize) {
@@ -52,9 +53,16 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
 }
 
 /// Inserts what the tile schedule reads and writes besides the scene and maps: a black
-/// `width` x `height` film and empty visible points and columns.
-pub fn insert_render_resources(world: &mut World, width: u32, height: u32) {
+/// `width` x `height` film, its layers unless `aov` is none, and empty visible points and
+/// columns.
+pub fn insert_render_resources(world: &mut World, width: u32, height: u32, aov: AovMode) {
     world.insert_resource(Film::new(width, height));
+    match aov {
+        AovMode::All => world.insert_resource(Aovs::new(width, height)),
+        AovMode::None => {
+            world.remove_resource::<Aovs>();
+        }
+    }
     world.insert_resource(VisiblePoints::default());
     world.insert_resource(Radiance::<Direct>::default());
     world.insert_resource(Radiance::<Caustics>::default());

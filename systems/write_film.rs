@@ -1,11 +1,12 @@
-//! Stage `Write`: the film to disk (EXR and PNG, each atomically).
+//! Stage `Write`: the film to disk (EXR with its layers, and PNG, each atomically).
 //!
-//! Reads: [`Film`], [`OutputPaths`]. Writes: files; errors into [`WriteErrors`].
+//! Reads: [`Film`], [`Aovs`] (layers, if rendered), [`OutputPaths`]. Writes: files; errors into [`WriteErrors`].
 
 use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
+use crate::aov::Aovs;
 use crate::film::{Film, OutputPaths};
 use crate::report::{Stage, StageTimes};
 
@@ -16,12 +17,17 @@ pub struct WriteErrors(pub Vec<crate::error::Error>);
 /// Writes the film to the requested paths.
 pub fn write_film(
     film: Res<Film>,
+    aovs: Option<Res<Aovs>>,
     paths: Res<OutputPaths>,
     mut errors: ResMut<WriteErrors>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
-    if let Some(Err(e)) = paths.exr.as_ref().map(|p| film.write_exr(p)) {
+    if let Some(Err(e)) = paths
+        .exr
+        .as_ref()
+        .map(|p| crate::aov::write_exr(p, &film, aovs.as_deref()))
+    {
         errors.0.push(e);
     }
     if let Some(Err(e)) = paths.png.as_ref().map(|p| film.write_png(p)) {

@@ -42,10 +42,10 @@ fn inward_cube(s: f32) -> TriangleMesh {
 }
 
 /// Mean of the film and its standard error, per channel.
-fn mean_and_se(film: &Film, var: &photonmap::film::FilmVariance) -> (DVec3, DVec3) {
+fn mean_and_se(film: &Film, var: &photonmap::aov::Aovs) -> (DVec3, DVec3) {
     let n = film.pixels.len() as f64;
     let mean = film.pixels.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n;
-    let v = var.pixels.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / (n * n);
+    let v = var.variance.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / (n * n);
     (mean, DVec3::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt()))
 }
 
@@ -392,7 +392,7 @@ fn direct_light_through_an_absorbing_medium_matches_quadrature() {
     for y in rows.clone() {
         for x in cols.clone() {
             got += film.at(x, y).x as f64 / count;
-            v += var.pixels[(y * 64 + x) as usize].x as f64 / (count * count);
+            v += var.variance[(y * 64 + x) as usize].x as f64 / (count * count);
             for i in 0..k {
                 for j in 0..k {
                     let (fx, fy) = ((i as f32 + 0.5) / k as f32, (j as f32 + 0.5) / k as f32);

@@ -65,6 +65,21 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     assert_eq!(merged.passes, 5);
     assert!(merged == all, "passes 3..5 + 0..1 + 1..3 differ from 0..5");
     assert!(all.mean().iter().any(|p| p.max_element() > 0.0));
+    // The layers are summed too: their classes add up to the beauty (each rounded once to
+    // 2⁻²⁴ a pass), and the variance across passes is there.
+    let layers = all.aovs().expect("layers by default");
+    for (i, b) in all.mean().iter().enumerate() {
+        let classes: photonmap::Spectrum = layers.light.iter().map(|l| l[i]).sum();
+        assert!(
+            (classes - *b).abs().max_element() <= 1e-5 * (1.0 + b.max_element()),
+            "{classes} vs {b}"
+        );
+    }
+    assert!(layers.variance.iter().any(|v| v.max_element() > 0.0));
+    assert!(
+        layers.samples.iter().all(|n| *n == 5),
+        "one sample a pixel in each of 5 passes"
+    );
 
     // Through part files, as `photonmap merge` reads them; and the refusals.
     use photonmap::progressive::{PartHeader, merge_parts, write_part};
@@ -72,8 +87,9 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     std::fs::create_dir_all(&dir).unwrap();
     let write = |name: &str, s: &RenderSettings, r: std::ops::Range<u32>| {
         let path = dir.join(name);
-        let header = PartHeader::new(None, s, r.clone(), (12, 12)).unwrap();
-        write_part(&path, &header, &passes(&build, s, r)).unwrap();
+        let sums = passes(&build, s, r.clone());
+        let header = PartHeader::new(None, s, r, &sums).unwrap();
+        write_part(&path, &header, &sums).unwrap();
         path
     };
     let (a, b) = (write("a.sums", &settings, 2..5), write("b.sums", &settings, 0..2));

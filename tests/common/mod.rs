@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use photonmap::Spectrum;
-use photonmap::film::{Film, FilmVariance, OutputPaths};
+use photonmap::aov::Aovs;
+use photonmap::film::{Film, OutputPaths};
 use photonmap::pipeline::{prepare_world, render_schedule, run};
 use photonmap::report::Progress;
 use photonmap::report::RenderStats;
@@ -62,8 +63,8 @@ pub fn shared_refs() -> Option<PathBuf> {
 }
 
 /// Runs `world` through the path-tracing oracle with `spp` samples a pixel: the film and
-/// the variance of each pixel's mean.
-pub fn path_trace(world: &mut World, spp: u32, seed: u64) -> (Film, FilmVariance) {
+/// its layers, the variance of each pixel's mean among them.
+pub fn path_trace(world: &mut World, spp: u32, seed: u64) -> (Film, Aovs) {
     let settings = RenderSettings {
         method: Method::Path,
         spp,
@@ -71,7 +72,7 @@ pub fn path_trace(world: &mut World, spp: u32, seed: u64) -> (Film, FilmVariance
         ..RenderSettings::default()
     };
     let film = render(world, settings);
-    (film, world.resource::<FilmVariance>().clone())
+    (film, world.resource::<Aovs>().clone())
 }
 
 /// Means of `b` x `b` pixel blocks of a film, row-major, in f64 per channel.
@@ -89,8 +90,8 @@ pub fn block_means(pixels: &[Spectrum], width: u32, height: u32, b: u32) -> Vec<
 
 /// Variance of each block mean of independent pixels: the pixels' variances summed over
 /// the block, over the block's pixel count squared.
-pub fn block_variances(var: &FilmVariance, b: u32) -> Vec<DVec3> {
-    block_means(&var.pixels, var.width, var.height, b)
+pub fn block_variances(var: &Aovs, b: u32) -> Vec<DVec3> {
+    block_means(&var.variance, var.width, var.height, b)
         .into_iter()
         .map(|v| v / (b * b) as f64)
         .collect()
