@@ -218,7 +218,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                     None => spent / done * (range.end - i - 1) as f64,
                 };
                 let of = match p.time_budget {
-                    Some(b) => format!("(budget {b} s)"),
+                    Some(b) => format!("(budget {b:.1} s)"),
                     None => format!("of {}", range.end),
                 };
                 eprintln!(

@@ -175,73 +175,83 @@ fn exact_pixels() -> Vec<f64> {
     out
 }
 
-/// MSE of the progressive average at N and 4N passes: its ratio is what the schedule
-/// predicts. Where variance dominates, MSE ∝ Σᵢ 1/r²ᵢ / N²; where bias does (the
-/// irradiance's curvature over the kernel), MSE ∝ (Σᵢ r²ᵢ / N)²; any mixture lies between
-/// the two ratios, and both tend to 4^(−2/3) = 0.397 for α = 2/3 (against 1 for a radius
-/// that does not shrink and is bias-bound, and 1/4 for pure variance at a fixed radius).
-/// The tolerance is three jackknife standard errors over the seeds.
+/// MSE of the progressive average at N = 1, 2, 4, …, 256 passes over `SEEDS` seeds, at
+/// every pixel of the plane under the point light (exact values known).
+///
+/// * **2N against N.** Where variance dominates, MSE ∝ Σᵢ 1/r²ᵢ / N²; where bias does (the
+///   irradiance's curvature over the kernel), MSE ∝ (Σᵢ r²ᵢ / N)²; any mixture's ratio
+///   MSE(2N)/MSE(N) lies between the two predicted from the schedule itself, and both tend
+///   to 2^(−2/3) = 0.630 for α = 2/3 (a radius that does not shrink gives 1 bias-bound, ½
+///   variance-bound).
+/// * **The rate.** The least-squares slope of log MSE against log N over 1..256 lies
+///   between the slopes of the two extremes' predicted curves over the same N (−0.73
+///   variance-bound, −0.50 bias-bound: the asymptotic −2/3 is reached only slowly), with
+///   three jackknife standard errors either side (measured: −0.710 ± 0.010).
+///
+/// Tolerances are three jackknife standard errors over the seeds.
 #[test]
 fn error_falls_as_the_radius_schedule_predicts() {
     const SEEDS: u64 = 16;
+    const DOUBLINGS: usize = 8;
     let exact = exact_pixels();
-    let ns = [2u32, 8, 32];
+    let ns: Vec<u32> = (0..=DOUBLINGS).map(|j| 1 << j).collect();
     // Squared error per seed, per N, summed over pixels.
-    let mut se = vec![[0.0f64; 3]; SEEDS as usize];
+    let mut se = vec![vec![0.0f64; ns.len()]; SEEDS as usize];
     for seed in 0..SEEDS {
         let settings = RenderSettings {
-            global_photons: 4_000,
+            global_photons: 2_000,
             caustic_photons: 0,
-            // The pilot's k: a first radius (~0.15 m) where the irradiance's curvature
-            // over the kernel is still its Taylor term, the regime the prediction is for.
+            // The pilot's k: a first radius where the irradiance's curvature over the
+            // kernel is still its Taylor term, the regime the prediction is for.
             k_global: 20,
             spp: 1,
             gather_rays: 0,
             seed: 1000 + seed,
             show: Some(ShowMap::Global),
-            progressive: progressive(ns[2]),
+            progressive: progressive(ns[DOUBLINGS]),
+            aov: photonmap::aov::AovMode::None,
             ..RenderSettings::default()
         };
-        let mut sums = passes(&plane_under_light, &settings, 0..ns[0]);
-        for (k, w) in ns.windows(2).enumerate() {
-            let mean = sums.mean();
-            se[seed as usize][k] = mean
+        let mut sums = passes(&plane_under_light, &settings, 0..1);
+        for k in 0..ns.len() {
+            se[seed as usize][k] = sums
+                .mean()
                 .iter()
                 .zip(&exact)
                 .map(|(p, e)| (p.x as f64 - e).powi(2))
                 .sum();
-            sums.merge(&passes(&plane_under_light, &settings, w[0]..w[1]))
-                .unwrap();
+            if k + 1 < ns.len() {
+                sums.merge(&passes(&plane_under_light, &settings, ns[k]..ns[k + 1]))
+                    .unwrap();
+            }
         }
-        let mean = sums.mean();
-        se[seed as usize][2] = mean
-            .iter()
-            .zip(&exact)
-            .map(|(p, e)| (p.x as f64 - e).powi(2))
-            .sum();
     }
-    // Predicted ratios for the two extremes, from the schedule itself.
+    // The two extremes' predicted MSE curves, from the schedule itself (up to a constant).
     let alpha = Progressive::default().alpha;
     let r2 = |i: u32| (pass_radius(1.0, alpha, 2, i) as f64).powi(2);
     let var = |n: u32| (0..n).map(|i| 1.0 / r2(i)).sum::<f64>() / (n as f64).powi(2);
     let bias2 = |n: u32| ((0..n).map(r2).sum::<f64>() / n as f64).powi(2);
-    for k in 0..2 {
-        let ratio_of = |skip: Option<usize>| {
-            let pick = |j: usize| -> f64 {
+    let m = SEEDS as f64;
+    // A statistic of the seeds' squared errors, with its jackknife standard error.
+    let jackknife = |stat: &dyn Fn(&dyn Fn(usize) -> f64) -> f64| {
+        let over = |skip: Option<usize>| {
+            let mse = |k: usize| {
                 se.iter()
                     .enumerate()
                     .filter(|(s, _)| Some(*s) != skip)
-                    .map(|(_, e)| e[j])
-                    .sum()
+                    .map(|(_, e)| e[k])
+                    .sum::<f64>()
             };
-            pick(k + 1) / pick(k)
+            stat(&mse)
         };
-        let ratio = ratio_of(None);
-        // Jackknife standard error over the seeds.
-        let m = SEEDS as f64;
-        let loo: Vec<f64> = (0..SEEDS as usize).map(|s| ratio_of(Some(s))).collect();
-        let mean_loo = loo.iter().sum::<f64>() / m;
-        let jse = ((m - 1.0) / m * loo.iter().map(|r| (r - mean_loo).powi(2)).sum::<f64>()).sqrt();
+        let all = over(None);
+        let loo: Vec<f64> = (0..SEEDS as usize).map(|s| over(Some(s))).collect();
+        let mean = loo.iter().sum::<f64>() / m;
+        let se = ((m - 1.0) / m * loo.iter().map(|r| (r - mean).powi(2)).sum::<f64>()).sqrt();
+        (all, se)
+    };
+    for k in 0..DOUBLINGS {
+        let (ratio, jse) = jackknife(&|mse| mse(k + 1) / mse(k));
         let (a, b) = (var(ns[k + 1]) / var(ns[k]), bias2(ns[k + 1]) / bias2(ns[k]));
         let (lo, hi) = (a.min(b), a.max(b));
         eprintln!(
@@ -251,11 +261,30 @@ fn error_falls_as_the_radius_schedule_predicts() {
         );
         assert!(
             ratio >= lo - 3.0 * jse && ratio <= hi + 3.0 * jse,
-            "MSE ratio {ratio:.3} ± {jse:.3} outside the predicted {lo:.3}..{hi:.3}"
-        );
-        assert!(
-            ratio + 3.0 * jse < 0.7,
-            "the error must fall: ratio {ratio:.3} ± {jse:.3} (a fixed radius, bias-bound, gives 1)"
+            "MSE({}) / MSE({}) = {ratio:.3} ± {jse:.3} outside the predicted {lo:.3}..{hi:.3}",
+            ns[k + 1],
+            ns[k]
         );
     }
+    // Least-squares slope of log y against log N.
+    let slope_of = |y: &dyn Fn(usize) -> f64| {
+        let xs: Vec<f64> = ns.iter().map(|n| (*n as f64).ln()).collect();
+        let ys: Vec<f64> = (0..ns.len()).map(|k| y(k).ln()).collect();
+        let (mx, my) = (xs.iter().sum::<f64>() / xs.len() as f64, ys.iter().sum::<f64>() / ys.len() as f64);
+        let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+        let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+        sxy / sxx
+    };
+    let (slope, jse) = jackknife(&|mse| slope_of(&|k| mse(k)));
+    let (sv, sb) = (slope_of(&|k| var(ns[k])), slope_of(&|k| bias2(ns[k])));
+    let (lo, hi) = (sv.min(sb), sv.max(sb));
+    eprintln!("slope of log MSE over N = 1..256: {slope:.3} ± {jse:.3}; predicted {lo:.3} .. {hi:.3}");
+    assert!(
+        slope >= lo - 3.0 * jse && slope <= hi + 3.0 * jse,
+        "slope {slope:.3} ± {jse:.3} outside the predicted {lo:.3}..{hi:.3}"
+    );
+    assert!(
+        slope + 3.0 * jse < -0.5,
+        "the error must fall: slope {slope:.3} ± {jse:.3} (a fixed radius, bias-bound, gives 0)"
+    );
 }
