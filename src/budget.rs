@@ -284,13 +284,18 @@ fn calibrate(
 /// budget holds many passes (measured on cornell-spheres at 30 to 240 s).
 pub const PASS_SPP: u32 = 4;
 
+/// Final-gather rays per camera sample in a progressive pass under a budget: more samples
+/// with fewer rays each lowered the error at 60 s against 16 rays (cornell-diffuse
+/// 1.65e-4 to 1.48e-4, cornell-fog 9.1e-4 to 8.5e-4, cornell-spheres unchanged at 4.4e-4).
+pub const PASS_GATHER_RAYS: u32 = 4;
+
 /// Passes a progressive budget plans for at least: the error falls with the pass count, so
 /// a pass larger than 1/8 of the budget is shrunk.
 pub const MIN_PASSES: f64 = 8.0;
 
 /// The default plan under `--time-budget`: progressive passes ([`crate::progressive`]),
-/// as many as the budget holds. A pass has [`PASS_SPP`] samples a pixel and `base`'s
-/// photons and gather rays, unless the calibrated cost model predicts it longer than the
+/// as many as the budget holds. A pass has [`PASS_SPP`] samples a pixel with
+/// [`PASS_GATHER_RAYS`] gather rays each and `base`'s photons, unless the calibrated cost model predicts it longer than the
 /// budget left after calibration over [`MIN_PASSES`]: then its photons and samples shrink
 /// by that factor (samples to at least 1, photons to at least 1/16). The passes stop once
 /// the budget left after calibration is spent; settings are fixed before the first, so the
@@ -306,6 +311,7 @@ pub fn plan_progressive(
     let left = (budget - calibration_seconds).max(0.0);
     let mut s = RenderSettings {
         spp: PASS_SPP,
+        gather_rays: PASS_GATHER_RAYS,
         progressive: None,
         ..base.clone()
     };

@@ -180,7 +180,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub disable_effect: Vec<EffectName>,
     /// Render for about this many seconds: progressive passes until the budget is spent,
-    /// each of 4 spp and the photons given, shrunk if a pass would exceed 1/8 of the budget
+    /// each of 4 spp with 4 gather rays and the photons given, shrunk if a pass would exceed 1/8 of the budget
     /// (a calibrated cost model; the choice is printed and reported). With `--progressive`:
     /// passes of the knobs given. With `--single-pass` (or `--method path`): photons,
     /// gather rays and spp of one pass picked to fit.
@@ -325,7 +325,13 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                     args.threads,
                 )?
             } else {
-                crate::budget::plan_progressive(args.scene.as_deref(), &settings, seconds, &overrides, args.threads)?
+                crate::budget::plan_progressive(
+                    args.scene.as_deref(),
+                    &settings,
+                    seconds,
+                    &overrides,
+                    args.threads,
+                )?
             };
             if !args.quiet {
                 let s = &plan.settings;

@@ -229,19 +229,6 @@ impl<M: MapLayout> StoredPhotons<M> {
             _kind: PhantomData,
         }
     }
-
-    /// The photons of `parts` in order, one column per task (the merge of a parallel pass).
-    pub fn concat(parts: &[Self]) -> Self {
-        let mut out = Self::default();
-        rayon::scope(|s| {
-            s.spawn(|_| out.position = parts.iter().flat_map(|p| p.position.iter().copied()).collect());
-            s.spawn(|_| out.power = parts.iter().flat_map(|p| p.power.iter().copied()).collect());
-            s.spawn(|_| out.wi = parts.iter().flat_map(|p| p.wi.iter().copied()).collect());
-            s.spawn(|_| out.normal = parts.iter().flat_map(|p| p.normal.iter().copied()).collect());
-            out.flags = parts.iter().flat_map(|p| p.flags.iter().copied()).collect();
-        });
-        out
-    }
 }
 
 /// Ward's shared-exponent RGBE: four bytes for a non-negative colour, at most 1/128 of

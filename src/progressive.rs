@@ -26,7 +26,9 @@ use crate::estimate::{Search, Searches};
 use crate::film::Film;
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::photon::{Caustic, Global, MapLayout, Volume};
+use crate::photon::{
+    Caustic, Global, Irradiance, MapLayout, PhotonRays, StoredPhotons, Volume, VolumeScatter,
+};
 use crate::pipeline::{RenderSet, schedule_sets};
 use crate::report::Progress;
 use crate::settings::RenderSettings;
@@ -174,7 +176,8 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             passes: Vec::new(),
         };
         let mut sums: Option<PassSums> = None;
-        let mut schedule = schedule_sets(&base, RenderSet::Emit, RenderSet::Render);
+        let mut photons = schedule_sets(&base, RenderSet::Emit, RenderSet::BuildMaps);
+        let mut render = schedule_sets(&base, RenderSet::Render, RenderSet::Render);
         let verbose = world.resource::<Progress>().enabled;
         for i in range.clone() {
             let spent = started.elapsed().as_secs_f64();
@@ -200,7 +203,12 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                 global: Search::within(radii[1]),
                 volume: Search::within(radii[2]),
             });
-            schedule.run(world);
+            // The previous pass's photons go before this pass's are traced, and the rays
+            // and full-precision photons once its maps are built: memory holds one pass.
+            drop_photons(world, true);
+            photons.run(world);
+            drop_photons(world, false);
+            render.run(world);
             let film = world.resource::<Film>();
             let aovs = world.get_resource::<Aovs>();
             let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height, aovs.is_some()));
@@ -243,6 +251,24 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
         world.insert_resource(report);
         Ok(sums)
     })
+}
+
+/// Removes a pass's photon rays and full-precision stored photons, and with `maps` its
+/// photon maps too.
+fn drop_photons(world: &mut World, maps: bool) {
+    world.remove_resource::<PhotonRays<Global>>();
+    world.remove_resource::<PhotonRays<Caustic>>();
+    world.remove_resource::<StoredPhotons<Global>>();
+    world.remove_resource::<StoredPhotons<Caustic>>();
+    world.remove_resource::<StoredPhotons<Volume>>();
+    world.remove_resource::<VolumeScatter<Global>>();
+    world.remove_resource::<VolumeScatter<Caustic>>();
+    if maps {
+        world.remove_resource::<PhotonMap<Global>>();
+        world.remove_resource::<PhotonMap<Caustic>>();
+        world.remove_resource::<PhotonMap<Volume>>();
+        world.remove_resource::<PhotonMap<Irradiance>>();
+    }
 }
 
 /// The median k-nearest radius (m) of `search` at up to 1024 of map `M`'s own photons,

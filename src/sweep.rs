@@ -2,7 +2,9 @@
 //! a time around the defaults, or every combination with `--grid`), scores each against a
 //! reference EXR, and writes `DIR/sweep.csv` (one row per render: knobs, seconds per stage,
 //! total seconds, relMSE, RMSE, luminance ratio) and `DIR/sweep.png` (relMSE against
-//! seconds, log-log, one curve per swept knob, the Pareto front marked).
+//! seconds, log-log, one curve per swept knob, the Pareto front marked); for the knobs
+//! `passes` and `time-budget`, also `DIR/rate-KNOB.png`: relMSE minus the reference's noise
+//! floor against seconds, log-log, with the fitted line and its slope.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -26,7 +28,8 @@ pub struct SweepArgs {
     pub reference: PathBuf,
     /// A knob and its values, e.g. `photons=1e4,1e5,1e6` (repeatable). Knobs: photons,
     /// caustic-photons, k, k-caustic, gather-rays, spp, max-radius, precompute-every,
-    /// march-steps, shadow-rays. Without any: photons, k, gather-rays and spp.
+    /// march-steps, shadow-rays, passes (progressive), time-budget (seconds, planned as
+    /// `render --time-budget` plans them). Without any: photons, k, gather-rays and spp.
     #[arg(long = "param", value_name = "NAME=V1,V2,...")]
     pub params: Vec<String>,
     /// Output folder (created if missing).
@@ -101,6 +104,11 @@ pub fn apply(settings: &mut RenderSettings, name: &str, v: f64) -> Result<()> {
         "passes" => {
             let p = settings.progressive.get_or_insert_with(Default::default);
             p.passes = u.max(1);
+        }
+        // A time budget, planned as `photonmap render --time-budget` plans it.
+        "time-budget" => {
+            let p = settings.progressive.get_or_insert_with(Default::default);
+            p.time_budget = Some(v.max(1e-3));
         }
         _ => return Err(Error::Settings(format!("unknown sweep knob '{name}'"))),
     }
@@ -190,8 +198,27 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         }
     }
     let mut rows = Vec::new();
-    for (i, (param, settings)) in runs.into_iter().enumerate() {
+    for (i, (param, mut settings)) in runs.into_iter().enumerate() {
         let start = Instant::now();
+        if param == "time-budget" {
+            let budget = settings
+                .progressive
+                .as_ref()
+                .and_then(|p| p.time_budget)
+                .unwrap_or(1.0);
+            let base = RenderSettings {
+                progressive: None,
+                ..settings.clone()
+            };
+            settings = crate::budget::plan_progressive(
+                Some(&args.scene),
+                &base,
+                budget,
+                &EffectOverrides::default(),
+                args.threads,
+            )?
+            .settings;
+        }
         let world = render_scene(
             Some(&args.scene),
             &settings,
@@ -247,13 +274,6 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         .and_then(|v| v["relmse_ref_estimate"].as_f64())
         .unwrap_or(0.0);
-    let passes: Vec<&SweepRow> = rows.iter().filter(|r| r.param == "passes").collect();
-    if let Some(slope) = fitted_slope(&passes, floor) {
-        eprintln!(
-            "passes: log-log slope of (relMSE - {floor:.1e}) against seconds: {slope:.3} over {} renders",
-            passes.len()
-        );
-    }
     let png = args.output.join("sweep.png");
     plot(&png, &rows, &args.scene.display().to_string())?;
     if !args.quiet {
@@ -263,12 +283,105 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             png.display()
         );
     }
+    for knob in ["passes", "time-budget"] {
+        let rate: Vec<&SweepRow> = rows.iter().filter(|r| r.param == knob).collect();
+        if let Some((slope, _)) = fitted_line(&rate, floor) {
+            let png = args.output.join(format!("rate-{knob}.png"));
+            plot_rate(&png, &rate, floor, &args.scene.display().to_string(), knob)?;
+            eprintln!(
+                "{knob}: log-log slope of (relMSE - {floor:.1e}) against seconds: {slope:.3} over {} renders; wrote {}",
+                rate.len(),
+                png.display()
+            );
+        }
+    }
     Ok(())
 }
 
-/// Least-squares slope of log(relMSE − `floor`) against log(seconds) over `rows` (at least
-/// two, each above the floor).
-pub fn fitted_slope(rows: &[&SweepRow], floor: f64) -> Option<f64> {
+/// Draws relMSE − `floor` against seconds (log-log) for `rows` (one knob's renders), with
+/// the least-squares line through them and its slope in the caption.
+pub fn plot_rate(path: &Path, rows: &[&SweepRow], floor: f64, title: &str, knob: &str) -> Result<()> {
+    let Some((slope, intercept)) = fitted_line(rows, floor) else {
+        return Ok(());
+    };
+    let font = load_font()?;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, font)
+        .map_err(|_| Error::Settings("unreadable font".into()))?;
+    let err = |e: &dyn std::fmt::Display| Error::output(path, e.to_string());
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.relmse > floor && r.total > 0.0)
+        .map(|r| (r.total, r.relmse - floor))
+        .collect();
+    let (t0, t1) = pts
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (e0, e1) = pts
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let line = |t: f64| (intercept + slope * t.ln()).exp();
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let name = Path::new(title)
+            .file_stem()
+            .map_or(title.to_string(), |s| s.to_string_lossy().to_string());
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{name}: error above the reference's floor ({floor:.1e}), slope {slope:.2}"),
+                ("sans-serif", 24),
+            )
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(72)
+            .build_cartesian_2d(
+                (t0 * 0.8..t1 * 1.25).log_scale(),
+                (e0.min(line(t1)) * 0.8..e1.max(line(t0)) * 1.25).log_scale(),
+            )
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc(format!("seconds (wall, whole render), by {knob}"))
+            .y_desc("relMSE − reference floor")
+            .x_labels(10)
+            .y_labels(10)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .draw()
+            .map_err(|e| err(&e))?;
+        let color = Palette99::pick(0).to_rgba();
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))
+            .map_err(|e| err(&e))?
+            .label(format!("renders ({knob})"))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+        let fit: Vec<(f64, f64)> = (0..=32)
+            .map(|j| {
+                let t = t0 * (t1 / t0).powf(j as f64 / 32.0);
+                (t, line(t))
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(fit, BLACK.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(format!("least-squares fit: slope {slope:.3}"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
+}
+
+/// Least-squares line log(relMSE − `floor`) = intercept + slope · log(seconds) over `rows`
+/// (at least two, each above the floor): (slope, intercept).
+pub fn fitted_line(rows: &[&SweepRow], floor: f64) -> Option<(f64, f64)> {
     let pts: Vec<(f64, f64)> = rows
         .iter()
         .filter(|r| r.relmse > floor && r.total > 0.0)
@@ -283,7 +396,10 @@ pub fn fitted_slope(rows: &[&SweepRow], floor: f64) -> Option<f64> {
         pts.iter().map(|p| p.1).sum::<f64>() / n,
     );
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    (sxx > 0.0).then(|| pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx)
+    (sxx > 0.0).then(|| {
+        let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx;
+        (slope, my - slope * mx)
+    })
 }
 
 /// The value of the knob a row varies, for labels.
@@ -301,6 +417,11 @@ fn knob_value(row: &SweepRow) -> String {
         "march-steps" => s.march_steps.to_string(),
         "shadow-rays" => s.shadow_rays.to_string(),
         "passes" => s.progressive.as_ref().map_or(1, |p| p.passes).to_string(),
+        "time-budget" => s
+            .progressive
+            .as_ref()
+            .and_then(|p| p.time_budget)
+            .map_or("-".into(), |b| format!("{b:.0}")),
         _ => "combination".to_string(),
     }
 }
@@ -523,7 +644,7 @@ mod tests {
     }
 
     #[test]
-    fn fitted_slope_recovers_a_power_law_above_the_floor() {
+    fn fitted_line_recovers_a_power_law_above_the_floor() {
         let row = |t: f64, e: f64| SweepRow {
             param: "passes".into(),
             settings: RenderSettings::default(),
@@ -539,8 +660,9 @@ mod tests {
             .map(|&t| row(t, floor + 0.01 * t.powf(-0.7)))
             .collect();
         let refs: Vec<&SweepRow> = rows.iter().collect();
-        let slope = fitted_slope(&refs, floor).expect("four rows");
+        let (slope, intercept) = fitted_line(&refs, floor).expect("four rows");
         assert!((slope + 0.7).abs() < 1e-9, "{slope}");
-        assert!(fitted_slope(&refs[..1], floor).is_none());
+        assert!((intercept - 0.01f64.ln()).abs() < 1e-9, "{intercept}");
+        assert!(fitted_line(&refs[..1], floor).is_none());
     }
 }

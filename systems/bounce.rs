@@ -128,16 +128,21 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     let start = Instant::now();
     let ctx = PathContext::new::<M>(&geom, medium.as_deref(), effects.as_deref(), &settings);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
-    type Chunk<M> = (StoredPhotons<M>, u64, u64, Option<(usize, PhotonFault)>);
+    // Per chunk: segments traced, invalid photons, the first invalid one.
+    type Chunk = (u64, u64, Option<(usize, PhotonFault)>);
     let n_chunks = rays.len().div_ceil(CHUNK);
     let budget = settings.max_volume_photons as usize;
     let mut volume = StoredPhotons::<Volume>::default();
     // Volume photons are kept with probability 2^-level (power × 2^level): see
     // `VOLUME_WAVE`.
     let mut level = 0u32;
-    let mut chunks: Vec<Chunk<M>> = Vec::with_capacity(n_chunks);
+    // Each wave's photons are moved into `stored` as the wave ends, so the pass never
+    // holds its stored photons twice (chunks and their concatenation).
+    let mut stored = StoredPhotons::<M>::default();
+    let mut chunks: Vec<Chunk> = Vec::with_capacity(n_chunks);
     for wave in (0..n_chunks).step_by(VOLUME_WAVE) {
-        let traced: Vec<(Chunk<M>, StoredPhotons<Volume>)> = (wave..(wave + VOLUME_WAVE).min(n_chunks))
+        let traced: Vec<(StoredPhotons<M>, Chunk, StoredPhotons<Volume>)> = (wave..(wave + VOLUME_WAVE)
+            .min(n_chunks))
             .into_par_iter()
             .map(|c| {
                 // About two stored photons a global path in a closed diffuse scene.
@@ -161,10 +166,11 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
                     vol = thin_half(vol, settings.seed, c as u64, l);
                 }
                 bar.inc(range.len() as u64);
-                ((out, segments, invalid, first), vol)
+                (out, (segments, invalid, first), vol)
             })
             .collect();
-        for (chunk, vol) in traced {
+        for (out, chunk, vol) in traced {
+            stored.append(out);
             volume.append(vol);
             chunks.push(chunk);
         }
@@ -174,11 +180,11 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
         }
     }
     bar.finish_and_clear();
-    let segments = chunks.iter().map(|c| c.1).sum();
+    let segments = chunks.iter().map(|c| c.0).sum();
     stats
         .non_finite_photons
-        .push((M::NAME.to_string(), chunks.iter().map(|c| c.2).sum()));
-    stats.note_invalid(chunks.iter().find_map(|c| c.3).map(|(i, f)| InvalidValue {
+        .push((M::NAME.to_string(), chunks.iter().map(|c| c.1).sum()));
+    stats.note_invalid(chunks.iter().find_map(|c| c.2).map(|(i, f)| InvalidValue {
         kind: format!("{} photon", M::NAME),
         at: [i as u64, f.segment],
         sample: 0,
@@ -201,8 +207,6 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
             .volume_keep_probability
             .push((M::NAME.to_string(), 0.5f64.powi(level as i32)));
     }
-    let parts: Vec<_> = chunks.into_iter().map(|c| c.0).collect();
-    let stored = StoredPhotons::concat(&parts);
     stats.stored.push((M::NAME.to_string(), stored.len() as u64));
     let n = stored.len().max(1) as f64;
     let mean = stored

@@ -270,7 +270,10 @@ fn error_falls_as_the_radius_schedule_predicts() {
     let slope_of = |y: &dyn Fn(usize) -> f64| {
         let xs: Vec<f64> = ns.iter().map(|n| (*n as f64).ln()).collect();
         let ys: Vec<f64> = (0..ns.len()).map(|k| y(k).ln()).collect();
-        let (mx, my) = (xs.iter().sum::<f64>() / xs.len() as f64, ys.iter().sum::<f64>() / ys.len() as f64);
+        let (mx, my) = (
+            xs.iter().sum::<f64>() / xs.len() as f64,
+            ys.iter().sum::<f64>() / ys.len() as f64,
+        );
         let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
         let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
         sxy / sxx
