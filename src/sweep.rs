@@ -228,6 +228,13 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             args.threads,
         )?;
         let total = start.elapsed().as_secs_f64();
+        // A budget's row records the passes it rendered.
+        if let (Some(p), Some(r)) = (
+            settings.progressive.as_mut(),
+            world.get_resource::<crate::progressive::ProgressiveReport>(),
+        ) {
+            p.passes = r.passes.len() as u32;
+        }
         let film = world.resource::<Film>();
         let (relmse, rmse) = film.error_against(&reference).ok_or_else(|| {
             Error::Settings(format!(

@@ -18,8 +18,8 @@
 //! | ↳ `Shade` | [`caustic_radiance::caustic_radiance`] | `VisiblePoints`, `PhotonMap<Caustic>`, `CausticFilter<F>` | `Radiance<Caustics>` |
 //! | ↳ `Shade` | [`final_gather::final_gather`] | `VisiblePoints`, `PhotonMap<Global>`, `PhotonMap<Irradiance>`, geometry | `Radiance<Indirect>` |
 //! | ↳ `Shade` | [`march_media::march_media`] | `VisiblePoints`, `Medium`, `PhotonMap<Volume>`, `PhotonMap<Global>`, geometry, lights | `InScattered`, `Radiance<Media>` |
-//! | ↳ `Composite` | [`composite::composite`] | `VisiblePoints`, the columns | the tile's `Film` pixels, `RenderStats` |
-//! | `Render` (`--method path`) | [`path_trace::render_path_traced`] | geometry, lights, medium, camera | `Film`, `FilmVariance` |
+//! | ↳ `Composite` | [`composite::composite`] | `VisiblePoints`, the columns | the tile's `Film` and `Aovs` pixels, `RenderStats` |
+//! | `Render` (`--method path`) | [`path_trace::render_path_traced`] | geometry, lights, medium, camera | `Film`, `Aovs` |
 //! | `Write` | [`write_film::write_film`] | `Film`, `OutputPaths` | files |
 
 pub mod analyze_effects;

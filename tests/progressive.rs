@@ -233,7 +233,9 @@ fn error_falls_as_the_radius_schedule_predicts() {
     let bias2 = |n: u32| ((0..n).map(r2).sum::<f64>() / n as f64).powi(2);
     let m = SEEDS as f64;
     // A statistic of the seeds' squared errors, with its jackknife standard error.
-    let jackknife = |stat: &dyn Fn(&dyn Fn(usize) -> f64) -> f64| {
+    // A statistic reads the MSE at each N (by index) of the seeds it is given.
+    type Statistic<'a> = &'a dyn Fn(&dyn Fn(usize) -> f64) -> f64;
+    let jackknife = |stat: Statistic| {
         let over = |skip: Option<usize>| {
             let mse = |k: usize| {
                 se.iter()
