@@ -30,7 +30,7 @@ use crate::photon::{
     Caustic, Global, Irradiance, MapLayout, PhotonRays, StoredPhotons, Volume, VolumeScatter,
 };
 use crate::pipeline::{RenderSet, schedule_sets};
-use crate::report::Progress;
+use crate::report::{Progress, RenderStats};
 use crate::settings::RenderSettings;
 use crate::systems::validate_scene::InvalidScene;
 
@@ -163,6 +163,8 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             ..base.clone()
         };
         world.insert_resource(pilot.clone());
+        // The report counts the passes' photons only: the pilot's go with its stats.
+        let mut stats = world.resource::<RenderStats>().clone();
         schedule_sets(&pilot, RenderSet::Emit, RenderSet::BuildMaps).run(world);
         let max = Searches::from_settings(&base, world.resource::<SceneGeometry>().bounds.radius);
         let first = [
@@ -206,9 +208,20 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             // The previous pass's photons go before this pass's are traced, and the rays
             // and full-precision photons once its maps are built: memory holds one pass.
             drop_photons(world, true);
+            world.insert_resource(RenderStats::default());
             photons.run(world);
             drop_photons(world, false);
             render.run(world);
+            let mut pass = world.remove_resource::<RenderStats>().unwrap_or_default();
+            if let Some(v) = pass.first_invalid.as_mut() {
+                v.path.push(format!(
+                    "in progressive pass {i} (seeded from --seed {}): render it alone with --passes {} --only {i}..{}",
+                    base.seed,
+                    p.passes,
+                    i + 1
+                ));
+            }
+            stats.add_pass(pass, report.passes.len() as u32 + 1);
             let film = world.resource::<Film>();
             let aovs = world.get_resource::<Aovs>();
             let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height, aovs.is_some()));
@@ -240,6 +253,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             }
         }
         let sums = sums.expect("at least one pass");
+        world.insert_resource(stats);
         world.insert_resource(base.clone());
         let mut film = Film::new(sums.width, sums.height);
         film.pixels = sums.mean();
@@ -499,7 +513,8 @@ pub struct PartHeader {
     pub format: String,
     /// The scene file, as given (or "embedded:cornell-box").
     pub scene: String,
-    /// FNV-1a hash of the scene file's bytes (of its name for the embedded scene), hex.
+    /// FNV-1a hash of the scene's bytes: the file and the buffers and images it names (the
+    /// name, for the embedded scene), hex.
     pub scene_hash: String,
     /// Every render setting (the pass range aside), as JSON.
     pub settings: serde_json::Value,
@@ -521,6 +536,31 @@ fn fnv1a(bytes: &[u8]) -> String {
     format!("{h:016x}")
 }
 
+/// The bytes a scene is made of: the glTF file, then every external file its buffers and
+/// images name (`uri`s that are not `data:`), in the order listed; a part's scene hash
+/// covers them all, so editing a `.bin` beside the `.gltf` changes it.
+fn scene_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
+    let read = |p: &std::path::Path| std::fs::read(p).map_err(|e| Error::scene(p, e.to_string()));
+    let mut bytes = read(path)?;
+    let Ok(json) = serde_json::from_slice::<serde_json::Value>(&bytes) else {
+        return Ok(bytes); // a binary .glb holds its buffers
+    };
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    for list in ["buffers", "images"] {
+        for uri in json[list]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|b| b["uri"].as_str())
+        {
+            if !uri.starts_with("data:") {
+                bytes.extend(read(&dir.join(uri))?);
+            }
+        }
+    }
+    Ok(bytes)
+}
+
 impl PartHeader {
     /// The header of passes `range` of `scene` (a glTF file, or the embedded scene) under
     /// `settings`, for `sums`.
@@ -531,10 +571,7 @@ impl PartHeader {
         sums: &PassSums,
     ) -> Result<Self> {
         let (name, hash) = match scene {
-            Some(p) => {
-                let bytes = std::fs::read(p).map_err(|e| Error::scene(p, e.to_string()))?;
-                (p.display().to_string(), fnv1a(&bytes))
-            }
+            Some(p) => (p.display().to_string(), fnv1a(&scene_bytes(p)?)),
             None => ("embedded:cornell-box".to_string(), fnv1a(b"embedded:cornell-box")),
         };
         Ok(Self {
@@ -706,6 +743,36 @@ mod tests {
         );
         let ratio = (b * b / (a * a)) as f64;
         assert!((ratio / 4f64.powf(2.0 / 3.0 - 1.0) - 1.0).abs() < 1e-3, "{ratio}");
+    }
+
+    #[test]
+    fn the_scene_hash_covers_external_buffers() {
+        let dir = std::env::temp_dir().join(format!("photonmap-hash-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let gltf = dir.join("s.gltf");
+        std::fs::write(&gltf, r#"{"buffers":[{"uri":"s.bin"},{"uri":"data:,x"}]}"#).unwrap();
+        let hash = |bin: &[u8]| {
+            std::fs::write(dir.join("s.bin"), bin).unwrap();
+            let sums = PassSums::new(1, 1, false);
+            PartHeader::new(Some(&gltf), &RenderSettings::default(), 0..1, &sums)
+                .unwrap()
+                .scene_hash
+        };
+        let (a, b, a2) = (hash(b"one"), hash(b"two"), hash(b"one"));
+        assert_ne!(a, b, "editing the .bin must change the hash");
+        assert_eq!(a, a2);
+        std::fs::remove_file(dir.join("s.bin")).unwrap();
+        assert!(
+            PartHeader::new(
+                Some(&gltf),
+                &RenderSettings::default(),
+                0..1,
+                &PassSums::new(1, 1, false)
+            )
+            .is_err(),
+            "a missing buffer is an error"
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -205,6 +205,50 @@ impl RenderStats {
             self.first_invalid = v;
         }
     }
+
+    /// Adds the counters of one more progressive pass (`pass`, the `passes`-th: 1 for the
+    /// first added): photons emitted, stored and traced and non-finite values are summed
+    /// by map, the photon powers' mean and variance averaged over the passes, coverage,
+    /// effects and thinning kept once, the first invalid value kept.
+    pub fn add_pass(&mut self, pass: RenderStats, passes: u32) {
+        fn add(into: &mut Vec<(String, u64)>, from: Vec<(String, u64)>) {
+            for (name, n) in from {
+                match into.iter_mut().find(|e| e.0 == name) {
+                    Some(e) => e.1 += n,
+                    None => into.push((name, n)),
+                }
+            }
+        }
+        add(&mut self.emitted, pass.emitted);
+        add(&mut self.stored, pass.stored);
+        add(&mut self.photon_segments, pass.photon_segments);
+        add(&mut self.non_finite_photons, pass.non_finite_photons);
+        let k = passes.max(1) as f64;
+        for (name, mean, var) in pass.photon_power {
+            match self.photon_power.iter_mut().find(|e| e.0 == name) {
+                Some(e) => {
+                    e.1 += (mean - e.1) / k;
+                    e.2 += (var - e.2) / k;
+                }
+                None => self.photon_power.push((name, mean, var)),
+            }
+        }
+        for e in pass.effects {
+            if !self.effects.contains(&e) {
+                self.effects.push(e);
+            }
+        }
+        if self.light_coverage.is_empty() {
+            self.light_coverage = pass.light_coverage;
+        }
+        for e in pass.volume_keep_probability {
+            if !self.volume_keep_probability.iter().any(|x| x.0 == e.0) {
+                self.volume_keep_probability.push(e);
+            }
+        }
+        self.non_finite_samples += pass.non_finite_samples;
+        self.note_invalid(pass.first_invalid);
+    }
 }
 
 /// What the stages report while they run (both off for `--quiet` without `--report`, and

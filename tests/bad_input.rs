@@ -184,6 +184,49 @@ fn unsupported_required_extension() {
     refuses("extension", &v, "KHR_draco_mesh_compression");
 }
 
+/// `json` in a binary glTF container: the 12-byte header and one JSON chunk (its buffers
+/// keep their data URIs).
+fn glb(json: &[u8]) -> Vec<u8> {
+    let mut chunk = json.to_vec();
+    chunk.resize(chunk.len().next_multiple_of(4), b' ');
+    let mut out = b"glTF".to_vec();
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&((20 + chunk.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(chunk.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&chunk);
+    out
+}
+
+#[test]
+fn glb_files_get_the_required_extension_checks() {
+    // An unsupported required extension is refused in a .glb as in a .gltf.
+    let draco = with(gltf_writer::scene(None), |v| {
+        v["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+        v["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    });
+    let dir = tmpdir("glb");
+    let scene = dir.join("draco.glb");
+    std::fs::write(&scene, glb(&draco)).unwrap();
+    let (ok, err) = render(&scene, &dir.join("out.exr"), &[]);
+    assert!(!ok, "accepted a .glb requiring Draco");
+    assert!(
+        err.contains("draco.glb") && err.contains("KHR_draco_mesh_compression"),
+        "{err}"
+    );
+    // A required KHR_materials_volume (which gltf-json refuses although it parses it) is
+    // taken off the list inside the GLB's JSON chunk, and the file renders.
+    let volume = with(gltf_writer::scene(None), |v| {
+        v["extensionsUsed"] = json!(["KHR_materials_volume"]);
+        v["extensionsRequired"] = json!(["KHR_materials_volume"]);
+    });
+    let scene = dir.join("volume.glb");
+    std::fs::write(&scene, glb(&volume)).unwrap();
+    let (ok, err) = render(&scene, &dir.join("out.exr"), &[]);
+    assert!(ok, "a .glb requiring KHR_materials_volume: {err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn non_triangle_primitive() {
     let v = with(gltf_writer::scene(None), |v| {

@@ -25,12 +25,18 @@ fn passes(build: &dyn Fn() -> World, settings: &RenderSettings, range: std::ops:
         OutputPaths::default(),
         Progress::default(),
     );
-    let sums = render_passes(&mut world, range, Some(2)).expect("progressive render");
-    assert_eq!(
-        world
-            .resource::<photonmap::report::RenderStats>()
-            .non_finite_samples,
-        0
+    let sums = render_passes(&mut world, range.clone(), Some(2)).expect("progressive render");
+    let stats = world.resource::<photonmap::report::RenderStats>();
+    assert_eq!(stats.non_finite_samples, 0);
+    // The report sums the passes' photons by map (the pilot's not among them): one entry a
+    // map, at least the photons asked for in every pass (less the lights' rounding).
+    for (name, _) in &stats.emitted {
+        assert_eq!(stats.emitted.iter().filter(|e| e.0 == *name).count(), 1, "{name}");
+    }
+    let global = stats.emitted.iter().find(|e| e.0 == "global").map_or(0, |e| e.1);
+    assert!(
+        global as f64 >= 0.99 * range.len() as f64 * settings.global_photons as f64,
+        "{global}"
     );
     sums
 }

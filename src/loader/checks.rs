@@ -14,15 +14,14 @@ pub const SUPPORTED_EXTENSIONS: [&str; 5] = [
     "KHR_materials_volume",
 ];
 
-/// Refuses a file that requires an extension we do not implement. gltf-json refuses a
-/// *required* KHR_materials_volume although it parses it, so for JSON files that one is
-/// taken off the required list (we do implement it).
+/// Refuses a file (`.gltf`, or a `.glb`'s JSON chunk) that requires an extension we do not
+/// implement. gltf-json refuses a *required* KHR_materials_volume although it parses it,
+/// so that one is taken off the required list (we do implement it), the GLB rebuilt
+/// around its edited JSON chunk.
 pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
-    if bytes.starts_with(b"glTF") {
-        return Ok(bytes);
-    }
-    let Ok(mut json) = serde_json::from_slice::<serde_json::Value>(&bytes) else {
-        return Ok(bytes); // not JSON (GLB) or malformed: gltf reports it
+    let glb = bytes.starts_with(b"glTF");
+    let Some(mut json) = json_of(&bytes) else {
+        return Ok(bytes); // malformed: gltf reports it
     };
     let Some(required) = json.get_mut("extensionsRequired").and_then(|r| r.as_array_mut()) else {
         return Ok(bytes);
@@ -41,7 +40,26 @@ pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, Strin
     if required.len() == before {
         return Ok(bytes);
     }
-    serde_json::to_vec(&json).map_err(|e| e.to_string())
+    let text = serde_json::to_vec(&json).map_err(|e| e.to_string())?;
+    if !glb {
+        return Ok(text);
+    }
+    // GLB: a 12-byte header (magic, version, total length), the JSON chunk (length, type,
+    // data padded with spaces to 4 bytes), then the rest (the BIN chunk) unchanged.
+    let old_len = u32::from_le_bytes(bytes[12..16].try_into().map_err(|_| "short GLB")?) as usize;
+    let rest = bytes
+        .get(20 + old_len..)
+        .ok_or("GLB: JSON chunk past the end of the file")?;
+    let mut chunk = text;
+    chunk.resize(chunk.len().next_multiple_of(4), b' ');
+    let mut out = Vec::with_capacity(20 + chunk.len() + rest.len());
+    out.extend_from_slice(&bytes[0..8]);
+    out.extend_from_slice(&((20 + chunk.len() + rest.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(chunk.len() as u32).to_le_bytes());
+    out.extend_from_slice(&bytes[16..20]);
+    out.extend_from_slice(&chunk);
+    out.extend_from_slice(rest);
+    Ok(out)
 }
 
 /// Checks that an accessor's bytes lie inside its buffer view and the view inside its
