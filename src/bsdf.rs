@@ -14,6 +14,16 @@ pub enum Material {
         /// Hemispherical reflectance ρ.
         albedo: Spectrum,
     },
+    /// The seed's surface: Lambertian reflection with coefficient `diffuse` and perfect
+    /// mirror reflection with coefficient `specular` on both sides, `diffuse + specular`
+    /// at most 1 per channel. Photons choose between the two (or absorption) by the
+    /// three-way Russian roulette of [`crate::systems::bounce::InteractionRule::choose`].
+    Mixed {
+        /// Diffuse (Lambertian) reflectance d.
+        diffuse: Spectrum,
+        /// Specular (mirror) reflectance s.
+        specular: Spectrum,
+    },
     /// Perfect specular reflector on both sides, constant `reflectance` (no Fresnel term).
     Mirror {
         /// Reflectance per channel, in [0, 1].
@@ -35,14 +45,27 @@ impl Material {
     pub fn diffuse_albedo(&self) -> Spectrum {
         match *self {
             Material::Diffuse { albedo } => albedo,
+            Material::Mixed { diffuse, .. } => diffuse,
             _ => Spectrum::ZERO,
         }
     }
 
-    /// True for mirror and glass: surfaces that never store photons.
+    /// True for mirror and glass: surfaces without a diffuse part, that never store
+    /// photons.
     #[inline]
     pub fn is_specular(&self) -> bool {
-        !matches!(self, Material::Diffuse { .. })
+        !matches!(self, Material::Diffuse { .. } | Material::Mixed { .. })
+    }
+
+    /// True for surfaces with a delta lobe (mirror, glass, a mixed surface's mirror part):
+    /// what caustics are made of.
+    #[inline]
+    pub fn has_specular(&self) -> bool {
+        match *self {
+            Material::Diffuse { .. } => false,
+            Material::Mixed { specular, .. } => specular.max_element() > 0.0,
+            _ => true,
+        }
     }
 }
 
@@ -79,8 +102,9 @@ impl Material {
     /// outside (glass: the normal side, ior 1): reflection, then refraction with the
     /// Fresnel split as their probabilities. A refraction that the shading normal bends to
     /// the wrong side of the geometric surface, or total internal reflection, leaves
-    /// reflection alone with probability 1. `None` for diffuse materials. The one rule
-    /// every pass uses for mirrors and glass.
+    /// reflection alone with probability 1; a mixed surface's mirror part is its one lobe
+    /// (weight s: the choice between its parts is the caller's). `None` for diffuse
+    /// materials. The one rule every pass uses for mirrors and glass.
     #[inline]
     pub fn specular_lobes(
         &self,
@@ -92,6 +116,17 @@ impl Material {
     ) -> Option<SpecularLobes> {
         match *self {
             Material::Diffuse { .. } => None,
+            Material::Mixed { specular, .. } => Some([
+                Some((
+                    SpecularSample {
+                        wi: specular_reflection(wo, ns, ng),
+                        weight: specular,
+                        transmitted: false,
+                    },
+                    1.0,
+                )),
+                None,
+            ]),
             Material::Mirror { reflectance } => Some([
                 Some((
                     SpecularSample {

@@ -1,4 +1,5 @@
-//! Camera paths: from the lens, through mirrors and glass, to visible points. The specular
+//! Camera paths: from the lens, through mirrors and glass, to visible points (at every
+//! surface with a diffuse part; a mixed surface's mirror part continues the path). The specular
 //! interactions use the rule every pass uses ([`Material::specular_lobes`], radiance mode:
 //! a refraction divides radiance by (η_t/η_i)², radiance over n² is what crosses
 //! unchanged). At the first [`SPLIT_DEPTH`] glass hits both lobes are followed, each
@@ -152,7 +153,9 @@ impl CameraPaths<'_> {
             out.emitted[sample as usize] += weight * le;
         }
         let m = rec.material;
-        if let Material::Diffuse { .. } = m {
+        if !m.is_specular() {
+            // A diffuse part: a visible point. A mixed surface's mirror part is followed
+            // too, weighted by its reflectance s (both parts, no sampling).
             out.sample.push(sample);
             out.key.push(next_key());
             out.weight.push(weight);
@@ -161,7 +164,9 @@ impl CameraPaths<'_> {
             out.ns.push(ns);
             out.wo.push(wo);
             out.material.push(m);
-            return;
+            if !m.has_specular() {
+                return;
+            }
         }
         let lobes = m
             .specular_lobes(wo, ns, ng, front, TransportMode::Radiance)

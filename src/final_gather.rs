@@ -72,15 +72,17 @@ impl FinalGather<'_> {
     }
 
     /// Radiance returned along a gather ray: the global map's estimate at its first
-    /// diffuse hit, through any mirrors and glass on the way. Outside glass, the medium
-    /// only attenuates the segment (light it scatters onto the gathering point is the
-    /// `MEDIUM_LAST` estimate).
+    /// diffuse hit, through any mirrors and glass on the way (at a mixed surface, its
+    /// diffuse part's estimate plus what its mirror part reflects). Outside glass, the
+    /// medium only attenuates the segment (light it scatters onto the gathering point is
+    /// the `MEDIUM_LAST` estimate).
     fn radiance(&self, mut o: Vec3, mut d: Vec3, rng: &mut Rng, scratch: &mut KnnScratch) -> Spectrum {
         let mut beta = Spectrum::ONE;
+        let mut sum = Spectrum::ZERO;
         let mut inside: Option<Spectrum> = None;
         for _ in 0..GATHER_SPECULAR_DEPTH {
             let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
-                return Spectrum::ZERO;
+                return sum;
             };
             beta *= match (inside, self.medium) {
                 (Some(sigma), _) => beer_lambert(sigma, hit.t),
@@ -91,30 +93,28 @@ impl FinalGather<'_> {
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
-            match self.geom.record(&sp).material {
-                Material::Diffuse { albedo } => {
-                    let e = self
-                        .irradiance
-                        .and_then(|c| cached_irradiance(c, sp.p, ns, self.search.max_r2, scratch))
-                        .unwrap_or_else(|| self.global_irradiance(sp.p, ns, scratch));
-                    return beta * albedo / std::f32::consts::PI * e;
-                }
-                m => {
-                    let Some(s) =
-                        m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance)
-                    else {
-                        return Spectrum::ZERO;
-                    };
-                    beta *= s.weight;
-                    if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
-                        inside = front.then_some(absorption);
-                    }
-                    d = s.wi;
+            let m = self.geom.record(&sp).material;
+            if !m.is_specular() {
+                let e = self
+                    .irradiance
+                    .and_then(|c| cached_irradiance(c, sp.p, ns, self.search.max_r2, scratch))
+                    .unwrap_or_else(|| self.global_irradiance(sp.p, ns, scratch));
+                sum += beta * m.diffuse_albedo() / std::f32::consts::PI * e;
+                if !m.has_specular() {
+                    return sum;
                 }
             }
+            let Some(s) = m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance) else {
+                return sum;
+            };
+            beta *= s.weight;
+            if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
+                inside = front.then_some(absorption);
+            }
+            d = s.wi;
             o = self.geom.spawn(sp.origin(), ng, d);
         }
-        Spectrum::ZERO
+        sum
     }
 
     /// The global map's irradiance estimate at `p` (normal `n`), W/m².

@@ -8,6 +8,8 @@
 //!   reaches.
 //! * **Mirrors and glass** by [`Material::sample_specular`] in [`TransportMode::Radiance`]:
 //!   Fresnel picks reflection or refraction, and a refraction scales radiance by (η_i/η_t)².
+//!   A mixed surface (diffuse d plus mirror s) takes its diffuse part with probability
+//!   max d / (max d + max s), its mirror part otherwise, each weighted by the inverse.
 //! * **The medium** (homogeneous, filling all space outside closed objects) by free flights
 //!   with the single-sample channel mixture (pbrt-v4's spectral MIS with one channel chosen
 //!   uniformly): a flight samples t with σ_t,c of a uniformly chosen channel c, and every
@@ -183,53 +185,68 @@ impl<'a> PathTracer<'a> {
                 };
                 out.light[class.of_emitter() as usize] += beta * le * w;
             }
-            match rec.material {
-                Material::Diffuse { albedo } => {
-                    // ---- Next-event estimation, then a cosine-sampled bounce ----
-                    let nee = match class {
-                        Classify::Camera => {
-                            out.albedo += beta * albedo;
-                            class = Classify::Visible { specular: false };
-                            PathClass::Direct
-                        }
-                        Classify::Visible { .. } => {
-                            class = Classify::Settled(PathClass::Indirect);
-                            PathClass::Indirect
-                        }
-                        Classify::Settled(c) => c,
-                    };
-                    let origin = |wi: Vec3| self.geom.spawn(sp.origin(), ng, wi);
-                    out.light[nee as usize] += beta * albedo / PI
-                        * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
-                            let cos = wi.dot(ns);
-                            (cos.max(0.0), cos.max(0.0) / PI)
-                        });
-                    let wi = Frame::from_normal(ns).to_world(cosine_hemisphere(rng.uniform2()));
-                    if wi.dot(ng) <= 0.0 {
-                        break;
-                    }
-                    beta *= albedo;
-                    prev = Some((sp.p, wi.dot(ns) / PI));
-                    (o, d) = (origin(wi), wi);
+            // A surface's diffuse part gets next-event estimation; then the path takes its
+            // diffuse part with probability p_d (1 for a Lambertian surface, 0 for mirrors
+            // and glass, max d / (max d + max s) for a mixed one) or its specular part.
+            let m = rec.material;
+            let albedo = m.diffuse_albedo();
+            let p_diffuse = match m {
+                Material::Diffuse { .. } => 1.0,
+                Material::Mixed { diffuse, specular } => {
+                    let (a, b) = (diffuse.max_element(), specular.max_element());
+                    if a + b > 0.0 { a / (a + b) } else { 0.0 }
                 }
-                m => {
-                    let Some(s) =
-                        m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance)
-                    else {
-                        break;
-                    };
-                    beta *= s.weight;
-                    if let Classify::Visible { .. } = class {
-                        class = Classify::Visible { specular: true };
+                _ => 0.0,
+            };
+            let origin = |wi: Vec3| self.geom.spawn(sp.origin(), ng, wi);
+            if p_diffuse > 0.0 {
+                // ---- Next-event estimation ----
+                let nee = match class {
+                    Classify::Camera => {
+                        out.albedo += beta * albedo;
+                        PathClass::Direct
                     }
-                    if let (true, Material::Glass { ior, absorption }) = (s.transmitted, m) {
-                        glass = front.then_some(absorption);
-                        let eta = if front { ior } else { 1.0 / ior };
-                        eta_scale *= eta * eta;
-                    }
-                    prev = None;
-                    (o, d) = (self.geom.spawn(sp.origin(), ng, s.wi), s.wi);
+                    Classify::Visible { .. } => PathClass::Indirect,
+                    Classify::Settled(c) => c,
+                };
+                out.light[nee as usize] += beta * albedo / PI
+                    * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
+                        let cos = wi.dot(ns).max(0.0);
+                        (cos, p_diffuse * cos / PI)
+                    });
+            }
+            let diffuse_lobe = p_diffuse >= 1.0 || (p_diffuse > 0.0 && rng.uniform() < p_diffuse);
+            if diffuse_lobe {
+                // ---- A cosine-sampled bounce ----
+                class = match class {
+                    Classify::Camera => Classify::Visible { specular: false },
+                    Classify::Visible { .. } => Classify::Settled(PathClass::Indirect),
+                    settled => settled,
+                };
+                let wi = Frame::from_normal(ns).to_world(cosine_hemisphere(rng.uniform2()));
+                if wi.dot(ng) <= 0.0 {
+                    break;
                 }
+                beta *= albedo / p_diffuse;
+                prev = Some((sp.p, p_diffuse * wi.dot(ns) / PI));
+                (o, d) = (origin(wi), wi);
+            } else {
+                // ---- Mirror or glass, by the shared specular rule ----
+                let Some(s) = m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance)
+                else {
+                    break;
+                };
+                beta *= s.weight / (1.0 - p_diffuse);
+                if let Classify::Visible { .. } = class {
+                    class = Classify::Visible { specular: true };
+                }
+                if let (true, Material::Glass { ior, absorption }) = (s.transmitted, m) {
+                    glass = front.then_some(absorption);
+                    let eta = if front { ior } else { 1.0 / ior };
+                    eta_scale *= eta * eta;
+                }
+                prev = None;
+                (o, d) = (self.geom.spawn(sp.origin(), ng, s.wi), s.wi);
             }
             if !roulette(&mut beta, eta_scale, depth, rng) {
                 break;

@@ -83,6 +83,11 @@ pub fn material(m: &Material) -> Result<(), String> {
     match *m {
         Material::Diffuse { albedo } => reflectance(albedo, "albedo"),
         Material::Mirror { reflectance: r } => reflectance(r, "mirror reflectance"),
+        Material::Mixed { diffuse, specular } => {
+            reflectance(diffuse, "diffuse reflectance")?;
+            reflectance(specular, "specular reflectance")?;
+            reflectance(diffuse + specular, "diffuse + specular reflectance")
+        }
         Material::Glass { ior, absorption } => {
             if !(ior.is_finite() && ior > 0.0) {
                 return Err(format!("ior {ior} must be a positive number"));

@@ -133,7 +133,7 @@ fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet, projection: &
                 }
                 if let Some(hit) = geom.intersect(ray.origin, d, f32::INFINITY) {
                     let sp = geom.surface_point(&hit);
-                    if geom.record(&sp).material.is_specular() {
+                    if geom.record(&sp).material.has_specular() {
                         return true;
                     }
                 }
@@ -175,6 +175,9 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     let wo = -d;
                     let front = wo.dot(sp.ng) >= 0.0;
                     let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+                    if !material.is_specular() {
+                        return true;
+                    }
                     let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);
                     match material.sample_specular(wo, ns, ng, front, u, TransportMode::Importance) {
                         None => return true,

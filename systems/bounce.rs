@@ -71,14 +71,46 @@ pub trait InteractionRule: Send + Sync + 'static {
     /// Survival probability of the lobe, in [0, 1].
     fn probability(r: Spectrum, phi: Spectrum) -> f32;
 
-    /// Russian roulette over one lobe with uniform `xi` in [0, 1): the scattered power
-    /// Φ r / P if `xi < P`, or `None` if the photon is absorbed. Unbiased for any P > 0
-    /// wherever r > 0.
+    /// Russian roulette over one lobe (a scattering in the medium, of albedo `r`) with
+    /// uniform `xi` in [0, 1): the scattered power Φ r / P if `xi < P`, or `None` if the
+    /// photon is absorbed. Unbiased for any P > 0 wherever r > 0.
     #[inline]
     fn roulette(r: Spectrum, phi: Spectrum, xi: f32) -> Option<Spectrum> {
         let p = Self::probability(r, phi);
         (xi < p).then(|| phi * r / p)
     }
+
+    /// The seed's three-way Russian roulette at a surface with diffuse reflectance `d` and
+    /// specular reflectance `s` (either may be zero) for uniform `xi` in [0, 1): diffuse
+    /// reflection if `xi` < P_d, specular if P_d ≤ `xi` < P_d + P_s, else absorption, with
+    /// P_d = [`Self::probability`]`(d, Φ)` and P_s likewise, both divided by P_d + P_s where
+    /// that exceeds 1 (the max rule can give that even with d + s < 1 per channel). The
+    /// chosen lobe carries Φ d / P_d (or Φ s / P_s), so the expected power of each lobe is
+    /// Φ d (Φ s): unbiased wherever the lobe's reflectance is non-zero.
+    #[inline]
+    fn choose(d: Spectrum, s: Spectrum, phi: Spectrum, xi: f32) -> Option<(Lobe, Spectrum)> {
+        let (mut pd, mut ps) = (Self::probability(d, phi), Self::probability(s, phi));
+        let sum = pd + ps;
+        if sum > 1.0 {
+            (pd, ps) = (pd / sum, ps / sum);
+        }
+        if xi < pd {
+            Some((Lobe::Diffuse, phi * d / pd))
+        } else if xi < pd + ps {
+            Some((Lobe::Specular, phi * s / ps))
+        } else {
+            None
+        }
+    }
+}
+
+/// The lobe a photon leaves a surface by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lobe {
+    /// Lambertian reflection.
+    Diffuse,
+    /// Mirror reflection or glass (reflection or refraction, picked by Fresnel).
+    Specular,
 }
 
 /// Jensen's chromatic rule: P = max(r_r Φ_r, r_g Φ_g, r_b Φ_b) / max(Φ_r, Φ_g, Φ_b).
@@ -436,14 +468,15 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             (-sp.ng, -sp.ns)
         };
         let xi = rng.uniform();
-        match material {
-            Material::Diffuse { albedo } => {
-                if M::CAUSTIC_PATHS_ONLY {
-                    if specular_bounces > 0 && diffuse_bounces == 0 {
-                        out.push(sp.p, phi, wo, ns, flags::surface::CAUSTIC);
-                    }
-                    return depth as u64 + 1;
+        let albedo = material.diffuse_albedo();
+        if !material.is_specular() {
+            // A surface with a diffuse part stores the photon arriving (its full power: the
+            // estimate applies d / π), then the roulette picks the way on.
+            if M::CAUSTIC_PATHS_ONLY {
+                if specular_bounces > 0 && diffuse_bounces == 0 {
+                    out.push(sp.p, phi, wo, ns, flags::surface::CAUSTIC);
                 }
+            } else {
                 let mut flag = if depth == 0 {
                     flags::surface::DIRECT
                 } else if diffuse_bounces == 0 && medium_scatters == 0 {
@@ -455,9 +488,27 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                     flag |= flags::surface::MEDIUM_LAST;
                 }
                 out.push(sp.p, phi, wo, ns, flag);
-                let Some(scattered) = R::roulette(albedo, phi, xi) else {
+            }
+        }
+        // The seed's roulette over the diffuse part d and the specular part s (a mirror's
+        // reflectance, a mixed surface's s); glass has s = 1, and Fresnel picks its lobe.
+        let specular_part = match material {
+            Material::Mirror { reflectance } => reflectance,
+            Material::Mixed { specular, .. } => specular,
+            Material::Glass { .. } => Spectrum::ONE,
+            Material::Diffuse { .. } => Spectrum::ZERO,
+        };
+        if M::CAUSTIC_PATHS_ONLY && matches!(material, Material::Diffuse { .. }) {
+            return depth as u64 + 1; // the caustic pass ends at its first diffuse surface
+        }
+        let Some((lobe, scattered)) = R::choose(albedo, specular_part, phi, xi) else {
+            return depth as u64 + 1;
+        };
+        match lobe {
+            Lobe::Diffuse => {
+                if M::CAUSTIC_PATHS_ONLY {
                     return depth as u64 + 1;
-                };
+                }
                 // No shading-normal adjoint here: it would make photon transport follow the
                 // camera's shading-normal BSDF, which is not energy conserving (an albedo
                 // 0.999 smooth furnace lost 60% over its ~1000 bounces), and pbrt's SPPM
@@ -474,23 +525,20 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 diffuse_bounces += 1;
                 last_event_in_medium = false;
             }
-            m => {
+            Lobe::Specular => {
                 // Mirrors and glass by the rule every pass uses, in importance mode (photons
-                // carry flux: no 1/η² at a refraction). A mirror's reflectance is its
-                // specular coefficient s: the roulette keeps the photon with P_s and scales
-                // its power by s/P_s; glass has s = 1 and Fresnel picks the lobe.
+                // carry flux: no 1/η² at a refraction). The roulette kept the photon with
+                // P_s and scaled its power by s/P_s; for glass (s = 1, P_s = 1) the Fresnel
+                // split picks reflection or refraction with the same uniform number.
+                let m = material;
                 let front = wo.dot(sp.ng) >= 0.0;
                 let Some(s) = m.sample_specular(wo, ns, ng, front, xi, TransportMode::Importance) else {
                     return depth as u64 + 1;
                 };
-                if let Material::Mirror { reflectance } = m {
-                    let Some(scattered) = R::roulette(reflectance, phi, xi) else {
-                        return depth as u64 + 1;
-                    };
-                    phi = scattered;
-                } else {
-                    phi *= s.weight;
-                }
+                phi = match m {
+                    Material::Glass { .. } => phi * s.weight,
+                    _ => scattered,
+                };
                 if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
                     inside_glass = front.then_some(absorption);
                 }

@@ -80,7 +80,7 @@ pub fn build_scene_bvh(
         });
         if mlo.x <= mhi.x {
             geom.global_targets.push(Sphere::around(mlo, mhi));
-            if material.is_specular() {
+            if material.has_specular() {
                 geom.specular_bounds.push(Sphere::around(mlo, mhi));
             }
         }

@@ -19,7 +19,6 @@ use bevy_ecs::prelude::*;
 
 use crate::Spectrum;
 use crate::aov::{Aovs, PathClass, PixelSums, SampleValue};
-use crate::bsdf::Material;
 use crate::film::Film;
 use crate::math::is_valid_sample;
 use crate::report::{InvalidValue, RenderStats, Stage, StageTimes};
@@ -73,9 +72,7 @@ pub fn composite(
         v.light[PathClass::Caustic as usize] += w * columns.caustic.get(i);
         v.light[PathClass::Indirect as usize] += w * columns.indirect.get(i);
         v.light[PathClass::Volume as usize] += w * columns.media.get(i);
-        if let Material::Diffuse { albedo } = p.material[i] {
-            v.albedo += w * albedo;
-        }
+        v.albedo += w * p.material[i].diffuse_albedo();
     }
     let s = &p.segments;
     for i in 0..s.sample.len() {

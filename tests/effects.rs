@@ -243,3 +243,40 @@ fn forcing_media_without_a_medium_changes_nothing() {
     assert!(plain.mean().max_element() > 0.0);
     assert_eq!(forced.pixels, plain.pixels);
 }
+
+/// glTF metallic between 0 and 1 is the seed's mixed surface (diffuse (1 − m) baseColor,
+/// mirror m baseColor), and its mirror part turns the caustic map on.
+#[test]
+fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
+    #[path = "common/gltf.rs"]
+    mod gltf_writer;
+    let mut v = gltf_writer::scene(None);
+    v["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.3);
+    let dir = std::env::temp_dir().join(format!("photonmap-mixed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("mixed.gltf");
+    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+    let mut world = World::new();
+    load_gltf(&path, &mut world).expect("load");
+    let materials: Vec<Material> = world.query::<&Material>().iter(&world).copied().collect();
+    let want = Material::Mixed {
+        diffuse: photonmap::Spectrum::splat(0.5 * 0.7),
+        specular: photonmap::Spectrum::splat(0.5 * 0.3),
+    };
+    assert!(
+        materials.iter().any(|m| match (m, &want) {
+            (
+                Material::Mixed { diffuse, specular },
+                Material::Mixed {
+                    diffuse: d,
+                    specular: s,
+                },
+            ) => (*diffuse - *d).abs().max_element() < 1e-6 && (*specular - *s).abs().max_element() < 1e-6,
+            _ => false,
+        }),
+        "{materials:?}"
+    );
+    common::render(&mut world, quick());
+    assert!(world.resource::<Effects>().caustics.on);
+    std::fs::remove_dir_all(&dir).ok();
+}

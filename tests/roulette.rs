@@ -75,3 +75,50 @@ fn total_power_rule_is_unbiased_too() {
         );
     }
 }
+
+/// The seed's three-way roulette: over a fine grid of ξ (exact, no noise) each lobe's mean
+/// power is Φ d and Φ s per channel, and the probabilities are the rule's P_d, P_s (both
+/// divided by P_d + P_s where the max rule makes it exceed 1, here with d + s < 1 in
+/// every channel); for both rules.
+#[test]
+fn three_way_roulette_keeps_each_lobes_mean_power() {
+    use photonmap::systems::bounce::Lobe;
+    fn check<R: InteractionRule>(d: Spectrum, s: Spectrum, phi: Spectrum) {
+        let n = 1_000_000;
+        let (mut sd, mut ss, mut nd, mut ns) = (glam::DVec3::ZERO, glam::DVec3::ZERO, 0u32, 0u32);
+        for i in 0..n {
+            match R::choose(d, s, phi, (i as f32 + 0.5) / n as f32) {
+                Some((Lobe::Diffuse, p)) => (sd, nd) = (sd + p.as_dvec3(), nd + 1),
+                Some((Lobe::Specular, p)) => (ss, ns) = (ss + p.as_dvec3(), ns + 1),
+                None => {}
+            }
+        }
+        let (sd, ss) = ((sd / n as f64).as_vec3(), (ss / n as f64).as_vec3());
+        let (pd, ps) = (R::probability(d, phi), R::probability(s, phi));
+        let norm = (pd + ps).max(1.0);
+        assert!((nd as f32 / n as f32 - pd / norm).abs() < 1e-5, "{} P_d", R::NAME);
+        assert!((ns as f32 / n as f32 - ps / norm).abs() < 1e-5, "{} P_s", R::NAME);
+        for (got, want) in [(sd, d * phi), (ss, s * phi)] {
+            for c in 0..3 {
+                assert!(
+                    (got[c] - want[c]).abs() <= 1e-4 * (1.0 + want[c]),
+                    "{}: {got} vs {want}",
+                    R::NAME
+                );
+            }
+        }
+    }
+    let phi = Spectrum::new(1.0, 2.0, 0.5);
+    for (d, s) in [
+        // P_d + P_s < 1.
+        (Spectrum::new(0.5, 0.2, 0.1), Spectrum::new(0.2, 0.3, 0.1)),
+        // d + s < 1 per channel, but max(d Φ)/max Φ + max(s Φ)/max Φ = 0.9 + 0.45 > 1.
+        (Spectrum::new(0.05, 0.9, 0.1), Spectrum::new(0.9, 0.05, 0.5)),
+        // A pure mirror and a pure diffuser: the one-lobe roulette.
+        (Spectrum::ZERO, Spectrum::splat(0.8)),
+        (Spectrum::splat(0.8), Spectrum::ZERO),
+    ] {
+        check::<MaxPower>(d, s, phi);
+        check::<TotalPower>(d, s, phi);
+    }
+}

@@ -197,6 +197,52 @@ fn glass_on_the_floor() -> World {
     world
 }
 
+/// The seed's mixed surface: the floor reflects diffusely (d = 0.5) and like a mirror
+/// (s = 0.3), and a white wall (ρ = 0.7) stands behind the light facing the camera: the
+/// floor's mirror part shows the light and the wall (E S L, E S D), casts the light onto
+/// the wall (L S D, the caustic map) and its diffuse part lights the wall (L D D); photons
+/// take the three-way roulette at every floor hit.
+fn mixed_floor_and_wall() -> World {
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "floor",
+        square(2.0, 0.0, true),
+        Material::Mixed {
+            diffuse: Spectrum::splat(0.5),
+            specular: Spectrum::splat(0.3),
+        },
+    ));
+    world.spawn(SurfaceBundle::new(
+        "wall",
+        quad([
+            Vec3::new(2.0, 0.0, 1.2),
+            Vec3::new(-2.0, 0.0, 1.2),
+            Vec3::new(-2.0, 2.0, 1.2),
+            Vec3::new(2.0, 2.0, 1.2),
+        ]),
+        diffuse(0.7),
+    ));
+    world.spawn((
+        SurfaceBundle::new("light", square(0.3, 1.0, false), diffuse(0.0)),
+        Emissive {
+            radiance: Spectrum::splat(10.0),
+        },
+    ));
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 1.3, -1.9),
+        Vec3::new(0.0, 0.3, 0.6),
+        0.9,
+        32,
+        32,
+    ));
+    world
+}
+
+#[test]
+fn mixed_diffuse_and_mirror_floor() {
+    compare("mixed floor", mixed_floor_and_wall, pm(200_000, 200_000, 64), 256);
+}
+
 #[test]
 fn caustic_through_glass() {
     // L S+ D: the light focused by the sphere onto the floor, plus everything else the

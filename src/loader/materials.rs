@@ -1,7 +1,10 @@
 //! glTF materials in photonmap's terms (`../shared/refs/README.md`):
 //! `KHR_materials_transmission` > 0 → glass with `KHR_materials_ior` (default 1.5) and
-//! `KHR_materials_volume` absorption; metallic ≥ 0.5 → mirror with reflectance baseColor;
-//! else Lambertian with albedo baseColor; emission = emissiveFactor ·
+//! `KHR_materials_volume` absorption; metallic 1 → mirror with reflectance baseColor;
+//! metallic 0 → Lambertian with albedo baseColor; metallic m between → the seed's mixed
+//! surface, diffuse (1 − m) baseColor and mirror m baseColor (glTF's metal/dielectric mix
+//! at roughness 0 without the dielectric's Fresnel layer; roughness is not read yet: rough
+//! lobes are still to come); emission = emissiveFactor ·
 //! `KHR_materials_emissive_strength`, front side. Checked by `crate::validate`'s rules.
 
 use crate::Spectrum;
@@ -30,10 +33,19 @@ pub fn translate(m: &gltf::Material) -> std::result::Result<(Material, Option<Sp
             }
         });
         Material::Glass { ior, absorption }
-    } else if pbr.metallic_factor() >= 0.5 {
-        Material::Mirror { reflectance: color }
     } else {
-        Material::Diffuse { albedo: color }
+        let metallic = pbr.metallic_factor();
+        if !metallic.is_finite() {
+            return Err(format!("metallicFactor {metallic} must be a number"));
+        }
+        match metallic.clamp(0.0, 1.0) {
+            1.0 => Material::Mirror { reflectance: color },
+            0.0 => Material::Diffuse { albedo: color },
+            m => Material::Mixed {
+                diffuse: color * (1.0 - m),
+                specular: color * m,
+            },
+        }
     };
     validate::material(&material)?;
     let e = Spectrum::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
