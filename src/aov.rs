@@ -151,6 +151,7 @@ impl PixelSums {
             depth: (self.depth / h as f64) as f32,
             variance,
             samples: self.samples,
+            hits: self.hits,
         }
     }
 }
@@ -172,6 +173,8 @@ pub struct AovPixel {
     pub variance: Spectrum,
     /// Camera samples counted.
     pub samples: u32,
+    /// Of them, those whose camera ray met a surface (what `normal` and `depth` average).
+    pub hits: u32,
 }
 
 /// Every layer beside the beauty, per pixel, row-major like [`Film::pixels`] (see the
@@ -194,6 +197,9 @@ pub struct Aovs {
     pub variance: Vec<Spectrum>,
     /// Camera samples counted.
     pub samples: Vec<u32>,
+    /// Of them, those whose camera ray met a surface: the weights `normal` and `depth` are
+    /// averaged with across passes (not written to the file).
+    pub hits: Vec<u32>,
 }
 
 impl Aovs {
@@ -209,6 +215,7 @@ impl Aovs {
             depth: vec![0.0; n],
             variance: vec![Spectrum::ZERO; n],
             samples: vec![0; n],
+            hits: vec![0; n],
         }
     }
 
@@ -222,6 +229,7 @@ impl Aovs {
         self.depth[index] = px.depth;
         self.variance[index] = px.variance;
         self.samples[index] = px.samples;
+        self.hits[index] = px.hits;
     }
 
     /// Layer `class` as a film, for comparisons.
@@ -343,6 +351,7 @@ mod tests {
                     depth: 10.0 + v,
                     variance: Spectrum::splat(1e-3 * v),
                     samples: 7 + i as u32,
+                    hits: 7,
                 },
             );
         }
@@ -392,6 +401,6 @@ mod tests {
         assert_eq!(px.light[PathClass::Direct as usize], Spectrum::splat(2.0));
         // Sample variance 2, over 2 samples: 1.
         assert_eq!(px.variance, Spectrum::splat(1.0));
-        assert_eq!((px.depth, px.normal, px.samples), (4.0, Vec3::Y, 2));
+        assert_eq!((px.depth, px.normal, px.samples, px.hits), (4.0, Vec3::Y, 2, 2));
     }
 }

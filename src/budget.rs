@@ -323,7 +323,6 @@ pub fn plan_progressive(
         s.caustic_photons = shrink(s.caustic_photons);
         s.spp = ((PASS_SPP as f64 * scale).round() as u32).max(1);
     }
-    let pass = cost.predict(&s, pixels) - cost.fixed;
     s.progressive = Some(crate::progressive::Progressive {
         passes: crate::progressive::UNBOUNDED_PASSES,
         time_budget: Some(left),
@@ -332,7 +331,8 @@ pub fn plan_progressive(
     Ok(BudgetPlan {
         budget_seconds: budget,
         calibration_seconds,
-        predicted_seconds: calibration_seconds + cost.fixed + pass * (left / pass.max(1e-9)).floor().max(1.0),
+        // The passes stop when the budget is spent (within half a pass).
+        predicted_seconds: calibration_seconds + left,
         cost,
         error_model: ErrorModel {
             a: 0.0,

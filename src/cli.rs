@@ -189,8 +189,8 @@ pub struct RenderArgs {
     /// With `--time-budget`: plan one pass instead of progressive passes.
     #[arg(long, requires = "time_budget", conflicts_with = "progressive")]
     pub single_pass: bool,
-    /// `photonmap sweep` CSV to fit the error model the budget planner minimises.
-    #[arg(long, value_name = "CSV", requires = "time_budget")]
+    /// `photonmap sweep` CSV to fit the error model the one-pass budget planner minimises.
+    #[arg(long, value_name = "CSV", requires = "single_pass")]
     pub sweep_data: Option<PathBuf>,
     /// Seed of every random number (same seed, same image, any thread count).
     #[arg(long, default_value_t = RenderSettings::default().seed)]

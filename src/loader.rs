@@ -69,6 +69,12 @@ struct RenderExtras {
     height: u32,
 }
 
+/// The JSON of a `.gltf` file's bytes, or of a `.glb` file's JSON chunk (`None` if it is
+/// neither).
+pub fn json_chunk(bytes: &[u8]) -> Option<serde_json::Value> {
+    checks::json_of(bytes)
+}
+
 /// Loads a `.gltf` or `.glb` file into `world`: nothing is spawned unless the whole file
 /// is valid.
 pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {

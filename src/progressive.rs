@@ -329,8 +329,9 @@ fn overflow() -> Error {
 /// Fixed-point units a unit of radiance is stored in (2⁻²⁴: 6e-8 W/(m² sr) a step).
 const SCALE: f64 = (1u64 << 24) as f64;
 
-/// Fixed-point units of a squared radiance in [`PassSums::squares`] (2⁻⁴⁰).
-const SQUARE_SCALE: f64 = (1u64 << 40) as f64;
+/// Fixed-point units of a squared radiance in [`PassSums::squares`] (2⁻⁴⁸: the square of
+/// a value rounded to 2⁻²⁴, so the variance reads one rounding of each pass's value).
+const SQUARE_SCALE: f64 = (1u64 << 48) as f64;
 
 /// Fixed-point channels a pixel has with layers: the beauty, the five path classes, albedo
 /// and normal (RGB or XYZ each), depth.
@@ -352,13 +353,17 @@ pub struct PassSums {
     /// Fixed-point channels per pixel: 3 (the beauty) or, with layers, [`LAYER_CHANNELS`].
     pub channels: usize,
     /// Per pixel, `channels` sums in units of 2⁻²⁴, row-major: the beauty's RGB, then with
-    /// layers each path class's RGB, the albedo's RGB, the normal's XYZ and the depth.
+    /// layers each path class's RGB, the albedo's RGB, and the normal's XYZ and the depth
+    /// each times the pass's hit count.
     pub sums: Vec<i64>,
-    /// With layers: per pixel, the beauty's squares summed over passes, RGB, in units of
-    /// 2⁻⁴⁰ (i128: a pass's radiance up to 1e13 stays in range).
+    /// With layers: per pixel, the squares of the beauty's fixed-point values summed over
+    /// passes, RGB, in units of 2⁻⁴⁸ (i128: a pass's radiance up to 1e11 stays in range).
     pub squares: Vec<[i128; 3]>,
     /// With layers: per pixel, the camera samples counted.
     pub samples: Vec<u64>,
+    /// With layers: per pixel, the samples whose camera ray met a surface (the normal and
+    /// depth channels sum their values times this count a pass).
+    pub hits: Vec<u64>,
 }
 
 impl PassSums {
@@ -374,6 +379,7 @@ impl PassSums {
             sums: vec![0; n * channels],
             squares: if layers { vec![[0; 3]; n] } else { Vec::new() },
             samples: if layers { vec![0; n] } else { Vec::new() },
+            hits: if layers { vec![0; n] } else { Vec::new() },
         }
     }
 
@@ -402,15 +408,16 @@ impl PassSums {
                     values.extend(layer[i].to_array());
                 }
                 values.extend(a.albedo[i].to_array());
-                values.extend(a.normal[i].to_array());
-                values.push(a.depth[i]);
+                // Normal and depth are means over the pass's hits: summed weighted by them.
+                let h = a.hits[i] as f32;
+                values.extend((a.normal[i] * h).to_array());
+                values.push(a.depth[i] * h);
                 for (q, v) in self.squares[i].iter_mut().zip(pixels[i].to_array()) {
-                    let v = v as f64;
-                    *q = q
-                        .checked_add((v * v * SQUARE_SCALE).round() as i128)
-                        .ok_or_else(overflow)?;
+                    let v = (v as f64 * SCALE).round() as i128;
+                    *q = q.checked_add(v * v).ok_or_else(overflow)?;
                 }
                 self.samples[i] += a.samples[i] as u64;
+                self.hits[i] += a.hits[i] as u64;
             }
             for (c, v) in self.sums[i * self.channels..].iter_mut().zip(&values) {
                 *c = c
@@ -439,6 +446,9 @@ impl PassSums {
             }
         }
         for (c, v) in self.samples.iter_mut().zip(&other.samples) {
+            *c += v;
+        }
+        for (c, v) in self.hits.iter_mut().zip(&other.hits) {
             *c += v;
         }
         self.passes += other.passes;
@@ -486,16 +496,19 @@ impl PassSums {
             } else {
                 Spectrum::ZERO
             };
+            // Normal and depth: their hit-weighted sums over all the passes' hits.
+            let per_hit = n as f32 / self.hits[i].max(1) as f32;
             out.set(
                 i,
                 &AovPixel {
                     beauty: self.mean3(i, 0),
                     light,
                     albedo: self.mean3(i, 18),
-                    normal: self.mean3(i, 21),
-                    depth: self.mean_of(i, 24),
+                    normal: self.mean3(i, 21) * per_hit,
+                    depth: self.mean_of(i, 24) * per_hit,
                     variance,
                     samples: self.samples[i].min(u32::MAX as u64) as u32,
+                    hits: self.hits[i].min(u32::MAX as u64) as u32,
                 },
             );
         }
@@ -504,12 +517,12 @@ impl PassSums {
 }
 
 /// Format tag of a part file.
-const PART_FORMAT: &str = "photonmap-pass-sums/2";
+const PART_FORMAT: &str = "photonmap-pass-sums/3";
 
 /// What a part file says about itself (its first line, JSON).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PartHeader {
-    /// The format tag, `photonmap-pass-sums/2`.
+    /// The format tag, `photonmap-pass-sums/3`.
     pub format: String,
     /// The scene file, as given (or "embedded:cornell-box").
     pub scene: String,
@@ -524,7 +537,9 @@ pub struct PartHeader {
     pub width: u32,
     /// Image height, pixels.
     pub height: u32,
-    /// Fixed-point channels per pixel ([`PassSums::channels`]).
+    /// Fixed-point channels per pixel ([`PassSums::channels`]); absent in older formats,
+    /// which the format tag then refuses.
+    #[serde(default)]
     pub channels: usize,
 }
 
@@ -537,28 +552,57 @@ fn fnv1a(bytes: &[u8]) -> String {
 }
 
 /// The bytes a scene is made of: the glTF file, then every external file its buffers and
-/// images name (`uri`s that are not `data:`), in the order listed; a part's scene hash
-/// covers them all, so editing a `.bin` beside the `.gltf` changes it.
+/// images name (`uri`s that are not `data:`, percent-decoded, as the loader reads them; a
+/// `.glb`'s from its JSON chunk), in the order listed; a part's scene hash covers them all,
+/// so editing a `.bin` beside the `.gltf` changes it. A missing buffer is an error (the
+/// scene could not load); a missing image is skipped.
 fn scene_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
     let read = |p: &std::path::Path| std::fs::read(p).map_err(|e| Error::scene(p, e.to_string()));
     let mut bytes = read(path)?;
-    let Ok(json) = serde_json::from_slice::<serde_json::Value>(&bytes) else {
-        return Ok(bytes); // a binary .glb holds its buffers
+    let Some(json) = crate::loader::json_chunk(&bytes) else {
+        return Ok(bytes);
     };
     let dir = path.parent().unwrap_or(std::path::Path::new("."));
-    for list in ["buffers", "images"] {
+    for (list, required) in [("buffers", true), ("images", false)] {
         for uri in json[list]
             .as_array()
             .into_iter()
             .flatten()
             .filter_map(|b| b["uri"].as_str())
         {
-            if !uri.starts_with("data:") {
-                bytes.extend(read(&dir.join(uri))?);
+            if uri.starts_with("data:") {
+                continue;
+            }
+            let file = dir.join(percent_decode(uri));
+            match std::fs::read(&file) {
+                Ok(b) => bytes.extend(b),
+                Err(e) if required => return Err(Error::scene(&file, e.to_string())),
+                Err(_) => {}
             }
         }
     }
     Ok(bytes)
+}
+
+/// `%XX` escapes of a URI decoded (what glTF's relative URIs use for spaces and the like).
+fn percent_decode(uri: &str) -> String {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        if b[i] == b'%'
+            && i + 2 < b.len()
+            && let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2]))
+        {
+            out.push((h * 16 + l) as u8);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 impl PartHeader {
@@ -589,7 +633,8 @@ impl PartHeader {
 
 /// Writes a part: the header as one JSON line, then little-endian integers, each array
 /// row-major: the i64 sums (`channels` a pixel), then with layers the i128 squares (RGB a
-/// pixel) and the u64 sample counts. Written to a temporary file and renamed.
+/// pixel), the u64 sample counts and the u64 hit counts. Written to a temporary file and
+/// renamed.
 pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) -> Result<()> {
     let mut bytes = serde_json::to_vec(header).map_err(|e| Error::output(path, e))?;
     bytes.push(b'\n');
@@ -599,7 +644,7 @@ pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) 
     for c in sums.squares.iter().flatten() {
         bytes.extend_from_slice(&c.to_le_bytes());
     }
-    for c in &sums.samples {
+    for c in sums.samples.iter().chain(&sums.hits) {
         bytes.extend_from_slice(&c.to_le_bytes());
     }
     let tmp = path.with_extension("sums.tmp");
@@ -634,7 +679,7 @@ pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
     };
     let n = header.width as usize * header.height as usize;
     let mut sums = PassSums::new(header.width, header.height, layers);
-    let expected = n * (8 * header.channels + if layers { 3 * 16 + 8 } else { 0 });
+    let expected = n * (8 * header.channels + if layers { 3 * 16 + 8 + 8 } else { 0 });
     let body = &bytes[nl + 1..];
     if body.len() != expected {
         return Err(bad(format!(
@@ -653,7 +698,12 @@ pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
     for (c, b) in sums.squares.iter_mut().flatten().zip(q.chunks_exact(16)) {
         *c = i128::from_le_bytes(b.try_into().expect("16 bytes"));
     }
-    for (c, b) in sums.samples.iter_mut().zip(counts.chunks_exact(8)) {
+    for (c, b) in sums
+        .samples
+        .iter_mut()
+        .chain(&mut sums.hits)
+        .zip(counts.chunks_exact(8))
+    {
         *c = u64::from_le_bytes(b.try_into().expect("8 bytes"));
     }
     sums.passes = header.passes[1].saturating_sub(header.passes[0]);
@@ -750,9 +800,15 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("photonmap-hash-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let gltf = dir.join("s.gltf");
-        std::fs::write(&gltf, r#"{"buffers":[{"uri":"s.bin"},{"uri":"data:,x"}]}"#).unwrap();
+        // A percent-encoded name (as the loader decodes it), a data URI, and an image that
+        // is not there (skipped: the loader does not read it).
+        std::fs::write(
+            &gltf,
+            r#"{"buffers":[{"uri":"s%20b.bin"},{"uri":"data:,x"}],"images":[{"uri":"gone.png"}]}"#,
+        )
+        .unwrap();
         let hash = |bin: &[u8]| {
-            std::fs::write(dir.join("s.bin"), bin).unwrap();
+            std::fs::write(dir.join("s b.bin"), bin).unwrap();
             let sums = PassSums::new(1, 1, false);
             PartHeader::new(Some(&gltf), &RenderSettings::default(), 0..1, &sums)
                 .unwrap()
@@ -761,7 +817,7 @@ mod tests {
         let (a, b, a2) = (hash(b"one"), hash(b"two"), hash(b"one"));
         assert_ne!(a, b, "editing the .bin must change the hash");
         assert_eq!(a, a2);
-        std::fs::remove_file(dir.join("s.bin")).unwrap();
+        std::fs::remove_file(dir.join("s b.bin")).unwrap();
         assert!(
             PartHeader::new(
                 Some(&gltf),

@@ -144,7 +144,7 @@ pub fn indices(bytes: &[u8]) -> std::result::Result<(), String> {
 }
 
 /// The JSON of a `.gltf` file, or of a `.glb` file's first chunk.
-fn json_of(bytes: &[u8]) -> Option<Value> {
+pub(crate) fn json_of(bytes: &[u8]) -> Option<Value> {
     if let Some(rest) = bytes.strip_prefix(b"glTF") {
         // GLB: version (4), length (4), then the JSON chunk's length (4) and type (4).
         let len = u32::from_le_bytes(rest.get(8..12)?.try_into().ok()?) as usize;
