@@ -343,7 +343,11 @@ pub fn plot_rate(path: &Path, rows: &[&SweepRow], floor: f64, title: &str, knob:
             .x_label_area_size(48)
             .y_label_area_size(72)
             .build_cartesian_2d(
-                (t0 * 0.8..t1 * 1.25).log_scale(),
+                // Ticks at the renders' own times: a log axis over less than a decade
+                // would otherwise label only its powers of ten.
+                (t0 * 0.8..t1 * 1.25)
+                    .log_scale()
+                    .with_key_points(pts.iter().map(|p| p.0).collect()),
                 (e0.min(line(t1)) * 0.8..e1.max(line(t0)) * 1.25).log_scale(),
             )
             .map_err(|e| err(&e))?;
@@ -671,5 +675,11 @@ mod tests {
         assert!((slope + 0.7).abs() < 1e-9, "{slope}");
         assert!((intercept - 0.01f64.ln()).abs() < 1e-9, "{intercept}");
         assert!(fitted_line(&refs[..1], floor).is_none());
+        // The rate plot draws them (a PNG that the image crate reads back).
+        let png = std::env::temp_dir().join(format!("photonmap-rate-{}.png", std::process::id()));
+        plot_rate(&png, &refs, floor, "scene.gltf", "passes").expect("plot");
+        let img = image::open(&png).expect("a PNG");
+        assert_eq!((img.width(), img.height()), (900, 600));
+        std::fs::remove_file(&png).ok();
     }
 }
