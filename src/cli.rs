@@ -279,6 +279,8 @@ pub struct Report {
     pub non_finite_samples: u64,
     /// A progressive render's passes: each one's time and radii.
     pub progressive: Option<crate::progressive::ProgressiveReport>,
+    /// What the scene file asks for that is not rendered (textures, roughness, …).
+    pub scene_notes: Vec<String>,
 }
 
 /// Runs a parsed command line.
@@ -422,6 +424,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         progressive: world
             .get_resource::<crate::progressive::ProgressiveReport>()
             .cloned(),
+        scene_notes: world
+            .get_resource::<crate::loader::SceneNotes>()
+            .map_or_else(Vec::new, |n| n.0.clone()),
     };
     if !args.quiet {
         for (name, secs) in &report.stages {
@@ -442,6 +447,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 "{:>24} {rate:.2} spp/s ({} spp)",
                 "path tracing", report.settings.spp
             );
+        }
+        for n in &report.scene_notes {
+            eprintln!("{:>24} {n}", "not rendered");
         }
         if report.non_finite_samples > 0 {
             eprintln!(

@@ -41,6 +41,8 @@ use crate::validate;
 /// What the loader found, for the report.
 #[derive(Clone, Debug, Default)]
 pub struct LoadedScene {
+    /// What the file asks for that is not rendered (see [`SceneNotes`]).
+    pub notes: Vec<String>,
     /// Mesh primitives spawned.
     pub meshes: usize,
     /// Triangles spawned.
@@ -93,8 +95,15 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
         world.insert_resource(m);
     }
     world.insert_resource(scene.origin);
+    world.insert_resource(SceneNotes(info.notes.clone()));
     Ok(info)
 }
+
+/// What the loaded file asks for that photonmap does not render yet (textures, roughness
+/// of metals and glass, the dielectric specular layer, unimplemented extensions, …), one
+/// note each: printed by `photonmap render` and listed in its report.
+#[derive(bevy_ecs::prelude::Resource, Clone, Debug, Default, PartialEq)]
+pub struct SceneNotes(pub Vec<String>);
 
 /// What a file describes, before anything is spawned.
 struct Parsed {
@@ -163,7 +172,10 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
         .map_or(DVec3::ZERO, |(_, m)| m.transform_point3(DVec3::ZERO));
     let render_from_world = DMat4::from_translation(-origin);
 
-    let mut out = LoadedScene::default();
+    let mut out = LoadedScene {
+        notes: checks::json_of(&bytes).map_or_else(Vec::new, |j| checks::ignored_features(&j)),
+        ..LoadedScene::default()
+    };
     let mut camera = None;
     let (mut surfaces, mut lights) = (Vec::new(), Vec::new());
     for (node, world_m) in nodes {

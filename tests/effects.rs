@@ -280,3 +280,49 @@ fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
     assert!(world.resource::<Effects>().caustics.on);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// What a file asks for that is not rendered is noted, not dropped silently: a base-colour
+/// texture, a rough metal, vertex colours, an extension used but not implemented, and the
+/// dielectric specular layer glTF has by default; the shared scenes (specularFactor 0,
+/// smooth metal and glass, no textures) have no note.
+#[test]
+fn unrendered_gltf_features_are_noted() {
+    #[path = "common/gltf.rs"]
+    mod gltf_writer;
+    use photonmap::loader::SceneNotes;
+    let mut v = gltf_writer::scene(None);
+    v["extensionsUsed"] = serde_json::json!(["KHR_materials_clearcoat"]);
+    v["textures"] = serde_json::json!([{"source": 0}]);
+    v["images"] = serde_json::json!([{"uri": "albedo.png"}]);
+    let m = &mut v["materials"][0];
+    m["pbrMetallicRoughness"]["baseColorTexture"] = serde_json::json!({"index": 0});
+    m["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.5);
+    m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.4);
+    v["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] =
+        v["meshes"][0]["primitives"][0]["attributes"]["POSITION"].clone();
+    let dir = std::env::temp_dir().join(format!("photonmap-notes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("notes.gltf");
+    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+    let mut world = World::new();
+    load_gltf(&path, &mut world).expect("still loads");
+    let notes = world.resource::<SceneNotes>().0.join("\n");
+    for want in [
+        "KHR_materials_clearcoat",
+        "baseColorTexture",
+        "roughnessFactor 0.4",
+        "COLOR_0",
+        "specular layer",
+    ] {
+        assert!(notes.contains(want), "no note of {want} in:\n{notes}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    let Some(refs) = common::shared_refs() else {
+        return;
+    };
+    for name in ["cornell-diffuse", "cornell-spheres", "cornell-fog"] {
+        let mut world = World::new();
+        load_gltf(&refs.join(format!("scenes/{name}.gltf")), &mut world).unwrap();
+        assert_eq!(world.resource::<SceneNotes>().0, Vec::<String>::new(), "{name}");
+    }
+}

@@ -143,6 +143,87 @@ pub fn indices(bytes: &[u8]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// What the file asks for that photonmap does not render yet, one note each (the render
+/// goes on; the notes are printed and reported, so nothing is dropped silently): textures,
+/// alpha modes, vertex colours, roughness where it would matter (metals and glass), the
+/// dielectric's specular layer (glTF's default, unless `KHR_materials_specular` sets its
+/// factor to 0), and extensions used but not implemented.
+pub fn ignored_features(json: &Value) -> Vec<String> {
+    let mut notes: Vec<String> = Vec::new();
+    let mut note = |n: String| {
+        if !notes.contains(&n) {
+            notes.push(n);
+        }
+    };
+    for e in json["extensionsUsed"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(Value::as_str)
+    {
+        if !SUPPORTED_EXTENSIONS.contains(&e) && e != "KHR_materials_specular" {
+            note(format!("extension {e} is used but not implemented: ignored"));
+        }
+    }
+    for (i, m) in json["materials"].as_array().into_iter().flatten().enumerate() {
+        let name = m["name"]
+            .as_str()
+            .map_or(format!("material {i}"), |n| format!("material '{n}'"));
+        let pbr = &m["pbrMetallicRoughness"];
+        for (key, what) in [
+            (
+                &pbr["baseColorTexture"],
+                "baseColorTexture (rendered with baseColorFactor)",
+            ),
+            (&pbr["metallicRoughnessTexture"], "metallicRoughnessTexture"),
+            (&m["normalTexture"], "normalTexture"),
+            (
+                &m["occlusionTexture"],
+                "occlusionTexture (global illumination computes occlusion)",
+            ),
+            (
+                &m["emissiveTexture"],
+                "emissiveTexture (rendered with emissiveFactor)",
+            ),
+        ] {
+            if !key.is_null() {
+                note(format!("{name}: {what} ignored"));
+            }
+        }
+        if let Some(mode) = m["alphaMode"].as_str().filter(|a| *a != "OPAQUE") {
+            note(format!("{name}: alphaMode {mode} ignored (rendered opaque)"));
+        }
+        let metallic = pbr["metallicFactor"].as_f64().unwrap_or(1.0);
+        let roughness = pbr["roughnessFactor"].as_f64().unwrap_or(1.0);
+        let transmission = m["extensions"]["KHR_materials_transmission"]["transmissionFactor"]
+            .as_f64()
+            .unwrap_or(0.0);
+        if roughness > 0.0 && (metallic > 0.0 || transmission > 0.0) {
+            note(format!(
+                "{name}: roughnessFactor {roughness} ignored (metal and glass are rendered perfectly smooth)"
+            ));
+        }
+        let specular = m["extensions"]["KHR_materials_specular"]["specularFactor"]
+            .as_f64()
+            .unwrap_or(1.0);
+        if metallic < 1.0 && transmission <= 0.0 && specular > 0.0 {
+            note(format!(
+                "{name}: the dielectric's specular layer (specularFactor {specular}) is not rendered: its base is Lambertian"
+            ));
+        }
+    }
+    let colours = json["meshes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .flat_map(|m| m["primitives"].as_array().into_iter().flatten())
+        .any(|p| !p["attributes"]["COLOR_0"].is_null());
+    if colours {
+        note("vertex colours (COLOR_0) ignored".into());
+    }
+    notes
+}
+
 /// The JSON of a `.gltf` file, or of a `.glb` file's first chunk.
 pub(crate) fn json_of(bytes: &[u8]) -> Option<Value> {
     if let Some(rest) = bytes.strip_prefix(b"glTF") {
