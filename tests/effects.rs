@@ -2,6 +2,8 @@
 //! for, the report says why, and the user's overrides win.
 
 mod common;
+#[path = "common/gltf.rs"]
+mod gltf_writer;
 
 use bevy_ecs::prelude::*;
 use photonmap::effects::{EffectName, EffectOverrides, Effects};
@@ -248,8 +250,6 @@ fn forcing_media_without_a_medium_changes_nothing() {
 /// mirror m baseColor), and its mirror part turns the caustic map on.
 #[test]
 fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
-    #[path = "common/gltf.rs"]
-    mod gltf_writer;
     let mut v = gltf_writer::scene(None);
     v["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.3);
     let dir = std::env::temp_dir().join(format!("photonmap-mixed-{}", std::process::id()));
@@ -287,8 +287,6 @@ fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
 /// smooth metal and glass, no textures) have no note.
 #[test]
 fn unrendered_gltf_features_are_noted() {
-    #[path = "common/gltf.rs"]
-    mod gltf_writer;
     use photonmap::loader::SceneNotes;
     let mut v = gltf_writer::scene(None);
     v["extensionsUsed"] = serde_json::json!(["KHR_materials_clearcoat"]);
