@@ -49,6 +49,13 @@ impl Default for ErrorModel {
 }
 
 impl ErrorModel {
+    /// No model: the plans that predict no error (the oracle's, progressive passes').
+    pub const NONE: ErrorModel = ErrorModel {
+        a: 0.0,
+        b: 0.0,
+        c: 0.0,
+    };
+
     /// Predicted relMSE.
     pub fn predict(&self, spp: f64, gather: f64, photons: f64) -> f64 {
         self.a / spp + self.b / (spp * gather.max(1.0)) + self.c / photons.max(1.0)
@@ -295,11 +302,12 @@ pub const MIN_PASSES: f64 = 8.0;
 
 /// The default plan under `--time-budget`: progressive passes ([`crate::progressive`]),
 /// as many as the budget holds. A pass has [`PASS_SPP`] samples a pixel with
-/// [`PASS_GATHER_RAYS`] gather rays each and `base`'s photons, unless the calibrated cost model predicts it longer than the
-/// budget left after calibration over [`MIN_PASSES`]: then its photons and samples shrink
-/// by that factor (samples to at least 1, photons to at least 1/16). The passes stop once
-/// the budget left after calibration is spent; settings are fixed before the first, so the
-/// passes could as well be split over machines. Nothing is predicted of the error (0).
+/// [`PASS_GATHER_RAYS`] gather rays each and `base`'s photons, unless the calibrated cost
+/// model predicts it longer than the budget left after calibration over [`MIN_PASSES`]:
+/// then its photons and samples shrink by that factor (samples to at least 1, photons to
+/// at least 1/16). The passes stop once the budget left after calibration is spent;
+/// settings are fixed before the first, so the passes could as well be split over
+/// machines. Nothing is predicted of the error (0).
 pub fn plan_progressive(
     scene: Option<&Path>,
     base: &RenderSettings,
@@ -334,11 +342,7 @@ pub fn plan_progressive(
         // The passes stop when the budget is spent (within half a pass).
         predicted_seconds: calibration_seconds + left,
         cost,
-        error_model: ErrorModel {
-            a: 0.0,
-            b: 0.0,
-            c: 0.0,
-        },
+        error_model: ErrorModel::NONE,
         predicted_relmse: 0.0,
         settings: s,
     })
@@ -384,11 +388,7 @@ fn plan_path(
         calibration_seconds,
         predicted_seconds: fixed + per_sample * pixels * spp as f64,
         cost,
-        error_model: ErrorModel {
-            a: 0.0,
-            b: 0.0,
-            c: 0.0,
-        },
+        error_model: ErrorModel::NONE,
         predicted_relmse: 0.0,
         settings,
     })

@@ -311,9 +311,6 @@ pub fn plot_rate(path: &Path, rows: &[&SweepRow], floor: f64, title: &str, knob:
     let Some((slope, intercept)) = fitted_line(rows, floor) else {
         return Ok(());
     };
-    let font = load_font()?;
-    plotters::style::register_font("sans-serif", FontStyle::Normal, font)
-        .map_err(|_| Error::Settings("unreadable font".into()))?;
     let err = |e: &dyn std::fmt::Display| Error::output(path, e.to_string());
     let pts: Vec<(f64, f64)> = rows
         .iter()
@@ -327,14 +324,11 @@ pub fn plot_rate(path: &Path, rows: &[&SweepRow], floor: f64, title: &str, knob:
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
     let line = |t: f64| (intercept + slope * t.ln()).exp();
-    let tmp = path.with_extension("tmp.png");
-    {
-        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
+    draw_png(path, |root| {
         let name = Path::new(title)
             .file_stem()
             .map_or(title.to_string(), |s| s.to_string_lossy().to_string());
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("{name}: error above the reference's floor ({floor:.1e}), slope {slope:.2}"),
                 ("sans-serif", 24),
@@ -385,9 +379,8 @@ pub fn plot_rate(path: &Path, rows: &[&SweepRow], floor: f64, title: &str, knob:
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|e| err(&e))?;
-        root.present().map_err(|e| err(&e))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
+        Ok(())
+    })
 }
 
 /// Least-squares line log(relMSE − `floor`) = intercept + slope · log(seconds) over `rows`
@@ -525,14 +518,31 @@ fn load_font() -> Result<&'static [u8]> {
     ))
 }
 
+/// Draws a 900 x 600 PNG at `path` with `draw` (on a white area, the sans-serif font
+/// registered), through a temporary file renamed over `path`.
+fn draw_png(
+    path: &Path,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>,
+) -> Result<()> {
+    let font = load_font()?;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, font)
+        .map_err(|_| Error::Settings("unreadable font".into()))?;
+    let err = |e: &dyn std::fmt::Display| Error::output(path, e.to_string());
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        draw(&root)?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
+}
+
 /// Draws relMSE against seconds (log-log), one curve per knob, the Pareto front in black.
 pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
     if rows.is_empty() {
         return Ok(());
     }
-    let font = load_font()?;
-    plotters::style::register_font("sans-serif", FontStyle::Normal, font)
-        .map_err(|_| Error::Settings("unreadable font".into()))?;
     let err = |e: &dyn std::fmt::Display| Error::output(path, e.to_string());
     let (t0, t1) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
         (a.min(r.total), b.max(r.total))
@@ -540,14 +550,11 @@ pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
     let (e0, e1) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
         (a.min(r.relmse), b.max(r.relmse))
     });
-    let tmp = path.with_extension("tmp.png");
-    {
-        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
+    draw_png(path, |root| {
         let name = Path::new(title)
             .file_stem()
             .map_or(title.to_string(), |s| s.to_string_lossy().to_string());
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(format!("{name}: error against time"), ("sans-serif", 24))
             .margin(16)
             .x_label_area_size(48)
@@ -608,9 +615,8 @@ pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|e| err(&e))?;
-        root.present().map_err(|e| err(&e))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
+        Ok(())
+    })
 }
 
 #[cfg(test)]

@@ -59,20 +59,19 @@ fn square(s: f32, y: f32, up: bool) -> TriangleMesh {
 fn base() -> World {
     let mut world = World::new();
     world.spawn(SurfaceBundle::new("floor", square(2.0, 0.0, true), diffuse(0.7)));
+    light_and_camera(&mut world, Vec3::new(0.0, 0.0, 0.2));
+    world
+}
+
+/// The base scene's light, and its camera at (0, 1.3, −1.9) looking at `target`, 32 x 32.
+fn light_and_camera(world: &mut World, target: Vec3) {
     world.spawn((
         SurfaceBundle::new("light", square(0.3, 1.0, false), diffuse(0.0)),
         Emissive {
             radiance: Spectrum::splat(10.0),
         },
     ));
-    world.spawn(Camera::look_at(
-        Vec3::new(0.0, 1.3, -1.9),
-        Vec3::new(0.0, 0.0, 0.2),
-        0.9,
-        32,
-        32,
-    ));
-    world
+    world.spawn(Camera::look_at(Vec3::new(0.0, 1.3, -1.9), target, 0.9, 32, 32));
 }
 
 /// Per value, the mean over `seeds` renders and the standard error of that mean.
@@ -222,19 +221,7 @@ fn mixed_floor_and_wall() -> World {
         ]),
         diffuse(0.7),
     ));
-    world.spawn((
-        SurfaceBundle::new("light", square(0.3, 1.0, false), diffuse(0.0)),
-        Emissive {
-            radiance: Spectrum::splat(10.0),
-        },
-    ));
-    world.spawn(Camera::look_at(
-        Vec3::new(0.0, 1.3, -1.9),
-        Vec3::new(0.0, 0.3, 0.6),
-        0.9,
-        32,
-        32,
-    ));
+    light_and_camera(&mut world, Vec3::new(0.0, 0.3, 0.6));
     world
 }
 
