@@ -160,6 +160,7 @@
 //! assert!(times.stages.iter().all(|(name, _)| name != "direct_light"));
 //! ```
 
+#![warn(missing_docs)]
 pub mod aov;
 pub mod bsdf;
 pub mod budget;
