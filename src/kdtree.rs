@@ -221,14 +221,9 @@ impl<M: MapLayout> PhotonMap<M> {
             .par_iter()
             .map(|&(_, i)| encode_rgbe(stored.power[i as usize], rgbe_dither(i)))
             .collect();
-        let dirs = if M::KEEPS_NORMAL {
-            &stored.normal
-        } else {
-            &stored.wi
-        };
         map.dir = items
             .par_iter()
-            .map(|&(_, i)| encode_octahedral(dirs[i as usize]))
+            .map(|&(_, i)| encode_octahedral(stored.dir[i as usize]))
             .collect();
         map.flags = items.par_iter().map(|&(_, i)| stored.flags[i as usize]).collect();
         map

@@ -166,10 +166,10 @@ pub struct StoredPhotons<M: MapLayout> {
     pub position: Vec<Vec3>,
     /// Power Φ, W per channel.
     pub power: Vec<Spectrum>,
-    /// Unit direction towards where the photon came from (wi).
-    pub wi: Vec<Vec3>,
-    /// Unit shading normal of the surface, on the side the photon arrived from.
-    pub normal: Vec<Vec3>,
+    /// The one direction the map keeps ([`MapLayout::KEEPS_NORMAL`]): the unit shading
+    /// normal of the surface on the side the photon arrived from (surface maps), or the
+    /// unit direction towards where it came from, wi (the volume map).
+    pub dir: Vec<Vec3>,
     /// [`flags`] bits.
     pub flags: Vec<u8>,
     _kind: PhantomData<M>,
@@ -180,8 +180,7 @@ impl<M: MapLayout> Default for StoredPhotons<M> {
         Self {
             position: Vec::new(),
             power: Vec::new(),
-            wi: Vec::new(),
-            normal: Vec::new(),
+            dir: Vec::new(),
             flags: Vec::new(),
             _kind: PhantomData,
         }
@@ -199,13 +198,13 @@ impl<M: MapLayout> StoredPhotons<M> {
         self.position.is_empty()
     }
 
-    /// Appends one photon.
+    /// Appends one photon arriving from `wi` on a surface of normal `normal` (keeping the
+    /// one of them the map uses).
     #[inline]
     pub fn push(&mut self, position: Vec3, power: Spectrum, wi: Vec3, normal: Vec3, flag: u8) {
         self.position.push(position);
         self.power.push(power);
-        self.wi.push(wi);
-        self.normal.push(normal);
+        self.dir.push(if M::KEEPS_NORMAL { normal } else { wi });
         self.flags.push(flag);
     }
 
@@ -213,8 +212,7 @@ impl<M: MapLayout> StoredPhotons<M> {
     pub fn append(&mut self, mut other: Self) {
         self.position.append(&mut other.position);
         self.power.append(&mut other.power);
-        self.wi.append(&mut other.wi);
-        self.normal.append(&mut other.normal);
+        self.dir.append(&mut other.dir);
         self.flags.append(&mut other.flags);
     }
 
@@ -223,8 +221,7 @@ impl<M: MapLayout> StoredPhotons<M> {
         Self {
             position: Vec::with_capacity(n),
             power: Vec::with_capacity(n),
-            wi: Vec::with_capacity(n),
-            normal: Vec::with_capacity(n),
+            dir: Vec::with_capacity(n),
             flags: Vec::with_capacity(n),
             _kind: PhantomData,
         }

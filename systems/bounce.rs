@@ -50,13 +50,10 @@ fn thin_half(vol: StoredPhotons<Volume>, seed: u64, stream: u64, level: u32) -> 
     let mut out = StoredPhotons::with_capacity(vol.len() / 2 + 1);
     for i in 0..vol.len() {
         if mix64(key ^ i as u64) >> 63 == 0 {
-            out.push(
-                vol.position[i],
-                vol.power[i] * 2.0,
-                vol.wi[i],
-                vol.normal[i],
-                vol.flags[i],
-            );
+            out.position.push(vol.position[i]);
+            out.power.push(vol.power[i] * 2.0);
+            out.dir.push(vol.dir[i]);
+            out.flags.push(vol.flags[i]);
         }
     }
     out

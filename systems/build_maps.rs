@@ -41,8 +41,7 @@ pub fn build_volume_map(
     {
         stored.position.extend_from_slice(&part.position);
         stored.power.extend_from_slice(&part.power);
-        stored.wi.extend_from_slice(&part.wi);
-        stored.normal.extend_from_slice(&part.normal);
+        stored.dir.extend_from_slice(&part.dir);
         stored.flags.extend_from_slice(&part.flags);
     }
     commands.insert_resource(PhotonMap::<Volume>::build(&stored));

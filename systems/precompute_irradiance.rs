@@ -44,7 +44,7 @@ pub fn precompute_irradiance(
             irradiance(
                 &global,
                 stored.position[i],
-                stored.normal[i],
+                stored.dir[i],
                 g.k,
                 g.max_r2,
                 settings.global_estimate,
@@ -55,8 +55,7 @@ pub fn precompute_irradiance(
         .collect();
     let mut cache = StoredPhotons::<Irradiance>::default();
     cache.position = picked.par_iter().map(|&i| stored.position[i]).collect();
-    cache.normal = picked.par_iter().map(|&i| stored.normal[i]).collect();
-    cache.wi = cache.normal.clone();
+    cache.dir = picked.par_iter().map(|&i| stored.dir[i]).collect();
     cache.flags = vec![0; picked.len()];
     cache.power = e;
     commands.insert_resource(PhotonMap::build(&cache));
