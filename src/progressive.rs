@@ -178,7 +178,8 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             passes: Vec::new(),
         };
         let mut sums: Option<PassSums> = None;
-        let mut photons = schedule_sets(&base, RenderSet::Emit, RenderSet::BuildMaps);
+        let mut photons = schedule_sets(&base, RenderSet::Emit, RenderSet::Bounce);
+        let mut maps = schedule_sets(&base, RenderSet::BuildMaps, RenderSet::BuildMaps);
         let mut render = schedule_sets(&base, RenderSet::Render, RenderSet::Render);
         let verbose = world.resource::<Progress>().enabled;
         for i in range.clone() {
@@ -205,11 +206,15 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                 global: Search::within(radii[1]),
                 volume: Search::within(radii[2]),
             });
-            // The previous pass's photons go before this pass's are traced, and the rays
-            // and full-precision photons once its maps are built: memory holds one pass.
+            // The previous pass's photons go before this pass's are traced, the rays once
+            // they are, and the full-precision photons once the maps are built: memory
+            // holds one pass.
             drop_photons(world, true);
             world.insert_resource(RenderStats::default());
             photons.run(world);
+            world.remove_resource::<PhotonRays<Global>>();
+            world.remove_resource::<PhotonRays<Caustic>>();
+            maps.run(world);
             drop_photons(world, false);
             render.run(world);
             let mut pass = world.remove_resource::<RenderStats>().unwrap_or_default();
