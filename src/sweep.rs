@@ -372,14 +372,7 @@ pub fn plot_rate(path: &Path, rows: &[&SweepRow], floor: f64, title: &str, knob:
             .map_err(|e| err(&e))?
             .label(format!("least-squares fit: slope {slope:.3}"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| err(&e))?;
-        Ok(())
+        draw_legend(&mut chart, path)
     })
 }
 
@@ -538,6 +531,20 @@ fn draw_png(
     std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
 }
 
+/// The series' legend in the upper right corner of `chart`.
+fn draw_legend<'a, X: Ranged, Y: Ranged>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>,
+    path: &Path,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| Error::output(path, e.to_string()))
+}
+
 /// Draws relMSE against seconds (log-log), one curve per knob, the Pareto front in black.
 pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
     if rows.is_empty() {
@@ -608,14 +615,7 @@ pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
         chart
             .draw_series(front.iter().map(|&p| Circle::new(p, 7, BLACK.stroke_width(2))))
             .map_err(|e| err(&e))?;
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| err(&e))?;
-        Ok(())
+        draw_legend(&mut chart, path)
     })
 }
 

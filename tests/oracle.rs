@@ -144,15 +144,9 @@ fn furnace_stays_uniform_around_glass_a_perfect_mirror_and_a_chromatic_scatterin
 /// A 20 x 20 m diffuse plane at y = 0 seen from straight above through a narrow camera.
 fn plane_seen_from_above(rho: f32, height: f32) -> World {
     let mut world = World::new();
-    let s = 10.0;
     world.spawn(SurfaceBundle::new(
         "plane",
-        quad([
-            Vec3::new(-s, 0.0, s),
-            Vec3::new(s, 0.0, s),
-            Vec3::new(s, 0.0, -s),
-            Vec3::new(-s, 0.0, -s),
-        ]),
+        common::square(10.0, 0.0, true),
         diffuse(rho),
     ));
     world.spawn(Camera {
@@ -274,16 +268,7 @@ fn radiance_seen_through_water_is_divided_by_n_squared() {
     let (n, le) = (1.33f32, 3.0f32);
     let mut world = World::new();
     world.spawn((
-        SurfaceBundle::new(
-            "floor",
-            quad([
-                Vec3::new(-0.9, 0.0, 0.9),
-                Vec3::new(0.9, 0.0, 0.9),
-                Vec3::new(0.9, 0.0, -0.9),
-                Vec3::new(-0.9, 0.0, -0.9),
-            ]),
-            diffuse(0.0),
-        ),
+        SurfaceBundle::new("floor", common::square(0.9, 0.0, true), diffuse(0.0)),
         Emissive {
             radiance: Spectrum::splat(le),
         },
@@ -329,12 +314,7 @@ fn direct_light_through_an_absorbing_medium_matches_quadrature() {
     let mut world = World::new();
     world.spawn(SurfaceBundle::new(
         "floor",
-        quad([
-            Vec3::new(-1.0, 0.0, 1.0),
-            Vec3::new(1.0, 0.0, 1.0),
-            Vec3::new(1.0, 0.0, -1.0),
-            Vec3::new(-1.0, 0.0, -1.0),
-        ]),
+        common::square(1.0, 0.0, true),
         diffuse(rho),
     ));
     let l = 0.15;

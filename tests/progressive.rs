@@ -13,7 +13,6 @@ use photonmap::pipeline::prepare_world;
 use photonmap::progressive::{PassSums, Progressive, pass_radius, render_passes};
 use photonmap::report::Progress;
 use photonmap::scene::{Camera, Light, Material, SurfaceBundle};
-use photonmap::scenes::quad;
 use photonmap::settings::{RenderSettings, ShowMap};
 
 /// Renders passes `range` of a progressive render of `build()`'s scene.
@@ -127,15 +126,9 @@ const ALBEDO: f32 = 0.5;
 /// ρ/π · I h / d³.
 fn plane_under_light() -> World {
     let mut world = World::new();
-    let s = 2.0;
     world.spawn(SurfaceBundle::new(
         "plane",
-        quad([
-            Vec3::new(-s, 0.0, s),
-            Vec3::new(s, 0.0, s),
-            Vec3::new(s, 0.0, -s),
-            Vec3::new(-s, 0.0, -s),
-        ]),
+        common::square(2.0, 0.0, true),
         Material::Diffuse {
             albedo: Spectrum::splat(ALBEDO),
         },

@@ -25,7 +25,7 @@ use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::aov::{Aovs, PathClass};
 use photonmap::medium::Medium;
-use photonmap::scene::{Camera, Emissive, Label, Material, SurfaceBundle, TriangleMesh};
+use photonmap::scene::{Camera, Emissive, Label, Material, SurfaceBundle};
 use photonmap::scenes::{cuboid, icosphere, quad};
 use photonmap::settings::RenderSettings;
 
@@ -38,27 +38,16 @@ fn diffuse(rho: f32) -> Material {
     }
 }
 
-/// A horizontal square of half-size `s` at height `y`, front facing +Y (`up`) or −Y.
-fn square(s: f32, y: f32, up: bool) -> TriangleMesh {
-    let c = [
-        Vec3::new(-s, y, s),
-        Vec3::new(s, y, s),
-        Vec3::new(s, y, -s),
-        Vec3::new(-s, y, -s),
-    ];
-    let mut q = quad(c);
-    if !up {
-        q.indices.iter_mut().for_each(|t| t.swap(1, 2));
-    }
-    q
-}
-
 /// The base of every scene: a 4 x 4 m floor (ρ = 0.7) and a 0.6 x 0.6 m light facing down
 /// at height 1 (L_e = 10, black on its back), seen from (0, 1.3, −1.9) towards the floor's
 /// centre at 32 x 32.
 fn base() -> World {
     let mut world = World::new();
-    world.spawn(SurfaceBundle::new("floor", square(2.0, 0.0, true), diffuse(0.7)));
+    world.spawn(SurfaceBundle::new(
+        "floor",
+        common::square(2.0, 0.0, true),
+        diffuse(0.7),
+    ));
     light_and_camera(&mut world, Vec3::new(0.0, 0.0, 0.2));
     world
 }
@@ -66,7 +55,7 @@ fn base() -> World {
 /// The base scene's light, and its camera at (0, 1.3, −1.9) looking at `target`, 32 x 32.
 fn light_and_camera(world: &mut World, target: Vec3) {
     world.spawn((
-        SurfaceBundle::new("light", square(0.3, 1.0, false), diffuse(0.0)),
+        SurfaceBundle::new("light", common::square(0.3, 1.0, false), diffuse(0.0)),
         Emissive {
             radiance: Spectrum::splat(10.0),
         },
@@ -205,7 +194,7 @@ fn mixed_floor_and_wall() -> World {
     let mut world = World::new();
     world.spawn(SurfaceBundle::new(
         "floor",
-        square(2.0, 0.0, true),
+        common::square(2.0, 0.0, true),
         Material::Mixed {
             diffuse: Spectrum::splat(0.5),
             specular: Spectrum::splat(0.3),
@@ -311,7 +300,7 @@ fn mirror_ceiling() -> World {
     });
     world.spawn(SurfaceBundle::new(
         "mirror",
-        square(2.0, 1.5, false),
+        common::square(2.0, 1.5, false),
         Material::Mirror {
             reflectance: Spectrum::splat(0.9),
         },

@@ -11,7 +11,7 @@ use photonmap::film::{Film, OutputPaths};
 use photonmap::pipeline::{prepare_world, render_schedule, run};
 use photonmap::report::Progress;
 use photonmap::report::RenderStats;
-use photonmap::scene::Camera;
+use photonmap::scene::{Camera, TriangleMesh};
 use photonmap::settings::{Method, RenderSettings};
 
 /// Runs the default schedule on `world` with `settings` and `threads`, no files written.
@@ -118,4 +118,18 @@ pub fn remove_specular(world: &mut World) {
     for e in specular {
         world.despawn(e);
     }
+}
+
+/// A horizontal square of half-size `s` (m) at height `y`, front facing +Y (`up`) or −Y.
+pub fn square(s: f32, y: f32, up: bool) -> TriangleMesh {
+    let mut q = photonmap::scenes::quad([
+        glam::Vec3::new(-s, y, s),
+        glam::Vec3::new(s, y, s),
+        glam::Vec3::new(s, y, -s),
+        glam::Vec3::new(-s, y, -s),
+    ]);
+    if !up {
+        q.indices.iter_mut().for_each(|t| t.swap(1, 2));
+    }
+    q
 }
