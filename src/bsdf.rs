@@ -5,6 +5,8 @@ use bevy_ecs::prelude::Component;
 use glam::Vec3;
 
 use crate::Spectrum;
+use crate::glossy::{GlossyLobe, GlossySample, MetalRough, RoughDielectric};
+use crate::math::Frame;
 
 /// How a surface scatters light. Parameters are validated at load; hot code trusts them.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
@@ -37,10 +39,23 @@ pub enum Material {
         /// (KHR_materials_volume: -ln(attenuationColor) / attenuationDistance).
         absorption: Spectrum,
     },
+    /// The glTF metallic-roughness BRDF with a GGX lobe ([`MetalRough`]): glossy metal, or
+    /// a Lambertian base under a rough dielectric layer; reflects on both sides.
+    Rough(MetalRough),
+    /// Rough dielectric interface of a closed solid (Walter et al. 2007, [`RoughDielectric`]);
+    /// the normal side is outside (ior 1).
+    RoughGlass {
+        /// Index of refraction inside, > 0.
+        ior: f32,
+        /// GGX width α = roughness², in (0, 1].
+        alpha: f32,
+        /// Beer-Lambert absorption coefficient inside, 1/m per channel.
+        absorption: Spectrum,
+    },
 }
 
 impl Material {
-    /// Diffuse reflectance (zero for specular materials).
+    /// Lambertian reflectance (zero for specular and glossy materials).
     #[inline]
     pub fn diffuse_albedo(&self) -> Spectrum {
         match *self {
@@ -50,11 +65,37 @@ impl Material {
         }
     }
 
-    /// True for mirror and glass: surfaces without a diffuse part, that never store
-    /// photons.
+    /// The albedo AOV's value seen from `cos_o` (shading cosine of the viewer): the
+    /// Lambertian reflectance, a glossy BRDF's directional albedo, 1 for rough glass.
+    pub fn albedo(&self, cos_o: f32) -> Spectrum {
+        match *self {
+            Material::Rough(b) => {
+                let (d, s) = b.lobe_albedos(cos_o);
+                d + s
+            }
+            Material::RoughGlass { .. } => Spectrum::ONE,
+            m => m.diffuse_albedo(),
+        }
+    }
+
+    /// True for mirror and glass: surfaces with only delta lobes, that never store photons.
     #[inline]
     pub fn is_specular(&self) -> bool {
-        !matches!(self, Material::Diffuse { .. } | Material::Mixed { .. })
+        matches!(self, Material::Mirror { .. } | Material::Glass { .. })
+    }
+
+    /// True for glossy (rough metal, rough dielectric layer, rough glass) materials: they
+    /// store photons with their incident direction, and estimates weight each by f_r.
+    #[inline]
+    pub fn is_glossy(&self) -> bool {
+        matches!(self, Material::Rough(_) | Material::RoughGlass { .. })
+    }
+
+    /// True for materials that transmit through a non-delta lobe (rough glass): photons
+    /// from both sides of the surface count.
+    #[inline]
+    pub fn transmits_glossy(&self) -> bool {
+        matches!(self, Material::RoughGlass { .. })
     }
 
     /// True for surfaces with a delta lobe (mirror, glass, a mixed surface's mirror part):
@@ -62,10 +103,131 @@ impl Material {
     #[inline]
     pub fn has_specular(&self) -> bool {
         match *self {
-            Material::Diffuse { .. } => false,
+            Material::Diffuse { .. } | Material::Rough(_) | Material::RoughGlass { .. } => false,
             Material::Mixed { specular, .. } => specular.max_element() > 0.0,
-            _ => true,
+            Material::Mirror { .. } | Material::Glass { .. } => true,
         }
+    }
+
+    /// The reflectances the photon pass's three-way roulette weighs at a hit seen from
+    /// `wo` (shading normal `ns` turned to it): (diffuse, specular) = (ρ, 0) Lambertian,
+    /// (d, s) mixed, (0, r) mirror, (0, 1) glass and rough glass (Fresnel picks the way
+    /// on), and a glossy BRDF's lobes' directional albedos at wo.
+    #[inline]
+    pub fn roulette_reflectances(&self, wo: Vec3, ns: Vec3) -> (Spectrum, Spectrum) {
+        match *self {
+            Material::Diffuse { albedo } => (albedo, Spectrum::ZERO),
+            Material::Mixed { diffuse, specular } => (diffuse, specular),
+            Material::Mirror { reflectance } => (Spectrum::ZERO, reflectance),
+            Material::Glass { .. } | Material::RoughGlass { .. } => (Spectrum::ZERO, Spectrum::ONE),
+            Material::Rough(b) => b.lobe_albedos(wo.dot(ns).clamp(0.0, 1.0)),
+        }
+    }
+
+    /// The rough dielectric seen from the side `front` (outside) or not.
+    #[inline]
+    fn rough_dielectric(ior: f32, alpha: f32, front: bool) -> RoughDielectric {
+        RoughDielectric {
+            alpha,
+            eta: if front { ior } else { 1.0 / ior },
+        }
+    }
+
+    /// f(wo, wi) of a glossy material in world space, 1/sr (zero for other materials):
+    /// `ns` is the shading normal turned to the side of `wo`, `front` whether that side is
+    /// the outside (rough glass).
+    #[inline]
+    pub fn f_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, front: bool, mode: TransportMode) -> Spectrum {
+        let frame = Frame::from_normal(ns);
+        let (lo, li) = (frame.to_local(wo), frame.to_local(wi));
+        match *self {
+            Material::Rough(b) => b.f(lo, li),
+            Material::RoughGlass { ior, alpha, .. } => {
+                Spectrum::splat(Self::rough_dielectric(ior, alpha, front).f(lo, li, mode))
+            }
+            _ => Spectrum::ZERO,
+        }
+    }
+
+    /// Solid-angle pdf of [`Self::sample_glossy`] for `wi`, 1/sr.
+    #[inline]
+    pub fn pdf_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, front: bool) -> f32 {
+        let frame = Frame::from_normal(ns);
+        let (lo, li) = (frame.to_local(wo), frame.to_local(wi));
+        match *self {
+            Material::Rough(b) => b.pdf(lo, li),
+            Material::RoughGlass { ior, alpha, .. } => Self::rough_dielectric(ior, alpha, front).pdf(lo, li),
+            _ => 0.0,
+        }
+    }
+
+    /// Samples a glossy material's whole BSDF (both lobes of a glossy BRDF by their
+    /// mixture, rough glass's reflection or refraction by Fresnel) with `u_lobe` and `u` in
+    /// [0, 1): world direction, weight f |cos| / pdf and pdf. `None` for other materials,
+    /// and where the direction falls on the wrong side of the geometric normal `ng`.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_glossy(
+        &self,
+        wo: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        front: bool,
+        u_lobe: f32,
+        u: glam::Vec2,
+        mode: TransportMode,
+    ) -> Option<GlossySample> {
+        let frame = Frame::from_normal(ns);
+        let lo = frame.to_local(wo);
+        if lo.z <= 0.0 {
+            return None;
+        }
+        let s = match *self {
+            Material::Rough(b) => b.sample(lo, u_lobe, u)?,
+            Material::RoughGlass { ior, alpha, .. } => {
+                Self::rough_dielectric(ior, alpha, front).sample(lo, u_lobe, u, mode)?
+            }
+            _ => return None,
+        };
+        Self::to_world(s, &frame, ng)
+    }
+
+    /// Samples one lobe of a glossy material for the photon pass's roulette (rough glass
+    /// has one, reflection or refraction by Fresnel with `u_lobe`): weight f_lobe |cos| /
+    /// pdf_lobe, importance mode.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_glossy_lobe(
+        &self,
+        lobe: GlossyLobe,
+        wo: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        front: bool,
+        u_lobe: f32,
+        u: glam::Vec2,
+    ) -> Option<GlossySample> {
+        let frame = Frame::from_normal(ns);
+        let lo = frame.to_local(wo);
+        if lo.z <= 0.0 {
+            return None;
+        }
+        let s = match *self {
+            Material::Rough(b) => b.sample_lobe(lobe, lo, u)?,
+            Material::RoughGlass { ior, alpha, .. } => {
+                Self::rough_dielectric(ior, alpha, front).sample(lo, u_lobe, u, TransportMode::Importance)?
+            }
+            _ => return None,
+        };
+        Self::to_world(s, &frame, ng)
+    }
+
+    /// A local sample in world space, dropped if the geometric surface disagrees with the
+    /// shading frame about its side.
+    #[inline]
+    fn to_world(s: GlossySample, frame: &Frame, ng: Vec3) -> Option<GlossySample> {
+        let wi = frame.to_world(s.wi);
+        ((wi.dot(ng) > 0.0) != s.transmitted).then_some(GlossySample { wi, ..s })
     }
 }
 
@@ -115,7 +277,7 @@ impl Material {
         mode: TransportMode,
     ) -> Option<SpecularLobes> {
         match *self {
-            Material::Diffuse { .. } => None,
+            Material::Diffuse { .. } | Material::Rough(_) | Material::RoughGlass { .. } => None,
             Material::Mixed { specular, .. } => Some([
                 Some((
                     SpecularSample {

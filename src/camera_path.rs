@@ -154,15 +154,22 @@ impl CameraPaths<'_> {
         }
         let m = rec.material;
         if !m.is_specular() {
-            // A diffuse part: a visible point. A mixed surface's mirror part is followed
-            // too, weighted by its reflectance s (both parts, no sampling).
+            // A diffuse or glossy part: a visible point. A mixed surface's mirror part is
+            // followed too, weighted by its reflectance s (both parts, no sampling).
             out.sample.push(sample);
             out.key.push(next_key());
             out.weight.push(weight);
-            out.origin.push(self.geom.shading_origin(&sp, ng));
+            // Rays that refract through rough glass leave from the facet itself: the
+            // terminator lift would start them outside the surface they must cross.
+            out.origin.push(if m.transmits_glossy() {
+                sp.origin()
+            } else {
+                self.geom.shading_origin(&sp, ng)
+            });
             out.ng.push(ng);
             out.ns.push(ns);
             out.wo.push(wo);
+            out.outside.push(front);
             out.material.push(m);
             if !m.has_specular() {
                 return;

@@ -12,14 +12,32 @@ use crate::rng::Rng;
 /// Irradiance (W/m²) at the surface point `o` (geometric normal `ng`, shading normal `ns`,
 /// both on the lit side) from every emitter, by shadow rays: one per point light, spot
 /// and sun, `shadow_rays` per area light (soft shadows), each attenuated by the medium's
-/// transmittance if there is one.
+/// transmittance if there is one. A Lambertian surface of albedo ρ reflects ρ/π times it.
 pub fn direct_irradiance(
+    geom: &SceneGeometry,
+    lights: &LightSet,
+    medium: Option<&Medium>,
+    shadow_rays: u32,
+    at: (Origin, Vec3, Vec3),
+    rng: &mut Rng,
+) -> Spectrum {
+    direct_reflected(geom, lights, medium, shadow_rays, at, rng, |_| Spectrum::ONE)
+}
+
+/// Radiance (W/(m² sr)) reflected by the surface point `o` from every emitter's direct
+/// light, by the shadow rays of [`direct_irradiance`], each weighted by the BRDF `f(ωi)`
+/// (1/sr) towards the viewer: Σ f L cos θ / pdf. Light from behind the surface is not
+/// sampled (a rough dielectric's transmission of direct light from the far side is left
+/// to the photon maps).
+#[allow(clippy::too_many_arguments)]
+pub fn direct_reflected(
     geom: &SceneGeometry,
     lights: &LightSet,
     medium: Option<&Medium>,
     shadow_rays: u32,
     (o, ng, ns): (Origin, Vec3, Vec3),
     rng: &mut Rng,
+    f: impl Fn(Vec3) -> Spectrum,
 ) -> Spectrum {
     let mut e = Spectrum::ZERO;
     for emitter in &lights.emitters {
@@ -38,7 +56,7 @@ pub fn direct_irradiance(
             }
             if geom.unoccluded(geom.spawn(o, ng, ls.wi), ls.wi, ls.dist) {
                 let t = medium.map_or(Spectrum::ONE, |md| md.transmittance(ls.dist));
-                e += t * ls.li_over_pdf * (cos / m as f32);
+                e += t * ls.li_over_pdf * f(ls.wi) * (cos / m as f32);
             }
         }
     }

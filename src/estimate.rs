@@ -244,7 +244,82 @@ pub fn nearest_photons<M: MapLayout>(
     max_r2: f32,
     scratch: &mut KnnScratch,
 ) -> f32 {
-    map.knn(p, k, max_r2, scratch, |i| map.dir(i).dot(n) > NORMAL_AGREEMENT)
+    if map.has_incident() {
+        map.knn(p, k, max_r2, scratch, |i| faces(map, i, n))
+    } else {
+        map.knn(p, k, max_r2, scratch, |i| map.dir(i).dot(n) > NORMAL_AGREEMENT)
+    }
+}
+
+/// Whether surface photon `i` counts at a point of normal `n`: its surface normal agrees
+/// with `n` ([`NORMAL_AGREEMENT`]), or, for a photon on a glossy surface (which keeps its
+/// incident direction instead), it arrived from the side of `n`.
+#[inline]
+fn faces<M: MapLayout>(map: &PhotonMap<M>, i: u32, n: Vec3) -> bool {
+    let c = map.dir(i).dot(n);
+    if map.photon_flags(i) & flags::surface::INCIDENT != 0 {
+        c > 0.0
+    } else {
+        c > NORMAL_AGREEMENT
+    }
+}
+
+/// What a glossy point's estimate needs of the surface: position, shading normal (turned
+/// to the viewer), the direction to the viewer, whether that side is the outside, and the
+/// material.
+#[derive(Clone, Copy, Debug)]
+pub struct GlossyPoint {
+    /// Position, m.
+    pub p: Vec3,
+    /// Unit shading normal on the viewer's side.
+    pub ns: Vec3,
+    /// Unit direction towards the viewer.
+    pub wo: Vec3,
+    /// The viewer's side is the material's outside (rough glass: ior 1 there).
+    pub front: bool,
+    /// The glossy material.
+    pub material: crate::bsdf::Material,
+}
+
+/// Radiance (W/(m² sr)) a glossy surface sends towards `g.wo` from the photons of `map`:
+/// Σ w f_r(ω_p, ω_o) Φ_p / (norm π r²) over the k nearest photons stored on glossy
+/// surfaces (which keep their incident direction ω_p) whose flags include `required`,
+/// arriving on the viewer's side of `g.ns` (either side for rough glass, whose
+/// transmission f_r weighs); f_r in radiance mode. The density estimate of Jensen's
+/// L_r = Σ f_r Φ_p / ΔA, for any BRDF.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
+    map: &PhotonMap<M>,
+    g: &GlossyPoint,
+    required: u8,
+    k: usize,
+    max_r2: f32,
+    estimate: Estimate,
+    filter: &F,
+    scratch: &mut KnnScratch,
+) -> Spectrum {
+    if !map.has_incident() {
+        return Spectrum::ZERO;
+    }
+    let both_sides = g.material.transmits_glossy();
+    let need = flags::surface::INCIDENT | required;
+    let r2 = map.knn(g.p, k, max_r2, scratch, |i| {
+        map.photon_flags(i) & need == need && (both_sides || map.dir(i).dot(g.ns) > 0.0)
+    });
+    if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return Spectrum::ZERO;
+    }
+    let in_disk = |i: u32| match estimate {
+        Estimate::Sphere => true,
+        Estimate::Disk => (map.position(i) - g.p).dot(g.ns).powi(2) <= DISK_THICKNESS * DISK_THICKNESS * r2,
+    };
+    let mode = crate::bsdf::TransportMode::Radiance;
+    let found = scratch.found().filter(|&(i, _)| in_disk(i)).map(|(i, d2)| {
+        let f = g.material.f_glossy(g.wo, map.dir(i), g.ns, g.front, mode);
+        (d2, map.power(i) * f)
+    });
+    filter.estimate(found, r2)
 }
 
 /// The second half of [`irradiance`]: the filtered estimate over the photons in `scratch`
@@ -350,7 +425,7 @@ pub fn medium_last_irradiance(
     scratch: &mut KnnScratch,
 ) -> Spectrum {
     let r2 = map.knn(p, k, max_r2, scratch, |i| {
-        map.photon_flags(i) & flags::surface::MEDIUM_LAST != 0 && map.dir(i).dot(n) > NORMAL_AGREEMENT
+        map.photon_flags(i) & flags::surface::MEDIUM_LAST != 0 && faces(map, i, n)
     });
     if r2 <= 0.0 {
         return Spectrum::ZERO;

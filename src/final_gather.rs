@@ -1,6 +1,7 @@
 //! Final gathering (Jensen 1996): the indirect diffuse light at a visible point, from
-//! cosine-distributed gather rays whose first diffuse hit returns the global map's
-//! estimate ρ'/π E_g there (the map holds that point's complete incident light, direct
+//! cosine-distributed gather rays (at a glossy point, rays sampled from its BSDF) whose
+//! first diffuse hit returns the global map's estimate ρ'/π E_g there (at a glossy hit,
+//! Σ f_r Φ / πr²) (the map holds that point's complete incident light, direct
 //! photons included), or the precomputed irradiance of the nearest radiance photon
 //! (Christensen 1999). Gather rays follow mirrors and glass by the shared specular rule;
 //! emitters and caustic paths they see add nothing (shadow rays and the caustic map hold
@@ -10,7 +11,9 @@ use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
-use crate::estimate::{Estimate, Filter, Search, cached_irradiance, irradiance};
+use crate::estimate::{
+    Estimate, Filter, GlossyPoint, Search, cached_irradiance, glossy_radiance, irradiance,
+};
 use crate::geometry::{Origin, SceneGeometry};
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::math::{Frame, beer_lambert};
@@ -18,6 +21,18 @@ use crate::medium::Medium;
 use crate::photon::{Global, Irradiance};
 use crate::rng::Rng;
 use crate::sampling::cosine_hemisphere;
+
+/// Uniform sample `i` of `n` over a √n × √n grid of [0, 1)² (uniform past the grid).
+#[inline]
+fn stratified(i: u32, n: u32, rng: &mut Rng) -> Vec2 {
+    let side = (n as f32).sqrt().floor().max(1.0) as u32;
+    let j = rng.uniform2();
+    if i < side * side {
+        (Vec2::new((i % side) as f32, (i / side) as f32) + j) / side as f32
+    } else {
+        j
+    }
+}
 
 /// Specular bounces a final-gather ray follows before it gives up.
 pub const GATHER_SPECULAR_DEPTH: u32 = 8;
@@ -51,35 +66,67 @@ impl FinalGather<'_> {
         rng: &mut Rng,
         scratch: &mut KnnScratch,
     ) -> Spectrum {
-        let side = (n as f32).sqrt().floor().max(1.0) as u32;
         let frame = Frame::from_normal(ns);
         let mut sum = Spectrum::ZERO;
         for i in 0..n {
-            let j = rng.uniform2();
-            let u = if i < side * side {
-                (Vec2::new((i % side) as f32, (i / side) as f32) + j) / side as f32
-            } else {
-                j
-            };
+            let u = stratified(i, n, rng);
             let wi = frame.to_world(cosine_hemisphere(u));
             if wi.dot(ng) <= 0.0 {
                 continue;
             }
-            sum += self.radiance(self.geom.spawn(o, ng, wi), wi, rng, scratch);
+            sum += self.radiance(self.geom.spawn(o, ng, wi), wi, None, rng, scratch);
         }
         // Estimator L cos/π / (cos/π) = L, averaged over the rays.
         sum / n.max(1) as f32
     }
 
+    /// Mean over `n` gather rays sampled from a glossy point's BSDF (stratified as
+    /// [`Self::incident`]) of f_r L |cos| / pdf: the radiance it reflects (or transmits)
+    /// towards `g.wo` from indirect light, W/(m² sr). `o` and `ng` as for
+    /// [`Self::incident`]; a ray refracted into rough glass travels inside it.
+    pub fn glossy(
+        &self,
+        g: &GlossyPoint,
+        (o, ng): (Origin, Vec3),
+        n: u32,
+        rng: &mut Rng,
+        scratch: &mut KnnScratch,
+    ) -> Spectrum {
+        let mut sum = Spectrum::ZERO;
+        for i in 0..n {
+            let u = stratified(i, n, rng);
+            let mode = TransportMode::Radiance;
+            let Some(s) = g
+                .material
+                .sample_glossy(g.wo, g.ns, ng, g.front, rng.uniform(), u, mode)
+            else {
+                continue;
+            };
+            let inside = match (s.transmitted, g.material) {
+                (true, Material::RoughGlass { absorption, .. }) => g.front.then_some(absorption),
+                _ => None,
+            };
+            sum += s.weight * self.radiance(self.geom.spawn(o, ng, s.wi), s.wi, inside, rng, scratch);
+        }
+        sum / n.max(1) as f32
+    }
+
     /// Radiance returned along a gather ray: the global map's estimate at its first
-    /// diffuse hit, through any mirrors and glass on the way (at a mixed surface, its
-    /// diffuse part's estimate plus what its mirror part reflects). Outside glass, the
-    /// medium only attenuates the segment (light it scatters onto the gathering point is
-    /// the `MEDIUM_LAST` estimate).
-    fn radiance(&self, mut o: Vec3, mut d: Vec3, rng: &mut Rng, scratch: &mut KnnScratch) -> Spectrum {
+    /// diffuse or glossy hit, through any mirrors and glass on the way (at a mixed surface,
+    /// its diffuse part's estimate plus what its mirror part reflects). `inside`: the
+    /// absorption of the glass the ray starts in, if any. Outside glass, the medium only
+    /// attenuates the segment (light it scatters onto the gathering point is the
+    /// `MEDIUM_LAST` estimate).
+    fn radiance(
+        &self,
+        mut o: Vec3,
+        mut d: Vec3,
+        mut inside: Option<Spectrum>,
+        rng: &mut Rng,
+        scratch: &mut KnnScratch,
+    ) -> Spectrum {
         let mut beta = Spectrum::ONE;
         let mut sum = Spectrum::ZERO;
-        let mut inside: Option<Spectrum> = None;
         for _ in 0..GATHER_SPECULAR_DEPTH {
             let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
                 return sum;
@@ -94,6 +141,19 @@ impl FinalGather<'_> {
             let front = wo.dot(sp.ng) >= 0.0;
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
             let m = self.geom.record(&sp).material;
+            if m.is_glossy() {
+                let g = GlossyPoint {
+                    p: sp.p,
+                    ns,
+                    wo,
+                    front,
+                    material: m,
+                };
+                let (k, r2) = (self.search.k, self.search.max_r2);
+                return sum
+                    + beta
+                        * glossy_radiance(self.global, &g, 0, k, r2, self.estimate, &Filter::None, scratch);
+            }
             if !m.is_specular() {
                 let e = self
                     .irradiance
@@ -115,6 +175,12 @@ impl FinalGather<'_> {
             o = self.geom.spawn(sp.origin(), ng, d);
         }
         sum
+    }
+
+    /// The global map's radiance estimate at a glossy point, W/(m² sr).
+    pub fn global_glossy(&self, g: &GlossyPoint, scratch: &mut KnnScratch) -> Spectrum {
+        let (k, r2) = (self.search.k, self.search.max_r2);
+        glossy_radiance(self.global, g, 0, k, r2, self.estimate, &Filter::None, scratch)
     }
 
     /// The global map's irradiance estimate at `p` (normal `n`), W/m².

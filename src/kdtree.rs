@@ -11,7 +11,7 @@
 //!
 //! Bytes per photon: position 6 (three 16-bit coordinates quantised over the photon's
 //! leaf box: error below leaf extent / 2^17), power 4 (RGBE), a direction 2 (octahedral:
-//! the surface normal, or wi in the volume map), flags 1: **13 bytes**, plus per leaf its
+//! the surface normal, or wi in the volume map and for photons on glossy surfaces), flags 1: **13 bytes**, plus per leaf its
 //! box (24 bytes) and per internal node its split (8 bytes): 14.0 bytes a photon for a
 //! full last level, at most 15 (half of it empty), against Jensen's 20.
 
@@ -62,6 +62,9 @@ pub struct PhotonMap<M: MapLayout> {
     dir: Vec<u16>,
     /// Photon flags, slot order.
     flags: Vec<u8>,
+    /// Some photon's direction is an incident direction (a surface map's photons on
+    /// glossy surfaces, [`crate::photon::flags::surface::INCIDENT`]), not a normal.
+    incident: bool,
     /// Each non-empty leaf's box.
     leaves: Vec<LeafBox>,
     /// Internal nodes, heap order.
@@ -77,6 +80,7 @@ impl<M: MapLayout> Default for PhotonMap<M> {
             power: Vec::new(),
             dir: Vec::new(),
             flags: Vec::new(),
+            incident: false,
             leaves: Vec::new(),
             nodes: Vec::new(),
             _kind: PhantomData,
@@ -226,7 +230,18 @@ impl<M: MapLayout> PhotonMap<M> {
             .map(|&(_, i)| encode_octahedral(stored.dir[i as usize]))
             .collect();
         map.flags = items.par_iter().map(|&(_, i)| stored.flags[i as usize]).collect();
+        map.incident = M::KEEPS_NORMAL
+            && map
+                .flags
+                .par_iter()
+                .any(|f| f & crate::photon::flags::surface::INCIDENT != 0);
         map
+    }
+
+    /// True when some photon's direction column holds its incident direction (photons on
+    /// glossy surfaces), not a surface normal.
+    pub fn has_incident(&self) -> bool {
+        self.incident
     }
 
     /// Number of photons.

@@ -10,6 +10,9 @@
 //!   Fresnel picks reflection or refraction, and a refraction scales radiance by (η_i/η_t)².
 //!   A mixed surface (diffuse d plus mirror s) takes its diffuse part with probability
 //!   max d / (max d + max s), its mirror part otherwise, each weighted by the inverse.
+//! * **Glossy surfaces** (rough metal and dielectric layers, rough glass) by their BSDF's
+//!   sampling ([`Material::sample_glossy`]), with next-event estimation on the viewer's
+//!   side weighted by f_r |cos| and MIS against the BSDF's pdf.
 //! * **The medium** (homogeneous, filling all space outside closed objects) by free flights
 //!   with the single-sample channel mixture (pbrt-v4's spectral MIS with one channel chosen
 //!   uniformly): a flight samples t with σ_t,c of a uniformly chosen channel c, and every
@@ -145,7 +148,7 @@ impl<'a> PathTracer<'a> {
                         out.light[c as usize] += beta
                             * self.next_event(x, x, None, rng, |wi| {
                                 let p = henyey_greenstein(wi.dot(d), m.g);
-                                (p, p)
+                                (Spectrum::splat(p), p)
                             });
                         let wi = sample_henyey_greenstein(d, m.g, rng.uniform2());
                         prev = Some((x, henyey_greenstein(wi.dot(d), m.g)));
@@ -199,6 +202,45 @@ impl<'a> PathTracer<'a> {
                 _ => 0.0,
             };
             let origin = |wi: Vec3| self.geom.spawn(sp.origin(), ng, wi);
+            if m.is_glossy() {
+                // ---- A glossy surface: next-event estimation and a BSDF-sampled bounce ----
+                let mode = TransportMode::Radiance;
+                let nee = match class {
+                    Classify::Camera => {
+                        out.albedo += beta * m.albedo(wo.dot(ns));
+                        PathClass::Direct
+                    }
+                    Classify::Visible { .. } => PathClass::Indirect,
+                    Classify::Settled(c) => c,
+                };
+                out.light[nee as usize] += beta
+                    * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
+                        let f = m.f_glossy(wo, wi, ns, front, mode) * wi.dot(ns).abs();
+                        (f, m.pdf_glossy(wo, wi, ns, front))
+                    });
+                let Some(s) = m.sample_glossy(wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode) else {
+                    break;
+                };
+                class = match class {
+                    Classify::Camera => Classify::Visible { specular: false },
+                    Classify::Visible { .. } => Classify::Settled(PathClass::Indirect),
+                    settled => settled,
+                };
+                beta *= s.weight;
+                // Next-event estimation samples lights on the viewer's side only: a refracted
+                // ray that meets an emitter is the one strategy for that light (weight 1).
+                prev = (!s.transmitted).then_some((sp.p, s.pdf));
+                if let (true, Material::RoughGlass { ior, absorption, .. }) = (s.transmitted, m) {
+                    glass = front.then_some(absorption);
+                    let eta = if front { ior } else { 1.0 / ior };
+                    eta_scale *= eta * eta;
+                }
+                (o, d) = (origin(s.wi), s.wi);
+                if !roulette(&mut beta, eta_scale, depth, rng) {
+                    break;
+                }
+                continue;
+            }
             if p_diffuse > 0.0 {
                 // ---- Next-event estimation ----
                 let nee = match class {
@@ -212,7 +254,7 @@ impl<'a> PathTracer<'a> {
                 out.light[nee as usize] += beta * albedo / PI
                     * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
                         let cos = wi.dot(ns).max(0.0);
-                        (cos, p_diffuse * cos / PI)
+                        (Spectrum::splat(cos), p_diffuse * cos / PI)
                     });
             }
             let diffuse_lobe = p_diffuse >= 1.0 || (p_diffuse > 0.0 && rng.uniform() < p_diffuse);
@@ -257,8 +299,9 @@ impl<'a> PathTracer<'a> {
 
     /// Next-event estimation from the scattering point `at` (shadow rays leave from
     /// `origin`): light arriving from one emitter, times `scatter(wi)` = (f, pdf), the
-    /// scattering function's value (|cos θ| for a surface, without its constant ρ/π; the
-    /// phase function in the medium) and its sampling pdf for the MIS weight. `surface` is
+    /// scattering function's value (|cos θ| for a Lambertian surface, without its constant
+    /// ρ/π; f_r |cos θ| for a glossy one; the phase function in the medium) and its
+    /// sampling pdf for the MIS weight. `surface` is
     /// the geometric normal turned to the viewer and the glass the point is inside, for
     /// surface points; medium points pass `None`.
     #[inline]
@@ -268,7 +311,7 @@ impl<'a> PathTracer<'a> {
         origin: Vec3,
         surface: Option<(Vec3, Option<Spectrum>)>,
         rng: &mut Rng,
-        scatter: impl Fn(Vec3) -> (f32, f32),
+        scatter: impl Fn(Vec3) -> (Spectrum, f32),
     ) -> Spectrum {
         if self.lights.emitters.is_empty() {
             return Spectrum::ZERO;
@@ -287,7 +330,7 @@ impl<'a> PathTracer<'a> {
             Some(_) => return Spectrum::ZERO,
             None => None,
         };
-        if f <= 0.0 || !self.geom.unoccluded(origin, ls.wi, ls.dist) {
+        if f.max_element() <= 0.0 || !self.geom.unoccluded(origin, ls.wi, ls.dist) {
             return Spectrum::ZERO;
         }
         let tr = match (glass, self.medium) {

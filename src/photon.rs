@@ -100,6 +100,9 @@ pub mod flags {
         /// The last event before this hit other than mirror or glass bounces was a
         /// scattering in the medium (L … M S* D).
         pub const MEDIUM_LAST: u8 = 1 << 4;
+        /// Stored on a glossy surface: the direction column holds the incident direction
+        /// wi (for f_r(x, wi, wo)) instead of the surface normal.
+        pub const INCIDENT: u8 = 1 << 5;
     }
 
     /// Flags of volume photons.
@@ -204,7 +207,8 @@ impl<M: MapLayout> StoredPhotons<M> {
     pub fn push(&mut self, position: Vec3, power: Spectrum, wi: Vec3, normal: Vec3, flag: u8) {
         self.position.push(position);
         self.power.push(power);
-        self.dir.push(if M::KEEPS_NORMAL { normal } else { wi });
+        let normal_kept = M::KEEPS_NORMAL && flag & flags::surface::INCIDENT == 0;
+        self.dir.push(if normal_kept { normal } else { wi });
         self.flags.push(flag);
     }
 

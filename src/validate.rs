@@ -88,18 +88,45 @@ pub fn material(m: &Material) -> Result<(), String> {
             reflectance(specular, "specular reflectance")?;
             reflectance(diffuse + specular, "diffuse + specular reflectance")
         }
-        Material::Glass { ior, absorption } => {
-            if !(ior.is_finite() && ior > 0.0) {
-                return Err(format!("ior {ior} must be a positive number"));
-            }
-            if !is_valid_sample(absorption) {
-                return Err(format!(
-                    "glass absorption {absorption} must be finite and non-negative"
-                ));
-            }
-            Ok(())
+        Material::Glass { ior, absorption } => glass(ior, absorption),
+        Material::RoughGlass {
+            ior,
+            alpha,
+            absorption,
+        } => {
+            roughness(alpha)?;
+            glass(ior, absorption)
+        }
+        Material::Rough(b) => {
+            reflectance(b.base, "base colour")?;
+            reflectance(b.f0, "specular F0")?;
+            reflectance(Spectrum::splat(b.metallic), "metallic")?;
+            reflectance(Spectrum::splat(b.f90), "specular factor")?;
+            roughness(b.alpha)
         }
     }
+}
+
+/// A GGX width in (0, 1].
+fn roughness(alpha: f32) -> Result<(), String> {
+    if alpha > 0.0 && alpha <= 1.0 {
+        Ok(())
+    } else {
+        Err(format!("GGX alpha (roughness²) {alpha} must be in (0, 1]"))
+    }
+}
+
+/// A dielectric's ior and interior absorption.
+fn glass(ior: f32, absorption: Spectrum) -> Result<(), String> {
+    if !(ior.is_finite() && ior > 0.0) {
+        return Err(format!("ior {ior} must be a positive number"));
+    }
+    if !is_valid_sample(absorption) {
+        return Err(format!(
+            "glass absorption {absorption} must be finite and non-negative"
+        ));
+    }
+    Ok(())
 }
 
 /// Emitted radiance finite and non-negative.

@@ -79,10 +79,28 @@ pub struct VisiblePoints {
     pub ns: Vec<Vec3>,
     /// Per visible point: direction towards the camera (the outgoing direction).
     pub wo: Vec<Vec3>,
-    /// Per visible point: the surface's material (diffuse).
+    /// Per visible point: the camera's side is the material's outside (its normal side;
+    /// rough glass: ior 1 there).
+    pub outside: Vec<bool>,
+    /// Per visible point: the surface's material (diffuse, mixed or glossy).
     pub material: Vec<Material>,
     /// Medium segments the camera paths crossed outside glass.
     pub segments: MediumSegments,
+}
+
+impl VisiblePoints {
+    /// Visible point `i` as a glossy estimate's query, if its material is glossy.
+    #[inline]
+    pub fn glossy_point(&self, i: usize) -> Option<crate::estimate::GlossyPoint> {
+        let material = self.material[i];
+        material.is_glossy().then(|| crate::estimate::GlossyPoint {
+            p: self.origin[i].p,
+            ns: self.ns[i],
+            wo: self.wo[i],
+            front: self.outside[i],
+            material,
+        })
+    }
 }
 
 /// Straight pieces of camera paths through the scene's medium, in columns.
@@ -117,6 +135,7 @@ impl VisiblePoints {
         self.ng.clear();
         self.ns.clear();
         self.wo.clear();
+        self.outside.clear();
         self.material.clear();
         let s = &mut self.segments;
         s.sample.clear();
@@ -158,6 +177,7 @@ impl VisiblePoints {
         self.ng.append(&mut other.ng);
         self.ns.append(&mut other.ns);
         self.wo.append(&mut other.wo);
+        self.outside.append(&mut other.outside);
         self.material.append(&mut other.material);
         let (s, o) = (&mut self.segments, &mut other.segments);
         s.sample.extend(o.sample.drain(..).map(|x| x + base));

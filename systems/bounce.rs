@@ -23,6 +23,7 @@ use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
 use crate::effects::Effects;
 use crate::geometry::SceneGeometry;
+use crate::glossy::GlossyLobe;
 use crate::math::Frame;
 use crate::math::{beer_lambert, is_valid_sample};
 use crate::medium::{Medium, sample_henyey_greenstein};
@@ -81,32 +82,47 @@ pub trait InteractionRule: Send + Sync + 'static {
     /// specular reflectance `s` (either may be zero) for uniform `xi` in [0, 1): diffuse
     /// reflection if `xi` < P_d, specular if P_d ≤ `xi` < P_d + P_s, else absorption, with
     /// P_d = [`Self::probability`]`(d, Φ)` and P_s likewise, both divided by P_d + P_s where
-    /// that exceeds 1 (the max rule can give that even with d + s < 1 per channel). The
-    /// chosen lobe carries Φ d / P_d (or Φ s / P_s), so the expected power of each lobe is
-    /// Φ d (Φ s): unbiased wherever the lobe's reflectance is non-zero.
+    /// that exceeds 1 (the max rule can give that even with d + s < 1 per channel). Returns
+    /// the lobe and its probability P: the photon goes on with Φ f |cos| / (pdf P), the
+    /// lobe's sample weight over P, which is Φ d / P_d (Φ s / P_s) for the seed's constant
+    /// lobes, so the expected power of each lobe is kept: unbiased wherever the lobe's
+    /// reflectance is non-zero. For angle-dependent lobes `d` and `s` are their
+    /// directional albedos at the photon's incident direction.
     #[inline]
-    fn choose(d: Spectrum, s: Spectrum, phi: Spectrum, xi: f32) -> Option<(Lobe, Spectrum)> {
+    fn choose_lobe(d: Spectrum, s: Spectrum, phi: Spectrum, xi: f32) -> Option<(Lobe, f32)> {
         let (mut pd, mut ps) = (Self::probability(d, phi), Self::probability(s, phi));
         let sum = pd + ps;
         if sum > 1.0 {
             (pd, ps) = (pd / sum, ps / sum);
         }
         if xi < pd {
-            Some((Lobe::Diffuse, phi * d / pd))
+            Some((Lobe::Diffuse, pd))
         } else if xi < pd + ps {
-            Some((Lobe::Specular, phi * s / ps))
+            Some((Lobe::Specular, ps))
         } else {
             None
         }
+    }
+
+    /// [`Self::choose_lobe`] for constant lobes: the lobe and the power it carries on,
+    /// Φ d / P_d or Φ s / P_s.
+    #[inline]
+    fn choose(d: Spectrum, s: Spectrum, phi: Spectrum, xi: f32) -> Option<(Lobe, Spectrum)> {
+        let (lobe, p) = Self::choose_lobe(d, s, phi, xi)?;
+        Some(match lobe {
+            Lobe::Diffuse => (lobe, phi * d / p),
+            Lobe::Specular => (lobe, phi * s / p),
+        })
     }
 }
 
 /// The lobe a photon leaves a surface by.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Lobe {
-    /// Lambertian reflection.
+    /// Lambertian reflection (a glossy BRDF's diffuse base).
     Diffuse,
-    /// Mirror reflection or glass (reflection or refraction, picked by Fresnel).
+    /// Mirror reflection or glass (reflection or refraction, picked by Fresnel), or a
+    /// glossy surface's GGX lobe.
     Specular,
 }
 
@@ -465,13 +481,18 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             (-sp.ng, -sp.ns)
         };
         let xi = rng.uniform();
-        let albedo = material.diffuse_albedo();
         if !material.is_specular() {
-            // A surface with a diffuse part stores the photon arriving (its full power: the
-            // estimate applies d / π), then the roulette picks the way on.
+            // A surface with a diffuse or glossy part stores the photon arriving (its full
+            // power: the estimate applies f_r), then the roulette picks the way on. Glossy
+            // surfaces keep its incident direction instead of the normal.
+            let incident = if material.is_glossy() {
+                flags::surface::INCIDENT
+            } else {
+                0
+            };
             if M::CAUSTIC_PATHS_ONLY {
                 if specular_bounces > 0 && diffuse_bounces == 0 {
-                    out.push(sp.p, phi, wo, ns, flags::surface::CAUSTIC);
+                    out.push(sp.p, phi, wo, ns, flags::surface::CAUSTIC | incident);
                 }
             } else {
                 let mut flag = if depth == 0 {
@@ -484,23 +505,42 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 if last_event_in_medium {
                     flag |= flags::surface::MEDIUM_LAST;
                 }
-                out.push(sp.p, phi, wo, ns, flag);
+                out.push(sp.p, phi, wo, ns, flag | incident);
             }
         }
-        // The seed's roulette over the diffuse part d and the specular part s (a mirror's
-        // reflectance, a mixed surface's s); glass has s = 1, and Fresnel picks its lobe.
-        let specular_part = match material {
-            Material::Mirror { reflectance } => reflectance,
-            Material::Mixed { specular, .. } => specular,
-            Material::Glass { .. } => Spectrum::ONE,
-            Material::Diffuse { .. } => Spectrum::ZERO,
-        };
-        if M::CAUSTIC_PATHS_ONLY && matches!(material, Material::Diffuse { .. }) {
-            return depth as u64 + 1; // the caustic pass ends at its first diffuse surface
+        if M::CAUSTIC_PATHS_ONLY && !material.has_specular() {
+            return depth as u64 + 1; // the caustic pass ends at its first non-specular surface
         }
-        let Some((lobe, scattered)) = R::choose(albedo, specular_part, phi, xi) else {
+        // The seed's roulette over the diffuse part d and the specular part s (a mirror's
+        // reflectance, a mixed surface's s, a glossy BRDF's lobes' albedos at wo); glass
+        // has s = 1, and Fresnel picks its lobe.
+        let (d_part, s_part) = material.roulette_reflectances(wo, ns);
+        let Some((lobe, p_lobe)) = R::choose_lobe(d_part, s_part, phi, xi) else {
             return depth as u64 + 1;
         };
+        let front = wo.dot(sp.ng) >= 0.0;
+        if material.is_glossy() {
+            // ---- A glossy lobe: f_lobe |cos| / (pdf_lobe P_lobe) ----
+            let glossy_lobe = match lobe {
+                Lobe::Diffuse => GlossyLobe::Diffuse,
+                Lobe::Specular => GlossyLobe::Specular,
+            };
+            let Some(s) =
+                material.sample_glossy_lobe(glossy_lobe, wo, ns, ng, front, rng.uniform(), rng.uniform2())
+            else {
+                return depth as u64 + 1;
+            };
+            phi = phi * s.weight / p_lobe;
+            if let (true, Material::RoughGlass { absorption, .. }) = (s.transmitted, material) {
+                inside_glass = front.then_some(absorption);
+            }
+            after = "glossy vertex";
+            o = geom.spawn(sp.origin(), sp.ng, s.wi);
+            d = s.wi;
+            diffuse_bounces += 1;
+            last_event_in_medium = false;
+            continue;
+        }
         match lobe {
             Lobe::Diffuse => {
                 if M::CAUSTIC_PATHS_ONLY {
@@ -511,7 +551,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 // 0.999 smooth furnace lost 60% over its ~1000 bounces), and pbrt's SPPM
                 // leaves it out too; `transport::interreflection_off_a_coarse_smooth_shaded_
                 // diffuse_sphere` agrees with the oracle without it (+0.55%, 2.5σ).
-                phi = scattered;
+                phi = phi * d_part / p_lobe;
                 after = "diffuse vertex";
                 let mut wi = Frame::from_normal(ns).to_world(cosine_hemisphere(rng.uniform2()));
                 if wi.dot(ng) <= 0.0 {
@@ -528,13 +568,12 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 // P_s and scaled its power by s/P_s; for glass (s = 1, P_s = 1) the Fresnel
                 // split picks reflection or refraction with the same uniform number.
                 let m = material;
-                let front = wo.dot(sp.ng) >= 0.0;
                 let Some(s) = m.sample_specular(wo, ns, ng, front, xi, TransportMode::Importance) else {
                     return depth as u64 + 1;
                 };
                 phi = match m {
                     Material::Glass { .. } => phi * s.weight,
-                    _ => scattered,
+                    _ => phi * s_part / p_lobe,
                 };
                 if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
                     inside_glass = front.then_some(absorption);

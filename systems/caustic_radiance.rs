@@ -1,5 +1,6 @@
 //! Render stage, set `Shade`: caustics at every visible point, ρ/π E_c from the caustic
-//! map's k nearest photons weighted by the filter `F` (path class L S+ D).
+//! map's k nearest photons weighted by the filter `F`, or Σ f_r Φ / πr² at a glossy point
+//! (path class L S+ D).
 //!
 //! Reads: [`VisiblePoints`], [`PhotonMap<Caustic>`], [`CausticFilter<F>`], [`Searches`],
 //! [`RenderSettings`]. Writes:
@@ -13,7 +14,7 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::estimate::{CausticFilter, PhotonFilter, Searches, irradiance};
+use crate::estimate::{CausticFilter, PhotonFilter, Searches, glossy_radiance, irradiance};
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::Caustic;
 use crate::report::{Stage, StageTimes};
@@ -38,6 +39,10 @@ pub fn caustic_radiance<F: PhotonFilter>(
         (0..p.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
+                if let Some(g) = p.glossy_point(i) {
+                    let (k, r2) = (search.k, search.max_r2);
+                    return glossy_radiance(&map, &g, 0, k, r2, estimate, &filter.0, scratch);
+                }
                 let (x, n) = (p.origin[i].p, p.ns[i]);
                 let e = irradiance(&map, x, n, search.k, search.max_r2, estimate, &filter.0, scratch);
                 p.material[i].diffuse_albedo() / PI * e

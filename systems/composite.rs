@@ -72,7 +72,7 @@ pub fn composite(
         v.light[PathClass::Caustic as usize] += w * columns.caustic.get(i);
         v.light[PathClass::Indirect as usize] += w * columns.indirect.get(i);
         v.light[PathClass::Volume as usize] += w * columns.media.get(i);
-        v.albedo += w * p.material[i].diffuse_albedo();
+        v.albedo += w * p.material[i].albedo(p.wo[i].dot(p.ns[i]));
     }
     let s = &p.segments;
     for i in 0..s.sample.len() {

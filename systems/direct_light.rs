@@ -1,5 +1,6 @@
 //! Render stage, set `Shade`: direct light at every visible point by shadow rays
-//! ([`crate::direct`]), ρ/π E_direct (path class L D).
+//! ([`crate::direct`]), ρ/π E_direct, or Σ f_r L cos / pdf at a glossy point (path class
+//! L D).
 //!
 //! Reads: [`VisiblePoints`], [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated),
 //! [`RenderSettings`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
@@ -11,7 +12,8 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::direct::direct_irradiance;
+use crate::bsdf::TransportMode;
+use crate::direct::{direct_irradiance, direct_reflected};
 use crate::effects::{Effects, active_medium};
 use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
@@ -43,8 +45,14 @@ pub fn direct_light(
             .map(|i| {
                 let mut rng = Rng::new(settings.seed, Domain::DirectLight, p.key[i]);
                 let at = (p.origin[i], p.ng[i], p.ns[i]);
-                let e = direct_irradiance(&geom, &lights, medium, settings.shadow_rays, at, &mut rng);
-                p.material[i].diffuse_albedo() / PI * e
+                let (m, rays) = (p.material[i], settings.shadow_rays);
+                if m.is_glossy() {
+                    let (wo, ns, front) = (p.wo[i], p.ns[i], p.outside[i]);
+                    let f = |wi| m.f_glossy(wo, wi, ns, front, TransportMode::Radiance);
+                    return direct_reflected(&geom, &lights, medium, rays, at, &mut rng, f);
+                }
+                let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut rng);
+                m.diffuse_albedo() / PI * e
             })
             .collect_into_vec(&mut out.values);
     }

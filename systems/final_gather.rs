@@ -58,10 +58,18 @@ pub fn final_gather(
         (0..p.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
+                let glossy = p.glossy_point(i);
                 if show_global {
+                    if let Some(g) = glossy {
+                        return gather.global_glossy(&g, scratch);
+                    }
                     return albedo(i) / PI * gather.global_irradiance(p.origin[i].p, p.ns[i], scratch);
                 }
                 let mut rng = Rng::new(settings.seed, Domain::FinalGather, p.key[i]);
+                if let Some(g) = glossy {
+                    let at = (p.origin[i], p.ng[i]);
+                    return gather.glossy(&g, at, settings.gather_rays, &mut rng, scratch);
+                }
                 let at = (p.origin[i], p.ng[i], p.ns[i]);
                 albedo(i) * gather.incident(at, settings.gather_rays, &mut rng, scratch)
             })

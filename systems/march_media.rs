@@ -17,13 +17,13 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::estimate::{Searches, medium_last_irradiance};
+use crate::estimate::{Filter, Searches, glossy_radiance, medium_last_irradiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::LightSet;
 use crate::march::March;
 use crate::medium::Medium;
-use crate::photon::{Global, Volume};
+use crate::photon::{Global, Volume, flags};
 use crate::report::{Stage, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::settings::{RenderSettings, ShowMap};
@@ -77,6 +77,10 @@ pub fn march_media(
         (0..p.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
+                if let Some(q) = p.glossy_point(i) {
+                    let (est, last) = (settings.global_estimate, flags::surface::MEDIUM_LAST);
+                    return glossy_radiance(map, &q, last, g.k, g.max_r2, est, &Filter::None, scratch);
+                }
                 let e = medium_last_irradiance(map, p.origin[i].p, p.ns[i], g.k, g.max_r2, scratch);
                 p.material[i].diffuse_albedo() / PI * e
             })

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use crate::estimate::{Filter, Searches, irradiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::photon::{Global, Irradiance, StoredPhotons};
+use crate::photon::{Global, Irradiance, StoredPhotons, flags};
 use crate::report::{Stage, StageTimes};
 use crate::settings::RenderSettings;
 
@@ -35,7 +35,12 @@ pub fn precompute_irradiance(
     let g = searches.global;
     // Estimated in Morton order of position: neighbouring queries touch the same leaves,
     // which keeps the map in cache (the set, and so every estimate, is unchanged).
-    let mut picked: Vec<usize> = (0..stored.len()).step_by(stride).collect();
+    // Photons on glossy surfaces keep their incident direction, not a normal: they are
+    // no radiance photons (a glossy gather hit runs its own estimate).
+    let mut picked: Vec<usize> = (0..stored.len())
+        .step_by(stride)
+        .filter(|&i| stored.flags[i] & flags::surface::INCIDENT == 0)
+        .collect();
     let (lo, size) = (geom.bounds.center - geom.bounds.radius, 2.0 * geom.bounds.radius);
     picked.par_sort_by_cached_key(|&i| morton_key((stored.position[i] - lo) / size));
     let e: Vec<_> = picked

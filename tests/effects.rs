@@ -246,12 +246,13 @@ fn forcing_media_without_a_medium_changes_nothing() {
     assert_eq!(forced.pixels, plain.pixels);
 }
 
-/// glTF metallic between 0 and 1 is the seed's mixed surface (diffuse (1 − m) baseColor,
-/// mirror m baseColor), and its mirror part turns the caustic map on.
+/// Smooth glTF metallic between 0 and 1 is the seed's mixed surface (diffuse (1 − m)
+/// baseColor, mirror m baseColor), and its mirror part turns the caustic map on.
 #[test]
 fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
     let mut v = gltf_writer::scene(None);
     v["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.3);
+    v["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.0);
     let dir = std::env::temp_dir().join(format!("photonmap-mixed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("mixed.gltf");
@@ -281,10 +282,60 @@ fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Rough glTF materials load as glossy ones: the metallic-roughness BRDF with α =
+/// roughness², `KHR_materials_specular` and `KHR_materials_ior` folded into the dielectric
+/// layer's F0 = min(((η − 1)/(η + 1))² · specularColor, 1) · specular and F90 = specular;
+/// rough transmission as rough glass; metallic 0 with specularFactor 0 stays Lambertian.
+#[test]
+fn rough_gltf_materials_load_as_glossy() {
+    let load = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = gltf_writer::scene(None);
+        edit(&mut v["materials"][0]);
+        let dir = std::env::temp_dir().join(format!("photonmap-rough-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rough.gltf");
+        std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+        let mut world = World::new();
+        load_gltf(&path, &mut world).expect("load");
+        std::fs::remove_dir_all(&dir).ok();
+        let materials: Vec<Material> = world.query::<&Material>().iter(&world).copied().collect();
+        materials
+    };
+    let plastic = load(&|m| {
+        m["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.25);
+        m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.5);
+        m["extensions"] = serde_json::json!({
+            "KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1.0, 0.5, 0.25]},
+            "KHR_materials_ior": {"ior": 2.0}
+        });
+    });
+    let f0 = (1.0f32 / 3.0).powi(2) * 0.5;
+    assert!(
+        plastic.iter().any(|m| matches!(m, Material::Rough(b)
+            if (b.alpha - 0.25).abs() < 1e-6 && b.metallic == 0.25 && b.f90 == 0.5
+                && (b.f0 - photonmap::Spectrum::new(f0, 0.5 * f0, 0.25 * f0)).abs().max_element() < 1e-6)),
+        "{plastic:?}"
+    );
+    let frosted = load(&|m| {
+        m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.3);
+        m["extensions"] = serde_json::json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}});
+    });
+    assert!(
+        frosted.iter().any(|m| matches!(m, Material::RoughGlass { ior, alpha, .. }
+            if *ior == 1.5 && (alpha - 0.09).abs() < 1e-6)),
+        "{frosted:?}"
+    );
+    let matte = load(&|m| {
+        m["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.0);
+        m["extensions"] = serde_json::json!({"KHR_materials_specular": {"specularFactor": 0.0}});
+    });
+    assert!(matte.iter().all(|m| !m.is_glossy()), "{matte:?}");
+}
+
 /// What a file asks for that is not rendered is noted, not dropped silently: a base-colour
-/// texture, a rough metal, vertex colours, an extension used but not implemented, and the
-/// dielectric specular layer glTF has by default; the shared scenes (specularFactor 0,
-/// smooth metal and glass, no textures) have no note.
+/// texture, a nearly smooth metal rendered smooth, vertex colours, an extension used but
+/// not implemented, and the smooth dielectric specular layer glTF has by default; the
+/// shared scenes (specularFactor 0, smooth metal and glass, no textures) have no note.
 #[test]
 fn unrendered_gltf_features_are_noted() {
     use photonmap::loader::SceneNotes;
@@ -295,7 +346,7 @@ fn unrendered_gltf_features_are_noted() {
     let m = &mut v["materials"][0];
     m["pbrMetallicRoughness"]["baseColorTexture"] = serde_json::json!({"index": 0});
     m["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.5);
-    m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.4);
+    m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.01);
     v["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] =
         v["meshes"][0]["primitives"][0]["attributes"]["POSITION"].clone();
     let dir = std::env::temp_dir().join(format!("photonmap-notes-{}", std::process::id()));
@@ -308,7 +359,7 @@ fn unrendered_gltf_features_are_noted() {
     for want in [
         "KHR_materials_clearcoat",
         "baseColorTexture",
-        "roughnessFactor 0.4",
+        "roughnessFactor 0.01",
         "COLOR_0",
         "specular layer",
     ] {

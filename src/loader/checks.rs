@@ -6,18 +6,19 @@
 use serde_json::Value;
 
 /// Extensions the loader implements.
-pub const SUPPORTED_EXTENSIONS: [&str; 5] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 6] = [
     "KHR_lights_punctual",
     "KHR_materials_transmission",
     "KHR_materials_ior",
     "KHR_materials_emissive_strength",
     "KHR_materials_volume",
+    "KHR_materials_specular",
 ];
 
 /// Refuses a file (`.gltf`, or a `.glb`'s JSON chunk) that requires an extension we do not
-/// implement. gltf-json refuses a *required* KHR_materials_volume although it parses it,
-/// so that one is taken off the required list (we do implement it), the GLB rebuilt
-/// around its edited JSON chunk.
+/// implement. gltf-json refuses a *required* KHR_materials_volume or
+/// KHR_materials_specular although it parses them, so those are taken off the required
+/// list (we do implement them), the GLB rebuilt around its edited JSON chunk.
 pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
     let glb = bytes.starts_with(b"glTF");
     let Some(mut json) = json_of(&bytes) else {
@@ -36,7 +37,12 @@ pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, Strin
         ));
     }
     let before = required.len();
-    required.retain(|e| e.as_str() != Some("KHR_materials_volume"));
+    required.retain(|e| {
+        !matches!(
+            e.as_str(),
+            Some("KHR_materials_volume" | "KHR_materials_specular")
+        )
+    });
     if required.len() == before {
         return Ok(bytes);
     }
@@ -161,7 +167,7 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
         .flatten()
         .filter_map(Value::as_str)
     {
-        if !SUPPORTED_EXTENSIONS.contains(&e) && e != "KHR_materials_specular" {
+        if !SUPPORTED_EXTENSIONS.contains(&e) {
             note(format!("extension {e} is used but not implemented: ignored"));
         }
     }
@@ -198,17 +204,19 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
         let transmission = m["extensions"]["KHR_materials_transmission"]["transmissionFactor"]
             .as_f64()
             .unwrap_or(0.0);
-        if roughness > 0.0 && (metallic > 0.0 || transmission > 0.0) {
-            note(format!(
-                "{name}: roughnessFactor {roughness} ignored (metal and glass are rendered perfectly smooth)"
-            ));
-        }
         let specular = m["extensions"]["KHR_materials_specular"]["specularFactor"]
             .as_f64()
             .unwrap_or(1.0);
-        if metallic < 1.0 && transmission <= 0.0 && specular > 0.0 {
+        let smooth = roughness <= crate::glossy::SMOOTH_ROUGHNESS as f64;
+        if smooth && metallic < 1.0 && transmission <= 0.0 && specular > 0.0 {
             note(format!(
-                "{name}: the dielectric's specular layer (specularFactor {specular}) is not rendered: its base is Lambertian"
+                "{name}: the dielectric's smooth specular layer (specularFactor {specular} at roughness {roughness}) is not rendered: its base is Lambertian"
+            ));
+        }
+        if roughness > 0.0 && smooth && (metallic > 0.0 || transmission > 0.0) {
+            note(format!(
+                "{name}: roughnessFactor {roughness} rendered perfectly smooth (at most {})",
+                crate::glossy::SMOOTH_ROUGHNESS
             ));
         }
     }
