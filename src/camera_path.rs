@@ -1,5 +1,6 @@
-//! Camera paths: from the lens, through mirrors and glass, to visible points (at every
-//! surface with a diffuse part; a mixed surface's mirror part continues the path). The specular
+//! Camera paths: from the lens, through mirrors and glass (and rough glass, by sampling
+//! its BSDF), to visible points (at every surface with a diffuse or glossy reflecting
+//! part; a mixed surface's mirror part continues the path). The specular
 //! interactions use the rule every pass uses ([`Material::specular_lobes`], radiance mode:
 //! a refraction divides radiance by (η_t/η_i)², radiance over n² is what crosses
 //! unchanged). At the first [`SPLIT_DEPTH`] glass hits both lobes are followed, each
@@ -153,19 +154,35 @@ impl CameraPaths<'_> {
             out.emitted[sample as usize] += weight * le;
         }
         let m = rec.material;
+        if m.transmits_glossy() {
+            // Rough glass: the path goes on through it by its BSDF (pbrt's SPPM does the
+            // same at glossy vertices), since photon estimates through a narrow
+            // transmission lobe and its reflection are too sparse to read (sparkles).
+            let mode = TransportMode::Radiance;
+            let Some(s) = m.sample_glossy(wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode) else {
+                return;
+            };
+            let inside = match (s.transmitted, m) {
+                (true, Material::RoughGlass { absorption, .. }) => front.then_some(absorption),
+                _ => v.inside,
+            };
+            stack.push(Vertex {
+                o: self.geom.spawn(sp.origin(), ng, s.wi),
+                d: s.wi,
+                weight: weight * s.weight,
+                depth: v.depth + 1,
+                glass_hits: v.glass_hits + 1,
+                inside,
+            });
+            return;
+        }
         if !m.is_specular() {
             // A diffuse or glossy part: a visible point. A mixed surface's mirror part is
             // followed too, weighted by its reflectance s (both parts, no sampling).
             out.sample.push(sample);
             out.key.push(next_key());
             out.weight.push(weight);
-            // Rays that refract through rough glass leave from the facet itself: the
-            // terminator lift would start them outside the surface they must cross.
-            out.origin.push(if m.transmits_glossy() {
-                sp.origin()
-            } else {
-                self.geom.shading_origin(&sp, ng)
-            });
+            out.origin.push(self.geom.shading_origin(&sp, ng));
             out.ng.push(ng);
             out.ns.push(ns);
             out.wo.push(wo);

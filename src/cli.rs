@@ -186,6 +186,11 @@ pub struct RenderArgs {
     /// gather rays and spp of one pass picked to fit.
     #[arg(long, value_name = "SECONDS")]
     pub time_budget: Option<f64>,
+    /// Refuse a scene file that asks for something photonmap does not render (the
+    /// `not rendered` notes: textures, ignored extensions, animations, …) instead of
+    /// rendering without it.
+    #[arg(long)]
+    pub strict: bool,
     /// With `--time-budget`: plan one pass instead of progressive passes.
     #[arg(long, requires = "time_budget", conflicts_with = "progressive")]
     pub single_pass: bool,
@@ -301,6 +306,15 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         force: args.force_effect.clone(),
         disable: args.disable_effect.clone(),
     };
+    if let (true, Some(path)) = (args.strict, args.scene.as_deref()) {
+        let notes = crate::loader::load_gltf(path, &mut bevy_ecs::world::World::new())?.notes;
+        if !notes.is_empty() {
+            return Err(Error::Scene {
+                path: path.to_path_buf(),
+                reason: format!("--strict: not rendered: {}", notes.join("; ")),
+            });
+        }
+    }
     if let Some(seconds) = args.time_budget
         && !(seconds.is_finite() && seconds > 0.0)
     {

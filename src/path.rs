@@ -205,7 +205,12 @@ impl<'a> PathTracer<'a> {
             if m.is_glossy() {
                 // ---- A glossy surface: next-event estimation and a BSDF-sampled bounce ----
                 let mode = TransportMode::Radiance;
+                // Camera paths go on through rough glass, as through glass: before the first
+                // visible point it is part of the camera's prefix (what it shows of the
+                // lights is the emission class), as in the photon mapper.
+                let prefix = class == Classify::Camera && m.transmits_glossy();
                 let nee = match class {
+                    Classify::Camera if prefix => PathClass::Emission,
                     Classify::Camera => {
                         out.albedo += beta * m.albedo(wo.dot(ns));
                         PathClass::Direct
@@ -222,6 +227,7 @@ impl<'a> PathTracer<'a> {
                     break;
                 };
                 class = match class {
+                    Classify::Camera if prefix => Classify::Camera,
                     Classify::Camera => Classify::Visible { specular: false },
                     Classify::Visible { .. } => Classify::Settled(PathClass::Indirect),
                     settled => settled,

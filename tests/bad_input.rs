@@ -339,3 +339,31 @@ fn an_existing_output_is_never_truncated() {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+/// `--strict` refuses a file asking for what photonmap does not render (here a material
+/// extension it does not model and an animation), naming the file and each feature; the
+/// same file renders without it (the features are noted, not fatal).
+#[test]
+fn strict_refuses_unrendered_features() {
+    let dir = tmpdir("strict");
+    let scene = dir.join("sheen.gltf");
+    let mut v = gltf_writer::scene(None);
+    v["materials"][0]["extensions"] = json!({"KHR_materials_sheen": {"sheenColorFactor": [1.0, 1.0, 1.0]}});
+    v["animations"] = json!([{"channels": [], "samplers": []}]);
+    std::fs::write(&scene, serde_json::to_vec(&v).unwrap()).unwrap();
+    let out = dir.join("out.exr");
+    let (ok, err) = render(&scene, &out, &["--strict"]);
+    assert!(!ok && err.lines().count() == 1, "{err}");
+    for want in [
+        "sheen.gltf",
+        "--strict",
+        "KHR_materials_sheen ignored",
+        "animations ignored",
+    ] {
+        assert!(err.contains(want), "no {want} in: {err}");
+    }
+    assert!(!out.exists());
+    let (ok, err) = render(&scene, &out, &[]);
+    assert!(ok && out.exists(), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

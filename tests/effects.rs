@@ -321,7 +321,9 @@ fn rough_gltf_materials_load_as_glossy() {
         m["extensions"] = serde_json::json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}});
     });
     assert!(
-        frosted.iter().any(|m| matches!(m, Material::RoughGlass { ior, alpha, .. }
+        frosted
+            .iter()
+            .any(|m| matches!(m, Material::RoughGlass { ior, alpha, .. }
             if *ior == 1.5 && (alpha - 0.09).abs() < 1e-6)),
         "{frosted:?}"
     );

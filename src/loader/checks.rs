@@ -196,6 +196,11 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
                 note(format!("{name}: {what} ignored"));
             }
         }
+        for e in m["extensions"].as_object().into_iter().flat_map(|o| o.keys()) {
+            if !SUPPORTED_EXTENSIONS.contains(&e.as_str()) {
+                note(format!("{name}: {e} ignored"));
+            }
+        }
         if let Some(mode) = m["alphaMode"].as_str().filter(|a| *a != "OPAQUE") {
             note(format!("{name}: alphaMode {mode} ignored (rendered opaque)"));
         }
@@ -217,6 +222,29 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
             note(format!(
                 "{name}: roughnessFactor {roughness} rendered perfectly smooth (at most {})",
                 crate::glossy::SMOOTH_ROUGHNESS
+            ));
+        }
+    }
+    for (key, what) in [
+        ("animations", "animations ignored (the scene is rendered at rest)"),
+        ("skins", "skins ignored (meshes rendered unskinned)"),
+    ] {
+        if json[key].as_array().is_some_and(|a| !a.is_empty()) {
+            note(what.into());
+        }
+    }
+    for (i, mesh) in json["meshes"].as_array().into_iter().flatten().enumerate() {
+        let morphs = mesh["primitives"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .any(|p| p["targets"].as_array().is_some_and(|t| !t.is_empty()));
+        if morphs {
+            let name = mesh["name"]
+                .as_str()
+                .map_or(format!("mesh {i}"), |n| format!("mesh '{n}'"));
+            note(format!(
+                "{name}: morph targets ignored (rendered with the base shape)"
             ));
         }
     }
