@@ -161,14 +161,17 @@ impl Material {
         }
     }
 
-    /// Samples a glossy material's whole BSDF (both lobes of a glossy BRDF by their
-    /// mixture, rough glass's reflection or refraction by Fresnel) with `u_lobe` and `u` in
-    /// [0, 1): world direction, weight f |cos| / pdf and pdf. `None` for other materials,
-    /// and where the direction falls on the wrong side of the geometric normal `ng`.
+    /// Samples a glossy material with `u_lobe` and `u` in [0, 1): its whole BSDF for `lobe`
+    /// `None` (both lobes of a glossy BRDF by their mixture, weight f |cos| / pdf), or one
+    /// lobe for the photon pass's roulette (weight f_lobe |cos| / pdf_lobe); rough glass
+    /// has one lobe, reflection or refraction by Fresnel with `u_lobe`. `None` for other
+    /// materials, and where the direction falls on the wrong side of the geometric normal
+    /// `ng`.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn sample_glossy(
         &self,
+        lobe: Option<GlossyLobe>,
         wo: Vec3,
         ns: Vec3,
         ng: Vec3,
@@ -182,40 +185,11 @@ impl Material {
         if lo.z <= 0.0 {
             return None;
         }
-        let s = match *self {
-            Material::Rough(b) => b.sample(lo, u_lobe, u)?,
-            Material::RoughGlass { ior, alpha, .. } => {
+        let s = match (*self, lobe) {
+            (Material::Rough(b), None) => b.sample(lo, u_lobe, u)?,
+            (Material::Rough(b), Some(lobe)) => b.sample_lobe(lobe, lo, u)?,
+            (Material::RoughGlass { ior, alpha, .. }, _) => {
                 Self::rough_dielectric(ior, alpha, front).sample(lo, u_lobe, u, mode)?
-            }
-            _ => return None,
-        };
-        Self::to_world(s, &frame, ng)
-    }
-
-    /// Samples one lobe of a glossy material for the photon pass's roulette (rough glass
-    /// has one, reflection or refraction by Fresnel with `u_lobe`): weight f_lobe |cos| /
-    /// pdf_lobe, importance mode.
-    #[inline]
-    #[allow(clippy::too_many_arguments)]
-    pub fn sample_glossy_lobe(
-        &self,
-        lobe: GlossyLobe,
-        wo: Vec3,
-        ns: Vec3,
-        ng: Vec3,
-        front: bool,
-        u_lobe: f32,
-        u: glam::Vec2,
-    ) -> Option<GlossySample> {
-        let frame = Frame::from_normal(ns);
-        let lo = frame.to_local(wo);
-        if lo.z <= 0.0 {
-            return None;
-        }
-        let s = match *self {
-            Material::Rough(b) => b.sample_lobe(lobe, lo, u)?,
-            Material::RoughGlass { ior, alpha, .. } => {
-                Self::rough_dielectric(ior, alpha, front).sample(lo, u_lobe, u, TransportMode::Importance)?
             }
             _ => return None,
         };

@@ -159,7 +159,8 @@ impl CameraPaths<'_> {
             // same at glossy vertices), since photon estimates through a narrow
             // transmission lobe and its reflection are too sparse to read (sparkles).
             let mode = TransportMode::Radiance;
-            let Some(s) = m.sample_glossy(wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode) else {
+            let Some(s) = m.sample_glossy(None, wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode)
+            else {
                 return;
             };
             let inside = match (s.transmitted, m) {

@@ -98,7 +98,7 @@ impl FinalGather<'_> {
             let mode = TransportMode::Radiance;
             let Some(s) = g
                 .material
-                .sample_glossy(g.wo, g.ns, ng, g.front, rng.uniform(), u, mode)
+                .sample_glossy(None, g.wo, g.ns, ng, g.front, rng.uniform(), u, mode)
             else {
                 continue;
             };

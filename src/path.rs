@@ -223,7 +223,8 @@ impl<'a> PathTracer<'a> {
                         let f = m.f_glossy(wo, wi, ns, front, mode) * wi.dot(ns).abs();
                         (f, m.pdf_glossy(wo, wi, ns, front))
                     });
-                let Some(s) = m.sample_glossy(wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode) else {
+                let Some(s) = m.sample_glossy(None, wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode)
+                else {
                     break;
                 };
                 class = match class {

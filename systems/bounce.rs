@@ -525,9 +525,16 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 Lobe::Diffuse => GlossyLobe::Diffuse,
                 Lobe::Specular => GlossyLobe::Specular,
             };
-            let Some(s) =
-                material.sample_glossy_lobe(glossy_lobe, wo, ns, ng, front, rng.uniform(), rng.uniform2())
-            else {
+            let Some(s) = material.sample_glossy(
+                Some(glossy_lobe),
+                wo,
+                ns,
+                ng,
+                front,
+                rng.uniform(),
+                rng.uniform2(),
+                TransportMode::Importance,
+            ) else {
                 return depth as u64 + 1;
             };
             phi = phi * s.weight / p_lobe;

@@ -506,7 +506,7 @@ fn weights_match_f_cos_over_pdf() {
         ];
         for m in mats {
             for mode in [TransportMode::Radiance, TransportMode::Importance] {
-                if let Some(s) = m.sample_glossy(wo_w, ns, ns, front, r.uniform(), r.uniform2(), mode) {
+                if let Some(s) = m.sample_glossy(None, wo_w, ns, ns, front, r.uniform(), r.uniform2(), mode) {
                     let f = m.f_glossy(wo_w, s.wi, ns, front, mode);
                     let pdf = m.pdf_glossy(wo_w, s.wi, ns, front);
                     let frame = photonmap::math::Frame::from_normal(ns);
