@@ -5,17 +5,33 @@
 //! surface from a point offset by its own rounding-error bound
 //! ([`SceneGeometry::spawn`]).
 
-use glam::{Vec2, Vec3, Vec3A};
+use glam::{Vec2, Vec3, Vec3A, Vec4};
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
 
 use crate::Spectrum;
 use crate::bsdf::Material;
 use crate::math::offset_ray_origin;
+use crate::texture::{Image, SurfaceTextures};
 use crate::triangle::{ShearedRay, interpolate_with_error};
 
 /// Sentinel for "no index" in the flat tables.
 pub const INVALID: u32 = u32::MAX;
+
+/// A textured triangle's vertex attributes (BVH order, kept only when some surface is
+/// textured): both texture coordinate sets and the colour at its three vertices, and the
+/// tangent frame of its normal map's coordinate set.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TriangleShading {
+    /// TEXCOORD_0 and TEXCOORD_1 at vertices 0, 1, 2 (zero where absent).
+    pub uv: [[Vec2; 3]; 2],
+    /// COLOR_0 at vertices 0, 1, 2 (white where absent).
+    pub color: [Vec4; 3],
+    /// ∂p/∂u of the normal map's set (zero where it is degenerate or absent), and in `w`
+    /// the handedness: +1 when n × ∂p/∂u points along −∂p/∂v (the image's up, the
+    /// normal map's +Y), −1 for mirrored coordinates.
+    pub tangent: Vec4,
+}
 
 /// What a triangle is made of: one record per mesh entity.
 #[derive(Clone, Copy, Debug)]
@@ -135,6 +151,15 @@ pub struct SceneGeometry {
     pub bvh_center: Vec3,
     /// See `bvh_center`.
     pub bvh_scale: f32,
+    /// The images textured surfaces read.
+    pub textures: std::sync::Arc<Vec<Image>>,
+    /// Per surface record: its textures, if it has any.
+    pub surface_textures: Vec<Option<SurfaceTextures>>,
+    /// Per triangle (BVH order), when some surface is textured: its vertex attributes.
+    pub shading: Vec<TriangleShading>,
+    /// Some surface is alpha-masked (`alphaMode` MASK): every hit is tested against its
+    /// coverage, and rays pass where it is below the cutoff.
+    pub alpha_masked: bool,
 }
 
 /// Most meshes whose bounding spheres the global photons are aimed at one by one (each
@@ -175,6 +200,7 @@ impl SceneGeometry {
         let test = |r: &Ray, id: usize| {
             sheared
                 .intersect(&self.tris[id], r.tmax)
+                .filter(|h| !self.alpha_masked || self.covered(id, h.b))
                 .map_or(f32::INFINITY, |h| h.t)
         };
         if !bvh.ray_traverse(ray, &mut hit, test) {
@@ -200,10 +226,36 @@ impl SceneGeometry {
                 bvh.ray_traverse_miss(ray, |r, id| {
                     sheared
                         .intersect(&self.tris[id], r.tmax)
+                        .filter(|h| !self.alpha_masked || self.covered(id, h.b))
                         .map_or(f32::INFINITY, |h| h.t)
                 })
             }
         }
+    }
+
+    /// Whether triangle `prim` is present at barycentrics `b` (weights of vertices 0, 1,
+    /// 2): false only where an alpha-masked surface's coverage is below its cutoff.
+    #[inline]
+    fn covered(&self, prim: usize, b: [f32; 3]) -> bool {
+        match &self.surface_textures[self.surface_of[prim] as usize] {
+            Some(t) if t.alpha_cutoff.is_some() => {
+                let (uv, color) = self.attributes(prim, b);
+                t.opaque(&self.textures, uv, color)
+            }
+            _ => true,
+        }
+    }
+
+    /// Texture coordinates (both sets) and vertex colour of textured triangle `prim` at
+    /// barycentrics `b` (weights of vertices 0, 1, 2).
+    #[inline]
+    pub fn attributes(&self, prim: usize, b: [f32; 3]) -> ([Vec2; 2], Vec4) {
+        let s = &self.shading[prim];
+        let at = |c: [Vec2; 3]| b[0] * c[0] + b[1] * c[1] + b[2] * c[2];
+        (
+            [at(s.uv[0]), at(s.uv[1])],
+            b[0] * s.color[0] + b[1] * s.color[1] + b[2] * s.color[2],
+        )
     }
 
     /// The world ray (`o`, unit `d`, up to `tmax` m) in the BVH's normalised frame: what
@@ -245,6 +297,31 @@ impl SceneGeometry {
         let mut ns = (w * n0 + u * n1 + v * n2).normalize_or(ng);
         if ns.dot(ng) < 0.0 {
             ns = -ns;
+        }
+        if let Some(Some(SurfaceTextures {
+            normal: Some((tex, scale)),
+            ..
+        })) = self.surface_textures.get(self.surface_of[i] as usize)
+        {
+            // The normal map, in the frame of the interpolated normal and the coordinate
+            // set's tangent (glTF: +X along u, +Y the image's up, +Z the normal).
+            let sh = &self.shading[i];
+            let t = sh.tangent.truncate();
+            let t = (t - ns * ns.dot(t)).normalize_or_zero();
+            if t != Vec3::ZERO {
+                let (uv, _) = self.attributes(i, [w, u, v]);
+                let c = tex.sample(&self.textures, uv, false);
+                let m = Vec3::new(
+                    (2.0 * c.x - 1.0) * scale,
+                    (2.0 * c.y - 1.0) * scale,
+                    2.0 * c.z - 1.0,
+                );
+                let b = ns.cross(t) * sh.tangent.w;
+                let mapped = (t * m.x + b * m.y + ns * m.z).normalize_or_zero();
+                if mapped.dot(ng) > 0.0 {
+                    ns = mapped;
+                }
+            }
         }
         SurfacePoint {
             p,
@@ -290,10 +367,21 @@ impl SceneGeometry {
         }
     }
 
-    /// Surface record of a point.
+    /// Surface record of a point: its material at the point (textures applied) and emission.
     #[inline]
-    pub fn record(&self, sp: &SurfacePoint) -> &SurfaceRecord {
-        &self.surfaces[sp.surface as usize]
+    pub fn record(&self, sp: &SurfacePoint) -> SurfaceRecord {
+        let rec = self.surfaces[sp.surface as usize];
+        match self.surface_textures.get(sp.surface as usize) {
+            Some(Some(t)) => {
+                let b = [1.0 - sp.uv.x - sp.uv.y, sp.uv.x, sp.uv.y];
+                let (uv, color) = self.attributes(sp.prim as usize, b);
+                SurfaceRecord {
+                    material: t.material(&self.textures, uv, color),
+                    ..rec
+                }
+            }
+            _ => rec,
+        }
     }
 
     /// Number of triangles.

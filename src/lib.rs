@@ -194,6 +194,7 @@ pub mod scene;
 pub mod settings;
 #[cfg(feature = "cli")]
 pub mod sweep;
+pub mod texture;
 pub mod triangle;
 pub mod validate;
 pub mod visible;

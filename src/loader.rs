@@ -34,8 +34,9 @@ use crate::Spectrum;
 use crate::error::{Error, Result};
 use crate::medium::Medium;
 use crate::scene::{
-    Camera, Emissive, Label, Light, Material, RenderOrigin, SurfaceBundle, Transform, TriangleMesh,
+    Camera, Emissive, Label, Light, RenderOrigin, SurfaceBundle, Transform, TriangleMesh, VertexAttributes,
 };
+use crate::texture::{Image, SurfaceTextures, Textures};
 use crate::validate;
 
 /// What the loader found, for the report.
@@ -81,12 +82,16 @@ pub fn json_chunk(bytes: &[u8]) -> Option<serde_json::Value> {
 /// is valid.
 pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     let (info, scene) = parse(path)?;
-    for (surface, emissive) in scene.surfaces {
+    for (surface, emissive, textured) in scene.surfaces {
         let mut e = world.spawn(surface);
         if let Some(em) = emissive {
             e.insert(em);
         }
+        if let Some((t, attributes)) = textured {
+            e.insert((t, attributes));
+        }
     }
+    world.insert_resource(scene.textures);
     for light in scene.lights {
         world.spawn(light);
     }
@@ -99,15 +104,24 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     Ok(info)
 }
 
-/// What the loaded file asks for that photonmap does not render yet (textures, roughness
-/// of metals and glass, the dielectric specular layer, unimplemented extensions, …), one
-/// note each: printed by `photonmap render` and listed in its report.
+/// What the loaded file asks for that photonmap does not render yet (occlusion and
+/// emissive textures, unmodelled extensions, animations, …), one note each: printed by
+/// `photonmap render` and listed in its report.
 #[derive(bevy_ecs::prelude::Resource, Clone, Debug, Default, PartialEq)]
 pub struct SceneNotes(pub Vec<String>);
 
 /// What a file describes, before anything is spawned.
+/// A parsed surface: its bundle, its emission, and its textures with the vertex
+/// attributes they read.
+type ParsedSurface = (
+    SurfaceBundle,
+    Option<Emissive>,
+    Option<(SurfaceTextures, VertexAttributes)>,
+);
+
 struct Parsed {
-    surfaces: Vec<(SurfaceBundle, Option<Emissive>)>,
+    surfaces: Vec<ParsedSurface>,
+    textures: Textures,
     lights: Vec<(Light, Label)>,
     camera: Camera,
     medium: Option<Medium>,
@@ -183,7 +197,7 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
         let name = node.name().unwrap_or("").to_string();
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
-                let (tri_mesh, material, emission) = read_primitive(&prim, &buffers).map_err(|r| {
+                let (tri_mesh, translated, attributes) = read_primitive(&prim, &buffers).map_err(|r| {
                     err(format!(
                         "mesh {} ({}): {r}",
                         mesh.index(),
@@ -195,10 +209,11 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
                 let surface = SurfaceBundle {
                     mesh: tri_mesh,
                     transform: Transform(m),
-                    material,
+                    material: translated.material,
                     label: Label(name.clone()),
                 };
-                surfaces.push((surface, emission.map(|radiance| Emissive { radiance })));
+                let emissive = translated.emission.map(|radiance| Emissive { radiance });
+                surfaces.push((surface, emissive, translated.textures.map(|t| (t, attributes))));
             }
         }
         if let (Some(cam), None) = (node.camera(), camera.as_ref())
@@ -251,6 +266,24 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
         }
     }
     let camera = camera.ok_or_else(|| err("no perspective camera in the scene".into()))?;
+    // The images textured materials read (decoded by the `image` crate: PNG, JPEG).
+    let mut textures = Textures::default();
+    let used: std::collections::BTreeSet<usize> = surfaces
+        .iter()
+        .filter_map(|s| s.2.as_ref())
+        .flat_map(|(t, _)| [t.base_color, t.metallic_roughness, t.normal.map(|n| n.0)])
+        .flatten()
+        .map(|r| r.image as usize)
+        .collect();
+    if !used.is_empty() {
+        let mut images = vec![Image::default(); doc.images().len()];
+        for image in doc.images().filter(|i| used.contains(&i.index())) {
+            let data = gltf::image::Data::from_source(image.source(), base, &buffers)
+                .map_err(|e| err(format!("image {}: {e}", image.index())))?;
+            images[image.index()] = image_of(data);
+        }
+        textures.0 = std::sync::Arc::new(images);
+    }
     if out.triangles == 0 {
         return Err(err("the scene has no triangles".into()));
     }
@@ -258,6 +291,7 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
         out,
         Parsed {
             surfaces,
+            textures,
             lights,
             camera,
             medium,
@@ -266,11 +300,54 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
     ))
 }
 
-/// Reads one primitive: mesh, material, emitted radiance.
+/// A decoded glTF image as 8-bit RGBA (16-bit channels rounded to 8, float ones clamped
+/// to [0, 1]; a missing alpha is opaque).
+fn image_of(d: gltf::image::Data) -> Image {
+    use gltf::image::Format;
+    let (channels, bytes) = match d.format {
+        Format::R8 => (1, 1),
+        Format::R8G8 => (2, 1),
+        Format::R8G8B8 => (3, 1),
+        Format::R8G8B8A8 => (4, 1),
+        Format::R16 => (1, 2),
+        Format::R16G16 => (2, 2),
+        Format::R16G16B16 => (3, 2),
+        Format::R16G16B16A16 => (4, 2),
+        Format::R32G32B32FLOAT => (3, 4),
+        Format::R32G32B32A32FLOAT => (4, 4),
+    };
+    let value = |c: &[u8]| -> u8 {
+        match bytes {
+            1 => c[0],
+            2 => (u16::from_le_bytes([c[0], c[1]]) as f32 / 257.0).round() as u8,
+            _ => (f32::from_le_bytes([c[0], c[1], c[2], c[3]]).clamp(0.0, 1.0) * 255.0).round() as u8,
+        }
+    };
+    let texels = d
+        .pixels
+        .chunks_exact(channels * bytes)
+        .map(|px| {
+            let c: Vec<u8> = px.chunks_exact(bytes).map(value).collect();
+            match channels {
+                1 => [c[0], c[0], c[0], 255],
+                2 => [c[0], c[0], c[0], c[1]],
+                3 => [c[0], c[1], c[2], 255],
+                _ => [c[0], c[1], c[2], c[3]],
+            }
+        })
+        .collect();
+    Image {
+        width: d.width,
+        height: d.height,
+        texels,
+    }
+}
+
+/// Reads one primitive: mesh, material, its texture coordinates and vertex colours.
 fn read_primitive(
     prim: &gltf::Primitive,
     buffers: &[gltf::buffer::Data],
-) -> std::result::Result<(TriangleMesh, Material, Option<Spectrum>), String> {
+) -> std::result::Result<(TriangleMesh, materials::Translated, VertexAttributes), String> {
     if prim.mode() != gltf::mesh::Mode::Triangles {
         return Err(format!(
             "primitive mode {:?} is not supported (triangles only)",
@@ -333,6 +410,23 @@ fn read_primitive(
         indices,
     };
     validate::mesh(&mesh)?;
-    let (material, emission) = materials::translate(&prim.material())?;
-    Ok((mesh, material, emission))
+    let n = mesh.positions.len();
+    let uv = |set: u32| -> Vec<glam::Vec2> {
+        reader
+            .read_tex_coords(set)
+            .map(|t| t.into_f32().map(glam::Vec2::from).collect::<Vec<_>>())
+            .filter(|t| t.len() == n)
+            .unwrap_or_default()
+    };
+    let colors: Vec<glam::Vec4> = reader
+        .read_colors(0)
+        .map(|c| c.into_rgba_f32().map(glam::Vec4::from).collect::<Vec<_>>())
+        .filter(|c| c.len() == n)
+        .unwrap_or_default();
+    let attributes = VertexAttributes {
+        uv: [uv(0), uv(1)],
+        colors,
+    };
+    let translated = materials::translate(&prim.material(), !attributes.colors.is_empty())?;
+    Ok((mesh, translated, attributes))
 }

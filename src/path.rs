@@ -169,7 +169,7 @@ impl<'a> PathTracer<'a> {
                 break;
             };
             let sp = self.geom.surface_point(&hit);
-            let rec = *self.geom.record(&sp);
+            let rec = self.geom.record(&sp);
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };

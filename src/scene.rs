@@ -24,6 +24,17 @@ pub struct TriangleMesh {
     pub indices: Vec<[u32; 3]>,
 }
 
+/// Per-vertex attributes textured materials read (a component next to a
+/// [`TriangleMesh`], same vertex order): texture coordinate sets TEXCOORD_0 and
+/// TEXCOORD_1 and colours COLOR_0 (linear RGBA), each empty where the mesh has none.
+#[derive(Component, Clone, Debug, Default)]
+pub struct VertexAttributes {
+    /// TEXCOORD_0, TEXCOORD_1.
+    pub uv: [Vec<glam::Vec2>; 2],
+    /// COLOR_0.
+    pub colors: Vec<glam::Vec4>,
+}
+
 /// World position of the render-space origin, m (render = world − origin): reported, so a
 /// render-space point can be placed back in the world.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]

@@ -1,7 +1,8 @@
 //! Stage `BuildScene`: flattens every mesh entity into world-space triangles in BVH order,
 //! builds the CWBVH (obvhs, medium preset) and collects the emitters.
 //!
-//! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light` components.
+//! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `SurfaceTextures`
+//! and `VertexAttributes` components, [`Textures`].
 //! Writes: [`SceneGeometry`], [`LightSet`]. Cost: O(T log T) for T triangles; ~10 ms at 20k.
 //! Zero-area triangles are dropped here (they cannot be hit and have no normal), and so
 //! are exact duplicates.
@@ -9,21 +10,32 @@
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
-use glam::{Mat3, Vec3, Vec3A};
+use glam::{Mat3, Vec3, Vec3A, Vec4};
 use obvhs::BvhBuildParams;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::triangle::Triangle;
 
-use crate::geometry::{BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord};
+use crate::geometry::{
+    BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
+};
 use crate::lights::{AreaLight, Emitter, LightSet};
 use crate::report::{Stage, StageTimes};
 use crate::sampling::Distribution1D;
-use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh};
+use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
+use crate::texture::{SurfaceTextures, Textures};
 
 /// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.
+#[allow(clippy::type_complexity)]
 pub fn build_scene_bvh(
-    meshes: Query<(&TriangleMesh, Option<&Transform>, &Material, Option<&Emissive>)>,
+    meshes: Query<(
+        &TriangleMesh,
+        Option<&Transform>,
+        &Material,
+        Option<&Emissive>,
+        Option<(&SurfaceTextures, &VertexAttributes)>,
+    )>,
     lights: Query<&Light>,
+    textures: Option<Res<Textures>>,
     mut commands: Commands,
     mut times: ResMut<StageTimes>,
 ) {
@@ -32,9 +44,11 @@ pub fn build_scene_bvh(
     let mut verts = Vec::new();
     let mut ns = Vec::new();
     let mut surface_of = Vec::new();
+    let textured = meshes.iter().any(|m| m.4.is_some());
+    let mut shading = Vec::new();
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     let mut seen = std::collections::HashSet::new();
-    for (surface, (mesh, xf, material, emissive)) in meshes.iter().enumerate() {
+    for (surface, (mesh, xf, material, emissive, tex)) in meshes.iter().enumerate() {
         let m = xf.copied().unwrap_or_default().0;
         let normal_m = Mat3::from_mat4(m).inverse().transpose();
         let world: Vec<Vec3> = mesh.positions.iter().map(|p| m.transform_point3(*p)).collect();
@@ -68,6 +82,9 @@ pub fn build_scene_bvh(
                 mlo = mlo.min(p);
                 mhi = mhi.max(p);
             }
+            if textured {
+                shading.push(triangle_shading(v, [*a, *b, *c], tex));
+            }
             verts.push(v);
             ns.push(n);
             surface_of.push(surface as u32);
@@ -78,6 +95,7 @@ pub fn build_scene_bvh(
             material: *material,
             emission: emissive.map(|e| e.radiance).filter(|r| r.max_element() > 0.0),
         });
+        geom.surface_textures.push(tex.map(|t| *t.0));
         if mlo.x <= mhi.x {
             geom.global_targets.push(Sphere::around(mlo, mhi));
             if material.has_specular() {
@@ -114,6 +132,15 @@ pub fn build_scene_bvh(
         geom.verts = order.iter().map(|&i| verts[i]).collect();
         geom.ns = order.iter().map(|&i| ns[i]).collect();
         geom.surface_of = order.iter().map(|&i| surface_of[i]).collect();
+        if textured {
+            geom.shading = order.iter().map(|&i| shading[i]).collect();
+            geom.textures = textures.map(|t| t.0.clone()).unwrap_or_default();
+            geom.alpha_masked = geom
+                .surface_textures
+                .iter()
+                .flatten()
+                .any(|t| t.alpha_cutoff.is_some());
+        }
         geom.ng = geom
             .verts
             .iter()
@@ -154,4 +181,42 @@ pub fn build_scene_bvh(
     commands.insert_resource(geom);
     commands.insert_resource(set);
     times.record(Stage::BuildSceneBvh, start.elapsed());
+}
+
+/// A triangle's texture coordinates and colours at vertices `idx` of its mesh (white,
+/// zero coordinates where the mesh has none), and the tangent of its normal map's set
+/// from the world-space vertices `v`.
+fn triangle_shading(
+    v: [Vec3; 3],
+    idx: [u32; 3],
+    tex: Option<(&SurfaceTextures, &VertexAttributes)>,
+) -> TriangleShading {
+    let Some((t, attr)) = tex else {
+        return TriangleShading {
+            color: [Vec4::ONE; 3],
+            ..TriangleShading::default()
+        };
+    };
+    let get = |set: &Vec<glam::Vec2>| idx.map(|i| set.get(i as usize).copied().unwrap_or_default());
+    let uv = [get(&attr.uv[0]), get(&attr.uv[1])];
+    let color = idx.map(|i| attr.colors.get(i as usize).copied().unwrap_or(Vec4::ONE));
+    let tangent = t.normal.map_or(Vec4::ZERO, |(n, _)| {
+        let c = uv[n.texcoord.min(1) as usize];
+        let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+        let (d1, d2) = (c[1] - c[0], c[2] - c[0]);
+        let det = d1.x * d2.y - d2.x * d1.y;
+        if det.abs() <= f32::MIN_POSITIVE || !det.is_finite() {
+            return Vec4::ZERO;
+        }
+        let dpdu = (e1 * d2.y - e2 * d1.y) / det;
+        let dpdv = (e2 * d1.x - e1 * d2.x) / det;
+        let ng = e1.cross(e2);
+        let w = if ng.cross(dpdu).dot(-dpdv) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        dpdu.extend(w)
+    });
+    TriangleShading { uv, color, tangent }
 }

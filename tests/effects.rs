@@ -334,8 +334,8 @@ fn rough_gltf_materials_load_as_glossy() {
     assert!(matte.iter().all(|m| !m.is_glossy()), "{matte:?}");
 }
 
-/// What a file asks for that is not rendered is noted, not dropped silently: a base-colour
-/// texture, a nearly smooth metal rendered smooth, vertex colours, an extension used but
+/// What a file asks for that is not rendered is noted, not dropped silently: an occlusion
+/// texture, alpha blending, a nearly smooth metal rendered smooth, an extension used but
 /// not implemented, and the smooth dielectric specular layer glTF has by default; the
 /// shared scenes (specularFactor 0, smooth metal and glass, no textures) have no note.
 #[test]
@@ -346,11 +346,10 @@ fn unrendered_gltf_features_are_noted() {
     v["textures"] = serde_json::json!([{"source": 0}]);
     v["images"] = serde_json::json!([{"uri": "albedo.png"}]);
     let m = &mut v["materials"][0];
-    m["pbrMetallicRoughness"]["baseColorTexture"] = serde_json::json!({"index": 0});
+    m["occlusionTexture"] = serde_json::json!({"index": 0});
+    m["alphaMode"] = serde_json::json!("BLEND");
     m["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.5);
     m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.01);
-    v["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] =
-        v["meshes"][0]["primitives"][0]["attributes"]["POSITION"].clone();
     let dir = std::env::temp_dir().join(format!("photonmap-notes-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("notes.gltf");
@@ -360,9 +359,9 @@ fn unrendered_gltf_features_are_noted() {
     let notes = world.resource::<SceneNotes>().0.join("\n");
     for want in [
         "KHR_materials_clearcoat",
-        "baseColorTexture",
+        "occlusionTexture",
+        "alphaMode BLEND",
         "roughnessFactor 0.01",
-        "COLOR_0",
         "specular layer",
     ] {
         assert!(notes.contains(want), "no note of {want} in:\n{notes}");

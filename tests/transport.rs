@@ -329,6 +329,91 @@ fn rough_glass_sphere() {
     compare("rough glass", rough_glass_on_the_floor, pm(400_000, 0, 64), 1024);
 }
 
+/// A textured floor: [`mixed_floor_and_wall`]'s floor with a checker base-colour texture
+/// (albedo 0.2 and 0.8, sRGB codes 124 and 231, nearest texels, 8 x 8 checks over the 4 m
+/// floor by a texture transform) under glTF's dielectric layer, whose roughness a
+/// metallic-roughness texture varies (0.3 and 0.6 by check): every pass reads the material
+/// per hit, the wall's gather rays the floor's glossy estimates.
+fn textured_floor() -> World {
+    use photonmap::scene::VertexAttributes;
+    use photonmap::texture::{
+        Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap, uv_transform,
+    };
+    let mut world = mixed_floor_and_wall();
+    let floor: Vec<Entity> = world
+        .query::<(Entity, &Label)>()
+        .iter(&world)
+        .filter(|(_, l)| l.0 == "floor")
+        .map(|(e, _)| e)
+        .collect();
+    let mesh = common::square(2.0, 0.0, true);
+    let uv: Vec<glam::Vec2> = mesh
+        .positions
+        .iter()
+        .map(|p| glam::Vec2::new(p.x / 4.0 + 0.5, p.z / 4.0 + 0.5))
+        .collect();
+    let (dark, light) = ([124, 124, 124, 255], [231, 231, 231, 255]);
+    let checker = Image {
+        width: 2,
+        height: 2,
+        texels: vec![dark, light, light, dark],
+    };
+    // Roughness in G: 0.3 (code 77) and 0.6 (153); metallic in B: 0.
+    let (smooth, rough) = ([0, 77, 0, 255], [0, 153, 0, 255]);
+    let mr = Image {
+        width: 2,
+        height: 2,
+        texels: vec![smooth, rough, rough, smooth],
+    };
+    world.insert_resource(Textures(std::sync::Arc::new(vec![checker, mr])));
+    let slot = |image| TextureRef {
+        image,
+        texcoord: 0,
+        wrap: [Wrap::Repeat; 2],
+        nearest: true,
+        transform: uv_transform([0.0, 0.0], 0.0, [4.0, 4.0]),
+    };
+    let params = MaterialParams {
+        base: glam::Vec4::ONE,
+        metallic: 0.0,
+        roughness: 1.0,
+        specular: 1.0,
+        specular_tint: Spectrum::ONE,
+        ior: 1.5,
+        transmission: false,
+        absorption: Spectrum::ZERO,
+    };
+    world.entity_mut(floor[0]).insert((
+        SurfaceTextures {
+            params,
+            base_color: Some(slot(0)),
+            metallic_roughness: Some(slot(1)),
+            normal: None,
+            alpha_cutoff: None,
+            vertex_colors: false,
+        },
+        VertexAttributes {
+            uv: [uv, Vec::new()],
+            colors: Vec::new(),
+        },
+        params.untextured(),
+    ));
+    world
+}
+
+#[test]
+fn textured_glossy_floor() {
+    // The indirect layer as in `glossy_plastic_floor` (the same wall base).
+    compare_seeds(
+        "textured floor",
+        textured_floor,
+        pm(200_000, 0, 64),
+        1024,
+        SEEDS,
+        &[PathClass::Indirect],
+    );
+}
+
 #[test]
 fn caustic_through_glass() {
     // L S+ D: the light focused by the sphere onto the floor, plus everything else the

@@ -6,13 +6,14 @@
 use serde_json::Value;
 
 /// Extensions the loader implements.
-pub const SUPPORTED_EXTENSIONS: [&str; 6] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 7] = [
     "KHR_lights_punctual",
     "KHR_materials_transmission",
     "KHR_materials_ior",
     "KHR_materials_emissive_strength",
     "KHR_materials_volume",
     "KHR_materials_specular",
+    "KHR_texture_transform",
 ];
 
 /// Refuses a file (`.gltf`, or a `.glb`'s JSON chunk) that requires an extension we do not
@@ -150,10 +151,10 @@ pub fn indices(bytes: &[u8]) -> std::result::Result<(), String> {
 }
 
 /// What the file asks for that photonmap does not render yet, one note each (the render
-/// goes on; the notes are printed and reported, so nothing is dropped silently): textures,
-/// alpha modes, vertex colours, roughness where it would matter (metals and glass), the
-/// dielectric's specular layer (glTF's default, unless `KHR_materials_specular` sets its
-/// factor to 0), and extensions used but not implemented.
+/// goes on; the notes are printed and reported, so nothing is dropped silently): occlusion
+/// and emissive textures, alpha blending, a roughness rendered smooth, a smooth dielectric
+/// specular layer, material extensions not modelled, animations, skins, morph targets,
+/// and extensions used but not implemented.
 pub fn ignored_features(json: &Value) -> Vec<String> {
     let mut notes: Vec<String> = Vec::new();
     let mut note = |n: String| {
@@ -178,12 +179,6 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
         let pbr = &m["pbrMetallicRoughness"];
         for (key, what) in [
             (
-                &pbr["baseColorTexture"],
-                "baseColorTexture (rendered with baseColorFactor)",
-            ),
-            (&pbr["metallicRoughnessTexture"], "metallicRoughnessTexture"),
-            (&m["normalTexture"], "normalTexture"),
-            (
                 &m["occlusionTexture"],
                 "occlusionTexture (global illumination computes occlusion)",
             ),
@@ -201,8 +196,8 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
                 note(format!("{name}: {e} ignored"));
             }
         }
-        if let Some(mode) = m["alphaMode"].as_str().filter(|a| *a != "OPAQUE") {
-            note(format!("{name}: alphaMode {mode} ignored (rendered opaque)"));
+        if m["alphaMode"].as_str() == Some("BLEND") {
+            note(format!("{name}: alphaMode BLEND ignored (rendered opaque)"));
         }
         let metallic = pbr["metallicFactor"].as_f64().unwrap_or(1.0);
         let roughness = pbr["roughnessFactor"].as_f64().unwrap_or(1.0);
@@ -247,15 +242,6 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
                 "{name}: morph targets ignored (rendered with the base shape)"
             ));
         }
-    }
-    let colours = json["meshes"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .flat_map(|m| m["primitives"].as_array().into_iter().flatten())
-        .any(|p| !p["attributes"]["COLOR_0"].is_null());
-    if colours {
-        note("vertex colours (COLOR_0) ignored".into());
     }
     notes
 }
