@@ -377,10 +377,27 @@ impl SceneGeometry {
                 let (uv, color) = self.attributes(sp.prim as usize, b);
                 SurfaceRecord {
                     material: t.material(&self.textures, uv, color),
-                    ..rec
+                    emission: self.emission_at(sp.prim as usize, b),
                 }
             }
             _ => rec,
+        }
+    }
+
+    /// Emitted radiance (W/(m² sr)) of triangle `prim` at barycentrics `b`: its surface's,
+    /// times the emissive texture's (sRGB) texel there if it has one.
+    #[inline]
+    pub fn emission_at(&self, prim: usize, b: [f32; 3]) -> Option<Spectrum> {
+        let surface = self.surface_of[prim] as usize;
+        let e = self.surfaces[surface].emission?;
+        match self.surface_textures.get(surface) {
+            Some(Some(SurfaceTextures {
+                emissive: Some(tex), ..
+            })) => {
+                let (uv, _) = self.attributes(prim, b);
+                Some(e * tex.sample(&self.textures, uv, true).truncate())
+            }
+            _ => Some(e),
         }
     }
 

@@ -40,29 +40,60 @@ pub enum Emitter {
 /// `ShadowEpsilon`).
 pub const SHADOW_EPSILON: f32 = 1e-4;
 
-/// An emissive mesh: its triangles (BVH order) and an area-weighted distribution over them.
+/// An emissive mesh: its triangles (BVH order) and a distribution over them by emitted
+/// power (by area for a uniform emitter).
 #[derive(Clone, Debug)]
 pub struct AreaLight {
     /// Triangle indices (BVH order).
     pub tris: Vec<u32>,
-    /// Distribution over `tris` by area.
-    pub by_area: Distribution1D,
+    /// Distribution over `tris` by area, or by area × mean radiance (its channels' sum)
+    /// for a textured emitter: what points are sampled by.
+    pub by_power: Distribution1D,
     /// Total area, m².
     pub area: f32,
-    /// Emitted radiance L_e, W/(m² sr).
+    /// Emitted radiance L_e, W/(m² sr): the emitter's, or its emissive factor, which an
+    /// emissive texture multiplies.
     pub radiance: Spectrum,
+    /// A textured emitter's mean radiance over each of `tris` (W/(m² sr), by quadrature of
+    /// its texture); empty for a uniform emitter.
+    pub mean: Vec<Spectrum>,
+    /// A textured emitter's ∫ L_e dA = Σ mean_k A_k, W/sr (zero for a uniform one).
+    pub integral: Spectrum,
 }
 
 impl AreaLight {
-    /// Solid-angle pdf (sr⁻¹) with which [`Emitter::sample_li`] picks a point of this light
-    /// at squared distance `d2` (m²) whose normal makes cosine `cos_y` with the direction
-    /// back to the shading point: the uniform area density 1/A turned into solid angle.
+    /// Solid-angle pdf (sr⁻¹) with which [`Emitter::sample_li`] picks a point of triangle
+    /// `k` (of `tris`) of this light at squared distance `d2` (m²) whose normal makes
+    /// cosine `cos_y` with the direction back to the shading point: the area density
+    /// (1/A, or p_k / A_k for a textured emitter) turned into solid angle.
     #[inline]
-    pub fn pdf_li(&self, d2: f32, cos_y: f32) -> f32 {
+    pub fn pdf_li(&self, geom: &SceneGeometry, k: usize, d2: f32, cos_y: f32) -> f32 {
         if cos_y <= 0.0 {
             0.0
-        } else {
+        } else if self.mean.is_empty() {
             d2 / (cos_y * self.area)
+        } else {
+            self.by_power.pmf(k) * d2 / (cos_y * geom.area[self.tris[k] as usize])
+        }
+    }
+
+    /// Emitted radiance at barycentrics `b` of triangle `k`, W/(m² sr).
+    #[inline]
+    fn radiance_at(&self, geom: &SceneGeometry, k: usize, b: [f32; 3]) -> Spectrum {
+        if self.mean.is_empty() {
+            self.radiance
+        } else {
+            geom.emission_at(self.tris[k] as usize, b)
+                .unwrap_or(Spectrum::ZERO)
+        }
+    }
+
+    /// Emitted power Φ per channel, W: π ∫ L_e dA.
+    pub fn power(&self) -> Spectrum {
+        if self.mean.is_empty() {
+            self.radiance * PI * self.area
+        } else {
+            self.integral * PI
         }
     }
 }
@@ -90,8 +121,9 @@ pub struct EmittedRay {
     pub origin: Vec3,
     /// Unit direction.
     pub dir: Vec3,
-    /// Power of the sample relative to the emitter's mean photon (1 for uniform emitters).
-    pub weight: f32,
+    /// Power of the sample relative to the emitter's mean photon, per channel (1 for
+    /// uniform emitters).
+    pub weight: Spectrum,
 }
 
 /// Smooth spot falloff, as glTF defines it (linear in cos between the two cones, squared).
@@ -118,7 +150,8 @@ fn spot_mean_falloff(cos_inner: f32, cos_outer: f32) -> f32 {
 impl Emitter {
     /// Emitted power Φ per channel, W. Directional lights count the flux through the
     /// scene's bounding disk.
-    pub fn power(&self, bounds: &Sphere) -> Spectrum {
+    pub fn power(&self, geom: &SceneGeometry) -> Spectrum {
+        let bounds = &geom.bounds;
         match self {
             Emitter::Punctual(Light::Point { intensity, .. }) => *intensity * 4.0 * PI,
             Emitter::Punctual(Light::Spot {
@@ -130,7 +163,7 @@ impl Emitter {
             Emitter::Punctual(Light::Directional { irradiance, .. }) => {
                 *irradiance * PI * bounds.radius * bounds.radius
             }
-            Emitter::Area(a) => a.radiance * PI * a.area,
+            Emitter::Area(a) => a.power(),
         }
     }
 
@@ -185,10 +218,11 @@ impl Emitter {
                 pdf: f32::INFINITY,
             }),
             Emitter::Area(a) => {
-                let (k, _, ux) = a.by_area.sample_remap(u.x);
+                let (k, _, ux) = a.by_power.sample_remap(u.x);
                 let tri = a.tris[k] as usize;
                 let b = uniform_triangle(Vec2::new(ux, u.y));
-                let y = geom.triangle_point(tri, [1.0 - b.x - b.y, b.x, b.y]);
+                let b = [1.0 - b.x - b.y, b.x, b.y];
+                let y = geom.triangle_point(tri, b);
                 let ny = geom.ng[tri];
                 let d = y.p - p;
                 let d2 = d.length_squared();
@@ -208,11 +242,17 @@ impl Emitter {
                 // its own light (2% on a wall 3 mm under the ceiling, 2% inside a sphere).
                 let off = (geom.spawn(y, ny, ny) - y.p).length();
                 let dist = (dist * (1.0 - SHADOW_EPSILON) - 2.0 * off / cos_y).max(0.0);
+                let pdf = a.pdf_li(geom, k, d2, cos_y);
+                let li_over_pdf = if a.mean.is_empty() {
+                    a.radiance * (cos_y * a.area / d2)
+                } else {
+                    a.radiance_at(geom, k, b) / pdf
+                };
                 Some(LightSample {
                     wi,
                     dist,
-                    li_over_pdf: a.radiance * (cos_y * a.area / d2),
-                    pdf: a.pdf_li(d2, cos_y),
+                    li_over_pdf,
+                    pdf,
                 })
             }
         }
@@ -240,7 +280,7 @@ impl Emitter {
                 EmittedRay {
                     origin: *position,
                     dir: frame.to_world(uniform_cone(proj.maps[0].remap(u01), cos_max)),
-                    weight: 1.0,
+                    weight: Spectrum::ONE,
                 }
             }
             Emitter::Punctual(Light::Spot {
@@ -256,7 +296,7 @@ impl Emitter {
                 EmittedRay {
                     origin: *position,
                     dir: frame.to_world(local),
-                    weight: f / spot_mean_falloff(*cos_inner, *cos_outer),
+                    weight: Spectrum::splat(f / spot_mean_falloff(*cos_inner, *cos_outer)),
                 }
             }
             Emitter::Punctual(Light::Directional { direction, .. }) => {
@@ -268,21 +308,37 @@ impl Emitter {
                 EmittedRay {
                     origin,
                     dir: *direction,
-                    weight: 1.0,
+                    weight: Spectrum::ONE,
                 }
             }
             Emitter::Area(a) => {
                 let (k, _, ux) = proj.by_weight.sample_remap(u[0]);
                 let tri = a.tris[k] as usize;
                 let b = uniform_triangle(Vec2::new(ux, u[1]));
-                let y = geom.triangle_point(tri, [1.0 - b.x - b.y, b.x, b.y]);
+                let b = [1.0 - b.x - b.y, b.x, b.y];
+                let y = geom.triangle_point(tri, b);
+                // A textured emitter's triangles are picked by area × mean radiance (sum of
+                // channels, s_k): the photon carries L(y) / s_k, normalised so the mean
+                // photon carries the emitter's power share, (Σ A s) / (Σ A L̄) per channel.
+                let weight = if a.mean.is_empty() {
+                    Spectrum::ONE
+                } else {
+                    let s = a.mean[k].element_sum();
+                    let norm = Spectrum::splat(a.by_power.total()) / a.integral;
+                    let norm = Spectrum::select(a.integral.cmpgt(Spectrum::ZERO), norm, Spectrum::ZERO);
+                    if s > 0.0 {
+                        a.radiance_at(geom, k, b) / s * norm
+                    } else {
+                        Spectrum::ZERO
+                    }
+                };
                 let ny = geom.ng[tri];
                 let local = cosine_hemisphere_polar(proj.maps[k].remap(Vec2::new(u[2], u[3])));
                 let dir = Frame::from_normal(ny).to_world(local);
                 EmittedRay {
                     origin: geom.spawn(y, ny, dir),
                     dir,
-                    weight: 1.0,
+                    weight,
                 }
             }
         }

@@ -271,7 +271,14 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
     let used: std::collections::BTreeSet<usize> = surfaces
         .iter()
         .filter_map(|s| s.2.as_ref())
-        .flat_map(|(t, _)| [t.base_color, t.metallic_roughness, t.normal.map(|n| n.0)])
+        .flat_map(|(t, _)| {
+            [
+                t.base_color,
+                t.metallic_roughness,
+                t.normal.map(|n| n.0),
+                t.emissive,
+            ]
+        })
         .flatten()
         .map(|r| r.image as usize)
         .collect();

@@ -62,8 +62,9 @@ pub struct PathTracer<'a> {
     max_depth: u32,
     /// Next-event estimation picks an emitter in proportion to its power (sum of channels).
     light_pick: Distribution1D,
-    /// Emitter index of each triangle (BVH order) of an area light, [`INVALID`] elsewhere.
-    tri_emitter: Vec<u32>,
+    /// Emitter index of each triangle (BVH order) of an area light, [`INVALID`] elsewhere,
+    /// and the triangle's place in that light's list.
+    tri_emitter: Vec<(u32, u32)>,
 }
 
 /// Power heuristic (β = 2) weight of a strategy with pdf `a` against one with pdf `b`.
@@ -86,11 +87,11 @@ impl<'a> PathTracer<'a> {
         max_depth: u32,
     ) -> Self {
         let weights: Vec<f32> = lights.power.iter().map(|p| p.element_sum()).collect();
-        let mut tri_emitter = vec![INVALID; geom.len()];
+        let mut tri_emitter = vec![(INVALID, 0); geom.len()];
         for (i, e) in lights.emitters.iter().enumerate() {
             if let Emitter::Area(a) = e {
-                for &t in &a.tris {
-                    tri_emitter[t as usize] = i as u32;
+                for (k, &t) in a.tris.iter().enumerate() {
+                    tri_emitter[t as usize] = (i as u32, k as u32);
                 }
             }
         }
@@ -177,11 +178,12 @@ impl<'a> PathTracer<'a> {
             if let Some(le) = rec.emission
                 && front
             {
-                let e = self.tri_emitter[hit.prim as usize];
+                let (e, k) = self.tri_emitter[hit.prim as usize];
                 let w = match (prev, self.lights.emitters.get(e as usize)) {
                     (Some((p, pdf_b)), Some(Emitter::Area(a))) => {
                         let d2 = (sp.p - p).length_squared();
-                        let pdf_l = self.light_pick.pmf(e as usize) * a.pdf_li(d2, wo.dot(sp.ng));
+                        let pdf_l = self.light_pick.pmf(e as usize)
+                            * a.pdf_li(self.geom, k as usize, d2, wo.dot(sp.ng));
                         power_heuristic(pdf_b, pdf_l)
                     }
                     _ => 1.0,

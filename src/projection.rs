@@ -76,7 +76,8 @@ pub struct EmitterProjection {
     /// One map for a punctual light; one per triangle of an area light (in the order of
     /// `AreaLight::tris`).
     pub maps: Vec<ProjectionMap>,
-    /// Area lights: the triangles by area × coverage (what emission picks them by).
+    /// Area lights: the triangles by area × coverage (× mean radiance for a textured
+    /// emitter): what emission picks them by.
     pub by_weight: Distribution1D,
     /// Share of the emitter's power emitted into marked cells, in [0, 1].
     pub coverage: f64,
@@ -100,14 +101,20 @@ impl EmitterProjection {
     ) -> Self {
         let (by_weight, coverage) = match emitter {
             Emitter::Area(a) => {
+                // By area × coverage, times the mean radiance (channel sum) of a textured
+                // emitter's triangle: the power each triangle sends into the map.
                 let w: Vec<f32> = a
                     .tris
                     .iter()
                     .zip(&maps)
-                    .map(|(&t, m)| geom.area[t as usize] * m.coverage() as f32)
+                    .enumerate()
+                    .map(|(k, (&t, m))| {
+                        let s = a.mean.get(k).map_or(1.0, |l| l.element_sum());
+                        geom.area[t as usize] * s * m.coverage() as f32
+                    })
                     .collect();
                 let d = Distribution1D::new(&w);
-                let c = (d.total() / a.area) as f64;
+                let c = (d.total() / a.by_power.total()) as f64;
                 (d, c.min(1.0))
             }
             // A point light outside `aim` emits only into the cone towards it: Ω / 4π of

@@ -246,7 +246,8 @@ impl MaterialParams {
 /// A mesh's textures (a component next to its [`Material`], which is the untextured
 /// value): base colour (sRGB; its alpha, times the factor's, is the coverage for
 /// `alphaMode` MASK), metallic-roughness (linear: roughness in G, metallic in B), the
-/// tangent-space normal map, and whether vertex colours (COLOR_0) multiply the base colour.
+/// tangent-space normal map, emission (sRGB, times the emitted radiance), and whether
+/// vertex colours (COLOR_0) multiply the base colour.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceTextures {
     /// The factors.
@@ -257,6 +258,8 @@ pub struct SurfaceTextures {
     pub metallic_roughness: Option<TextureRef>,
     /// normalTexture and its scale.
     pub normal: Option<(TextureRef, f32)>,
+    /// emissiveTexture (sRGB): multiplies the emitted radiance.
+    pub emissive: Option<TextureRef>,
     /// `alphaMode` MASK's alphaCutoff: the surface is absent where coverage is below it.
     pub alpha_cutoff: Option<f32>,
     /// COLOR_0 multiplies the base colour.

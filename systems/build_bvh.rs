@@ -15,6 +15,7 @@ use obvhs::BvhBuildParams;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::triangle::Triangle;
 
+use crate::Spectrum;
 use crate::geometry::{
     BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
 };
@@ -164,23 +165,65 @@ pub fn build_scene_bvh(
             .filter(|&t| geom.surface_of[t as usize] == surface as u32)
             .collect();
         let areas: Vec<f32> = tris.iter().map(|&t| geom.area[t as usize]).collect();
-        let by_area = Distribution1D::new(&areas);
-        let area = by_area.total();
-        if area > 0.0 {
+        let area = areas.iter().sum::<f32>();
+        // An emissive texture: each triangle's mean radiance by quadrature, and points
+        // sampled by area × mean (the power each triangle emits).
+        let textured = matches!(geom.surface_textures.get(surface), Some(Some(t)) if t.emissive.is_some());
+        let mean: Vec<Spectrum> = if textured {
+            tris.iter().map(|&t| mean_emission(&geom, t as usize)).collect()
+        } else {
+            Vec::new()
+        };
+        let weights: Vec<f32> = if textured {
+            areas
+                .iter()
+                .zip(&mean)
+                .map(|(a, m)| a * m.element_sum())
+                .collect()
+        } else {
+            areas.clone()
+        };
+        let by_power = Distribution1D::new(&weights);
+        let integral = mean.iter().zip(&areas).map(|(m, a)| *m * *a).sum();
+        if area > 0.0 && by_power.total() > 0.0 {
             set.emitters.push(Emitter::Area(AreaLight {
                 tris,
-                by_area,
-                area,
+                area: if textured { area } else { by_power.total() },
+                by_power,
                 radiance,
+                mean,
+                integral,
             }));
         }
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
-    set.power = set.emitters.iter().map(|e| e.power(&geom.bounds)).collect();
+    set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();
 
     commands.insert_resource(geom);
     commands.insert_resource(set);
     times.record(Stage::BuildSceneBvh, start.elapsed());
+}
+
+/// Points per axis of the quadrature of a textured emitter's triangle.
+const EMISSION_QUADRATURE: usize = 16;
+
+/// Mean emitted radiance over triangle `t` (BVH order): the midpoint rule on a
+/// 16 x 16 grid of the square warped onto the triangle (uniform in area), which resolves
+/// texels down to about 1/16 of the triangle's extent in the texture.
+fn mean_emission(geom: &SceneGeometry, t: usize) -> Spectrum {
+    let n = EMISSION_QUADRATURE;
+    let mut sum = Spectrum::ZERO;
+    for i in 0..n * n {
+        let u = glam::Vec2::new(
+            ((i % n) as f32 + 0.5) / n as f32,
+            ((i / n) as f32 + 0.5) / n as f32,
+        );
+        let b = crate::sampling::uniform_triangle(u);
+        sum += geom
+            .emission_at(t, [1.0 - b.x - b.y, b.x, b.y])
+            .unwrap_or(Spectrum::ZERO);
+    }
+    sum / (n * n) as f32
 }
 
 /// A triangle's texture coordinates and colours at vertices `idx` of its mesh (white,

@@ -102,7 +102,7 @@ pub fn emit_photons<M: PhotonPass>(
                         let reaches = targets
                             .as_ref()
                             .is_none_or(|t| t.iter().any(|s| s.hit_by(ray.origin, ray.dir)));
-                        if ray.weight > 0.0 && reaches {
+                        if ray.weight.max_element() > 0.0 && reaches {
                             return (Some(ray), a + 1);
                         }
                     }

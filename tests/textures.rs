@@ -330,3 +330,35 @@ fn normal_map_tilts_the_shading_normal_in_the_tangent_frame() {
     let want = Vec3::new(0.5 * s, 0.0, s).normalize();
     assert!((na - want).length() < 0.01, "{na} against {want}");
 }
+
+/// An emissive texture multiplies the emitted radiance at each hit (sRGB decoded), and the
+/// light's power is π ∫ L dA over its texels: the 2 m quad shows the 4 x 2 image's texels
+/// (nearest), each an eighth of its 4 m², so Φ = π · 4 m² · factor · mean texel. The
+/// per-triangle quadrature (16 x 16 points) resolves the texels that straddle the quad's
+/// diagonal to within its grid: bound 1%.
+#[test]
+fn emissive_texels_set_the_radiance_and_the_power() {
+    let v = textured_quad(
+        json!({"emissiveFactor": [2.0, 2.0, 2.0], "emissiveTexture": {"index": 0}}),
+        json!({"magFilter": 9728, "wrapS": 33071, "wrapT": 33071}),
+        &TEXELS,
+        (4, 2),
+        None,
+    );
+    let world = geometry(&v, "emissive");
+    let geom = world.resource::<SceneGeometry>();
+    for (i, t) in TEXELS.iter().enumerate() {
+        let (x, y) = at_uv(((i % 4) as f32 + 0.5) / 4.0, ((i / 4) as f32 + 0.5) / 2.0);
+        let sp = probe(geom, x, y).expect("hit");
+        let e = geom.record(&sp).emission.expect("emitter");
+        assert!(close(e, srgb(*t) * 2.0), "texel {i}: {e}");
+    }
+    let mean: Spectrum = TEXELS.iter().map(|t| srgb(*t)).sum::<Spectrum>() / 8.0;
+    let want = mean * (std::f32::consts::PI * 4.0 * 2.0);
+    let lights = world.resource::<photonmap::lights::LightSet>();
+    let got = lights.power[0];
+    assert!(
+        ((got - want) / want).abs().max_element() < 0.01,
+        "power {got} against {want}"
+    );
+}

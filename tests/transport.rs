@@ -389,6 +389,7 @@ fn textured_floor() -> World {
             base_color: Some(slot(0)),
             metallic_roughness: Some(slot(1)),
             normal: None,
+            emissive: None,
             alpha_cutoff: None,
             vertex_colors: false,
         },
@@ -408,6 +409,82 @@ fn textured_glossy_floor() {
         "textured floor",
         textured_floor,
         pm(200_000, 0, 64),
+        1024,
+        SEEDS,
+        &[PathClass::Indirect],
+    );
+}
+
+/// An emissive texture: the light of [`mixed_floor_and_wall`] shows a 2 x 1 image (white,
+/// and the sRGB code (128, 64, 32)) across its halves, nearest texels: emission is sampled
+/// by each triangle's power and photons carry L(y) per channel, against the oracle's
+/// power-sampled next-event estimation and the emitter seen through the floor's mirror.
+fn textured_light() -> World {
+    use photonmap::scene::{Emissive, VertexAttributes};
+    use photonmap::texture::{Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap};
+    let mut world = mixed_floor_and_wall();
+    let light: Vec<Entity> = world
+        .query::<(Entity, &Label)>()
+        .iter(&world)
+        .filter(|(_, l)| l.0 == "light")
+        .map(|(e, _)| e)
+        .collect();
+    let mesh = common::square(0.3, 1.0, false);
+    let uv: Vec<glam::Vec2> = mesh
+        .positions
+        .iter()
+        .map(|p| glam::Vec2::new(p.x / 0.6 + 0.5, p.z / 0.6 + 0.5))
+        .collect();
+    world.insert_resource(Textures(std::sync::Arc::new(vec![Image {
+        width: 2,
+        height: 1,
+        texels: vec![[255, 255, 255, 255], [128, 64, 32, 255]],
+    }])));
+    let params = MaterialParams {
+        base: glam::Vec4::ZERO,
+        metallic: 0.0,
+        roughness: 1.0,
+        specular: 0.0,
+        specular_tint: Spectrum::ONE,
+        ior: 1.5,
+        transmission: false,
+        absorption: Spectrum::ZERO,
+    };
+    world.entity_mut(light[0]).insert((
+        SurfaceTextures {
+            params,
+            base_color: None,
+            metallic_roughness: None,
+            normal: None,
+            emissive: Some(TextureRef {
+                image: 0,
+                texcoord: 0,
+                wrap: [Wrap::ClampToEdge; 2],
+                nearest: true,
+                transform: glam::Mat3::IDENTITY,
+            }),
+            alpha_cutoff: None,
+            vertex_colors: false,
+        },
+        VertexAttributes {
+            uv: [uv, Vec::new()],
+            colors: Vec::new(),
+        },
+        Emissive {
+            radiance: Spectrum::splat(20.0),
+        },
+    ));
+    world
+}
+
+#[test]
+fn textured_emitter() {
+    // The indirect layer as in `glossy_plastic_floor` (the same wall base: −0.09% of the
+    // image, 4σ); emission, direct and caustic layers within 1σ.
+    compare_seeds(
+        "textured light",
+        textured_light,
+        pm(200_000, 200_000, 64),
         1024,
         SEEDS,
         &[PathClass::Indirect],

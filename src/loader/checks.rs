@@ -152,7 +152,7 @@ pub fn indices(bytes: &[u8]) -> std::result::Result<(), String> {
 
 /// What the file asks for that photonmap does not render yet, one note each (the render
 /// goes on; the notes are printed and reported, so nothing is dropped silently): occlusion
-/// and emissive textures, alpha blending, a roughness rendered smooth, a smooth dielectric
+/// textures, alpha blending, a roughness rendered smooth, a smooth dielectric
 /// specular layer, material extensions not modelled, animations, skins, morph targets,
 /// and extensions used but not implemented.
 pub fn ignored_features(json: &Value) -> Vec<String> {
@@ -177,19 +177,10 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
             .as_str()
             .map_or(format!("material {i}"), |n| format!("material '{n}'"));
         let pbr = &m["pbrMetallicRoughness"];
-        for (key, what) in [
-            (
-                &m["occlusionTexture"],
-                "occlusionTexture (global illumination computes occlusion)",
-            ),
-            (
-                &m["emissiveTexture"],
-                "emissiveTexture (rendered with emissiveFactor)",
-            ),
-        ] {
-            if !key.is_null() {
-                note(format!("{name}: {what} ignored"));
-            }
+        if !m["occlusionTexture"].is_null() {
+            note(format!(
+                "{name}: occlusionTexture ignored (global illumination computes occlusion)"
+            ));
         }
         for e in m["extensions"].as_object().into_iter().flat_map(|o| o.keys()) {
             if !SUPPORTED_EXTENSIONS.contains(&e.as_str()) {

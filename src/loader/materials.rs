@@ -14,7 +14,7 @@
 //!   specularFactor) and `KHR_materials_ior`; metallic 0 with specularFactor 0 is exactly
 //!   Lambertian and loads as such (the shared scenes' walls);
 //! * emission = emissiveFactor · `KHR_materials_emissive_strength`, front side;
-//! * textures (base colour, metallic-roughness, normal), `alphaMode` MASK and vertex
+//! * textures (base colour, metallic-roughness, normal, emissive), `alphaMode` MASK and vertex
 //!   colours modulate the factors per hit ([`SurfaceTextures`]) through the same mapping
 //!   ([`MaterialParams::material`]).
 //!
@@ -126,6 +126,7 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
             let scale = n.scale();
             slot(Some((n.texture(), n.tex_coord(), None))).map(|t| (t, scale))
         }),
+        emissive: slot(m.emissive_texture().map(info)),
         alpha_cutoff: (m.alpha_mode() == gltf::material::AlphaMode::Mask)
             .then(|| m.alpha_cutoff().unwrap_or(0.5)),
         vertex_colors,
@@ -133,6 +134,7 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
     let plain = textures.base_color.is_none()
         && textures.metallic_roughness.is_none()
         && textures.normal.is_none()
+        && textures.emissive.is_none()
         && textures.alpha_cutoff.is_none()
         && !vertex_colors;
     Ok(Translated {
