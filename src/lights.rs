@@ -59,21 +59,117 @@ pub struct AreaLight {
     pub mean: Vec<Spectrum>,
     /// A textured emitter's ∫ L_e dA = Σ mean_k A_k, W/sr (zero for a uniform one).
     pub integral: Spectrum,
+    /// A textured emitter's distribution over each triangle's [`EMISSION_CELLS`]²
+    /// equal-area cells (the unit square mapped onto the triangle by
+    /// [`uniform_triangle`]), by the radiance at each cell's centre: points are sampled in
+    /// proportion to the texels' power.
+    pub cells: Vec<Distribution1D>,
 }
 
+/// Cells per axis of a textured emitter's triangle (see [`AreaLight::cells`]).
+pub const EMISSION_CELLS: usize = 16;
+
 impl AreaLight {
-    /// Solid-angle pdf (sr⁻¹) with which [`Emitter::sample_li`] picks a point of triangle
-    /// `k` (of `tris`) of this light at squared distance `d2` (m²) whose normal makes
-    /// cosine `cos_y` with the direction back to the shading point: the area density
-    /// (1/A, or p_k / A_k for a textured emitter) turned into solid angle.
+    /// A uniform emitter of radiance `radiance` over triangles `tris` (BVH order); `None`
+    /// if they have no area.
+    pub fn uniform(geom: &SceneGeometry, tris: Vec<u32>, radiance: Spectrum) -> Option<Self> {
+        let areas: Vec<f32> = tris.iter().map(|&t| geom.area[t as usize]).collect();
+        let by_power = Distribution1D::new(&areas);
+        (by_power.total() > 0.0).then(|| Self {
+            tris,
+            area: by_power.total(),
+            by_power,
+            radiance,
+            mean: Vec::new(),
+            integral: Spectrum::ZERO,
+            cells: Vec::new(),
+        })
+    }
+
+    /// An emitter whose radiance `geom` evaluates per point (an emissive texture times
+    /// `radiance`): each triangle's cells by the radiance at their centres, the triangles by
+    /// area × mean radiance; `None` if it emits nothing.
+    pub fn textured(geom: &SceneGeometry, tris: Vec<u32>, radiance: Spectrum) -> Option<Self> {
+        let n = EMISSION_CELLS;
+        let (mut cells, mut mean, mut weights) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut area, mut integral) = (0.0, Spectrum::ZERO);
+        for &t in &tris {
+            let values: Vec<Spectrum> = (0..n * n)
+                .map(|c| {
+                    let u = Vec2::new(
+                        ((c % n) as f32 + 0.5) / n as f32,
+                        ((c / n) as f32 + 0.5) / n as f32,
+                    );
+                    let b = uniform_triangle(u);
+                    geom.emission_at(t as usize, [1.0 - b.x - b.y, b.x, b.y])
+                        .unwrap_or(Spectrum::ZERO)
+                })
+                .collect();
+            let m = values.iter().copied().sum::<Spectrum>() / (n * n) as f32;
+            let sums: Vec<f32> = values.iter().map(|v| v.element_sum()).collect();
+            let a = geom.area[t as usize];
+            cells.push(Distribution1D::new(&sums));
+            weights.push(a * m.element_sum());
+            mean.push(m);
+            area += a;
+            integral += m * a;
+        }
+        let by_power = Distribution1D::new(&weights);
+        (by_power.total() > 0.0).then(|| Self {
+            tris,
+            by_power,
+            area,
+            radiance,
+            mean,
+            integral,
+            cells,
+        })
+    }
+
+    /// A point of triangle `k` for `u` in [0, 1)²: its barycentrics and its area density
+    /// relative to uniform (1 for a uniform emitter; a textured one picks a cell by its
+    /// power, then a uniform point in it).
     #[inline]
-    pub fn pdf_li(&self, geom: &SceneGeometry, k: usize, d2: f32, cos_y: f32) -> f32 {
+    pub fn sample_point(&self, k: usize, u: Vec2) -> ([f32; 3], f32) {
+        let (sq, density) = match self.cells.get(k) {
+            None => (u, 1.0),
+            Some(d) => {
+                let n = EMISSION_CELLS;
+                let (c, p, ux) = d.sample_remap(u.x);
+                let cell = Vec2::new((c % n) as f32, (c / n) as f32);
+                ((cell + Vec2::new(ux, u.y)) / n as f32, p * (n * n) as f32)
+            }
+        };
+        let b = uniform_triangle(sq);
+        ([1.0 - b.x - b.y, b.x, b.y], density)
+    }
+
+    /// The area density of [`Self::sample_point`] at barycentrics `b` of triangle `k`,
+    /// relative to uniform.
+    #[inline]
+    fn density(&self, k: usize, b: [f32; 3]) -> f32 {
+        let Some(d) = self.cells.get(k) else {
+            return 1.0;
+        };
+        let sq = crate::sampling::uniform_triangle_inverse(Vec2::new(b[1], b[2]));
+        let n = EMISSION_CELLS;
+        let cell = |v: f32| ((v * n as f32) as usize).min(n - 1);
+        d.pmf(cell(sq.y) * n + cell(sq.x)) * (n * n) as f32
+    }
+
+    /// Solid-angle pdf (sr⁻¹) with which [`Emitter::sample_li`] picks the point at
+    /// barycentrics `b` of triangle `k` (of `tris`) of this light, at squared distance `d2`
+    /// (m²), whose normal makes cosine `cos_y` with the direction back to the shading
+    /// point: the area density (1/A, or p_k · cell density / A_k for a textured emitter)
+    /// turned into solid angle.
+    #[inline]
+    pub fn pdf_li(&self, geom: &SceneGeometry, k: usize, b: [f32; 3], d2: f32, cos_y: f32) -> f32 {
         if cos_y <= 0.0 {
             0.0
         } else if self.mean.is_empty() {
             d2 / (cos_y * self.area)
         } else {
-            self.by_power.pmf(k) * d2 / (cos_y * geom.area[self.tris[k] as usize])
+            self.by_power.pmf(k) * self.density(k, b) * d2 / (cos_y * geom.area[self.tris[k] as usize])
         }
     }
 
@@ -220,8 +316,7 @@ impl Emitter {
             Emitter::Area(a) => {
                 let (k, _, ux) = a.by_power.sample_remap(u.x);
                 let tri = a.tris[k] as usize;
-                let b = uniform_triangle(Vec2::new(ux, u.y));
-                let b = [1.0 - b.x - b.y, b.x, b.y];
+                let (b, _) = a.sample_point(k, Vec2::new(ux, u.y));
                 let y = geom.triangle_point(tri, b);
                 let ny = geom.ng[tri];
                 let d = y.p - p;
@@ -242,7 +337,7 @@ impl Emitter {
                 // its own light (2% on a wall 3 mm under the ceiling, 2% inside a sphere).
                 let off = (geom.spawn(y, ny, ny) - y.p).length();
                 let dist = (dist * (1.0 - SHADOW_EPSILON) - 2.0 * off / cos_y).max(0.0);
-                let pdf = a.pdf_li(geom, k, d2, cos_y);
+                let pdf = a.pdf_li(geom, k, b, d2, cos_y);
                 let li_over_pdf = if a.mean.is_empty() {
                     a.radiance * (cos_y * a.area / d2)
                 } else {
@@ -314,16 +409,16 @@ impl Emitter {
             Emitter::Area(a) => {
                 let (k, _, ux) = proj.by_weight.sample_remap(u[0]);
                 let tri = a.tris[k] as usize;
-                let b = uniform_triangle(Vec2::new(ux, u[1]));
-                let b = [1.0 - b.x - b.y, b.x, b.y];
+                let (b, density) = a.sample_point(k, Vec2::new(ux, u[1]));
                 let y = geom.triangle_point(tri, b);
                 // A textured emitter's triangles are picked by area × mean radiance (sum of
-                // channels, s_k): the photon carries L(y) / s_k, normalised so the mean
-                // photon carries the emitter's power share, (Σ A s) / (Σ A L̄) per channel.
+                // channels, s_k) and points by their cells' power (relative density ρ):
+                // the photon carries L(y) / (s_k ρ), normalised so the mean photon carries
+                // the emitter's power share, (Σ A s) / (Σ A L̄) per channel.
                 let weight = if a.mean.is_empty() {
                     Spectrum::ONE
                 } else {
-                    let s = a.mean[k].element_sum();
+                    let s = a.mean[k].element_sum() * density;
                     let norm = Spectrum::splat(a.by_power.total()) / a.integral;
                     let norm = Spectrum::select(a.integral.cmpgt(Spectrum::ZERO), norm, Spectrum::ZERO);
                     if s > 0.0 {

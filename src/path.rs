@@ -182,8 +182,9 @@ impl<'a> PathTracer<'a> {
                 let w = match (prev, self.lights.emitters.get(e as usize)) {
                     (Some((p, pdf_b)), Some(Emitter::Area(a))) => {
                         let d2 = (sp.p - p).length_squared();
+                        let b = [1.0 - sp.uv.x - sp.uv.y, sp.uv.x, sp.uv.y];
                         let pdf_l = self.light_pick.pmf(e as usize)
-                            * a.pdf_li(self.geom, k as usize, d2, wo.dot(sp.ng));
+                            * a.pdf_li(self.geom, k as usize, b, d2, wo.dot(sp.ng));
                         power_heuristic(pdf_b, pdf_l)
                     }
                     _ => 1.0,

@@ -89,6 +89,19 @@ pub fn uniform_triangle(u: Vec2) -> Vec2 {
     }
 }
 
+/// The inverse of [`uniform_triangle`]: the point of the unit square it maps to the
+/// barycentrics (b1, b2).
+#[inline]
+pub fn uniform_triangle_inverse(b: Vec2) -> Vec2 {
+    // Upper branch (u.y > u.x): b1 = u.y − u.x/2, b2 = 1 − u.y; lower: b1 = u.y/2, b2 = 1 − u.x.
+    let upper = Vec2::new(2.0 * (1.0 - b.y - b.x), 1.0 - b.y);
+    if upper.y > upper.x {
+        upper
+    } else {
+        Vec2::new(1.0 - b.y, 2.0 * b.x)
+    }
+}
+
 /// A piecewise-constant discrete distribution over `n` items, sampled by binary search.
 #[derive(Clone, Debug, Default)]
 pub struct Distribution1D {
@@ -153,6 +166,17 @@ impl Distribution1D {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn square_to_triangle_map_inverts() {
+        for i in 0..64 {
+            for j in 0..64 {
+                let u = Vec2::new((i as f32 + 0.37) / 64.0, (j as f32 + 0.61) / 64.0);
+                let back = uniform_triangle_inverse(uniform_triangle(u));
+                assert!((back - u).abs().max_element() < 1e-5, "{u} -> {back}");
+            }
+        }
+    }
 
     #[test]
     fn cosine_hemisphere_has_mean_cos_two_thirds() {

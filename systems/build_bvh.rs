@@ -15,13 +15,11 @@ use obvhs::BvhBuildParams;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::triangle::Triangle;
 
-use crate::Spectrum;
 use crate::geometry::{
     BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
 };
 use crate::lights::{AreaLight, Emitter, LightSet};
 use crate::report::{Stage, StageTimes};
-use crate::sampling::Distribution1D;
 use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
 use crate::texture::{SurfaceTextures, Textures};
 
@@ -164,37 +162,14 @@ pub fn build_scene_bvh(
         let tris: Vec<u32> = (0..geom.len() as u32)
             .filter(|&t| geom.surface_of[t as usize] == surface as u32)
             .collect();
-        let areas: Vec<f32> = tris.iter().map(|&t| geom.area[t as usize]).collect();
-        let area = areas.iter().sum::<f32>();
-        // An emissive texture: each triangle's mean radiance by quadrature, and points
-        // sampled by area × mean (the power each triangle emits).
+        // An emissive texture: points sampled by the texels' power.
         let textured = matches!(geom.surface_textures.get(surface), Some(Some(t)) if t.emissive.is_some());
-        let mean: Vec<Spectrum> = if textured {
-            tris.iter().map(|&t| mean_emission(&geom, t as usize)).collect()
+        let light = if textured {
+            AreaLight::textured(&geom, tris, radiance)
         } else {
-            Vec::new()
+            AreaLight::uniform(&geom, tris, radiance)
         };
-        let weights: Vec<f32> = if textured {
-            areas
-                .iter()
-                .zip(&mean)
-                .map(|(a, m)| a * m.element_sum())
-                .collect()
-        } else {
-            areas.clone()
-        };
-        let by_power = Distribution1D::new(&weights);
-        let integral = mean.iter().zip(&areas).map(|(m, a)| *m * *a).sum();
-        if area > 0.0 && by_power.total() > 0.0 {
-            set.emitters.push(Emitter::Area(AreaLight {
-                tris,
-                area: if textured { area } else { by_power.total() },
-                by_power,
-                radiance,
-                mean,
-                integral,
-            }));
-        }
+        set.emitters.extend(light.map(Emitter::Area));
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();
@@ -202,28 +177,6 @@ pub fn build_scene_bvh(
     commands.insert_resource(geom);
     commands.insert_resource(set);
     times.record(Stage::BuildSceneBvh, start.elapsed());
-}
-
-/// Points per axis of the quadrature of a textured emitter's triangle.
-const EMISSION_QUADRATURE: usize = 16;
-
-/// Mean emitted radiance over triangle `t` (BVH order): the midpoint rule on a
-/// 16 x 16 grid of the square warped onto the triangle (uniform in area), which resolves
-/// texels down to about 1/16 of the triangle's extent in the texture.
-fn mean_emission(geom: &SceneGeometry, t: usize) -> Spectrum {
-    let n = EMISSION_QUADRATURE;
-    let mut sum = Spectrum::ZERO;
-    for i in 0..n * n {
-        let u = glam::Vec2::new(
-            ((i % n) as f32 + 0.5) / n as f32,
-            ((i / n) as f32 + 0.5) / n as f32,
-        );
-        let b = crate::sampling::uniform_triangle(u);
-        sum += geom
-            .emission_at(t, [1.0 - b.x - b.y, b.x, b.y])
-            .unwrap_or(Spectrum::ZERO);
-    }
-    sum / (n * n) as f32
 }
 
 /// A triangle's texture coordinates and colours at vertices `idx` of its mesh (white,

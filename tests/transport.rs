@@ -479,14 +479,16 @@ fn textured_light() -> World {
 
 #[test]
 fn textured_emitter() {
-    // The indirect layer as in `glossy_plastic_floor` (the same wall base: −0.09% of the
-    // image, 4σ); emission, direct and caustic layers within 1σ.
+    // The indirect layer as in `glossy_plastic_floor` (the same wall base: −0.12% of the
+    // image); emission, direct and caustic layers within 1.3σ. Twelve seeds: with four,
+    // the direct layer's standard error came out 4x too small once (three degrees of
+    // freedom) and failed it at 4σ.
     compare_seeds(
         "textured light",
         textured_light,
         pm(200_000, 200_000, 64),
         1024,
-        SEEDS,
+        12,
         &[PathClass::Indirect],
     );
 }
