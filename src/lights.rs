@@ -115,7 +115,7 @@ impl AreaLight {
             integral += m * a;
         }
         let by_power = Distribution1D::new(&weights);
-        (by_power.total() > 0.0).then(|| Self {
+        (by_power.total() > 0.0).then_some(Self {
             tris,
             by_power,
             area,
