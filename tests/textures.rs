@@ -362,3 +362,33 @@ fn emissive_texels_set_the_radiance_and_the_power() {
         "power {got} against {want}"
     );
 }
+
+/// JPEG textures decode through the `image` crate as PNG ones do: a uniform 16 x 16 JPEG
+/// of the sRGB code (200, 120, 40) gives that colour's linear albedo, within the two code
+/// values a baseline JPEG's rounding moves a flat colour by.
+#[test]
+fn jpeg_textures_decode() {
+    let img = image::RgbImage::from_pixel(16, 16, image::Rgb([200, 120, 40]));
+    let mut jpeg = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut jpeg, image::ImageFormat::Jpeg).unwrap();
+    let mut v = textured_quad(
+        json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}),
+        json!({}),
+        &TEXELS,
+        (4, 2),
+        None,
+    );
+    v["images"] =
+        json!([{"uri": format!("data:image/jpeg;base64,{}", gltf_writer::base64(&jpeg.into_inner()))}]);
+    let world = geometry(&v, "jpeg");
+    let geom = world.resource::<SceneGeometry>();
+    let got = albedo(geom, (0.1, 0.2));
+    for (c, code) in [200u8, 120, 40].into_iter().enumerate() {
+        let (lo, hi) = (srgb_to_linear(code - 2), srgb_to_linear(code + 2));
+        assert!(
+            got[c] >= lo && got[c] <= hi,
+            "channel {c}: {} not in [{lo}, {hi}]",
+            got[c]
+        );
+    }
+}
