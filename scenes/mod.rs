@@ -128,6 +128,50 @@ pub fn cuboid(min: Vec3, max: Vec3, inward: bool) -> TriangleMesh {
     }
 }
 
+/// One of the project's scenes, for `photonmap render --scene NAME` and `photonmap scenes`.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneEntry {
+    /// The name `--scene` takes.
+    pub name: &'static str,
+    /// What the scene shows.
+    pub about: &'static str,
+    /// Its glTF file under `scenes/` (`None`: the embedded Rust builder,
+    /// [`cornell_box`]).
+    pub file: Option<&'static str>,
+}
+
+impl SceneEntry {
+    /// The scene's glTF file in this source tree (`None` for the embedded scene).
+    pub fn path(&self) -> Option<std::path::PathBuf> {
+        self.file.map(|f| {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenes")
+                .join(f)
+        })
+    }
+}
+
+/// The project's scenes.
+pub fn registry() -> &'static [SceneEntry] {
+    &[
+        SceneEntry {
+            name: "cornell-box",
+            about: "the Cornell box with a chrome and a glass sphere (the default scene)",
+            file: None,
+        },
+        SceneEntry {
+            name: "cornell-glossy",
+            about: "rough gold, frosted glass, a glossy checker floor and a cut-out leaf",
+            file: Some("cornell-glossy.gltf"),
+        },
+    ]
+}
+
+/// The scene named `name`.
+pub fn find(name: &str) -> Option<&'static SceneEntry> {
+    registry().iter().find(|e| e.name == name)
+}
+
 fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle {
     SurfaceBundle::new(label, mesh, material)
 }

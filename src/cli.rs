@@ -37,6 +37,8 @@ pub enum Command {
     /// Add the pass sums of a progressive render's parts (`render --only I..J`, in any
     /// order, from any machines) into one image, bit-identical to rendering all passes.
     Merge(MergeArgs),
+    /// List the project's scenes (`render --scene NAME`): name, source and what each shows.
+    Scenes,
 }
 
 /// Arguments of `photonmap merge`.
@@ -88,6 +90,9 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
 pub struct RenderArgs {
     /// glTF 2.0 scene; without it, the embedded Cornell box with a chrome and a glass sphere.
     pub scene: Option<PathBuf>,
+    /// One of the project's scenes by name instead of a file (`photonmap scenes` lists them).
+    #[arg(long = "scene", value_name = "NAME", conflicts_with = "scene")]
+    pub scene_name: Option<String>,
     /// Linear float EXR output.
     #[arg(short, long, default_value = "photonmap.exr")]
     pub output: PathBuf,
@@ -291,9 +296,30 @@ pub struct Report {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render(args) => render(&args),
+        Command::Render(mut args) => {
+            if let Some(name) = args.scene_name.take() {
+                let entry = crate::scenes::find(&name).ok_or_else(|| {
+                    let names: Vec<&str> = crate::scenes::registry().iter().map(|e| e.name).collect();
+                    Error::Settings(format!(
+                        "--scene {name}: no such scene (photonmap scenes lists {})",
+                        names.join(", ")
+                    ))
+                })?;
+                args.scene = entry.path();
+            }
+            render(&args)
+        }
         Command::Sweep(args) => crate::sweep::sweep(&args),
         Command::Merge(args) => merge(&args),
+        Command::Scenes => {
+            for e in crate::scenes::registry() {
+                let source = e
+                    .path()
+                    .map_or("embedded (Rust builder)".to_string(), |p| p.display().to_string());
+                println!("{:<16} {}\n{:<16} {source}", e.name, e.about, "");
+            }
+            Ok(())
+        }
     }
 }
 

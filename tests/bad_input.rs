@@ -367,3 +367,52 @@ fn strict_refuses_unrendered_features() {
     assert!(ok && out.exists(), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `photonmap scenes` lists the project's scenes; `render --scene NAME` renders one of them
+/// (the glossy Cornell box here, with its textures) and refuses an unknown name, listing
+/// the known ones.
+#[test]
+fn named_scenes_render_and_unknown_names_are_refused() {
+    let o = Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .arg("scenes")
+        .output()
+        .unwrap();
+    let list = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && list.contains("cornell-box") && list.contains("cornell-glossy"),
+        "{list}"
+    );
+    let dir = tmpdir("named");
+    let out = dir.join("glossy.exr");
+    let o = Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .args([
+            "render",
+            "--scene",
+            "cornell-glossy",
+            "--quiet",
+            "--spp",
+            "1",
+            "--gather-rays",
+            "1",
+        ])
+        .args(["--photons", "2000", "--caustic-photons", "0", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success() && out.exists(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .args(["render", "--scene", "no-such-scene", "-o"])
+        .arg(dir.join("x.exr"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("no-such-scene") && err.contains("cornell-glossy"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
