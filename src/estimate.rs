@@ -245,23 +245,31 @@ pub fn nearest_photons<M: MapLayout>(
     scratch: &mut KnnScratch,
 ) -> f32 {
     if map.has_incident() {
-        map.knn(p, k, max_r2, scratch, |i| faces(map, i, n))
+        map.knn(p, k, max_r2, scratch, |i| faces(map, i, p, n, max_r2))
     } else {
         map.knn(p, k, max_r2, scratch, |i| map.dir(i).dot(n) > NORMAL_AGREEMENT)
     }
 }
 
-/// Whether surface photon `i` counts at a point of normal `n`: its surface normal agrees
-/// with `n` ([`NORMAL_AGREEMENT`]), or, for a photon on a glossy surface (which keeps its
-/// incident direction instead), it arrived from the side of `n`.
+/// Whether surface photon `i` counts at point `p` of normal `n`: its surface normal agrees
+/// with `n` ([`NORMAL_AGREEMENT`]), or, for a photon on a glossy or textured surface (which
+/// keeps its incident direction instead of the normal), it arrived from the side of `n`
+/// and lies within the disk estimate's slab of the tangent plane at the largest radius,
+/// `max_r2` (so an adjacent wall's photons count only in a thin strip along the corner).
 #[inline]
-fn faces<M: MapLayout>(map: &PhotonMap<M>, i: u32, n: Vec3) -> bool {
+fn faces<M: MapLayout>(map: &PhotonMap<M>, i: u32, p: Vec3, n: Vec3, max_r2: f32) -> bool {
     let c = map.dir(i).dot(n);
     if map.photon_flags(i) & flags::surface::INCIDENT != 0 {
-        c > 0.0
+        c > 0.0 && in_slab(map, i, p, n, max_r2)
     } else {
         c > NORMAL_AGREEMENT
     }
+}
+
+/// Photon `i` lies within `DISK_THICKNESS` · r of the plane through `p` with normal `n`.
+#[inline]
+fn in_slab<M: MapLayout>(map: &PhotonMap<M>, i: u32, p: Vec3, n: Vec3, r2: f32) -> bool {
+    (map.position(i) - p).dot(n).powi(2) <= DISK_THICKNESS * DISK_THICKNESS * r2
 }
 
 /// What a glossy point's estimate needs of the surface: position, shading normal (turned
@@ -285,8 +293,9 @@ pub struct GlossyPoint {
 /// Σ w f_r(ω_p, ω_o) Φ_p / (norm π r²) over the k nearest photons stored on glossy
 /// surfaces (which keep their incident direction ω_p) whose flags include `required`,
 /// arriving on the viewer's side of `g.ns` (either side for rough glass, whose
-/// transmission f_r weighs); f_r in radiance mode. The density estimate of Jensen's
-/// L_r = Σ f_r Φ_p / ΔA, for any BRDF.
+/// transmission f_r weighs) and lying in the disk estimate's slab of the tangent plane
+/// (these photons keep no normal to tell another surface's apart); f_r in radiance mode.
+/// The density estimate of Jensen's L_r = Σ f_r Φ_p / ΔA, for any BRDF.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
@@ -295,7 +304,6 @@ pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
     required: u8,
     k: usize,
     max_r2: f32,
-    estimate: Estimate,
     filter: &F,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
@@ -304,16 +312,17 @@ pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
     }
     let both_sides = g.material.transmits_glossy();
     let need = flags::surface::INCIDENT | required;
+    // Photons that keep no normal: the slab of the tangent plane keeps other surfaces'
+    // photons out, in either estimate (see `faces`).
     let r2 = map.knn(g.p, k, max_r2, scratch, |i| {
-        map.photon_flags(i) & need == need && (both_sides || map.dir(i).dot(g.ns) > 0.0)
+        map.photon_flags(i) & need == need
+            && (both_sides || map.dir(i).dot(g.ns) > 0.0)
+            && in_slab(map, i, g.p, g.ns, max_r2)
     });
     if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Spectrum::ZERO;
     }
-    let in_disk = |i: u32| match estimate {
-        Estimate::Sphere => true,
-        Estimate::Disk => (map.position(i) - g.p).dot(g.ns).powi(2) <= DISK_THICKNESS * DISK_THICKNESS * r2,
-    };
+    let in_disk = |i: u32| in_slab(map, i, g.p, g.ns, r2);
     let mode = crate::bsdf::TransportMode::Radiance;
     let found = scratch.found().filter(|&(i, _)| in_disk(i)).map(|(i, d2)| {
         let f = g.material.f_glossy(g.wo, map.dir(i), g.ns, g.front, mode);
@@ -337,9 +346,13 @@ pub fn filtered_irradiance<M: MapLayout, F: PhotonFilter>(
     if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Spectrum::ZERO;
     }
+    // Photons that keep no normal take the slab test in either estimate (see `faces`).
+    let incident = map.has_incident();
     let in_disk = |i: u32| match estimate {
-        Estimate::Sphere => true,
-        Estimate::Disk => (map.position(i) - p).dot(n).powi(2) <= DISK_THICKNESS * DISK_THICKNESS * r2,
+        Estimate::Disk => in_slab(map, i, p, n, r2),
+        Estimate::Sphere => {
+            !incident || map.photon_flags(i) & flags::surface::INCIDENT == 0 || in_slab(map, i, p, n, r2)
+        }
     };
     let found = scratch
         .found()
@@ -425,7 +438,7 @@ pub fn medium_last_irradiance(
     scratch: &mut KnnScratch,
 ) -> Spectrum {
     let r2 = map.knn(p, k, max_r2, scratch, |i| {
-        map.photon_flags(i) & flags::surface::MEDIUM_LAST != 0 && faces(map, i, n)
+        map.photon_flags(i) & flags::surface::MEDIUM_LAST != 0 && faces(map, i, p, n, max_r2)
     });
     if r2 <= 0.0 {
         return Spectrum::ZERO;

@@ -150,9 +150,7 @@ impl FinalGather<'_> {
                     material: m,
                 };
                 let (k, r2) = (self.search.k, self.search.max_r2);
-                return sum
-                    + beta
-                        * glossy_radiance(self.global, &g, 0, k, r2, self.estimate, &Filter::None, scratch);
+                return sum + beta * glossy_radiance(self.global, &g, 0, k, r2, &Filter::None, scratch);
             }
             if !m.is_specular() {
                 let e = self
@@ -180,7 +178,7 @@ impl FinalGather<'_> {
     /// The global map's radiance estimate at a glossy point, W/(m² sr).
     pub fn global_glossy(&self, g: &GlossyPoint, scratch: &mut KnnScratch) -> Spectrum {
         let (k, r2) = (self.search.k, self.search.max_r2);
-        glossy_radiance(self.global, g, 0, k, r2, self.estimate, &Filter::None, scratch)
+        glossy_radiance(self.global, g, 0, k, r2, &Filter::None, scratch)
     }
 
     /// The global map's irradiance estimate at `p` (normal `n`), W/m².

@@ -6,7 +6,7 @@
 //!
 //! The metallic-roughness BRDF, with g = (1 − |wo·h|)⁵ and h the half vector:
 //!
-//! f = (1 − m)(1 − F_d) ρ/π + D G2 / (4 cos θ_o cos θ_i) · (m F_m + (1 − m) F_d),
+//! f = (1 − m)(1 − max F_d) ρ/π + D G2 / (4 cos θ_o cos θ_i) · (m F_m + (1 − m) F_d),
 //! F_m = ρ + (1 − ρ) g (the metal), F_d = F0 + (F90 − F0) g (the dielectric layer),
 //!
 //! ρ the base colour, m metallic, F0 = min(((η − 1)/(η + 1))² · specularColor, 1) ·
@@ -79,7 +79,9 @@ impl MetalRough {
     }
 
     /// The specular lobe's Fresnel factor m F_m + (1 − m) F_d and the diffuse lobe's
-    /// weight (1 − m)(1 − F_d) at |wo·h| = `cos_h`.
+    /// weight (1 − m)(1 − max F_d) at |wo·h| = `cos_h` (`KHR_materials_specular` takes the
+    /// largest channel of the layer's Fresnel for the base, so a coloured specular layer
+    /// does not tint the diffuse light).
     #[inline]
     fn fresnel(&self, cos_h: f32) -> (Spectrum, Spectrum) {
         let g = schlick_weight(cos_h);
@@ -88,7 +90,7 @@ impl MetalRough {
         let m = self.metallic;
         (
             metal * m + dielectric * (1.0 - m),
-            (Spectrum::ONE - dielectric) * (1.0 - m),
+            Spectrum::splat((1.0 - dielectric.max_element()) * (1.0 - m)),
         )
     }
 
@@ -126,8 +128,9 @@ impl MetalRough {
         let metal = self.base * ea + Spectrum::splat(eb);
         let dielectric = self.f0 * ea + Spectrum::splat(self.f90 * eb);
         let spec = metal * m + dielectric * (1.0 - m);
-        let diff =
-            self.base * (1.0 - m) * (Spectrum::ONE - self.f0 - (Spectrum::splat(self.f90) - self.f0) * gd);
+        // max over channels of F0 + (F90 − F0) g is max F0 + (F90 − max F0) g (F90 is grey).
+        let f0 = self.f0.max_element();
+        let diff = self.base * ((1.0 - m) * (1.0 - f0 - (self.f90 - f0) * gd));
         (diff.max(Spectrum::ZERO), spec)
     }
 

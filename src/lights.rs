@@ -64,6 +64,9 @@ pub struct AreaLight {
     /// [`uniform_triangle`]), by the radiance at each cell's centre: points are sampled in
     /// proportion to the texels' power.
     pub cells: Vec<Distribution1D>,
+    /// A textured emitter's sampling weight per unit area of each triangle (what
+    /// `by_power` is over, divided by the triangle's area).
+    pub per_area: Vec<f32>,
 }
 
 /// Cells per axis of a textured emitter's triangle (see [`AreaLight::cells`]).
@@ -83,16 +86,19 @@ impl AreaLight {
             mean: Vec::new(),
             integral: Spectrum::ZERO,
             cells: Vec::new(),
+            per_area: Vec::new(),
         })
     }
 
     /// An emitter whose radiance `geom` evaluates per point (an emissive texture times
     /// `radiance`): each triangle's cells by the radiance at their centres, the triangles by
-    /// area × mean radiance; `None` if it emits nothing.
+    /// area × mean radiance, each mixed with a tenth of uniform (a defensive mixture: a
+    /// cell whose centre misses a bright texel, or a triangle whose centres all do, keeps a
+    /// positive density); `None` if it emits nothing.
     pub fn textured(geom: &SceneGeometry, tris: Vec<u32>, radiance: Spectrum) -> Option<Self> {
         let n = EMISSION_CELLS;
-        let (mut cells, mut mean, mut weights) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut area, mut integral) = (0.0, Spectrum::ZERO);
+        let (mut cells, mut mean, mut sums) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut area, mut integral, mut flux) = (0.0, Spectrum::ZERO, 0.0);
         for &t in &tris {
             let values: Vec<Spectrum> = (0..n * n)
                 .map(|c| {
@@ -106,38 +112,51 @@ impl AreaLight {
                 })
                 .collect();
             let m = values.iter().copied().sum::<Spectrum>() / (n * n) as f32;
-            let sums: Vec<f32> = values.iter().map(|v| v.element_sum()).collect();
+            let s = m.element_sum();
+            let floor = if s > 0.0 { 0.1 * s } else { 1.0 };
+            let w: Vec<f32> = values.iter().map(|v| v.element_sum() + floor).collect();
             let a = geom.area[t as usize];
-            cells.push(Distribution1D::new(&sums));
-            weights.push(a * m.element_sum());
+            cells.push(Distribution1D::new(&w));
+            sums.push(s);
             mean.push(m);
             area += a;
             integral += m * a;
+            flux += s * a;
         }
-        let by_power = Distribution1D::new(&weights);
-        (by_power.total() > 0.0).then_some(Self {
+        if flux <= 0.0 {
+            return None;
+        }
+        let floor = 0.1 * flux / area;
+        let per_area: Vec<f32> = sums.iter().map(|s| s + floor).collect();
+        let weights: Vec<f32> = tris
+            .iter()
+            .zip(&per_area)
+            .map(|(&t, w)| geom.area[t as usize] * w)
+            .collect();
+        Some(Self {
             tris,
-            by_power,
+            by_power: Distribution1D::new(&weights),
             area,
             radiance,
             mean,
             integral,
             cells,
+            per_area,
         })
     }
 
     /// A point of triangle `k` for `u` in [0, 1)²: its barycentrics and its area density
     /// relative to uniform (1 for a uniform emitter; a textured one picks a cell by its
-    /// power, then a uniform point in it).
+    /// power with `u.y`, then a uniform point in it with `u.x` and what is left of `u.y`).
     #[inline]
     pub fn sample_point(&self, k: usize, u: Vec2) -> ([f32; 3], f32) {
         let (sq, density) = match self.cells.get(k) {
             None => (u, 1.0),
             Some(d) => {
                 let n = EMISSION_CELLS;
-                let (c, p, ux) = d.sample_remap(u.x);
+                let (c, p, uy) = d.sample_remap(u.y);
                 let cell = Vec2::new((c % n) as f32, (c / n) as f32);
-                ((cell + Vec2::new(ux, u.y)) / n as f32, p * (n * n) as f32)
+                ((cell + Vec2::new(u.x, uy)) / n as f32, p * (n * n) as f32)
             }
         };
         let b = uniform_triangle(sq);
@@ -316,7 +335,7 @@ impl Emitter {
             Emitter::Area(a) => {
                 let (k, _, ux) = a.by_power.sample_remap(u.x);
                 let tri = a.tris[k] as usize;
-                let (b, _) = a.sample_point(k, Vec2::new(ux, u.y));
+                let (b, density) = a.sample_point(k, Vec2::new(ux, u.y));
                 let y = geom.triangle_point(tri, b);
                 let ny = geom.ng[tri];
                 let d = y.p - p;
@@ -337,11 +356,19 @@ impl Emitter {
                 // its own light (2% on a wall 3 mm under the ceiling, 2% inside a sphere).
                 let off = (geom.spawn(y, ny, ny) - y.p).length();
                 let dist = (dist * (1.0 - SHADOW_EPSILON) - 2.0 * off / cos_y).max(0.0);
-                let pdf = a.pdf_li(geom, k, b, d2, cos_y);
-                let li_over_pdf = if a.mean.is_empty() {
-                    a.radiance * (cos_y * a.area / d2)
+                // The density the point was drawn with (not re-derived from its cell: a
+                // point on a cell's edge may round into the neighbour).
+                let (pdf, li_over_pdf) = if a.mean.is_empty() {
+                    (
+                        a.pdf_li(geom, k, b, d2, cos_y),
+                        a.radiance * (cos_y * a.area / d2),
+                    )
                 } else {
-                    a.radiance_at(geom, k, b) / pdf
+                    let pdf = a.by_power.pmf(k) * density * d2 / (cos_y * geom.area[tri]);
+                    if !(pdf > 0.0 && pdf.is_finite()) {
+                        return None;
+                    }
+                    (pdf, a.radiance_at(geom, k, b) / pdf)
                 };
                 Some(LightSample {
                     wi,
@@ -411,14 +438,15 @@ impl Emitter {
                 let tri = a.tris[k] as usize;
                 let (b, density) = a.sample_point(k, Vec2::new(ux, u[1]));
                 let y = geom.triangle_point(tri, b);
-                // A textured emitter's triangles are picked by area × mean radiance (sum of
-                // channels, s_k) and points by their cells' power (relative density ρ):
-                // the photon carries L(y) / (s_k ρ), normalised so the mean photon carries
-                // the emitter's power share, (Σ A s) / (Σ A L̄) per channel.
+                // A textured emitter's triangles are picked by area × their weight per area
+                // t_k (mean radiance's channel sum, plus the defensive share) and points by
+                // their cells' power (relative density ρ): the photon carries L(y) / (t_k ρ),
+                // normalised so the mean photon carries the emitter's power share,
+                // (Σ A t) / (Σ A L̄) per channel.
                 let weight = if a.mean.is_empty() {
                     Spectrum::ONE
                 } else {
-                    let s = a.mean[k].element_sum() * density;
+                    let s = a.per_area[k] * density;
                     let norm = Spectrum::splat(a.by_power.total()) / a.integral;
                     let norm = Spectrum::select(a.integral.cmpgt(Spectrum::ZERO), norm, Spectrum::ZERO);
                     if s > 0.0 {

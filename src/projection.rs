@@ -109,7 +109,7 @@ impl EmitterProjection {
                     .zip(&maps)
                     .enumerate()
                     .map(|(k, (&t, m))| {
-                        let s = a.mean.get(k).map_or(1.0, |l| l.element_sum());
+                        let s = a.per_area.get(k).copied().unwrap_or(1.0);
                         geom.area[t as usize] * s * m.coverage() as f32
                     })
                     .collect();

@@ -160,11 +160,15 @@ impl TextureRef {
     }
 }
 
-/// `KHR_texture_transform`'s matrix from its offset, rotation (radians) and scale.
+/// `KHR_texture_transform`'s matrix from its offset, rotation (radians) and scale:
+/// translation · rotation · scale with u' = c u + s v, v' = −s u + c v, the rotation of the
+/// extension's example (offset (0, 1), rotation π/2, scale ½ shows the lower-left
+/// quadrant) and of three.js and Cesium; the GLSL snippet in the extension's text, read
+/// column-major, turns the other way.
 pub fn uv_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Mat3 {
     let (s, c) = rotation.sin_cos();
     let translation = Mat3::from_cols_array(&[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, offset[0], offset[1], 1.0]);
-    let rotation = Mat3::from_cols_array(&[c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0]);
+    let rotation = Mat3::from_cols_array(&[c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]);
     let scale = Mat3::from_diagonal(glam::Vec3::new(scale[0], scale[1], 1.0));
     translation * rotation * scale
 }
@@ -375,11 +379,18 @@ mod tests {
 
     #[test]
     fn texture_transform_is_translation_rotation_scale() {
-        // KHR_texture_transform's example order: scale, then rotate, then offset.
-        let m = uv_transform([0.5, 0.0], std::f32::consts::FRAC_PI_2, [2.0, 1.0]);
+        // The extension's first example: offset (0, 1), rotation π/2, scale ½ maps the unit
+        // square onto the image's lower-left quadrant, u in [0, ½], v in [½, 1].
+        let m = uv_transform([0.0, 1.0], std::f32::consts::FRAC_PI_2, [0.5, 0.5]);
+        for (u, v) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.3, 0.7)] {
+            let p = m.transform_point2(Vec2::new(u, v));
+            assert!(
+                (-1e-6..=0.5 + 1e-6).contains(&p.x) && (0.5 - 1e-6..=1.0 + 1e-6).contains(&p.y),
+                "{p}"
+            );
+        }
+        // Its order: scale, then rotate, then offset: (1, 0) → (½, 0) → (0, −½) → (0, ½).
         let p = m.transform_point2(Vec2::new(1.0, 0.0));
-        // (1, 0) scaled to (2, 0), rotated by 90° with the extension's matrix to (0, 2)
-        // (columns (cos, sin), (−sin, cos)), offset to (0.5, 2).
-        assert!((p - Vec2::new(0.5, 2.0)).length() < 1e-6, "{p}");
+        assert!((p - Vec2::new(0.0, 0.5)).length() < 1e-6, "{p}");
     }
 }

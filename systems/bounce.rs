@@ -485,7 +485,11 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             // A surface with a diffuse or glossy part stores the photon arriving (its full
             // power: the estimate applies f_r), then the roulette picks the way on. Glossy
             // surfaces keep its incident direction instead of the normal.
-            let incident = if material.is_glossy() {
+            // A textured surface too, whatever its material at this texel: its glossy
+            // texels' estimates must see the photons of its diffuse ones (and the other
+            // way round), all in one population.
+            let textured = matches!(geom.surface_textures.get(sp.surface as usize), Some(Some(_)));
+            let incident = if material.is_glossy() || textured {
                 flags::surface::INCIDENT
             } else {
                 0

@@ -41,7 +41,7 @@ pub fn caustic_radiance<F: PhotonFilter>(
             .map_init(KnnScratch::default, |scratch, i| {
                 if let Some(g) = p.glossy_point(i) {
                     let (k, r2) = (search.k, search.max_r2);
-                    return glossy_radiance(&map, &g, 0, k, r2, estimate, &filter.0, scratch);
+                    return glossy_radiance(&map, &g, 0, k, r2, &filter.0, scratch);
                 }
                 let (x, n) = (p.origin[i].p, p.ns[i]);
                 let e = irradiance(&map, x, n, search.k, search.max_r2, estimate, &filter.0, scratch);

@@ -78,8 +78,8 @@ pub fn march_media(
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
                 if let Some(q) = p.glossy_point(i) {
-                    let (est, last) = (settings.global_estimate, flags::surface::MEDIUM_LAST);
-                    return glossy_radiance(map, &q, last, g.k, g.max_r2, est, &Filter::None, scratch);
+                    let last = flags::surface::MEDIUM_LAST;
+                    return glossy_radiance(map, &q, last, g.k, g.max_r2, &Filter::None, scratch);
                 }
                 let e = medium_last_irradiance(map, p.origin[i].p, p.ns[i], g.k, g.max_r2, scratch);
                 p.material[i].diffuse_albedo() / PI * e

@@ -177,6 +177,33 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
             .as_str()
             .map_or(format!("material {i}"), |n| format!("material '{n}'"));
         let pbr = &m["pbrMetallicRoughness"];
+        let ext = &m["extensions"];
+        for (key, what) in [
+            (
+                &ext["KHR_materials_specular"]["specularTexture"],
+                "specularTexture",
+            ),
+            (
+                &ext["KHR_materials_specular"]["specularColorTexture"],
+                "specularColorTexture",
+            ),
+            (
+                &ext["KHR_materials_transmission"]["transmissionTexture"],
+                "transmissionTexture",
+            ),
+            (
+                &ext["KHR_materials_volume"]["thicknessTexture"],
+                "thicknessTexture",
+            ),
+            (
+                &m["normalTexture"]["extensions"]["KHR_texture_transform"],
+                "the normal texture's KHR_texture_transform",
+            ),
+        ] {
+            if !key.is_null() {
+                note(format!("{name}: {what} ignored (rendered with its factor)"));
+            }
+        }
         if !m["occlusionTexture"].is_null() {
             note(format!(
                 "{name}: occlusionTexture ignored (global illumination computes occlusion)"
