@@ -481,14 +481,14 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             (-sp.ng, -sp.ns)
         };
         let xi = rng.uniform();
-        if !material.is_specular() {
+        // A textured surface stores at every texel, whatever its material there (mirror
+        // texels too), each photon with its incident direction: the estimates at its diffuse
+        // and glossy texels then see one population of the flux arriving at the surface.
+        let textured = matches!(geom.surface_textures.get(sp.surface as usize), Some(Some(_)));
+        if !material.is_specular() || textured {
             // A surface with a diffuse or glossy part stores the photon arriving (its full
             // power: the estimate applies f_r), then the roulette picks the way on. Glossy
             // surfaces keep its incident direction instead of the normal.
-            // A textured surface too, whatever its material at this texel: its glossy
-            // texels' estimates must see the photons of its diffuse ones (and the other
-            // way round), all in one population.
-            let textured = matches!(geom.surface_textures.get(sp.surface as usize), Some(Some(_)));
             let incident = if material.is_glossy() || textured {
                 flags::surface::INCIDENT
             } else {

@@ -97,7 +97,11 @@ pub fn build_scene_bvh(
         geom.surface_textures.push(tex.map(|t| *t.0));
         if mlo.x <= mhi.x {
             geom.global_targets.push(Sphere::around(mlo, mhi));
-            if material.has_specular() {
+            // A metallic-roughness texture can make a rough-factor metal smooth at some
+            // texels: a caustic target too.
+            let textured_specular =
+                tex.is_some_and(|(t, _)| t.metallic_roughness.is_some() && t.params.metallic > 0.0);
+            if material.has_specular() || textured_specular {
                 geom.specular_bounds.push(Sphere::around(mlo, mhi));
             }
         }

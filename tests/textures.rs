@@ -392,3 +392,33 @@ fn jpeg_textures_decode() {
         );
     }
 }
+
+/// A metal whose metallic-roughness texture makes some texels smooth (roughness factor 1,
+/// texel G = 0: mirror texels among rough ones) is a caustic target, and its mirror texels
+/// are mirrors at the hit while its others are glossy.
+#[test]
+fn textured_smooth_texels_are_mirrors_and_caustic_targets() {
+    // Left column rough (G 255), right column smooth (G 0); metallic B 255.
+    let texels = [
+        [0, 255, 255, 255],
+        [0, 0, 255, 255],
+        [0, 255, 255, 255],
+        [0, 0, 255, 255],
+    ];
+    let v = textured_quad(
+        json!({"pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 1.0, "metallicRoughnessTexture": {"index": 0}}}),
+        json!({"magFilter": 9728}),
+        &texels,
+        (2, 2),
+        None,
+    );
+    let world = geometry(&v, "mirror-texels");
+    let geom = world.resource::<SceneGeometry>();
+    assert!(!geom.specular_bounds.is_empty(), "not a caustic target");
+    let at = |u: f32| {
+        geom.record(&probe(geom, at_uv(u, 0.25).0, at_uv(u, 0.25).1).unwrap())
+            .material
+    };
+    assert!(matches!(at(0.25), Material::Rough(_)), "{:?}", at(0.25));
+    assert!(matches!(at(0.75), Material::Mirror { .. }), "{:?}", at(0.75));
+}
