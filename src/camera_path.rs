@@ -186,6 +186,8 @@ impl CameraPaths<'_> {
             out.origin.push(self.geom.shading_origin(&sp, ng));
             out.ng.push(ng);
             out.ns.push(ns);
+            out.n_surface
+                .push(if front { sp.n_surface } else { -sp.n_surface });
             out.wo.push(wo);
             out.outside.push(front);
             out.material.push(m);

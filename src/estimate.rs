@@ -279,8 +279,11 @@ fn in_slab<M: MapLayout>(map: &PhotonMap<M>, i: u32, p: Vec3, n: Vec3, r2: f32) 
 pub struct GlossyPoint {
     /// Position, m.
     pub p: Vec3,
-    /// Unit shading normal on the viewer's side.
+    /// Unit shading normal on the viewer's side (the BSDF's frame).
     pub ns: Vec3,
+    /// The surface's normal before any normal map, same side (what the photons are
+    /// compared with).
+    pub n_surface: Vec3,
     /// Unit direction towards the viewer.
     pub wo: Vec3,
     /// The viewer's side is the material's outside (rough glass: ior 1 there).
@@ -316,13 +319,13 @@ pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
     // photons out, in either estimate (see `faces`).
     let r2 = map.knn(g.p, k, max_r2, scratch, |i| {
         map.photon_flags(i) & need == need
-            && (both_sides || map.dir(i).dot(g.ns) > 0.0)
-            && in_slab(map, i, g.p, g.ns, max_r2)
+            && (both_sides || map.dir(i).dot(g.n_surface) > 0.0)
+            && in_slab(map, i, g.p, g.n_surface, max_r2)
     });
     if scratch.is_empty() || r2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Spectrum::ZERO;
     }
-    let in_disk = |i: u32| in_slab(map, i, g.p, g.ns, r2);
+    let in_disk = |i: u32| in_slab(map, i, g.p, g.n_surface, r2);
     let mode = crate::bsdf::TransportMode::Radiance;
     let found = scratch.found().filter(|&(i, _)| in_disk(i)).map(|(i, d2)| {
         let f = g.material.f_glossy(g.wo, map.dir(i), g.ns, g.front, mode);

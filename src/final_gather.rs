@@ -140,11 +140,13 @@ impl FinalGather<'_> {
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+            let n_query = if front { sp.n_surface } else { -sp.n_surface };
             let m = self.geom.record(&sp).material;
             if m.is_glossy() {
                 let g = GlossyPoint {
                     p: sp.p,
                     ns,
+                    n_surface: n_query,
                     wo,
                     front,
                     material: m,
@@ -155,8 +157,8 @@ impl FinalGather<'_> {
             if !m.is_specular() {
                 let e = self
                     .irradiance
-                    .and_then(|c| cached_irradiance(c, sp.p, ns, self.search.max_r2, scratch))
-                    .unwrap_or_else(|| self.global_irradiance(sp.p, ns, scratch));
+                    .and_then(|c| cached_irradiance(c, sp.p, n_query, self.search.max_r2, scratch))
+                    .unwrap_or_else(|| self.global_irradiance(sp.p, n_query, scratch));
                 sum += beta * m.diffuse_albedo() / std::f32::consts::PI * e;
                 if !m.has_specular() {
                     return sum;

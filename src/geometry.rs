@@ -107,8 +107,13 @@ pub struct SurfacePoint {
     pub p_error: Vec3,
     /// Unit geometric normal (front side, by winding).
     pub ng: Vec3,
-    /// Unit shading normal, on the same side as `ng`.
+    /// Unit shading normal, on the same side as `ng` (normal-mapped where the surface has
+    /// a normal texture).
     pub ns: Vec3,
+    /// The interpolated vertex normal before any normal map, on the side of `ng`: what
+    /// stored photons keep and photon estimates compare (a normal map's texel-to-texel
+    /// tilts would make neighbouring photons disagree).
+    pub n_surface: Vec3,
     /// Index into [`SceneGeometry::surfaces`].
     pub surface: u32,
     /// Triangle index in BVH order.
@@ -298,6 +303,7 @@ impl SceneGeometry {
         if ns.dot(ng) < 0.0 {
             ns = -ns;
         }
+        let n_surface = ns;
         if let Some(Some(SurfaceTextures {
             normal: Some((tex, scale)),
             ..
@@ -328,6 +334,7 @@ impl SceneGeometry {
             p_error,
             ng,
             ns,
+            n_surface,
             surface: self.surface_of[i],
             prim: hit.prim,
             uv: Vec2::new(u, v),

@@ -170,8 +170,10 @@ pub struct StoredPhotons<M: MapLayout> {
     /// Power Φ, W per channel.
     pub power: Vec<Spectrum>,
     /// The one direction the map keeps ([`MapLayout::KEEPS_NORMAL`]): the unit shading
-    /// normal of the surface on the side the photon arrived from (surface maps), or the
-    /// unit direction towards where it came from, wi (the volume map).
+    /// normal of the surface (before any normal map) on the side the photon arrived from
+    /// (surface maps), or the unit direction towards where it came from, wi (the volume
+    /// map, and photons on glossy or textured surfaces, flagged
+    /// [`flags::surface::INCIDENT`]).
     pub dir: Vec<Vec3>,
     /// [`flags`] bits.
     pub flags: Vec<u8>,

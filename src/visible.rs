@@ -77,6 +77,9 @@ pub struct VisiblePoints {
     pub ng: Vec<Vec3>,
     /// Per visible point: shading normal, on the same side as `ng`.
     pub ns: Vec<Vec3>,
+    /// Per visible point: the surface's normal before any normal map, on the same side:
+    /// what photon estimates compare stored photons with.
+    pub n_surface: Vec<Vec3>,
     /// Per visible point: direction towards the camera (the outgoing direction).
     pub wo: Vec<Vec3>,
     /// Per visible point: the camera's side is the material's outside (its normal side;
@@ -96,6 +99,7 @@ impl VisiblePoints {
         material.is_glossy().then(|| crate::estimate::GlossyPoint {
             p: self.origin[i].p,
             ns: self.ns[i],
+            n_surface: self.n_surface[i],
             wo: self.wo[i],
             front: self.outside[i],
             material,
@@ -134,6 +138,7 @@ impl VisiblePoints {
         self.origin.clear();
         self.ng.clear();
         self.ns.clear();
+        self.n_surface.clear();
         self.wo.clear();
         self.outside.clear();
         self.material.clear();
@@ -176,6 +181,7 @@ impl VisiblePoints {
         self.origin.append(&mut other.origin);
         self.ng.append(&mut other.ng);
         self.ns.append(&mut other.ns);
+        self.n_surface.append(&mut other.n_surface);
         self.wo.append(&mut other.wo);
         self.outside.append(&mut other.outside);
         self.material.append(&mut other.material);

@@ -480,6 +480,12 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         } else {
             (-sp.ng, -sp.ns)
         };
+        // The normal photons keep: the surface's, before any normal map.
+        let n_store = if wo.dot(sp.ng) >= 0.0 {
+            sp.n_surface
+        } else {
+            -sp.n_surface
+        };
         let xi = rng.uniform();
         // A textured surface stores at every texel, whatever its material there (mirror
         // texels too), each photon with its incident direction: the estimates at its diffuse
@@ -496,7 +502,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             };
             if M::CAUSTIC_PATHS_ONLY {
                 if specular_bounces > 0 && diffuse_bounces == 0 {
-                    out.push(sp.p, phi, wo, ns, flags::surface::CAUSTIC | incident);
+                    out.push(sp.p, phi, wo, n_store, flags::surface::CAUSTIC | incident);
                 }
             } else {
                 let mut flag = if depth == 0 {
@@ -509,7 +515,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 if last_event_in_medium {
                     flag |= flags::surface::MEDIUM_LAST;
                 }
-                out.push(sp.p, phi, wo, ns, flag | incident);
+                out.push(sp.p, phi, wo, n_store, flag | incident);
             }
         }
         if M::CAUSTIC_PATHS_ONLY && !material.has_specular() {

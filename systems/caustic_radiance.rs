@@ -43,7 +43,7 @@ pub fn caustic_radiance<F: PhotonFilter>(
                     let (k, r2) = (search.k, search.max_r2);
                     return glossy_radiance(&map, &g, 0, k, r2, &filter.0, scratch);
                 }
-                let (x, n) = (p.origin[i].p, p.ns[i]);
+                let (x, n) = (p.origin[i].p, p.n_surface[i]);
                 let e = irradiance(&map, x, n, search.k, search.max_r2, estimate, &filter.0, scratch);
                 p.material[i].diffuse_albedo() / PI * e
             })

@@ -63,7 +63,7 @@ pub fn final_gather(
                     if let Some(g) = glossy {
                         return gather.global_glossy(&g, scratch);
                     }
-                    return albedo(i) / PI * gather.global_irradiance(p.origin[i].p, p.ns[i], scratch);
+                    return albedo(i) / PI * gather.global_irradiance(p.origin[i].p, p.n_surface[i], scratch);
                 }
                 let mut rng = Rng::new(settings.seed, Domain::FinalGather, p.key[i]);
                 if let Some(g) = glossy {

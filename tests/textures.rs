@@ -316,6 +316,9 @@ fn normal_map_tilts_the_shading_normal_in_the_tangent_frame() {
     assert!((na - Vec3::new(s, 0.0, s)).length() < 0.01, "{na}");
     assert!((nb - Vec3::new(0.0, s, s)).length() < 0.01, "{nb}");
     assert!((nf - Vec3::Z).length() < 0.01, "{nf}");
+    // What photons keep and estimates compare is the surface's normal, not the mapped one.
+    let n_surface = probe(geom, at_uv(0.125, 0.5).0, 0.0).expect("hit").n_surface;
+    assert!((n_surface - Vec3::Z).length() < 1e-6, "{n_surface}");
     // Half the strength: scale 0.5 halves the tangential part before normalising.
     let v = textured_quad(
         json!({"normalTexture": {"index": 0, "scale": 0.5}}),
