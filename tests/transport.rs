@@ -176,6 +176,17 @@ fn compare_seeds(
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The entity labelled `label` in `world`.
+fn labelled(world: &mut World, label: &str) -> Entity {
+    let found: Vec<Entity> = world
+        .query::<(Entity, &Label)>()
+        .iter(world)
+        .filter(|(_, l)| l.0 == label)
+        .map(|(e, _)| e)
+        .collect();
+    found[0]
+}
+
 fn pm(global: u32, caustic: u32, spp: u32) -> RenderSettings {
     RenderSettings {
         global_photons: global,
@@ -247,13 +258,8 @@ fn mixed_diffuse_and_mirror_floor() {
 /// at the floor with f_r-weighted estimates of the photons' incident directions.
 fn glossy_floor_and_wall(floor: Material) -> World {
     let mut world = mixed_floor_and_wall();
-    let found: Vec<Entity> = world
-        .query::<(Entity, &Label)>()
-        .iter(&world)
-        .filter(|(_, l)| l.0 == "floor")
-        .map(|(e, _)| e)
-        .collect();
-    world.entity_mut(found[0]).insert(floor);
+    let found = labelled(&mut world, "floor");
+    world.entity_mut(found).insert(floor);
     world
 }
 
@@ -340,12 +346,7 @@ fn textured_floor() -> World {
         Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap, uv_transform,
     };
     let mut world = mixed_floor_and_wall();
-    let floor: Vec<Entity> = world
-        .query::<(Entity, &Label)>()
-        .iter(&world)
-        .filter(|(_, l)| l.0 == "floor")
-        .map(|(e, _)| e)
-        .collect();
+    let floor = labelled(&mut world, "floor");
     let mesh = common::square(2.0, 0.0, true);
     let uv: Vec<glam::Vec2> = mesh
         .positions
@@ -383,7 +384,7 @@ fn textured_floor() -> World {
         transmission: false,
         absorption: Spectrum::ZERO,
     };
-    world.entity_mut(floor[0]).insert((
+    world.entity_mut(floor).insert((
         SurfaceTextures {
             params,
             base_color: Some(slot(0)),
@@ -423,12 +424,7 @@ fn textured_light() -> World {
     use photonmap::scene::{Emissive, VertexAttributes};
     use photonmap::texture::{Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap};
     let mut world = mixed_floor_and_wall();
-    let light: Vec<Entity> = world
-        .query::<(Entity, &Label)>()
-        .iter(&world)
-        .filter(|(_, l)| l.0 == "light")
-        .map(|(e, _)| e)
-        .collect();
+    let light = labelled(&mut world, "light");
     let mesh = common::square(0.3, 1.0, false);
     let uv: Vec<glam::Vec2> = mesh
         .positions
@@ -450,7 +446,7 @@ fn textured_light() -> World {
         transmission: false,
         absorption: Spectrum::ZERO,
     };
-    world.entity_mut(light[0]).insert((
+    world.entity_mut(light).insert((
         SurfaceTextures {
             params,
             base_color: None,
@@ -563,13 +559,8 @@ fn interreflection_off_a_coarse_smooth_shaded_diffuse_sphere() {
 /// ceiling also casts.)
 fn mirror_ceiling() -> World {
     let mut world = base();
-    let light: Vec<Entity> = world
-        .query::<(Entity, &Label)>()
-        .iter(&world)
-        .filter(|(_, l)| l.0 == "light")
-        .map(|(e, _)| e)
-        .collect();
-    world.entity_mut(light[0]).insert(Material::Mirror {
+    let light = labelled(&mut world, "light");
+    world.entity_mut(light).insert(Material::Mirror {
         reflectance: Spectrum::ZERO,
     });
     world.spawn(SurfaceBundle::new(
