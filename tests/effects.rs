@@ -246,6 +246,19 @@ fn forcing_media_without_a_medium_changes_nothing() {
     assert_eq!(forced.pixels, plain.pixels);
 }
 
+/// Loads the glTF JSON `v` (written to a temporary folder named after `name`) into a new
+/// world.
+fn load_json(v: &serde_json::Value, name: &str) -> World {
+    let dir = std::env::temp_dir().join(format!("photonmap-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(v).unwrap()).unwrap();
+    let mut world = World::new();
+    load_gltf(&path, &mut world).expect("loads");
+    std::fs::remove_dir_all(&dir).ok();
+    world
+}
+
 /// Smooth glTF metallic between 0 and 1 is the seed's mixed surface (diffuse (1 − m)
 /// baseColor, mirror m baseColor), and its mirror part turns the caustic map on.
 #[test]
@@ -253,12 +266,7 @@ fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
     let mut v = gltf_writer::scene(None);
     v["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.3);
     v["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.0);
-    let dir = std::env::temp_dir().join(format!("photonmap-mixed-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("mixed.gltf");
-    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
-    let mut world = World::new();
-    load_gltf(&path, &mut world).expect("load");
+    let mut world = load_json(&v, "mixed");
     let materials: Vec<Material> = world.query::<&Material>().iter(&world).copied().collect();
     let want = Material::Mixed {
         diffuse: photonmap::Spectrum::splat(0.5 * 0.7),
@@ -279,7 +287,6 @@ fn partly_metallic_gltf_is_a_mixed_surface_with_caustics() {
     );
     common::render(&mut world, quick());
     assert!(world.resource::<Effects>().caustics.on);
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Rough glTF materials load as glossy ones: the metallic-roughness BRDF with α =
@@ -291,13 +298,7 @@ fn rough_gltf_materials_load_as_glossy() {
     let load = |edit: &dyn Fn(&mut serde_json::Value)| {
         let mut v = gltf_writer::scene(None);
         edit(&mut v["materials"][0]);
-        let dir = std::env::temp_dir().join(format!("photonmap-rough-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("rough.gltf");
-        std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
-        let mut world = World::new();
-        load_gltf(&path, &mut world).expect("load");
-        std::fs::remove_dir_all(&dir).ok();
+        let mut world = load_json(&v, "rough");
         let materials: Vec<Material> = world.query::<&Material>().iter(&world).copied().collect();
         materials
     };
@@ -350,12 +351,7 @@ fn unrendered_gltf_features_are_noted() {
     m["alphaMode"] = serde_json::json!("BLEND");
     m["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(0.5);
     m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(0.01);
-    let dir = std::env::temp_dir().join(format!("photonmap-notes-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("notes.gltf");
-    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
-    let mut world = World::new();
-    load_gltf(&path, &mut world).expect("still loads");
+    let world = load_json(&v, "notes");
     let notes = world.resource::<SceneNotes>().0.join("\n");
     for want in [
         "KHR_materials_clearcoat",
@@ -366,7 +362,6 @@ fn unrendered_gltf_features_are_noted() {
     ] {
         assert!(notes.contains(want), "no note of {want} in:\n{notes}");
     }
-    std::fs::remove_dir_all(&dir).ok();
     let Some(refs) = common::shared_refs() else {
         return;
     };
