@@ -124,39 +124,29 @@ impl Material {
         }
     }
 
-    /// The rough dielectric seen from the side `front` (outside) or not.
-    #[inline]
-    fn rough_dielectric(ior: f32, alpha: f32, front: bool) -> RoughDielectric {
-        RoughDielectric {
-            alpha,
-            eta: if front { ior } else { 1.0 / ior },
-        }
-    }
 
     /// f(wo, wi) of a glossy material in world space, 1/sr (zero for other materials):
-    /// `ns` is the shading normal turned to the side of `wo`, `front` whether that side is
-    /// the outside (rough glass).
+    /// `ns` is the shading normal turned to the side of `wo`, `eta` the relative index
+    /// η_t / η_i of the interface seen from that side (rough glass: [`crate::nested`]).
     #[inline]
-    pub fn f_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, front: bool, mode: TransportMode) -> Spectrum {
+    pub fn f_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, eta: f32, mode: TransportMode) -> Spectrum {
         let frame = Frame::from_normal(ns);
         let (lo, li) = (frame.to_local(wo), frame.to_local(wi));
         match *self {
             Material::Rough(b) => b.f(lo, li),
-            Material::RoughGlass { ior, alpha, .. } => {
-                Spectrum::splat(Self::rough_dielectric(ior, alpha, front).f(lo, li, mode))
-            }
+            Material::RoughGlass { alpha, .. } => Spectrum::splat(RoughDielectric { alpha, eta }.f(lo, li, mode)),
             _ => Spectrum::ZERO,
         }
     }
 
     /// Solid-angle pdf of [`Self::sample_glossy`] for `wi`, 1/sr.
     #[inline]
-    pub fn pdf_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, front: bool) -> f32 {
+    pub fn pdf_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, eta: f32) -> f32 {
         let frame = Frame::from_normal(ns);
         let (lo, li) = (frame.to_local(wo), frame.to_local(wi));
         match *self {
             Material::Rough(b) => b.pdf(lo, li),
-            Material::RoughGlass { ior, alpha, .. } => Self::rough_dielectric(ior, alpha, front).pdf(lo, li),
+            Material::RoughGlass { alpha, .. } => RoughDielectric { alpha, eta }.pdf(lo, li),
             _ => 0.0,
         }
     }
@@ -175,7 +165,7 @@ impl Material {
         wo: Vec3,
         ns: Vec3,
         ng: Vec3,
-        front: bool,
+        eta: f32,
         u_lobe: f32,
         u: glam::Vec2,
         mode: TransportMode,
@@ -188,9 +178,7 @@ impl Material {
         let s = match (*self, lobe) {
             (Material::Rough(b), None) => b.sample(lo, u_lobe, u)?,
             (Material::Rough(b), Some(lobe)) => b.sample_lobe(lobe, lo, u)?,
-            (Material::RoughGlass { ior, alpha, .. }, _) => {
-                Self::rough_dielectric(ior, alpha, front).sample(lo, u_lobe, u, mode)?
-            }
+            (Material::RoughGlass { alpha, .. }, _) => RoughDielectric { alpha, eta }.sample(lo, u_lobe, u, mode)?,
             _ => return None,
         };
         Self::to_world(s, &frame, ng)
@@ -234,8 +222,8 @@ pub type SpecularLobes = [Option<(SpecularSample, f32)>; 2];
 
 impl Material {
     /// The delta lobes of a mirror or glass seen from `wo`, with `ns`/`ng` the shading and
-    /// geometric normals turned to the side of `wo` and `front` telling whether that is the
-    /// outside (glass: the normal side, ior 1): reflection, then refraction with the
+    /// geometric normals turned to the side of `wo` and `eta` the relative index η_t / η_i
+    /// of the interface seen from that side (glass: [`crate::nested::crossing`]): reflection, then refraction with the
     /// Fresnel split as their probabilities. A refraction that the shading normal bends to
     /// the wrong side of the geometric surface, or total internal reflection, leaves
     /// reflection alone with probability 1; a mixed surface's mirror part is its one lobe
@@ -247,7 +235,7 @@ impl Material {
         wo: Vec3,
         ns: Vec3,
         ng: Vec3,
-        front: bool,
+        eta: f32,
         mode: TransportMode,
     ) -> Option<SpecularLobes> {
         match *self {
@@ -274,9 +262,7 @@ impl Material {
                 )),
                 None,
             ]),
-            Material::Glass { ior, .. } => {
-                // eta = η_t / η_i for a ray crossing from the side of `wo`.
-                let eta = if front { ior } else { 1.0 / ior };
+            Material::Glass { .. } => {
                 let reflected = SpecularSample {
                     wi: specular_reflection(wo, ns, ng),
                     weight: Spectrum::ONE,
@@ -310,11 +296,11 @@ impl Material {
         wo: Vec3,
         ns: Vec3,
         ng: Vec3,
-        front: bool,
+        eta: f32,
         u: f32,
         mode: TransportMode,
     ) -> Option<SpecularSample> {
-        match self.specular_lobes(wo, ns, ng, front, mode)? {
+        match self.specular_lobes(wo, ns, ng, eta, mode)? {
             [Some((r, p)), Some((t, _))] => Some(if u < p { r } else { t }),
             [Some((r, _)), None] => Some(r),
             _ => None,

@@ -5,16 +5,17 @@
 //! a refraction divides radiance by (η_t/η_i)², radiance over n² is what crosses
 //! unchanged). At the first [`SPLIT_DEPTH`] glass hits both lobes are followed, each
 //! weighted by its probability; past them one is sampled. Emission seen on the way is
-//! added to the sample; medium segments outside glass are recorded for the march and
-//! attenuate the path by their transmittance.
+//! added to the sample; segments through scattering media (the scene's, or a volume's:
+//! [`crate::nested`]) are recorded for the march, and every segment attenuates the path
+//! by the transmittance of the medium it crosses.
 
 use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
 use crate::geometry::SceneGeometry;
-use crate::math::beer_lambert;
 use crate::medium::Medium;
+use crate::nested::{MediumStack, crossing};
 use crate::rng::Rng;
 use crate::scene::Camera;
 use crate::visible::VisiblePoints;
@@ -47,8 +48,8 @@ struct Vertex {
     weight: Spectrum,
     depth: u32,
     glass_hits: u32,
-    /// Absorption coefficient of the glass the ray travels in, if any, 1/m.
-    inside: Option<Spectrum>,
+    /// The volumes the ray is inside.
+    stack: MediumStack,
 }
 
 impl CameraPaths<'_> {
@@ -90,7 +91,7 @@ impl CameraPaths<'_> {
             weight: Spectrum::ONE,
             depth: 0,
             glass_hits: 0,
-            inside: None,
+            stack: MediumStack::OUTSIDE,
         });
         while let Some(v) = stack.pop() {
             self.extend(v, sample, key, &mut n, rng, out, stack);
@@ -119,20 +120,23 @@ impl CameraPaths<'_> {
         };
         let hit = self.geom.intersect(v.o, v.d, f32::INFINITY);
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
-        // ---- The segment: glass absorption, or the medium's transmittance ----
-        let beta = match (v.inside, self.medium) {
-            (Some(sigma), _) => beer_lambert(sigma, t_hit),
-            (None, Some(m)) if m.sampling_sigma() > 0.0 => {
-                let seg = &mut out.segments;
-                seg.sample.push(sample);
-                seg.key.push(next_key());
-                seg.weight.push(v.weight);
-                seg.origin.push(v.o);
-                seg.dir.push(v.d);
-                seg.length.push(t_hit);
+        // ---- The segment: the transmittance of its medium, marched if it scatters ----
+        let beta = match self.geom.volumes.medium(&v.stack, self.medium) {
+            Some(m) => {
+                if m.sigma_s.max_element() > 0.0 {
+                    let seg = &mut out.segments;
+                    seg.sample.push(sample);
+                    seg.key.push(next_key());
+                    seg.weight.push(v.weight);
+                    seg.origin.push(v.o);
+                    seg.dir.push(v.d);
+                    seg.length.push(t_hit);
+                    seg.medium.push(*m);
+                    seg.outside.push(v.stack.is_empty());
+                }
                 m.transmittance(t_hit)
             }
-            _ => Spectrum::ONE,
+            None => Spectrum::ONE,
         };
         let Some(hit) = hit else {
             return;
@@ -154,18 +158,29 @@ impl CameraPaths<'_> {
             out.emitted[sample as usize] += weight * le;
         }
         let m = rec.material;
+        // The interface's relative index and the volumes past it; a false hit (a volume's
+        // boundary inside a higher-priority one) is crossed without interacting.
+        let (eta, beyond) = match crossing(&self.geom.volumes, &v.stack, sp.surface, &m, front) {
+            Ok(c) => c,
+            Err(passed) => {
+                stack.push(Vertex {
+                    o: self.geom.spawn(sp.origin(), ng, v.d),
+                    weight,
+                    depth: v.depth + 1,
+                    stack: passed,
+                    ..v
+                });
+                return;
+            }
+        };
         if m.transmits_glossy() {
             // Rough glass: the path goes on through it by its BSDF (pbrt's SPPM does the
             // same at glossy vertices), since photon estimates through a narrow
             // transmission lobe and its reflection are too sparse to read (sparkles).
             let mode = TransportMode::Radiance;
-            let Some(s) = m.sample_glossy(None, wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode)
+            let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode)
             else {
                 return;
-            };
-            let inside = match (s.transmitted, m) {
-                (true, Material::RoughGlass { absorption, .. }) => front.then_some(absorption),
-                _ => v.inside,
             };
             stack.push(Vertex {
                 o: self.geom.spawn(sp.origin(), ng, s.wi),
@@ -173,7 +188,7 @@ impl CameraPaths<'_> {
                 weight: weight * s.weight,
                 depth: v.depth + 1,
                 glass_hits: v.glass_hits + 1,
-                inside,
+                stack: if s.transmitted { beyond } else { v.stack },
             });
             return;
         }
@@ -189,30 +204,26 @@ impl CameraPaths<'_> {
             out.n_surface
                 .push(if front { sp.n_surface } else { -sp.n_surface });
             out.wo.push(wo);
-            out.outside.push(front);
+            out.eta.push(eta);
+            out.stack.push([v.stack, beyond]);
             out.material.push(m);
             if !m.has_specular() {
                 return;
             }
         }
         let lobes = m
-            .specular_lobes(wo, ns, ng, front, TransportMode::Radiance)
+            .specular_lobes(wo, ns, ng, eta, TransportMode::Radiance)
             .expect("not diffuse");
         let is_glass = matches!(m, Material::Glass { .. });
         let follow = |s: &crate::bsdf::SpecularSample, p: f32| {
-            // Refraction crosses the interface: entering from the front puts the ray in
-            // the glass, leaving from the back puts it outside.
-            let inside = match (s.transmitted, m) {
-                (true, Material::Glass { absorption, .. }) => front.then_some(absorption),
-                _ => v.inside,
-            };
+            // Refraction crosses the interface into the volumes past it.
             Vertex {
                 o: self.geom.spawn(sp.origin(), ng, s.wi),
                 d: s.wi,
                 weight: weight * s.weight * p,
                 depth: v.depth + 1,
                 glass_hits: v.glass_hits + is_glass as u32,
-                inside,
+                stack: if s.transmitted { beyond } else { v.stack },
             }
         };
         match lobes {

@@ -273,8 +273,8 @@ fn in_slab<M: MapLayout>(map: &PhotonMap<M>, i: u32, p: Vec3, n: Vec3, r2: f32) 
 }
 
 /// What a glossy point's estimate needs of the surface: position, shading normal (turned
-/// to the viewer), the direction to the viewer, whether that side is the outside, and the
-/// material.
+/// to the viewer), the direction to the viewer, the interface's relative index seen from
+/// there, and the material.
 #[derive(Clone, Copy, Debug)]
 pub struct GlossyPoint {
     /// Position, m.
@@ -286,8 +286,8 @@ pub struct GlossyPoint {
     pub n_surface: Vec3,
     /// Unit direction towards the viewer.
     pub wo: Vec3,
-    /// The viewer's side is the material's outside (rough glass: ior 1 there).
-    pub front: bool,
+    /// Relative index η_t / η_i of the interface seen from the viewer's side (rough glass).
+    pub eta: f32,
     /// The glossy material.
     pub material: crate::bsdf::Material,
 }
@@ -328,7 +328,7 @@ pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
     let in_disk = |i: u32| in_slab(map, i, g.p, g.n_surface, r2);
     let mode = crate::bsdf::TransportMode::Radiance;
     let found = scratch.found().filter(|&(i, _)| in_disk(i)).map(|(i, d2)| {
-        let f = g.material.f_glossy(g.wo, map.dir(i), g.ns, g.front, mode);
+        let f = g.material.f_glossy(g.wo, map.dir(i), g.ns, g.eta, mode);
         (d2, map.power(i) * f)
     });
     filter.estimate(found, r2)

@@ -10,14 +10,15 @@
 use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
-use crate::bsdf::{Material, TransportMode};
+use crate::bsdf::TransportMode;
 use crate::estimate::{
     Estimate, Filter, GlossyPoint, Search, cached_irradiance, glossy_radiance, irradiance,
 };
 use crate::geometry::{Origin, SceneGeometry};
 use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::math::{Frame, beer_lambert};
+use crate::math::Frame;
 use crate::medium::Medium;
+use crate::nested::{MediumStack, crossing};
 use crate::photon::{Global, Irradiance};
 use crate::rng::Rng;
 use crate::sampling::cosine_hemisphere;
@@ -45,7 +46,7 @@ pub struct FinalGather<'a> {
     pub global: &'a PhotonMap<Global>,
     /// Precomputed irradiance at radiance photons, if built.
     pub irradiance: Option<&'a PhotonMap<Irradiance>>,
-    /// The medium outside closed objects, if simulated (it only attenuates gather rays).
+    /// The medium outside every volume, if simulated (media only attenuate gather rays).
     pub medium: Option<&'a Medium>,
     /// Which photons the global estimate counts (its radius also bounds the lookup of
     /// precomputed irradiance).
@@ -61,7 +62,7 @@ impl FinalGather<'_> {
     /// times it.
     pub fn incident(
         &self,
-        (o, ng, ns): (Origin, Vec3, Vec3),
+        (o, ng, ns, stack): (Origin, Vec3, Vec3, MediumStack),
         n: u32,
         rng: &mut Rng,
         scratch: &mut KnnScratch,
@@ -74,7 +75,7 @@ impl FinalGather<'_> {
             if wi.dot(ng) <= 0.0 {
                 continue;
             }
-            sum += self.radiance(self.geom.spawn(o, ng, wi), wi, None, rng, scratch);
+            sum += self.radiance(self.geom.spawn(o, ng, wi), wi, stack, rng, scratch);
         }
         // Estimator L cos/π / (cos/π) = L, averaged over the rays.
         sum / n.max(1) as f32
@@ -83,11 +84,12 @@ impl FinalGather<'_> {
     /// Mean over `n` gather rays sampled from a glossy point's BSDF (stratified as
     /// [`Self::incident`]) of f_r L |cos| / pdf: the radiance it reflects (or transmits)
     /// towards `g.wo` from indirect light, W/(m² sr). `o` and `ng` as for
-    /// [`Self::incident`]; a ray refracted into rough glass travels inside it.
+    /// [`Self::incident`], `stacks` the volumes on the viewer's side and past the surface
+    /// (where a refracted ray travels).
     pub fn glossy(
         &self,
         g: &GlossyPoint,
-        (o, ng): (Origin, Vec3),
+        (o, ng, stacks): (Origin, Vec3, [MediumStack; 2]),
         n: u32,
         rng: &mut Rng,
         scratch: &mut KnnScratch,
@@ -98,30 +100,26 @@ impl FinalGather<'_> {
             let mode = TransportMode::Radiance;
             let Some(s) = g
                 .material
-                .sample_glossy(None, g.wo, g.ns, ng, g.front, rng.uniform(), u, mode)
+                .sample_glossy(None, g.wo, g.ns, ng, g.eta, rng.uniform(), u, mode)
             else {
                 continue;
             };
-            let inside = match (s.transmitted, g.material) {
-                (true, Material::RoughGlass { absorption, .. }) => g.front.then_some(absorption),
-                _ => None,
-            };
-            sum += s.weight * self.radiance(self.geom.spawn(o, ng, s.wi), s.wi, inside, rng, scratch);
+            let stack = stacks[s.transmitted as usize];
+            sum += s.weight * self.radiance(self.geom.spawn(o, ng, s.wi), s.wi, stack, rng, scratch);
         }
         sum / n.max(1) as f32
     }
 
     /// Radiance returned along a gather ray: the global map's estimate at its first
     /// diffuse or glossy hit, through any mirrors and glass on the way (at a mixed surface,
-    /// its diffuse part's estimate plus what its mirror part reflects). `inside`: the
-    /// absorption of the glass the ray starts in, if any. Outside glass, the medium only
-    /// attenuates the segment (light it scatters onto the gathering point is the
-    /// `MEDIUM_LAST` estimate).
+    /// its diffuse part's estimate plus what its mirror part reflects). `stack`: the
+    /// volumes the ray starts in. Media only attenuate the segments (light they scatter
+    /// onto the gathering point is the `MEDIUM_LAST` estimate).
     fn radiance(
         &self,
         mut o: Vec3,
         mut d: Vec3,
-        mut inside: Option<Spectrum>,
+        mut stack: MediumStack,
         rng: &mut Rng,
         scratch: &mut KnnScratch,
     ) -> Spectrum {
@@ -131,24 +129,31 @@ impl FinalGather<'_> {
             let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
                 return sum;
             };
-            beta *= match (inside, self.medium) {
-                (Some(sigma), _) => beer_lambert(sigma, hit.t),
-                (None, Some(m)) => m.transmittance(hit.t),
-                (None, None) => Spectrum::ONE,
-            };
+            if let Some(m) = self.geom.volumes.medium(&stack, self.medium) {
+                beta *= m.transmittance(hit.t);
+            }
             let sp = self.geom.surface_point(&hit);
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
             let n_query = if front { sp.n_surface } else { -sp.n_surface };
             let m = self.geom.record(&sp).material;
+            let (eta, beyond) = match crossing(&self.geom.volumes, &stack, sp.surface, &m, front) {
+                Ok(c) => c,
+                Err(passed) => {
+                    // A false hit: straight on.
+                    stack = passed;
+                    o = self.geom.spawn(sp.origin(), ng, d);
+                    continue;
+                }
+            };
             if m.is_glossy() {
                 let g = GlossyPoint {
                     p: sp.p,
                     ns,
                     n_surface: n_query,
                     wo,
-                    front,
+                    eta,
                     material: m,
                 };
                 let (k, r2) = (self.search.k, self.search.max_r2);
@@ -164,12 +169,12 @@ impl FinalGather<'_> {
                     return sum;
                 }
             }
-            let Some(s) = m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance) else {
+            let Some(s) = m.sample_specular(wo, ns, ng, eta, rng.uniform(), TransportMode::Radiance) else {
                 return sum;
             };
             beta *= s.weight;
-            if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
-                inside = front.then_some(absorption);
+            if s.transmitted {
+                stack = beyond;
             }
             d = s.wi;
             o = self.geom.spawn(sp.origin(), ng, d);

@@ -165,6 +165,8 @@ pub struct SceneGeometry {
     /// Some surface is alpha-masked (`alphaMode` MASK): every hit is tested against its
     /// coverage, and rays pass where it is below the cutoff.
     pub alpha_masked: bool,
+    /// The volumes closed transmissive meshes bound, and which surface bounds which.
+    pub volumes: crate::nested::Volumes,
 }
 
 /// Most meshes whose bounding spheres the global photons are aimed at one by one (each

@@ -182,6 +182,7 @@ pub mod march;
 pub mod math;
 pub mod medium;
 pub mod microfacet;
+pub mod nested;
 pub mod path;
 pub mod photon;
 pub mod pipeline;

@@ -43,8 +43,9 @@ use crate::aov::{PathClass, SampleValue};
 use crate::bsdf::{Material, TransportMode};
 use crate::geometry::{INVALID, SceneGeometry};
 use crate::lights::{Emitter, LightSet};
-use crate::math::{Frame, beer_lambert};
+use crate::math::Frame;
 use crate::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
+use crate::nested::{MediumStack, crossing};
 use crate::rng::Rng;
 use crate::sampling::{Distribution1D, cosine_hemisphere};
 
@@ -118,8 +119,8 @@ impl<'a> PathTracer<'a> {
         // (η_t/η_i)² of every refraction so far: Russian roulette looks at the throughput
         // without the radiance scaling, which the way back out undoes.
         let mut eta_scale = 1.0f32;
-        // Absorption of the glass the path is inside (the medium is outside glass only).
-        let mut glass: Option<Spectrum> = None;
+        // The volumes the path is inside: the medium it travels in.
+        let mut stack = MediumStack::OUTSIDE;
         // The last scattering vertex and the solid-angle pdf of the direction it sampled,
         // for MIS at emitters; `None` after the camera and after specular bounces.
         let mut prev: Option<(Vec3, f32)> = None;
@@ -133,10 +134,11 @@ impl<'a> PathTracer<'a> {
                 let ns = if d.dot(sp.ng) <= 0.0 { sp.ns } else { -sp.ns };
                 out.first_hit = Some((h.t, ns));
             }
-            // ---- The segment: glass absorption, or a free flight through the medium ----
-            match (glass, self.medium) {
-                (Some(sigma), _) => beta *= beer_lambert(sigma, t_hit),
-                (None, Some(m)) => {
+            // ---- The segment: a free flight through its medium (Beer-Lambert where nothing
+            // scatters) ----
+            match self.geom.volumes.medium(&stack, self.medium) {
+                Some(m) if m.sigma_s.max_element() <= 0.0 => beta *= m.transmittance(t_hit),
+                Some(m) => {
                     // The medium's own channel-mixture free flight, as the photon pass.
                     let (uc, u) = (rng.uniform(), rng.uniform());
                     let t = m.sample_distance(uc, u);
@@ -147,7 +149,7 @@ impl<'a> PathTracer<'a> {
                         class = Classify::Settled(c);
                         let x = o + d * t;
                         out.light[c as usize] += beta
-                            * self.next_event(x, x, None, rng, |wi| {
+                            * self.next_event(x, x, None, &stack, rng, |wi| {
                                 let p = henyey_greenstein(wi.dot(d), m.g);
                                 (Spectrum::splat(p), p)
                             });
@@ -164,7 +166,7 @@ impl<'a> PathTracer<'a> {
                     }
                     beta *= m.pass_weight(t_hit);
                 }
-                (None, None) => {}
+                None => {}
             }
             let Some(hit) = hit else {
                 break;
@@ -174,6 +176,16 @@ impl<'a> PathTracer<'a> {
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+            // The interface's relative index and the volumes past it; a false hit (a
+            // volume's boundary inside a higher-priority one) is crossed without interacting.
+            let (eta, beyond) = match crossing(&self.geom.volumes, &stack, sp.surface, &rec.material, front) {
+                Ok(c) => c,
+                Err(passed) => {
+                    stack = passed;
+                    o = self.geom.spawn(sp.origin(), ng, d);
+                    continue;
+                }
+            };
             // ---- Emission, weighted against next-event estimation ----
             if let Some(le) = rec.emission
                 && front
@@ -222,11 +234,11 @@ impl<'a> PathTracer<'a> {
                     Classify::Settled(c) => c,
                 };
                 out.light[nee as usize] += beta
-                    * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
-                        let f = m.f_glossy(wo, wi, ns, front, mode) * wi.dot(ns).abs();
-                        (f, m.pdf_glossy(wo, wi, ns, front))
+                    * self.next_event(sp.p, origin(ns), Some(ng), &stack, rng, |wi| {
+                        let f = m.f_glossy(wo, wi, ns, eta, mode) * wi.dot(ns).abs();
+                        (f, m.pdf_glossy(wo, wi, ns, eta))
                     });
-                let Some(s) = m.sample_glossy(None, wo, ns, ng, front, rng.uniform(), rng.uniform2(), mode)
+                let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode)
                 else {
                     break;
                 };
@@ -240,9 +252,8 @@ impl<'a> PathTracer<'a> {
                 // Next-event estimation samples lights on the viewer's side only: a refracted
                 // ray that meets an emitter is the one strategy for that light (weight 1).
                 prev = (!s.transmitted).then_some((sp.p, s.pdf));
-                if let (true, Material::RoughGlass { ior, absorption, .. }) = (s.transmitted, m) {
-                    glass = front.then_some(absorption);
-                    let eta = if front { ior } else { 1.0 / ior };
+                if s.transmitted {
+                    stack = beyond;
                     eta_scale *= eta * eta;
                 }
                 (o, d) = (origin(s.wi), s.wi);
@@ -262,7 +273,7 @@ impl<'a> PathTracer<'a> {
                     Classify::Settled(c) => c,
                 };
                 out.light[nee as usize] += beta * albedo / PI
-                    * self.next_event(sp.p, origin(ns), Some((ng, glass)), rng, |wi| {
+                    * self.next_event(sp.p, origin(ns), Some(ng), &stack, rng, |wi| {
                         let cos = wi.dot(ns).max(0.0);
                         (Spectrum::splat(cos), p_diffuse * cos / PI)
                     });
@@ -284,7 +295,7 @@ impl<'a> PathTracer<'a> {
                 (o, d) = (origin(wi), wi);
             } else {
                 // ---- Mirror or glass, by the shared specular rule ----
-                let Some(s) = m.sample_specular(wo, ns, ng, front, rng.uniform(), TransportMode::Radiance)
+                let Some(s) = m.sample_specular(wo, ns, ng, eta, rng.uniform(), TransportMode::Radiance)
                 else {
                     break;
                 };
@@ -292,9 +303,8 @@ impl<'a> PathTracer<'a> {
                 if let Classify::Visible { .. } = class {
                     class = Classify::Visible { specular: true };
                 }
-                if let (true, Material::Glass { ior, absorption }) = (s.transmitted, m) {
-                    glass = front.then_some(absorption);
-                    let eta = if front { ior } else { 1.0 / ior };
+                if s.transmitted {
+                    stack = beyond;
                     eta_scale *= eta * eta;
                 }
                 prev = None;
@@ -311,15 +321,17 @@ impl<'a> PathTracer<'a> {
     /// `origin`): light arriving from one emitter, times `scatter(wi)` = (f, pdf), the
     /// scattering function's value (|cos θ| for a Lambertian surface, without its constant
     /// ρ/π; f_r |cos θ| for a glossy one; the phase function in the medium) and its
-    /// sampling pdf for the MIS weight. `surface` is
-    /// the geometric normal turned to the viewer and the glass the point is inside, for
-    /// surface points; medium points pass `None`.
+    /// sampling pdf for the MIS weight. `surface` is the geometric normal turned to the
+    /// viewer for surface points (`None` for medium points), `stack` the volumes the point
+    /// is in (the shadow ray crosses their medium: lights are outside every volume, so it
+    /// reaches one only from outside them all or through no boundary).
     #[inline]
     fn next_event(
         &self,
         at: Vec3,
         origin: Vec3,
-        surface: Option<(Vec3, Option<Spectrum>)>,
+        surface: Option<Vec3>,
+        stack: &MediumStack,
         rng: &mut Rng,
         scatter: impl Fn(Vec3) -> (Spectrum, f32),
     ) -> Spectrum {
@@ -335,19 +347,17 @@ impl<'a> PathTracer<'a> {
             return Spectrum::ZERO;
         };
         let (f, pdf_s) = scatter(ls.wi);
-        let glass = match surface {
-            Some((ng, glass)) if ng.dot(ls.wi) > 0.0 => glass,
-            Some(_) => return Spectrum::ZERO,
-            None => None,
-        };
+        if surface.is_some_and(|ng| ng.dot(ls.wi) <= 0.0) {
+            return Spectrum::ZERO;
+        }
         if f.max_element() <= 0.0 || !self.geom.unoccluded(origin, ls.wi, ls.dist) {
             return Spectrum::ZERO;
         }
-        let tr = match (glass, self.medium) {
-            (Some(sigma), _) => beer_lambert(sigma, ls.dist),
-            (None, Some(m)) => beer_lambert(m.sigma_t(), ls.dist),
-            (None, None) => Spectrum::ONE,
-        };
+        let tr = self
+            .geom
+            .volumes
+            .medium(stack, self.medium)
+            .map_or(Spectrum::ONE, |m| m.transmittance(ls.dist));
         let w = power_heuristic(pick * ls.pdf, pdf_s);
         tr * ls.li_over_pdf * (f * w / pick)
     }

@@ -11,6 +11,7 @@ use glam::{Mat4, Vec3};
 
 use crate::Spectrum;
 pub use crate::bsdf::Material;
+pub use crate::nested::Interior;
 
 /// A triangle mesh in its local frame. Every triangle has a front side given by
 /// counter-clockwise winding; `normals` (per vertex, optional) are shading normals.

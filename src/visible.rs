@@ -14,6 +14,8 @@ use glam::Vec3;
 use crate::Spectrum;
 use crate::bsdf::Material;
 use crate::geometry::Origin;
+use crate::medium::Medium;
+use crate::nested::MediumStack;
 
 /// The pixels the render stage works on now: `count` pixels from index `first`
 /// (row-major, `y · width + x`), each with `spp` camera samples.
@@ -82,12 +84,15 @@ pub struct VisiblePoints {
     pub n_surface: Vec<Vec3>,
     /// Per visible point: direction towards the camera (the outgoing direction).
     pub wo: Vec<Vec3>,
-    /// Per visible point: the camera's side is the material's outside (its normal side;
-    /// rough glass: ior 1 there).
-    pub outside: Vec<bool>,
+    /// Per visible point: the relative index η_t / η_i of its interface seen from the
+    /// camera's side (rough glass; 1 elsewhere).
+    pub eta: Vec<f32>,
+    /// Per visible point: the volumes the camera's side is inside ([`crate::nested`]), and
+    /// those past the interface (rough glass; the same elsewhere), where gather rays go.
+    pub stack: Vec<[MediumStack; 2]>,
     /// Per visible point: the surface's material (diffuse, mixed or glossy).
     pub material: Vec<Material>,
-    /// Medium segments the camera paths crossed outside glass.
+    /// Medium segments the camera paths crossed through scattering media.
     pub segments: MediumSegments,
 }
 
@@ -101,13 +106,13 @@ impl VisiblePoints {
             ns: self.ns[i],
             n_surface: self.n_surface[i],
             wo: self.wo[i],
-            front: self.outside[i],
+            eta: self.eta[i],
             material,
         })
     }
 }
 
-/// Straight pieces of camera paths through the scene's medium, in columns.
+/// Straight pieces of camera paths through scattering media, in columns.
 #[derive(Default, Debug)]
 pub struct MediumSegments {
     /// The camera sample each segment belongs to.
@@ -122,6 +127,11 @@ pub struct MediumSegments {
     pub dir: Vec<Vec3>,
     /// Length, m (infinite for a ray that leaves the scene).
     pub length: Vec<f32>,
+    /// The medium it crosses: the scene's, or a volume's ([`crate::nested`]).
+    pub medium: Vec<Medium>,
+    /// It crosses the scene's medium, outside every volume (where shadow rays reach the
+    /// lights).
+    pub outside: Vec<bool>,
 }
 
 impl VisiblePoints {
@@ -140,7 +150,8 @@ impl VisiblePoints {
         self.ns.clear();
         self.n_surface.clear();
         self.wo.clear();
-        self.outside.clear();
+        self.eta.clear();
+        self.stack.clear();
         self.material.clear();
         let s = &mut self.segments;
         s.sample.clear();
@@ -149,6 +160,8 @@ impl VisiblePoints {
         s.origin.clear();
         s.dir.clear();
         s.length.clear();
+        s.medium.clear();
+        s.outside.clear();
     }
 
     /// Visible points in the tile.
@@ -183,7 +196,8 @@ impl VisiblePoints {
         self.ns.append(&mut other.ns);
         self.n_surface.append(&mut other.n_surface);
         self.wo.append(&mut other.wo);
-        self.outside.append(&mut other.outside);
+        self.eta.append(&mut other.eta);
+        self.stack.append(&mut other.stack);
         self.material.append(&mut other.material);
         let (s, o) = (&mut self.segments, &mut other.segments);
         s.sample.extend(o.sample.drain(..).map(|x| x + base));
@@ -192,6 +206,8 @@ impl VisiblePoints {
         s.origin.append(&mut o.origin);
         s.dir.append(&mut o.dir);
         s.length.append(&mut o.length);
+        s.medium.append(&mut o.medium);
+        s.outside.append(&mut o.outside);
     }
 }
 

@@ -10,7 +10,7 @@
 //!   a specular object's bounding sphere hit a specular surface first;
 //! * indirect diffuse: some diffuse surface sees another, directly or through mirrors and
 //!   glass (cosine probe rays from a sample of diffuse triangles reach a diffuse surface);
-//! * media: a medium with σ_t > 0 is present;
+//! * media: a scene medium with σ_t > 0 is present, or a closed mesh's inside scatters;
 //! * glass absorption: some glass has a non-zero absorption coefficient;
 //! * dispersion: no material is dispersive (not modelled).
 
@@ -69,11 +69,14 @@ pub fn analyze_scene_effects(
     } else {
         Effect::off("no diffuse surface sees another")
     };
+    let inside = geom.volumes.scatters();
     let media = match medium.as_deref() {
         Some(m) if m.sampling_sigma() > 0.0 => Effect::on(format!(
-            "homogeneous medium, sigma_t {:?} /m",
-            m.sigma_t().to_array()
+            "homogeneous medium, sigma_t {:?} /m{}",
+            m.sigma_t().to_array(),
+            if inside { ", and scattering inside closed meshes" } else { "" }
         )),
+        _ if inside => Effect::on("scattering media inside closed meshes"),
         Some(_) => Effect::off("the medium has sigma_t = 0"),
         None => Effect::off("no medium in the scene"),
     };
@@ -166,6 +169,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     kronecker(i, 1, 0.5),
                 )));
                 let (mut o, mut d) = (geom.spawn(centre, n, w), w);
+                let mut stack = crate::nested::MediumStack::OUTSIDE;
                 for bounce in 0..PROBE_SPECULAR_DEPTH {
                     let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
                         break;
@@ -178,10 +182,23 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     if !material.is_specular() {
                         return true;
                     }
+                    let (eta, beyond) =
+                        match crate::nested::crossing(&geom.volumes, &stack, sp.surface, &material, front) {
+                            Ok(c) => c,
+                            Err(passed) => {
+                                (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
+                                continue;
+                            }
+                        };
                     let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);
-                    match material.sample_specular(wo, ns, ng, front, u, TransportMode::Importance) {
+                    match material.sample_specular(wo, ns, ng, eta, u, TransportMode::Importance) {
                         None => return true,
-                        Some(s) => (o, d) = (geom.spawn(sp.origin(), ng, s.wi), s.wi),
+                        Some(s) => {
+                            if s.transmitted {
+                                stack = beyond;
+                            }
+                            (o, d) = (geom.spawn(sp.origin(), ng, s.wi), s.wi);
+                        }
                     }
                 }
             }

@@ -25,7 +25,8 @@ use crate::effects::Effects;
 use crate::geometry::SceneGeometry;
 use crate::glossy::GlossyLobe;
 use crate::math::Frame;
-use crate::math::{beer_lambert, is_valid_sample};
+use crate::math::is_valid_sample;
+use crate::nested::{MediumStack, crossing};
 use crate::medium::{Medium, sample_henyey_greenstein};
 use crate::photon::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
 use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
@@ -268,7 +269,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
         / n;
     stats.photon_power.push((M::NAME.to_string(), mean, var));
     stats.photon_segments.push((M::NAME.to_string(), segments));
-    if ctx.medium.is_some() {
+    if ctx.medium.is_some() || geom.volumes.scatters() {
         stats
             .stored
             .push((format!("volume (from the {} pass)", M::NAME), volume.len() as u64));
@@ -387,9 +388,8 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     let mut diffuse_bounces = 0u32;
     let mut medium_scatters = 0u32;
     let mut last_event_in_medium = false;
-    // Absorption coefficient of the glass the photon is inside, if any (glass is clear of
-    // the medium).
-    let mut inside_glass: Option<Spectrum> = None;
+    // The volumes the photon is inside (nested dielectrics): the medium it travels in.
+    let mut stack = MediumStack::OUTSIDE;
     let mut after = "emission";
     macro_rules! check {
         ($power:expr, $depth:expr) => {
@@ -409,10 +409,11 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         segment(o, d);
         let hit = geom.intersect(o, d, f32::INFINITY);
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
-        // ---- The segment: Beer-Lambert inside glass, free flight in the medium ----
-        match (inside_glass, ctx.medium) {
-            (Some(sigma), _) => phi *= beer_lambert(sigma, t_hit),
-            (None, Some(m)) => {
+        // ---- The segment: free flight through the medium it is in (Beer-Lambert where
+        // nothing scatters) ----
+        match geom.volumes.medium(&stack, ctx.medium) {
+            Some(m) if m.sigma_s.max_element() <= 0.0 => phi *= m.transmittance(t_hit),
+            Some(m) => {
                 let (uc, u) = (rng.uniform(), rng.uniform());
                 let t = m.sample_distance(uc, u);
                 if t < t_hit {
@@ -460,10 +461,10 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                     phi *= m.pass_weight(t_hit);
                 }
             }
-            (None, None) => {}
+            None => {}
         }
-        after = if inside_glass.is_some() {
-            "segment in glass"
+        after = if !stack.is_empty() {
+            "segment in a volume"
         } else {
             "segment"
         };
@@ -475,6 +476,17 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         let material = geom.record(&sp).material;
         // Orient the frame to the side the photon arrives from.
         let wo = -d;
+        let front = wo.dot(sp.ng) >= 0.0;
+        // The interface's relative index, and the volumes past it; a false hit (a volume's
+        // boundary inside a higher-priority one) is crossed without interacting.
+        let (eta, beyond) = match crossing(&geom.volumes, &stack, sp.surface, &material, front) {
+            Ok(c) => c,
+            Err(passed) => {
+                stack = passed;
+                o = geom.spawn(sp.origin(), sp.ng, d);
+                continue;
+            }
+        };
         let (ng, ns) = if wo.dot(sp.ng) >= 0.0 {
             (sp.ng, sp.ns)
         } else {
@@ -528,7 +540,6 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         let Some((lobe, p_lobe)) = R::choose_lobe(d_part, s_part, phi, xi) else {
             return depth as u64 + 1;
         };
-        let front = wo.dot(sp.ng) >= 0.0;
         if material.is_glossy() {
             // ---- A glossy lobe: f_lobe |cos| / (pdf_lobe P_lobe) ----
             let glossy_lobe = match lobe {
@@ -540,7 +551,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 wo,
                 ns,
                 ng,
-                front,
+                eta,
                 rng.uniform(),
                 rng.uniform2(),
                 TransportMode::Importance,
@@ -548,8 +559,8 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 return depth as u64 + 1;
             };
             phi = phi * s.weight / p_lobe;
-            if let (true, Material::RoughGlass { absorption, .. }) = (s.transmitted, material) {
-                inside_glass = front.then_some(absorption);
+            if s.transmitted {
+                stack = beyond;
             }
             after = "glossy vertex";
             o = geom.spawn(sp.origin(), sp.ng, s.wi);
@@ -585,15 +596,15 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 // P_s and scaled its power by s/P_s; for glass (s = 1, P_s = 1) the Fresnel
                 // split picks reflection or refraction with the same uniform number.
                 let m = material;
-                let Some(s) = m.sample_specular(wo, ns, ng, front, xi, TransportMode::Importance) else {
+                let Some(s) = m.sample_specular(wo, ns, ng, eta, xi, TransportMode::Importance) else {
                     return depth as u64 + 1;
                 };
                 phi = match m {
                     Material::Glass { .. } => phi * s.weight,
                     _ => phi * s_part / p_lobe,
                 };
-                if let (true, Material::Glass { absorption, .. }) = (s.transmitted, m) {
-                    inside_glass = front.then_some(absorption);
+                if s.transmitted {
+                    stack = beyond;
                 }
                 // Shading normals are not reciprocal: a photon leaving a smooth-shaded vertex
                 // carries |ωo·n_s| |ωi·n_g| / (|ωo·n_g| |ωi·n_s|) (Veach's thesis §5.3), ωo

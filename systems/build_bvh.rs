@@ -1,8 +1,8 @@
 //! Stage `BuildScene`: flattens every mesh entity into world-space triangles in BVH order,
 //! builds the CWBVH (obvhs, medium preset) and collects the emitters.
 //!
-//! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `SurfaceTextures`
-//! and `VertexAttributes` components, [`Textures`].
+//! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `SurfaceTextures`,
+//! `VertexAttributes` and `Interior` components, [`Textures`].
 //! Writes: [`SceneGeometry`], [`LightSet`]. Cost: O(T log T) for T triangles; ~10 ms at 20k.
 //! Zero-area triangles are dropped here (they cannot be hit and have no normal), and so
 //! are exact duplicates.
@@ -19,6 +19,7 @@ use crate::geometry::{
     BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
 };
 use crate::lights::{AreaLight, Emitter, LightSet};
+use crate::nested::Interior;
 use crate::report::{Stage, StageTimes};
 use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
 use crate::texture::{SurfaceTextures, Textures};
@@ -32,6 +33,7 @@ pub fn build_scene_bvh(
         &Material,
         Option<&Emissive>,
         Option<(&SurfaceTextures, &VertexAttributes)>,
+        Option<&Interior>,
     )>,
     lights: Query<&Light>,
     textures: Option<Res<Textures>>,
@@ -47,7 +49,7 @@ pub fn build_scene_bvh(
     let mut shading = Vec::new();
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     let mut seen = std::collections::HashSet::new();
-    for (surface, (mesh, xf, material, emissive, tex)) in meshes.iter().enumerate() {
+    for (surface, (mesh, xf, material, emissive, tex, interior)) in meshes.iter().enumerate() {
         let m = xf.copied().unwrap_or_default().0;
         let normal_m = Mat3::from_mat4(m).inverse().transpose();
         let world: Vec<Vec3> = mesh.positions.iter().map(|p| m.transform_point3(*p)).collect();
@@ -95,6 +97,7 @@ pub fn build_scene_bvh(
             emission: emissive.map(|e| e.radiance).filter(|r| r.max_element() > 0.0),
         });
         geom.surface_textures.push(tex.map(|t| *t.0));
+        geom.volumes.add_surface(material, interior);
         if mlo.x <= mhi.x {
             geom.global_targets.push(Sphere::around(mlo, mhi));
             // A metallic-roughness texture can make a rough-factor metal smooth at some

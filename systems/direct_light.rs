@@ -47,8 +47,8 @@ pub fn direct_light(
                 let at = (p.origin[i], p.ng[i], p.ns[i]);
                 let (m, rays) = (p.material[i], settings.shadow_rays);
                 if m.is_glossy() {
-                    let (wo, ns, front) = (p.wo[i], p.ns[i], p.outside[i]);
-                    let f = |wi| m.f_glossy(wo, wi, ns, front, TransportMode::Radiance);
+                    let (wo, ns, eta) = (p.wo[i], p.ns[i], p.eta[i]);
+                    let f = |wi| m.f_glossy(wo, wi, ns, eta, TransportMode::Radiance);
                     return direct_reflected(&geom, &lights, medium, rays, at, &mut rng, f);
                 }
                 let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut rng);

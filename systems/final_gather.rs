@@ -67,10 +67,10 @@ pub fn final_gather(
                 }
                 let mut rng = Rng::new(settings.seed, Domain::FinalGather, p.key[i]);
                 if let Some(g) = glossy {
-                    let at = (p.origin[i], p.ng[i]);
+                    let at = (p.origin[i], p.ng[i], p.stack[i]);
                     return gather.glossy(&g, at, settings.gather_rays, &mut rng, scratch);
                 }
-                let at = (p.origin[i], p.ng[i], p.ns[i]);
+                let at = (p.origin[i], p.ng[i], p.ns[i], p.stack[i][0]);
                 albedo(i) * gather.incident(at, settings.gather_rays, &mut rng, scratch)
             })
             .collect_into_vec(&mut out.values);

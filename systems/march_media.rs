@@ -1,14 +1,14 @@
-//! Render stage, set `Shade`: the medium's glow. Along every camera segment through the
-//! medium, the ray march ([`crate::march`]: single scattering by shadow rays, multiple
+//! Render stage, set `Shade`: the media's glow. Along every camera segment through a
+//! scattering medium, the ray march ([`crate::march`]: single scattering by shadow rays, multiple
 //! scattering from the volume map); at every visible point, light the medium scattered
 //! onto it (global photons flagged `MEDIUM_LAST`, read directly: gather rays only see
 //! surfaces), path class L … M S* D.
 //!
-//! Reads: [`VisiblePoints`], [`Medium`], [`PhotonMap<Volume>`] and [`PhotonMap<Global>`]
+//! Reads: [`VisiblePoints`] (its segments carry their medium), [`PhotonMap<Volume>`] and [`PhotonMap<Global>`]
 //! (if built), [`Searches`], [`SceneGeometry`], [`LightSet`], [`RenderSettings`]. Writes:
 //! [`InScattered`] (per segment) and [`Radiance<Media>`] (per visible point); in the
 //! volume view only the volume map's part, in the surface-map views nothing. Runs only
-//! when the scene's medium is simulated. Cost: segments · march_steps · (emitters rays +
+//! when media are simulated (the scene's, or scattering inside closed meshes). Cost: segments · march_steps · (emitters rays +
 //! one k-NN query), plus one k-NN query a visible point.
 
 use std::f32::consts::PI;
@@ -22,7 +22,6 @@ use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::LightSet;
 use crate::march::March;
-use crate::medium::Medium;
 use crate::photon::{Global, Volume, flags};
 use crate::report::{Stage, StageTimes};
 use crate::rng::{Domain, Rng};
@@ -33,7 +32,6 @@ use crate::visible::{InScattered, Media, Radiance, VisiblePoints};
 #[allow(clippy::too_many_arguments)]
 pub fn march_media(
     points: Res<VisiblePoints>,
-    medium: Option<Res<Medium>>,
     volume: Option<Res<PhotonMap<Volume>>>,
     global: Option<Res<PhotonMap<Global>>>,
     searches: Res<Searches>,
@@ -47,28 +45,23 @@ pub fn march_media(
     let start = Instant::now();
     in_scattered.values.clear();
     on_surfaces.values.clear();
-    // Forced on (`--force-effect media`) in a scene without a medium: nothing to march.
-    let Some(medium) = medium else {
-        times.record(Stage::MarchMedia, start.elapsed());
-        return;
-    };
     let (show, p) = (settings.show, &*points);
     if matches!(show, None | Some(ShowMap::Volume)) {
-        let march = March::new(
-            &geom,
-            &lights,
-            &medium,
-            volume.as_deref().filter(|m| !m.is_empty()),
-            settings.march_steps,
-            searches.volume,
-            show.is_none(),
-        );
+        let march = March {
+            geom: &geom,
+            lights: &lights,
+            volume: volume.as_deref().filter(|m| !m.is_empty()),
+            steps: settings.march_steps,
+            search: searches.volume,
+            single_scattering: show.is_none(),
+        };
         let s = &p.segments;
         (0..s.sample.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
                 let mut rng = Rng::new(settings.seed, Domain::MarchMedia, s.key[i]);
-                march.in_scattered(s.origin[i], s.dir[i], s.length[i], &mut rng, scratch)
+                let medium = (&s.medium[i], s.outside[i]);
+                march.in_scattered(s.origin[i], s.dir[i], s.length[i], medium, &mut rng, scratch)
             })
             .collect_into_vec(&mut in_scattered.values);
     }

@@ -495,7 +495,8 @@ fn weights_match_f_cos_over_pdf() {
         if wo_w.dot(ns) <= 0.05 {
             continue;
         }
-        let front = k % 2 == 0;
+        // Seen from outside (η = 1.5) or inside (1/1.5).
+        let eta = if k % 2 == 0 { 1.5 } else { 1.0 / 1.5 };
         let mats = [
             Material::Rough(b),
             Material::RoughGlass {
@@ -506,12 +507,12 @@ fn weights_match_f_cos_over_pdf() {
         ];
         for m in mats {
             for mode in [TransportMode::Radiance, TransportMode::Importance] {
-                if let Some(s) = m.sample_glossy(None, wo_w, ns, ns, front, r.uniform(), r.uniform2(), mode) {
-                    let f = m.f_glossy(wo_w, s.wi, ns, front, mode);
-                    let pdf = m.pdf_glossy(wo_w, s.wi, ns, front);
+                if let Some(s) = m.sample_glossy(None, wo_w, ns, ns, eta, r.uniform(), r.uniform2(), mode) {
+                    let f = m.f_glossy(wo_w, s.wi, ns, eta, mode);
+                    let pdf = m.pdf_glossy(wo_w, s.wi, ns, eta);
                     let frame = photonmap::math::Frame::from_normal(ns);
                     let what = format!(
-                        "world {m:?} front {front} ns {ns} wo {} wi {}",
+                        "world {m:?} eta {eta} ns {ns} wo {} wi {}",
                         frame.to_local(wo_w),
                         frame.to_local(s.wi)
                     );
