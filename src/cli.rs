@@ -93,6 +93,9 @@ pub struct RenderArgs {
     /// One of the project's scenes by name instead of a file (`photonmap scenes` lists them).
     #[arg(long = "scene", value_name = "NAME", conflicts_with = "scene")]
     pub scene_name: Option<String>,
+    /// The settings the scene file proposes (read from it before the render).
+    #[arg(skip)]
+    pub scene_defaults: crate::loader::SceneDefaults,
     /// Linear float EXR output.
     #[arg(short, long, default_value = "photonmap.exr")]
     pub output: PathBuf,
@@ -104,12 +107,14 @@ pub struct RenderArgs {
     /// lights).
     #[arg(long, value_enum, default_value_t = Method::Photon)]
     pub method: Method,
-    /// Photons for the global map.
-    #[arg(long, default_value_t = RenderSettings::default().global_photons)]
-    pub photons: u32,
-    /// Photons for the caustic map (aimed at specular objects).
-    #[arg(long, default_value_t = RenderSettings::default().caustic_photons)]
-    pub caustic_photons: u32,
+    /// Photons for the global map [default: the scene file's `extras.render.photons`, else
+    /// 200000].
+    #[arg(long)]
+    pub photons: Option<u32>,
+    /// Photons for the caustic map (aimed at specular objects) [default: the scene's, else
+    /// 500000].
+    #[arg(long)]
+    pub caustic_photons: Option<u32>,
     /// Most volume photons a photon pass keeps; past it the store is thinned without bias
     /// (each photon kept with probability 1/2, twice its power).
     #[arg(long, default_value_t = RenderSettings::default().max_volume_photons)]
@@ -118,12 +123,12 @@ pub struct RenderArgs {
     /// not depend on it).
     #[arg(long, default_value_t = RenderSettings::default().tile_samples)]
     pub tile_samples: u32,
-    /// Photons per global-map estimate (k nearest).
-    #[arg(long, default_value_t = RenderSettings::default().k_global)]
-    pub k: u32,
-    /// Photons per caustic-map estimate.
-    #[arg(long, default_value_t = RenderSettings::default().k_caustic)]
-    pub k_caustic: u32,
+    /// Photons per global-map estimate (k nearest) [default: the scene's, else 50].
+    #[arg(long)]
+    pub k: Option<u32>,
+    /// Photons per caustic-map estimate [default: the scene's, else 60].
+    #[arg(long)]
+    pub k_caustic: Option<u32>,
     /// Maximum estimate radius, as a fraction of the scene's bounding-sphere radius.
     #[arg(long, default_value_t = RenderSettings::default().max_radius)]
     pub max_radius: f32,
@@ -219,14 +224,18 @@ pub struct RenderArgs {
 impl RenderArgs {
     /// The render settings these arguments ask for.
     pub fn settings(&self) -> RenderSettings {
+        let (d, scene) = (RenderSettings::default(), &self.scene_defaults);
         RenderSettings {
             method: self.method,
-            global_photons: self.photons,
-            caustic_photons: self.caustic_photons,
+            global_photons: self.photons.or(scene.photons).unwrap_or(d.global_photons),
+            caustic_photons: self
+                .caustic_photons
+                .or(scene.caustic_photons)
+                .unwrap_or(d.caustic_photons),
             max_volume_photons: self.max_volume_photons,
             tile_samples: self.tile_samples,
-            k_global: self.k,
-            k_caustic: self.k_caustic,
+            k_global: self.k.or(scene.k).unwrap_or(d.k_global),
+            k_caustic: self.k_caustic.or(scene.k_caustic).unwrap_or(d.k_caustic),
             max_radius: self.max_radius,
             gather_rays: self.gather_rays,
             irradiance_stride: self.precompute_every,
@@ -306,6 +315,9 @@ pub fn run(cli: Cli) -> Result<()> {
                     ))
                 })?;
                 args.scene = entry.path();
+            }
+            if let Some(path) = &args.scene {
+                args.scene_defaults = crate::loader::scene_defaults(path);
             }
             render(&args)
         }

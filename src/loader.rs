@@ -34,7 +34,7 @@ use crate::Spectrum;
 use crate::error::{Error, Result};
 use crate::medium::Medium;
 use crate::scene::{
-    Camera, Emissive, Label, Light, RenderOrigin, SurfaceBundle, Transform, TriangleMesh, VertexAttributes,
+    Camera, Emissive, Interior, Label, Light, RenderOrigin, SurfaceBundle, Transform, TriangleMesh, VertexAttributes,
 };
 use crate::texture::{Image, SurfaceTextures, Textures};
 use crate::validate;
@@ -70,6 +70,34 @@ struct MediumExtras {
 struct RenderExtras {
     width: u32,
     height: u32,
+    #[serde(flatten)]
+    defaults: SceneDefaults,
+}
+
+/// Settings a scene file proposes for itself (`scenes[0].extras.render`: `photons`,
+/// `caustic_photons`, `k`, `k_caustic`); the command line's flags win.
+#[derive(Deserialize, Default, Clone, Copy, Debug, PartialEq)]
+pub struct SceneDefaults {
+    /// Global photons.
+    pub photons: Option<u32>,
+    /// Caustic photons.
+    pub caustic_photons: Option<u32>,
+    /// Photons per global estimate.
+    pub k: Option<u32>,
+    /// Photons per caustic estimate.
+    pub k_caustic: Option<u32>,
+}
+
+/// The settings the scene file at `path` proposes (none if it cannot be read: the loader
+/// reports that file's problems when it loads it).
+pub fn scene_defaults(path: &Path) -> SceneDefaults {
+    (|| {
+        let json = checks::json_of(&std::fs::read(path).ok()?)?;
+        let scene = json.get("scene").and_then(|s| s.as_u64()).unwrap_or(0) as usize;
+        let render = json["scenes"].get(scene)?["extras"].get("render")?.clone();
+        serde_json::from_value::<RenderExtras>(render).ok().map(|r| r.defaults)
+    })()
+    .unwrap_or_default()
 }
 
 /// The JSON of a `.gltf` file's bytes, or of a `.glb` file's JSON chunk (`None` if it is
@@ -82,8 +110,11 @@ pub fn json_chunk(bytes: &[u8]) -> Option<serde_json::Value> {
 /// is valid.
 pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     let (info, scene) = parse(path)?;
-    for (surface, emissive, textured) in scene.surfaces {
+    for (surface, emissive, textured, interior) in scene.surfaces {
         let mut e = world.spawn(surface);
+        if let Some(i) = interior {
+            e.insert(i);
+        }
         if let Some(em) = emissive {
             e.insert(em);
         }
@@ -117,6 +148,7 @@ type ParsedSurface = (
     SurfaceBundle,
     Option<Emissive>,
     Option<(SurfaceTextures, VertexAttributes)>,
+    Option<Interior>,
 );
 
 struct Parsed {
@@ -213,7 +245,8 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
                     label: Label(name.clone()),
                 };
                 let emissive = translated.emission.map(|radiance| Emissive { radiance });
-                surfaces.push((surface, emissive, translated.textures.map(|t| (t, attributes))));
+                let textures = translated.textures.map(|t| (t, attributes));
+                surfaces.push((surface, emissive, textures, translated.interior));
             }
         }
         if let (Some(cam), None) = (node.camera(), camera.as_ref())

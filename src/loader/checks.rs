@@ -6,19 +6,21 @@
 use serde_json::Value;
 
 /// Extensions the loader implements.
-pub const SUPPORTED_EXTENSIONS: [&str; 7] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 8] = [
     "KHR_lights_punctual",
     "KHR_materials_transmission",
     "KHR_materials_ior",
     "KHR_materials_emissive_strength",
     "KHR_materials_volume",
     "KHR_materials_specular",
+    "KHR_materials_volume_scatter",
     "KHR_texture_transform",
 ];
 
 /// Refuses a file (`.gltf`, or a `.glb`'s JSON chunk) that requires an extension we do not
-/// implement. gltf-json refuses a *required* KHR_materials_volume or
-/// KHR_materials_specular although it parses them, so those are taken off the required
+/// implement. gltf-json refuses a *required* KHR_materials_volume, KHR_materials_specular
+/// or KHR_materials_volume_scatter (a draft it does not know; we read its JSON) although
+/// they are implemented here, so those are taken off the required
 /// list (we do implement them), the GLB rebuilt around its edited JSON chunk.
 pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
     let glb = bytes.starts_with(b"glTF");
@@ -41,7 +43,7 @@ pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, Strin
     required.retain(|e| {
         !matches!(
             e.as_str(),
-            Some("KHR_materials_volume" | "KHR_materials_specular")
+            Some("KHR_materials_volume" | "KHR_materials_specular" | "KHR_materials_volume_scatter")
         )
     });
     if required.len() == before {
@@ -194,6 +196,10 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
             (
                 &ext["KHR_materials_volume"]["thicknessTexture"],
                 "thicknessTexture",
+            ),
+            (
+                &ext["KHR_materials_volume_scatter"]["multiscatterColorTexture"],
+                "multiscatterColorTexture",
             ),
             (
                 &m["normalTexture"]["extensions"]["KHR_texture_transform"],

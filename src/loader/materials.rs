@@ -1,9 +1,17 @@
 //! glTF materials in photonmap's terms (`../shared/refs/README.md`), roughness r and
 //! α = r²:
 //!
-//! * `KHR_materials_transmission` > 0 → glass with `KHR_materials_ior` (default 1.5) and
-//!   `KHR_materials_volume` absorption: smooth (exact Fresnel) for r ≤
-//!   [`crate::glossy::SMOOTH_ROUGHNESS`], else rough glass (Walter et al. 2007);
+//! * `KHR_materials_transmission` > 0 → glass with `KHR_materials_ior` (default 1.5):
+//!   smooth (exact Fresnel) for r ≤ [`crate::glossy::SMOOTH_ROUGHNESS`], else rough glass
+//!   (Walter et al. 2007); the closed mesh bounds a volume ([`crate::nested`]) whose
+//!   extinction is `KHR_materials_volume`'s σ_t = −ln(attenuationColor) /
+//!   attenuationDistance (1/m), all absorption unless a single-scattering albedo ρ is
+//!   given: σ_s = ρ σ_t, σ_a = (1 − ρ) σ_t, with ρ from the draft
+//!   `KHR_materials_volume_scatter` (`multiscatterColorFactor` c by its formula
+//!   ρ = 1 − (4.09712 + 4.20863 c − √(9.59217 + 41.6808 c + 17.7126 c²))², and
+//!   `scatterAnisotropy` as Henyey-Greenstein g) or, without it, from the material's
+//!   `extras`: `{"scatter_albedo": [r, g, b], "anisotropy": g}` (ρ itself, unitless);
+//!   `extras.priority` (an integer, default 0) orders overlapping volumes;
 //! * smooth (r ≤ `SMOOTH_ROUGHNESS`): metallic 1 → mirror with reflectance baseColor
 //!   (constant: no Schlick rise at grazing angles, as the references); metallic 0 →
 //!   Lambertian with albedo baseColor; metallic m between → the seed's mixed surface,
@@ -23,6 +31,7 @@
 use glam::Vec4;
 
 use crate::Spectrum;
+use crate::nested::Interior;
 use crate::scene::Material;
 use crate::texture::{MaterialParams, SurfaceTextures, TextureRef, Wrap, uv_transform};
 use crate::validate;
@@ -37,6 +46,64 @@ pub struct Translated {
     /// Texture slots (image indices are the glTF file's texture sources, resolved by the
     /// loader), `None` for a material the factors describe alone.
     pub textures: Option<SurfaceTextures>,
+    /// What fills the volume a transmissive material bounds, beyond its absorption.
+    pub interior: Option<Interior>,
+}
+
+/// The draft `KHR_materials_volume_scatter`'s single-scattering albedo of a
+/// multiple-scattering colour `c` (per channel, in [0, 1]).
+pub fn single_scattering_albedo(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    let s = 4.09712 + 4.20863 * c - (9.59217 + 41.6808 * c + 17.7126 * c * c).sqrt();
+    (1.0 - s * s).clamp(0.0, 1.0)
+}
+
+#[derive(serde::Deserialize, Default)]
+struct InteriorExtras {
+    scatter_albedo: Option<[f32; 3]>,
+    #[serde(default)]
+    anisotropy: f32,
+    #[serde(default)]
+    priority: i32,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct VolumeScatter {
+    #[serde(default)]
+    multiscatter_color_factor: [f32; 3],
+    #[serde(default)]
+    scatter_anisotropy: f32,
+}
+
+/// The volume's single-scattering albedo ρ, its phase asymmetry and its priority, from the
+/// draft extension or the material's extras.
+fn interior_of(m: &gltf::Material) -> std::result::Result<(Spectrum, f32, i32), String> {
+    let extras: InteriorExtras = match m.extras() {
+        Some(raw) => serde_json::from_str(raw.get()).map_err(|e| format!("material extras: {e}"))?,
+        None => InteriorExtras::default(),
+    };
+    let (albedo, g) = match m.extension_value("KHR_materials_volume_scatter") {
+        Some(v) => {
+            let v: VolumeScatter = serde_json::from_value(v.clone())
+                .map_err(|e| format!("KHR_materials_volume_scatter: {e}"))?;
+            (
+                Spectrum::from(v.multiscatter_color_factor).map(single_scattering_albedo),
+                v.scatter_anisotropy,
+            )
+        }
+        None => (
+            extras.scatter_albedo.map_or(Spectrum::ZERO, Spectrum::from),
+            extras.anisotropy,
+        ),
+    };
+    if !albedo.is_finite() || albedo.min_element() < 0.0 || albedo.max_element() > 1.0 {
+        return Err(format!("scatter albedo {albedo} must be in [0, 1]"));
+    }
+    if !(g.is_finite() && g.abs() < 1.0) {
+        return Err(format!("scattering anisotropy {g} must be in (-1, 1)"));
+    }
+    Ok((albedo, g, extras.priority))
 }
 
 /// Translates `m`; `vertex_colors`: the primitive has COLOR_0 (which multiplies the base
@@ -56,8 +123,8 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
     if !metallic.is_finite() {
         return Err(format!("metallicFactor {metallic} must be a number"));
     }
-    // KHR_materials_volume: Beer-Lambert σ = -ln(attenuationColor) / attenuationDistance.
-    let absorption = m.volume().map_or(Spectrum::ZERO, |v| {
+    // KHR_materials_volume: extinction σ_t = -ln(attenuationColor) / attenuationDistance.
+    let sigma_t = m.volume().map_or(Spectrum::ZERO, |v| {
         let c = Spectrum::from(v.attenuation_color()).clamp(Spectrum::splat(1e-6), Spectrum::ONE);
         let dist = v.attenuation_distance();
         if dist.is_finite() && dist > 0.0 {
@@ -66,6 +133,15 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
             Spectrum::ZERO
         }
     });
+    let transmission = m.transmission().is_some_and(|t| t.transmission_factor() > 0.0);
+    let (rho, g, priority) = interior_of(m)?;
+    let absorption = sigma_t * (Spectrum::ONE - rho);
+    let interior = Interior {
+        scattering: sigma_t * rho,
+        g,
+        priority,
+    };
+    let interior = (transmission && interior != Interior::default()).then_some(interior);
     let (specular, tint) = m.specular().map_or((1.0, [1.0; 3]), |s| {
         (s.specular_factor(), s.specular_color_factor())
     });
@@ -80,7 +156,7 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
         specular: specular.clamp(0.0, 1.0),
         specular_tint: tint,
         ior: m.ior().unwrap_or(1.5),
-        transmission: m.transmission().is_some_and(|t| t.transmission_factor() > 0.0),
+        transmission,
         absorption,
     };
     let material = params.untextured();
@@ -141,5 +217,6 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
         material,
         emission,
         textures: (!plain).then_some(textures),
+        interior,
     })
 }
