@@ -178,8 +178,7 @@ impl CameraPaths<'_> {
             // same at glossy vertices), since photon estimates through a narrow
             // transmission lobe and its reflection are too sparse to read (sparkles).
             let mode = TransportMode::Radiance;
-            let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode)
-            else {
+            let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode) else {
                 return;
             };
             stack.push(Vertex {
@@ -232,8 +231,9 @@ impl CameraPaths<'_> {
                 stack.push(follow(&chosen, 1.0));
             }
             lobes => {
-                // Pushed in reverse so the first lobe is traced first.
-                for (s, p) in lobes.iter().rev().flatten() {
+                // Pushed in reverse so the first lobe is traced first; a lobe of probability
+                // 0 (an index-matched interface reflects nothing) is not traced at all.
+                for (s, p) in lobes.iter().rev().flatten().filter(|(_, p)| *p > 0.0) {
                     stack.push(follow(s, *p));
                 }
             }
