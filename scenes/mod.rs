@@ -4,13 +4,19 @@
 //! * [`cornell_box`]: the measured Cornell box of `../shared/refs` with a chrome sphere and
 //!   a glass sphere (the embedded default scene, same geometry as `cornell-spheres.gltf`).
 //! * [`icosphere`]: a subdivided icosahedron with radial normals, for spheres.
-//! * [`quad`] and [`cuboid`]: flat quads and closed boxes.
+//! * [`water::water`]: the box holding water under a displaced surface (nested media).
+//! * [`cognac::cognac`]: a lathed glass holding a coloured liquid (nested dielectrics).
+//! * [`quad`], [`cuboid`] and [`lathe`]: flat quads, closed boxes, surfaces of revolution.
 
 use bevy_ecs::prelude::*;
 use glam::{Mat4, Quat, Vec3};
 
 use crate::Spectrum;
+use crate::loader::SceneDefaults;
 use crate::scene::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
+
+pub mod cognac;
+pub mod water;
 
 /// A flat quad (two triangles) with corners in counter-clockwise order seen from the front.
 pub fn quad(corners: [Vec3; 4]) -> TriangleMesh {
@@ -91,6 +97,63 @@ pub fn icosphere(center: Vec3, radius: f32, levels: u32, inward: bool) -> Triang
     }
 }
 
+/// A surface of revolution about the +y axis through `center`: the `profile` points (r, y)
+/// (m, r ≥ 0), listed counter-clockwise in the (r, y) half-plane so that the surface's
+/// outside is on the right of the walk, turned `segments` times; a point on the axis
+/// (r = 0) is one vertex. Shading normals from the profile's central differences; every
+/// triangle is wound to face its vertices' normals.
+pub fn lathe(profile: &[(f32, f32)], segments: usize, center: Vec3) -> TriangleMesh {
+    let (mut positions, mut normals) = (Vec::new(), Vec::new());
+    let mut rings: Vec<Vec<u32>> = Vec::with_capacity(profile.len());
+    for (k, &(r, y)) in profile.iter().enumerate() {
+        let prev = profile[k.saturating_sub(1)];
+        let next = profile[(k + 1).min(profile.len() - 1)];
+        let t = glam::Vec2::new(next.0 - prev.0, next.1 - prev.1);
+        let n2 = glam::Vec2::new(t.y, -t.x).normalize_or(glam::Vec2::Y);
+        let count = if r <= 0.0 { 1 } else { segments };
+        let mut ring = Vec::with_capacity(count);
+        for j in 0..count {
+            let phi = 2.0 * std::f32::consts::PI * j as f32 / segments as f32;
+            let (s, c) = phi.sin_cos();
+            ring.push(positions.len() as u32);
+            positions.push(center + Vec3::new(r * c, y, r * s));
+            normals.push(if r <= 0.0 {
+                Vec3::new(0.0, n2.y.signum(), 0.0)
+            } else {
+                Vec3::new(n2.x * c, n2.y, n2.x * s).normalize()
+            });
+        }
+        rings.push(ring);
+    }
+    let mut indices = Vec::new();
+    let mut tri = |t: [u32; 3]| {
+        let p = t.map(|i| positions[i as usize]);
+        let n: Vec3 = t.iter().map(|&i| normals[i as usize]).sum();
+        let ng = (p[1] - p[0]).cross(p[2] - p[0]);
+        indices.push(if ng.dot(n) >= 0.0 { t } else { [t[0], t[2], t[1]] });
+    };
+    for w in rings.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        for j in 0..segments {
+            let j1 = (j + 1) % segments;
+            match (a.len(), b.len()) {
+                (1, 1) => {}
+                (1, _) => tri([a[0], b[j], b[j1]]),
+                (_, 1) => tri([a[j], a[j1], b[0]]),
+                _ => {
+                    tri([a[j], a[j1], b[j1]]);
+                    tri([a[j], b[j1], b[j]]);
+                }
+            }
+        }
+    }
+    TriangleMesh {
+        positions,
+        normals,
+        indices,
+    }
+}
+
 /// A closed axis-aligned box from `min` to `max` (m), flat, 12 triangles, every face's
 /// front outwards (a solid: glass, water) or inwards (`inward`: a room, a furnace).
 pub fn cuboid(min: Vec3, max: Vec3, inward: bool) -> TriangleMesh {
@@ -138,6 +201,11 @@ pub struct SceneEntry {
     /// Its glTF file under `scenes/` (`None`: the embedded Rust builder,
     /// [`cornell_box`]).
     pub file: Option<&'static str>,
+    /// The Rust builder the file is exported from (`photonmap export --scene NAME`), if
+    /// the scene has one.
+    pub build: Option<fn(&mut World)>,
+    /// The settings the scene proposes (written into its file's `extras.render`).
+    pub defaults: SceneDefaults,
 }
 
 impl SceneEntry {
@@ -158,11 +226,29 @@ pub fn registry() -> &'static [SceneEntry] {
             name: "cornell-box",
             about: "the Cornell box with a chrome and a glass sphere (the default scene)",
             file: None,
+            build: Some(cornell_box),
+            defaults: SceneDefaults::NONE,
         },
         SceneEntry {
             name: "cornell-glossy",
             about: "rough gold, frosted glass, a glossy checker floor and a cut-out leaf",
             file: Some("cornell-glossy.gltf"),
+            build: None,
+            defaults: SceneDefaults::NONE,
+        },
+        SceneEntry {
+            name: "water",
+            about: "the Cornell box holding water under a wavy surface of 20 000 triangles",
+            file: Some("water.gltf"),
+            build: Some(water::water),
+            defaults: water::DEFAULTS,
+        },
+        SceneEntry {
+            name: "cognac",
+            about: "a lathed glass of cognac on a table, its amber caustic",
+            file: Some("cognac.gltf"),
+            build: Some(cognac::cognac),
+            defaults: cognac::DEFAULTS,
         },
     ]
 }
@@ -180,6 +266,41 @@ fn surface(label: &str, mesh: TriangleMesh, material: Material) -> SurfaceBundle
 /// 80 x 80 mm light, the geometry and units of `../shared/refs/scenes/cornell-spheres.gltf`,
 /// and a 256 x 256 camera at (0.278, 0.273, -0.8) looking along +Z.
 pub fn cornell_box(world: &mut World) {
+    cornell_room(world);
+    world.spawn(surface(
+        "mirror_sphere",
+        icosphere(Vec3::new(0.395, 0.101, 0.37), 0.1, 4, false),
+        Material::Mirror {
+            reflectance: Spectrum::splat(0.95),
+        },
+    ));
+    world.spawn(surface(
+        "glass_sphere",
+        icosphere(Vec3::new(0.175, 0.101, 0.185), 0.1, 4, false),
+        Material::Glass {
+            ior: 1.5,
+            absorption: Spectrum::ZERO,
+        },
+    ));
+    world.spawn(cornell_camera());
+}
+
+/// The Cornell box's 256 x 256 camera at (0.278, 0.273, -0.8) looking along +Z.
+pub fn cornell_camera() -> Camera {
+    Camera {
+        world_from_camera: Mat4::from_rotation_translation(
+            Quat::from_xyzw(0.0, 1.0, 0.0, 0.0),
+            Vec3::new(0.278, 0.273, -0.8),
+        ),
+        yfov: 0.686_047_9,
+        width: 256,
+        height: 256,
+    }
+}
+
+/// Spawns the measured Cornell box's floor, ceiling, three walls and 80 x 80 mm light
+/// (mm in the comments, m in the scene; open towards −Z).
+pub fn cornell_room(world: &mut World) {
     let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * 0.001;
     let white = Material::Diffuse {
         albedo: Spectrum::new(0.885809, 0.698859, 0.666422),
@@ -259,28 +380,4 @@ pub fn cornell_box(world: &mut World) {
             radiance: Spectrum::new(39.216, 29.832, 14.404),
         },
     ));
-    world.spawn(surface(
-        "mirror_sphere",
-        icosphere(Vec3::new(0.395, 0.101, 0.37), 0.1, 4, false),
-        Material::Mirror {
-            reflectance: Spectrum::splat(0.95),
-        },
-    ));
-    world.spawn(surface(
-        "glass_sphere",
-        icosphere(Vec3::new(0.175, 0.101, 0.185), 0.1, 4, false),
-        Material::Glass {
-            ior: 1.5,
-            absorption: Spectrum::ZERO,
-        },
-    ));
-    world.spawn(Camera {
-        world_from_camera: Mat4::from_rotation_translation(
-            Quat::from_xyzw(0.0, 1.0, 0.0, 0.0),
-            Vec3::new(0.278, 0.273, -0.8),
-        ),
-        yfov: 0.686_047_9,
-        width: 256,
-        height: 256,
-    });
 }

@@ -124,7 +124,6 @@ impl Material {
         }
     }
 
-
     /// f(wo, wi) of a glossy material in world space, 1/sr (zero for other materials):
     /// `ns` is the shading normal turned to the side of `wo`, `eta` the relative index
     /// η_t / η_i of the interface seen from that side (rough glass: [`crate::nested`]).
@@ -134,7 +133,9 @@ impl Material {
         let (lo, li) = (frame.to_local(wo), frame.to_local(wi));
         match *self {
             Material::Rough(b) => b.f(lo, li),
-            Material::RoughGlass { alpha, .. } => Spectrum::splat(RoughDielectric { alpha, eta }.f(lo, li, mode)),
+            Material::RoughGlass { alpha, .. } => {
+                Spectrum::splat(RoughDielectric { alpha, eta }.f(lo, li, mode))
+            }
             _ => Spectrum::ZERO,
         }
     }
@@ -178,7 +179,9 @@ impl Material {
         let s = match (*self, lobe) {
             (Material::Rough(b), None) => b.sample(lo, u_lobe, u)?,
             (Material::Rough(b), Some(lobe)) => b.sample_lobe(lobe, lo, u)?,
-            (Material::RoughGlass { alpha, .. }, _) => RoughDielectric { alpha, eta }.sample(lo, u_lobe, u, mode)?,
+            (Material::RoughGlass { alpha, .. }, _) => {
+                RoughDielectric { alpha, eta }.sample(lo, u_lobe, u, mode)?
+            }
             _ => return None,
         };
         Self::to_world(s, &frame, ng)

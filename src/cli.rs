@@ -30,7 +30,7 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Render a glTF scene (or the embedded Cornell box) to EXR and PNG.
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Measure what accuracy costs: render parameter variations, score each against a
     /// reference, write DIR/sweep.csv and DIR/sweep.png (relMSE against seconds).
     Sweep(crate::sweep::SweepArgs),
@@ -39,6 +39,20 @@ pub enum Command {
     Merge(MergeArgs),
     /// List the project's scenes (`render --scene NAME`): name, source and what each shows.
     Scenes,
+    /// Write one of the project's Rust-built scenes as glTF (`.gltf` and `.bin`): how the
+    /// files under `scenes/` are made.
+    Export(ExportArgs),
+}
+
+/// Arguments of `photonmap export`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ExportArgs {
+    /// The scene (`photonmap scenes` lists them; those with a Rust builder).
+    #[arg(long = "scene", value_name = "NAME")]
+    pub scene: String,
+    /// The `.gltf` to write (its `.bin` beside it).
+    #[arg(short, long)]
+    pub output: PathBuf,
 }
 
 /// Arguments of `photonmap merge`.
@@ -323,6 +337,16 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Sweep(args) => crate::sweep::sweep(&args),
         Command::Merge(args) => merge(&args),
+        Command::Export(args) => {
+            let entry = crate::scenes::find(&args.scene)
+                .filter(|e| e.build.is_some())
+                .ok_or_else(|| {
+                    Error::Settings(format!("--scene {}: no scene with a Rust builder", args.scene))
+                })?;
+            let mut world = bevy_ecs::world::World::new();
+            (entry.build.expect("filtered"))(&mut world);
+            crate::export::write_gltf(&mut world, &args.output, &entry.defaults)
+        }
         Command::Scenes => {
             for e in crate::scenes::registry() {
                 let source = e

@@ -171,6 +171,7 @@ pub mod direct;
 pub mod effects;
 pub mod error;
 pub mod estimate;
+pub mod export;
 pub mod film;
 pub mod final_gather;
 pub mod geometry;

@@ -34,7 +34,8 @@ use crate::Spectrum;
 use crate::error::{Error, Result};
 use crate::medium::Medium;
 use crate::scene::{
-    Camera, Emissive, Interior, Label, Light, RenderOrigin, SurfaceBundle, Transform, TriangleMesh, VertexAttributes,
+    Camera, Emissive, Interior, Label, Light, RenderOrigin, SurfaceBundle, Transform, TriangleMesh,
+    VertexAttributes,
 };
 use crate::texture::{Image, SurfaceTextures, Textures};
 use crate::validate;
@@ -88,6 +89,16 @@ pub struct SceneDefaults {
     pub k_caustic: Option<u32>,
 }
 
+impl SceneDefaults {
+    /// Nothing proposed.
+    pub const NONE: SceneDefaults = SceneDefaults {
+        photons: None,
+        caustic_photons: None,
+        k: None,
+        k_caustic: None,
+    };
+}
+
 /// The settings the scene file at `path` proposes (none if it cannot be read: the loader
 /// reports that file's problems when it loads it).
 pub fn scene_defaults(path: &Path) -> SceneDefaults {
@@ -95,7 +106,9 @@ pub fn scene_defaults(path: &Path) -> SceneDefaults {
         let json = checks::json_of(&std::fs::read(path).ok()?)?;
         let scene = json.get("scene").and_then(|s| s.as_u64()).unwrap_or(0) as usize;
         let render = json["scenes"].get(scene)?["extras"].get("render")?.clone();
-        serde_json::from_value::<RenderExtras>(render).ok().map(|r| r.defaults)
+        serde_json::from_value::<RenderExtras>(render)
+            .ok()
+            .map(|r| r.defaults)
     })()
     .unwrap_or_default()
 }

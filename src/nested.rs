@@ -163,7 +163,9 @@ impl Volumes {
             Some(i) => i,
             None => {
                 let absorption = match *material {
-                    Material::Glass { absorption, .. } | Material::RoughGlass { absorption, .. } => absorption,
+                    Material::Glass { absorption, .. } | Material::RoughGlass { absorption, .. } => {
+                        absorption
+                    }
                     _ => Spectrum::ZERO,
                 };
                 let medium = Medium {
@@ -228,11 +230,7 @@ impl Volumes {
         let v = (*self.of_surface.get(surface as usize)?)?;
         let here = self.owner(s);
         let carried = s.contains(v);
-        let beyond = if front {
-            s.with(v)
-        } else {
-            s.without(v)
-        };
+        let beyond = if front { s.with(v) } else { s.without(v) };
         let there = self.owner(&beyond);
         let ior = |o: Option<VolumeId>| o.map_or(1.0, |o| self.list[o as usize].ior);
         if !front && !carried {

@@ -1,0 +1,426 @@
+//! Nested dielectrics and media inside closed meshes ([`photonmap::nested`]) against closed
+//! forms and the oracle, and the project's two scenes built on them (`water`, `cognac`).
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use photonmap::Spectrum;
+use photonmap::bsdf::fresnel_dielectric;
+use photonmap::scene::{Camera, Emissive, Interior, Material, SurfaceBundle, TriangleMesh};
+use photonmap::scenes::{cuboid, quad};
+use photonmap::settings::RenderSettings;
+
+const N_GLASS: f32 = 1.5;
+const N_WATER: f32 = 1.33;
+/// The glass plate's bottom (the water's depth over the floor) and top, m.
+const PLATE: (f32, f32) = (0.2, 0.23);
+/// How far the water reaches up into the plate, m (the plate's priority owns it).
+const OVERLAP: f32 = 0.005;
+
+/// A black floor at y = 0 emitting `le` upwards.
+fn emitting_floor(world: &mut World, le: f32) {
+    world.spawn((
+        SurfaceBundle::new(
+            "floor",
+            quad([
+                Vec3::new(-0.9, 0.0, 0.9),
+                Vec3::new(0.9, 0.0, 0.9),
+                Vec3::new(0.9, 0.0, -0.9),
+                Vec3::new(-0.9, 0.0, -0.9),
+            ]),
+            Material::Diffuse {
+                albedo: Spectrum::ZERO,
+            },
+        ),
+        Emissive {
+            radiance: Spectrum::splat(le),
+        },
+    ));
+}
+
+fn glass(ior: f32, absorption: Spectrum) -> Material {
+    Material::Glass { ior, absorption }
+}
+
+/// Water (absorption `sigma`, 1/m) from under the floor into a glass plate lying on it,
+/// the plate at priority 1.
+fn water_under_glass(world: &mut World, sigma: Spectrum) {
+    world.spawn(SurfaceBundle::new(
+        "water",
+        cuboid(
+            Vec3::new(-1.0, -0.05, -1.0),
+            Vec3::new(1.0, PLATE.0 + OVERLAP, 1.0),
+            false,
+        ),
+        glass(N_WATER, sigma),
+    ));
+    world.spawn((
+        SurfaceBundle::new(
+            "plate",
+            cuboid(
+                Vec3::new(-1.0, PLATE.0, -1.0),
+                Vec3::new(1.0, PLATE.1, 1.0),
+                false,
+            ),
+            glass(N_GLASS, Spectrum::ZERO),
+        ),
+        Interior {
+            priority: 1,
+            ..Default::default()
+        },
+    ));
+}
+
+/// An 8 x 8 camera looking down at the floor's centre from 39° off the vertical.
+fn camera() -> Camera {
+    Camera::look_at(Vec3::new(0.2, 1.5, 1.2), Vec3::ZERO, 0.3, 8, 8)
+}
+
+/// The closed form for the pixel looking along `d` (unit, downwards): the two interfaces'
+/// Fresnel transmittance with their interreflections, T = (1 − R₁)(1 − R₂)/(1 − R₁R₂), the
+/// radiance factor 1/n_water² (the glass's n² cancels on the way in and out), and
+/// Beer-Lambert over the slanted path through `depth` m of water.
+fn expected(d: Vec3, le: f32, sigma: Spectrum, depth: f32) -> Spectrum {
+    let cos_air = -d.y;
+    let sin_air = (1.0 - cos_air * cos_air).sqrt();
+    let cos_glass = (1.0 - (sin_air / N_GLASS).powi(2)).sqrt();
+    let cos_water = (1.0 - (sin_air / N_WATER).powi(2)).sqrt();
+    let r1 = fresnel_dielectric(cos_air, N_GLASS);
+    let r2 = fresnel_dielectric(cos_glass, N_WATER / N_GLASS);
+    let t = (1.0 - r1) * (1.0 - r2) / (1.0 - r1 * r2);
+    (-sigma * depth / cos_water).map(f32::exp) * t * le / (N_WATER * N_WATER)
+}
+
+/// Renders `world` with the photon mapper (few photons: the floor is black, the image is
+/// the emission the camera paths see) and the oracle; returns both films' pixels.
+fn photon_and_oracle(world: &mut World, oracle_spp: u32) -> (Vec<Spectrum>, Vec<Spectrum>) {
+    let settings = RenderSettings {
+        global_photons: 1000,
+        caustic_photons: 1000,
+        spp: 16,
+        ..RenderSettings::default()
+    };
+    let photon = common::render(world, settings).pixels.clone();
+    let (oracle, _) = common::path_trace(world, oracle_spp, 7);
+    (photon, oracle.pixels)
+}
+
+/// Checks both renders pixel by pixel (photon mapper, whose camera paths split both
+/// Fresnel branches at the first two glass hits: pixel jitter is its only noise, 1e-4)
+/// and on the mean (the oracle samples one branch: its relative standard error over the
+/// 64 pixels' 4096 samples is about 0.3% for the 5% of paths reflected).
+fn check(photon: &[Spectrum], oracle: &[Spectrum], want: impl Fn(Vec3) -> Spectrum, tol_pixel: f32) {
+    let cam = camera();
+    let (mut sum_o, mut sum_w) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+    for y in 0..8 {
+        for x in 0..8 {
+            let (_, d) = cam.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let w = want(d);
+            let got = photon[(y * 8 + x) as usize];
+            let ratio = got / w;
+            assert!(
+                (ratio - Spectrum::ONE).abs().max_element() < tol_pixel,
+                "pixel ({x}, {y}): {got} vs closed form {w} (ratio {ratio})"
+            );
+            sum_o += oracle[(y * 8 + x) as usize].as_dvec3();
+            sum_w += w.as_dvec3();
+        }
+    }
+    let ratio = sum_o / sum_w;
+    eprintln!("oracle / closed form, image mean: {ratio:.4}");
+    assert!(
+        (ratio - glam::DVec3::ONE).abs().max_element() < 0.01,
+        "the oracle's mean is {ratio} times the closed form's"
+    );
+}
+
+#[test]
+fn radiance_factor_at_a_glass_water_interface() {
+    // An emissive black floor immersed in water under a flat glass plate, seen from the air:
+    // L = T L_e / 1.33², T the two interfaces' transmittance. The water reaches 5 mm into
+    // the plate: the plate's priority makes that a false hit, so the glass-water interface
+    // is at the plate's bottom (η = 1.33/1.5 there; air-water would be 1.33).
+    let le = 3.0;
+    let mut world = World::new();
+    emitting_floor(&mut world, le);
+    water_under_glass(&mut world, Spectrum::ZERO);
+    world.spawn(camera());
+    let (photon, oracle) = photon_and_oracle(&mut world, 64);
+    check(
+        &photon,
+        &oracle,
+        |d| expected(d, le, Spectrum::ZERO, PLATE.0),
+        1e-3,
+    );
+}
+
+#[test]
+fn beer_lambert_through_a_liquid_column_under_its_glass() {
+    // The same with absorbing water (σ = 2, 5, 0 per m): e^(−σ h / cos θ_w) over the water's
+    // depth h = 0.2 m under the plate, not over the 0.205 m of its mesh (the 5 mm inside the
+    // plate is the plate's, clear): the overlap would cost 1% and 2.9% in the first two
+    // channels.
+    let (le, sigma) = (3.0, Spectrum::new(2.0, 5.0, 0.0));
+    let mut world = World::new();
+    emitting_floor(&mut world, le);
+    water_under_glass(&mut world, sigma);
+    world.spawn(camera());
+    let (photon, oracle) = photon_and_oracle(&mut world, 64);
+    check(&photon, &oracle, |d| expected(d, le, sigma, PLATE.0), 2e-3);
+}
+
+/// A floor of emitting stripes (0.05 m wide, radiance 1 and 4) under `solids`, seen at an
+/// angle: what refraction shifts and Fresnel dims shows in the image.
+fn striped(solids: impl FnOnce(&mut World)) -> Vec<Spectrum> {
+    let mut world = World::new();
+    for i in 0..36 {
+        let x0 = -0.9 + 0.05 * i as f32;
+        world.spawn((
+            SurfaceBundle::new(
+                "stripe",
+                quad([
+                    Vec3::new(x0, 0.0, 0.9),
+                    Vec3::new(x0 + 0.05, 0.0, 0.9),
+                    Vec3::new(x0 + 0.05, 0.0, -0.9),
+                    Vec3::new(x0, 0.0, -0.9),
+                ]),
+                Material::Diffuse {
+                    albedo: Spectrum::ZERO,
+                },
+            ),
+            Emissive {
+                radiance: Spectrum::splat(if i % 2 == 0 { 1.0 } else { 4.0 }),
+            },
+        ));
+    }
+    solids(&mut world);
+    world.spawn(Camera::look_at(Vec3::new(0.6, 0.8, 0.5), Vec3::ZERO, 0.4, 24, 24));
+    let settings = RenderSettings {
+        global_photons: 1000,
+        caustic_photons: 1000,
+        spp: 16,
+        ..RenderSettings::default()
+    };
+    common::render(&mut world, settings).pixels.clone()
+}
+
+#[test]
+fn a_glass_liquid_interface_of_equal_indices_is_invisible() {
+    // A glass plate (1.5) on a liquid of the same index reaching into it, against one
+    // block of that index: the same image (the liquid's top inside the plate is a false
+    // hit; at the plate's bottom η = 1 refracts straight and reflects nothing). A stack
+    // that forgot the liquid would see glass-air there (η = 1/1.5: refraction and total
+    // internal reflection), one that ignored priorities a second interface 5 mm higher.
+    let nested = striped(|w| {
+        w.spawn(SurfaceBundle::new(
+            "liquid",
+            cuboid(
+                Vec3::new(-1.0, -0.05, -1.0),
+                Vec3::new(1.0, PLATE.0 + OVERLAP, 1.0),
+                false,
+            ),
+            glass(N_GLASS, Spectrum::ZERO),
+        ));
+        w.spawn((
+            SurfaceBundle::new(
+                "plate",
+                cuboid(
+                    Vec3::new(-1.0, PLATE.0, -1.0),
+                    Vec3::new(1.0, PLATE.1, 1.0),
+                    false,
+                ),
+                glass(N_GLASS, Spectrum::ZERO),
+            ),
+            Interior {
+                priority: 1,
+                ..Default::default()
+            },
+        ));
+    });
+    let alone = striped(|w| {
+        w.spawn(SurfaceBundle::new(
+            "block",
+            cuboid(Vec3::new(-1.0, -0.05, -1.0), Vec3::new(1.0, PLATE.1, 1.0), false),
+            glass(N_GLASS, Spectrum::ZERO),
+        ));
+    });
+    // Without the glass-liquid interface the camera paths split the same branches; the
+    // nested render's extra (η = 1) hit moves one split later, so paths past the third
+    // interface sample differently: noise of the 4% reflected at the top, bounded 1%.
+    let (mut worst, mut sum) = (0.0f32, 0.0f64);
+    for (a, b) in nested.iter().zip(&alone) {
+        let d = ((*a - *b).abs() / b.max(Spectrum::splat(1e-3))).max_element();
+        worst = worst.max(d);
+        sum += d as f64;
+    }
+    eprintln!(
+        "equal indices: worst pixel {worst:.2e}, mean {:.2e}",
+        sum / nested.len() as f64
+    );
+    assert!(
+        worst < 0.01,
+        "the nested image differs by up to {worst} from the block alone"
+    );
+}
+
+/// Every edge of `meshes` (welded by position) shared by exactly two triangles in opposite
+/// directions, and the enclosed volume positive (faces outward): a closed solid.
+fn assert_closed_outward(what: &str, meshes: &[&TriangleMesh]) -> f64 {
+    use std::collections::HashMap;
+    let key = |p: Vec3| p.to_array().map(f32::to_bits);
+    let mut edges: HashMap<([u32; 3], [u32; 3]), i32> = HashMap::new();
+    let mut volume = 0.0f64;
+    for m in meshes {
+        for t in &m.indices {
+            let p = t.map(|i| m.positions[i as usize]);
+            volume += p[0].as_dvec3().dot(p[1].as_dvec3().cross(p[2].as_dvec3())) / 6.0;
+            for k in 0..3 {
+                let (a, b) = (key(p[k]), key(p[(k + 1) % 3]));
+                if a == b {
+                    continue;
+                }
+                *edges.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
+            }
+        }
+    }
+    let open = edges.values().filter(|&&v| v != 0).count();
+    assert_eq!(open, 0, "{what}: {open} edges not matched by an opposite edge");
+    assert!(volume > 0.0, "{what}: volume {volume} (faces inward?)");
+    volume
+}
+
+/// The meshes of `world` labelled `labels`.
+fn meshes<'a>(world: &'a mut World, labels: &[&str]) -> Vec<&'a TriangleMesh> {
+    let mut q = world.query::<(&photonmap::scene::Label, &TriangleMesh)>();
+    q.iter(world)
+        .filter(|(l, _)| labels.contains(&l.0.as_str()))
+        .map(|(_, m)| m)
+        .collect()
+}
+
+#[test]
+fn the_water_and_cognac_volumes_are_closed_solids_of_the_stated_size() {
+    let mut world = World::new();
+    photonmap::scenes::water::water(&mut world);
+    let top = meshes(&mut world, &["water_surface"])[0].indices.len();
+    assert_eq!(top, 20_000, "the water's displaced top");
+    let v = assert_closed_outward("water", &meshes(&mut world, &["water_surface", "water_sides"]));
+    // 0.564 x 0.5632 m at a mean depth of 0.164 m (the waves average out to within 1%).
+    assert!(
+        (v / (0.564 * 0.5632 * 0.164) - 1.0).abs() < 0.01,
+        "water volume {v}"
+    );
+    let mut world = World::new();
+    photonmap::scenes::cognac::cognac(&mut world);
+    let glass = meshes(&mut world, &["glass"])[0].indices.len();
+    assert!(
+        (11_000..13_000).contains(&glass),
+        "the glass has {glass} triangles"
+    );
+    let g = assert_closed_outward("glass", &meshes(&mut world, &["glass"]));
+    let l = assert_closed_outward("cognac", &meshes(&mut world, &["cognac"]));
+    // Estimates from the profile: the glass's 12 mm base under a 37 mm radius (52 cm³)
+    // and its 2.5 mm wall over 88 mm at a mean radius of 42 mm (58 cm³); 38 mm of cognac in
+    // a bowl of inner radius 34 to 41 mm (π r² h with r̄ = 39.7 mm: 188 cm³), within 10%
+    // (the fillets and the bulge's curvature).
+    eprintln!("glass {:.1} cm³, cognac {:.1} cm³", g * 1e6, l * 1e6);
+    assert!((g / 110e-6 - 1.0).abs() < 0.1, "glass volume {g}");
+    assert!((l / 188e-6 - 1.0).abs() < 0.1, "cognac volume {l}");
+}
+
+/// A surface's label, triangles, material, interior and emission.
+type SurfaceSummary = (String, usize, Material, Option<Interior>, Option<Spectrum>);
+
+/// Each surface's [`SurfaceSummary`], sorted by label.
+fn surfaces(w: &mut World) -> Vec<SurfaceSummary> {
+    let mut q = w.query::<(
+        &photonmap::scene::Label,
+        &TriangleMesh,
+        &Material,
+        Option<&Interior>,
+        Option<&Emissive>,
+    )>();
+    let mut v: Vec<_> = q
+        .iter(w)
+        .map(|(l, m, mat, i, e)| {
+            (
+                l.0.clone(),
+                m.indices.len(),
+                *mat,
+                i.copied(),
+                e.map(|e| e.radiance),
+            )
+        })
+        .collect();
+    v.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
+    v
+}
+
+#[test]
+fn the_shipped_scene_files_are_their_builders_exported() {
+    // `photonmap export --scene NAME` wrote scenes/NAME.gltf and .bin; a builder changed
+    // without re-exporting fails here.
+    let dir = std::env::temp_dir().join(format!("photonmap-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["water", "cognac"] {
+        let entry = photonmap::scenes::find(name).unwrap();
+        let mut world = World::new();
+        (entry.build.unwrap())(&mut world);
+        let out = dir.join(format!("{name}.gltf"));
+        photonmap::export::write_gltf(&mut world, &out, &entry.defaults).unwrap();
+        let shipped = entry.path().unwrap();
+        for ext in ["gltf", "bin"] {
+            let a = std::fs::read(out.with_extension(ext)).unwrap();
+            let b = std::fs::read(shipped.with_extension(ext)).unwrap();
+            assert!(
+                a == b,
+                "scenes/{name}.{ext} is not what its builder exports: run photonmap export --scene {name} -o scenes/{name}.gltf"
+            );
+        }
+        // And the file loads back to the builder's triangles, materials and interiors
+        // (floats through JSON and exp/ln: to 1e-5).
+        let mut loaded = World::new();
+        photonmap::loader::load_gltf(&shipped, &mut loaded).unwrap();
+        let (a, b) = (surfaces(&mut world), surfaces(&mut loaded));
+        assert_eq!(a.len(), b.len(), "{name}: surfaces");
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!((&x.0, x.1), (&y.0, y.1), "{name}: label and triangles");
+            let close = |p: Spectrum, q: Spectrum| {
+                (p - q).abs().max_element() <= 1e-5 * p.abs().max_element().max(1.0)
+            };
+            let same_material = match (x.2, y.2) {
+                (Material::Diffuse { albedo: p }, Material::Diffuse { albedo: q }) => close(p, q),
+                (
+                    Material::Glass {
+                        ior: n,
+                        absorption: p,
+                    },
+                    Material::Glass {
+                        ior: m,
+                        absorption: q,
+                    },
+                ) => (n - m).abs() < 1e-6 && close(p, q),
+                _ => false,
+            };
+            assert!(same_material, "{name}/{}: {:?} loads as {:?}", x.0, x.2, y.2);
+            assert_eq!(
+                x.3.map(|i| i.priority),
+                y.3.map(|i| i.priority),
+                "{name}/{}: interior",
+                x.0
+            );
+            assert!(
+                match (x.4, y.4) {
+                    (Some(p), Some(q)) => close(p, q),
+                    (p, q) => p == q,
+                },
+                "{name}/{}: emission {:?} loads as {:?}",
+                x.0,
+                x.4,
+                y.4
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
