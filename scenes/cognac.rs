@@ -31,6 +31,9 @@ const HEIGHT: f32 = 0.1;
 /// Fillet radii outside (foot) and inside (bottom of the bowl), m.
 const FOOT: f32 = 0.003;
 const BOWL: f32 = 0.004;
+/// The glass stands 0.5 mm into the table (a foot on the table's plane would make
+/// coincident faces): the table's contact patch is inside the glass.
+const SINK: Vec3 = Vec3::new(0.0, -0.0005, 0.0);
 /// Liquid: level, and how far it reaches into the glass, m.
 const LEVEL: f32 = 0.05;
 const OVERLAP: f32 = 0.0005;
@@ -136,7 +139,7 @@ pub fn cognac(world: &mut World) {
     world.spawn((
         surface(
             "glass",
-            lathe(&glass_profile(), SEGMENTS, Vec3::ZERO),
+            lathe(&glass_profile(), SEGMENTS, SINK),
             Material::Glass {
                 ior: 1.5,
                 absorption: Spectrum::ZERO,
@@ -149,7 +152,7 @@ pub fn cognac(world: &mut World) {
     ));
     world.spawn(surface(
         "cognac",
-        lathe(&liquid_profile(), SEGMENTS, Vec3::ZERO),
+        lathe(&liquid_profile(), SEGMENTS, SINK),
         Material::Glass {
             ior: 1.36,
             absorption: Spectrum::new(4.0, 16.0, 45.0),

@@ -424,3 +424,73 @@ fn the_shipped_scene_files_are_their_builders_exported() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Scene `name` (its Rust builder, its default photons and k) rendered at 32 x 32 by the
+/// photon mapper (16 spp) and the oracle (`spp`), compared block by block (8 x 8 pixels):
+/// the difference in the image's mean and in every block within 3σ of both renders' noise
+/// (their per-pixel variance layers)
+/// plus the one bias predicted, the k-nearest estimate's k/(k − 1) on the indirect layer
+/// (`estimate::boundary_photon`): pm ≈ oracle + indirect / (k − 1).
+fn agrees_with_the_oracle(name: &str, spp: u32) {
+    use photonmap::aov::{Aovs, PathClass};
+    let (size, b) = (32, 8);
+    let entry = photonmap::scenes::find(name).unwrap();
+    let d = RenderSettings::default();
+    let settings = RenderSettings {
+        global_photons: entry.defaults.photons.unwrap_or(d.global_photons),
+        caustic_photons: entry.defaults.caustic_photons.unwrap_or(d.caustic_photons),
+        k_global: entry.defaults.k.unwrap_or(d.k_global),
+        k_caustic: entry.defaults.k_caustic.unwrap_or(d.k_caustic),
+        spp: 16,
+        ..d
+    };
+    let k = settings.k_global as f64;
+    let build = || {
+        let mut world = World::new();
+        (entry.build.unwrap())(&mut world);
+        common::set_resolution(&mut world, size, size);
+        world
+    };
+    let mut world = build();
+    let photon = common::render(&mut world, settings).pixels.clone();
+    let pv = common::block_variances(world.resource::<Aovs>(), b);
+    let mut world = build();
+    let (oracle, aovs) = common::path_trace(&mut world, spp, 11);
+    let indirect = aovs.class(PathClass::Indirect).pixels;
+    let pm = common::block_means(&photon, size, size, b);
+    let om = common::block_means(&oracle.pixels, size, size, b);
+    let oi = common::block_means(&indirect, size, size, b);
+    let ov = common::block_variances(&aovs, b);
+    let mut failures = Vec::new();
+    let blocks = pm.len() as f64;
+    let total = |v: &[glam::DVec3]| v.iter().copied().sum::<glam::DVec3>() / blocks;
+    let (p_all, o_all, i_all) = (total(&pm), total(&om), total(&oi));
+    let var_all = (total(&ov) + total(&pv)) / blocks;
+    let whole = std::iter::once((p_all, o_all, i_all, var_all, "image".to_string()));
+    let parts = (0..pm.len()).map(|i| (pm[i], om[i], oi[i], ov[i] + pv[i], format!("block {i}")));
+    for (p, o, ind, var, what) in whole.chain(parts) {
+        let want = common::luminance(o) + common::luminance(ind) / (k - 1.0);
+        let got = common::luminance(p);
+        let sigma = common::luminance(var).sqrt();
+        let line = format!(
+            "{name} {what}: photon mapping {got:.4}, oracle + predicted bias {want:.4} ({:+.1}%, {:+.1}σ)",
+            100.0 * (got / want - 1.0),
+            (got - want) / sigma.max(1e-12)
+        );
+        eprintln!("{line}");
+        if (got - want).abs() > 3.0 * sigma {
+            failures.push(line);
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_water_scene_agrees_with_the_oracle() {
+    agrees_with_the_oracle("water", 1024);
+}
+
+#[test]
+fn the_cognac_scene_agrees_with_the_oracle() {
+    agrees_with_the_oracle("cognac", 1024);
+}
