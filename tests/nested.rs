@@ -2,6 +2,8 @@
 //! forms and the oracle, and the project's two scenes built on them (`water`, `cognac`).
 
 mod common;
+#[path = "common/gltf.rs"]
+mod gltf_writer;
 
 use bevy_ecs::prelude::*;
 use glam::Vec3;
@@ -425,15 +427,9 @@ fn the_shipped_scene_files_are_their_builders_exported() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Scene `name` (its Rust builder, its default photons and k) rendered at 32 x 32 by the
-/// photon mapper (16 spp) and the oracle (`spp`), compared block by block (8 x 8 pixels):
-/// the difference in the image's mean and in every block within 3σ of both renders' noise
-/// (their per-pixel variance layers)
-/// plus the one bias predicted, the k-nearest estimate's k/(k − 1) on the indirect layer
-/// (`estimate::boundary_photon`): pm ≈ oracle + indirect / (k − 1).
+/// Scene `name` (its Rust builder, its default photons and k) against the oracle:
+/// [`agrees`].
 fn agrees_with_the_oracle(name: &str, spp: u32) {
-    use photonmap::aov::{Aovs, PathClass};
-    let (size, b) = (32, 8);
     let entry = photonmap::scenes::find(name).unwrap();
     let d = RenderSettings::default();
     let settings = RenderSettings {
@@ -444,10 +440,24 @@ fn agrees_with_the_oracle(name: &str, spp: u32) {
         spp: 16,
         ..d
     };
-    let k = settings.k_global as f64;
-    let build = || {
+    agrees(name, || {
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);
+        world
+    }, settings, spp);
+}
+
+/// The scene `build` makes, rendered at 32 x 32 by the photon mapper (`settings`) and the
+/// oracle (`spp`), compared block by block (8 x 8 pixels): the difference in the image's
+/// mean and in every block within 3σ of both renders' noise (their per-pixel variance
+/// layers) plus the one bias predicted, the k-nearest estimate's k/(k − 1) on the
+/// indirect layer (`estimate::boundary_photon`): pm ≈ oracle + indirect / (k − 1).
+fn agrees(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32) {
+    use photonmap::aov::{Aovs, PathClass};
+    let (size, b) = (32, 8);
+    let k = settings.k_global as f64;
+    let build = || {
+        let mut world = build();
         common::set_resolution(&mut world, size, size);
         world
     };
@@ -493,4 +503,102 @@ fn the_water_scene_agrees_with_the_oracle() {
 #[test]
 fn the_cognac_scene_agrees_with_the_oracle() {
     agrees_with_the_oracle("cognac", 1024);
+}
+
+#[test]
+fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
+    // A cube of milky water (ior 1.33, σ_s 6, σ_a 1.5 /m, g 0.3) on a grey floor under a
+    // small light, in a grey box: its light arrives through the refracting boundary, so the
+    // photon mapper reads all of it from the volume map (no shadow rays cross the surface)
+    // and marches the camera's segments inside; the oracle samples free flights.
+    let build = || {
+        let mut world = World::new();
+        let grey = Material::Diffuse {
+            albedo: Spectrum::splat(0.5),
+        };
+        world.spawn(SurfaceBundle::new("room", cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true), grey));
+        world.spawn((
+            SurfaceBundle::new("light", common::square(0.15, 0.99, false), grey),
+            Emissive {
+                radiance: Spectrum::splat(20.0),
+            },
+        ));
+        world.spawn((
+            SurfaceBundle::new(
+                "milk",
+                cuboid(Vec3::new(-0.35, -1.01, -0.35), Vec3::new(0.35, -0.3, 0.35), false),
+                glass(N_WATER, Spectrum::splat(1.5)),
+            ),
+            Interior {
+                scattering: Spectrum::new(6.0, 6.0, 4.0),
+                g: 0.3,
+                priority: 0,
+            },
+        ));
+        world.spawn(Camera::look_at(Vec3::new(0.0, 0.2, 0.95), Vec3::new(0.0, -0.6, 0.0), 1.2, 32, 32));
+        world
+    };
+    let settings = RenderSettings {
+        global_photons: 400_000,
+        caustic_photons: 200_000,
+        spp: 16,
+        ..RenderSettings::default()
+    };
+    agrees("milk", build, settings, 1024);
+}
+
+/// Loads the test scene whose material is water (transmission 1, ior 1.33, attenuation
+/// colour 0.5 at 0.1 m: σ_t = 10 ln 2 /m) with `extend` applied to the material's JSON.
+fn load_water_material(extend: impl FnOnce(&mut serde_json::Value)) -> (Material, Option<Interior>) {
+    use serde_json::json;
+    let mut v = gltf_writer::scene(None);
+    v["extensionsUsed"] = json!(["KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume", "KHR_materials_volume_scatter"]);
+    let m = &mut v["materials"][0];
+    m.as_object_mut().unwrap().remove("emissiveFactor");
+    m["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.0);
+    m["extensions"] = json!({
+        "KHR_materials_transmission": {"transmissionFactor": 1.0},
+        "KHR_materials_ior": {"ior": 1.33},
+        "KHR_materials_volume": {"thicknessFactor": 1.0, "attenuationColor": [0.5, 0.5, 0.5], "attenuationDistance": 0.1},
+    });
+    extend(m);
+    let path = std::env::temp_dir().join(format!("photonmap-volume-{}-{:p}.gltf", std::process::id(), &v));
+    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+    let mut world = World::new();
+    let loaded = photonmap::loader::load_gltf(&path, &mut world);
+    std::fs::remove_file(&path).ok();
+    loaded.unwrap();
+    let mut q = world.query::<(&Material, Option<&Interior>)>();
+    let (m, i) = q.iter(&world).next().unwrap();
+    (*m, i.copied())
+}
+
+#[test]
+fn the_loader_splits_the_volume_s_extinction_by_the_scatter_albedo() {
+    use serde_json::json;
+    let sigma_t = 10.0 * std::f32::consts::LN_2;
+    let close = |a: Spectrum, b: Spectrum| (a - b).abs().max_element() < 1e-4 * sigma_t;
+    // No scattering: all absorption, no interior.
+    let (m, i) = load_water_material(|_| {});
+    assert!(matches!(m, Material::Glass { ior, absorption } if ior == 1.33 && close(absorption, Spectrum::splat(sigma_t))));
+    assert_eq!(i, None);
+    // The draft KHR_materials_volume_scatter: ρ(c) = 1 − (4.09712 + 4.20863 c −
+    // √(9.59217 + 41.6808 c + 17.7126 c²))², by hand ρ(0) = 0.0000, ρ(0.5) = 0.9117,
+    // ρ(1) = 1.0000; extras give the priority.
+    let (m, i) = load_water_material(|m| {
+        m["extensions"]["KHR_materials_volume_scatter"] = json!({"multiscatterColorFactor": [0.0, 0.5, 1.0], "scatterAnisotropy": 0.4});
+        m["extras"] = json!({"priority": 2});
+    });
+    let rho = Spectrum::new(0.0, 0.9117, 1.0);
+    let i = i.expect("an interior");
+    assert!(close(i.scattering, rho * sigma_t), "σ_s {} vs {}", i.scattering, rho * sigma_t);
+    assert!(matches!(m, Material::Glass { absorption, .. } if close(absorption, (Spectrum::ONE - rho) * sigma_t)));
+    assert_eq!((i.g, i.priority), (0.4, 2));
+    // Without the draft, the material's extras give ρ itself.
+    let (_, i) = load_water_material(|m| {
+        m["extras"] = json!({"scatter_albedo": [0.25, 0.5, 0.75], "anisotropy": -0.2});
+    });
+    let i = i.expect("an interior");
+    assert!(close(i.scattering, Spectrum::new(0.25, 0.5, 0.75) * sigma_t));
+    assert_eq!((i.g, i.priority), (-0.2, 0));
 }
