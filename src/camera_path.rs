@@ -33,6 +33,8 @@ pub struct CameraPaths<'a> {
     pub max_depth: u32,
     /// Stop at the first surface, recording nothing there (the volume-map view).
     pub media_only: bool,
+    /// The volumes the camera is in.
+    pub start: MediumStack,
 }
 
 /// The vertices of a camera sample still to trace, kept between samples so tracing one
@@ -91,7 +93,7 @@ impl CameraPaths<'_> {
             weight: Spectrum::ONE,
             depth: 0,
             glass_hits: 0,
-            stack: MediumStack::OUTSIDE,
+            stack: self.start,
         });
         while let Some(v) = stack.pop() {
             self.extend(v, sample, key, &mut n, rng, out, stack);

@@ -276,6 +276,36 @@ impl SceneGeometry {
         Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax * self.bvh_scale)
     }
 
+    /// The volumes containing `p` ([`crate::nested`]): a ray from `p` to infinity leaves
+    /// each volume around it once more than it enters it (a closed mesh), counted per
+    /// volume; entered in order of priority.
+    pub fn volumes_at(&self, p: Vec3) -> crate::nested::MediumStack {
+        let mut count = vec![0i32; self.volumes.list.len()];
+        if count.is_empty() {
+            return crate::nested::MediumStack::OUTSIDE;
+        }
+        // An oblique direction: no axis-aligned face is met edge-on.
+        let d = Vec3::new(0.36, 0.80, 0.48).normalize();
+        let mut o = p;
+        for _ in 0..100_000 {
+            let Some(hit) = self.intersect(o, d, f32::INFINITY) else {
+                break;
+            };
+            let sp = self.surface_point(&hit);
+            if let Some(Some(v)) = self.volumes.of_surface.get(sp.surface as usize) {
+                count[*v as usize] += if d.dot(sp.ng) > 0.0 { 1 } else { -1 };
+            }
+            o = self.spawn(sp.origin(), sp.ng, d);
+        }
+        let mut inside: Vec<u16> = (0..count.len() as u16)
+            .filter(|&v| count[v as usize] > 0)
+            .collect();
+        inside.sort_by_key(|&v| self.volumes.list[v as usize].priority);
+        inside
+            .into_iter()
+            .fold(crate::nested::MediumStack::OUTSIDE, |s, v| s.entered(v))
+    }
+
     /// Origin for a ray leaving the surface point `o` (unit geometric normal `ng`) along
     /// `w`: [`offset_ray_origin`].
     #[inline]

@@ -16,7 +16,9 @@
 //! n_here drives Fresnel, Snell and the radiance's 1/η² ([`Boundary::Interface`]).
 //!
 //! A ray that meets the back of a volume it does not carry (it started inside, or the mesh
-//! is open) is taken to leave it. The camera and the lights are outside every volume.
+//! is open) is taken to leave it. Camera rays start in the volumes around the camera
+//! ([`crate::geometry::SceneGeometry::volumes_at`]); lights are taken to be outside
+//! every volume.
 
 use bevy_ecs::prelude::Component;
 
@@ -99,7 +101,7 @@ impl MediumStack {
 
     /// The stack after entering `v` (unchanged when full).
     #[inline]
-    fn with(mut self, v: VolumeId) -> Self {
+    pub fn entered(mut self, v: VolumeId) -> Self {
         if (self.len as usize) < MAX_NESTING {
             self.ids[self.len as usize] = v;
             self.len += 1;
@@ -230,7 +232,7 @@ impl Volumes {
         let v = (*self.of_surface.get(surface as usize)?)?;
         let here = self.owner(s);
         let carried = s.contains(v);
-        let beyond = if front { s.with(v) } else { s.without(v) };
+        let beyond = if front { s.entered(v) } else { s.without(v) };
         let there = self.owner(&beyond);
         let ior = |o: Option<VolumeId>| o.map_or(1.0, |o| self.list[o as usize].ior);
         if !front && !carried {

@@ -66,6 +66,8 @@ pub struct PathTracer<'a> {
     /// Emitter index of each triangle (BVH order) of an area light, [`INVALID`] elsewhere,
     /// and the triangle's place in that light's list.
     tri_emitter: Vec<(u32, u32)>,
+    /// The volumes camera rays start in.
+    start: MediumStack,
 }
 
 /// Power heuristic (β = 2) weight of a strategy with pdf `a` against one with pdf `b`.
@@ -103,7 +105,14 @@ impl<'a> PathTracer<'a> {
             max_depth,
             light_pick: Distribution1D::new(&weights),
             tri_emitter,
+            start: MediumStack::OUTSIDE,
         }
+    }
+
+    /// The same tracer for camera rays that start inside the volumes of `stack`
+    /// ([`SceneGeometry::volumes_at`] the camera).
+    pub fn starting_in(self, stack: MediumStack) -> Self {
+        Self { start: stack, ..self }
     }
 
     /// Radiance arriving at `o` from direction −`d` (a camera ray from `o` along unit `d`),
@@ -120,7 +129,7 @@ impl<'a> PathTracer<'a> {
         // without the radiance scaling, which the way back out undoes.
         let mut eta_scale = 1.0f32;
         // The volumes the path is inside: the medium it travels in.
-        let mut stack = MediumStack::OUTSIDE;
+        let mut stack = self.start;
         // The last scattering vertex and the solid-angle pdf of the direction it sampled,
         // for MIS at emitters; `None` after the camera and after specular bounces.
         let mut prev: Option<(Vec3, f32)> = None;

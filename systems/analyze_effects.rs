@@ -74,7 +74,11 @@ pub fn analyze_scene_effects(
         Some(m) if m.sampling_sigma() > 0.0 => Effect::on(format!(
             "homogeneous medium, sigma_t {:?} /m{}",
             m.sigma_t().to_array(),
-            if inside { ", and scattering inside closed meshes" } else { "" }
+            if inside {
+                ", and scattering inside closed meshes"
+            } else {
+                ""
+            }
         )),
         _ if inside => Effect::on("scattering media inside closed meshes"),
         Some(_) => Effect::off("the medium has sigma_t = 0"),

@@ -52,7 +52,11 @@ pub fn render_path_traced(
         commands.insert_resource(Film::default());
         return;
     };
-    let tracer = PathTracer::new(&geom, &lights, medium.as_deref(), settings.max_depth);
+    let eye = camera
+        .ray(0.5 * camera.width as f32, 0.5 * camera.height as f32)
+        .0;
+    let tracer = PathTracer::new(&geom, &lights, medium.as_deref(), settings.max_depth)
+        .starting_in(geom.volumes_at(eye));
     let (w, h) = (camera.width, camera.height);
     let spp = settings.spp;
     let side = (spp as f32).sqrt().floor().max(1.0) as u32;

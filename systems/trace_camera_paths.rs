@@ -45,6 +45,11 @@ pub fn trace_camera_paths(
         medium: active_medium(medium.as_deref(), effects.as_deref()),
         max_depth: settings.max_depth,
         media_only: settings.show == Some(ShowMap::Volume),
+        start: geom.volumes_at(
+            camera
+                .ray(0.5 * camera.width as f32, 0.5 * camera.height as f32)
+                .0,
+        ),
     };
     let spp = tile.spp;
     let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))

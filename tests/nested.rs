@@ -172,6 +172,40 @@ fn beer_lambert_through_a_liquid_column_under_its_glass() {
     check(&photon, &oracle, |d| expected(d, le, sigma, PLATE.0), 2e-3);
 }
 
+#[test]
+fn a_camera_under_water_sees_through_the_water_it_is_in() {
+    // The camera 0.15 m above an emitting floor, inside absorbing water (σ = 2, 5, 0 /m)
+    // whose top is 0.3 m up: no interface between them, so L = L_e e^(−σ d) with d the
+    // slanted distance to the floor (no 1/n²: both ends are in water). A camera taken to
+    // be in the air would see L_e, unattenuated.
+    let (le, sigma) = (3.0f32, Spectrum::new(2.0, 5.0, 0.0));
+    let mut world = World::new();
+    emitting_floor(&mut world, le);
+    world.spawn(SurfaceBundle::new(
+        "water",
+        cuboid(Vec3::new(-1.0, -0.05, -1.0), Vec3::new(1.0, 0.3, 1.0), false),
+        glass(N_WATER, sigma),
+    ));
+    let cam = Camera::look_at(Vec3::new(0.02, 0.15, 0.1), Vec3::ZERO, 0.3, 8, 8);
+    world.spawn(cam);
+    let (photon, oracle) = photon_and_oracle(&mut world, 16);
+    for y in 0..8 {
+        for x in 0..8 {
+            let (o, d) = cam.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let want = (-sigma * (o.y / -d.y)).map(f32::exp) * le;
+            for (what, got) in [
+                ("photon mapper", photon[y * 8 + x]),
+                ("oracle", oracle[y * 8 + x]),
+            ] {
+                assert!(
+                    ((got / want) - Spectrum::ONE).abs().max_element() < 2e-3,
+                    "{what}, pixel ({x}, {y}): {got} vs L_e e^(−σ d) = {want}"
+                );
+            }
+        }
+    }
+}
+
 /// A floor of emitting stripes (0.05 m wide, radiance 1 and 4) under `solids`, seen at an
 /// angle: what refraction shifts and Fresnel dims shows in the image.
 fn striped(solids: impl FnOnce(&mut World)) -> Vec<Spectrum> {
@@ -440,11 +474,16 @@ fn agrees_with_the_oracle(name: &str, spp: u32) {
         spp: 16,
         ..d
     };
-    agrees(name, || {
-        let mut world = World::new();
-        (entry.build.unwrap())(&mut world);
-        world
-    }, settings, spp);
+    agrees(
+        name,
+        || {
+            let mut world = World::new();
+            (entry.build.unwrap())(&mut world);
+            world
+        },
+        settings,
+        spp,
+    );
 }
 
 /// The scene `build` makes, rendered at 32 x 32 by the photon mapper (`settings`) and the
@@ -516,7 +555,11 @@ fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
         let grey = Material::Diffuse {
             albedo: Spectrum::splat(0.5),
         };
-        world.spawn(SurfaceBundle::new("room", cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true), grey));
+        world.spawn(SurfaceBundle::new(
+            "room",
+            cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true),
+            grey,
+        ));
         world.spawn((
             SurfaceBundle::new("light", common::square(0.15, 0.99, false), grey),
             Emissive {
@@ -535,7 +578,13 @@ fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
                 priority: 0,
             },
         ));
-        world.spawn(Camera::look_at(Vec3::new(0.0, 0.2, 0.95), Vec3::new(0.0, -0.6, 0.0), 1.2, 32, 32));
+        world.spawn(Camera::look_at(
+            Vec3::new(0.0, 0.2, 0.95),
+            Vec3::new(0.0, -0.6, 0.0),
+            1.2,
+            32,
+            32,
+        ));
         world
     };
     let settings = RenderSettings {
@@ -552,7 +601,12 @@ fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
 fn load_water_material(extend: impl FnOnce(&mut serde_json::Value)) -> (Material, Option<Interior>) {
     use serde_json::json;
     let mut v = gltf_writer::scene(None);
-    v["extensionsUsed"] = json!(["KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume", "KHR_materials_volume_scatter"]);
+    v["extensionsUsed"] = json!([
+        "KHR_materials_transmission",
+        "KHR_materials_ior",
+        "KHR_materials_volume",
+        "KHR_materials_volume_scatter"
+    ]);
     let m = &mut v["materials"][0];
     m.as_object_mut().unwrap().remove("emissiveFactor");
     m["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.0);
@@ -580,19 +634,29 @@ fn the_loader_splits_the_volume_s_extinction_by_the_scatter_albedo() {
     let close = |a: Spectrum, b: Spectrum| (a - b).abs().max_element() < 1e-4 * sigma_t;
     // No scattering: all absorption, no interior.
     let (m, i) = load_water_material(|_| {});
-    assert!(matches!(m, Material::Glass { ior, absorption } if ior == 1.33 && close(absorption, Spectrum::splat(sigma_t))));
+    assert!(
+        matches!(m, Material::Glass { ior, absorption } if ior == 1.33 && close(absorption, Spectrum::splat(sigma_t)))
+    );
     assert_eq!(i, None);
     // The draft KHR_materials_volume_scatter: ρ(c) = 1 − (4.09712 + 4.20863 c −
     // √(9.59217 + 41.6808 c + 17.7126 c²))², by hand ρ(0) = 0.0000, ρ(0.5) = 0.9117,
     // ρ(1) = 1.0000; extras give the priority.
     let (m, i) = load_water_material(|m| {
-        m["extensions"]["KHR_materials_volume_scatter"] = json!({"multiscatterColorFactor": [0.0, 0.5, 1.0], "scatterAnisotropy": 0.4});
+        m["extensions"]["KHR_materials_volume_scatter"] =
+            json!({"multiscatterColorFactor": [0.0, 0.5, 1.0], "scatterAnisotropy": 0.4});
         m["extras"] = json!({"priority": 2});
     });
     let rho = Spectrum::new(0.0, 0.9117, 1.0);
     let i = i.expect("an interior");
-    assert!(close(i.scattering, rho * sigma_t), "σ_s {} vs {}", i.scattering, rho * sigma_t);
-    assert!(matches!(m, Material::Glass { absorption, .. } if close(absorption, (Spectrum::ONE - rho) * sigma_t)));
+    assert!(
+        close(i.scattering, rho * sigma_t),
+        "σ_s {} vs {}",
+        i.scattering,
+        rho * sigma_t
+    );
+    assert!(
+        matches!(m, Material::Glass { absorption, .. } if close(absorption, (Spectrum::ONE - rho) * sigma_t))
+    );
     assert_eq!((i.g, i.priority), (0.4, 2));
     // Without the draft, the material's extras give ρ itself.
     let (_, i) = load_water_material(|m| {
