@@ -12,7 +12,9 @@
 //!   glass (cosine probe rays from a sample of diffuse triangles reach a diffuse surface);
 //! * media: a scene medium with σ_t > 0 is present, or a closed mesh's inside scatters;
 //! * glass absorption: some glass has a non-zero absorption coefficient;
-//! * dispersion: no material is dispersive (not modelled).
+//! * dispersion: no material is dispersive (not modelled);
+//! * and, for the report only, the volumes closed transmissive meshes bound
+//!   ([`crate::nested`]): ior, what fills them, priority.
 
 use std::time::Instant;
 
@@ -110,6 +112,30 @@ pub fn analyze_scene_effects(
         }
     }
     stats.effects = effects.lines();
+    if !geom.volumes.list.is_empty() {
+        // What the nested dielectrics are (informational: nothing is gated on it).
+        let each: Vec<String> = geom
+            .volumes
+            .list
+            .iter()
+            .map(|v| {
+                let inside = match v.medium {
+                    None => "clear",
+                    Some(m) if m.sigma_s.max_element() > 0.0 => "scattering",
+                    Some(_) => "absorbing",
+                };
+                format!("ior {} {inside} priority {}", v.ior, v.priority)
+            })
+            .collect();
+        stats.effects.push((
+            "volumes".into(),
+            format!(
+                "{} closed transmissive volume(s): {}",
+                each.len(),
+                each.join("; ")
+            ),
+        ));
+    }
     commands.insert_resource(effects);
     times.record(Stage::AnalyzeSceneEffects, start.elapsed());
 }
