@@ -45,17 +45,17 @@ fn glass(ior: f32, absorption: Spectrum) -> Material {
     Material::Glass { ior, absorption }
 }
 
-/// Water (absorption `sigma`, 1/m) from under the floor into a glass plate lying on it,
-/// the plate at priority 1.
-fn water_under_glass(world: &mut World, sigma: Spectrum) {
+/// A liquid (index `n`, absorption `sigma`, 1/m) from under the floor into a glass plate
+/// lying on it, the plate at priority 1.
+fn liquid_under_plate(world: &mut World, n: f32, sigma: Spectrum) {
     world.spawn(SurfaceBundle::new(
-        "water",
+        "liquid",
         cuboid(
             Vec3::new(-1.0, -0.05, -1.0),
             Vec3::new(1.0, PLATE.0 + OVERLAP, 1.0),
             false,
         ),
-        glass(N_WATER, sigma),
+        glass(n, sigma),
     ));
     world.spawn((
         SurfaceBundle::new(
@@ -72,6 +72,11 @@ fn water_under_glass(world: &mut World, sigma: Spectrum) {
             ..Default::default()
         },
     ));
+}
+
+/// Water (absorption `sigma`, 1/m) under the glass plate: [`liquid_under_plate`].
+fn water_under_glass(world: &mut World, sigma: Spectrum) {
+    liquid_under_plate(world, N_WATER, sigma);
 }
 
 /// An 8 x 8 camera looking down at the floor's centre from 39° off the vertical.
@@ -248,32 +253,7 @@ fn a_glass_liquid_interface_of_equal_indices_is_invisible() {
     // hit; at the plate's bottom η = 1 refracts straight and reflects nothing). A stack
     // that forgot the liquid would see glass-air there (η = 1/1.5: refraction and total
     // internal reflection), one that ignored priorities a second interface 5 mm higher.
-    let nested = striped(|w| {
-        w.spawn(SurfaceBundle::new(
-            "liquid",
-            cuboid(
-                Vec3::new(-1.0, -0.05, -1.0),
-                Vec3::new(1.0, PLATE.0 + OVERLAP, 1.0),
-                false,
-            ),
-            glass(N_GLASS, Spectrum::ZERO),
-        ));
-        w.spawn((
-            SurfaceBundle::new(
-                "plate",
-                cuboid(
-                    Vec3::new(-1.0, PLATE.0, -1.0),
-                    Vec3::new(1.0, PLATE.1, 1.0),
-                    false,
-                ),
-                glass(N_GLASS, Spectrum::ZERO),
-            ),
-            Interior {
-                priority: 1,
-                ..Default::default()
-            },
-        ));
-    });
+    let nested = striped(|w| liquid_under_plate(w, N_GLASS, Spectrum::ZERO));
     let alone = striped(|w| {
         w.spawn(SurfaceBundle::new(
             "block",
