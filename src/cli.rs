@@ -39,9 +39,20 @@ pub enum Command {
     Merge(MergeArgs),
     /// List the project's scenes (`render --scene NAME`): name, source and what each shows.
     Scenes,
+    /// Render on a cluster: progressive passes as a batch job array, merged by a job that
+    /// depends on it.
+    #[command(subcommand)]
+    Farm(FarmCommand),
     /// Write one of the project's Rust-built scenes as glTF (`.gltf` and `.bin`): how the
     /// files under `scenes/` are made.
     Export(ExportArgs),
+}
+
+/// Batch systems `photonmap farm` submits to.
+#[derive(Subcommand, Debug)]
+pub enum FarmCommand {
+    /// Slurm: `sbatch` a job array of `render --only` tasks and a merge job (`afterany`).
+    Slurm(crate::farm::SlurmArgs),
 }
 
 /// Arguments of `photonmap export`.
@@ -67,6 +78,10 @@ pub struct MergeArgs {
     /// sRGB PNG preview [default: the EXR path with .png].
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// JSON report summing the parts' stage times (each part's `--report`, read from the
+    /// part's path with `.json`).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
 }
 
 /// Parses `I..J` (half-open).
@@ -87,6 +102,9 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| args.output.with_extension("png"));
     film.write_png(&png)?;
+    if let Some(path) = &args.report {
+        merged_report(&args.parts, &header, path)?;
+    }
     eprintln!(
         "merged {} parts: passes 0..{} of {} -> {} and {}",
         args.parts.len(),
@@ -96,6 +114,48 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         png.display()
     );
     Ok(())
+}
+
+/// Writes the report of a merge: the parts' stage times summed by stage (each part's
+/// report is its `.sums` path with `.json`), their total, and the parts whose report is
+/// missing.
+fn merged_report(
+    parts: &[PathBuf],
+    header: &crate::progressive::PartHeader,
+    path: &std::path::Path,
+) -> Result<()> {
+    let mut stages: Vec<(String, f64)> = Vec::new();
+    let (mut total, mut missing) = (0.0f64, Vec::new());
+    for part in parts {
+        let report = part.with_extension("json");
+        let Some(json) = std::fs::read(&report)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        else {
+            missing.push(report.display().to_string());
+            continue;
+        };
+        total += json["total_seconds"].as_f64().unwrap_or(0.0);
+        for s in json["stages"].as_array().into_iter().flatten() {
+            let (Some(name), Some(secs)) = (s[0].as_str(), s[1].as_f64()) else {
+                continue;
+            };
+            match stages.iter_mut().find(|(n, _)| n == name) {
+                Some((_, t)) => *t += secs,
+                None => stages.push((name.to_string(), secs)),
+            }
+        }
+    }
+    let out = serde_json::json!({
+        "scene": header.scene,
+        "passes": header.passes,
+        "parts": parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "stages": stages,
+        "total_seconds": total,
+        "missing_reports": missing,
+    });
+    let text = serde_json::to_string_pretty(&out).map_err(|e| Error::Settings(e.to_string()))?;
+    std::fs::write(path, text).map_err(|e| Error::output(path, e))
 }
 
 /// Arguments of `photonmap render`. Defaults render the shared 256x256 scenes in well under
@@ -337,6 +397,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Sweep(args) => crate::sweep::sweep(&args),
         Command::Merge(args) => merge(&args),
+        Command::Farm(FarmCommand::Slurm(args)) => crate::farm::slurm(&args),
         Command::Export(args) => {
             let entry = crate::scenes::find(&args.scene)
                 .filter(|e| e.build.is_some())

@@ -172,6 +172,7 @@ pub mod effects;
 pub mod error;
 pub mod estimate;
 pub mod export;
+pub mod farm;
 pub mod film;
 pub mod final_gather;
 pub mod geometry;
