@@ -78,13 +78,16 @@ fn scene_args(scene: &str) -> Result<Vec<String>> {
     }
 }
 
+/// The `#SBATCH --partition` line, if a partition is asked for.
+fn partition_line(a: &SlurmArgs) -> String {
+    a.partition
+        .as_ref()
+        .map_or(String::new(), |p| format!("#SBATCH --partition={p}\n"))
+}
+
 /// The array job's script: task k renders passes [k·N/J, (k+1)·N/J).
 fn task_script(render: &[String], dir: &Path, a: &SlurmArgs, passes: u32) -> String {
-    let d = dir.display().to_string();
-    let partition = a
-        .partition
-        .as_ref()
-        .map_or(String::new(), |p| format!("#SBATCH --partition={p}\n"));
+    let (d, partition) = (dir.display().to_string(), partition_line(a));
     format!(
         "#!/bin/bash\n\
          #SBATCH --job-name=photonmap-passes\n\
@@ -114,11 +117,7 @@ fn task_script(render: &[String], dir: &Path, a: &SlurmArgs, passes: u32) -> Str
 
 /// The merge job's script: every part present, or the passes missing named.
 fn merge_script(exe: &str, dir: &Path, out: &Path, a: &SlurmArgs, passes: u32) -> String {
-    let d = dir.display().to_string();
-    let partition = a
-        .partition
-        .as_ref()
-        .map_or(String::new(), |p| format!("#SBATCH --partition={p}\n"));
+    let (d, partition) = (dir.display().to_string(), partition_line(a));
     format!(
         "#!/bin/bash\n\
          #SBATCH --job-name=photonmap-merge\n\
