@@ -134,6 +134,9 @@ pub struct PhotonRays<M: PhotonPass> {
     /// Emission samples taken, including directions skipped because they missed the
     /// target (the n in P_light / n).
     pub emitted: u64,
+    /// The volumes ([`crate::nested`]) the photons from index `.0` on start in, for lights
+    /// inside volumes, by increasing index (empty: every photon starts outside them all).
+    pub starts: Vec<(u32, crate::nested::MediumStack)>,
     _kind: PhantomData<M>,
 }
 
@@ -144,6 +147,7 @@ impl<M: PhotonPass> Default for PhotonRays<M> {
             dir: Vec::new(),
             power: Vec::new(),
             emitted: 0,
+            starts: Vec::new(),
             _kind: PhantomData,
         }
     }
@@ -158,6 +162,14 @@ impl<M: PhotonPass> PhotonRays<M> {
     /// True when no photon was emitted.
     pub fn is_empty(&self) -> bool {
         self.origin.is_empty()
+    }
+
+    /// The volumes photon `i` starts in.
+    #[inline]
+    pub fn start_stack(&self, i: usize) -> crate::nested::MediumStack {
+        let k = self.starts.partition_point(|(first, _)| *first as usize <= i);
+        k.checked_sub(1)
+            .map_or(crate::nested::MediumStack::OUTSIDE, |k| self.starts[k].1)
     }
 }
 

@@ -326,7 +326,8 @@ impl<'a> PathContext<'a> {
     ) -> u64 {
         let mut rng = Rng::new(self.seed, self.domain, i as u64);
         let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
-        trace_path::<M, R>(self, photon, &mut rng, out, vol, segment, fault)
+        let stack = rays.start_stack(i);
+        trace_path::<M, R>(self, photon, stack, &mut rng, out, vol, segment, fault)
     }
 }
 
@@ -370,13 +371,15 @@ struct PhotonFault {
     power: Spectrum,
 }
 
-/// One photon path (origin, direction, power); returns the number of segments traced.
+/// One photon path (origin, direction, power, starting in the volumes of `stack`: the
+/// medium it travels in); returns the number of segments traced.
 /// `segment` sees each segment's ray before it is traced. A power that turns NaN,
 /// infinite or negative ends the path, with the place in `fault`; nothing invalid is stored.
 #[allow(clippy::too_many_arguments)]
 fn trace_path<M: PhotonPass, R: InteractionRule>(
     ctx: &PathContext,
     (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
+    mut stack: MediumStack,
     rng: &mut Rng,
     out: &mut StoredPhotons<M>,
     vol: &mut StoredPhotons<Volume>,
@@ -388,8 +391,6 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     let mut diffuse_bounces = 0u32;
     let mut medium_scatters = 0u32;
     let mut last_event_in_medium = false;
-    // The volumes the photon is inside (nested dielectrics): the medium it travels in.
-    let mut stack = MediumStack::OUTSIDE;
     let mut after = "emission";
     macro_rules! check {
         ($power:expr, $depth:expr) => {

@@ -112,6 +112,12 @@ pub fn emit_photons<M: PhotonPass>(
             let attempts: u64 = samples.par_iter().map(|s| s.1).sum();
             let per_photon = lights.power[li] * (maps[li].coverage / attempts as f64) as f32;
             let kept: Vec<_> = samples.into_par_iter().filter_map(|s| s.0).collect();
+            // A light inside volumes (a lamp under water) starts its photons in them.
+            let inside = light_volumes(&geom, emitter);
+            let first = rays.origin.len() as u32;
+            if !inside.is_empty() || rays.starts.last().is_some_and(|s| !s.1.is_empty()) {
+                rays.starts.push((first, inside));
+            }
             rays.origin.par_extend(kept.par_iter().map(|r| r.origin));
             rays.dir.par_extend(kept.par_iter().map(|r| r.dir));
             rays.power
@@ -122,4 +128,29 @@ pub fn emit_photons<M: PhotonPass>(
     stats.emitted.push((M::NAME.to_string(), rays.emitted));
     commands.insert_resource(rays);
     times.record(Stage::EmitPhotons(M::NAME), start.elapsed());
+}
+
+/// The volumes a light's photons start in: those around a punctual light's position, or
+/// just in front of an area light's first triangle (directional light: none, it is at
+/// infinity).
+fn light_volumes(geom: &SceneGeometry, emitter: &crate::lights::Emitter) -> crate::nested::MediumStack {
+    use crate::lights::Emitter;
+    use crate::scene::Light;
+    let at = match emitter {
+        Emitter::Punctual(Light::Point { position, .. } | Light::Spot { position, .. }) => *position,
+        Emitter::Punctual(Light::Directional { .. }) => return crate::nested::MediumStack::OUTSIDE,
+        Emitter::Area(a) => {
+            let Some(&t) = a.tris.first() else {
+                return crate::nested::MediumStack::OUTSIDE;
+            };
+            let [v0, v1, v2] = geom.verts[t as usize];
+            let c = (v0 + v1 + v2) / 3.0;
+            geom.spawn(
+                crate::geometry::Origin::exact(c),
+                geom.ng[t as usize],
+                geom.ng[t as usize],
+            )
+        }
+    };
+    geom.volumes_at(at)
 }

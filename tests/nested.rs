@@ -608,6 +608,100 @@ fn load_water_material(extend: impl FnOnce(&mut serde_json::Value)) -> (Material
 }
 
 #[test]
+fn photons_of_a_light_under_water_start_in_the_water() {
+    // A point light (I = 2 W/sr) 0.5 m above a black floor, both inside absorbing water
+    // (σ = 2 /m) so wide and deep that nothing comes back from its walls (e^(−2·10)): the
+    // photons stored on the floor within R = 0.25 m of the foot carry the flux
+    // Φ(R) = ∫₀ᴿ I h e^(−σ√(ρ² + h²)) / (ρ² + h²)^(3/2) 2πρ dρ. Photons that started
+    // outside the water would carry e^(σ r) more: ×2.9 here. The floor (ρ = 0.5) seen by a
+    // camera in the water checks the shadow rays too: L = ρ/π · I h e^(−σ r)/r³ · e^(−σ t)
+    // at the distance t the camera ray travels (no gather light comes back either).
+    let (h, sigma, intensity, r) = (0.5f32, 2.0f32, 2.0f32, 0.25f32);
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "floor",
+        quad([
+            Vec3::new(-9.0, 0.0, 9.0),
+            Vec3::new(9.0, 0.0, 9.0),
+            Vec3::new(9.0, 0.0, -9.0),
+            Vec3::new(-9.0, 0.0, -9.0),
+        ]),
+        Material::Diffuse {
+            albedo: Spectrum::splat(0.5),
+        },
+    ));
+    world.spawn(SurfaceBundle::new(
+        "water",
+        cuboid(Vec3::new(-10.0, -0.05, -10.0), Vec3::new(10.0, 10.0, 10.0), false),
+        glass(N_WATER, Spectrum::splat(sigma)),
+    ));
+    world.spawn(photonmap::scene::Light::Point {
+        position: Vec3::new(0.0, h, 0.0),
+        intensity: Spectrum::splat(intensity),
+    });
+    let cam = Camera::look_at(Vec3::new(0.0, 1.0, 0.3), Vec3::new(0.1, 0.0, 0.0), 0.05, 2, 2);
+    world.spawn(cam);
+    let settings = RenderSettings {
+        global_photons: 400_000,
+        caustic_photons: 1000,
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    let film = common::render(&mut world, settings);
+    for (x, y) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+        let (o, d) = cam.ray(x as f32 + 0.5, y as f32 + 0.5);
+        let t = o.y / -d.y;
+        let p = o + d * t;
+        let rr = (p - Vec3::new(0.0, h, 0.0)).length();
+        let want = 0.5 / std::f32::consts::PI * intensity * h * (-sigma * rr).exp() / rr.powi(3)
+            * (-sigma * t).exp();
+        let got = film.at(x, y).x;
+        assert!(
+            (got / want - 1.0).abs() < 0.02,
+            "pixel ({x}, {y}): {got} vs {want}"
+        );
+    }
+    let map = world.resource::<photonmap::kdtree::PhotonMap<photonmap::photon::Global>>();
+    let (mut got, mut squares, mut n) = (0.0f64, 0.0f64, 0u32);
+    for i in 0..map.len() as u32 {
+        let p = map.position(i);
+        if p.y.abs() < 1e-3
+            && (p.x * p.x + p.z * p.z) < r * r
+            && map.photon_flags(i) & photonmap::photon::flags::surface::DIRECT != 0
+        {
+            let w = map.power(i).x as f64;
+            (got, squares, n) = (got + w, squares + w * w, n + 1);
+        }
+    }
+    // The closed form by the midpoint rule (10 000 steps: error < 1e-6).
+    let steps = 10_000;
+    let want: f64 = (0..steps)
+        .map(|k| {
+            let rho = (k as f64 + 0.5) / steps as f64 * r as f64;
+            let d2 = rho * rho + (h * h) as f64;
+            let d = d2.sqrt();
+            intensity as f64 * h as f64 * (-(sigma as f64) * d).exp() / (d2 * d)
+                * 2.0
+                * std::f64::consts::PI
+                * rho
+        })
+        .sum::<f64>()
+        * r as f64
+        / steps as f64;
+    // Poisson photons of unequal power (Beer-Lambert): relative standard error √Σw²/Σw.
+    let se = squares.sqrt() / got;
+    eprintln!(
+        "flux on the floor within {r} m: {got:.5} W from {n} photons vs {want:.5} W (±{:.2}%)",
+        100.0 * se
+    );
+    assert!(n > 5000, "{n} photons");
+    assert!(
+        (got / want - 1.0).abs() < 3.0 * se,
+        "photon flux {got} vs closed form {want}"
+    );
+}
+
+#[test]
 fn the_loader_splits_the_volume_s_extinction_by_the_scatter_albedo() {
     use serde_json::json;
     let sigma_t = 10.0 * std::f32::consts::LN_2;
