@@ -16,9 +16,8 @@
 //! n_here drives Fresnel, Snell and the radiance's 1/η² ([`Boundary::Interface`]).
 //!
 //! A ray that meets the back of a volume it does not carry (it started inside, or the mesh
-//! is open) is taken to leave it. Camera rays start in the volumes around the camera
-//! ([`crate::geometry::SceneGeometry::volumes_at`]); lights are taken to be outside
-//! every volume.
+//! is open) is taken to leave it. Camera rays start in the volumes around the camera, and
+//! photons in those around their light ([`crate::geometry::SceneGeometry::volumes_at`]).
 
 use bevy_ecs::prelude::Component;
 
