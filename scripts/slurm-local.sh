@@ -19,7 +19,7 @@ set -euo pipefail
 dir=${SLURM_LOCAL_DIR:-/tmp/photonmap-slurm}
 log() { echo "slurm-local: $*" >&2; }
 
-alive() { [ -f "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null; }
+alive() { [ -f "$1" ] && kill -0 "$(cat "$1" 2>/dev/null)" 2>/dev/null; }
 
 up() {
     if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
