@@ -226,7 +226,7 @@ pub type SpecularLobes = [Option<(SpecularSample, f32)>; 2];
 impl Material {
     /// The delta lobes of a mirror or glass seen from `wo`, with `ns`/`ng` the shading and
     /// geometric normals turned to the side of `wo` and `eta` the relative index η_t / η_i
-    /// of the interface seen from that side (glass: [`crate::nested::crossing`]): reflection, then refraction with the
+    /// of the interface seen from that side (glass: [`crate::nested::Volumes::crossing`]): reflection, then refraction with the
     /// Fresnel split as their probabilities. A refraction that the shading normal bends to
     /// the wrong side of the geometric surface, or total internal reflection, leaves
     /// reflection alone with probability 1; a mixed surface's mirror part is its one lobe

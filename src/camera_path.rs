@@ -15,7 +15,7 @@ use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
 use crate::geometry::SceneGeometry;
 use crate::medium::Medium;
-use crate::nested::{MediumStack, crossing};
+use crate::nested::MediumStack;
 use crate::rng::Rng;
 use crate::scene::Camera;
 use crate::visible::VisiblePoints;
@@ -162,7 +162,7 @@ impl CameraPaths<'_> {
         let m = rec.material;
         // The interface's relative index and the volumes past it; a false hit (a volume's
         // boundary inside a higher-priority one) is crossed without interacting.
-        let (eta, beyond) = match crossing(&self.geom.volumes, &v.stack, sp.surface, &m, front) {
+        let (eta, beyond) = match self.geom.volumes.crossing(&v.stack, sp.surface, front) {
             Ok(c) => c,
             Err(passed) => {
                 stack.push(Vertex {

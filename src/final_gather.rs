@@ -18,7 +18,7 @@ use crate::geometry::{Origin, SceneGeometry};
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::math::Frame;
 use crate::medium::Medium;
-use crate::nested::{MediumStack, crossing};
+use crate::nested::MediumStack;
 use crate::photon::{Global, Irradiance};
 use crate::rng::Rng;
 use crate::sampling::cosine_hemisphere;
@@ -138,7 +138,7 @@ impl FinalGather<'_> {
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
             let n_query = if front { sp.n_surface } else { -sp.n_surface };
             let m = self.geom.record(&sp).material;
-            let (eta, beyond) = match crossing(&self.geom.volumes, &stack, sp.surface, &m, front) {
+            let (eta, beyond) = match self.geom.volumes.crossing(&stack, sp.surface, front) {
                 Ok(c) => c,
                 Err(passed) => {
                     // A false hit: straight on.

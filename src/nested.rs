@@ -223,9 +223,27 @@ impl Volumes {
         }
     }
 
+    /// [`Self::boundary`] as the passes use it: the relative index η_t / η_i of the surface
+    /// seen from the side `front` and the stack past it, or `Err` with the stack to go on
+    /// straight with (a false hit). A surface that bounds no volume is not transmissive
+    /// (every glass bounds one): η = 1 there, unused.
+    #[inline]
+    pub fn crossing(
+        &self,
+        s: &MediumStack,
+        surface: u32,
+        front: bool,
+    ) -> Result<(f32, MediumStack), MediumStack> {
+        match self.boundary(s, surface, front) {
+            Some(Boundary::Interface { eta, beyond }) => Ok((eta, beyond)),
+            Some(Boundary::Pass(beyond)) => Err(beyond),
+            None => Ok((1.0, *s)),
+        }
+    }
+
     /// What a ray with stack `s` meets at a hit on surface record `surface` from its front
     /// (`front`: the normal's side, the outside) or back; `None` when the surface bounds no
-    /// volume (the interface, if the material has one, is with index 1 outside).
+    /// volume.
     #[inline]
     pub fn boundary(&self, s: &MediumStack, surface: u32, front: bool) -> Option<Boundary> {
         let v = (*self.of_surface.get(surface as usize)?)?;
@@ -253,30 +271,6 @@ impl Volumes {
             eta: ior(there) / ior(here),
             beyond,
         })
-    }
-}
-
-/// The relative index η_t / η_i of a transmissive material hit from the side `front`,
-/// for a ray carrying `stack` (outside every volume a glass's own index against 1), and
-/// the stack past the interface. `None`: a false hit, crossed with the stack given.
-#[inline]
-pub fn crossing(
-    volumes: &Volumes,
-    stack: &MediumStack,
-    surface: u32,
-    material: &Material,
-    front: bool,
-) -> Result<(f32, MediumStack), MediumStack> {
-    match volumes.boundary(stack, surface, front) {
-        Some(Boundary::Interface { eta, beyond }) => Ok((eta, beyond)),
-        Some(Boundary::Pass(beyond)) => Err(beyond),
-        None => {
-            let ior = match *material {
-                Material::Glass { ior, .. } | Material::RoughGlass { ior, .. } => ior,
-                _ => 1.0,
-            };
-            Ok((if front { ior } else { 1.0 / ior }, *stack))
-        }
     }
 }
 

@@ -45,7 +45,7 @@ use crate::geometry::{INVALID, SceneGeometry};
 use crate::lights::{Emitter, LightSet};
 use crate::math::Frame;
 use crate::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
-use crate::nested::{MediumStack, crossing};
+use crate::nested::MediumStack;
 use crate::rng::Rng;
 use crate::sampling::{Distribution1D, cosine_hemisphere};
 
@@ -187,7 +187,7 @@ impl<'a> PathTracer<'a> {
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
             // The interface's relative index and the volumes past it; a false hit (a
             // volume's boundary inside a higher-priority one) is crossed without interacting.
-            let (eta, beyond) = match crossing(&self.geom.volumes, &stack, sp.surface, &rec.material, front) {
+            let (eta, beyond) = match self.geom.volumes.crossing(&stack, sp.surface, front) {
                 Ok(c) => c,
                 Err(passed) => {
                     stack = passed;
@@ -332,8 +332,8 @@ impl<'a> PathTracer<'a> {
     /// ρ/π; f_r |cos θ| for a glossy one; the phase function in the medium) and its
     /// sampling pdf for the MIS weight. `surface` is the geometric normal turned to the
     /// viewer for surface points (`None` for medium points), `stack` the volumes the point
-    /// is in (the shadow ray crosses their medium: lights are outside every volume, so it
-    /// reaches one only from outside them all or through no boundary).
+    /// is in (the shadow ray crosses their medium: it reaches a light only where no
+    /// boundary lies between, a transmissive surface blocking it).
     #[inline]
     fn next_event(
         &self,

@@ -212,14 +212,13 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     if !material.is_specular() {
                         return true;
                     }
-                    let (eta, beyond) =
-                        match crate::nested::crossing(&geom.volumes, &stack, sp.surface, &material, front) {
-                            Ok(c) => c,
-                            Err(passed) => {
-                                (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
-                                continue;
-                            }
-                        };
+                    let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front) {
+                        Ok(c) => c,
+                        Err(passed) => {
+                            (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
+                            continue;
+                        }
+                    };
                     let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);
                     match material.sample_specular(wo, ns, ng, eta, u, TransportMode::Importance) {
                         None => return true,

@@ -27,7 +27,7 @@ use crate::glossy::GlossyLobe;
 use crate::math::Frame;
 use crate::math::is_valid_sample;
 use crate::medium::{Medium, sample_henyey_greenstein};
-use crate::nested::{MediumStack, crossing};
+use crate::nested::MediumStack;
 use crate::photon::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
 use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, mix64};
@@ -480,7 +480,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         let front = wo.dot(sp.ng) >= 0.0;
         // The interface's relative index, and the volumes past it; a false hit (a volume's
         // boundary inside a higher-priority one) is crossed without interacting.
-        let (eta, beyond) = match crossing(&geom.volumes, &stack, sp.surface, &material, front) {
+        let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front) {
             Ok(c) => c,
             Err(passed) => {
                 stack = passed;

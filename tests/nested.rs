@@ -25,12 +25,7 @@ fn emitting_floor(world: &mut World, le: f32) {
     world.spawn((
         SurfaceBundle::new(
             "floor",
-            quad([
-                Vec3::new(-0.9, 0.0, 0.9),
-                Vec3::new(0.9, 0.0, 0.9),
-                Vec3::new(0.9, 0.0, -0.9),
-                Vec3::new(-0.9, 0.0, -0.9),
-            ]),
+            common::square(0.9, 0.0, true),
             Material::Diffuse {
                 albedo: Spectrum::ZERO,
             },
@@ -620,12 +615,7 @@ fn photons_of_a_light_under_water_start_in_the_water() {
     let mut world = World::new();
     world.spawn(SurfaceBundle::new(
         "floor",
-        quad([
-            Vec3::new(-9.0, 0.0, 9.0),
-            Vec3::new(9.0, 0.0, 9.0),
-            Vec3::new(9.0, 0.0, -9.0),
-            Vec3::new(-9.0, 0.0, -9.0),
-        ]),
+        common::square(9.0, 0.0, true),
         Material::Diffuse {
             albedo: Spectrum::splat(0.5),
         },
