@@ -256,7 +256,16 @@ fn caustic_estimate(c: &mut Criterion) {
                 .par_iter()
                 .map_init(KnnScratch::default, |scratch, &(p, n)| {
                     let r2 = nearest_photons(map, p, n, k, max_r * max_r, scratch);
-                    filtered_irradiance(map, p, n, r2, Estimate::Sphere, &Filter::Cone, scratch).x
+                    filtered_irradiance(
+                        map,
+                        p,
+                        n,
+                        r2,
+                        (Estimate::Sphere, photonmap::Spectrum::ONE),
+                        &Filter::Cone,
+                        scratch,
+                    )
+                    .x
                 })
                 .sum::<f32>()
         })

@@ -20,6 +20,7 @@ pub const DEFAULTS: SceneDefaults = SceneDefaults {
     caustic_photons: Some(200_000),
     k: Some(40),
     k_caustic: Some(40),
+    max_radius: None,
 };
 
 /// Turns of the lathe.

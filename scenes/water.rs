@@ -15,6 +15,7 @@ pub const DEFAULTS: SceneDefaults = SceneDefaults {
     caustic_photons: Some(500_000),
     k: Some(100),
     k_caustic: Some(100),
+    max_radius: None,
 };
 
 /// Quads along each side of the surface grid (2 · GRID² = 20 000 triangles).

@@ -18,6 +18,7 @@ use crate::medium::Medium;
 use crate::nested::MediumStack;
 use crate::rng::Rng;
 use crate::scene::Camera;
+use crate::spectral::Wavelength;
 use crate::visible::VisiblePoints;
 
 /// Glass hits (along a camera path) at which both Fresnel branches are traced.
@@ -35,6 +36,14 @@ pub struct CameraPaths<'a> {
     pub media_only: bool,
     /// The volumes the camera is in.
     pub start: MediumStack,
+    /// Paths take one wavelength at dispersive interfaces (the dispersion effect).
+    pub spectral: bool,
+    /// Every path takes one wavelength at the lens (`RenderSettings::spectral_everywhere`).
+    pub everywhere: bool,
+    /// Shift of the van der Corput sequence over sample keys that picks the wavelengths.
+    pub lambda_shift: f32,
+    /// How the wavelengths are picked.
+    pub wavelengths: crate::spectral::WavelengthSampling,
 }
 
 /// The vertices of a camera sample still to trace, kept between samples so tracing one
@@ -52,6 +61,8 @@ struct Vertex {
     glass_hits: u32,
     /// The volumes the ray is inside.
     stack: MediumStack,
+    /// What the path carries (`weight` is one scalar in every channel at a wavelength).
+    w: Wavelength,
 }
 
 impl CameraPaths<'_> {
@@ -87,17 +98,29 @@ impl CameraPaths<'_> {
         let mut n = 0u64;
         let stack = &mut stack.0;
         stack.clear();
+        let (w, weight) = if self.spectral && self.everywhere {
+            Wavelength::split_throughput(Spectrum::ONE, self.u_lambda(key), self.wavelengths)
+        } else {
+            (Wavelength::Rgb, Spectrum::ONE)
+        };
         stack.push(Vertex {
             o,
             d,
-            weight: Spectrum::ONE,
+            weight,
             depth: 0,
             glass_hits: 0,
             stack: self.start,
+            w,
         });
         while let Some(v) = stack.pop() {
             self.extend(v, sample, key, &mut n, rng, out, stack);
         }
+    }
+
+    /// The uniform number that picks the wavelength of the sample with key `key`.
+    #[inline]
+    fn u_lambda(&self, key: u64) -> f32 {
+        crate::spectral::wavelength_u(self.lambda_shift, key)
     }
 
     /// One segment of a path and what it meets: a visible point, emission, or the next
@@ -123,7 +146,12 @@ impl CameraPaths<'_> {
         let hit = self.geom.intersect(v.o, v.d, f32::INFINITY);
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
         // ---- The segment: the transmittance of its medium, marched if it scatters ----
-        let beta = match self.geom.volumes.medium(&v.stack, self.medium) {
+        let beta = match self
+            .geom
+            .volumes
+            .medium(&v.stack, self.medium)
+            .map(|m| m.seen_by(v.w))
+        {
             Some(m) => {
                 if m.sigma_s.max_element() > 0.0 {
                     let seg = &mut out.segments;
@@ -133,8 +161,9 @@ impl CameraPaths<'_> {
                     seg.origin.push(v.o);
                     seg.dir.push(v.d);
                     seg.length.push(t_hit);
-                    seg.medium.push(*m);
+                    seg.medium.push(m);
                     seg.outside.push(v.stack.is_empty());
+                    seg.wavelength.push(v.w);
                 }
                 m.transmittance(t_hit)
             }
@@ -146,7 +175,7 @@ impl CameraPaths<'_> {
         if self.media_only {
             return;
         }
-        let weight = v.weight * beta;
+        let mut weight = v.weight * beta;
         let sp = self.geom.surface_point(&hit);
         let rec = self.geom.record(&sp);
         let wo = -v.d;
@@ -157,12 +186,21 @@ impl CameraPaths<'_> {
             out.first_normal[sample as usize] = ns;
         }
         if let (Some(le), true) = (rec.emission, front) {
-            out.emitted[sample as usize] += weight * le;
+            out.emitted[sample as usize] += v.w.weigh(weight, le);
         }
         let m = rec.material;
-        // The interface's relative index and the volumes past it; a false hit (a volume's
-        // boundary inside a higher-priority one) is crossed without interacting.
-        let (eta, beyond) = match self.geom.volumes.crossing(&v.stack, sp.surface, front) {
+        // An RGB path meeting a dispersive interface takes one wavelength here.
+        let mut w = v.w;
+        if self.spectral
+            && w == Wavelength::Rgb
+            && self.geom.volumes.disperses_at(&v.stack, sp.surface, front)
+        {
+            (w, weight) = Wavelength::split_throughput(weight, self.u_lambda(key), self.wavelengths);
+        }
+        // The interface's relative index (at the path's wavelength) and the volumes past
+        // it; a false hit (a volume's boundary inside a higher-priority one) is crossed
+        // without interacting.
+        let (eta, beyond) = match self.geom.volumes.crossing(&v.stack, sp.surface, front, w) {
             Ok(c) => c,
             Err(passed) => {
                 stack.push(Vertex {
@@ -170,6 +208,7 @@ impl CameraPaths<'_> {
                     weight,
                     depth: v.depth + 1,
                     stack: passed,
+                    w,
                     ..v
                 });
                 return;
@@ -186,10 +225,11 @@ impl CameraPaths<'_> {
             stack.push(Vertex {
                 o: self.geom.spawn(sp.origin(), ng, s.wi),
                 d: s.wi,
-                weight: weight * s.weight,
+                weight: weight * w.tint(s.weight),
                 depth: v.depth + 1,
                 glass_hits: v.glass_hits + 1,
                 stack: if s.transmitted { beyond } else { v.stack },
+                w,
             });
             return;
         }
@@ -208,6 +248,7 @@ impl CameraPaths<'_> {
             out.eta.push(eta);
             out.stack.push([v.stack, beyond]);
             out.material.push(m);
+            out.wavelength.push(w);
             if !m.has_specular() {
                 return;
             }
@@ -221,10 +262,11 @@ impl CameraPaths<'_> {
             Vertex {
                 o: self.geom.spawn(sp.origin(), ng, s.wi),
                 d: s.wi,
-                weight: weight * s.weight * p,
+                weight: weight * w.tint(s.weight) * p,
                 depth: v.depth + 1,
                 glass_hits: v.glass_hits + is_glass as u32,
                 stack: if s.transmitted { beyond } else { v.stack },
+                w,
             }
         };
         match lobes {

@@ -203,9 +203,10 @@ pub struct RenderArgs {
     /// Photons per caustic-map estimate [default: the scene's, else 60].
     #[arg(long)]
     pub k_caustic: Option<u32>,
-    /// Maximum estimate radius, as a fraction of the scene's bounding-sphere radius.
-    #[arg(long, default_value_t = RenderSettings::default().max_radius)]
-    pub max_radius: f32,
+    /// Maximum estimate radius, as a fraction of the scene's bounding-sphere radius
+    /// [default: the scene's, else 0.1].
+    #[arg(long, value_name = "FRACTION")]
+    pub max_radius: Option<f32>,
     /// Final-gather rays per diffuse camera hit.
     #[arg(long, default_value_t = RenderSettings::default().gather_rays)]
     pub gather_rays: u32,
@@ -257,6 +258,14 @@ pub struct RenderArgs {
     /// indirect, volume, albedo, normal, depth, variance, samples) or none.
     #[arg(long, value_enum, default_value_t = AovMode::All)]
     pub aov: AovMode,
+    /// Every photon and camera path carries one wavelength from its start (spectral
+    /// transport everywhere, not only past dispersive glass): to compare with RGB.
+    #[arg(long)]
+    pub spectral_everywhere: bool,
+    /// Every path that takes one wavelength takes this one, nm (a monochromatic render of
+    /// where that wavelength goes, 360-830).
+    #[arg(long, value_name = "NM")]
+    pub wavelength: Option<f32>,
     /// Turn an effect on whatever the scene analysis says (repeatable).
     #[arg(long, value_enum)]
     pub force_effect: Vec<EffectName>,
@@ -310,7 +319,7 @@ impl RenderArgs {
             tile_samples: self.tile_samples,
             k_global: self.k.or(scene.k).unwrap_or(d.k_global),
             k_caustic: self.k_caustic.or(scene.k_caustic).unwrap_or(d.k_caustic),
-            max_radius: self.max_radius,
+            max_radius: self.max_radius.or(scene.max_radius).unwrap_or(d.max_radius),
             gather_rays: self.gather_rays,
             irradiance_stride: self.precompute_every,
             spp: self.spp,
@@ -322,6 +331,11 @@ impl RenderArgs {
             interaction: self.interaction,
             show: self.show,
             aov: self.aov,
+            spectral_everywhere: self.spectral_everywhere,
+            wavelengths: self.wavelength.map_or(
+                crate::spectral::WavelengthSampling::Visible,
+                crate::spectral::WavelengthSampling::Fixed,
+            ),
             progressive: self.progressive.then_some(crate::progressive::Progressive {
                 // Under a time budget the budget decides how many passes run.
                 passes: if self.time_budget.is_some() {

@@ -17,7 +17,7 @@ pub enum EffectName {
     Media,
     /// Beer-Lambert absorption inside glass.
     GlassAbsorption,
-    /// Wavelength-dependent refraction (spectral sampling; no material asks for it yet).
+    /// Wavelength-dependent refraction: spectral transport past dispersive interfaces.
     Dispersion,
 }
 
@@ -59,7 +59,7 @@ pub struct Effects {
     pub media: Effect,
     /// Absorption in glass.
     pub glass_absorption: Effect,
-    /// Spectral sampling for dispersive glass.
+    /// Spectral transport for dispersive glass ([`crate::spectral`]).
     pub dispersion: Effect,
 }
 
@@ -120,6 +120,12 @@ pub fn global_pass_enabled(effects: Option<Res<Effects>>) -> bool {
 /// Run condition: the volume map is built and the camera marches the medium.
 pub fn media_enabled(effects: Option<Res<Effects>>) -> bool {
     effects.is_some_and(|e| e.media.on)
+}
+
+/// Whether paths take one wavelength at dispersive interfaces (or everywhere, with
+/// `RenderSettings::spectral_everywhere`): the dispersion effect is on.
+pub fn spectral_enabled(effects: Option<&Effects>) -> bool {
+    effects.is_some_and(|e| e.dispersion.on)
 }
 
 /// The medium the stages simulate: the scene's medium if the media effect is on.

@@ -214,9 +214,12 @@ impl Filter {
 }
 
 /// Irradiance E (W/m²) at `p` from photons arriving on the side of unit normal `n` (on a
-/// surface whose normal agrees with `n`, see [`NORMAL_AGREEMENT`]):
-/// Σ w_p Φ_p / (norm · π r²), r the distance of the k-th photon (or `max_r2` where fewer
-/// than k photons are near). For a Lambertian surface the outgoing radiance is ρ/π · E.
+/// surface whose normal agrees with `n`, see [`NORMAL_AGREEMENT`]), each photon's power
+/// reflected by `albedo` ρ: Σ w_p ρ Φ_p / (norm · π r²), r the distance of the k-th photon
+/// (or `max_r2` where fewer than k photons are near). A Lambertian surface of reflectance
+/// ρ sends this over π; ρ = 1 gives E. A single-wavelength photon is reflected by ρ at
+/// its wavelength ([`PhotonMap::reflected_power`]), so f_r(λ) applies where it landed
+/// (as in [`glossy_radiance`] and [`medium_last_irradiance`]).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn irradiance<M: MapLayout, F: PhotonFilter>(
@@ -225,12 +228,12 @@ pub fn irradiance<M: MapLayout, F: PhotonFilter>(
     n: Vec3,
     k: usize,
     max_r2: f32,
-    estimate: Estimate,
+    (estimate, albedo): (Estimate, Spectrum),
     filter: &F,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
     let r2 = nearest_photons(map, p, n, k, max_r2, scratch);
-    filtered_irradiance(map, p, n, r2, estimate, filter, scratch)
+    filtered_irradiance(map, p, n, r2, (estimate, albedo), filter, scratch)
 }
 
 /// The first half of [`irradiance`]: the k nearest photons to `p` whose normal agrees with
@@ -329,20 +332,20 @@ pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
     let mode = crate::bsdf::TransportMode::Radiance;
     let found = scratch.found().filter(|&(i, _)| in_disk(i)).map(|(i, d2)| {
         let f = g.material.f_glossy(g.wo, map.dir(i), g.ns, g.eta, mode);
-        (d2, map.power(i) * f)
+        (d2, map.reflected_power(i, f))
     });
     filter.estimate(found, r2)
 }
 
 /// The second half of [`irradiance`]: the filtered estimate over the photons in `scratch`
-/// found within squared radius `r2`, W/m².
+/// found within squared radius `r2`, each reflected by `albedo`, W/m².
 #[inline]
 pub fn filtered_irradiance<M: MapLayout, F: PhotonFilter>(
     map: &PhotonMap<M>,
     p: Vec3,
     n: Vec3,
     r2: f32,
-    estimate: Estimate,
+    (estimate, albedo): (Estimate, Spectrum),
     filter: &F,
     scratch: &mut KnnScratch,
 ) -> Spectrum {
@@ -360,7 +363,7 @@ pub fn filtered_irradiance<M: MapLayout, F: PhotonFilter>(
     let found = scratch
         .found()
         .filter(|&(i, _)| in_disk(i))
-        .map(|(i, d2)| (d2, map.power(i)));
+        .map(|(i, d2)| (d2, map.reflected_power(i, albedo)));
     filter.estimate(found, r2)
 }
 
@@ -427,15 +430,15 @@ fn differential(found: impl Iterator<Item = (f32, Spectrum)>, r2: f32) -> Spectr
     sum / (PI * r2)
 }
 
-/// The global map's `MEDIUM_LAST` photons at a surface point: irradiance (W/m²) from light
-/// whose last event other than a specular bounce was a scattering in the medium
-/// (L M S* D), Σ Φ / π r² over the k nearest such photons on the side of `n`, the
-/// boundary photon left out (see [`boundary_photon`]).
+/// The global map's `MEDIUM_LAST` photons at a surface point `p` of normal `n`: irradiance
+/// (W/m²) from light whose last event other than a specular bounce was a scattering in
+/// the medium (L M S* D), each photon reflected by `albedo` as in [`irradiance`]:
+/// Σ ρ Φ / π r² over the k nearest such photons on the side of `n`, the boundary photon
+/// left out (see [`boundary_photon`]).
 #[inline]
 pub fn medium_last_irradiance(
     map: &PhotonMap<Global>,
-    p: Vec3,
-    n: Vec3,
+    (p, n, albedo): (Vec3, Vec3, Spectrum),
     k: usize,
     max_r2: f32,
     scratch: &mut KnnScratch,
@@ -450,7 +453,7 @@ pub fn medium_last_irradiance(
     let e: Spectrum = scratch
         .found()
         .filter(|(i, _)| Some(*i) != skip)
-        .map(|(i, _)| map.power(i))
+        .map(|(i, _)| map.reflected_power(i, albedo))
         .sum();
     e / (PI * r2)
 }

@@ -157,6 +157,9 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
             extras["render"][key] = json!(v);
         }
     }
+    if let Some(r) = defaults.max_radius {
+        extras["render"]["max_radius"] = json!(r);
+    }
     if let Some(m) = world.get_resource::<Medium>() {
         extras["medium"] =
             json!({"sigma_a": m.sigma_a.to_array(), "sigma_s": m.sigma_s.to_array(), "g": m.g});
@@ -178,6 +181,13 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
     });
     if !punctual.is_empty() {
         doc["extensions"] = json!({"KHR_lights_punctual": {"lights": punctual}});
+    }
+    let dispersive = doc["materials"].as_array().is_some_and(|ms| {
+        ms.iter()
+            .any(|m| !m["extensions"]["KHR_materials_dispersion"].is_null())
+    });
+    if dispersive && let Some(used) = doc["extensionsUsed"].as_array_mut() {
+        used.push(json!("KHR_materials_dispersion"));
     }
     let text = serde_json::to_string_pretty(&doc).map_err(|e| err(e.to_string()))?;
     std::fs::write(path, text + "\n").map_err(|e| err(e.to_string()))?;
@@ -211,6 +221,9 @@ fn material_json(
             "KHR_materials_transmission": {"transmissionFactor": 1.0},
             "KHR_materials_ior": {"ior": ior},
         });
+        if interior.dispersion > 0.0 {
+            ext["KHR_materials_dispersion"] = json!({"dispersion": interior.dispersion});
+        }
         if sigma_t.max_element() > 0.0 {
             let d = 1.0 / sigma_t.max_element();
             ext["KHR_materials_volume"] = json!({"thicknessFactor": 1.0, "attenuationDistance": d,
@@ -247,7 +260,11 @@ fn material_json(
             interior.scattering / sigma_t.max(Spectrum::splat(f32::MIN_POSITIVE)),
             Spectrum::ZERO,
         );
-        if interior != Interior::default() {
+        let extras = Interior {
+            dispersion: 0.0,
+            ..interior
+        };
+        if extras != Interior::default() {
             out["extras"] = json!({"scatter_albedo": rho.to_array(), "anisotropy": interior.g, "priority": interior.priority});
         }
     }

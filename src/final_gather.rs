@@ -5,7 +5,8 @@
 //! photons included), or the precomputed irradiance of the nearest radiance photon
 //! (Christensen 1999). Gather rays follow mirrors and glass by the shared specular rule;
 //! emitters and caustic paths they see add nothing (shadow rays and the caustic map hold
-//! those paths).
+//! those paths). A gather ray crossing a dispersive interface takes one wavelength there
+//! and returns the film RGB of what it finds past it ([`crate::spectral`]).
 
 use glam::{Vec2, Vec3};
 
@@ -22,6 +23,7 @@ use crate::nested::MediumStack;
 use crate::photon::{Global, Irradiance};
 use crate::rng::Rng;
 use crate::sampling::cosine_hemisphere;
+use crate::spectral::Wavelength;
 
 /// Uniform sample `i` of `n` over a √n × √n grid of [0, 1)² (uniform past the grid).
 #[inline]
@@ -53,16 +55,22 @@ pub struct FinalGather<'a> {
     pub search: Search,
     /// Photons the global estimate counts, of those found.
     pub estimate: Estimate,
+    /// Gather rays take one wavelength at dispersive interfaces (the dispersion effect).
+    pub spectral: bool,
+    /// How they pick it.
+    pub wavelengths: crate::spectral::WavelengthSampling,
 }
 
 impl FinalGather<'_> {
     /// Mean over `n` gather rays (stratified over a √n × √n grid, uniform past it) of the
     /// radiance arriving at `o` from the hemisphere of `ns`, weighted cos/π: the irradiance
     /// from indirect light over π, W/(m² sr). A Lambertian point of albedo ρ reflects ρ
-    /// times it.
+    /// times it. `w`: what the visible point's path carries (its gather rays keep its
+    /// wavelength, see [`Self::radiance`]).
     pub fn incident(
         &self,
         (o, ng, ns, stack): (Origin, Vec3, Vec3, MediumStack),
+        w: Wavelength,
         n: u32,
         rng: &mut Rng,
         scratch: &mut KnnScratch,
@@ -75,7 +83,7 @@ impl FinalGather<'_> {
             if wi.dot(ng) <= 0.0 {
                 continue;
             }
-            sum += self.radiance(self.geom.spawn(o, ng, wi), wi, stack, rng, scratch);
+            sum += self.radiance(self.geom.spawn(o, ng, wi), wi, (stack, w), rng, scratch);
         }
         // Estimator L cos/π / (cos/π) = L, averaged over the rays.
         sum / n.max(1) as f32
@@ -85,11 +93,12 @@ impl FinalGather<'_> {
     /// [`Self::incident`]) of f_r L |cos| / pdf: the radiance it reflects (or transmits)
     /// towards `g.wo` from indirect light, W/(m² sr). `o` and `ng` as for
     /// [`Self::incident`], `stacks` the volumes on the viewer's side and past the surface
-    /// (where a refracted ray travels).
+    /// (where a refracted ray travels), `w` as for [`Self::incident`].
     pub fn glossy(
         &self,
         g: &GlossyPoint,
         (o, ng, stacks): (Origin, Vec3, [MediumStack; 2]),
+        w: Wavelength,
         n: u32,
         rng: &mut Rng,
         scratch: &mut KnnScratch,
@@ -105,7 +114,7 @@ impl FinalGather<'_> {
                 continue;
             };
             let stack = stacks[s.transmitted as usize];
-            sum += s.weight * self.radiance(self.geom.spawn(o, ng, s.wi), s.wi, stack, rng, scratch);
+            sum += s.weight * self.radiance(self.geom.spawn(o, ng, s.wi), s.wi, (stack, w), rng, scratch);
         }
         sum / n.max(1) as f32
     }
@@ -113,24 +122,37 @@ impl FinalGather<'_> {
     /// Radiance returned along a gather ray: the global map's estimate at its first
     /// diffuse or glossy hit, through any mirrors and glass on the way (at a mixed surface,
     /// its diffuse part's estimate plus what its mirror part reflects). `stack`: the
-    /// volumes the ray starts in. Media only attenuate the segments (light they scatter
-    /// onto the gathering point is the `MEDIUM_LAST` estimate).
+    /// volumes the ray starts in; `w0`: what the gathering point's path carries. Media only
+    /// attenuate the segments (light they scatter onto the gathering point is the
+    /// `MEDIUM_LAST` estimate). From an RGB point, a ray that crosses a dispersive
+    /// interface takes one wavelength there and returns the film RGB of what it finds past
+    /// it; from a point of one wavelength, the ray keeps it (one wavelength a camera path)
+    /// and returns RGB estimates scaled by its throughput at it, which the composite
+    /// upsamples at that wavelength with the point's own estimates.
     fn radiance(
         &self,
         mut o: Vec3,
         mut d: Vec3,
-        mut stack: MediumStack,
+        (mut stack, w0): (MediumStack, Wavelength),
         rng: &mut Rng,
         scratch: &mut KnnScratch,
     ) -> Spectrum {
         let mut beta = Spectrum::ONE;
         let mut sum = Spectrum::ZERO;
+        let mut w = w0;
+        let weigh = |w: Wavelength, beta: Spectrum, x: Spectrum| {
+            if w0 == Wavelength::Rgb {
+                w.weigh(beta, x)
+            } else {
+                beta * x
+            }
+        };
         for _ in 0..GATHER_SPECULAR_DEPTH {
             let Some(hit) = self.geom.intersect(o, d, f32::INFINITY) else {
                 return sum;
             };
             if let Some(m) = self.geom.volumes.medium(&stack, self.medium) {
-                beta *= m.transmittance(hit.t);
+                beta *= m.seen_by(w).transmittance(hit.t);
             }
             let sp = self.geom.surface_point(&hit);
             let wo = -d;
@@ -138,7 +160,13 @@ impl FinalGather<'_> {
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
             let n_query = if front { sp.n_surface } else { -sp.n_surface };
             let m = self.geom.record(&sp).material;
-            let (eta, beyond) = match self.geom.volumes.crossing(&stack, sp.surface, front) {
+            if self.spectral
+                && w == Wavelength::Rgb
+                && self.geom.volumes.disperses_at(&stack, sp.surface, front)
+            {
+                (w, beta) = Wavelength::split_throughput(beta, rng.uniform(), self.wavelengths);
+            }
+            let (eta, beyond) = match self.geom.volumes.crossing(&stack, sp.surface, front, w) {
                 Ok(c) => c,
                 Err(passed) => {
                     // A false hit: straight on.
@@ -157,14 +185,23 @@ impl FinalGather<'_> {
                     material: m,
                 };
                 let (k, r2) = (self.search.k, self.search.max_r2);
-                return sum + beta * glossy_radiance(self.global, &g, 0, k, r2, &Filter::None, scratch);
+                return sum
+                    + weigh(
+                        w,
+                        beta,
+                        glossy_radiance(self.global, &g, 0, k, r2, &Filter::None, scratch),
+                    );
             }
             if !m.is_specular() {
+                // ρ E: the cache's E times ρ (RGB photons only), or the estimate reflecting
+                // each photon by ρ at its wavelength.
+                let albedo = m.diffuse_albedo();
                 let e = self
                     .irradiance
                     .and_then(|c| cached_irradiance(c, sp.p, n_query, self.search.max_r2, scratch))
-                    .unwrap_or_else(|| self.global_irradiance(sp.p, n_query, scratch));
-                sum += beta * m.diffuse_albedo() / std::f32::consts::PI * e;
+                    .map(|e| albedo * e)
+                    .unwrap_or_else(|| self.global_irradiance(sp.p, n_query, albedo, scratch));
+                sum += weigh(w, beta, e / std::f32::consts::PI);
                 if !m.has_specular() {
                     return sum;
                 }
@@ -172,7 +209,7 @@ impl FinalGather<'_> {
             let Some(s) = m.sample_specular(wo, ns, ng, eta, rng.uniform(), TransportMode::Radiance) else {
                 return sum;
             };
-            beta *= s.weight;
+            beta *= w.tint(s.weight);
             if s.transmitted {
                 stack = beyond;
             }
@@ -188,15 +225,22 @@ impl FinalGather<'_> {
         glossy_radiance(self.global, g, 0, k, r2, &Filter::None, scratch)
     }
 
-    /// The global map's irradiance estimate at `p` (normal `n`), W/m².
-    pub fn global_irradiance(&self, p: Vec3, n: Vec3, scratch: &mut KnnScratch) -> Spectrum {
+    /// The global map's irradiance estimate at `p` (normal `n`), each photon reflected by
+    /// `albedo` ([`irradiance`]), W/m².
+    pub fn global_irradiance(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        albedo: Spectrum,
+        scratch: &mut KnnScratch,
+    ) -> Spectrum {
         irradiance(
             self.global,
             p,
             n,
             self.search.k,
             self.search.max_r2,
-            self.estimate,
+            (self.estimate, albedo),
             &Filter::None,
             scratch,
         )

@@ -10,7 +10,8 @@
 //! skip whole leaves by their bounding box.
 //!
 //! Bytes per photon: position 6 (three 16-bit coordinates quantised over the photon's
-//! leaf box: error below leaf extent / 2^17), power 4 (RGBE), a direction 2 (octahedral:
+//! leaf box: error below leaf extent / 2^17), power 4 (RGBE; a single-wavelength photon's
+//! wavelength and scalar power, [`crate::photon::encode_spectral`]), a direction 2 (octahedral:
 //! the surface normal, or wi in the volume map and for photons on glossy surfaces), flags 1: **13 bytes**, plus per leaf its
 //! box (24 bytes) and per internal node its split (8 bytes): 14.0 bytes a photon for a
 //! full last level, at most 15 (half of it empty), against Jensen's 20.
@@ -24,7 +25,8 @@ use rayon::prelude::*;
 
 use crate::Spectrum;
 use crate::photon::{
-    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, encode_octahedral, encode_rgbe, rgbe_dither,
+    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, decode_spectral, encode_octahedral,
+    encode_rgbe, encode_spectral, rgbe_dither,
 };
 
 /// log2 of the photons a leaf holds.
@@ -56,7 +58,8 @@ pub struct PhotonMap<M: MapLayout> {
     pos: Vec<u16>,
     /// Photons.
     len: usize,
-    /// RGBE power, slot order.
+    /// RGBE power (or a single-wavelength photon's wavelength and power,
+    /// [`crate::photon::encode_spectral`]), slot order.
     power: Vec<u32>,
     /// Octahedral direction, slot order.
     dir: Vec<u16>,
@@ -65,6 +68,8 @@ pub struct PhotonMap<M: MapLayout> {
     /// Some photon's direction is an incident direction (a surface map's photons on
     /// glossy surfaces, [`crate::photon::flags::surface::INCIDENT`]), not a normal.
     incident: bool,
+    /// Some photon carries one wavelength ([`crate::photon::flags::SPECTRAL`]).
+    spectral: bool,
     /// Each non-empty leaf's box.
     leaves: Vec<LeafBox>,
     /// Internal nodes, heap order.
@@ -81,6 +86,7 @@ impl<M: MapLayout> Default for PhotonMap<M> {
             dir: Vec::new(),
             flags: Vec::new(),
             incident: false,
+            spectral: false,
             leaves: Vec::new(),
             nodes: Vec::new(),
             _kind: PhantomData,
@@ -223,7 +229,13 @@ impl<M: MapLayout> PhotonMap<M> {
         debug_assert_eq!(map.leaves.len(), filled);
         map.power = items
             .par_iter()
-            .map(|&(_, i)| encode_rgbe(stored.power[i as usize], rgbe_dither(i)))
+            .map(|&(_, i)| {
+                let (phi, u) = (stored.power[i as usize], rgbe_dither(i));
+                match stored.wavelength(i as usize).nm() {
+                    Some(l) => encode_spectral(l, phi.x, u),
+                    None => encode_rgbe(phi, u),
+                }
+            })
             .collect();
         map.dir = items
             .par_iter()
@@ -235,7 +247,15 @@ impl<M: MapLayout> PhotonMap<M> {
                 .flags
                 .par_iter()
                 .any(|f| f & crate::photon::flags::surface::INCIDENT != 0);
+        map.spectral = !stored.lambda.is_empty();
         map
+    }
+
+    /// True when some photon carries one wavelength: estimates must apply reflectances at
+    /// each photon's wavelength ([`Self::reflected_power`]), so no RGB result of them may
+    /// be cached for later multiplication.
+    pub fn has_spectral(&self) -> bool {
+        self.spectral
     }
 
     /// True when some photon's direction column holds its incident direction (photons on
@@ -274,10 +294,29 @@ impl<M: MapLayout> PhotonMap<M> {
         bx.lo + q * bx.step
     }
 
-    /// Power of slot `i`, W per channel.
+    /// Power of slot `i`, W per channel: for a single-wavelength photon, the film RGB its
+    /// power adds on a white surface, Φ c(λ) (channels may be negative).
     #[inline]
     pub fn power(&self, i: u32) -> Spectrum {
-        decode_rgbe(self.power[i as usize])
+        let v = self.power[i as usize];
+        if self.flags[i as usize] & crate::photon::flags::SPECTRAL != 0 {
+            let (l, phi) = decode_spectral(v);
+            return crate::spectral::film_rgb(l) * phi;
+        }
+        decode_rgbe(v)
+    }
+
+    /// Power of slot `i` scaled by a reflectance or BSDF value `albedo`: Φ ρ per channel,
+    /// or for a single-wavelength photon Φ ρ(λ) c(λ), the value upsampled at its
+    /// wavelength ([`crate::spectral::reflectance`]).
+    #[inline]
+    pub fn reflected_power(&self, i: u32, albedo: Spectrum) -> Spectrum {
+        let v = self.power[i as usize];
+        if self.flags[i as usize] & crate::photon::flags::SPECTRAL != 0 {
+            let (l, phi) = decode_spectral(v);
+            return crate::spectral::film_rgb(l) * (phi * crate::spectral::reflectance(l, albedo));
+        }
+        decode_rgbe(v) * albedo
     }
 
     /// The direction column of slot `i`: the arrival-side surface normal for surface maps,

@@ -56,7 +56,8 @@
 //!
 //! ## Conventions (stated once, used everywhere)
 //! * Lengths in metres; glTF's right-handed frame with +Y up; a camera looks down its local -Z.
-//! * Colours are linear Rec.709 RGB, each channel transported independently ([`Spectrum`]).
+//! * Colours are linear Rec.709 RGB, each channel transported independently ([`Spectrum`]);
+//!   past a dispersive glass a path carries one wavelength in nm instead ([`spectral`]).
 //! * Power (flux) Φ in W, radiant intensity in W/sr, irradiance in W/m², radiance in W/(m² sr).
 //! * Directions `wo` and `wi` point *away* from the surface; a stored photon keeps `wi`, the
 //!   direction towards where it came from.
@@ -195,6 +196,7 @@ pub mod rng;
 pub mod sampling;
 pub mod scene;
 pub mod settings;
+pub mod spectral;
 #[cfg(feature = "cli")]
 pub mod sweep;
 pub mod texture;

@@ -76,7 +76,7 @@ struct RenderExtras {
 }
 
 /// Settings a scene file proposes for itself (`scenes[0].extras.render`: `photons`,
-/// `caustic_photons`, `k`, `k_caustic`); the command line's flags win.
+/// `caustic_photons`, `k`, `k_caustic`, `max_radius`); the command line's flags win.
 #[derive(Deserialize, Default, Clone, Copy, Debug, PartialEq)]
 pub struct SceneDefaults {
     /// Global photons.
@@ -87,6 +87,8 @@ pub struct SceneDefaults {
     pub k: Option<u32>,
     /// Photons per caustic estimate.
     pub k_caustic: Option<u32>,
+    /// Largest estimate radius, a fraction of the scene's bounding sphere radius.
+    pub max_radius: Option<f32>,
 }
 
 impl SceneDefaults {
@@ -96,6 +98,7 @@ impl SceneDefaults {
         caustic_photons: None,
         k: None,
         k_caustic: None,
+        max_radius: None,
     };
 }
 

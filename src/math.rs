@@ -95,6 +95,18 @@ pub fn is_valid_sample(c: Spectrum) -> bool {
     c.is_finite() && c.min_element() >= 0.0
 }
 
+/// [`is_valid_sample`] for a render with spectral transport (`spectral`), where a camera
+/// sample may have negative channels: a single wavelength's film RGB lies outside the
+/// Rec.709 gamut ([`crate::spectral::film_rgb`]); only finiteness is required then.
+#[inline]
+pub fn is_valid_film_sample(c: Spectrum, spectral: bool) -> bool {
+    if spectral {
+        c.is_finite()
+    } else {
+        is_valid_sample(c)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -31,6 +31,21 @@ pub struct Medium {
 }
 
 impl Medium {
+    /// The medium as a path carrying `w` sees it: itself, or at one wavelength its
+    /// coefficients' upsampled values ([`crate::spectral::Wavelength::tint`]) in every
+    /// channel.
+    #[inline]
+    pub fn seen_by(&self, w: crate::spectral::Wavelength) -> Medium {
+        match w {
+            crate::spectral::Wavelength::Rgb => *self,
+            _ => Medium {
+                sigma_a: w.tint(self.sigma_a),
+                sigma_s: w.tint(self.sigma_s),
+                g: self.g,
+            },
+        }
+    }
+
     /// Extinction σ_t = σ_a + σ_s, 1/m.
     #[inline]
     pub fn sigma_t(&self) -> Spectrum {

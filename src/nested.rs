@@ -24,10 +24,12 @@ use bevy_ecs::prelude::Component;
 use crate::Spectrum;
 use crate::bsdf::Material;
 use crate::medium::Medium;
+use crate::spectral::{Wavelength, dispersive_ior};
 
-/// What fills a closed transmissive mesh besides its material's absorption (optional
-/// component: without it the inside only absorbs, at priority 0). glTF: the material's
-/// `extras` (see the loader).
+/// What fills a closed transmissive mesh besides its material's index and absorption
+/// (optional component: without it the inside only absorbs, at priority 0, and its index
+/// does not vary with wavelength). glTF: the material's `extras` and
+/// `KHR_materials_dispersion` (see the loader).
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Interior {
     /// Scattering coefficient σ_s inside, 1/m per channel (σ_a is the material's
@@ -38,6 +40,10 @@ pub struct Interior {
     /// Where volumes overlap, the higher priority fills the overlap (equal: the one the
     /// ray entered last).
     pub priority: i32,
+    /// `KHR_materials_dispersion`'s dispersion, 20 / V_d (V_d the Abbe number; 0: the index
+    /// is the same at every wavelength). The material's ior is n_d; the index at λ is
+    /// [`crate::spectral::dispersive_ior`].
+    pub dispersion: f32,
 }
 
 impl Default for Interior {
@@ -46,6 +52,7 @@ impl Default for Interior {
             scattering: Spectrum::ZERO,
             g: 0.0,
             priority: 0,
+            dispersion: 0.0,
         }
     }
 }
@@ -59,6 +66,25 @@ pub struct Volume {
     pub medium: Option<Medium>,
     /// See [`Interior::priority`].
     pub priority: i32,
+    /// Abbe number V_d of the index (infinite: no dispersion).
+    pub abbe: f32,
+}
+
+impl Volume {
+    /// True when the index varies with wavelength.
+    #[inline]
+    pub fn disperses(&self) -> bool {
+        self.abbe.is_finite()
+    }
+
+    /// Index of refraction for a path carrying `w`: the index at its wavelength, n_d for RGB.
+    #[inline]
+    pub fn ior_at(&self, w: Wavelength) -> f32 {
+        match w.nm() {
+            Some(l) if self.disperses() => dispersive_ior(self.ior, self.abbe, l),
+            _ => self.ior,
+        }
+    }
 }
 
 /// Most volumes a ray can be inside at once; a deeper nesting keeps the outer ones.
@@ -179,6 +205,11 @@ impl Volumes {
                     ior,
                     medium: (medium.sigma_t().max_element() > 0.0).then_some(medium),
                     priority: interior.priority,
+                    abbe: if interior.dispersion > 0.0 {
+                        20.0 / interior.dispersion
+                    } else {
+                        f32::INFINITY
+                    },
                 });
                 self.list.len() - 1
             }
@@ -207,10 +238,27 @@ impl Volumes {
         best
     }
 
-    /// Index of refraction where a ray with stack `s` travels (1 outside every volume).
+    /// True when some volume's index varies with wavelength.
     #[inline]
-    pub fn ior(&self, s: &MediumStack) -> f32 {
-        self.owner(s).map_or(1.0, |v| self.list[v as usize].ior)
+    pub fn any_dispersive(&self) -> bool {
+        self.list.iter().any(Volume::disperses)
+    }
+
+    /// True when the hit on `surface` from side `front` by a ray with stack `s` is an
+    /// interface with a dispersive volume on either side: an RGB path takes one wavelength
+    /// there before [`Self::crossing`].
+    #[inline]
+    pub fn disperses_at(&self, s: &MediumStack, surface: u32, front: bool) -> bool {
+        let Some(Some(v)) = self.of_surface.get(surface as usize) else {
+            return false;
+        };
+        let disperses = |o: Option<VolumeId>| o.is_some_and(|o| self.list[o as usize].disperses());
+        match self.boundary(s, surface, front, Wavelength::Rgb) {
+            Some(Boundary::Interface { beyond, .. }) => {
+                disperses(Some(*v)) || disperses(self.owner(s)) || disperses(self.owner(&beyond))
+            }
+            _ => false,
+        }
     }
 
     /// The medium a ray with stack `s` travels through: its owner's (`None` if clear), or
@@ -224,34 +272,35 @@ impl Volumes {
     }
 
     /// [`Self::boundary`] as the passes use it: the relative index η_t / η_i of the surface
-    /// seen from the side `front` and the stack past it, or `Err` with the stack to go on
-    /// straight with (a false hit). A surface that bounds no volume is not transmissive
-    /// (every glass bounds one): η = 1 there, unused.
+    /// seen from the side `front` by a path carrying `w` and the stack past it, or `Err`
+    /// with the stack to go on straight with (a false hit). A surface that bounds no volume
+    /// is not transmissive (every glass bounds one): η = 1 there, unused.
     #[inline]
     pub fn crossing(
         &self,
         s: &MediumStack,
         surface: u32,
         front: bool,
+        w: Wavelength,
     ) -> Result<(f32, MediumStack), MediumStack> {
-        match self.boundary(s, surface, front) {
+        match self.boundary(s, surface, front, w) {
             Some(Boundary::Interface { eta, beyond }) => Ok((eta, beyond)),
             Some(Boundary::Pass(beyond)) => Err(beyond),
             None => Ok((1.0, *s)),
         }
     }
 
-    /// What a ray with stack `s` meets at a hit on surface record `surface` from its front
-    /// (`front`: the normal's side, the outside) or back; `None` when the surface bounds no
-    /// volume.
+    /// What a ray with stack `s` carrying `w` meets at a hit on surface record `surface`
+    /// from its front (`front`: the normal's side, the outside) or back; `None` when the
+    /// surface bounds no volume.
     #[inline]
-    pub fn boundary(&self, s: &MediumStack, surface: u32, front: bool) -> Option<Boundary> {
+    pub fn boundary(&self, s: &MediumStack, surface: u32, front: bool, w: Wavelength) -> Option<Boundary> {
         let v = (*self.of_surface.get(surface as usize)?)?;
         let here = self.owner(s);
         let carried = s.contains(v);
         let beyond = if front { s.entered(v) } else { s.without(v) };
         let there = self.owner(&beyond);
-        let ior = |o: Option<VolumeId>| o.map_or(1.0, |o| self.list[o as usize].ior);
+        let ior = |o: Option<VolumeId>| o.map_or(1.0, |o| self.list[o as usize].ior_at(w));
         if !front && !carried {
             // Leaving a volume the ray did not know it was in: an interface unless a
             // higher-priority volume owns the ray's place.
@@ -259,7 +308,7 @@ impl Volumes {
             return Some(match here {
                 Some(h) if self.list[h as usize].priority > mine => Boundary::Pass(beyond),
                 _ => Boundary::Interface {
-                    eta: ior(here) / self.list[v as usize].ior,
+                    eta: ior(here) / self.list[v as usize].ior_at(w),
                     beyond,
                 },
             });
@@ -277,6 +326,8 @@ impl Volumes {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const W: Wavelength = Wavelength::Rgb;
 
     fn glass(ior: f32) -> Material {
         Material::Glass {
@@ -308,18 +359,18 @@ mod tests {
     fn a_liquid_overlapping_its_higher_priority_glass_meets_it_where_the_glass_ends() {
         let v = glass_and_liquid(1);
         // Air -> glass wall: 1.5 / 1.
-        let (eta, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, true));
+        let (eta, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, true, W));
         assert!((eta - 1.5).abs() < 1e-6);
         // Inside the wall the liquid's surface is a false hit (the glass owns the overlap).
-        let Some(Boundary::Pass(s)) = v.boundary(&s, 1, true) else {
+        let Some(Boundary::Pass(s)) = v.boundary(&s, 1, true, W) else {
             panic!("the liquid's surface inside the glass must be a false hit")
         };
         // The glass's inner wall: glass -> liquid, 1.33 / 1.5; the ray is in the liquid.
-        let (eta, s) = interface(v.boundary(&s, 0, false));
+        let (eta, s) = interface(v.boundary(&s, 0, false, W));
         assert!((eta - 1.33 / 1.5).abs() < 1e-6);
         assert_eq!(v.owner(&s), Some(1));
         // Its free surface: liquid -> air.
-        let (eta, s) = interface(v.boundary(&s, 1, false));
+        let (eta, s) = interface(v.boundary(&s, 1, false, W));
         assert!((eta - 1.0 / 1.33).abs() < 1e-6);
         assert!(s.is_empty());
     }
@@ -327,26 +378,26 @@ mod tests {
     #[test]
     fn equal_priorities_give_the_overlap_to_the_volume_entered_last() {
         let v = glass_and_liquid(0);
-        let (_, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, true));
-        let (eta, s) = interface(v.boundary(&s, 1, true));
+        let (_, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, true, W));
+        let (eta, s) = interface(v.boundary(&s, 1, true, W));
         assert!((eta - 1.33 / 1.5).abs() < 1e-6);
-        assert!(matches!(v.boundary(&s, 0, false), Some(Boundary::Pass(_))));
+        assert!(matches!(v.boundary(&s, 0, false, W), Some(Boundary::Pass(_))));
     }
 
     #[test]
     fn overlapping_copies_of_one_volume_are_their_union_and_unknown_backs_are_exits() {
         let v = glass_and_liquid(0);
-        let (_, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, true));
+        let (_, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, true, W));
         // A second copy of the glass entered from inside the first: no interface.
-        let Some(Boundary::Pass(s2)) = v.boundary(&s, 0, true) else {
+        let Some(Boundary::Pass(s2)) = v.boundary(&s, 0, true, W) else {
             panic!("entering an overlapping copy must pass")
         };
-        let Some(Boundary::Pass(s3)) = v.boundary(&s2, 0, false) else {
+        let Some(Boundary::Pass(s3)) = v.boundary(&s2, 0, false, W) else {
             panic!("leaving one copy inside the other must pass")
         };
         assert_eq!(s3, s);
         // A ray that starts inside (empty stack) and meets the back leaves the glass.
-        let (eta, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, false));
+        let (eta, s) = interface(v.boundary(&MediumStack::OUTSIDE, 0, false, W));
         assert!((eta - 1.0 / 1.5).abs() < 1e-6 && s.is_empty());
     }
 }

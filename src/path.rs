@@ -48,6 +48,7 @@ use crate::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
 use crate::nested::MediumStack;
 use crate::rng::Rng;
 use crate::sampling::{Distribution1D, cosine_hemisphere};
+use crate::spectral::{Wavelength, WavelengthSampling};
 
 /// Vertices after which Russian roulette may end a path (pbrt-v4 and the shared
 /// references start it after a few bounces so short paths keep their full weight).
@@ -68,6 +69,12 @@ pub struct PathTracer<'a> {
     tri_emitter: Vec<(u32, u32)>,
     /// The volumes camera rays start in.
     start: MediumStack,
+    /// Paths take one wavelength at dispersive interfaces.
+    spectral: bool,
+    /// Paths take one wavelength at the camera.
+    everywhere: bool,
+    /// How they pick it.
+    wavelengths: WavelengthSampling,
 }
 
 /// Power heuristic (β = 2) weight of a strategy with pdf `a` against one with pdf `b`.
@@ -106,6 +113,21 @@ impl<'a> PathTracer<'a> {
             light_pick: Distribution1D::new(&weights),
             tri_emitter,
             start: MediumStack::OUTSIDE,
+            spectral: false,
+            everywhere: false,
+            wavelengths: WavelengthSampling::Visible,
+        }
+    }
+
+    /// The same tracer with spectral transport ([`crate::spectral`]): paths take one
+    /// wavelength (picked by `wavelengths`) at dispersive interfaces when `on`, at the
+    /// camera when `everywhere` too.
+    pub fn spectral(self, on: bool, everywhere: bool, wavelengths: WavelengthSampling) -> Self {
+        Self {
+            spectral: on,
+            everywhere: on && everywhere,
+            wavelengths,
+            ..self
         }
     }
 
@@ -125,6 +147,16 @@ impl<'a> PathTracer<'a> {
         // past the first diffuse point (and through mirrors and glass since), or settled.
         let mut class = Classify::Camera;
         let mut beta = Spectrum::ONE;
+        // What the path carries: RGB, or one wavelength past a dispersive interface.
+        let mut wl = Wavelength::Rgb;
+        // What roulette scales β by: the density of the path's wavelength, so a β carrying
+        // 1/p(λ) (hundreds) does not pin the survival probability at its cap.
+        let mut rr_scale = 1.0f32;
+        if self.everywhere {
+            let u = rng.uniform();
+            (wl, beta) = Wavelength::split_throughput(beta, u, self.wavelengths);
+            rr_scale = self.wavelengths.sample(u).1;
+        }
         // (η_t/η_i)² of every refraction so far: Russian roulette looks at the throughput
         // without the radiance scaling, which the way back out undoes.
         let mut eta_scale = 1.0f32;
@@ -145,7 +177,12 @@ impl<'a> PathTracer<'a> {
             }
             // ---- The segment: a free flight through its medium (Beer-Lambert where nothing
             // scatters) ----
-            match self.geom.volumes.medium(&stack, self.medium) {
+            match self
+                .geom
+                .volumes
+                .medium(&stack, self.medium)
+                .map(|m| m.seen_by(wl))
+            {
                 Some(m) if m.sigma_s.max_element() <= 0.0 => beta *= m.transmittance(t_hit),
                 Some(m) => {
                     // The medium's own channel-mixture free flight, as the photon pass.
@@ -157,15 +194,15 @@ impl<'a> PathTracer<'a> {
                         let c = class.at_medium_collision();
                         class = Classify::Settled(c);
                         let x = o + d * t;
-                        out.light[c as usize] += beta
-                            * self.next_event(x, x, None, &stack, rng, |wi| {
-                                let p = henyey_greenstein(wi.dot(d), m.g);
-                                (Spectrum::splat(p), p)
-                            });
+                        let ne = self.next_event(x, x, None, (&stack, wl), rng, |wi| {
+                            let p = henyey_greenstein(wi.dot(d), m.g);
+                            (Spectrum::splat(p), p)
+                        });
+                        out.light[c as usize] += wl.weigh(beta, ne);
                         let wi = sample_henyey_greenstein(d, m.g, rng.uniform2());
                         prev = Some((x, henyey_greenstein(wi.dot(d), m.g)));
                         (o, d) = (x, wi);
-                        if !roulette(&mut beta, eta_scale, depth, rng) {
+                        if !roulette(&mut beta, eta_scale * rr_scale, depth, rng) {
                             break;
                         }
                         continue;
@@ -185,9 +222,19 @@ impl<'a> PathTracer<'a> {
             let wo = -d;
             let front = wo.dot(sp.ng) >= 0.0;
             let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
-            // The interface's relative index and the volumes past it; a false hit (a
-            // volume's boundary inside a higher-priority one) is crossed without interacting.
-            let (eta, beyond) = match self.geom.volumes.crossing(&stack, sp.surface, front) {
+            // An RGB path meeting a dispersive interface takes one wavelength here.
+            if self.spectral
+                && wl == Wavelength::Rgb
+                && self.geom.volumes.disperses_at(&stack, sp.surface, front)
+            {
+                let u = rng.uniform();
+                (wl, beta) = Wavelength::split_throughput(beta, u, self.wavelengths);
+                rr_scale = self.wavelengths.sample(u).1;
+            }
+            // The interface's relative index (at the path's wavelength) and the volumes past
+            // it; a false hit (a volume's boundary inside a higher-priority one) is crossed
+            // without interacting.
+            let (eta, beyond) = match self.geom.volumes.crossing(&stack, sp.surface, front, wl) {
                 Ok(c) => c,
                 Err(passed) => {
                     stack = passed;
@@ -210,7 +257,7 @@ impl<'a> PathTracer<'a> {
                     }
                     _ => 1.0,
                 };
-                out.light[class.of_emitter() as usize] += beta * le * w;
+                out.light[class.of_emitter() as usize] += wl.weigh(beta, le * w);
             }
             // A surface's diffuse part gets next-event estimation; then the path takes its
             // diffuse part with probability p_d (1 for a Lambertian surface, 0 for mirrors
@@ -236,17 +283,17 @@ impl<'a> PathTracer<'a> {
                 let nee = match class {
                     Classify::Camera if prefix => PathClass::Emission,
                     Classify::Camera => {
-                        out.albedo += beta * m.albedo(wo.dot(ns));
+                        out.albedo += wl.weigh(beta, m.albedo(wo.dot(ns)));
                         PathClass::Direct
                     }
                     Classify::Visible { .. } => PathClass::Indirect,
                     Classify::Settled(c) => c,
                 };
-                out.light[nee as usize] += beta
-                    * self.next_event(sp.p, origin(ns), Some(ng), &stack, rng, |wi| {
-                        let f = m.f_glossy(wo, wi, ns, eta, mode) * wi.dot(ns).abs();
-                        (f, m.pdf_glossy(wo, wi, ns, eta))
-                    });
+                let ne = self.next_event(sp.p, origin(ns), Some(ng), (&stack, wl), rng, |wi| {
+                    let f = m.f_glossy(wo, wi, ns, eta, mode) * wi.dot(ns).abs();
+                    (f, m.pdf_glossy(wo, wi, ns, eta))
+                });
+                out.light[nee as usize] += wl.weigh(beta, ne);
                 let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode)
                 else {
                     break;
@@ -257,7 +304,7 @@ impl<'a> PathTracer<'a> {
                     Classify::Visible { .. } => Classify::Settled(PathClass::Indirect),
                     settled => settled,
                 };
-                beta *= s.weight;
+                beta *= wl.tint(s.weight);
                 // Next-event estimation samples lights on the viewer's side only: a refracted
                 // ray that meets an emitter is the one strategy for that light (weight 1).
                 prev = (!s.transmitted).then_some((sp.p, s.pdf));
@@ -266,7 +313,7 @@ impl<'a> PathTracer<'a> {
                     eta_scale *= eta * eta;
                 }
                 (o, d) = (origin(s.wi), s.wi);
-                if !roulette(&mut beta, eta_scale, depth, rng) {
+                if !roulette(&mut beta, eta_scale * rr_scale, depth, rng) {
                     break;
                 }
                 continue;
@@ -275,17 +322,17 @@ impl<'a> PathTracer<'a> {
                 // ---- Next-event estimation ----
                 let nee = match class {
                     Classify::Camera => {
-                        out.albedo += beta * albedo;
+                        out.albedo += wl.weigh(beta, albedo);
                         PathClass::Direct
                     }
                     Classify::Visible { .. } => PathClass::Indirect,
                     Classify::Settled(c) => c,
                 };
-                out.light[nee as usize] += beta * albedo / PI
-                    * self.next_event(sp.p, origin(ns), Some(ng), &stack, rng, |wi| {
-                        let cos = wi.dot(ns).max(0.0);
-                        (Spectrum::splat(cos), p_diffuse * cos / PI)
-                    });
+                let ne = self.next_event(sp.p, origin(ns), Some(ng), (&stack, wl), rng, |wi| {
+                    let cos = wi.dot(ns).max(0.0);
+                    (Spectrum::splat(cos), p_diffuse * cos / PI)
+                });
+                out.light[nee as usize] += wl.weigh(beta, albedo / PI * ne);
             }
             let diffuse_lobe = p_diffuse >= 1.0 || (p_diffuse > 0.0 && rng.uniform() < p_diffuse);
             if diffuse_lobe {
@@ -299,7 +346,7 @@ impl<'a> PathTracer<'a> {
                 if wi.dot(ng) <= 0.0 {
                     break;
                 }
-                beta *= albedo / p_diffuse;
+                beta *= wl.tint(albedo) / p_diffuse;
                 prev = Some((sp.p, p_diffuse * wi.dot(ns) / PI));
                 (o, d) = (origin(wi), wi);
             } else {
@@ -308,7 +355,7 @@ impl<'a> PathTracer<'a> {
                 else {
                     break;
                 };
-                beta *= s.weight / (1.0 - p_diffuse);
+                beta *= wl.tint(s.weight) / (1.0 - p_diffuse);
                 if let Classify::Visible { .. } = class {
                     class = Classify::Visible { specular: true };
                 }
@@ -319,7 +366,7 @@ impl<'a> PathTracer<'a> {
                 prev = None;
                 (o, d) = (self.geom.spawn(sp.origin(), ng, s.wi), s.wi);
             }
-            if !roulette(&mut beta, eta_scale, depth, rng) {
+            if !roulette(&mut beta, eta_scale * rr_scale, depth, rng) {
                 break;
             }
         }
@@ -332,15 +379,16 @@ impl<'a> PathTracer<'a> {
     /// ρ/π; f_r |cos θ| for a glossy one; the phase function in the medium) and its
     /// sampling pdf for the MIS weight. `surface` is the geometric normal turned to the
     /// viewer for surface points (`None` for medium points), `stack` the volumes the point
-    /// is in (the shadow ray crosses their medium: it reaches a light only where no
-    /// boundary lies between, a transmissive surface blocking it).
+    /// is in (the shadow ray crosses their medium, seen at the wavelength `wl` carries: it
+    /// reaches a light only where no boundary lies between, a transmissive surface
+    /// blocking it).
     #[inline]
     fn next_event(
         &self,
         at: Vec3,
         origin: Vec3,
         surface: Option<Vec3>,
-        stack: &MediumStack,
+        (stack, wl): (&MediumStack, Wavelength),
         rng: &mut Rng,
         scatter: impl Fn(Vec3) -> (Spectrum, f32),
     ) -> Spectrum {
@@ -366,7 +414,7 @@ impl<'a> PathTracer<'a> {
             .geom
             .volumes
             .medium(stack, self.medium)
-            .map_or(Spectrum::ONE, |m| m.transmittance(ls.dist));
+            .map_or(Spectrum::ONE, |m| m.seen_by(wl).transmittance(ls.dist));
         let w = power_heuristic(pick * ls.pdf, pdf_s);
         tr * ls.li_over_pdf * (f * w / pick)
     }

@@ -13,6 +13,7 @@ use bevy_ecs::prelude::Resource;
 use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
+use crate::spectral::Wavelength;
 
 /// How a map's photons are stored: its name and what its direction column holds. Flag
 /// bits are defined per layout too ([`flags::surface`], [`flags::volume`]).
@@ -91,6 +92,10 @@ impl<M: PhotonPass> VolumeScatter<M> {
 /// Bit flags of a stored photon, defined per kind of map: a surface map's bits and the
 /// volume map's mean different things (and overlap).
 pub mod flags {
+    /// The photon carries one wavelength (`StoredPhotons::lambda`) and its power in every
+    /// channel, in either layout.
+    pub const SPECTRAL: u8 = 1 << 0;
+
     /// Flags of surface photons (the global and caustic maps).
     pub mod surface {
         /// Stored at the first surface hit after leaving the light (direct illumination).
@@ -189,6 +194,9 @@ pub struct StoredPhotons<M: MapLayout> {
     pub dir: Vec<Vec3>,
     /// [`flags`] bits.
     pub flags: Vec<u8>,
+    /// Wavelength of each photon, nm (0 for RGB photons); empty while every photon is RGB,
+    /// so scenes without spectral transport keep no such column.
+    pub lambda: Vec<f32>,
     _kind: PhantomData<M>,
 }
 
@@ -199,6 +207,7 @@ impl<M: MapLayout> Default for StoredPhotons<M> {
             power: Vec::new(),
             dir: Vec::new(),
             flags: Vec::new(),
+            lambda: Vec::new(),
             _kind: PhantomData,
         }
     }
@@ -215,19 +224,73 @@ impl<M: MapLayout> StoredPhotons<M> {
         self.position.is_empty()
     }
 
-    /// Appends one photon arriving from `wi` on a surface of normal `normal` (keeping the
-    /// one of them the map uses).
+    /// Appends one RGB photon arriving from `wi` on a surface of normal `normal` (keeping
+    /// the one of them the map uses).
     #[inline]
     pub fn push(&mut self, position: Vec3, power: Spectrum, wi: Vec3, normal: Vec3, flag: u8) {
-        self.position.push(position);
-        self.power.push(power);
+        self.push_carrying(position, power, wi, normal, flag, Wavelength::Rgb);
+    }
+
+    /// [`Self::push`] for a photon carrying `w`: one of a single wavelength is flagged
+    /// [`flags::SPECTRAL`] and keeps its wavelength.
+    #[inline]
+    pub fn push_carrying(
+        &mut self,
+        position: Vec3,
+        power: Spectrum,
+        wi: Vec3,
+        normal: Vec3,
+        flag: u8,
+        w: Wavelength,
+    ) {
         let normal_kept = M::KEEPS_NORMAL && flag & flags::surface::INCIDENT == 0;
         self.dir.push(if normal_kept { normal } else { wi });
-        self.flags.push(flag);
+        match w.nm() {
+            Some(l) => {
+                self.lambda.resize(self.position.len(), 0.0);
+                self.lambda.push(l);
+                self.flags.push(flag | flags::SPECTRAL);
+            }
+            None => {
+                if !self.lambda.is_empty() {
+                    self.lambda.push(0.0);
+                }
+                self.flags.push(flag);
+            }
+        }
+        self.position.push(position);
+        self.power.push(power);
+    }
+
+    /// What photon `i` carries.
+    #[inline]
+    pub fn wavelength(&self, i: usize) -> Wavelength {
+        match self.lambda.get(i) {
+            Some(&l) if l > 0.0 => Wavelength::Nm(l),
+            _ => Wavelength::Rgb,
+        }
+    }
+
+    /// Copies every photon of `other` to the end of `self`, wavelengths included.
+    pub fn extend_from(&mut self, other: &Self) {
+        if !other.lambda.is_empty() || !self.lambda.is_empty() {
+            self.lambda.resize(self.position.len(), 0.0);
+            self.lambda.extend_from_slice(&other.lambda);
+            self.lambda.resize(self.position.len() + other.len(), 0.0);
+        }
+        self.position.extend_from_slice(&other.position);
+        self.power.extend_from_slice(&other.power);
+        self.dir.extend_from_slice(&other.dir);
+        self.flags.extend_from_slice(&other.flags);
     }
 
     /// Moves every photon of `other` to the end of `self`.
     pub fn append(&mut self, mut other: Self) {
+        if !other.lambda.is_empty() || !self.lambda.is_empty() {
+            self.lambda.resize(self.position.len(), 0.0);
+            other.lambda.resize(other.position.len(), 0.0);
+            self.lambda.append(&mut other.lambda);
+        }
         self.position.append(&mut other.position);
         self.power.append(&mut other.power);
         self.dir.append(&mut other.dir);
@@ -241,6 +304,7 @@ impl<M: MapLayout> StoredPhotons<M> {
             power: Vec::with_capacity(n),
             dir: Vec::with_capacity(n),
             flags: Vec::with_capacity(n),
+            lambda: Vec::new(),
             _kind: PhantomData,
         }
     }
@@ -282,6 +346,28 @@ pub fn decode_rgbe(v: u32) -> Spectrum {
         ((v >> 8) & 0xff) as f32 * f,
         ((v >> 16) & 0xff) as f32 * f,
     )
+}
+
+/// A single-wavelength photon in the four bytes of an RGBE power: its wavelength in the
+/// low 16 bits (360-830 nm in steps of 0.0072 nm) and its power with an 8-bit mantissa
+/// and exponent above (rounded up with probability of its fraction `u`, as
+/// [`encode_rgbe`], so exact in expectation).
+#[inline]
+pub fn encode_spectral(lambda: f32, power: f32, u: f32) -> u32 {
+    use crate::spectral::{LAMBDA_MAX, LAMBDA_MIN};
+    let t = ((lambda - LAMBDA_MIN) / (LAMBDA_MAX - LAMBDA_MIN)).clamp(0.0, 1.0);
+    let l = (t * u16::MAX as f32).round() as u32;
+    let e = encode_rgbe(Spectrum::new(power, 0.0, 0.0), u);
+    l | ((e & 0xff) << 16) | (e & 0xff00_0000)
+}
+
+/// Inverse of [`encode_spectral`]: (wavelength nm, power W).
+#[inline]
+pub fn decode_spectral(v: u32) -> (f32, f32) {
+    use crate::spectral::{LAMBDA_MAX, LAMBDA_MIN};
+    let lambda = LAMBDA_MIN + (v & 0xffff) as f32 / u16::MAX as f32 * (LAMBDA_MAX - LAMBDA_MIN);
+    let power = decode_rgbe(((v >> 16) & 0xff) | (v & 0xff00_0000)).x;
+    (lambda, power)
 }
 
 /// The dither [`encode_rgbe`] uses for photon `i`: a uniform number in [0, 1) from a hash
@@ -358,6 +444,22 @@ mod tests {
             (fixed.x / c.x - 1.0).abs() > 1e-3,
             "one rounding would be visible: {fixed}"
         );
+    }
+
+    #[test]
+    fn spectral_photons_keep_their_wavelength_and_power() {
+        for (l, p) in [(360.0, 1e-6), (486.13, 0.25), (656.27, 3.0), (830.0, 1e3)] {
+            let (dl, dp) = decode_spectral(encode_spectral(l, p, 0.5));
+            assert!((dl - l).abs() < 0.01, "{l} -> {dl}");
+            assert!((dp / p - 1.0).abs() < 0.01, "{p} -> {dp}");
+        }
+        // Exact in expectation, as RGBE.
+        let n = 1 << 14;
+        let mean: f64 = (0..n)
+            .map(|i| decode_spectral(encode_spectral(550.0, 0.123_456, rgbe_dither(i))).1 as f64)
+            .sum::<f64>()
+            / n as f64;
+        assert!((mean / 0.123_456 - 1.0).abs() < 3e-4, "{mean}");
     }
 
     #[test]

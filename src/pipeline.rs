@@ -122,7 +122,9 @@ pub fn map_emitted<M: PhotonPass>(rays: Option<Res<PhotonRays<M>>>) -> bool {
     rays.is_some()
 }
 
-/// Run condition: final gathering uses precomputed irradiance and the global map exists.
+/// Run condition: final gathering uses precomputed irradiance and the global map exists,
+/// holding no single-wavelength photon (a cached irradiance could not apply the gather
+/// hit's reflectance at each photon's wavelength, nor keep negative channels).
 pub fn precomputed_irradiance_enabled(
     settings: Res<RenderSettings>,
     map: Option<Res<PhotonMap<Global>>>,
@@ -130,7 +132,7 @@ pub fn precomputed_irradiance_enabled(
 ) -> bool {
     settings.irradiance_stride > 0
         && settings.gather_rays > 0
-        && map.is_some_and(|m| !m.is_empty())
+        && map.is_some_and(|m| !m.is_empty() && !m.has_spectral())
         && effects.is_some_and(|e| e.indirect_diffuse.on)
 }
 

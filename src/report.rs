@@ -169,8 +169,8 @@ pub struct RenderStats {
     pub light_coverage: Vec<(String, f64, f64)>,
     /// Which optional effects ran, with the reason.
     pub effects: Vec<(String, String)>,
-    /// Camera samples whose radiance had a NaN, infinite or negative channel (dropped from
-    /// the film).
+    /// Camera samples whose radiance had a NaN, infinite or (in an RGB render: single
+    /// wavelengths make negative channels) negative channel (dropped from the film).
     pub non_finite_samples: u64,
     /// Photon paths ended because their power turned NaN, infinite or negative (nothing of
     /// them stored from that vertex on), by map name.

@@ -77,6 +77,13 @@ pub struct RenderSettings {
     pub emission: Emission,
     /// Layers written beside the beauty ([`crate::aov`]). Default all.
     pub aov: crate::aov::AovMode,
+    /// Every photon and camera path carries one wavelength from its start
+    /// (`--spectral-everywhere`), not only past dispersive interfaces
+    /// ([`crate::spectral`]): for comparing spectral with RGB transport. Default off.
+    pub spectral_everywhere: bool,
+    /// How paths that take one wavelength pick it: by the eye's sensitivity, or always one
+    /// (`--wavelength NM`, a monochromatic render). Default the former.
+    pub wavelengths: crate::spectral::WavelengthSampling,
 }
 
 /// How emission aims photons at a map's targets.
@@ -160,6 +167,8 @@ impl Default for RenderSettings {
             progressive: None,
             emission: Emission::ProjectionMaps,
             aov: crate::aov::AovMode::All,
+            spectral_everywhere: false,
+            wavelengths: crate::spectral::WavelengthSampling::Visible,
         }
     }
 }
@@ -188,6 +197,11 @@ impl RenderSettings {
         }
         if self.max_depth == 0 {
             return bad("max depth must be at least 1");
+        }
+        if let crate::spectral::WavelengthSampling::Fixed(l) = self.wavelengths
+            && !(crate::spectral::LAMBDA_MIN..=crate::spectral::LAMBDA_MAX).contains(&l)
+        {
+            return bad("the wavelength must be within 360-830 nm");
         }
         if let Some(p) = &self.progressive {
             p.validate()?;

@@ -16,6 +16,7 @@ use crate::bsdf::Material;
 use crate::geometry::Origin;
 use crate::medium::Medium;
 use crate::nested::MediumStack;
+use crate::spectral::Wavelength;
 
 /// The pixels the render stage works on now: `count` pixels from index `first`
 /// (row-major, `y · width + x`), each with `spp` camera samples.
@@ -92,6 +93,10 @@ pub struct VisiblePoints {
     pub stack: Vec<[MediumStack; 2]>,
     /// Per visible point: the surface's material (diffuse, mixed or glossy).
     pub material: Vec<Material>,
+    /// Per visible point: what its path carries; for one wavelength, `weight` holds the
+    /// path's throughput at it over its density (every channel), and the point's RGB
+    /// estimates reach the film through [`Wavelength::weigh`].
+    pub wavelength: Vec<Wavelength>,
     /// Medium segments the camera paths crossed through scattering media.
     pub segments: MediumSegments,
 }
@@ -132,6 +137,8 @@ pub struct MediumSegments {
     /// It crosses the scene's medium, outside every volume (where shadow rays reach the
     /// lights).
     pub outside: Vec<bool>,
+    /// What its path carries (see [`VisiblePoints::wavelength`]).
+    pub wavelength: Vec<Wavelength>,
 }
 
 impl VisiblePoints {
@@ -153,6 +160,7 @@ impl VisiblePoints {
         self.eta.clear();
         self.stack.clear();
         self.material.clear();
+        self.wavelength.clear();
         let s = &mut self.segments;
         s.sample.clear();
         s.key.clear();
@@ -162,6 +170,7 @@ impl VisiblePoints {
         s.length.clear();
         s.medium.clear();
         s.outside.clear();
+        s.wavelength.clear();
     }
 
     /// Visible points in the tile.
@@ -199,6 +208,7 @@ impl VisiblePoints {
         self.eta.append(&mut other.eta);
         self.stack.append(&mut other.stack);
         self.material.append(&mut other.material);
+        self.wavelength.append(&mut other.wavelength);
         let (s, o) = (&mut self.segments, &mut other.segments);
         s.sample.extend(o.sample.drain(..).map(|x| x + base));
         s.key.append(&mut o.key);
@@ -208,6 +218,7 @@ impl VisiblePoints {
         s.length.append(&mut o.length);
         s.medium.append(&mut o.medium);
         s.outside.append(&mut o.outside);
+        s.wavelength.append(&mut o.wavelength);
     }
 }
 

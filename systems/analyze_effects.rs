@@ -12,7 +12,9 @@
 //!   glass (cosine probe rays from a sample of diffuse triangles reach a diffuse surface);
 //! * media: a scene medium with σ_t > 0 is present, or a closed mesh's inside scatters;
 //! * glass absorption: some glass has a non-zero absorption coefficient;
-//! * dispersion: no material is dispersive (not modelled);
+//! * dispersion (spectral transport, [`crate::spectral`]): a volume's index varies with
+//!   wavelength (`KHR_materials_dispersion`; the reason says whether probe rays from a
+//!   light reach its surface first, as for caustics), or `--spectral-everywhere` asks;
 //! * and, for the report only, the volumes closed transmissive meshes bound
 //!   ([`crate::nested`]): ior, what fills them, priority.
 
@@ -45,6 +47,7 @@ pub fn analyze_scene_effects(
     projection: Res<ProjectionMaps>,
     medium: Option<Res<Medium>>,
     overrides: Option<Res<EffectOverrides>>,
+    settings: Option<Res<crate::settings::RenderSettings>>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
@@ -59,7 +62,7 @@ pub fn analyze_scene_effects(
         Effect::off("no light has power")
     } else if !aimed {
         Effect::off("no light's projection map reaches a specular object")
-    } else if !light_reaches_specular(&geom, &lights, &projection) {
+    } else if !light_reaches(&geom, &lights, &projection, |_| true) {
         Effect::off("no light reaches a specular surface")
     } else {
         Effect::on(format!("{} specular object(s) lit", geom.specular_bounds.len()))
@@ -95,7 +98,44 @@ pub fn analyze_scene_effects(
     } else {
         Effect::off("no absorbing glass")
     };
-    let dispersion = Effect::off("no dispersive material (RGB transport, no spectral sampling)");
+    let dispersive: Vec<f32> = geom
+        .volumes
+        .list
+        .iter()
+        .filter(|v| v.disperses())
+        .map(|v| v.abbe)
+        .collect();
+    let disperses = |surface: u32| {
+        geom.volumes
+            .of_surface
+            .get(surface as usize)
+            .copied()
+            .flatten()
+            .is_some_and(|v| geom.volumes.list[v as usize].disperses())
+    };
+    let everywhere = settings.is_some_and(|s| s.spectral_everywhere);
+    let dispersion = if everywhere {
+        Effect::on("--spectral-everywhere: every photon and camera path carries one wavelength")
+    } else if dispersive.is_empty() {
+        Effect::off("no dispersive material (RGB transport, no spectral sampling)")
+    } else {
+        // On whether lit or only seen: a camera path through the glass disperses too.
+        let lit = caustics.on && light_reaches(&geom, &lights, &projection, disperses);
+        Effect::on(format!(
+            "{} dispersive volume(s) {} (Abbe number {}): paths take one wavelength at their interfaces",
+            dispersive.len(),
+            if lit {
+                "lit"
+            } else {
+                "(no light reaches them directly)"
+            },
+            dispersive
+                .iter()
+                .map(|v| format!("{v:.1}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    };
     let mut effects = Effects {
         caustics,
         indirect_diffuse,
@@ -124,7 +164,12 @@ pub fn analyze_scene_effects(
                     Some(m) if m.sigma_s.max_element() > 0.0 => "scattering",
                     Some(_) => "absorbing",
                 };
-                format!("ior {} {inside} priority {}", v.ior, v.priority)
+                let abbe = if v.disperses() {
+                    format!(" Abbe {:.1}", v.abbe)
+                } else {
+                    String::new()
+                };
+                format!("ior {}{abbe} {inside} priority {}", v.ior, v.priority)
             })
             .collect();
         stats.effects.push((
@@ -141,8 +186,14 @@ pub fn analyze_scene_effects(
 }
 
 /// Probe rays from every emitter whose caustic projection map marks a cell, from its
-/// emission origins towards every specular object: does one hit a specular surface first?
-fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet, projection: &ProjectionMaps) -> bool {
+/// emission origins towards every specular object: does one hit a specular surface
+/// (whose record index passes `accept`) first?
+fn light_reaches(
+    geom: &SceneGeometry,
+    lights: &LightSet,
+    projection: &ProjectionMaps,
+    accept: impl Fn(u32) -> bool,
+) -> bool {
     for (emitter, proj) in lights.emitters.iter().zip(&projection.caustic) {
         if proj.coverage <= 0.0 {
             continue;
@@ -166,7 +217,7 @@ fn light_reaches_specular(geom: &SceneGeometry, lights: &LightSet, projection: &
                 }
                 if let Some(hit) = geom.intersect(ray.origin, d, f32::INFINITY) {
                     let sp = geom.surface_point(&hit);
-                    if geom.record(&sp).material.has_specular() {
+                    if geom.record(&sp).material.has_specular() && accept(sp.surface) {
                         return true;
                     }
                 }
@@ -212,7 +263,8 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     if !material.is_specular() {
                         return true;
                     }
-                    let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front) {
+                    let rgb = crate::spectral::Wavelength::Rgb;
+                    let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
                         Ok(c) => c,
                         Err(passed) => {
                             (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));

@@ -33,6 +33,7 @@ use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, mix64};
 use crate::sampling::cosine_hemisphere;
 use crate::settings::RenderSettings;
+use crate::spectral::Wavelength;
 
 /// Photons per work item; fixed, so the result does not depend on the thread count.
 const CHUNK: usize = 4096;
@@ -56,6 +57,9 @@ fn thin_half(vol: StoredPhotons<Volume>, seed: u64, stream: u64, level: u32) -> 
             out.power.push(vol.power[i] * 2.0);
             out.dir.push(vol.dir[i]);
             out.flags.push(vol.flags[i]);
+            if !vol.lambda.is_empty() {
+                out.lambda.push(vol.lambda[i]);
+            }
         }
     }
     out
@@ -290,6 +294,14 @@ struct PathContext<'a> {
     /// Seed and stream domain of the pass's random numbers.
     seed: u64,
     domain: Domain,
+    /// Photons take one wavelength at dispersive interfaces (the dispersion effect).
+    spectral: bool,
+    /// Every photon takes one wavelength at emission (`RenderSettings::spectral_everywhere`).
+    everywhere: bool,
+    /// Shift of the van der Corput sequence that picks the photons' wavelengths.
+    lambda_shift: f32,
+    /// How the wavelengths are picked.
+    wavelengths: crate::spectral::WavelengthSampling,
 }
 
 impl<'a> PathContext<'a> {
@@ -310,6 +322,17 @@ impl<'a> PathContext<'a> {
             } else {
                 Domain::GlobalPhotons
             },
+            spectral: crate::effects::spectral_enabled(effects),
+            everywhere: settings.spectral_everywhere,
+            wavelengths: settings.wavelengths,
+            lambda_shift: crate::spectral::sequence_shift(
+                settings.seed,
+                if M::CAUSTIC_PATHS_ONLY {
+                    Domain::CausticPhotons
+                } else {
+                    Domain::GlobalPhotons
+                },
+            ),
         }
     }
 
@@ -325,9 +348,25 @@ impl<'a> PathContext<'a> {
         fault: &mut Option<PhotonFault>,
     ) -> u64 {
         let mut rng = Rng::new(self.seed, self.domain, i as u64);
-        let photon = (rays.origin[i], rays.dir[i], rays.power[i]);
+        let u_lambda = crate::spectral::wavelength_u(self.lambda_shift, i as u64);
+        let (w, power) = if self.spectral && self.everywhere {
+            Wavelength::split_power(rays.power[i], u_lambda, self.wavelengths)
+        } else {
+            (Wavelength::Rgb, rays.power[i])
+        };
+        let photon = (rays.origin[i], rays.dir[i], power);
         let stack = rays.start_stack(i);
-        trace_path::<M, R>(self, photon, stack, &mut rng, out, vol, segment, fault)
+        trace_path::<M, R>(
+            self,
+            photon,
+            (w, u_lambda),
+            stack,
+            &mut rng,
+            out,
+            vol,
+            segment,
+            fault,
+        )
     }
 }
 
@@ -371,14 +410,17 @@ struct PhotonFault {
     power: Spectrum,
 }
 
-/// One photon path (origin, direction, power, starting in the volumes of `stack`: the
-/// medium it travels in); returns the number of segments traced.
+/// One photon path (origin, direction, power, carrying `w`, starting in the volumes of
+/// `stack`: the medium it travels in); returns the number of segments traced. An RGB
+/// photon takes the wavelength `sample_visible(u_lambda)` at its first dispersive
+/// interface.
 /// `segment` sees each segment's ray before it is traced. A power that turns NaN,
 /// infinite or negative ends the path, with the place in `fault`; nothing invalid is stored.
 #[allow(clippy::too_many_arguments)]
 fn trace_path<M: PhotonPass, R: InteractionRule>(
     ctx: &PathContext,
     (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
+    (mut w, u_lambda): (Wavelength, f32),
     mut stack: MediumStack,
     rng: &mut Rng,
     out: &mut StoredPhotons<M>,
@@ -412,7 +454,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
         // ---- The segment: free flight through the medium it is in (Beer-Lambert where
         // nothing scatters) ----
-        match geom.volumes.medium(&stack, ctx.medium) {
+        match geom.volumes.medium(&stack, ctx.medium).map(|m| m.seen_by(w)) {
             Some(m) if m.sigma_s.max_element() <= 0.0 => phi *= m.transmittance(t_hit),
             Some(m) => {
                 let (uc, u) = (rng.uniform(), rng.uniform());
@@ -432,19 +474,20 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                     if M::CAUSTIC_PATHS_ONLY {
                         // L S+ M: a volume caustic; anything else belongs to the global pass.
                         if volume_caustic {
-                            vol.push(x, phi_stored, -d, Vec3::ZERO, flags::surface::CAUSTIC);
+                            vol.push_carrying(x, phi_stored, -d, Vec3::ZERO, flags::surface::CAUSTIC, w);
                         }
                         return depth as u64 + 1;
                     }
                     // Not the first flight from the light (single scattering is ray-marched),
                     // and not a volume caustic when the caustic pass takes those.
                     if path_before > 0 && !(volume_caustic && ctx.volume_caustics_elsewhere) {
-                        vol.push(
+                        vol.push_carrying(
                             x,
                             phi_stored,
                             -d,
                             Vec3::ZERO,
                             flags::volume::with_order(medium_scatters),
+                            w,
                         );
                     }
                     let Some(scattered) = R::roulette(m.albedo(), phi_at, rng.uniform()) else {
@@ -478,9 +521,16 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         // Orient the frame to the side the photon arrives from.
         let wo = -d;
         let front = wo.dot(sp.ng) >= 0.0;
-        // The interface's relative index, and the volumes past it; a false hit (a volume's
-        // boundary inside a higher-priority one) is crossed without interacting.
-        let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front) {
+        // An RGB photon meeting a dispersive interface takes one wavelength here.
+        if ctx.spectral && w == Wavelength::Rgb && geom.volumes.disperses_at(&stack, sp.surface, front) {
+            (w, phi) = Wavelength::split_power(phi, u_lambda, ctx.wavelengths);
+            after = "choice of a wavelength";
+            check!(phi, depth + 1);
+        }
+        // The interface's relative index (at the photon's wavelength), and the volumes past
+        // it; a false hit (a volume's boundary inside a higher-priority one) is crossed
+        // without interacting.
+        let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, w) {
             Ok(c) => c,
             Err(passed) => {
                 stack = passed;
@@ -515,7 +565,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             };
             if M::CAUSTIC_PATHS_ONLY {
                 if specular_bounces > 0 && diffuse_bounces == 0 {
-                    out.push(sp.p, phi, wo, n_store, flags::surface::CAUSTIC | incident);
+                    out.push_carrying(sp.p, phi, wo, n_store, flags::surface::CAUSTIC | incident, w);
                 }
             } else {
                 let mut flag = if depth == 0 {
@@ -528,7 +578,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 if last_event_in_medium {
                     flag |= flags::surface::MEDIUM_LAST;
                 }
-                out.push(sp.p, phi, wo, n_store, flag | incident);
+                out.push_carrying(sp.p, phi, wo, n_store, flag | incident, w);
             }
         }
         if M::CAUSTIC_PATHS_ONLY && !material.has_specular() {
@@ -538,6 +588,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
         // reflectance, a mixed surface's s, a glossy BRDF's lobes' albedos at wo); glass
         // has s = 1, and Fresnel picks its lobe.
         let (d_part, s_part) = material.roulette_reflectances(wo, ns);
+        let (d_part, s_part) = (w.tint(d_part), w.tint(s_part));
         let Some((lobe, p_lobe)) = R::choose_lobe(d_part, s_part, phi, xi) else {
             return depth as u64 + 1;
         };
@@ -559,7 +610,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             ) else {
                 return depth as u64 + 1;
             };
-            phi = phi * s.weight / p_lobe;
+            phi = phi * w.tint(s.weight) / p_lobe;
             if s.transmitted {
                 stack = beyond;
             }
@@ -601,7 +652,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                     return depth as u64 + 1;
                 };
                 phi = match m {
-                    Material::Glass { .. } => phi * s.weight,
+                    Material::Glass { .. } => phi * w.tint(s.weight),
                     _ => phi * s_part / p_lobe,
                 };
                 if s.transmitted {

@@ -9,16 +9,27 @@ use bevy_ecs::prelude::*;
 
 use crate::kdtree::PhotonMap;
 use crate::photon::{Caustic, Global, MapLayout, StoredPhotons, Volume, VolumeScatter};
-use crate::report::{Stage, StageTimes};
+use crate::report::{RenderStats, Stage, StageTimes};
+use crate::settings::RenderSettings;
 
 /// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`].
 pub fn build_photon_map<M: MapLayout>(
     stored: Res<StoredPhotons<M>>,
+    settings: Res<RenderSettings>,
+    mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    commands.insert_resource(PhotonMap::<M>::build(&stored));
+    let map = PhotonMap::<M>::build(&stored);
+    let noted = stats.effects.iter().any(|(n, _)| n == "irradiance cache");
+    if M::NAME == Global::NAME && map.has_spectral() && settings.irradiance_stride > 0 && !noted {
+        stats.effects.push((
+            "irradiance cache".into(),
+            "off: the global map holds single-wavelength photons (gather hits apply their reflectance per photon)".into(),
+        ));
+    }
+    commands.insert_resource(map);
     times.record(Stage::BuildMap(M::NAME), start.elapsed());
 }
 
@@ -39,10 +50,7 @@ pub fn build_volume_map(
     .into_iter()
     .flatten()
     {
-        stored.position.extend_from_slice(&part.position);
-        stored.power.extend_from_slice(&part.power);
-        stored.dir.extend_from_slice(&part.dir);
-        stored.flags.extend_from_slice(&part.flags);
+        stored.extend_from(part);
     }
     commands.insert_resource(PhotonMap::<Volume>::build(&stored));
     commands.insert_resource(stored);

@@ -44,8 +44,18 @@ pub fn caustic_radiance<F: PhotonFilter>(
                     return glossy_radiance(&map, &g, 0, k, r2, &filter.0, scratch);
                 }
                 let (x, n) = (p.origin[i].p, p.n_surface[i]);
-                let e = irradiance(&map, x, n, search.k, search.max_r2, estimate, &filter.0, scratch);
-                p.material[i].diffuse_albedo() / PI * e
+                // ρ applied photon by photon: a single-wavelength photon by ρ at its wavelength.
+                let albedo = p.material[i].diffuse_albedo();
+                irradiance(
+                    &map,
+                    x,
+                    n,
+                    search.k,
+                    search.max_r2,
+                    (estimate, albedo),
+                    &filter.0,
+                    scratch,
+                ) / PI
             })
             .collect_into_vec(&mut out.values);
     }

@@ -20,7 +20,7 @@ use bevy_ecs::prelude::*;
 use crate::Spectrum;
 use crate::aov::{Aovs, PathClass, PixelSums, SampleValue};
 use crate::film::Film;
-use crate::math::is_valid_sample;
+use crate::math::is_valid_film_sample;
 use crate::report::{InvalidValue, RenderStats, Stage, StageTimes};
 use crate::settings::RenderSettings;
 use crate::visible::{CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints};
@@ -47,6 +47,7 @@ pub fn composite(
     points: Res<VisiblePoints>,
     columns: Columns,
     settings: Res<RenderSettings>,
+    effects: Option<Res<crate::effects::Effects>>,
     mut film: ResMut<Film>,
     mut aovs: Option<ResMut<Aovs>>,
     mut stats: ResMut<RenderStats>,
@@ -68,25 +69,29 @@ pub fn composite(
         .collect();
     for i in 0..p.len() {
         let (w, v) = (p.weight[i], &mut samples[p.sample[i] as usize]);
-        v.light[PathClass::Direct as usize] += w * columns.direct.get(i);
-        v.light[PathClass::Caustic as usize] += w * columns.caustic.get(i);
-        v.light[PathClass::Indirect as usize] += w * columns.indirect.get(i);
-        v.light[PathClass::Volume as usize] += w * columns.media.get(i);
-        v.albedo += w * p.material[i].albedo(p.wo[i].dot(p.ns[i]));
+        // RGB: w · L; one wavelength: the RGB estimate upsampled at it, onto the film.
+        let weigh = |l: Spectrum| p.wavelength[i].weigh(w, l);
+        v.light[PathClass::Direct as usize] += weigh(columns.direct.get(i));
+        v.light[PathClass::Caustic as usize] += weigh(columns.caustic.get(i));
+        v.light[PathClass::Indirect as usize] += weigh(columns.indirect.get(i));
+        v.light[PathClass::Volume as usize] += weigh(columns.media.get(i));
+        v.albedo += weigh(p.material[i].albedo(p.wo[i].dot(p.ns[i])));
     }
     let s = &p.segments;
     for i in 0..s.sample.len() {
+        let l = columns.in_scattered.values.get(i).copied().unwrap_or_default();
         samples[s.sample[i] as usize].light[PathClass::Volume as usize] +=
-            s.weight[i] * columns.in_scattered.values.get(i).copied().unwrap_or_default();
+            s.wavelength[i].weigh(s.weight[i], l);
     }
     let spp = tile.spp.max(1) as usize;
+    let spectral = crate::effects::spectral_enabled(effects.as_deref());
     let mut invalid = 0;
     for (n, pixel) in samples.chunks(spp).enumerate() {
         let index = p.sample_pixel[n * spp] as usize;
         let mut sums = PixelSums::default();
         for (j, v) in pixel.iter().enumerate() {
             let l = v.total();
-            if is_valid_sample(l) {
+            if is_valid_film_sample(l, spectral) {
                 sums.add(v, l);
             } else {
                 invalid += 1;

@@ -48,6 +48,8 @@ pub fn final_gather(
         medium: active_medium(medium.as_deref(), effects.as_deref()),
         search: searches.global,
         estimate: settings.global_estimate,
+        spectral: crate::effects::spectral_enabled(effects.as_deref()),
+        wavelengths: settings.wavelengths,
     };
     let interreflection = effects.as_ref().is_some_and(|e| e.indirect_diffuse.on);
     let p = &*points;
@@ -63,15 +65,15 @@ pub fn final_gather(
                     if let Some(g) = glossy {
                         return gather.global_glossy(&g, scratch);
                     }
-                    return albedo(i) / PI * gather.global_irradiance(p.origin[i].p, p.n_surface[i], scratch);
+                    return gather.global_irradiance(p.origin[i].p, p.n_surface[i], albedo(i), scratch) / PI;
                 }
                 let mut rng = Rng::new(settings.seed, Domain::FinalGather, p.key[i]);
                 if let Some(g) = glossy {
                     let at = (p.origin[i], p.ng[i], p.stack[i]);
-                    return gather.glossy(&g, at, settings.gather_rays, &mut rng, scratch);
+                    return gather.glossy(&g, at, p.wavelength[i], settings.gather_rays, &mut rng, scratch);
                 }
                 let at = (p.origin[i], p.ng[i], p.ns[i], p.stack[i][0]);
-                albedo(i) * gather.incident(at, settings.gather_rays, &mut rng, scratch)
+                albedo(i) * gather.incident(at, p.wavelength[i], settings.gather_rays, &mut rng, scratch)
             })
             .collect_into_vec(&mut out.values);
     }

@@ -74,8 +74,8 @@ pub fn march_media(
                     let last = flags::surface::MEDIUM_LAST;
                     return glossy_radiance(map, &q, last, g.k, g.max_r2, &Filter::None, scratch);
                 }
-                let e = medium_last_irradiance(map, p.origin[i].p, p.n_surface[i], g.k, g.max_r2, scratch);
-                p.material[i].diffuse_albedo() / PI * e
+                let (x, n, albedo) = (p.origin[i].p, p.n_surface[i], p.material[i].diffuse_albedo());
+                medium_last_irradiance(map, (x, n, albedo), g.k, g.max_r2, scratch) / PI
             })
             .collect_into_vec(&mut on_surfaces.values);
     }

@@ -22,7 +22,7 @@ use crate::aov::{AovMode, AovPixel, Aovs, PixelSums};
 use crate::film::Film;
 use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
-use crate::math::is_valid_sample;
+use crate::math::is_valid_film_sample;
 use crate::medium::Medium;
 use crate::path::PathTracer;
 use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
@@ -55,8 +55,12 @@ pub fn render_path_traced(
     let eye = camera
         .ray(0.5 * camera.width as f32, 0.5 * camera.height as f32)
         .0;
+    // The oracle disperses wherever the scene does (it runs no effect analysis).
+    let everywhere = settings.spectral_everywhere;
+    let spectral = everywhere || geom.volumes.any_dispersive();
     let tracer = PathTracer::new(&geom, &lights, medium.as_deref(), settings.max_depth)
-        .starting_in(geom.volumes_at(eye));
+        .starting_in(geom.volumes_at(eye))
+        .spectral(spectral, everywhere, settings.wavelengths);
     let (w, h) = (camera.width, camera.height);
     let spp = settings.spp;
     let side = (spp as f32).sqrt().floor().max(1.0) as u32;
@@ -81,7 +85,7 @@ pub fn render_path_traced(
                 let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
                 let v = tracer.radiance(o, d, &mut rng);
                 let l = v.total();
-                if !is_valid_sample(l) {
+                if !is_valid_film_sample(l, spectral) {
                     non_finite.fetch_add(1, Ordering::Relaxed);
                     let mut g = first_invalid.lock().expect("no panics while held");
                     let f = (index as u64, s, l);

@@ -52,7 +52,7 @@ pub fn precompute_irradiance(
                 stored.dir[i],
                 g.k,
                 g.max_r2,
-                settings.global_estimate,
+                (settings.global_estimate, crate::Spectrum::ONE),
                 &Filter::None,
                 scratch,
             )

@@ -50,6 +50,10 @@ pub fn trace_camera_paths(
                 .ray(0.5 * camera.width as f32, 0.5 * camera.height as f32)
                 .0,
         ),
+        spectral: crate::effects::spectral_enabled(effects.as_deref()),
+        everywhere: settings.spectral_everywhere,
+        lambda_shift: crate::spectral::sequence_shift(settings.seed, Domain::Pixel),
+        wavelengths: settings.wavelengths,
     };
     let spp = tile.spp;
     let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))

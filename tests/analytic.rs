@@ -75,7 +75,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
             Vec3::Y,
             2000,
             0.25,
-            Estimate::Sphere,
+            (Estimate::Sphere, Spectrum::ONE),
             &Filter::None,
             &mut scratch,
         );

@@ -52,7 +52,7 @@ fn compact_photons_change_the_estimate_by_under_half_a_percent() {
             nrm,
             50,
             r * r,
-            Estimate::Sphere,
+            (Estimate::Sphere, photonmap::Spectrum::ONE),
             &Filter::None,
             &mut scratch,
         );

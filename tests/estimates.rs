@@ -25,7 +25,17 @@ fn grid(stored: &mut StoredPhotons<Caustic>, z: f32, x_max: f32, wi: Vec3) {
 }
 
 fn estimate(map: &PhotonMap<Caustic>, p: Vec3, k: usize, est: Estimate, filter: Filter) -> f32 {
-    irradiance(map, p, Vec3::Z, k, 1.0, est, &filter, &mut KnnScratch::default()).x
+    irradiance(
+        map,
+        p,
+        Vec3::Z,
+        k,
+        1.0,
+        (est, photonmap::Spectrum::ONE),
+        &filter,
+        &mut KnnScratch::default(),
+    )
+    .x
 }
 
 #[test]
@@ -147,7 +157,19 @@ fn k_nearest_box_estimate_on_random_photons_is_k_over_k_minus_one_unless_the_bou
     let estimates = |filter: Filter, scratch: &mut KnnScratch| -> Vec<f64> {
         queries
             .iter()
-            .map(|&p| irradiance(&map, p, Vec3::Z, k, 1.0, Estimate::Sphere, &filter, scratch).x as f64)
+            .map(|&p| {
+                irradiance(
+                    &map,
+                    p,
+                    Vec3::Z,
+                    k,
+                    1.0,
+                    (Estimate::Sphere, photonmap::Spectrum::ONE),
+                    &filter,
+                    scratch,
+                )
+                .x as f64
+            })
             .collect()
     };
     check(

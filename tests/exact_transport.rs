@@ -119,7 +119,7 @@ fn photons_through_water_keep_their_flux() {
                 Vec3::Y,
                 2000,
                 0.04,
-                Estimate::Disk,
+                (Estimate::Disk, Spectrum::ONE),
                 &Filter::None,
                 &mut scratch,
             )

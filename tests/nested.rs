@@ -416,8 +416,8 @@ fn the_shipped_scene_files_are_their_builders_exported() {
             };
             assert!(same_material, "{name}/{}: {:?} loads as {:?}", x.0, x.2, y.2);
             assert_eq!(
-                x.3.map(|i| i.priority),
-                y.3.map(|i| i.priority),
+                x.3.map(|i| (i.priority, i.dispersion)),
+                y.3.map(|i| (i.priority, i.dispersion)),
                 "{name}/{}: interior",
                 x.0
             );
@@ -432,12 +432,60 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                 y.4
             );
         }
+        // Punctual lights load back as built.
+        use photonmap::scene::Light;
+        let lights = |w: &mut World| w.query::<&Light>().iter(w).copied().collect::<Vec<_>>();
+        let (a, b) = (lights(&mut world), lights(&mut loaded));
+        assert_eq!(a.len(), b.len(), "{name}: lights");
+        // The loader moves the scene so the camera sits at the origin (`RenderOrigin`).
+        let shift = loaded
+            .get_resource::<photonmap::scene::RenderOrigin>()
+            .map_or(Vec3::ZERO, |o| o.0.as_vec3());
+        let near = |p: Vec3, q: Vec3| (p - q).abs().max_element() <= 1e-5 * p.abs().max_element().max(1.0);
+        for (p, q) in a.iter().zip(&b) {
+            let same = match (*p, *q) {
+                (
+                    Light::Spot {
+                        position: p0,
+                        direction: d0,
+                        intensity: i0,
+                        cos_inner: a0,
+                        cos_outer: b0,
+                    },
+                    Light::Spot {
+                        position: p1,
+                        direction: d1,
+                        intensity: i1,
+                        cos_inner: a1,
+                        cos_outer: b1,
+                    },
+                ) => {
+                    near(p0, p1 + shift)
+                        && near(d0, d1)
+                        && near(i0, i1)
+                        && (a0 - a1).abs() < 1e-6
+                        && (b0 - b1).abs() < 1e-6
+                }
+                (
+                    Light::Point {
+                        position: p0,
+                        intensity: i0,
+                    },
+                    Light::Point {
+                        position: p1,
+                        intensity: i1,
+                    },
+                ) => near(p0, p1 + shift) && near(i0, i1),
+                _ => false,
+            };
+            assert!(same, "{name}: light {p:?} loads as {q:?}");
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Scene `name` (its Rust builder, its default photons and k) against the oracle:
-/// [`agrees`].
+/// [`common::agrees`].
 fn agrees_with_the_oracle(name: &str, spp: u32) {
     let entry = photonmap::scenes::find(name).unwrap();
     let d = RenderSettings::default();
@@ -449,7 +497,7 @@ fn agrees_with_the_oracle(name: &str, spp: u32) {
         spp: 16,
         ..d
     };
-    agrees(
+    common::agrees(
         name,
         || {
             let mut world = World::new();
@@ -459,54 +507,6 @@ fn agrees_with_the_oracle(name: &str, spp: u32) {
         settings,
         spp,
     );
-}
-
-/// The scene `build` makes, rendered at 32 x 32 by the photon mapper (`settings`) and the
-/// oracle (`spp`), compared block by block (8 x 8 pixels): the difference in the image's
-/// mean and in every block within 3σ of both renders' noise (their per-pixel variance
-/// layers) plus the one bias predicted, the k-nearest estimate's k/(k − 1) on the
-/// indirect layer (`estimate::boundary_photon`): pm ≈ oracle + indirect / (k − 1).
-fn agrees(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32) {
-    use photonmap::aov::{Aovs, PathClass};
-    let (size, b) = (32, 8);
-    let k = settings.k_global as f64;
-    let build = || {
-        let mut world = build();
-        common::set_resolution(&mut world, size, size);
-        world
-    };
-    let mut world = build();
-    let photon = common::render(&mut world, settings).pixels.clone();
-    let pv = common::block_variances(world.resource::<Aovs>(), b);
-    let mut world = build();
-    let (oracle, aovs) = common::path_trace(&mut world, spp, 11);
-    let indirect = aovs.class(PathClass::Indirect).pixels;
-    let pm = common::block_means(&photon, size, size, b);
-    let om = common::block_means(&oracle.pixels, size, size, b);
-    let oi = common::block_means(&indirect, size, size, b);
-    let ov = common::block_variances(&aovs, b);
-    let mut failures = Vec::new();
-    let blocks = pm.len() as f64;
-    let total = |v: &[glam::DVec3]| v.iter().copied().sum::<glam::DVec3>() / blocks;
-    let (p_all, o_all, i_all) = (total(&pm), total(&om), total(&oi));
-    let var_all = (total(&ov) + total(&pv)) / blocks;
-    let whole = std::iter::once((p_all, o_all, i_all, var_all, "image".to_string()));
-    let parts = (0..pm.len()).map(|i| (pm[i], om[i], oi[i], ov[i] + pv[i], format!("block {i}")));
-    for (p, o, ind, var, what) in whole.chain(parts) {
-        let want = common::luminance(o) + common::luminance(ind) / (k - 1.0);
-        let got = common::luminance(p);
-        let sigma = common::luminance(var).sqrt();
-        let line = format!(
-            "{name} {what}: photon mapping {got:.4}, oracle + predicted bias {want:.4} ({:+.1}%, {:+.1}σ)",
-            100.0 * (got / want - 1.0),
-            (got - want) / sigma.max(1e-12)
-        );
-        eprintln!("{line}");
-        if (got - want).abs() > 3.0 * sigma {
-            failures.push(line);
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
@@ -551,6 +551,7 @@ fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
                 scattering: Spectrum::new(6.0, 6.0, 4.0),
                 g: 0.3,
                 priority: 0,
+                dispersion: 0.0,
             },
         ));
         world.spawn(Camera::look_at(
@@ -568,7 +569,7 @@ fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
         spp: 16,
         ..RenderSettings::default()
     };
-    agrees("milk", build, settings, 1024);
+    common::agrees("milk", build, settings, 1024);
 }
 
 /// Loads the test scene whose material is water (transmission 1, ior 1.33, attenuation

@@ -6,7 +6,7 @@
 use serde_json::Value;
 
 /// Extensions the loader implements.
-pub const SUPPORTED_EXTENSIONS: [&str; 8] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 9] = [
     "KHR_lights_punctual",
     "KHR_materials_transmission",
     "KHR_materials_ior",
@@ -14,12 +14,14 @@ pub const SUPPORTED_EXTENSIONS: [&str; 8] = [
     "KHR_materials_volume",
     "KHR_materials_specular",
     "KHR_materials_volume_scatter",
+    "KHR_materials_dispersion",
     "KHR_texture_transform",
 ];
 
 /// Refuses a file (`.gltf`, or a `.glb`'s JSON chunk) that requires an extension we do not
 /// implement. gltf-json refuses a *required* KHR_materials_volume, KHR_materials_specular
-/// or KHR_materials_volume_scatter (a draft it does not know; we read its JSON) although
+/// KHR_materials_volume_scatter or KHR_materials_dispersion (extensions it does not know;
+/// we read their JSON) although
 /// they are implemented here, so those are taken off the required
 /// list (we do implement them), the GLB rebuilt around its edited JSON chunk.
 pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
@@ -43,7 +45,12 @@ pub fn required_extensions(bytes: Vec<u8>) -> std::result::Result<Vec<u8>, Strin
     required.retain(|e| {
         !matches!(
             e.as_str(),
-            Some("KHR_materials_volume" | "KHR_materials_specular" | "KHR_materials_volume_scatter")
+            Some(
+                "KHR_materials_volume"
+                    | "KHR_materials_specular"
+                    | "KHR_materials_volume_scatter"
+                    | "KHR_materials_dispersion"
+            )
         )
     });
     if required.len() == before {

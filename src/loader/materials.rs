@@ -12,6 +12,8 @@
 //!   `scatterAnisotropy` as Henyey-Greenstein g) or, without it, from the material's
 //!   `extras`: `{"scatter_albedo": [r, g, b], "anisotropy": g}` (ρ itself, unitless);
 //!   `extras.priority` (an integer, default 0) orders overlapping volumes;
+//!   `KHR_materials_dispersion`'s dispersion (20 / V_d) makes the index vary with
+//!   wavelength (n(λ) by [`crate::spectral::dispersive_ior`], n_d the ior);
 //! * smooth (r ≤ `SMOOTH_ROUGHNESS`): metallic 1 → mirror with reflectance baseColor
 //!   (constant: no Schlick rise at grazing angles, as the references); metallic 0 →
 //!   Lambertian with albedo baseColor; metallic m between → the seed's mixed surface,
@@ -106,6 +108,26 @@ fn interior_of(m: &gltf::Material) -> std::result::Result<(Spectrum, f32, i32), 
     Ok((albedo, g, extras.priority))
 }
 
+/// `KHR_materials_dispersion`'s dispersion (20 / V_d; 0 without the extension).
+fn dispersion_of(m: &gltf::Material) -> std::result::Result<f32, String> {
+    let Some(v) = m.extension_value("KHR_materials_dispersion") else {
+        return Ok(0.0);
+    };
+    let d = match v.get("dispersion") {
+        None => 0.0,
+        Some(d) => d
+            .as_f64()
+            .ok_or_else(|| format!("KHR_materials_dispersion: dispersion {d} is not a number"))?
+            as f32,
+    };
+    if !(d.is_finite() && d >= 0.0) {
+        return Err(format!(
+            "KHR_materials_dispersion: dispersion {d} must be finite and non-negative"
+        ));
+    }
+    Ok(d)
+}
+
 /// Translates `m`; `vertex_colors`: the primitive has COLOR_0 (which multiplies the base
 /// colour in glTF).
 pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result<Translated, String> {
@@ -136,10 +158,12 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
     let transmission = m.transmission().is_some_and(|t| t.transmission_factor() > 0.0);
     let (rho, g, priority) = interior_of(m)?;
     let absorption = sigma_t * (Spectrum::ONE - rho);
+    let dispersion = dispersion_of(m)?;
     let interior = Interior {
         scattering: sigma_t * rho,
         g,
         priority,
+        dispersion,
     };
     let interior = (transmission && interior != Interior::default()).then_some(interior);
     let (specular, tint) = m.specular().map_or((1.0, [1.0; 3]), |s| {

@@ -133,3 +133,84 @@ pub fn square(s: f32, y: f32, up: bool) -> TriangleMesh {
     }
     q
 }
+
+/// The scene `build` makes, rendered at 32 x 32 by the photon mapper (`settings`) and the
+/// oracle (`spp`), compared block by block (8 x 8 pixels): the difference in the image's
+/// mean and in every block within 3σ of both renders' noise (their per-pixel variance
+/// layers) plus the one bias predicted, the k-nearest estimate's k/(k − 1) on the
+/// indirect layer (`estimate::boundary_photon`): pm ≈ oracle + indirect / (k − 1). In
+/// luminance ([`agrees_per_channel`] checks each channel too).
+pub fn agrees(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32) {
+    agrees_in(name, build, settings, spp, false);
+}
+
+/// [`agrees`], and the image's mean in each of R, G and B too (colour errors, such as a
+/// spectral path's reflectance applied in RGB, keep luminance nearly unchanged). Blocks
+/// stay in luminance: a dim channel's block (blue on the red wall) carries the
+/// single-wavelength paths' heavy-tailed noise, which the variance layers underestimate.
+pub fn agrees_per_channel(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32) {
+    agrees_in(name, build, settings, spp, true);
+}
+
+/// A scalar compared between two colours (luminance, or one channel).
+type Measure = fn(DVec3) -> f64;
+
+fn agrees_in(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32, per_channel: bool) {
+    use photonmap::aov::{Aovs, PathClass};
+    let (size, b) = (32, 8);
+    let k = settings.k_global as f64;
+    let build = || {
+        let mut world = build();
+        set_resolution(&mut world, size, size);
+        world
+    };
+    let mut world = build();
+    let photon = render(&mut world, settings).pixels.clone();
+    let pv = block_variances(world.resource::<Aovs>(), b);
+    let mut world = build();
+    let (oracle, aovs) = path_trace(&mut world, spp, 11);
+    let indirect = aovs.class(PathClass::Indirect).pixels;
+    let pm = block_means(&photon, size, size, b);
+    let om = block_means(&oracle.pixels, size, size, b);
+    let oi = block_means(&indirect, size, size, b);
+    let ov = block_variances(&aovs, b);
+    let mut failures = Vec::new();
+    let blocks = pm.len() as f64;
+    let total = |v: &[glam::DVec3]| v.iter().copied().sum::<glam::DVec3>() / blocks;
+    let (p_all, o_all, i_all) = (total(&pm), total(&om), total(&oi));
+    let var_all = (total(&ov) + total(&pv)) / blocks;
+    let whole = std::iter::once((p_all, o_all, i_all, var_all, "image".to_string()));
+    let parts = (0..pm.len()).map(|i| (pm[i], om[i], oi[i], ov[i] + pv[i], format!("block {i}")));
+    // The measures compared: luminance (of the variances too: an upper bound on the
+    // luminance's variance), then optionally each channel.
+    let mut measures: Vec<(&str, Measure)> = vec![("", luminance)];
+    if per_channel {
+        measures.extend([
+            (" R", (|c: DVec3| c.x) as Measure),
+            (" G", |c| c.y),
+            (" B", |c| c.z),
+        ]);
+    }
+    for (p, o, ind, var, what) in whole.chain(parts) {
+        let measures = if what == "image" {
+            &measures[..]
+        } else {
+            &measures[..1]
+        };
+        for (channel, f) in measures {
+            let want = f(o) + f(ind) / (k - 1.0);
+            let got = f(p);
+            let sigma = f(var).sqrt();
+            let line = format!(
+                "{name} {what}{channel}: photon mapping {got:.4}, oracle + predicted bias {want:.4} ({:+.1}%, {:+.1}σ)",
+                100.0 * (got / want - 1.0),
+                (got - want) / sigma.max(1e-12)
+            );
+            eprintln!("{line}");
+            if (got - want).abs() > 3.0 * sigma {
+                failures.push(line);
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
