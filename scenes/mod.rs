@@ -6,6 +6,8 @@
 //! * [`icosphere`]: a subdivided icosahedron with radial normals, for spheres.
 //! * [`water::water`]: the box holding water under a displaced surface (nested media).
 //! * [`cognac::cognac`]: a lathed glass holding a coloured liquid (nested dielectrics).
+//! * [`prism::prism`]: a flint-glass prism fanning a narrow beam into a rainbow
+//!   (dispersion, spectral transport).
 //! * [`quad`], [`cuboid`] and [`lathe`]: flat quads, closed boxes, surfaces of revolution.
 
 use bevy_ecs::prelude::*;
@@ -16,6 +18,7 @@ use crate::loader::SceneDefaults;
 use crate::scene::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
 
 pub mod cognac;
+pub mod prism;
 pub mod water;
 
 /// A flat quad (two triangles) with corners in counter-clockwise order seen from the front.
@@ -249,6 +252,13 @@ pub fn registry() -> &'static [SceneEntry] {
             file: Some("cognac.gltf"),
             build: Some(cognac::cognac),
             defaults: cognac::DEFAULTS,
+        },
+        SceneEntry {
+            name: "prism",
+            about: "a flint-glass prism fanning a spot light's narrow beam into a rainbow on a screen",
+            file: Some("prism.gltf"),
+            build: Some(prism::prism),
+            defaults: prism::DEFAULTS,
         },
     ]
 }

@@ -374,7 +374,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
     // without re-exporting fails here.
     let dir = std::env::temp_dir().join(format!("photonmap-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for name in ["water", "cognac"] {
+    for name in ["water", "cognac", "prism"] {
         let entry = photonmap::scenes::find(name).unwrap();
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);
@@ -432,7 +432,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                 y.4
             );
         }
-        // Punctual lights load back as built.
+        // Punctual lights (the prism's spot) load back as built.
         use photonmap::scene::Light;
         let lights = |w: &mut World| w.query::<&Light>().iter(w).copied().collect::<Vec<_>>();
         let (a, b) = (lights(&mut world), lights(&mut loaded));
