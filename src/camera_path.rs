@@ -4,8 +4,8 @@
 //! interactions use the rule every pass uses ([`Material::specular_lobes`], radiance mode:
 //! a refraction divides radiance by (η_t/η_i)², radiance over n² is what crosses
 //! unchanged). At the first [`SPLIT_DEPTH`] glass hits both lobes are followed, each
-//! weighted by its probability; past them one is sampled. Emission seen on the way is
-//! added to the sample; segments through scattering media (the scene's, or a volume's:
+//! weighted by its probability; past them one is sampled. Emission seen on the way (of
+//! surfaces, and of glowing volumes along the segments) is added to the sample; segments through scattering media (the scene's, or a volume's:
 //! [`crate::nested`]) are recorded for the march, and every segment attenuates the path
 //! by the transmittance of the medium it crosses.
 
@@ -169,6 +169,11 @@ impl CameraPaths<'_> {
             }
             None => Spectrum::ONE,
         };
+        // A glowing volume's emission along the segment (E S* V_e: seen, not lit).
+        let glow = self.geom.volumes.emitted_along(&v.stack, t_hit, v.w);
+        if glow.max_element() > 0.0 {
+            out.emitted[sample as usize] += v.w.weigh(v.weight, glow);
+        }
         let Some(hit) = hit else {
             return;
         };

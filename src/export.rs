@@ -6,7 +6,7 @@
 //! `KHR_materials_specular` factor 0; mirror → metallic 1, roughness 0; glass and rough
 //! glass → `KHR_materials_transmission` 1 with `KHR_materials_ior`, and their volume as
 //! `KHR_materials_volume` (attenuation distance 1/max σ_t) plus the interior's
-//! `extras` (`scatter_albedo`, `anisotropy`, `priority`); emission → `emissiveFactor`
+//! `extras` (`scatter_albedo`, `anisotropy`, `priority`, `volume_emission`); emission → `emissiveFactor`
 //! (normalised) × `KHR_materials_emissive_strength`; punctual lights → `KHR_lights_punctual`
 //! (colour × intensity, W/sr or W/m²); the scene's medium and the proposed settings →
 //! `scenes[0].extras`. The seed's mixed surface and glossy metal-rough materials have no
@@ -266,6 +266,9 @@ fn material_json(
         };
         if extras != Interior::default() {
             out["extras"] = json!({"scatter_albedo": rho.to_array(), "anisotropy": interior.g, "priority": interior.priority});
+            if interior.emission.max_element() > 0.0 {
+                out["extras"]["volume_emission"] = json!(interior.emission.to_array());
+            }
         }
     }
     if let Some(e) = emissive.filter(|e| e.radiance.max_element() > 0.0) {

@@ -8,6 +8,12 @@
 //! | spot | ∫ I(ω) dω over the outer cone | position | uniform in the outer cone, weighted by falloff |
 //! | directional | E · π R² (scene's bounding disk) | uniform on the disk | parallel |
 //! | area | π L_e A | uniform on the surface | cosine-weighted about the front normal |
+//! | volume | 4π ε V | uniform in the volume | uniform sphere |
+//!
+//! A volume emitter (a glowing medium inside a closed mesh, [`VolumeLight`]) is not sampled
+//! by shadow rays (a shadow ray cannot cross its boundary): its photons carry all its light,
+//! the caustic map its first diffuse hits, the volume map its first collisions, and camera
+//! paths add its emission along their segments ([`crate::nested::Volumes::emitted_along`]).
 //!
 //! Photons go only where the light's projection maps ([`crate::projection`]) say they can
 //! reach the map's targets; the emitted share of the power is the maps' coverage.
@@ -32,6 +38,8 @@ pub enum Emitter {
     Punctual(Light),
     /// An emissive mesh.
     Area(AreaLight),
+    /// A glowing volume.
+    Volume(VolumeLight),
 }
 
 /// Fraction of a shadow ray's length left untested at the emitter's end: it covers the
@@ -213,6 +221,69 @@ impl AreaLight {
     }
 }
 
+/// A volume that emits ([`crate::nested::Interior::emission`]): where its photons start,
+/// points drawn uniformly in its meshes' bounding box and kept where the volume fills the
+/// space (it is the owner of the stack there, [`SceneGeometry::volumes_at`]).
+#[derive(Clone, Debug)]
+pub struct VolumeLight {
+    /// The emitting volume.
+    pub volume: crate::nested::VolumeId,
+    /// Corners of the bounding box of its boundary, m.
+    pub lo: Vec3,
+    /// See `lo`.
+    pub hi: Vec3,
+    /// Its volume V, m³, by the divergence theorem over its boundary (outward normals):
+    /// V = Σ (v₀ · (v₁ × v₂)) / 6.
+    pub size: f32,
+    /// Emission ε, W/(m³ sr).
+    pub emission: Spectrum,
+}
+
+impl VolumeLight {
+    /// The light of `volume` bounded by triangles `tris` (BVH order) with emission
+    /// `emission`; `None` if they enclose no volume. The triangles' origin is moved to
+    /// their box's centre first, so a volume far from the origin keeps its digits.
+    pub fn new(
+        geom: &SceneGeometry,
+        volume: crate::nested::VolumeId,
+        tris: &[u32],
+        emission: Spectrum,
+    ) -> Option<Self> {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for &t in tris {
+            for v in geom.verts[t as usize] {
+                (lo, hi) = (lo.min(v), hi.max(v));
+            }
+        }
+        let c = (lo + hi) * 0.5;
+        let six_v: f64 = tris
+            .iter()
+            .map(|&t| {
+                let [a, b, d] = geom.verts[t as usize].map(|v| (v - c).as_dvec3());
+                a.dot(b.cross(d))
+            })
+            .sum();
+        let size = (six_v / 6.0) as f32;
+        (size > 0.0 && size.is_finite() && emission.max_element() > 0.0).then_some(Self {
+            volume,
+            lo,
+            hi,
+            size,
+            emission,
+        })
+    }
+
+    /// Emitted power Φ per channel, W: 4π ε V.
+    pub fn power(&self) -> Spectrum {
+        self.emission * (4.0 * PI * self.size)
+    }
+
+    /// Volume of the bounding box, m³.
+    pub fn box_size(&self) -> f32 {
+        (self.hi - self.lo).element_product()
+    }
+}
+
 /// Incident light at a point from one emitter sample.
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
@@ -279,11 +350,20 @@ impl Emitter {
                 *irradiance * PI * bounds.radius * bounds.radius
             }
             Emitter::Area(a) => a.power(),
+            Emitter::Volume(v) => v.power(),
         }
     }
 
+    /// True for emitters shadow rays sample ([`Self::sample_li`]); a volume's light is
+    /// left to its photons.
+    #[inline]
+    pub fn sampled_by_shadow_rays(&self) -> bool {
+        !matches!(self, Emitter::Volume(_))
+    }
+
     /// Samples incident light at `p` (normal `n`) with uniforms `u`; `None` if the sample
-    /// carries no light (back of an emitter, outside a spot cone).
+    /// carries no light (back of an emitter, outside a spot cone) and for a volume emitter
+    /// ([`Self::sampled_by_shadow_rays`]).
     #[inline]
     pub fn sample_li(&self, geom: &SceneGeometry, p: Vec3, u: Vec2) -> Option<LightSample> {
         match self {
@@ -377,6 +457,7 @@ impl Emitter {
                     pdf,
                 })
             }
+            Emitter::Volume(_) => None,
         }
     }
 
@@ -462,6 +543,29 @@ impl Emitter {
                     origin: geom.spawn(y, ny, dir),
                     dir,
                     weight,
+                }
+            }
+            Emitter::Volume(v) => {
+                // The point: uniform in the box by a stream the four uniforms seed (three
+                // box coordinates and two direction uniforms need more than four), kept
+                // where the volume fills the space, else weight 0 and the caller retries.
+                // A kept photon carries the box's share, V_box / V, of the mean photon:
+                // the mean over every attempt is then the volume's power.
+                let bits = u.map(f32::to_bits);
+                let seed = (bits[0] as u64) << 32 | bits[1] as u64;
+                let index = (bits[2] as u64) << 32 | bits[3] as u64;
+                let mut rng = crate::rng::Rng::new(seed, crate::rng::Domain::VolumeEmission, index);
+                let t = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform());
+                let origin = v.lo + (v.hi - v.lo) * t;
+                let inside = geom.volumes.owner(&geom.volumes_at(origin)) == Some(v.volume);
+                EmittedRay {
+                    origin,
+                    dir: crate::sampling::uniform_sphere(proj.maps[0].remap(u01)),
+                    weight: if inside {
+                        Spectrum::splat(v.box_size() / v.size)
+                    } else {
+                        Spectrum::ZERO
+                    },
                 }
             }
         }

@@ -44,6 +44,9 @@ pub struct Interior {
     /// is the same at every wavelength). The material's ior is n_d; the index at λ is
     /// [`crate::spectral::dispersive_ior`].
     pub dispersion: f32,
+    /// Isotropic emission ε inside, W/(m³ sr) per channel (radiance emitted per metre of
+    /// path): the volume is a light, its power 4π ε V ([`crate::lights::VolumeLight`]).
+    pub emission: Spectrum,
 }
 
 impl Default for Interior {
@@ -53,6 +56,7 @@ impl Default for Interior {
             g: 0.0,
             priority: 0,
             dispersion: 0.0,
+            emission: Spectrum::ZERO,
         }
     }
 }
@@ -68,6 +72,8 @@ pub struct Volume {
     pub priority: i32,
     /// Abbe number V_d of the index (infinite: no dispersion).
     pub abbe: f32,
+    /// See [`Interior::emission`], W/(m³ sr).
+    pub emission: Spectrum,
 }
 
 impl Volume {
@@ -210,6 +216,7 @@ impl Volumes {
                     } else {
                         f32::INFINITY
                     },
+                    emission: interior.emission,
                 });
                 self.list.len() - 1
             }
@@ -236,6 +243,34 @@ impl Volumes {
             }
         }
         best
+    }
+
+    /// Radiance emitted along `d` metres of a ray with stack `s` carrying `w`, towards the
+    /// ray's origin, W/(m² sr): ∫₀ᵈ e^(−σ_t t) ε dt = ε (1 − e^(−σ_t d)) / σ_t per channel
+    /// (ε d where σ_t = 0) in the owner's medium; zero outside every volume and in volumes
+    /// that do not emit. RGB: the caller weighs it by the wavelength ([`Wavelength::weigh`]).
+    #[inline]
+    pub fn emitted_along(&self, s: &MediumStack, d: f32, w: Wavelength) -> Spectrum {
+        let Some(v) = self.owner(s).map(|v| &self.list[v as usize]) else {
+            return Spectrum::ZERO;
+        };
+        if v.emission.max_element() <= 0.0 || !d.is_finite() {
+            return Spectrum::ZERO;
+        }
+        let sigma = v.medium.map_or(Spectrum::ZERO, |m| m.seen_by(w).sigma_t());
+        // (1 − e^(−σ_t d)) / σ_t by expm1: no cancellation where σ_t d is small.
+        let reach = Spectrum::from_array(
+            sigma
+                .to_array()
+                .map(|st| if st > 0.0 { -(-st * d).exp_m1() / st } else { d }),
+        );
+        v.emission * reach
+    }
+
+    /// True when some volume emits light.
+    #[inline]
+    pub fn any_emissive(&self) -> bool {
+        self.list.iter().any(|v| v.emission.max_element() > 0.0)
     }
 
     /// True when some volume's index varies with wavelength.

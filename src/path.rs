@@ -96,7 +96,17 @@ impl<'a> PathTracer<'a> {
         medium: Option<&'a Medium>,
         max_depth: u32,
     ) -> Self {
-        let weights: Vec<f32> = lights.power.iter().map(|p| p.element_sum()).collect();
+        // Shadow rays sample every emitter but volume lights, whose glow the paths add
+        // along their segments.
+        let weights: Vec<f32> = (lights.power.iter().zip(&lights.emitters))
+            .map(|(p, e)| {
+                if e.sampled_by_shadow_rays() {
+                    p.element_sum()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let mut tri_emitter = vec![(INVALID, 0); geom.len()];
         for (i, e) in lights.emitters.iter().enumerate() {
             if let Emitter::Area(a) = e {
@@ -175,8 +185,13 @@ impl<'a> PathTracer<'a> {
                 let ns = if d.dot(sp.ng) <= 0.0 { sp.ns } else { -sp.ns };
                 out.first_hit = Some((h.t, ns));
             }
-            // ---- The segment: a free flight through its medium (Beer-Lambert where nothing
-            // scatters) ----
+            // ---- The segment: a glowing volume's emission along it, in full (its
+            // attenuation is in the integral), then a free flight through its medium
+            // (Beer-Lambert where nothing scatters) ----
+            let glow = self.geom.volumes.emitted_along(&stack, t_hit, wl);
+            if glow.max_element() > 0.0 {
+                out.light[class.of_volume_emission() as usize] += wl.weigh(beta, glow);
+            }
             match self
                 .geom
                 .volumes
@@ -441,6 +456,16 @@ impl Classify {
             Classify::Camera => PathClass::Emission,
             Classify::Visible { specular: false } => PathClass::Direct,
             Classify::Visible { specular: true } => PathClass::Caustic,
+            Classify::Settled(c) => c,
+        }
+    }
+
+    /// The class of a glowing volume's light met now: past the first diffuse point it is
+    /// the caustic map's (no shadow ray samples it).
+    fn of_volume_emission(self) -> PathClass {
+        match self {
+            Classify::Camera => PathClass::Emission,
+            Classify::Visible { .. } => PathClass::Caustic,
             Classify::Settled(c) => c,
         }
     }

@@ -142,6 +142,9 @@ pub struct PhotonRays<M: PhotonPass> {
     /// The volumes ([`crate::nested`]) the photons from index `.0` on start in, for lights
     /// inside volumes, by increasing index (empty: every photon starts outside them all).
     pub starts: Vec<(u32, crate::nested::MediumStack)>,
+    /// Index ranges of the photons of volume lights ([`crate::lights::VolumeLight`]), whose
+    /// light no shadow ray samples: their first diffuse hits belong to the caustic map.
+    pub from_volume_lights: Vec<std::ops::Range<u32>>,
     _kind: PhantomData<M>,
 }
 
@@ -153,6 +156,7 @@ impl<M: PhotonPass> Default for PhotonRays<M> {
             power: Vec::new(),
             emitted: 0,
             starts: Vec::new(),
+            from_volume_lights: Vec::new(),
             _kind: PhantomData,
         }
     }
@@ -175,6 +179,12 @@ impl<M: PhotonPass> PhotonRays<M> {
         let k = self.starts.partition_point(|(first, _)| *first as usize <= i);
         k.checked_sub(1)
             .map_or(crate::nested::MediumStack::OUTSIDE, |k| self.starts[k].1)
+    }
+
+    /// True when photon `i` left a volume light.
+    #[inline]
+    pub fn from_volume_light(&self, i: usize) -> bool {
+        self.from_volume_lights.iter().any(|r| r.contains(&(i as u32)))
     }
 }
 

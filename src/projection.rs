@@ -88,7 +88,7 @@ impl EmitterProjection {
     pub fn full(emitter: &Emitter, geom: &SceneGeometry, aim: Option<&Sphere>) -> Self {
         let maps = match emitter {
             Emitter::Area(a) => vec![ProjectionMap::full(); a.tris.len()],
-            Emitter::Punctual(_) => vec![ProjectionMap::full()],
+            Emitter::Punctual(_) | Emitter::Volume(_) => vec![ProjectionMap::full()],
         };
         Self::from_maps(emitter, geom, maps, aim)
     }
@@ -124,7 +124,7 @@ impl EmitterProjection {
                 let cone = crate::sampling::cone_solid_angle(cos_max) as f64 / (4.0 * std::f64::consts::PI);
                 (Distribution1D::new(&[1.0]), maps[0].coverage() * cone)
             }
-            Emitter::Punctual(_) => (Distribution1D::new(&[1.0]), maps[0].coverage()),
+            Emitter::Punctual(_) | Emitter::Volume(_) => (Distribution1D::new(&[1.0]), maps[0].coverage()),
         };
         Self {
             maps,
@@ -168,6 +168,9 @@ impl EmitterProjection {
                 })
                 .collect(),
             Emitter::Punctual(light) => vec![punctual_map(light, aim, targets)],
+            // Inside its own boundary, a target of both maps (a transmissive object and a
+            // mesh): every direction reaches one.
+            Emitter::Volume(_) => vec![ProjectionMap::full()],
         };
         Self::from_maps(emitter, geom, maps, aim)
     }

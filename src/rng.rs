@@ -32,6 +32,8 @@ pub enum Domain {
     FinalGather = 8,
     /// Ray-marching points along a camera segment through the medium.
     MarchMedia = 9,
+    /// A volume emitter's photon origins, seeded by the emission sample's uniforms.
+    VolumeEmission = 10,
 }
 
 /// PCG32 (O'Neill 2014): 64-bit state, 32-bit output, one stream per (seed, domain, index).

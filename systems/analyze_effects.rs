@@ -16,7 +16,8 @@
 //!   wavelength (`KHR_materials_dispersion`; the reason says whether probe rays from a
 //!   light reach its surface first, as for caustics), or `--spectral-everywhere` asks;
 //! * and, for the report only, the volumes closed transmissive meshes bound
-//!   ([`crate::nested`]): ior, what fills them, priority.
+//!   ([`crate::nested`]): ior, what fills them (a glowing one is a light: the caustic
+//!   map carries its light on surfaces, the volume map its in-scattering), priority.
 
 use std::time::Instant;
 
@@ -169,7 +170,12 @@ pub fn analyze_scene_effects(
                 } else {
                     String::new()
                 };
-                format!("ior {}{abbe} {inside} priority {}", v.ior, v.priority)
+                let glow = if v.emission.max_element() > 0.0 {
+                    format!(" glowing ({:?} W/(m^3 sr))", v.emission.to_array())
+                } else {
+                    String::new()
+                };
+                format!("ior {}{abbe} {inside}{glow} priority {}", v.ior, v.priority)
             })
             .collect();
         stats.effects.push((

@@ -355,12 +355,12 @@ impl<'a> PathContext<'a> {
             (Wavelength::Rgb, rays.power[i])
         };
         let photon = (rays.origin[i], rays.dir[i], power);
-        let stack = rays.start_stack(i);
+        let start = (rays.start_stack(i), rays.from_volume_light(i));
         trace_path::<M, R>(
             self,
             photon,
             (w, u_lambda),
-            stack,
+            start,
             &mut rng,
             out,
             vol,
@@ -411,7 +411,8 @@ struct PhotonFault {
 }
 
 /// One photon path (origin, direction, power, carrying `w`, starting in the volumes of
-/// `stack`: the medium it travels in); returns the number of segments traced. An RGB
+/// `stack`, the medium it travels in, and `from_volume_light`, from a light no shadow ray
+/// samples); returns the number of segments traced. An RGB
 /// photon takes the wavelength `sample_visible(u_lambda)` at its first dispersive
 /// interface.
 /// `segment` sees each segment's ray before it is traced. A power that turns NaN,
@@ -421,7 +422,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     ctx: &PathContext,
     (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
     (mut w, u_lambda): (Wavelength, f32),
-    mut stack: MediumStack,
+    (mut stack, from_volume_light): (MediumStack, bool),
     rng: &mut Rng,
     out: &mut StoredPhotons<M>,
     vol: &mut StoredPhotons<Volume>,
@@ -429,6 +430,10 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     fault: &mut Option<PhotonFault>,
 ) -> u64 {
     let geom = ctx.geom;
+    // The camera's march computes single scattering by shadow rays only outside every
+    // volume: a photon starting inside one (a lamp under water, a glowing volume) stores
+    // its first collision too.
+    let started_inside = !stack.is_empty();
     let mut specular_bounces = 0u32;
     let mut diffuse_bounces = 0u32;
     let mut medium_scatters = 0u32;
@@ -478,9 +483,12 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                         }
                         return depth as u64 + 1;
                     }
-                    // Not the first flight from the light (single scattering is ray-marched),
-                    // and not a volume caustic when the caustic pass takes those.
-                    if path_before > 0 && !(volume_caustic && ctx.volume_caustics_elsewhere) {
+                    // Not the first flight from a light outside every volume (single
+                    // scattering is ray-marched there), and not a volume caustic when the
+                    // caustic pass takes those.
+                    if (path_before > 0 || started_inside)
+                        && !(volume_caustic && ctx.volume_caustics_elsewhere)
+                    {
                         vol.push_carrying(
                             x,
                             phi_stored,
@@ -564,7 +572,8 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 0
             };
             if M::CAUSTIC_PATHS_ONLY {
-                if specular_bounces > 0 && diffuse_bounces == 0 {
+                // L S+ D, and a volume light's first diffuse hit (no shadow ray reaches it).
+                if (specular_bounces > 0 || from_volume_light) && diffuse_bounces == 0 {
                     out.push_carrying(sp.p, phi, wo, n_store, flags::surface::CAUSTIC | incident, w);
                 }
             } else {

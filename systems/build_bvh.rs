@@ -18,7 +18,7 @@ use obvhs::triangle::Triangle;
 use crate::geometry::{
     BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
 };
-use crate::lights::{AreaLight, Emitter, LightSet};
+use crate::lights::{AreaLight, Emitter, LightSet, VolumeLight};
 use crate::nested::Interior;
 use crate::report::{Stage, StageTimes};
 use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
@@ -160,7 +160,7 @@ pub fn build_scene_bvh(
         geom.bvh = Some(bvh);
     }
 
-    // ---- Emitters: one area light per emissive mesh, then the punctual lights ----
+    // ---- Emitters: one area light per emissive mesh, volume lights, then the punctual lights ----
     let mut set = LightSet::default();
     for (surface, rec) in geom.surfaces.iter().enumerate() {
         let Some(radiance) = rec.emission else {
@@ -177,6 +177,17 @@ pub fn build_scene_bvh(
             AreaLight::uniform(&geom, tris, radiance)
         };
         set.emitters.extend(light.map(Emitter::Area));
+    }
+    // ---- Then one volume light per glowing volume ----
+    for (v, volume) in geom.volumes.list.iter().enumerate() {
+        if volume.emission.max_element() <= 0.0 {
+            continue;
+        }
+        let tris: Vec<u32> = (0..geom.len() as u32)
+            .filter(|&t| geom.volumes.of_surface[geom.surface_of[t as usize] as usize] == Some(v as u16))
+            .collect();
+        let light = VolumeLight::new(&geom, v as u16, &tris, volume.emission);
+        set.emitters.extend(light.map(Emitter::Volume));
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();

@@ -43,6 +43,7 @@ pub fn build_projection_maps(
         .map(|(i, e)| {
             let kind = match e {
                 Emitter::Area(_) => "area",
+                Emitter::Volume(_) => "volume",
                 Emitter::Punctual(Light::Point { .. }) => "point",
                 Emitter::Punctual(Light::Spot { .. }) => "spot",
                 Emitter::Punctual(Light::Directional { .. }) => "directional",

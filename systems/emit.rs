@@ -22,7 +22,8 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 use crate::geometry::SceneGeometry;
-use crate::lights::LightSet;
+use crate::lights::{Emitter, LightSet};
+use crate::nested::MediumStack;
 use crate::photon::{PhotonPass, PhotonRays};
 use crate::projection::{ProjectionMaps, photon_targets};
 use crate::report::{RenderStats, Stage, StageTimes};
@@ -112,11 +113,22 @@ pub fn emit_photons<M: PhotonPass>(
             let attempts: u64 = samples.par_iter().map(|s| s.1).sum();
             let per_photon = lights.power[li] * (maps[li].coverage / attempts as f64) as f32;
             let kept: Vec<_> = samples.into_par_iter().filter_map(|s| s.0).collect();
-            // A light inside volumes (a lamp under water) starts its photons in them.
-            let inside = light_volumes(&geom, emitter);
+            // A light inside volumes (a lamp under water) starts its photons in them; a
+            // glowing volume's photons start in the volumes around each origin.
             let first = rays.origin.len() as u32;
-            if !inside.is_empty() || rays.starts.last().is_some_and(|s| !s.1.is_empty()) {
-                rays.starts.push((first, inside));
+            let mut start_at = |i: u32, inside: MediumStack| {
+                if rays.starts.last().map_or(!inside.is_empty(), |s| s.1 != inside) {
+                    rays.starts.push((i, inside));
+                }
+            };
+            if let Emitter::Volume(_) = emitter {
+                let stacks: Vec<MediumStack> = kept.par_iter().map(|r| geom.volumes_at(r.origin)).collect();
+                for (k, inside) in stacks.into_iter().enumerate() {
+                    start_at(first + k as u32, inside);
+                }
+                rays.from_volume_lights.push(first..first + kept.len() as u32);
+            } else {
+                start_at(first, light_volumes(&geom, emitter));
             }
             rays.origin.par_extend(kept.par_iter().map(|r| r.origin));
             rays.dir.par_extend(kept.par_iter().map(|r| r.dir));
@@ -132,16 +144,15 @@ pub fn emit_photons<M: PhotonPass>(
 
 /// The volumes a light's photons start in: those around a punctual light's position, or
 /// just in front of an area light's first triangle (directional light: none, it is at
-/// infinity).
-fn light_volumes(geom: &SceneGeometry, emitter: &crate::lights::Emitter) -> crate::nested::MediumStack {
-    use crate::lights::Emitter;
+/// infinity; a volume light's photons find theirs one by one).
+fn light_volumes(geom: &SceneGeometry, emitter: &Emitter) -> MediumStack {
     use crate::scene::Light;
     let at = match emitter {
         Emitter::Punctual(Light::Point { position, .. } | Light::Spot { position, .. }) => *position,
-        Emitter::Punctual(Light::Directional { .. }) => return crate::nested::MediumStack::OUTSIDE,
+        Emitter::Punctual(Light::Directional { .. }) | Emitter::Volume(_) => return MediumStack::OUTSIDE,
         Emitter::Area(a) => {
             let Some(&t) = a.tris.first() else {
-                return crate::nested::MediumStack::OUTSIDE;
+                return MediumStack::OUTSIDE;
             };
             let [v0, v1, v2] = geom.verts[t as usize];
             let c = (v0 + v1 + v2) / 3.0;

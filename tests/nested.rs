@@ -416,8 +416,8 @@ fn the_shipped_scene_files_are_their_builders_exported() {
             };
             assert!(same_material, "{name}/{}: {:?} loads as {:?}", x.0, x.2, y.2);
             assert_eq!(
-                x.3.map(|i| (i.priority, i.dispersion)),
-                y.3.map(|i| (i.priority, i.dispersion)),
+                x.3.map(|i| (i.priority, i.dispersion, i.emission)),
+                y.3.map(|i| (i.priority, i.dispersion, i.emission)),
                 "{name}/{}: interior",
                 x.0
             );
@@ -551,7 +551,7 @@ fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
                 scattering: Spectrum::new(6.0, 6.0, 4.0),
                 g: 0.3,
                 priority: 0,
-                dispersion: 0.0,
+                ..Default::default()
             },
         ));
         world.spawn(Camera::look_at(
@@ -730,4 +730,9 @@ fn the_loader_splits_the_volume_s_extinction_by_the_scatter_albedo() {
     let i = i.expect("an interior");
     assert!(close(i.scattering, Spectrum::new(0.25, 0.5, 0.75) * sigma_t));
     assert_eq!((i.g, i.priority), (-0.2, 0));
+    // extras.volume_emission makes the inside glow, W/(m³ sr).
+    let (_, i) = load_water_material(|m| {
+        m["extras"] = json!({"volume_emission": [1.0, 2.0, 0.5]});
+    });
+    assert_eq!(i.expect("an interior").emission, Spectrum::new(1.0, 2.0, 0.5));
 }

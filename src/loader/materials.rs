@@ -12,6 +12,8 @@
 //!   `scatterAnisotropy` as Henyey-Greenstein g) or, without it, from the material's
 //!   `extras`: `{"scatter_albedo": [r, g, b], "anisotropy": g}` (ρ itself, unitless);
 //!   `extras.priority` (an integer, default 0) orders overlapping volumes;
+//!   `extras.volume_emission` (`[r, g, b]`, W/(m³ sr), default 0) makes the inside glow, an
+//!   isotropic emitter of power 4π ε V;
 //!   `KHR_materials_dispersion`'s dispersion (20 / V_d) makes the index vary with
 //!   wavelength (n(λ) by [`crate::spectral::dispersive_ior`], n_d the ior);
 //! * smooth (r ≤ `SMOOTH_ROUGHNESS`): metallic 1 → mirror with reflectance baseColor
@@ -67,6 +69,7 @@ struct InteriorExtras {
     anisotropy: f32,
     #[serde(default)]
     priority: i32,
+    volume_emission: Option<[f32; 3]>,
 }
 
 #[derive(serde::Deserialize)]
@@ -78,9 +81,18 @@ struct VolumeScatter {
     scatter_anisotropy: f32,
 }
 
-/// The volume's single-scattering albedo ρ, its phase asymmetry and its priority, from the
-/// draft extension or the material's extras.
-fn interior_of(m: &gltf::Material) -> std::result::Result<(Spectrum, f32, i32), String> {
+/// What a volume holds besides its extinction, from the draft extension or the material's
+/// extras: the single-scattering albedo ρ, the phase asymmetry g, the priority and the
+/// emission ε (W/(m³ sr)).
+struct InteriorParams {
+    albedo: Spectrum,
+    g: f32,
+    priority: i32,
+    emission: Spectrum,
+}
+
+/// The volume's [`InteriorParams`] of `m`.
+fn interior_of(m: &gltf::Material) -> std::result::Result<InteriorParams, String> {
     let extras: InteriorExtras = match m.extras() {
         Some(raw) => serde_json::from_str(raw.get()).map_err(|e| format!("material extras: {e}"))?,
         None => InteriorExtras::default(),
@@ -105,7 +117,18 @@ fn interior_of(m: &gltf::Material) -> std::result::Result<(Spectrum, f32, i32), 
     if !(g.is_finite() && g.abs() < 1.0) {
         return Err(format!("scattering anisotropy {g} must be in (-1, 1)"));
     }
-    Ok((albedo, g, extras.priority))
+    let emission = extras.volume_emission.map_or(Spectrum::ZERO, Spectrum::from);
+    if !emission.is_finite() || emission.min_element() < 0.0 {
+        return Err(format!(
+            "volume emission {emission} must be finite and non-negative"
+        ));
+    }
+    Ok(InteriorParams {
+        albedo,
+        g,
+        priority: extras.priority,
+        emission,
+    })
 }
 
 /// `KHR_materials_dispersion`'s dispersion (20 / V_d; 0 without the extension).
@@ -156,14 +179,15 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
         }
     });
     let transmission = m.transmission().is_some_and(|t| t.transmission_factor() > 0.0);
-    let (rho, g, priority) = interior_of(m)?;
-    let absorption = sigma_t * (Spectrum::ONE - rho);
+    let inside = interior_of(m)?;
+    let absorption = sigma_t * (Spectrum::ONE - inside.albedo);
     let dispersion = dispersion_of(m)?;
     let interior = Interior {
-        scattering: sigma_t * rho,
-        g,
-        priority,
+        scattering: sigma_t * inside.albedo,
+        g: inside.g,
+        priority: inside.priority,
         dispersion,
+        emission: inside.emission,
     };
     let interior = (transmission && interior != Interior::default()).then_some(interior);
     let (specular, tint) = m.specular().map_or((1.0, [1.0; 3]), |s| {

@@ -141,7 +141,20 @@ pub fn square(s: f32, y: f32, up: bool) -> TriangleMesh {
 /// indirect layer (`estimate::boundary_photon`): pm ≈ oracle + indirect / (k − 1). In
 /// luminance ([`agrees_per_channel`] checks each channel too).
 pub fn agrees(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32) {
-    agrees_in(name, build, settings, spp, false);
+    agrees_in(name, build, settings, spp, false, &[]);
+}
+
+/// [`agrees`] on the images less the layers `less` (a bias the caller bounds itself);
+/// returns the luminance of every [`photonmap::aov::PathClass`] layer's mean, photon
+/// mapping then the oracle.
+pub fn agrees_less(
+    name: &str,
+    build: impl Fn() -> World,
+    settings: RenderSettings,
+    spp: u32,
+    less: &[photonmap::aov::PathClass],
+) -> ([f64; 5], [f64; 5]) {
+    agrees_in(name, build, settings, spp, false, less)
 }
 
 /// [`agrees`], and the image's mean in each of R, G and B too (colour errors, such as a
@@ -149,14 +162,32 @@ pub fn agrees(name: &str, build: impl Fn() -> World, settings: RenderSettings, s
 /// stay in luminance: a dim channel's block (blue on the red wall) carries the
 /// single-wavelength paths' heavy-tailed noise, which the variance layers underestimate.
 pub fn agrees_per_channel(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32) {
-    agrees_in(name, build, settings, spp, true);
+    agrees_in(name, build, settings, spp, true, &[]);
 }
 
 /// A scalar compared between two colours (luminance, or one channel).
 type Measure = fn(DVec3) -> f64;
 
-fn agrees_in(name: &str, build: impl Fn() -> World, settings: RenderSettings, spp: u32, per_channel: bool) {
+fn agrees_in(
+    name: &str,
+    build: impl Fn() -> World,
+    settings: RenderSettings,
+    spp: u32,
+    per_channel: bool,
+    less: &[photonmap::aov::PathClass],
+) -> ([f64; 5], [f64; 5]) {
     use photonmap::aov::{Aovs, PathClass};
+    // Each layer's mean luminance, and the image less the layers in `less`.
+    let layers = |aovs: &Aovs| PathClass::ALL.map(|c| luminance(aovs.class(c).mean().as_dvec3()));
+    let without = |pixels: &[Spectrum], aovs: &Aovs| -> Vec<Spectrum> {
+        let mut out = pixels.to_vec();
+        for c in less {
+            for (p, l) in out.iter_mut().zip(&aovs.class(*c).pixels) {
+                *p -= *l;
+            }
+        }
+        out
+    };
     let (size, b) = (32, 8);
     let k = settings.k_global as f64;
     let build = || {
@@ -167,8 +198,11 @@ fn agrees_in(name: &str, build: impl Fn() -> World, settings: RenderSettings, sp
     let mut world = build();
     let photon = render(&mut world, settings).pixels.clone();
     let pv = block_variances(world.resource::<Aovs>(), b);
+    let pm_layers = layers(world.resource::<Aovs>());
+    let photon = without(&photon, world.resource::<Aovs>());
     let mut world = build();
-    let (oracle, aovs) = path_trace(&mut world, spp, 11);
+    let (mut oracle, aovs) = path_trace(&mut world, spp, 11);
+    oracle.pixels = without(&oracle.pixels, &aovs);
     let indirect = aovs.class(PathClass::Indirect).pixels;
     let pm = block_means(&photon, size, size, b);
     let om = block_means(&oracle.pixels, size, size, b);
@@ -213,4 +247,5 @@ fn agrees_in(name: &str, build: impl Fn() -> World, settings: RenderSettings, sp
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    (pm_layers, layers(&aovs))
 }
