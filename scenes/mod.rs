@@ -8,6 +8,8 @@
 //! * [`cognac::cognac`]: a lathed glass holding a coloured liquid (nested dielectrics).
 //! * [`prism::prism`]: a flint-glass prism fanning a narrow beam into a rainbow
 //!   (dispersion, spectral transport).
+//! * [`fog_sphere::fog_sphere`]: a glass sphere in a box of fog under the sun (a bounded
+//!   medium behind a null interface, volume caustics).
 //! * [`quad`], [`cuboid`] and [`lathe`]: flat quads, closed boxes, surfaces of revolution.
 
 use bevy_ecs::prelude::*;
@@ -18,6 +20,7 @@ use crate::loader::SceneDefaults;
 use crate::scene::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
 
 pub mod cognac;
+pub mod fog_sphere;
 pub mod prism;
 pub mod water;
 
@@ -259,6 +262,13 @@ pub fn registry() -> &'static [SceneEntry] {
             file: Some("prism.gltf"),
             build: Some(prism::prism),
             defaults: prism::DEFAULTS,
+        },
+        SceneEntry {
+            name: "fog-sphere",
+            about: "a glass sphere in a box of fog under the sun: light shafts, the sphere's shadow and volume caustic",
+            file: Some("fog-sphere.gltf"),
+            build: Some(fog_sphere::fog_sphere),
+            defaults: fog_sphere::DEFAULTS,
         },
     ]
 }

@@ -63,6 +63,9 @@ struct Vertex {
     stack: MediumStack,
     /// What the path carries (`weight` is one scalar in every channel at a wavelength).
     w: Wavelength,
+    /// Geometric normal of the medium boundary the ray leaves (zero at the camera, and past
+    /// a false hit, inside one medium).
+    from: Vec3,
 }
 
 impl CameraPaths<'_> {
@@ -111,6 +114,7 @@ impl CameraPaths<'_> {
             glass_hits: 0,
             stack: self.start,
             w,
+            from: Vec3::ZERO,
         });
         while let Some(v) = stack.pop() {
             self.extend(v, sample, key, &mut n, rng, out, stack);
@@ -154,7 +158,19 @@ impl CameraPaths<'_> {
         {
             Some(m) => {
                 if m.sigma_s.max_element() > 0.0 {
+                    // The boundary it ends on: the surface hit, unless a false hit inside
+                    // one medium.
+                    let to = hit.map_or(Vec3::ZERO, |h| {
+                        let sp = self.geom.surface_point(&h);
+                        let front = v.d.dot(sp.ng) <= 0.0;
+                        let volumes = &self.geom.volumes;
+                        match volumes.crossing(&v.stack, sp.surface, front, v.w) {
+                            Err(p) if volumes.owner(&p) == volumes.owner(&v.stack) => Vec3::ZERO,
+                            _ => sp.ng,
+                        }
+                    });
                     let seg = &mut out.segments;
+                    seg.planes.push([v.from, to]);
                     seg.sample.push(sample);
                     seg.key.push(next_key());
                     seg.weight.push(v.weight);
@@ -162,7 +178,7 @@ impl CameraPaths<'_> {
                     seg.dir.push(v.d);
                     seg.length.push(t_hit);
                     seg.medium.push(m);
-                    seg.outside.push(v.stack.is_empty());
+                    seg.stack.push(v.stack);
                     seg.wavelength.push(v.w);
                 }
                 m.transmittance(t_hit)
@@ -208,12 +224,15 @@ impl CameraPaths<'_> {
         let (eta, beyond) = match self.geom.volumes.crossing(&v.stack, sp.surface, front, w) {
             Ok(c) => c,
             Err(passed) => {
+                let volumes = &self.geom.volumes;
+                let same = volumes.owner(&passed) == volumes.owner(&v.stack);
                 stack.push(Vertex {
                     o: self.geom.spawn(sp.origin(), ng, v.d),
                     weight,
                     depth: v.depth + 1,
                     stack: passed,
                     w,
+                    from: if same { Vec3::ZERO } else { sp.ng },
                     ..v
                 });
                 return;
@@ -235,6 +254,7 @@ impl CameraPaths<'_> {
                 glass_hits: v.glass_hits + 1,
                 stack: if s.transmitted { beyond } else { v.stack },
                 w,
+                from: sp.ng,
             });
             return;
         }
@@ -272,6 +292,7 @@ impl CameraPaths<'_> {
                 glass_hits: v.glass_hits + is_glass as u32,
                 stack: if s.transmitted { beyond } else { v.stack },
                 w,
+                from: sp.ng,
             }
         };
         match lobes {

@@ -7,16 +7,20 @@ use crate::Spectrum;
 use crate::geometry::{Origin, SceneGeometry};
 use crate::lights::{Emitter, LightSet};
 use crate::medium::Medium;
+use crate::nested::MediumStack;
 use crate::rng::Rng;
+use crate::spectral::Wavelength;
 
 /// Irradiance (W/m²) at the surface point `o` (geometric normal `ng`, shading normal `ns`,
 /// both on the lit side) from every emitter, by shadow rays: one per point light, spot
-/// and sun, `shadow_rays` per area light (soft shadows), each attenuated by the medium's
-/// transmittance if there is one. A Lambertian surface of albedo ρ reflects ρ/π times it.
+/// and sun, `shadow_rays` per area light (soft shadows), each attenuated by the media it
+/// crosses from the volumes of `stack` on (`outside`: the scene's medium), through null
+/// interfaces ([`SceneGeometry::transmittance`]). A Lambertian surface of albedo ρ
+/// reflects ρ/π times it.
 pub fn direct_irradiance(
     geom: &SceneGeometry,
     lights: &LightSet,
-    medium: Option<&Medium>,
+    medium: (&MediumStack, Option<&Medium>),
     shadow_rays: u32,
     at: (Origin, Vec3, Vec3),
     rng: &mut Rng,
@@ -33,7 +37,7 @@ pub fn direct_irradiance(
 pub fn direct_reflected(
     geom: &SceneGeometry,
     lights: &LightSet,
-    medium: Option<&Medium>,
+    (stack, outside): (&MediumStack, Option<&Medium>),
     shadow_rays: u32,
     (o, ng, ns): (Origin, Vec3, Vec3),
     rng: &mut Rng,
@@ -54,8 +58,9 @@ pub fn direct_reflected(
             if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
                 continue;
             }
-            if geom.unoccluded(geom.spawn(o, ng, ls.wi), ls.wi, ls.dist) {
-                let t = medium.map_or(Spectrum::ONE, |md| md.transmittance(ls.dist));
+            let origin = geom.spawn(o, ng, ls.wi);
+            let t = geom.transmittance((origin, ls.wi, ls.dist), stack, outside, Wavelength::Rgb);
+            if t.max_element() > 0.0 {
                 e += t * ls.li_over_pdf * f(ls.wi) * (cos / m as f32);
             }
         }

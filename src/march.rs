@@ -5,13 +5,15 @@
 use glam::Vec3;
 
 use crate::Spectrum;
-use crate::estimate::{Search, in_scattered_radiance};
+use crate::estimate::{Search, ball_share_within, in_scattered_radiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::LightSet;
 use crate::medium::{Medium, henyey_greenstein};
+use crate::nested::MediumStack;
 use crate::photon::Volume;
 use crate::rng::Rng;
+use crate::spectral::Wavelength;
 
 /// What the march reads.
 pub struct March<'a> {
@@ -27,6 +29,8 @@ pub struct March<'a> {
     pub search: Search,
     /// Shadow rays for single scattering (off for the volume-map view).
     pub single_scattering: bool,
+    /// The scene's medium outside every volume (what shadow rays cross there).
+    pub outside: Option<&'a Medium>,
 }
 
 impl March<'_> {
@@ -34,15 +38,16 @@ impl March<'_> {
     /// of length `length` (m) through `medium`, W/(m² sr): Σ T(t) S(t) Δt over stratified
     /// points up to the reach, where the transmittance of the clearest channel that
     /// scatters at all falls below 1e-3 (a channel with σ_t = 0 has σ_s = 0: no glow).
-    /// `outside`: the segment is outside every volume, where shadow rays can reach the
-    /// lights (inside a volume its boundary blocks them: all its light is in the map).
+    /// `stack` and `w`: the volumes the segment lies in and what its path carries, where its
+    /// shadow rays start ([`SceneGeometry::transmittance`]: they cross null interfaces; a
+    /// refracting boundary blocks them, and the light past it is in the map).
     #[allow(clippy::too_many_arguments)]
     pub fn in_scattered(
         &self,
         o: Vec3,
         d: Vec3,
         length: f32,
-        (m, outside): (&Medium, bool),
+        (m, stack, w, planes): (&Medium, &MediumStack, Wavelength, [Vec3; 2]),
         rng: &mut Rng,
         scratch: &mut KnnScratch,
     ) -> Spectrum {
@@ -56,7 +61,7 @@ impl March<'_> {
         let t_max = length.min(6.9 / sigma_min);
         let dt = t_max / steps as f32;
         let mut l = Spectrum::ZERO;
-        let single = self.single_scattering && outside;
+        let single = self.single_scattering;
         for i in 0..steps {
             let t = (i as f32 + rng.uniform()) * dt;
             let x = o + d * t;
@@ -66,14 +71,32 @@ impl March<'_> {
                 let Some(ls) = emitter.sample_li(self.geom, x, rng.uniform2()) else {
                     continue;
                 };
-                if self.geom.unoccluded(x, ls.wi, ls.dist) {
+                let tr = self
+                    .geom
+                    .transmittance((x, ls.wi, ls.dist), stack, self.outside, w);
+                if tr.max_element() > 0.0 {
                     let phase = henyey_greenstein(ls.wi.dot(d), m.g);
-                    source += m.sigma_s * phase * ls.li_over_pdf * m.transmittance(ls.dist);
+                    source += m.sigma_s * phase * ls.li_over_pdf * tr;
                 }
             }
             // ---- Multiple scattering (and volume caustics): the volume map ----
             if let Some(map) = self.volume {
-                source += in_scattered_radiance(map, x, d, m.g, self.search.k, self.search.max_r2, scratch);
+                // The volume estimate's ball counts only the medium's side of the planes
+                // the segment starts and ends on (their parts past each other's are not
+                // subtracted twice: at most three quarters of the ball is taken away).
+                let (h0, h1) = (t * d.dot(planes[0]).abs(), (length - t) * d.dot(planes[1]).abs());
+                let inside = |r: f32| {
+                    let cut = |h: f32, n: Vec3| {
+                        if n == Vec3::ZERO {
+                            0.0
+                        } else {
+                            1.0 - ball_share_within(h, r)
+                        }
+                    };
+                    (1.0 - cut(h0, planes[0]) - cut(h1, planes[1])).max(0.25)
+                };
+                let search = (self.search.k, self.search.max_r2);
+                source += in_scattered_radiance(map, x, d, m.g, search, inside, scratch);
             }
             l += m.transmittance(t) * source * dt;
         }

@@ -13,7 +13,11 @@
 //! Where volumes overlap (a liquid a few mm into its glass, water into the floor) the owner
 //! fills the overlap: a hit that does not change the owner is a *false* hit, crossed without
 //! interacting ([`Boundary::Pass`]); at a true interface the index ratio η = n_beyond /
-//! n_here drives Fresnel, Snell and the radiance's 1/η² ([`Boundary::Interface`]).
+//! n_here drives Fresnel, Snell and the radiance's 1/η² ([`Boundary::Interface`]). An
+//! interface of equal indices (a box of fog of index 1 in air) is a *null* interface,
+//! crossed like a false hit: every pass goes straight on, shadow rays included
+//! ([`crate::geometry::SceneGeometry::transmittance`]), and a photon through it has met no
+//! specular surface (its light is direct, by shadow rays, not a caustic).
 //!
 //! A ray that meets the back of a volume it does not carry (it started inside, or the mesh
 //! is open) is taken to leave it. Camera rays start in the volumes around the camera, and
@@ -162,7 +166,8 @@ pub enum Boundary {
         /// The stack past the interface.
         beyond: MediumStack,
     },
-    /// A false hit: the boundary of a volume that owns neither side; the ray goes on
+    /// A false hit (the boundary of a volume that owns neither side) or a null interface
+    /// (equal, non-dispersive indices on both sides: an ior-1 box of fog in air); the ray goes on
     /// straight with this stack, without interacting.
     Pass(MediumStack),
 }
@@ -336,25 +341,30 @@ impl Volumes {
         let beyond = if front { s.entered(v) } else { s.without(v) };
         let there = self.owner(&beyond);
         let ior = |o: Option<VolumeId>| o.map_or(1.0, |o| self.list[o as usize].ior_at(w));
+        let disperses = |o: Option<VolumeId>| o.is_some_and(|o| self.list[o as usize].disperses());
+        // An interface of equal indices on both sides at every wavelength is a null
+        // interface: it neither reflects nor refracts, so it is crossed like a false hit
+        // (shadow rays too), and a photon crossing it has met no specular surface.
+        let interface = |eta: f32, beyond: MediumStack| {
+            if eta == 1.0 && !disperses(Some(v)) && !disperses(here) && !disperses(self.owner(&beyond)) {
+                Boundary::Pass(beyond)
+            } else {
+                Boundary::Interface { eta, beyond }
+            }
+        };
         if !front && !carried {
             // Leaving a volume the ray did not know it was in: an interface unless a
             // higher-priority volume owns the ray's place.
             let mine = self.list[v as usize].priority;
             return Some(match here {
                 Some(h) if self.list[h as usize].priority > mine => Boundary::Pass(beyond),
-                _ => Boundary::Interface {
-                    eta: ior(here) / self.list[v as usize].ior_at(w),
-                    beyond,
-                },
+                _ => interface(ior(here) / self.list[v as usize].ior_at(w), beyond),
             });
         }
         if there == here {
             return Some(Boundary::Pass(beyond));
         }
-        Some(Boundary::Interface {
-            eta: ior(there) / ior(here),
-            beyond,
-        })
+        Some(interface(ior(there) / ior(here), beyond))
     }
 }
 

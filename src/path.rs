@@ -394,9 +394,8 @@ impl<'a> PathTracer<'a> {
     /// ρ/π; f_r |cos θ| for a glossy one; the phase function in the medium) and its
     /// sampling pdf for the MIS weight. `surface` is the geometric normal turned to the
     /// viewer for surface points (`None` for medium points), `stack` the volumes the point
-    /// is in (the shadow ray crosses their medium, seen at the wavelength `wl` carries: it
-    /// reaches a light only where no boundary lies between, a transmissive surface
-    /// blocking it).
+    /// is in (the shadow ray crosses their medium, seen at the wavelength `wl` carries, and
+    /// null interfaces: [`SceneGeometry::transmittance`]; any other surface blocks it).
     #[inline]
     fn next_event(
         &self,
@@ -422,14 +421,15 @@ impl<'a> PathTracer<'a> {
         if surface.is_some_and(|ng| ng.dot(ls.wi) <= 0.0) {
             return Spectrum::ZERO;
         }
-        if f.max_element() <= 0.0 || !self.geom.unoccluded(origin, ls.wi, ls.dist) {
+        if f.max_element() <= 0.0 {
             return Spectrum::ZERO;
         }
         let tr = self
             .geom
-            .volumes
-            .medium(stack, self.medium)
-            .map_or(Spectrum::ONE, |m| m.seen_by(wl).transmittance(ls.dist));
+            .transmittance((origin, ls.wi, ls.dist), stack, self.medium, wl);
+        if tr.max_element() <= 0.0 {
+            return Spectrum::ZERO;
+        }
         let w = power_heuristic(pick * ls.pdf, pdf_s);
         tr * ls.li_over_pdf * (f * w / pick)
     }

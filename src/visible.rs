@@ -134,9 +134,12 @@ pub struct MediumSegments {
     pub length: Vec<f32>,
     /// The medium it crosses: the scene's, or a volume's ([`crate::nested`]).
     pub medium: Vec<Medium>,
-    /// It crosses the scene's medium, outside every volume (where shadow rays reach the
-    /// lights).
-    pub outside: Vec<bool>,
+    /// The volumes it lies in (empty: the scene's medium), where its shadow rays start.
+    pub stack: Vec<MediumStack>,
+    /// Geometric normals of the medium boundaries it starts and ends on (zero where it
+    /// starts at the camera, leaves the scene, or meets a false hit): the planes past which
+    /// the volume map holds no photons of its medium.
+    pub planes: Vec<[Vec3; 2]>,
     /// What its path carries (see [`VisiblePoints::wavelength`]).
     pub wavelength: Vec<Wavelength>,
 }
@@ -169,7 +172,8 @@ impl VisiblePoints {
         s.dir.clear();
         s.length.clear();
         s.medium.clear();
-        s.outside.clear();
+        s.stack.clear();
+        s.planes.clear();
         s.wavelength.clear();
     }
 
@@ -217,7 +221,8 @@ impl VisiblePoints {
         s.dir.append(&mut o.dir);
         s.length.append(&mut o.length);
         s.medium.append(&mut o.medium);
-        s.outside.append(&mut o.outside);
+        s.stack.append(&mut o.stack);
+        s.planes.append(&mut o.planes);
         s.wavelength.append(&mut o.wavelength);
     }
 }

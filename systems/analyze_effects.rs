@@ -5,7 +5,8 @@
 //! Writes: [`Effects`].
 //! Cost: a few thousand probe rays.
 //!
-//! * caustics: a mirror or glass surface exists and a light reaches it: its caustic
+//! * caustics: a volume glows (no shadow ray samples it), or a mirror or glass surface
+//!   exists and a light reaches it: its caustic
 //!   projection map marks a cell ([`ProjectionMaps`]) and probe rays from the light towards
 //!   a specular object's bounding sphere hit a specular surface first;
 //! * indirect diffuse: some diffuse surface sees another, directly or through mirrors and
@@ -57,7 +58,16 @@ pub fn analyze_scene_effects(
     let powered = |i: usize| lights.power[i].max_element() > 0.0;
     let lit = (0..lights.emitters.len()).any(|i| powered(i) && projection.global[i].coverage > 0.0);
     let aimed = (0..lights.emitters.len()).any(|i| powered(i) && projection.caustic[i].coverage > 0.0);
-    let caustics = if geom.specular_bounds.is_empty() {
+    let glowing = lights
+        .emitters
+        .iter()
+        .filter(|e| !e.sampled_by_shadow_rays())
+        .count();
+    let caustics = if glowing > 0 {
+        Effect::on(format!(
+            "{glowing} glowing volume(s): the caustic map carries their light on surfaces"
+        ))
+    } else if geom.specular_bounds.is_empty() {
         Effect::off("no specular material")
     } else if !lights.power.iter().any(|p| p.max_element() > 0.0) {
         Effect::off("no light has power")

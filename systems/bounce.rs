@@ -430,10 +430,6 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     fault: &mut Option<PhotonFault>,
 ) -> u64 {
     let geom = ctx.geom;
-    // The camera's march computes single scattering by shadow rays only outside every
-    // volume: a photon starting inside one (a lamp under water, a glowing volume) stores
-    // its first collision too.
-    let started_inside = !stack.is_empty();
     let mut specular_bounces = 0u32;
     let mut diffuse_bounces = 0u32;
     let mut medium_scatters = 0u32;
@@ -483,10 +479,10 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                         }
                         return depth as u64 + 1;
                     }
-                    // Not the first flight from a light outside every volume (single
-                    // scattering is ray-marched there), and not a volume caustic when the
-                    // caustic pass takes those.
-                    if (path_before > 0 || started_inside)
+                    // Not the first flight from a light shadow rays reach (its single
+                    // scattering is ray-marched), and not a volume caustic when the caustic
+                    // pass takes those.
+                    if (path_before > 0 || from_volume_light)
                         && !(volume_caustic && ctx.volume_caustics_elsewhere)
                     {
                         vol.push_carrying(

@@ -104,7 +104,10 @@ pub fn build_scene_bvh(
             // texels: a caustic target too.
             let textured_specular =
                 tex.is_some_and(|(t, _)| t.metallic_roughness.is_some() && t.params.metallic > 0.0);
-            if material.has_specular() || textured_specular {
+            // A boundary of index 1 (a box of fog) is a null interface in air: no target.
+            let null = matches!(*material, Material::Glass { ior, .. } | Material::RoughGlass { ior, .. } if ior == 1.0)
+                && interior.is_none_or(|i| i.dispersion == 0.0);
+            if (material.has_specular() && !null) || textured_specular {
                 geom.specular_bounds.push(Sphere::around(mlo, mhi));
             }
         }
@@ -186,8 +189,13 @@ pub fn build_scene_bvh(
         let tris: Vec<u32> = (0..geom.len() as u32)
             .filter(|&t| geom.volumes.of_surface[geom.surface_of[t as usize] as usize] == Some(v as u16))
             .collect();
-        let light = VolumeLight::new(&geom, v as u16, &tris, volume.emission);
-        set.emitters.extend(light.map(Emitter::Volume));
+        let Some(light) = VolumeLight::new(&geom, v as u16, &tris, volume.emission) else {
+            continue;
+        };
+        // A caustic-map target: its photons reach its boundary, past which the caustic map
+        // takes their first diffuse hits.
+        geom.specular_bounds.push(Sphere::around(light.lo, light.hi));
+        set.emitters.push(Emitter::Volume(light));
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();

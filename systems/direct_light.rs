@@ -46,9 +46,9 @@ pub fn direct_light(
                 let mut rng = Rng::new(settings.seed, Domain::DirectLight, p.key[i]);
                 let at = (p.origin[i], p.ng[i], p.ns[i]);
                 let (m, rays) = (p.material[i], settings.shadow_rays);
-                // Shadow rays cross the medium the point is in (a point in a volume reaches
-                // only lights inside it: its boundary blocks the others).
-                let medium = geom.volumes.medium(&p.stack[i][0], medium);
+                // Shadow rays cross the media from the point's volumes on, through null
+                // interfaces; any other boundary blocks them.
+                let medium = (&p.stack[i][0], medium);
                 if m.is_glossy() {
                     let (wo, ns, eta) = (p.wo[i], p.ns[i], p.eta[i]);
                     let f = |wi| m.f_glossy(wo, wi, ns, eta, TransportMode::Radiance);

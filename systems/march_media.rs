@@ -5,7 +5,8 @@
 //! surfaces), path class L … M S* D.
 //!
 //! Reads: [`VisiblePoints`] (its segments carry their medium), [`PhotonMap<Volume>`] and [`PhotonMap<Global>`]
-//! (if built), [`Searches`], [`SceneGeometry`], [`LightSet`], [`RenderSettings`]. Writes:
+//! (if built), [`Searches`], [`SceneGeometry`], [`LightSet`], `Medium` (shadow rays
+//! leaving a volume cross it), [`RenderSettings`]. Writes:
 //! [`InScattered`] (per segment) and [`Radiance<Media>`] (per visible point); in the
 //! volume view only the volume map's part, in the surface-map views nothing. Runs only
 //! when media are simulated (the scene's, or scattering inside closed meshes). Cost: segments · march_steps · (emitters rays +
@@ -17,11 +18,13 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+use crate::effects::{Effects, active_medium};
 use crate::estimate::{Filter, Searches, glossy_radiance, medium_last_irradiance};
 use crate::geometry::SceneGeometry;
 use crate::kdtree::{KnnScratch, PhotonMap};
 use crate::lights::LightSet;
 use crate::march::March;
+use crate::medium::Medium;
 use crate::photon::{Global, Volume, flags};
 use crate::report::{Stage, StageTimes};
 use crate::rng::{Domain, Rng};
@@ -37,6 +40,8 @@ pub fn march_media(
     searches: Res<Searches>,
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
+    medium: Option<Res<Medium>>,
+    effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
     mut in_scattered: ResMut<InScattered>,
     mut on_surfaces: ResMut<Radiance<Media>>,
@@ -54,13 +59,14 @@ pub fn march_media(
             steps: settings.march_steps,
             search: searches.volume,
             single_scattering: show.is_none(),
+            outside: active_medium(medium.as_deref(), effects.as_deref()),
         };
         let s = &p.segments;
         (0..s.sample.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
                 let mut rng = Rng::new(settings.seed, Domain::MarchMedia, s.key[i]);
-                let medium = (&s.medium[i], s.outside[i]);
+                let medium = (&s.medium[i], &s.stack[i], s.wavelength[i], s.planes[i]);
                 march.in_scattered(s.origin[i], s.dir[i], s.length[i], medium, &mut rng, scratch)
             })
             .collect_into_vec(&mut in_scattered.values);

@@ -93,7 +93,14 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         );
         // Shadow rays: exact for a point light.
         let at = (Origin::exact(p), Vec3::Y, Vec3::Y);
-        let d = direct_irradiance(geom, lights, None, settings.shadow_rays, at, &mut rng);
+        let d = direct_irradiance(
+            geom,
+            lights,
+            (&photonmap::nested::MediumStack::OUTSIDE, None),
+            settings.shadow_rays,
+            at,
+            &mut rng,
+        );
         assert!(
             (d.x / expected - 1.0).abs() < 1e-4,
             "direct at x = {x}: {} vs {expected}",

@@ -194,3 +194,28 @@ fn k_nearest_box_estimate_on_random_photons_is_k_over_k_minus_one_unless_the_bou
         .collect();
     check("box, boundary photon left out", inside, 1.0);
 }
+
+#[test]
+fn the_share_of_a_ball_within_a_plane_matches_monte_carlo() {
+    // Points uniform in the unit ball (rejection from the cube), counted on the near side
+    // of the plane x = h: the share within 4σ of the binomial noise, and exactly 1/2 at
+    // h = 0 and 1 at h ≥ r.
+    use photonmap::estimate::ball_share_within;
+    assert!((ball_share_within(0.0, 1.0) - 0.5).abs() < 1e-6);
+    assert_eq!(ball_share_within(1.0, 1.0), 1.0);
+    let mut rng = photonmap::rng::Rng::new(3, photonmap::rng::Domain::Pixel, 0);
+    let points: Vec<glam::Vec3> =
+        std::iter::repeat_with(|| glam::Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 2.0 - 1.0)
+            .filter(|p| p.length_squared() <= 1.0)
+            .take(200_000)
+            .collect();
+    for h in [0.1f32, 0.4, 0.8] {
+        let share = points.iter().filter(|p| p.x <= h).count() as f64 / points.len() as f64;
+        let want = ball_share_within(h, 1.0) as f64;
+        let sigma = (want * (1.0 - want) / points.len() as f64).sqrt();
+        assert!(
+            (share - want).abs() < 4.0 * sigma,
+            "h {h}: {share} of the ball vs {want}"
+        );
+    }
+}

@@ -83,7 +83,7 @@ fn direct_at(world: &World, p: Vec3) -> Spectrum {
     direct_irradiance(
         world.resource::<SceneGeometry>(),
         world.resource::<LightSet>(),
-        None,
+        (&photonmap::nested::MediumStack::OUTSIDE, None),
         world.resource::<RenderSettings>().shadow_rays,
         (Origin::exact(p), Vec3::Y, Vec3::Y),
         &mut Rng::new(1, Domain::Pixel, 0),
@@ -314,17 +314,16 @@ fn cornell_with_glass(ior: Option<f32>) -> World {
     world
 }
 
-// Fails today, and the old version (2% on the luminance ratio with final gathering on)
-// passed only by its seed (seeds 2 and 3 gave 0.91 and 0.94): caustic emission retries a
-// rejected direction with R4 point j + a·n, a fixed shift of the sequence, so attempts are
-// under-counted and each caustic photon carries too much power (+77% at 200 000 photons,
-// +11% at 800 000, varying with the count). With independent retries both checks pass.
+// Failed once, and an older version (2% on the luminance ratio with final gathering on)
+// passed only by its seed (seeds 2 and 3 gave 0.91 and 0.94): caustic emission retried a
+// rejected direction with R4 point j + a·n, a fixed shift of the sequence, so attempts were
+// under-counted and each caustic photon carried too much power (+77% at 200 000 photons,
+// +11% at 800 000, varying with the count). With independent retries it passes.
 #[test]
-fn glass_of_ior_one_is_invisible() {
-    // Light through an ior-1 sphere reaches the floor as caustic photons instead of shadow
-    // rays, so (1) the caustic photons carry exactly the power the sphere intercepts, and
-    // (2) the image without final gathering (whose noise would swamp the comparison; the
-    // glass changes direct light and caustics only) equals the image without the sphere.
+fn caustic_photons_carry_the_power_a_glass_sphere_intercepts() {
+    // A sphere of index 1.0001: a real interface (a null one needs equal indices) whose
+    // Fresnel reflectance is 2.5e-9 and whose refraction bends nothing measurable, so the
+    // caustic photons carry exactly the power the sphere intercepts.
     let s = RenderSettings {
         global_photons: 100_000,
         caustic_photons: 200_000,
@@ -332,11 +331,9 @@ fn glass_of_ior_one_is_invisible() {
         gather_rays: 0,
         ..quick()
     };
-    let mut glass = cornell_with_glass(Some(1.0));
-    let with = common::render(&mut glass, s.clone());
-    let without = common::render(&mut cornell_with_glass(None), s);
-
-    // (1) The intercepted power by Monte Carlo from the light's definition (the 80 x 80 mm
+    let mut glass = cornell_with_glass(Some(1.0001));
+    common::render(&mut glass, s);
+    // The intercepted power by Monte Carlo from the light's definition (the 80 x 80 mm
     // quad under the ceiling, Lambertian emission downwards, Φ = π Le A): the fraction of
     // its rays whose first hit is the glass. Each side's noise is binomial in its hit
     // count; 3 sigma of the two in quadrature.
@@ -383,6 +380,30 @@ fn glass_of_ior_one_is_invisible() {
         (got / (phi * p) - 1.0).abs() < 3.0 * rel_sigma,
         "caustic photons carry {got} W, the sphere intercepts {} W",
         phi * p
+    );
+}
+
+#[test]
+fn glass_of_ior_one_is_invisible() {
+    // An ior-1 sphere in air is a null interface: (1) it is no caustic target, so no
+    // caustic map is built, and (2) light crosses it by shadow rays, so the image without
+    // final gathering (whose noise would swamp the comparison; the glass could change
+    // direct light and caustics only) equals the image without the sphere.
+    let s = RenderSettings {
+        global_photons: 100_000,
+        caustic_photons: 200_000,
+        spp: 8,
+        gather_rays: 0,
+        ..quick()
+    };
+    let mut glass = cornell_with_glass(Some(1.0));
+    let with = common::render(&mut glass, s.clone());
+    let without = common::render(&mut cornell_with_glass(None), s);
+    assert!(
+        glass
+            .get_resource::<StoredPhotons<photonmap::photon::Caustic>>()
+            .is_none_or(|c| c.is_empty()),
+        "caustic photons for a null interface"
     );
 
     // (2) Both images use the same seed, so most camera samples coincide; the noise of the

@@ -302,7 +302,8 @@ fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
         }
     }
     // Photons: a point light on the axis, a black receiver behind the sphere; photons that
-    // crossed the centre carry exp(-σ 2R) of their power.
+    // crossed the centre carry exp(-σ 2R) of their power. The sphere's index-1 boundary is
+    // a null interface: the photons through it are direct ones, in the global map.
     let mut world = World::new();
     world.spawn(absorbing_glass(sigma));
     world.spawn(SurfaceBundle {
@@ -322,6 +323,11 @@ fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
         position: Vec3::new(0.0, 0.0, -3.0),
         intensity: Spectrum::ONE,
     });
+    // One diffuse surface sees no other: the global map is forced on to keep them.
+    world.insert_resource(photonmap::effects::EffectOverrides {
+        force: vec![photonmap::effects::EffectName::IndirectDiffuse],
+        disable: Vec::new(),
+    });
     common::render(
         &mut world,
         RenderSettings {
@@ -330,13 +336,13 @@ fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
             ..RenderSettings::default()
         },
     );
-    let caustic = world.resource::<StoredPhotons<photonmap::photon::Caustic>>();
-    let axis: Vec<Spectrum> = (0..caustic.len())
-        .filter(|&i| caustic.position[i].truncate().length() < 0.05)
-        .map(|i| caustic.power[i])
+    let direct = world.resource::<StoredPhotons<photonmap::photon::Global>>();
+    let axis: Vec<Spectrum> = (0..direct.len())
+        .filter(|&i| direct.position[i].truncate().length() < 0.05)
+        .map(|i| direct.power[i])
         .collect();
     assert!(axis.len() > 10, "{} photons near the axis", axis.len());
-    let clear = caustic.power.iter().map(|p| p.z).fold(0.0f32, f32::max); // blue is not absorbed
+    let clear = direct.power.iter().map(|p| p.z).fold(0.0f32, f32::max); // blue is not absorbed
     for p in axis {
         let t = p / clear;
         assert!(

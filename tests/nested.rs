@@ -374,7 +374,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
     // without re-exporting fails here.
     let dir = std::env::temp_dir().join(format!("photonmap-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for name in ["water", "cognac", "prism"] {
+    for name in ["water", "cognac", "prism", "fog-sphere"] {
         let entry = photonmap::scenes::find(name).unwrap();
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);
@@ -432,7 +432,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                 y.4
             );
         }
-        // Punctual lights (the prism's spot) load back as built.
+        // Punctual lights (the prism's spot, the fog's sun) load back as built.
         use photonmap::scene::Light;
         let lights = |w: &mut World| w.query::<&Light>().iter(w).copied().collect::<Vec<_>>();
         let (a, b) = (lights(&mut world), lights(&mut loaded));
@@ -476,6 +476,16 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                         intensity: i1,
                     },
                 ) => near(p0, p1 + shift) && near(i0, i1),
+                (
+                    Light::Directional {
+                        direction: d0,
+                        irradiance: e0,
+                    },
+                    Light::Directional {
+                        direction: d1,
+                        irradiance: e1,
+                    },
+                ) => near(d0, d1) && near(e0, e1),
                 _ => false,
             };
             assert!(same, "{name}: light {p:?} loads as {q:?}");
@@ -735,4 +745,104 @@ fn the_loader_splits_the_volume_s_extinction_by_the_scatter_albedo() {
         m["extras"] = json!({"volume_emission": [1.0, 2.0, 0.5]});
     });
     assert_eq!(i.expect("an interior").emission, Spectrum::new(1.0, 2.0, 0.5));
+}
+
+#[test]
+fn shadow_rays_cross_a_null_interface_with_the_media_beyond() {
+    // The sun straight down on a grey floor (ρ 0.5) under a hovering box of index 1 (a null
+    // interface: no reflection, no refraction) absorbing σ_a = 1, 2, 4 /m over its 0.5 m
+    // height: the floor under it, seen from below the box, has L = ρ/π E e^(−σ_a h) by one
+    // shadow ray through the box (no photon map: the box is no caustic target), by both
+    // methods, within 0.1% (the oracle's next-event estimate is as exact here).
+    let (e, h, sigma) = (3.0, 0.5, Spectrum::new(1.0, 2.0, 4.0));
+    let build = || {
+        let mut world = World::new();
+        world.spawn(SurfaceBundle::new(
+            "floor",
+            common::square(2.0, 0.0, true),
+            Material::Diffuse {
+                albedo: Spectrum::splat(0.5),
+            },
+        ));
+        world.spawn(SurfaceBundle::new(
+            "box",
+            cuboid(Vec3::new(-0.5, 1.0, -0.5), Vec3::new(0.5, 1.0 + h, 0.5), false),
+            glass(1.0, sigma),
+        ));
+        world.spawn(photonmap::scene::Light::Directional {
+            direction: Vec3::NEG_Y,
+            irradiance: Spectrum::splat(e),
+        });
+        world.spawn(Camera::look_at(Vec3::new(0.0, 0.6, 0.8), Vec3::ZERO, 0.1, 8, 8));
+        world
+    };
+    let want = Spectrum::splat(0.5 / std::f32::consts::PI * e) * (-sigma * h).map(f32::exp);
+    let settings = RenderSettings {
+        global_photons: 1000,
+        caustic_photons: 1000,
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    let mut world = build();
+    let photon = common::render(&mut world, settings).pixels.clone();
+    assert!(
+        world
+            .get_resource::<photonmap::kdtree::PhotonMap<photonmap::photon::Caustic>>()
+            .is_none_or(|m| m.is_empty()),
+        "a caustic map for a null interface"
+    );
+    let mut world = build();
+    let (oracle, _) = common::path_trace(&mut world, 4, 5);
+    for (what, film) in [("photon mapping", &photon), ("oracle", &oracle.pixels)] {
+        for (i, p) in film.iter().enumerate() {
+            let ratio = *p / want;
+            assert!(
+                (ratio - Spectrum::ONE).abs().max_element() < 1e-3,
+                "{what}, pixel {i}: {p} vs the closed form {want} (ratio {ratio})"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_fog_sphere_scene_without_its_sphere_agrees_with_the_oracle() {
+    // The sun through the fog box's null interface: shadow rays for the fog's single
+    // scattering and the floor's and wall's direct light, multiple scattering from the
+    // volume map, the rest by final gathering. The sphere is taken out: the oracle cannot
+    // sample a directional light's caustics (a delta light seen through glass). Every layer
+    // but the volume one within noise; the volume layer, its k-nearest ball corrected for
+    // the fog's faces, within 2.5% (see `tests/volume_emission.rs`; 3.7% low without the
+    // correction).
+    use photonmap::aov::PathClass;
+    let entry = photonmap::scenes::find("fog-sphere").unwrap();
+    let d = RenderSettings::default();
+    let settings = RenderSettings {
+        global_photons: entry.defaults.photons.unwrap_or(d.global_photons),
+        caustic_photons: entry.defaults.caustic_photons.unwrap_or(d.caustic_photons),
+        k_global: entry.defaults.k.unwrap_or(d.k_global),
+        k_caustic: entry.defaults.k_caustic.unwrap_or(d.k_caustic),
+        spp: 16,
+        ..d
+    };
+    let build = || {
+        let mut world = World::new();
+        (entry.build.unwrap())(&mut world);
+        let sphere: Vec<Entity> = world
+            .query::<(Entity, &photonmap::scene::Label)>()
+            .iter(&world)
+            .filter(|(_, l)| l.0 == "glass sphere")
+            .map(|(e, _)| e)
+            .collect();
+        assert_eq!(sphere.len(), 1);
+        world.despawn(sphere[0]);
+        world
+    };
+    let (pm, pt) = common::agrees_less("fog box", build, settings, 1024, &[PathClass::Volume]);
+    let v = PathClass::Volume as usize;
+    let ratio = pm[v] / pt[v];
+    eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
+    assert!(
+        (0.975..1.025).contains(&ratio),
+        "the volume layer is {ratio} times the oracle's"
+    );
 }

@@ -192,12 +192,13 @@ fn a_glowing_scattering_block_in_a_box_agrees_with_the_oracle() {
     // directly (the caustic map too), the camera along its rays (emission, exact), its own
     // inside by scattering (the volume map, first collisions included) and the rest by
     // final gathering. Every layer but the volume one agrees with the oracle within noise.
-    // The volume layer carries the k-nearest volume estimate's deficit at the medium's
-    // faces: a sphere of radius r centred h < r inside a face holds only the photons on its
-    // side, on average 3/16 of it is missing over that layer, so a ray crossing a block of
-    // depth ℓ loses about 2 · (3/16) · r / ℓ of its in-scattering (r ≈ 3 cm at 400 000
-    // photons, ℓ ≈ 0.6 m: 2%, 3.5% measured; it shrinks with r, to 2.4% at four times
-    // the photons). It is bounded on its own: within 6% below the oracle, 1% above.
+    // The volume layer is bounded on its own. A k-nearest ball of radius r centred h < r
+    // inside a face holds the photons on its side only (3/16 of it is missing on average
+    // over that layer), so a ray crossing a block of depth ℓ would lose about
+    // 2 · (3/16) · r / ℓ of its in-scattering (r ≈ 3 cm, ℓ ≈ 0.6 m: 2%; 3.0% measured
+    // without the correction); the march divides by the ball's share inside the planes
+    // the segment starts and ends on. What is left is the density's gradient across the
+    // ball (its kept part's centroid is up to 3r/8 off its centre): bounded at 2.5%.
     use photonmap::aov::PathClass;
     let settings = RenderSettings {
         global_photons: 400_000,
@@ -216,7 +217,7 @@ fn a_glowing_scattering_block_in_a_box_agrees_with_the_oracle() {
     let ratio = pm[v] / pt[v];
     eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
     assert!(
-        (0.94..1.01).contains(&ratio),
+        (0.975..1.025).contains(&ratio),
         "the volume layer is {ratio} times the oracle's"
     );
     let e = PathClass::Emission as usize;
@@ -228,11 +229,12 @@ fn a_glowing_scattering_block_in_a_box_agrees_with_the_oracle() {
 
 #[test]
 fn a_light_inside_a_scattering_block_agrees_with_the_oracle() {
-    // The block dark, a small light inside it facing down: the camera's march computes
-    // single scattering by shadow rays only outside every volume, so the photons of a
-    // light inside one store their first collision too (the rule glowing volumes use);
-    // without it the block misses its single scattering. The volume layer is bounded as
-    // in the glowing block's test.
+    // The block dark, a small light inside it facing down: the march's shadow rays start
+    // in the segment's volumes (and cross the block's index-1 boundary, a null interface),
+    // so the light's single scattering in the block is by shadow rays, and its photons do
+    // not store their first collision (a glowing volume's do: no shadow ray samples it).
+    // The volume layer is bounded as in the glowing block's test (the density falls
+    // towards the faces here: 1.9% high measured, 2.5% allowed).
     use photonmap::aov::PathClass;
     let build = || {
         let mut world = box_with_block(Spectrum::ZERO);
@@ -261,7 +263,7 @@ fn a_light_inside_a_scattering_block_agrees_with_the_oracle() {
     let ratio = pm[v] / pt[v];
     eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
     assert!(
-        (0.94..1.01).contains(&ratio),
+        (0.975..1.025).contains(&ratio),
         "the volume layer is {ratio} times the oracle's"
     );
 }
