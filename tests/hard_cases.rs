@@ -299,6 +299,17 @@ fn total_internal_reflection_trapped_photons_terminate() {
     );
 }
 
+/// The settings of the glass-sphere tests: no final gathering (its noise would swamp them).
+fn glass_settings() -> RenderSettings {
+    RenderSettings {
+        global_photons: 100_000,
+        caustic_photons: 200_000,
+        spp: 8,
+        gather_rays: 0,
+        ..quick()
+    }
+}
+
 fn cornell_with_glass(ior: Option<f32>) -> World {
     let mut world = cornell(24);
     common::remove_specular(&mut world);
@@ -324,13 +335,7 @@ fn caustic_photons_carry_the_power_a_glass_sphere_intercepts() {
     // A sphere of index 1.0001: a real interface (a null one needs equal indices) whose
     // Fresnel reflectance is 2.5e-9 and whose refraction bends nothing measurable, so the
     // caustic photons carry exactly the power the sphere intercepts.
-    let s = RenderSettings {
-        global_photons: 100_000,
-        caustic_photons: 200_000,
-        spp: 8,
-        gather_rays: 0,
-        ..quick()
-    };
+    let s = glass_settings();
     let mut glass = cornell_with_glass(Some(1.0001));
     common::render(&mut glass, s);
     // The intercepted power by Monte Carlo from the light's definition (the 80 x 80 mm
@@ -389,13 +394,7 @@ fn glass_of_ior_one_is_invisible() {
     // caustic map is built, and (2) light crosses it by shadow rays, so the image without
     // final gathering (whose noise would swamp the comparison; the glass could change
     // direct light and caustics only) equals the image without the sphere.
-    let s = RenderSettings {
-        global_photons: 100_000,
-        caustic_photons: 200_000,
-        spp: 8,
-        gather_rays: 0,
-        ..quick()
-    };
+    let s = glass_settings();
     let mut glass = cornell_with_glass(Some(1.0));
     let with = common::render(&mut glass, s.clone());
     let without = common::render(&mut cornell_with_glass(None), s);

@@ -494,19 +494,24 @@ fn the_shipped_scene_files_are_their_builders_exported() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Scene `name` (its Rust builder, its default photons and k) against the oracle:
-/// [`common::agrees`].
-fn agrees_with_the_oracle(name: &str, spp: u32) {
-    let entry = photonmap::scenes::find(name).unwrap();
+/// A shipped scene's proposed photons and k, 16 spp.
+fn scene_settings(entry: &photonmap::scenes::SceneEntry) -> RenderSettings {
     let d = RenderSettings::default();
-    let settings = RenderSettings {
+    RenderSettings {
         global_photons: entry.defaults.photons.unwrap_or(d.global_photons),
         caustic_photons: entry.defaults.caustic_photons.unwrap_or(d.caustic_photons),
         k_global: entry.defaults.k.unwrap_or(d.k_global),
         k_caustic: entry.defaults.k_caustic.unwrap_or(d.k_caustic),
         spp: 16,
         ..d
-    };
+    }
+}
+
+/// Scene `name` (its Rust builder, its default photons and k) against the oracle:
+/// [`common::agrees`].
+fn agrees_with_the_oracle(name: &str, spp: u32) {
+    let entry = photonmap::scenes::find(name).unwrap();
+    let settings = scene_settings(entry);
     common::agrees(
         name,
         || {
@@ -815,15 +820,7 @@ fn the_fog_sphere_scene_without_its_sphere_agrees_with_the_oracle() {
     // correction).
     use photonmap::aov::PathClass;
     let entry = photonmap::scenes::find("fog-sphere").unwrap();
-    let d = RenderSettings::default();
-    let settings = RenderSettings {
-        global_photons: entry.defaults.photons.unwrap_or(d.global_photons),
-        caustic_photons: entry.defaults.caustic_photons.unwrap_or(d.caustic_photons),
-        k_global: entry.defaults.k.unwrap_or(d.k_global),
-        k_caustic: entry.defaults.k_caustic.unwrap_or(d.k_caustic),
-        spp: 16,
-        ..d
-    };
+    let settings = scene_settings(entry);
     let build = || {
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);
