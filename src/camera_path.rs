@@ -149,6 +149,7 @@ impl CameraPaths<'_> {
         };
         let hit = self.geom.intersect(v.o, v.d, f32::INFINITY);
         let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
+        let surface = hit.map(|h| self.geom.surface_point(&h));
         // ---- The segment: the transmittance of its medium, marched if it scatters ----
         let beta = match self
             .geom
@@ -160,8 +161,7 @@ impl CameraPaths<'_> {
                 if m.sigma_s.max_element() > 0.0 {
                     // The boundary it ends on: the surface hit, unless a false hit inside
                     // one medium.
-                    let to = hit.map_or(Vec3::ZERO, |h| {
-                        let sp = self.geom.surface_point(&h);
+                    let to = surface.as_ref().map_or(Vec3::ZERO, |sp| {
                         let front = v.d.dot(sp.ng) <= 0.0;
                         let volumes = &self.geom.volumes;
                         match volumes.crossing(&v.stack, sp.surface, front, v.w) {
@@ -190,14 +190,13 @@ impl CameraPaths<'_> {
         if glow.max_element() > 0.0 {
             out.emitted[sample as usize] += v.w.weigh(v.weight, glow);
         }
-        let Some(hit) = hit else {
+        let (Some(hit), Some(sp)) = (hit, surface) else {
             return;
         };
         if self.media_only {
             return;
         }
         let mut weight = v.weight * beta;
-        let sp = self.geom.surface_point(&hit);
         let rec = self.geom.record(&sp);
         let wo = -v.d;
         let front = wo.dot(sp.ng) >= 0.0;

@@ -310,6 +310,9 @@ pub struct EmittedRay {
     /// Power of the sample relative to the emitter's mean photon, per channel (1 for
     /// uniform emitters).
     pub weight: Spectrum,
+    /// The volumes the photon starts in, where the emitter found them on the way (a volume
+    /// light's origin); `None`: those around the light.
+    pub start: Option<crate::nested::MediumStack>,
 }
 
 /// Smooth spot falloff, as glTF defines it (linear in cos between the two cones, squared).
@@ -484,6 +487,7 @@ impl Emitter {
                     origin: *position,
                     dir: frame.to_world(uniform_cone(proj.maps[0].remap(u01), cos_max)),
                     weight: Spectrum::ONE,
+                    start: None,
                 }
             }
             Emitter::Punctual(Light::Spot {
@@ -500,6 +504,7 @@ impl Emitter {
                     origin: *position,
                     dir: frame.to_world(local),
                     weight: Spectrum::splat(f / spot_mean_falloff(*cos_inner, *cos_outer)),
+                    start: None,
                 }
             }
             Emitter::Punctual(Light::Directional { direction, .. }) => {
@@ -512,6 +517,7 @@ impl Emitter {
                     origin,
                     dir: *direction,
                     weight: Spectrum::ONE,
+                    start: None,
                 }
             }
             Emitter::Area(a) => {
@@ -543,6 +549,7 @@ impl Emitter {
                     origin: geom.spawn(y, ny, dir),
                     dir,
                     weight,
+                    start: None,
                 }
             }
             Emitter::Volume(v) => {
@@ -557,7 +564,8 @@ impl Emitter {
                 let mut rng = crate::rng::Rng::new(seed, crate::rng::Domain::VolumeEmission, index);
                 let t = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform());
                 let origin = v.lo + (v.hi - v.lo) * t;
-                let inside = geom.volumes.owner(&geom.volumes_at(origin)) == Some(v.volume);
+                let stack = geom.volumes_at(origin);
+                let inside = geom.volumes.owner(&stack) == Some(v.volume);
                 EmittedRay {
                     origin,
                     dir: crate::sampling::uniform_sphere(proj.maps[0].remap(u01)),
@@ -566,6 +574,7 @@ impl Emitter {
                     } else {
                         Spectrum::ZERO
                     },
+                    start: Some(stack),
                 }
             }
         }

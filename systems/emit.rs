@@ -122,9 +122,8 @@ pub fn emit_photons<M: PhotonPass>(
                 }
             };
             if let Emitter::Volume(_) = emitter {
-                let stacks: Vec<MediumStack> = kept.par_iter().map(|r| geom.volumes_at(r.origin)).collect();
-                for (k, inside) in stacks.into_iter().enumerate() {
-                    start_at(first + k as u32, inside);
+                for (k, r) in kept.iter().enumerate() {
+                    start_at(first + k as u32, r.start.unwrap_or(MediumStack::OUTSIDE));
                 }
                 rays.from_volume_lights.push(first..first + kept.len() as u32);
             } else {

@@ -835,11 +835,5 @@ fn the_fog_sphere_scene_without_its_sphere_agrees_with_the_oracle() {
         world
     };
     let (pm, pt) = common::agrees_less("fog box", build, settings, 1024, &[PathClass::Volume]);
-    let v = PathClass::Volume as usize;
-    let ratio = pm[v] / pt[v];
-    eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
-    assert!(
-        (0.975..1.025).contains(&ratio),
-        "the volume layer is {ratio} times the oracle's"
-    );
+    common::volume_layer_within(&pm, &pt, 0.025);
 }

@@ -213,13 +213,7 @@ fn a_glowing_scattering_block_in_a_box_agrees_with_the_oracle() {
         1024,
         &[PathClass::Volume],
     );
-    let v = PathClass::Volume as usize;
-    let ratio = pm[v] / pt[v];
-    eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
-    assert!(
-        (0.975..1.025).contains(&ratio),
-        "the volume layer is {ratio} times the oracle's"
-    );
+    common::volume_layer_within(&pm, &pt, 0.025);
     let e = PathClass::Emission as usize;
     assert!(
         pm[e] > 0.2 * pm.iter().sum::<f64>(),
@@ -259,11 +253,5 @@ fn a_light_inside_a_scattering_block_agrees_with_the_oracle() {
         ..RenderSettings::default()
     };
     let (pm, pt) = common::agrees_less("light in a block", build, settings, 1024, &[PathClass::Volume]);
-    let v = PathClass::Volume as usize;
-    let ratio = pm[v] / pt[v];
-    eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
-    assert!(
-        (0.975..1.025).contains(&ratio),
-        "the volume layer is {ratio} times the oracle's"
-    );
+    common::volume_layer_within(&pm, &pt, 0.025);
 }

@@ -165,6 +165,18 @@ pub fn agrees_per_channel(name: &str, build: impl Fn() -> World, settings: Rende
     agrees_in(name, build, settings, spp, true, &[]);
 }
 
+/// The volume layer's luminance, photon mapping over the oracle (the layer means
+/// [`agrees_less`] returns), within `tol` of 1 (a bias the caller states).
+pub fn volume_layer_within(pm: &[f64; 5], pt: &[f64; 5], tol: f64) {
+    let v = photonmap::aov::PathClass::Volume as usize;
+    let ratio = pm[v] / pt[v];
+    eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
+    assert!(
+        (ratio - 1.0).abs() < tol,
+        "the volume layer is {ratio} times the oracle's"
+    );
+}
+
 /// A scalar compared between two colours (luminance, or one channel).
 type Measure = fn(DVec3) -> f64;
 
