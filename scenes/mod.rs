@@ -10,6 +10,7 @@
 //!   (dispersion, spectral transport).
 //! * [`fog_sphere::fog_sphere`]: a glass sphere in a box of fog under the sun (a bounded
 //!   medium behind a null interface, volume caustics).
+//! * [`marble::marble`]: a marble chess queen lit from behind (translucency by the dipole).
 //! * [`quad`], [`cuboid`] and [`lathe`]: flat quads, closed boxes, surfaces of revolution.
 
 use bevy_ecs::prelude::*;
@@ -21,6 +22,7 @@ use crate::scene::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
 
 pub mod cognac;
 pub mod fog_sphere;
+pub mod marble;
 pub mod prism;
 pub mod water;
 
@@ -269,6 +271,13 @@ pub fn registry() -> &'static [SceneEntry] {
             file: Some("fog-sphere.gltf"),
             build: Some(fog_sphere::fog_sphere),
             defaults: fog_sphere::DEFAULTS,
+        },
+        SceneEntry {
+            name: "marble",
+            about: "a marble chess queen lit from behind: light diffusing through its collar and stem (the dipole)",
+            file: Some("marble.gltf"),
+            build: Some(marble::marble),
+            defaults: marble::DEFAULTS,
         },
     ]
 }

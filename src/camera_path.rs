@@ -44,6 +44,8 @@ pub struct CameraPaths<'a> {
     pub lambda_shift: f32,
     /// How the wavelengths are picked.
     pub wavelengths: crate::spectral::WavelengthSampling,
+    /// The diffusion volumes' irradiance samples, if built (the translucency effect).
+    pub subsurface: Option<&'a crate::subsurface::Subsurface>,
 }
 
 /// The vertices of a camera sample still to trace, kept between samples so tracing one
@@ -281,6 +283,18 @@ impl CameraPaths<'_> {
             .specular_lobes(wo, ns, ng, eta, TransportMode::Radiance)
             .expect("not diffuse");
         let is_glass = matches!(m, Material::Glass { .. });
+        // Into a diffusion volume: its refracted branch is the dipole's radiance
+        // F_t(θ_o)/(c π) M_o (added like emission: the irradiance samples hold the light),
+        // and only the reflection is followed.
+        let lobes = match crate::subsurface::entered(self.subsurface, &self.geom.volumes, &v.stack, &beyond) {
+            Some(cloud) => {
+                if lobes[1].is_some() {
+                    out.emitted[sample as usize] += w.weigh(weight, cloud.radiance(sp.p, ng, wo.dot(ns)));
+                }
+                [lobes[0], None]
+            }
+            None => lobes,
+        };
         let follow = |s: &crate::bsdf::SpecularSample, p: f32| {
             // Refraction crosses the interface into the volumes past it.
             Vertex {

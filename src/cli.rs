@@ -266,6 +266,14 @@ pub struct RenderArgs {
     /// where that wavelength goes, 360-830).
     #[arg(long, value_name = "NM")]
     pub wavelength: Option<f32>,
+    /// How scattering volumes under smooth glass-like boundaries are rendered: the dipole
+    /// diffusion estimate where it applies (auto), photon tracing inside, or the dipole.
+    #[arg(long, value_enum, default_value_t = crate::settings::Translucency::Auto)]
+    pub translucency: crate::settings::Translucency,
+    /// Under auto translucency, the dipole takes a volume whose mean chord spans at least
+    /// this many reduced mean free paths.
+    #[arg(long, default_value_t = RenderSettings::default().dipole_thickness)]
+    pub dipole_thickness: f32,
     /// Turn an effect on whatever the scene analysis says (repeatable).
     #[arg(long, value_enum)]
     pub force_effect: Vec<EffectName>,
@@ -332,6 +340,8 @@ impl RenderArgs {
             show: self.show,
             aov: self.aov,
             spectral_everywhere: self.spectral_everywhere,
+            translucency: self.translucency,
+            dipole_thickness: self.dipole_thickness,
             wavelengths: self.wavelength.map_or(
                 crate::spectral::WavelengthSampling::Visible,
                 crate::spectral::WavelengthSampling::Fixed,

@@ -19,6 +19,8 @@ pub enum EffectName {
     GlassAbsorption,
     /// Wavelength-dependent refraction: spectral transport past dispersive interfaces.
     Dispersion,
+    /// Subsurface scattering by the dipole diffusion estimate ([`crate::subsurface`]).
+    Translucency,
 }
 
 /// Whether one effect runs, and why.
@@ -61,6 +63,8 @@ pub struct Effects {
     pub glass_absorption: Effect,
     /// Spectral transport for dispersive glass ([`crate::spectral`]).
     pub dispersion: Effect,
+    /// The dipole's irradiance samples for optically thick translucent volumes.
+    pub translucency: Effect,
 }
 
 impl Effects {
@@ -72,6 +76,7 @@ impl Effects {
             EffectName::Media => &mut self.media,
             EffectName::GlassAbsorption => &mut self.glass_absorption,
             EffectName::Dispersion => &mut self.dispersion,
+            EffectName::Translucency => &mut self.translucency,
         }
     }
 
@@ -83,6 +88,7 @@ impl Effects {
             EffectName::Media => &self.media,
             EffectName::GlassAbsorption => &self.glass_absorption,
             EffectName::Dispersion => &self.dispersion,
+            EffectName::Translucency => &self.translucency,
         }
     }
 
@@ -94,6 +100,7 @@ impl Effects {
             ("media", &self.media),
             ("glass absorption", &self.glass_absorption),
             ("dispersion", &self.dispersion),
+            ("translucency", &self.translucency),
         ]
         .into_iter()
         .map(|(n, e)| {
@@ -111,10 +118,15 @@ pub fn caustics_enabled(effects: Option<Res<Effects>>) -> bool {
     effects.is_some_and(|e| e.caustics.on)
 }
 
-/// Run condition: the global photon pass runs (for indirect diffuse light, or for the
-/// volume photons of a medium).
+/// Run condition: the global photon pass runs (for indirect diffuse light, for the
+/// volume photons of a medium, or for the flux entering translucent volumes).
 pub fn global_pass_enabled(effects: Option<Res<Effects>>) -> bool {
-    effects.is_some_and(|e| e.indirect_diffuse.on || e.media.on)
+    effects.is_some_and(|e| e.indirect_diffuse.on || e.media.on || e.translucency.on)
+}
+
+/// Run condition: the dipole's irradiance samples are built.
+pub fn translucency_enabled(effects: Option<Res<Effects>>) -> bool {
+    effects.is_some_and(|e| e.translucency.on)
 }
 
 /// Run condition: the volume map is built and the camera marches the medium.

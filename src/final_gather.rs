@@ -59,6 +59,8 @@ pub struct FinalGather<'a> {
     pub spectral: bool,
     /// How they pick it.
     pub wavelengths: crate::spectral::WavelengthSampling,
+    /// The diffusion volumes' irradiance samples, if built (the translucency effect).
+    pub subsurface: Option<&'a crate::subsurface::Subsurface>,
 }
 
 impl FinalGather<'_> {
@@ -209,6 +211,16 @@ impl FinalGather<'_> {
             let Some(s) = m.sample_specular(wo, ns, ng, eta, rng.uniform(), TransportMode::Radiance) else {
                 return sum;
             };
+            if s.transmitted
+                && let Some(cloud) =
+                    crate::subsurface::entered(self.subsurface, &self.geom.volumes, &stack, &beyond)
+            {
+                // Into a diffusion volume, picked with probability F_t: its radiance
+                // F_t M_o/(c π) over F_t.
+                let l =
+                    cloud.radiance(sp.p, ng, wo.dot(ns)) / cloud.dipole.transmittance(wo.dot(ns)).max(1e-6);
+                return sum + weigh(w, beta, l);
+            }
             beta *= w.tint(s.weight);
             if s.transmitted {
                 stack = beyond;

@@ -168,6 +168,7 @@ pub mod budget;
 pub mod camera_path;
 #[cfg(feature = "cli")]
 pub mod cli;
+pub mod dipole;
 pub mod direct;
 pub mod effects;
 pub mod error;
@@ -197,6 +198,7 @@ pub mod sampling;
 pub mod scene;
 pub mod settings;
 pub mod spectral;
+pub mod subsurface;
 #[cfg(feature = "cli")]
 pub mod sweep;
 pub mod texture;

@@ -13,7 +13,9 @@
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::SingleThreadedExecutor;
 
-use crate::effects::{EffectOverrides, Effects, caustics_enabled, global_pass_enabled, media_enabled};
+use crate::effects::{
+    EffectOverrides, Effects, caustics_enabled, global_pass_enabled, media_enabled, translucency_enabled,
+};
 use crate::error::{Error, Result};
 use crate::estimate::{CausticFilter, Filter, PhotonFilter};
 use crate::film::OutputPaths;
@@ -37,6 +39,7 @@ use crate::systems::path_trace::render_path_traced;
 use crate::systems::plan_searches::plan_searches;
 use crate::systems::precompute_irradiance::precompute_irradiance;
 use crate::systems::render_tiles::render_tiles;
+use crate::systems::sample_subsurface::sample_subsurface_irradiance;
 use crate::systems::trace_camera_paths::trace_camera_paths;
 use crate::systems::validate_scene::{InvalidScene, scene_is_valid, validate_scene};
 use crate::systems::write_film::{WriteErrors, write_film};
@@ -264,6 +267,9 @@ fn build<R: InteractionRule>(
                 .after(build_photon_map::<Global>)
                 .run_if(precomputed_irradiance_enabled),
             build_volume_map.in_set(BuildMaps).run_if(media_enabled),
+            sample_subsurface_irradiance
+                .in_set(BuildMaps)
+                .run_if(translucency_enabled),
         ));
     }
     if upto(Render) {

@@ -27,6 +27,8 @@ pub enum Stage {
     BuildVolumeMap,
     /// Irradiance precomputed at global photons.
     PrecomputeIrradiance,
+    /// The dipole's irradiance samples and exitance on translucent surfaces.
+    SampleSubsurface,
     /// Render stage: camera paths to the tile's visible points.
     TraceCameraPaths,
     /// Render stage: shadow rays at visible points.
@@ -58,6 +60,7 @@ impl Stage {
             Stage::BuildMap(m) => format!("build_{m}_map"),
             Stage::BuildVolumeMap => "build_volume_map".into(),
             Stage::PrecomputeIrradiance => "precompute_irradiance".into(),
+            Stage::SampleSubsurface => "sample_subsurface_irradiance".into(),
             Stage::TraceCameraPaths => "trace_camera_paths".into(),
             Stage::DirectLight => "direct_light".into(),
             Stage::CausticRadiance => "caustic_radiance".into(),

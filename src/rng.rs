@@ -34,6 +34,8 @@ pub enum Domain {
     MarchMedia = 9,
     /// A volume emitter's photon origins, seeded by the emission sample's uniforms.
     VolumeEmission = 10,
+    /// Irradiance sample points on translucent surfaces ([`crate::subsurface`]).
+    Subsurface = 11,
 }
 
 /// PCG32 (O'Neill 2014): 64-bit state, 32-bit output, one stream per (seed, domain, index).

@@ -84,6 +84,26 @@ pub struct RenderSettings {
     /// How paths that take one wavelength pick it: by the eye's sensitivity, or always one
     /// (`--wavelength NM`, a monochromatic render). Default the former.
     pub wavelengths: crate::spectral::WavelengthSampling,
+    /// How light crosses a scattering volume behind a smooth dielectric boundary: photon
+    /// tracing inside, or the dipole diffusion estimate ([`crate::subsurface`]). Default
+    /// auto.
+    pub translucency: Translucency,
+    /// Under `Translucency::Auto`, the dipole takes a volume whose mean chord 4V/S spans at
+    /// least this many reduced mean free paths 1/σ_t' (and whose reduced albedo is at least
+    /// [`crate::dipole::MIN_REDUCED_ALBEDO`]). Default 20.
+    pub dipole_thickness: f32,
+}
+
+/// How a scattering volume under a smooth dielectric boundary is rendered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Translucency {
+    /// The dipole where it applies (`dipole_thickness`), photon tracing elsewhere.
+    Auto,
+    /// Photon tracing inside every volume (hundreds of collisions a photon in marble).
+    Photons,
+    /// The dipole in every volume it can model (reduced albedo high enough), however thin.
+    Dipole,
 }
 
 /// How emission aims photons at a map's targets.
@@ -169,6 +189,8 @@ impl Default for RenderSettings {
             aov: crate::aov::AovMode::All,
             spectral_everywhere: false,
             wavelengths: crate::spectral::WavelengthSampling::Visible,
+            translucency: Translucency::Auto,
+            dipole_thickness: 20.0,
         }
     }
 }
@@ -179,6 +201,9 @@ impl RenderSettings {
         let bad = |what: &str| Err(Error::Settings(what.to_string()));
         if self.k_global == 0 || self.k_caustic == 0 {
             return bad("k must be at least 1");
+        }
+        if !(self.dipole_thickness.is_finite() && self.dipole_thickness >= 0.0) {
+            return bad("dipole thickness must be a number >= 0");
         }
         if self.tile_samples == 0 {
             return bad("tile_samples must be at least 1");

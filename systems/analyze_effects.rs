@@ -11,11 +11,15 @@
 //!   a specular object's bounding sphere hit a specular surface first;
 //! * indirect diffuse: some diffuse surface sees another, directly or through mirrors and
 //!   glass (cosine probe rays from a sample of diffuse triangles reach a diffuse surface);
-//! * media: a scene medium with σ_t > 0 is present, or a closed mesh's inside scatters;
+//! * media: a scene medium with σ_t > 0 is present, or a closed mesh's inside scatters
+//!   (and the dipole does not render it);
 //! * glass absorption: some glass has a non-zero absorption coefficient;
 //! * dispersion (spectral transport, [`crate::spectral`]): a volume's index varies with
 //!   wavelength (`KHR_materials_dispersion`; the reason says whether probe rays from a
 //!   light reach its surface first, as for caustics), or `--spectral-everywhere` asks;
+//! * translucency (the dipole, [`crate::subsurface`]): a scattering volume behind smooth
+//!   glass is thick enough in reduced mean free paths (the reason gives each volume's
+//!   numbers and whether the dipole or photon tracing renders it);
 //! * and, for the report only, the volumes closed transmissive meshes bound
 //!   ([`crate::nested`]): ior, what fills them (a glowing one is a light: the caustic
 //!   map carries its light on surfaces, the volume map its in-scattering), priority.
@@ -85,7 +89,15 @@ pub fn analyze_scene_effects(
     } else {
         Effect::off("no diffuse surface sees another")
     };
-    let inside = geom.volumes.scatters();
+    // Scattering inside closed meshes the photon passes trace: every scattering volume
+    // but those the dipole renders (unless the translucency effect is turned off).
+    let dipole_off = overrides
+        .as_ref()
+        .is_some_and(|o| o.disable.contains(&crate::effects::EffectName::Translucency));
+    let inside = geom.volumes.list.iter().enumerate().any(|(v, vol)| {
+        vol.medium.is_some_and(|m| m.sigma_s.max_element() > 0.0)
+            && (dipole_off || geom.volumes.diffusion(v as u16).is_none())
+    });
     let media = match medium.as_deref() {
         Some(m) if m.sampling_sigma() > 0.0 => Effect::on(format!(
             "homogeneous medium, sigma_t {:?} /m{}",
@@ -147,12 +159,22 @@ pub fn analyze_scene_effects(
                 .join(", ")
         ))
     };
+    let chosen = &geom.volumes.translucency;
+    let lines: Vec<String> = chosen.iter().map(|t| t.describe()).collect();
+    let translucency = if chosen.iter().any(|t| t.dipole.is_some()) {
+        Effect::on(lines.join("; "))
+    } else if chosen.is_empty() {
+        Effect::off("no scattering volume behind a smooth dielectric boundary")
+    } else {
+        Effect::off(lines.join("; "))
+    };
     let mut effects = Effects {
         caustics,
         indirect_diffuse,
         media,
         glass_absorption,
         dispersion,
+        translucency,
     };
     if let Some(o) = overrides {
         for &name in &o.force {

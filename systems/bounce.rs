@@ -1,7 +1,9 @@
 //! Stage `Bounce`: photon paths through the scene with Russian roulette.
 //!
 //! Reads: [`PhotonRays<M>`], [`SceneGeometry`], [`RenderSettings`]. Writes:
-//! [`StoredPhotons<M>`]. Cost: ~3 ray segments per global photon path.
+//! [`StoredPhotons<M>`], the pass's [`crate::photon::VolumeScatter<M>`] in a scene with
+//! media, and (the global pass, under the translucency effect) [`SubsurfaceDeposits`].
+//! Cost: ~3 ray segments per global photon path.
 //!
 //! At every hit Russian roulette chooses diffuse reflection, specular reflection or
 //! transmission, or absorption, with the chromatic probabilities of Jensen's book:
@@ -34,6 +36,7 @@ use crate::rng::{Domain, Rng, mix64};
 use crate::sampling::cosine_hemisphere;
 use crate::settings::RenderSettings;
 use crate::spectral::Wavelength;
+use crate::subsurface::SubsurfaceDeposits;
 
 /// Photons per work item; fixed, so the result does not depend on the thread count.
 const CHUNK: usize = 4096;
@@ -190,38 +193,42 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     // holds its stored photons twice (chunks and their concatenation).
     let mut stored = StoredPhotons::<M>::default();
     let mut chunks: Vec<Chunk> = Vec::with_capacity(n_chunks);
+    let mut deposits = SubsurfaceDeposits::default();
     for wave in (0..n_chunks).step_by(VOLUME_WAVE) {
-        let traced: Vec<(StoredPhotons<M>, Chunk, StoredPhotons<Volume>)> = (wave..(wave + VOLUME_WAVE)
-            .min(n_chunks))
-            .into_par_iter()
-            .map(|c| {
-                // About two stored photons a global path in a closed diffuse scene.
-                let mut out = StoredPhotons::<M>::with_capacity(if M::CAUSTIC_PATHS_ONLY {
-                    CHUNK / 4
-                } else {
-                    2 * CHUNK
-                });
-                let mut vol = StoredPhotons::<Volume>::default();
-                let (mut segments, mut invalid, mut first) = (0, 0, None);
-                let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
-                for i in range.clone() {
-                    let mut fault = None;
-                    segments += ctx.trace::<M, R>(&rays, i, &mut out, &mut vol, &mut |_, _| {}, &mut fault);
-                    if let Some(f) = fault {
-                        invalid += 1;
-                        first = first.or(Some((i, f)));
+        let traced: Vec<(StoredPhotons<M>, Chunk, StoredPhotons<Volume>, SubsurfaceDeposits)> =
+            (wave..(wave + VOLUME_WAVE).min(n_chunks))
+                .into_par_iter()
+                .map(|c| {
+                    // About two stored photons a global path in a closed diffuse scene.
+                    let mut out = StoredPhotons::<M>::with_capacity(if M::CAUSTIC_PATHS_ONLY {
+                        CHUNK / 4
+                    } else {
+                        2 * CHUNK
+                    });
+                    let mut vol = StoredPhotons::<Volume>::default();
+                    let mut deposits = SubsurfaceDeposits::default();
+                    let (mut segments, mut invalid, mut first) = (0, 0, None);
+                    let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
+                    for i in range.clone() {
+                        let mut fault = None;
+                        let stores = (&mut out, &mut vol, &mut deposits);
+                        segments += ctx.trace::<M, R>(&rays, i, stores, &mut |_, _| {}, &mut fault);
+                        if let Some(f) = fault {
+                            invalid += 1;
+                            first = first.or(Some((i, f)));
+                        }
                     }
-                }
-                for l in 0..level {
-                    vol = thin_half(vol, settings.seed, c as u64, l);
-                }
-                bar.inc(range.len() as u64);
-                (out, (segments, invalid, first), vol)
-            })
-            .collect();
-        for (out, chunk, vol) in traced {
+                    for l in 0..level {
+                        vol = thin_half(vol, settings.seed, c as u64, l);
+                    }
+                    bar.inc(range.len() as u64);
+                    (out, (segments, invalid, first), vol, deposits)
+                })
+                .collect();
+        for (out, chunk, vol, deps) in traced {
             stored.append(out);
             volume.append(vol);
+            deposits.append(deps);
             chunks.push(chunk);
         }
         while volume.len() > budget {
@@ -279,6 +286,12 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
             .push((format!("volume (from the {} pass)", M::NAME), volume.len() as u64));
         commands.insert_resource(VolumeScatter::<M>::new(volume));
     }
+    if ctx.diffusion && !M::CAUSTIC_PATHS_ONLY {
+        stats
+            .stored
+            .push(("subsurface deposits".to_string(), deposits.position.len() as u64));
+        commands.insert_resource(deposits);
+    }
     commands.insert_resource(stored);
     times.record(Stage::TracePhotons(M::NAME), start.elapsed());
 }
@@ -302,6 +315,9 @@ struct PathContext<'a> {
     lambda_shift: f32,
     /// How the wavelengths are picked.
     wavelengths: crate::spectral::WavelengthSampling,
+    /// Photons entering a diffusion volume leave their flux there and are re-emitted (the
+    /// translucency effect, [`crate::subsurface`]).
+    diffusion: bool,
 }
 
 impl<'a> PathContext<'a> {
@@ -325,6 +341,7 @@ impl<'a> PathContext<'a> {
             spectral: crate::effects::spectral_enabled(effects),
             everywhere: settings.spectral_everywhere,
             wavelengths: settings.wavelengths,
+            diffusion: effects.is_some_and(|e| e.translucency.on),
             lambda_shift: crate::spectral::sequence_shift(
                 settings.seed,
                 if M::CAUSTIC_PATHS_ONLY {
@@ -342,8 +359,7 @@ impl<'a> PathContext<'a> {
         &self,
         rays: &PhotonRays<M>,
         i: usize,
-        out: &mut StoredPhotons<M>,
-        vol: &mut StoredPhotons<Volume>,
+        stores: Stores<'_, M>,
         segment: &mut impl FnMut(Vec3, Vec3),
         fault: &mut Option<PhotonFault>,
     ) -> u64 {
@@ -362,8 +378,7 @@ impl<'a> PathContext<'a> {
             (w, u_lambda),
             start,
             &mut rng,
-            out,
-            vol,
+            stores,
             segment,
             fault,
         )
@@ -384,19 +399,27 @@ pub fn photon_segment_rays<M: PhotonPass, R: InteractionRule>(world: &World) -> 
         settings,
     );
     let (mut out, mut vol) = (StoredPhotons::<M>::default(), StoredPhotons::<Volume>::default());
+    let mut deposits = SubsurfaceDeposits::default();
     let mut segments = Vec::new();
     for i in 0..rays.len() {
         ctx.trace::<M, R>(
             rays,
             i,
-            &mut out,
-            &mut vol,
+            (&mut out, &mut vol, &mut deposits),
             &mut |o, d| segments.push((o, d)),
             &mut None,
         );
     }
     segments
 }
+
+/// Where a photon path leaves what it stores: its map's photons, volume photons, and flux
+/// into diffusion volumes.
+type Stores<'a, M> = (
+    &'a mut StoredPhotons<M>,
+    &'a mut StoredPhotons<Volume>,
+    &'a mut SubsurfaceDeposits,
+);
 
 /// Where a photon's power turned invalid (NaN, infinite or negative): the path ends there.
 #[derive(Clone, Copy, Debug)]
@@ -424,8 +447,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     (mut w, u_lambda): (Wavelength, f32),
     (mut stack, from_volume_light): (MediumStack, bool),
     rng: &mut Rng,
-    out: &mut StoredPhotons<M>,
-    vol: &mut StoredPhotons<Volume>,
+    (out, vol, deposits): Stores<'_, M>,
     segment: &mut impl FnMut(Vec3, Vec3),
     fault: &mut Option<PhotonFault>,
 ) -> u64 {
@@ -656,6 +678,37 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 let Some(s) = m.sample_specular(wo, ns, ng, eta, xi, TransportMode::Importance) else {
                     return depth as u64 + 1;
                 };
+                if let Some(v) = (s.transmitted && ctx.diffusion)
+                    .then(|| geom.volumes.enters_diffusion(&stack, &beyond))
+                    .flatten()
+                {
+                    // ---- Into a diffusion volume: the flux stays, R_d of it comes back out ----
+                    if M::CAUSTIC_PATHS_ONLY {
+                        return depth as u64 + 1; // the global pass carries this flux
+                    }
+                    let dipole = geom.volumes.diffusion(v).expect("a diffusion volume");
+                    let phi_in = phi * w.tint(s.weight);
+                    if specular_bounces + diffuse_bounces + medium_scatters > 0 || from_volume_light {
+                        // Not straight from a light shadow rays sample (the points' direct
+                        // irradiance holds that).
+                        deposits.position.push(sp.p);
+                        deposits.power.push(w.weigh(phi_in, Spectrum::ONE));
+                        deposits.normal.push(ng);
+                        deposits.volume.push(v);
+                    }
+                    let Some(back) = R::roulette(w.tint(dipole.total()), phi_in, rng.uniform()) else {
+                        return depth as u64 + 1;
+                    };
+                    let (local, lobe) = dipole.sample_exit(rng.uniform2());
+                    let wi = Frame::from_normal(ng).to_world(local);
+                    phi = back * lobe;
+                    after = "re-emission by the dipole";
+                    o = geom.spawn(sp.origin(), sp.ng, wi);
+                    d = wi;
+                    diffuse_bounces += 1;
+                    last_event_in_medium = false;
+                    continue;
+                }
                 phi = match m {
                     Material::Glass { .. } => phi * w.tint(s.weight),
                     _ => phi * s_part / p_lobe,

@@ -2,7 +2,8 @@
 //! builds the CWBVH (obvhs, medium preset) and collects the emitters.
 //!
 //! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `SurfaceTextures`,
-//! `VertexAttributes` and `Interior` components, [`Textures`].
+//! `VertexAttributes` and `Interior` components, [`Textures`], [`RenderSettings`] (which
+//! scattering volumes the dipole renders: [`Translucency`]).
 //! Writes: [`SceneGeometry`], [`LightSet`]. Cost: O(T log T) for T triangles; ~10 ms at 20k.
 //! Zero-area triangles are dropped here (they cannot be hit and have no normal), and so
 //! are exact duplicates.
@@ -22,6 +23,8 @@ use crate::lights::{AreaLight, Emitter, LightSet, VolumeLight};
 use crate::nested::Interior;
 use crate::report::{Stage, StageTimes};
 use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
+use crate::settings::RenderSettings;
+use crate::subsurface::Translucency;
 use crate::texture::{SurfaceTextures, Textures};
 
 /// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.
@@ -37,6 +40,7 @@ pub fn build_scene_bvh(
     )>,
     lights: Query<&Light>,
     textures: Option<Res<Textures>>,
+    settings: Option<Res<RenderSettings>>,
     mut commands: Commands,
     mut times: ResMut<StageTimes>,
 ) {
@@ -196,6 +200,28 @@ pub fn build_scene_bvh(
         // takes their first diffuse hits.
         geom.specular_bounds.push(Sphere::around(light.lo, light.hi));
         set.emitters.push(Emitter::Volume(light));
+    }
+    // ---- How each scattering volume behind smooth glass is rendered ----
+    if let Some(settings) = settings {
+        for (v, volume) in geom.volumes.list.iter().enumerate() {
+            let Some(m) = volume.medium.filter(|m| m.sigma_s.max_element() > 0.0) else {
+                continue;
+            };
+            let tris: Vec<u32> = (0..geom.len() as u32)
+                .filter(|&t| geom.volumes.of_surface[geom.surface_of[t as usize] as usize] == Some(v as u16))
+                .collect();
+            let smooth = tris.iter().all(|&t| {
+                matches!(
+                    geom.surfaces[geom.surface_of[t as usize] as usize].material,
+                    Material::Glass { .. }
+                )
+            });
+            if tris.is_empty() || !smooth || volume.disperses() {
+                continue;
+            }
+            let t = Translucency::choose(&geom, (v as u16, &m, volume.ior), &tris, &settings);
+            geom.volumes.translucency.push(t);
+        }
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();

@@ -37,6 +37,7 @@ pub fn final_gather(
     medium: Option<Res<Medium>>,
     settings: Res<RenderSettings>,
     mut out: ResMut<Radiance<Indirect>>,
+    subsurface: Option<Res<crate::subsurface::Subsurface>>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
@@ -50,6 +51,7 @@ pub fn final_gather(
         estimate: settings.global_estimate,
         spectral: crate::effects::spectral_enabled(effects.as_deref()),
         wavelengths: settings.wavelengths,
+        subsurface: subsurface.as_deref(),
     };
     let interreflection = effects.as_ref().is_some_and(|e| e.indirect_diffuse.on);
     let p = &*points;

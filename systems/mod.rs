@@ -9,9 +9,10 @@
 //! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `ProjectionMaps`, `Medium` | `Effects` |
 //! | `BuildScene` | [`plan_searches::plan_searches`] | `SceneGeometry`, `RenderSettings` | `Searches` |
 //! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet`, `ProjectionMaps` | `PhotonRays<M>` |
-//! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>` |
+//! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>`, `SubsurfaceDeposits` (global) |
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
 //! | `BuildMaps` | [`precompute_irradiance::precompute_irradiance`] | `PhotonMap<Global>` | `PhotonMap<Irradiance>` |
+//! | `BuildMaps` | [`sample_subsurface::sample_subsurface_irradiance`] | `SceneGeometry`, `LightSet`, `SubsurfaceDeposits`, `Medium` | `Subsurface` |
 //! | `Render` | [`render_tiles::render_tiles`] | camera, settings | `Film`, by running per `CameraTile`: |
 //! | ↳ `TraceCameraPaths` | [`trace_camera_paths::trace_camera_paths`] | `CameraTile`, camera, geometry, `Medium` | `VisiblePoints` |
 //! | ↳ `Shade` | [`direct_light::direct_light`] | `VisiblePoints`, geometry, lights, `Medium` | `Radiance<Direct>` |
@@ -37,6 +38,7 @@ pub mod path_trace;
 pub mod plan_searches;
 pub mod precompute_irradiance;
 pub mod render_tiles;
+pub mod sample_subsurface;
 pub mod trace_camera_paths;
 pub mod validate_scene;
 pub mod write_film;

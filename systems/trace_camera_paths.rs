@@ -33,6 +33,7 @@ pub fn trace_camera_paths(
     effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
     mut points: ResMut<VisiblePoints>,
+    subsurface: Option<Res<crate::subsurface::Subsurface>>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
@@ -54,6 +55,7 @@ pub fn trace_camera_paths(
         everywhere: settings.spectral_everywhere,
         lambda_shift: crate::spectral::sequence_shift(settings.seed, Domain::Pixel),
         wavelengths: settings.wavelengths,
+        subsurface: subsurface.as_deref(),
     };
     let spp = tile.spp;
     let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))

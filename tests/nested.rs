@@ -374,7 +374,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
     // without re-exporting fails here.
     let dir = std::env::temp_dir().join(format!("photonmap-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for name in ["water", "cognac", "prism", "fog-sphere"] {
+    for name in ["water", "cognac", "prism", "fog-sphere", "marble"] {
         let entry = photonmap::scenes::find(name).unwrap();
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);

@@ -1,0 +1,55 @@
+//! Stage `BuildMaps` (after the global photons are traced): the dipole's irradiance samples
+//! on every diffusion volume's surface and their exitance ([`crate::subsurface`]).
+//!
+//! Reads: [`SceneGeometry`], [`LightSet`], [`SubsurfaceDeposits`] (the global pass's),
+//! `Medium` (if simulated), [`RenderSettings`]. Writes: [`Subsurface`]. Runs under the
+//! translucency effect. Cost: a shadow ray per point and light, and a sum over the points
+//! within the dipole's reach (about 2 000) per point.
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+
+use crate::effects::{Effects, active_medium};
+use crate::geometry::SceneGeometry;
+use crate::lights::LightSet;
+use crate::medium::Medium;
+use crate::report::{RenderStats, Stage, StageTimes};
+use crate::settings::RenderSettings;
+use crate::subsurface::{Sources, SubsurfaceDeposits, build};
+
+/// Builds [`crate::subsurface::Subsurface`].
+#[allow(clippy::too_many_arguments)]
+pub fn sample_subsurface_irradiance(
+    geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    deposits: Option<Res<SubsurfaceDeposits>>,
+    medium: Option<Res<Medium>>,
+    effects: Option<Res<Effects>>,
+    settings: Res<RenderSettings>,
+    mut stats: ResMut<RenderStats>,
+    mut times: ResMut<StageTimes>,
+    mut commands: Commands,
+) {
+    let start = Instant::now();
+    let none = SubsurfaceDeposits::default();
+    let src = Sources {
+        lights: &lights,
+        medium: active_medium(medium.as_deref(), effects.as_deref()),
+        deposits: deposits.as_deref().unwrap_or(&none),
+        shadow_rays: settings.shadow_rays,
+        seed: settings.seed,
+    };
+    let subsurface = build(&geom, &src);
+    for c in &subsurface.clouds {
+        stats.stored.push((
+            format!(
+                "subsurface irradiance samples (volume {}, spacing {:.2e} m)",
+                c.volume, c.spacing
+            ),
+            c.position.len() as u64,
+        ));
+    }
+    commands.insert_resource(subsurface);
+    times.record(Stage::SampleSubsurface, start.elapsed());
+}

@@ -1,0 +1,294 @@
+//! Translucency: scattering volumes behind glass, photon-traced inside against the oracle
+//! at two optical thicknesses, and the dipole diffusion estimate ([`photonmap::subsurface`])
+//! against its closed form and against photon tracing on a slab where both apply.
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use glam::{DVec3, Vec3};
+use photonmap::Spectrum;
+use photonmap::dipole::Dipole;
+use photonmap::effects::Effects;
+use photonmap::medium::Medium;
+use photonmap::scene::{Camera, Emissive, Interior, Light, Material, SurfaceBundle};
+use photonmap::scenes::cuboid;
+use photonmap::settings::{RenderSettings, Translucency};
+use photonmap::subsurface::Subsurface;
+
+const N: f32 = 1.5;
+/// Half the thick slab's width, m.
+const HALF: f32 = 0.35;
+/// Sun irradiance on the slab, W/m².
+const SUN: f32 = 3.0;
+
+/// The thick slab's medium: σ_a 1, σ_s 99 /m (α 0.99, diffusion length 5.8 cm).
+fn thick_medium() -> Medium {
+    Medium {
+        sigma_a: Spectrum::splat(1.0),
+        sigma_s: Spectrum::splat(99.0),
+        g: 0.0,
+    }
+}
+
+/// A 3 × 3 m slab 0.4 m thick (7 diffusion lengths: a half-space for the dipole) of
+/// `medium` under glass of index 1.5, lit straight down by a sun, seen straight down from
+/// 2 m over its centre (a 0.1 m patch: 26 diffusion lengths from the edges).
+fn thick_slab(medium: Medium) -> World {
+    let mut world = World::new();
+    world.spawn((
+        SurfaceBundle::new(
+            "slab",
+            cuboid(Vec3::new(-HALF, -0.4, -HALF), Vec3::new(HALF, 0.0, HALF), false),
+            Material::Glass {
+                ior: N,
+                absorption: medium.sigma_a,
+            },
+        ),
+        Interior {
+            scattering: medium.sigma_s,
+            g: medium.g,
+            ..Default::default()
+        },
+    ));
+    world.spawn(Light::Directional {
+        direction: Vec3::NEG_Y,
+        irradiance: Spectrum::splat(SUN),
+    });
+    world.spawn(Camera::look_at(Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, 0.05, 8, 8));
+    world
+}
+
+fn mean(pixels: &[Spectrum]) -> DVec3 {
+    pixels.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / pixels.len() as f64
+}
+
+/// The dipole's radiance straight up from a half-space lit straight down by irradiance E:
+/// E F_t(0) R_d F_t(0)/(c π).
+fn dipole_closed_form(medium: &Medium) -> f64 {
+    let d = Dipole::new(medium, N);
+    (SUN * d.transmittance(1.0) * d.total().x * d.exit_lobe(1.0)) as f64
+}
+
+/// A plate 0.8 × 0.08 × 0.8 m of glass (index 1.5) holding a medium of extinction
+/// `sigma_t` (1/m; albedo 0.9 in red, 0.8 in blue, g 0.3) over a grey floor in a grey box
+/// lit by a ceiling lamp, seen from above at an angle.
+fn plate_in_a_box(sigma_t: f32) -> World {
+    let mut world = World::new();
+    let grey = Material::Diffuse {
+        albedo: Spectrum::splat(0.5),
+    };
+    world.spawn(SurfaceBundle::new(
+        "room",
+        cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true),
+        grey,
+    ));
+    world.spawn((
+        SurfaceBundle::new("light", common::square(0.3, 0.99, false), grey),
+        Emissive {
+            radiance: Spectrum::splat(8.0),
+        },
+    ));
+    let albedo = Spectrum::new(0.9, 0.85, 0.8);
+    world.spawn((
+        SurfaceBundle::new(
+            "plate",
+            cuboid(Vec3::new(-0.4, -0.5, -0.4), Vec3::new(0.4, -0.42, 0.4), false),
+            Material::Glass {
+                ior: N,
+                absorption: (Spectrum::ONE - albedo) * sigma_t,
+            },
+        ),
+        Interior {
+            scattering: albedo * sigma_t,
+            g: 0.3,
+            ..Default::default()
+        },
+    ));
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 0.4, 0.9),
+        Vec3::new(0.0, -0.6, 0.0),
+        1.1,
+        32,
+        32,
+    ));
+    world
+}
+
+/// [`plate_in_a_box`] by photon tracing inside against the oracle.
+fn plate_agrees(name: &str, sigma_t: f32) {
+    let build = || plate_in_a_box(sigma_t);
+    let mut world = build();
+    let settings = RenderSettings {
+        global_photons: 400_000,
+        caustic_photons: 200_000,
+        spp: 16,
+        ..RenderSettings::default()
+    };
+    common::render(&mut world, settings.clone());
+    let effects = world.resource::<Effects>();
+    assert!(!effects.translucency.on, "{:?}", effects.translucency);
+    common::agrees(name, build, settings, 1024);
+}
+
+#[test]
+fn a_thin_translucent_plate_agrees_with_the_oracle() {
+    // Optical thickness 1 across the plate: most light crosses it once or not at all.
+    plate_agrees("plate, τ = 1", 12.5);
+}
+
+#[test]
+fn a_thick_translucent_plate_agrees_with_the_oracle() {
+    // Optical thickness 8: light diffuses through tens of collisions.
+    plate_agrees("plate, τ = 8", 100.0);
+}
+
+#[test]
+fn the_dipole_on_a_uniformly_lit_half_space_gives_its_closed_form() {
+    // The irradiance samples' sum against ∫ R_d E dA = R_d E for uniform E: the softened
+    // sum's quadrature error (under 1% in a study of jittered grids) and the 0.1% tail.
+    let medium = thick_medium();
+    let mut world = thick_slab(medium);
+    let settings = RenderSettings {
+        global_photons: 20_000,
+        caustic_photons: 1000,
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    let film = common::render(&mut world, settings);
+    let effects = world.resource::<Effects>();
+    assert!(effects.translucency.on, "{:?}", effects.translucency);
+    let got = mean(&film.pixels);
+    let want = dipole_closed_form(&medium);
+    println!("dipole render {got}, closed form {want}");
+    assert!(
+        (got / want - DVec3::ONE).abs().max_element() < 0.02,
+        "{got} against the closed form {want}"
+    );
+    let clouds = &world.resource::<Subsurface>().clouds;
+    assert_eq!(clouds.len(), 1);
+}
+
+#[test]
+fn the_dipole_is_within_five_percent_of_photon_tracing_on_a_thick_slab() {
+    // Both apply: α' 0.99, 7 diffusion lengths deep, 6 to the edges from the patch seen.
+    // Photon tracing reads the light from the volume map; its k-nearest estimate in the
+    // steep fluence under the surface is low at low density (measured on this slab, wider:
+    // 4% low at 200 000 photons, 1.1% at 1 000 000 against a random walk's 0.558), so it
+    // gets a dense map. The dipole is 1.2% above that random walk at normal incidence
+    // (the study in `photonmap::dipole`).
+    let medium = thick_medium();
+    let render = |translucency| {
+        let mut world = thick_slab(medium);
+        let settings = RenderSettings {
+            global_photons: 400_000,
+            caustic_photons: 0,
+            max_volume_photons: 10_000_000,
+            spp: 16,
+            translucency,
+            ..RenderSettings::default()
+        };
+        let film = common::render(&mut world, settings);
+        let on = world.resource::<Effects>().translucency.on;
+        assert_eq!(on, translucency == Translucency::Auto);
+        mean(&film.pixels)
+    };
+    let photons = render(Translucency::Photons);
+    let dipole = render(Translucency::Auto);
+    println!(
+        "photon tracing {photons}, dipole {dipole}, its closed form {}",
+        dipole_closed_form(&medium)
+    );
+    assert!(
+        (dipole / photons - DVec3::ONE).abs().max_element() < 0.05,
+        "dipole {dipole} against photon tracing {photons}"
+    );
+}
+
+/// A block 0.3 m on a side of a thick medium (σ_s 200, σ_a 2 /m: α' 0.99, diffusion
+/// length 2.9 cm; its chord spans 40 reduced mean free paths) under glass, lit by a narrow
+/// spot on its top, in a black room whose only other reflector is a grey ceiling panel:
+/// the camera sees the panel, lit by nothing but what leaves the block.
+fn block_under_a_panel() -> World {
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "room",
+        cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true),
+        Material::Diffuse {
+            albedo: Spectrum::ZERO,
+        },
+    ));
+    world.spawn(SurfaceBundle::new(
+        "panel",
+        common::square(0.9, 0.95, false),
+        Material::Diffuse {
+            albedo: Spectrum::splat(0.8),
+        },
+    ));
+    let medium = Medium {
+        sigma_a: Spectrum::new(2.0, 2.5, 3.0),
+        sigma_s: Spectrum::splat(200.0),
+        g: 0.0,
+    };
+    world.spawn((
+        SurfaceBundle::new(
+            "block",
+            cuboid(Vec3::new(-0.15, -1.0, -0.15), Vec3::new(0.15, -0.7, 0.15), false),
+            Material::Glass {
+                ior: N,
+                absorption: medium.sigma_a,
+            },
+        ),
+        Interior {
+            scattering: medium.sigma_s,
+            ..Default::default()
+        },
+    ));
+    world.spawn(Light::Spot {
+        position: Vec3::new(0.0, 0.9, 0.0),
+        direction: Vec3::NEG_Y,
+        intensity: Spectrum::splat(40.0),
+        cos_inner: 3f32.to_radians().cos(),
+        cos_outer: 4f32.to_radians().cos(),
+    });
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, -0.2, 0.8),
+        Vec3::new(0.0, 0.95, 0.0),
+        0.6,
+        16,
+        16,
+    ));
+    world
+}
+
+#[test]
+fn a_diffusion_volume_lights_the_room_as_photon_tracing_does() {
+    // The panel's light came out of the block (and off its surface, by the caustic map in
+    // both renders): under the dipole, the gather rays that hit the block read its
+    // exitance; under photon tracing, the photons that walked out of it. Equal within 5%
+    // (the dipole's error at α' 0.99 is about 1%; the gather rays' noise on the 1% of them
+    // that hit the block about 2%).
+    let render = |translucency| {
+        let mut world = block_under_a_panel();
+        let settings = RenderSettings {
+            global_photons: 400_000,
+            caustic_photons: 100_000,
+            gather_rays: 64,
+            spp: 16,
+            translucency,
+            ..RenderSettings::default()
+        };
+        let film = common::render(&mut world, settings);
+        assert_eq!(
+            world.resource::<Effects>().translucency.on,
+            translucency == Translucency::Auto
+        );
+        mean(&film.pixels)
+    };
+    let photons = render(Translucency::Photons);
+    let dipole = render(Translucency::Auto);
+    println!("panel: photon tracing {photons}, dipole {dipole}");
+    assert!(
+        (dipole / photons - DVec3::ONE).abs().max_element() < 0.05,
+        "dipole {dipole} against photon tracing {photons}"
+    );
+}
