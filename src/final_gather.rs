@@ -217,8 +217,8 @@ impl FinalGather<'_> {
             {
                 // Into a diffusion volume, picked with probability F_t: its radiance
                 // F_t M_o/(c π) over F_t.
-                let l =
-                    cloud.radiance(sp.p, ng, wo.dot(ns)) / cloud.dipole.transmittance(wo.dot(ns)).max(1e-6);
+                let f_t = 1.0 - crate::bsdf::fresnel_dielectric(wo.dot(ns), eta);
+                let l = cloud.radiance(sp.p, ng, wo.dot(ns)) / f_t.max(1e-6);
                 return sum + weigh(w, beta, l);
             }
             beta *= w.tint(s.weight);

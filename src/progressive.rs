@@ -282,7 +282,9 @@ fn drop_photons(world: &mut World, maps: bool) {
     world.remove_resource::<StoredPhotons<Volume>>();
     world.remove_resource::<VolumeScatter<Global>>();
     world.remove_resource::<VolumeScatter<Caustic>>();
+    world.remove_resource::<crate::subsurface::SubsurfaceDeposits>();
     if maps {
+        world.remove_resource::<crate::subsurface::Subsurface>();
         world.remove_resource::<PhotonMap<Global>>();
         world.remove_resource::<PhotonMap<Caustic>>();
         world.remove_resource::<PhotonMap<Volume>>();

@@ -5,7 +5,7 @@
 //!    by the dipole when its mean chord 4V/S spans at least
 //!    [`crate::settings::RenderSettings::dipole_thickness`] reduced mean free paths and its
 //!    reduced albedo is at least [`crate::dipole::MIN_REDUCED_ALBEDO`] (marble: a 1 cm chord
-//!    is 22 reduced mean free paths, α' 0.999); photon tracing inside otherwise
+//!    is 22 reduced mean free paths, α' 0.998 or more); photon tracing inside otherwise
 //!    ([`Translucency`], in the report).
 //! 2. **Photons.** A global photon refracted into such a volume leaves its flux as a
 //!    [`SubsurfaceDeposits`] entry (unless it comes straight from a light: shadow rays give
@@ -13,13 +13,15 @@
 //!    cosine-distributed with weight F_t/c: the diffusion's light for the rest of the
 //!    scene. A caustic photon ends there (the global pass carries its flux).
 //! 3. **Irradiance samples.** Points spread over the surface at spacing h = ℓ_d/3 (ℓ_d the
-//!    shortest diffusion length; at most [`MAX_POINTS`] a volume), each with the
+//!    shortest diffusion length; at most an eighth of the chord; at most [`MAX_POINTS`] a
+//!    volume), each with the
 //!    transmitted irradiance E_t: direct light by shadow rays weighted by F_t(θ_i), plus the
 //!    deposits' (the [`DEPOSIT_K`] nearest on the point's side, a photon-map estimate).
 //! 4. **Exitance.** M_o(x_i) = Σ_j R_d(√(r_ij² + s²)) E_j h² + E_near(x_i) ∫_{r<s} R_d dA:
 //!    the profile softened over s = 2h so that a jittered sum of it is accurate (the bare
 //!    point sum is 10-60% off where h is several z_r: the near field goes as 1/r³), and the
-//!    part softening removes restored exactly with the local mean irradiance. Summed out to
+//!    mass softening moves inside s given back with the local mean irradiance (exact for
+//!    uniform E; E is blurred over about 2s, well under the diffusion length). Summed out to
 //!    [`crate::dipole::Dipole::reach`] (0.1% of R_d left out) over a grid, not Jensen and
 //!    Buhler's octree: the same sums, at the sample counts a figure needs (10⁴-10⁵).
 //! 5. **Radiance.** Where a camera path or a gather ray meets the surface from outside, the
@@ -62,6 +64,8 @@ pub struct Translucency {
     pub chord: f32,
     /// Reduced mean free paths across the chord, in the least extinct channel.
     pub thickness: f32,
+    /// Diffusion lengths 1/σ_tr across the chord, in the channel that diffuses farthest.
+    pub lengths: f32,
     /// Its least reduced albedo over the channels.
     pub albedo: f32,
     /// The dipole, if it is rendered by diffusion.
@@ -93,6 +97,7 @@ impl Translucency {
         let dipole = Dipole::new(m, eta);
         let thickness = dipole.extinction.min_element() * chord;
         let albedo = dipole.albedo.min_element();
+        let lengths = dipole.sigma_tr.min_element() * chord;
         let models = albedo >= crate::dipole::MIN_REDUCED_ALBEDO && dipole.sigma_tr.min_element() > 0.0;
         let chosen = models
             && match settings.translucency {
@@ -104,6 +109,7 @@ impl Translucency {
             volume: v,
             chord,
             thickness,
+            lengths,
             albedo,
             dipole: chosen.then_some(dipole),
         }
@@ -117,8 +123,8 @@ impl Translucency {
             "photon tracing"
         };
         format!(
-            "volume {}: {how} (mean chord {:.3} m = {:.1} reduced mean free paths, reduced albedo {:.4})",
-            self.volume, self.chord, self.thickness, self.albedo
+            "volume {}: {how} (mean chord {:.3} m = {:.1} reduced mean free paths = {:.1} diffusion lengths, reduced albedo {:.4})",
+            self.volume, self.chord, self.thickness, self.lengths, self.albedo
         )
     }
 }
@@ -316,18 +322,17 @@ fn spread_points(
     h: f32,
     rng: &mut Rng,
 ) -> (Vec<Origin>, Vec<Vec3>, Vec<Vec3>) {
-    const A1: f32 = 0.754_877_7;
-    const A2: f32 = 0.569_840_3;
+    const A1: f64 = 0.754_877_666_246_693;
+    const A2: f64 = 0.569_840_290_998_053;
     let (mut p, mut n, mut g) = (Vec::new(), Vec::new(), Vec::new());
     for &t in tris {
         let t = t as usize;
         let count = (geom.area[t] / (h * h) + rng.uniform()).floor() as u32;
         let shift = rng.uniform2();
         for k in 0..count {
-            let mut u = Vec2::new(
-                (shift.x + A1 * k as f32).fract(),
-                (shift.y + A2 * k as f32).fract(),
-            );
+            // In f64: past ~10⁴ points a triangle, f32's k α would fall on a lattice.
+            let r2 = |s: f32, a: f64| (s as f64 + a * k as f64).fract() as f32;
+            let mut u = Vec2::new(r2(shift.x, A1), r2(shift.y, A2));
             if u.x + u.y > 1.0 {
                 u = Vec2::ONE - u;
             }
@@ -341,27 +346,34 @@ fn spread_points(
     (p, n, g)
 }
 
-/// The cloud of volume `v` (dipole `dipole`, bounded by `tris`).
+/// The cloud of volume `v` (dipole `dipole`, mean chord `chord`, bounded by `tris`).
 pub fn build_cloud(
     geom: &SceneGeometry,
-    (v, dipole): (VolumeId, Dipole),
+    (v, dipole, chord): (VolumeId, Dipole, f32),
     tris: &[u32],
     src: &Sources,
 ) -> Cloud {
     use rayon::prelude::*;
     let mut rng = Rng::new(src.seed, Domain::Subsurface, v as u64);
     let area: f32 = tris.iter().map(|&t| geom.area[t as usize]).sum();
-    let h = (dipole.diffusion_length() / 3.0).max((area / MAX_POINTS as f32).sqrt());
+    // A third of the diffusion length, an eighth of the chord at most (a forced dipole on a
+    // thin object), and no more than MAX_POINTS points.
+    let h = (dipole.diffusion_length() / 3.0)
+        .min(chord / 8.0)
+        .max((area / MAX_POINTS as f32).sqrt());
     let (origin, normal, ng) = spread_points(geom, tris, h, &mut rng);
     let position: Vec<Vec3> = origin.iter().map(|o| o.p).collect();
     let grid = Grid::new(&position, dipole.reach() / 4.0);
-    // Direct transmitted irradiance, by shadow rays from just outside.
-    let outside = position.first().map_or(crate::nested::MediumStack::OUTSIDE, |p| {
-        geom.volumes_at(*p + normal[0] * (1e-4 * geom.bounds.radius))
-    });
+    // Direct transmitted irradiance, by shadow rays from just outside, in the volumes
+    // there (none when this is the scene's only volume).
     let mut irradiance: Vec<Spectrum> = (0..position.len())
         .into_par_iter()
         .map(|i| {
+            let outside = if geom.volumes.list.len() > 1 {
+                geom.volumes_at(position[i] + ng[i] * (1e-4 * geom.bounds.radius))
+            } else {
+                crate::nested::MediumStack::OUTSIDE
+            };
             let mut rng = Rng::new(
                 src.seed ^ 0x5b5b,
                 Domain::Subsurface,
@@ -463,12 +475,12 @@ pub fn build(geom: &SceneGeometry, src: &Sources) -> Subsurface {
         .volumes
         .translucency
         .iter()
-        .filter_map(|t| Some((t.volume, t.dipole?)))
-        .map(|(v, dipole)| {
+        .filter_map(|t| Some((t.volume, t.dipole?, t.chord)))
+        .map(|(v, dipole, chord)| {
             let tris: Vec<u32> = (0..geom.len() as u32)
                 .filter(|&t| geom.volumes.of_surface[geom.surface_of[t as usize] as usize] == Some(v))
                 .collect();
-            build_cloud(geom, (v, dipole), &tris, src)
+            build_cloud(geom, (v, dipole, chord), &tris, src)
         })
         .collect();
     Subsurface { clouds }

@@ -309,6 +309,9 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                             continue;
                         }
                     };
+                    if geom.volumes.enters_diffusion(&stack, &beyond).is_some() {
+                        return true; // a diffusion volume: its surface re-emits diffusely
+                    }
                     let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);
                     match material.sample_specular(wo, ns, ng, eta, u, TransportMode::Importance) {
                         None => return true,

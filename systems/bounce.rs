@@ -692,7 +692,11 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                         // Not straight from a light shadow rays sample (the points' direct
                         // irradiance holds that).
                         deposits.position.push(sp.p);
-                        deposits.power.push(w.weigh(phi_in, Spectrum::ONE));
+                        // In RGB, as the photon maps read a photon of one wavelength.
+                        deposits.power.push(match w.nm() {
+                            Some(l) => crate::spectral::film_rgb(l) * phi_in.x,
+                            None => phi_in,
+                        });
                         deposits.normal.push(ng);
                         deposits.volume.push(v);
                     }

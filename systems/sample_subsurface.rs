@@ -3,8 +3,9 @@
 //!
 //! Reads: [`SceneGeometry`], [`LightSet`], [`SubsurfaceDeposits`] (the global pass's),
 //! `Medium` (if simulated), [`RenderSettings`]. Writes: [`Subsurface`]. Runs under the
-//! translucency effect. Cost: a shadow ray per point and light, and a sum over the points
-//! within the dipole's reach (about 2 000) per point.
+//! translucency effect. Cost: per point, one shadow ray per punctual light and
+//! 16 × `shadow_rays` per area light, a 16-nearest search of the deposits, and a sum over
+//! the points within the dipole's reach (a few hundred to a few thousand).
 
 use std::time::Instant;
 

@@ -411,7 +411,13 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                         ior: m,
                         absorption: q,
                     },
-                ) => (n - m).abs() < 1e-6 && close(p, q),
+                ) => {
+                    // σ_a comes back as (1 − ρ) σ_t: to f32's precision on σ_t (marble's
+                    // σ_a is a thousandth of it).
+                    let sigma_t = p + x.3.map_or(Spectrum::ZERO, |i| i.scattering);
+                    let near = (p - q).abs().max_element() <= 1e-5 * sigma_t.max_element().max(1.0);
+                    (n - m).abs() < 1e-6 && near
+                }
                 _ => false,
             };
             assert!(same_material, "{name}/{}: {:?} loads as {:?}", x.0, x.2, y.2);

@@ -30,9 +30,9 @@ fn thick_medium() -> Medium {
     }
 }
 
-/// A 3 × 3 m slab 0.4 m thick (7 diffusion lengths: a half-space for the dipole) of
-/// `medium` under glass of index 1.5, lit straight down by a sun, seen straight down from
-/// 2 m over its centre (a 0.1 m patch: 26 diffusion lengths from the edges).
+/// A slab 0.7 m wide and 0.4 m thick (7 diffusion lengths: a half-space for the dipole)
+/// of `medium` under glass of index 1.5, lit straight down by a sun, seen straight down
+/// from 2 m over its centre (a 0.1 m patch: 5 diffusion lengths from the edges).
 fn thick_slab(medium: Medium) -> World {
     let mut world = World::new();
     world.spawn((
@@ -170,7 +170,7 @@ fn the_dipole_on_a_uniformly_lit_half_space_gives_its_closed_form() {
 
 #[test]
 fn the_dipole_is_within_five_percent_of_photon_tracing_on_a_thick_slab() {
-    // Both apply: α' 0.99, 7 diffusion lengths deep, 6 to the edges from the patch seen.
+    // Both apply: α' 0.99, 7 diffusion lengths deep, 5 to the edges from the patch seen.
     // Photon tracing reads the light from the volume map; its k-nearest estimate in the
     // steep fluence under the surface is low at low density (measured on this slab, wider:
     // 4% low at 200 000 photons, 1.1% at 1 000 000 against a random walk's 0.558), so it
@@ -291,4 +291,158 @@ fn a_diffusion_volume_lights_the_room_as_photon_tracing_does() {
         (dipole / photons - DVec3::ONE).abs().max_element() < 0.05,
         "dipole {dipole} against photon tracing {photons}"
     );
+}
+
+/// Emission of the glowing layer over the slab, W/(m³ sr), and its thickness, m.
+const GLOW: f32 = 20.0;
+const LAYER: f32 = 0.02;
+
+/// [`thick_slab`] lit only by a glowing layer 4 × 4 m, [`LAYER`] thick, 2 mm over it (index 1,
+/// clear: emission ε only): no shadow ray samples a volume, so all of the slab's light
+/// arrives as photons, the deposits.
+fn slab_under_a_glowing_layer() -> World {
+    let mut world = thick_slab(thick_medium());
+    let suns: Vec<Entity> = world
+        .query_filtered::<Entity, With<Light>>()
+        .iter(&world)
+        .collect();
+    for e in suns {
+        world.despawn(e);
+    }
+    world.spawn((
+        SurfaceBundle::new(
+            "glow",
+            cuboid(
+                Vec3::new(-2.0, 0.002, -2.0),
+                Vec3::new(2.0, 0.002 + LAYER, 2.0),
+                false,
+            ),
+            Material::Glass {
+                ior: 1.0,
+                absorption: Spectrum::ZERO,
+            },
+        ),
+        Interior {
+            emission: Spectrum::splat(GLOW),
+            ..Default::default()
+        },
+    ));
+    world
+}
+
+/// What the camera over [`slab_under_a_glowing_layer`] sees straight down: the layer's glow
+/// ε t, its reflection in the slab F(0) ε t, and the dipole's E_t F_t R_d/(c π) with
+/// E_t = ∫ ε (t/μ) F_t(μ) μ dω = 2π ε t ∫₀¹ F_t(μ) dμ (the layer's sides cut only rays
+/// under 0.6° of grazing, which F_t all but stops).
+fn glowing_layer_closed_form() -> f64 {
+    let d = Dipole::new(&thick_medium(), N);
+    let n = 100_000;
+    let int_ft: f64 = (0..n)
+        .map(|i| d.transmittance((i as f32 + 0.5) / n as f32) as f64)
+        .sum::<f64>()
+        / n as f64;
+    let et = 2.0 * std::f64::consts::PI * (GLOW * LAYER) as f64 * int_ft;
+    let glow = (GLOW * LAYER) as f64;
+    glow * (2.0 - d.transmittance(1.0) as f64) + et * (d.total().x * d.exit_lobe(1.0)) as f64
+}
+
+#[test]
+fn the_deposits_carry_the_light_photons_bring_into_the_dipole() {
+    // The image's mean against the closed form, in RGB and with every path of one
+    // wavelength (the deposits then convert each photon to RGB as the photon maps do).
+    // Bounds from the spread over seeds 1-3 (the deposits' noise under the dipole's
+    // footprint): RGB −0.8% ± 1.8%, spectral luminance −1.2% ± 2.4%; without the
+    // deposits the dipole's half of the image would be missing.
+    let want = glowing_layer_closed_form();
+    for (spectral, tol) in [(false, 0.06), (true, 0.08)] {
+        let mut world = slab_under_a_glowing_layer();
+        let settings = RenderSettings {
+            global_photons: 1_000_000,
+            caustic_photons: 0,
+            spp: if spectral { 64 } else { 4 },
+            spectral_everywhere: spectral,
+            ..RenderSettings::default()
+        };
+        let film = common::render(&mut world, settings);
+        assert!(world.resource::<Effects>().translucency.on);
+        let got = common::luminance(mean(&film.pixels));
+        println!("spectral {spectral}: {got} against the closed form {want}");
+        assert!(
+            (got / want - 1.0).abs() < tol,
+            "spectral {spectral}: {got} against the closed form {want}"
+        );
+    }
+}
+
+#[test]
+fn turning_the_translucency_effect_off_traces_the_volume_with_photons() {
+    // `--disable-effect translucency` on a volume the dipole would take renders it as
+    // `--translucency photons` does: the same image, bit for bit (the media effect turns
+    // on for it, no photon deposits, no camera path reads a cloud).
+    let render = |translucency, disable: bool| {
+        let mut world = block_under_a_panel();
+        if disable {
+            world.insert_resource(photonmap::effects::EffectOverrides {
+                force: Vec::new(),
+                disable: vec![photonmap::effects::EffectName::Translucency],
+            });
+        }
+        let settings = RenderSettings {
+            global_photons: 20_000,
+            caustic_photons: 5_000,
+            gather_rays: 4,
+            spp: 1,
+            translucency,
+            ..RenderSettings::default()
+        };
+        let film = common::render(&mut world, settings);
+        let effects = world.resource::<Effects>();
+        assert!(!effects.translucency.on && effects.media.on, "{effects:?}");
+        film.pixels.clone()
+    };
+    assert!(render(Translucency::Auto, true) == render(Translucency::Photons, false));
+}
+
+#[test]
+fn the_dipole_leaves_out_volumes_it_cannot_model() {
+    // The block of `block_under_a_panel` is the dipole's; it is not with a light inside
+    // (that light starts inside it), behind an index-matched boundary (crossed like a false
+    // hit), or glowing.
+    let dipole_of = |change: &dyn Fn(&mut World)| {
+        let mut world = block_under_a_panel();
+        change(&mut world);
+        let settings = RenderSettings {
+            global_photons: 2_000,
+            caustic_photons: 1_000,
+            gather_rays: 1,
+            spp: 1,
+            ..RenderSettings::default()
+        };
+        common::render(&mut world, settings);
+        let geom = world.resource::<photonmap::geometry::SceneGeometry>();
+        geom.volumes.diffusion(0).is_some()
+    };
+    assert!(dipole_of(&|_| {}));
+    assert!(!dipole_of(&|w: &mut World| {
+        w.spawn(Light::Point {
+            position: Vec3::new(0.0, -0.85, 0.0),
+            intensity: Spectrum::splat(1.0),
+        });
+    }));
+    let set_block = |f: fn(&mut Material, &mut Interior)| {
+        move |w: &mut World| {
+            let mut q = w.query::<(&photonmap::scene::Label, &mut Material, &mut Interior)>();
+            for (label, mut m, mut i) in q.iter_mut(w) {
+                if label.0 == "block" {
+                    f(&mut m, &mut i);
+                }
+            }
+        }
+    };
+    assert!(!dipole_of(&set_block(|m, _| {
+        if let Material::Glass { ior, .. } = m {
+            *ior = 1.0;
+        }
+    })));
+    assert!(!dipole_of(&set_block(|_, i| i.emission = Spectrum::splat(0.1))));
 }
