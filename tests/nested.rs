@@ -547,21 +547,7 @@ fn a_scattering_medium_inside_a_mesh_agrees_with_the_oracle() {
     // photon mapper reads all of it from the volume map (no shadow rays cross the surface)
     // and marches the camera's segments inside; the oracle samples free flights.
     let build = || {
-        let mut world = World::new();
-        let grey = Material::Diffuse {
-            albedo: Spectrum::splat(0.5),
-        };
-        world.spawn(SurfaceBundle::new(
-            "room",
-            cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true),
-            grey,
-        ));
-        world.spawn((
-            SurfaceBundle::new("light", common::square(0.15, 0.99, false), grey),
-            Emissive {
-                radiance: Spectrum::splat(20.0),
-            },
-        ));
+        let mut world = common::grey_room_with_lamp(0.15, 20.0);
         world.spawn((
             SurfaceBundle::new(
                 "milk",

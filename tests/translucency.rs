@@ -10,7 +10,7 @@ use photonmap::Spectrum;
 use photonmap::dipole::Dipole;
 use photonmap::effects::Effects;
 use photonmap::medium::Medium;
-use photonmap::scene::{Camera, Emissive, Interior, Light, Material, SurfaceBundle};
+use photonmap::scene::{Camera, Interior, Light, Material, SurfaceBundle};
 use photonmap::scenes::cuboid;
 use photonmap::settings::{RenderSettings, Translucency};
 use photonmap::subsurface::Subsurface;
@@ -73,21 +73,7 @@ fn dipole_closed_form(medium: &Medium) -> f64 {
 /// `sigma_t` (1/m; albedo 0.9 in red, 0.8 in blue, g 0.3) over a grey floor in a grey box
 /// lit by a ceiling lamp, seen from above at an angle.
 fn plate_in_a_box(sigma_t: f32) -> World {
-    let mut world = World::new();
-    let grey = Material::Diffuse {
-        albedo: Spectrum::splat(0.5),
-    };
-    world.spawn(SurfaceBundle::new(
-        "room",
-        cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true),
-        grey,
-    ));
-    world.spawn((
-        SurfaceBundle::new("light", common::square(0.3, 0.99, false), grey),
-        Emissive {
-            radiance: Spectrum::splat(8.0),
-        },
-    ));
+    let mut world = common::grey_room_with_lamp(0.3, 8.0);
     let albedo = Spectrum::new(0.9, 0.85, 0.8);
     world.spawn((
         SurfaceBundle::new(

@@ -261,3 +261,25 @@ fn agrees_in(
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     (pm_layers, layers(&aovs))
 }
+
+/// A world holding a grey (albedo 0.5) box from −1 to 1 m, lit by a square lamp of
+/// half-width `half` m and radiance `radiance` facing down just under its ceiling.
+pub fn grey_room_with_lamp(half: f32, radiance: f32) -> World {
+    use photonmap::scene::{Emissive, Material, SurfaceBundle};
+    let mut world = World::new();
+    let grey = Material::Diffuse {
+        albedo: Spectrum::splat(0.5),
+    };
+    world.spawn(SurfaceBundle::new(
+        "room",
+        photonmap::scenes::cuboid(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0), true),
+        grey,
+    ));
+    world.spawn((
+        SurfaceBundle::new("light", square(half, 0.99, false), grey),
+        Emissive {
+            radiance: Spectrum::splat(radiance),
+        },
+    ));
+    world
+}
