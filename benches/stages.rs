@@ -16,7 +16,9 @@
 //!   scene (camera paths, direct light, caustic estimate, final gathering, composite), in
 //!   visible points per second, and the whole stage in camera samples and gather rays;
 //! * `march_media`: the ray march on the default scene filled with fog (σ_s = 0.4/m,
-//!   σ_a = 0.1/m), in camera segments per second.
+//!   σ_a = 0.1/m), in camera segments per second;
+//! * `sample_subsurface`: the dipole's irradiance samples and their exitance on the marble
+//!   scene's figure (`crate::subsurface`), in samples per second.
 //!
 //! Run: `cargo bench --bench stages` (add `-- knn` to run one group).
 
@@ -347,6 +349,27 @@ fn march_media(c: &mut Criterion) {
     g.finish();
 }
 
+fn sample_subsurface(c: &mut Criterion) {
+    let mut world = World::new();
+    photonmap::scenes::marble::marble(&mut world);
+    let settings = RenderSettings::default();
+    let mut maps = schedule_until(&settings, RenderSet::BuildMaps);
+    prepare_world(&mut world, settings, Default::default(), Default::default());
+    maps.run(&mut world);
+    let samples: usize = world
+        .resource::<photonmap::subsurface::Subsurface>()
+        .clouds
+        .iter()
+        .map(|c| c.position.len())
+        .sum();
+    let mut stage = alone(photonmap::systems::sample_subsurface::sample_subsurface_irradiance);
+    let mut g = c.benchmark_group("sample_subsurface");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(samples as u64));
+    g.bench_function("irradiance_samples", |b| b.iter(|| stage.run(&mut world)));
+    g.finish();
+}
+
 criterion_group!(
     benches,
     emission,
@@ -356,6 +379,7 @@ criterion_group!(
     caustic_estimate,
     precompute,
     render_stage,
-    march_media
+    march_media,
+    sample_subsurface
 );
 criterion_main!(benches);
