@@ -322,6 +322,34 @@ impl SceneGeometry {
         Spectrum::ZERO
     }
 
+    /// The triangles (BVH order) bounding volume `v` ([`crate::nested`]).
+    pub fn boundary_of(&self, v: crate::nested::VolumeId) -> Vec<u32> {
+        (0..self.len() as u32)
+            .filter(|&t| self.volumes.of_surface[self.surface_of[t as usize] as usize] == Some(v))
+            .collect()
+    }
+
+    /// The bounding box (corners, m) of triangles `tris` and the volume they enclose, m³,
+    /// by the divergence theorem (outward normals): V = Σ v₀ · (v₁ × v₂) / 6, about the
+    /// box's centre so that a solid far from the origin keeps its digits.
+    pub fn enclosed(&self, tris: &[u32]) -> (Vec3, Vec3, f64) {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for &t in tris {
+            for v in self.verts[t as usize] {
+                (lo, hi) = (lo.min(v), hi.max(v));
+            }
+        }
+        let c = (lo + hi) * 0.5;
+        let six_v: f64 = tris
+            .iter()
+            .map(|&t| {
+                let [a, b, d] = self.verts[t as usize].map(|v| (v - c).as_dvec3());
+                a.dot(b.cross(d))
+            })
+            .sum();
+        (lo, hi, six_v / 6.0)
+    }
+
     /// The volumes containing `p` ([`crate::nested`]): a ray from `p` to infinity leaves
     /// each volume around it once more than it enters it (a closed mesh), counted per
     /// volume; entered in order of priority.

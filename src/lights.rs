@@ -241,29 +241,15 @@ pub struct VolumeLight {
 
 impl VolumeLight {
     /// The light of `volume` bounded by triangles `tris` (BVH order) with emission
-    /// `emission`; `None` if they enclose no volume. The triangles' origin is moved to
-    /// their box's centre first, so a volume far from the origin keeps its digits.
+    /// `emission`; `None` if they enclose no volume ([`SceneGeometry::enclosed`]).
     pub fn new(
         geom: &SceneGeometry,
         volume: crate::nested::VolumeId,
         tris: &[u32],
         emission: Spectrum,
     ) -> Option<Self> {
-        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for &t in tris {
-            for v in geom.verts[t as usize] {
-                (lo, hi) = (lo.min(v), hi.max(v));
-            }
-        }
-        let c = (lo + hi) * 0.5;
-        let six_v: f64 = tris
-            .iter()
-            .map(|&t| {
-                let [a, b, d] = geom.verts[t as usize].map(|v| (v - c).as_dvec3());
-                a.dot(b.cross(d))
-            })
-            .sum();
-        let size = (six_v / 6.0) as f32;
+        let (lo, hi, size) = geom.enclosed(tris);
+        let size = size as f32;
         (size > 0.0 && size.is_finite() && emission.max_element() > 0.0).then_some(Self {
             volume,
             lo,

@@ -82,15 +82,10 @@ impl Translucency {
         settings: &crate::settings::RenderSettings,
     ) -> Self {
         use crate::settings::Translucency as Mode;
-        let (mut six_v, mut area) = (0.0f64, 0.0f64);
-        let c = tris.first().map_or(Vec3::ZERO, |&t| geom.verts[t as usize][0]);
-        for &t in tris {
-            let [a, b, d] = geom.verts[t as usize].map(|p| (p - c).as_dvec3());
-            six_v += a.dot(b.cross(d));
-            area += geom.area[t as usize] as f64;
-        }
+        let volume = geom.enclosed(tris).2;
+        let area: f64 = tris.iter().map(|&t| geom.area[t as usize] as f64).sum();
         let chord = if area > 0.0 {
-            (4.0 * six_v.abs() / 6.0 / area) as f32
+            (4.0 * volume.abs() / area) as f32
         } else {
             0.0
         };
@@ -113,6 +108,65 @@ impl Translucency {
             albedo,
             dipole: chosen.then_some(dipole),
         }
+    }
+
+    /// The choice for every scattering volume of `geom` behind a smooth glass boundary
+    /// (`lights`: the scene's punctual lights). The dipole models a refracting boundary of a
+    /// volume that holds nothing; photon tracing keeps the rest: a null interface (crossed
+    /// like a false hit), a glowing volume, one with a light or another surface inside
+    /// (their light would start inside), a dispersive or rough one. The dipole's index is
+    /// relative to the volume around it.
+    pub fn for_scene(
+        geom: &SceneGeometry,
+        lights: &[crate::scene::Light],
+        settings: &crate::settings::RenderSettings,
+    ) -> Vec<Self> {
+        use crate::scene::{Light, Material};
+        let punctual: Vec<Vec3> = lights
+            .iter()
+            .filter_map(|l| match l {
+                Light::Point { position, .. } | Light::Spot { position, .. } => Some(*position),
+                Light::Directional { .. } => None,
+            })
+            .collect();
+        let mut out = Vec::new();
+        for (v, volume) in geom.volumes.list.iter().enumerate() {
+            let v = v as VolumeId;
+            let Some(m) = volume.medium.filter(|m| m.sigma_s.max_element() > 0.0) else {
+                continue;
+            };
+            let tris = geom.boundary_of(v);
+            let smooth = tris.iter().all(|&t| {
+                matches!(
+                    geom.surfaces[geom.surface_of[t as usize] as usize].material,
+                    Material::Glass { .. }
+                )
+            });
+            if tris.is_empty() || !smooth || volume.disperses() || volume.emission.max_element() > 0.0 {
+                continue;
+            }
+            let (lo, hi, _) = geom.enclosed(&tris);
+            let holds =
+                |p: Vec3| p.cmpge(lo).all() && p.cmple(hi).all() && geom.volumes_at(p).entries().contains(&v);
+            let others = (0..geom.len())
+                .filter(|&t| geom.volumes.of_surface[geom.surface_of[t] as usize] != Some(v))
+                .map(|t| geom.verts[t].iter().copied().sum::<Vec3>() / 3.0);
+            if punctual.iter().copied().chain(others).any(holds) {
+                continue;
+            }
+            let t0 = tris[0] as usize;
+            let centre = geom.verts[t0].iter().copied().sum::<Vec3>() / 3.0;
+            let around = geom.volumes_at(centre + geom.ng[t0] * (1e-4 * geom.bounds.radius));
+            let n_out = geom
+                .volumes
+                .owner(&around)
+                .map_or(1.0, |o| geom.volumes.list[o as usize].ior);
+            if (volume.ior / n_out - 1.0).abs() < 1e-6 {
+                continue; // a null interface
+            }
+            out.push(Self::choose(geom, (v, &m, volume.ior / n_out), &tris, settings));
+        }
+        out
     }
 
     /// The report's line for it.
@@ -363,7 +417,8 @@ pub fn build_cloud(
         .max((area / MAX_POINTS as f32).sqrt());
     let (origin, normal, ng) = spread_points(geom, tris, h, &mut rng);
     let position: Vec<Vec3> = origin.iter().map(|o| o.p).collect();
-    let grid = Grid::new(&position, dipole.reach() / 4.0);
+    let reach = dipole.reach();
+    let grid = Grid::new(&position, reach / 4.0);
     // Direct transmitted irradiance, by shadow rays from just outside, in the volumes
     // there (none when this is the scene's only volume).
     let mut irradiance: Vec<Spectrum> = (0..position.len())
@@ -399,11 +454,10 @@ pub fn build_cloud(
         .collect();
     if !mine.is_empty() {
         let at: Vec<Vec3> = mine.iter().map(|&k| src.deposits.position[k]).collect();
-        let deposits = Grid::new(&at, dipole.reach() / 4.0);
+        let deposits = Grid::new(&at, reach / 4.0);
         let r0 = (DEPOSIT_K as f32
             / (std::f32::consts::PI * mine.len() as f32 / area.max(f32::MIN_POSITIVE)))
         .sqrt();
-        let reach = dipole.reach();
         irradiance.par_iter_mut().enumerate().for_each_init(
             Vec::new,
             |found: &mut Vec<(f32, usize)>, (i, e)| {
@@ -437,7 +491,7 @@ pub fn build_cloud(
     }
     // M_o = Σ R_d(√(r² + s²)) E_j h² + E_near C(s).
     let s = 2.0 * h;
-    let (reach, near_mass) = (dipole.reach(), dipole.within(s));
+    let near_mass = dipole.within(s);
     let exitance = (0..position.len())
         .into_par_iter()
         .map(|i| {
@@ -476,12 +530,7 @@ pub fn build(geom: &SceneGeometry, src: &Sources) -> Subsurface {
         .translucency
         .iter()
         .filter_map(|t| Some((t.volume, t.dipole?, t.chord)))
-        .map(|(v, dipole, chord)| {
-            let tris: Vec<u32> = (0..geom.len() as u32)
-                .filter(|&t| geom.volumes.of_surface[geom.surface_of[t as usize] as usize] == Some(v))
-                .collect();
-            build_cloud(geom, (v, dipole, chord), &tris, src)
-        })
+        .map(|(v, dipole, chord)| build_cloud(geom, (v, dipole, chord), &geom.boundary_of(v), src))
         .collect();
     Subsurface { clouds }
 }

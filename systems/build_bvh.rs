@@ -190,9 +190,7 @@ pub fn build_scene_bvh(
         if volume.emission.max_element() <= 0.0 {
             continue;
         }
-        let tris: Vec<u32> = (0..geom.len() as u32)
-            .filter(|&t| geom.volumes.of_surface[geom.surface_of[t as usize] as usize] == Some(v as u16))
-            .collect();
+        let tris = geom.boundary_of(v as u16);
         let Some(light) = VolumeLight::new(&geom, v as u16, &tris, volume.emission) else {
             continue;
         };
@@ -203,61 +201,8 @@ pub fn build_scene_bvh(
     }
     // ---- How each scattering volume behind smooth glass is rendered ----
     if let Some(settings) = settings {
-        let punctual: Vec<Vec3> = lights
-            .iter()
-            .filter_map(|l| match l {
-                Light::Point { position, .. } | Light::Spot { position, .. } => Some(*position),
-                Light::Directional { .. } => None,
-            })
-            .collect();
-        for (v, volume) in geom.volumes.list.iter().enumerate() {
-            let v = v as u16;
-            let Some(m) = volume.medium.filter(|m| m.sigma_s.max_element() > 0.0) else {
-                continue;
-            };
-            let tris: Vec<u32> = (0..geom.len() as u32)
-                .filter(|&t| geom.volumes.of_surface[geom.surface_of[t as usize] as usize] == Some(v))
-                .collect();
-            let smooth = tris.iter().all(|&t| {
-                matches!(
-                    geom.surfaces[geom.surface_of[t as usize] as usize].material,
-                    Material::Glass { .. }
-                )
-            });
-            // The dipole models a refracting boundary of a volume that holds nothing: not a
-            // null interface (crossed like a false hit), not a glowing volume, not one with
-            // a light or another surface inside (their light would start inside).
-            if tris.is_empty() || !smooth || volume.disperses() || volume.emission.max_element() > 0.0 {
-                continue;
-            }
-            let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-            for &t in &tris {
-                for p in geom.verts[t as usize] {
-                    (lo, hi) = (lo.min(p), hi.max(p));
-                }
-            }
-            let inside_box = |p: Vec3| p.cmpge(lo).all() && p.cmple(hi).all();
-            let holds = |p: Vec3| inside_box(p) && geom.volumes_at(p).entries().contains(&v);
-            let others = (0..geom.len())
-                .filter(|&t| geom.volumes.of_surface[geom.surface_of[t] as usize] != Some(v))
-                .map(|t| geom.verts[t].iter().copied().sum::<Vec3>() / 3.0);
-            if punctual.iter().copied().chain(others).any(holds) {
-                continue;
-            }
-            // Its index relative to the volume around it.
-            let t0 = tris[0] as usize;
-            let centre = geom.verts[t0].iter().copied().sum::<Vec3>() / 3.0;
-            let out = geom.volumes_at(centre + geom.ng[t0] * (1e-4 * geom.bounds.radius));
-            let n_out = geom
-                .volumes
-                .owner(&out)
-                .map_or(1.0, |o| geom.volumes.list[o as usize].ior);
-            if (volume.ior / n_out - 1.0).abs() < 1e-6 {
-                continue; // a null interface
-            }
-            let t = Translucency::choose(&geom, (v, &m, volume.ior / n_out), &tris, &settings);
-            geom.volumes.translucency.push(t);
-        }
+        let lights: Vec<Light> = lights.iter().copied().collect();
+        geom.volumes.translucency = Translucency::for_scene(&geom, &lights, &settings);
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();
