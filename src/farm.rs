@@ -17,40 +17,41 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 
 /// Arguments of `photonmap farm slurm`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct SlurmArgs {
     /// The scene: a glTF file, or one of `photonmap scenes` by name.
     pub scene: String,
     /// The merged EXR (its PNG and a report summing the parts' stage times beside it).
-    #[arg(short, long)]
+    #[cfg_attr(feature = "cli", arg(short, long))]
     pub output: PathBuf,
     /// Progressive passes in all.
-    #[arg(long, default_value_t = 16)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 16))]
     pub passes: u32,
     /// Array tasks the passes are split over (at most one per pass).
-    #[arg(long, default_value_t = 4)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 4))]
     pub jobs: u32,
     /// Seconds each task may render: one pass is timed here, at submit time, and the pass
     /// count becomes jobs · ⌊seconds / pass time⌋ (replaces --passes).
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub time_budget: Option<f64>,
     /// Slurm partition (default: the cluster's default).
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub partition: Option<String>,
     /// Shared directory for the scripts, parts and logs [default: OUTPUT with `.farm`].
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dir: Option<PathBuf>,
     /// Retries of a failed task before it gives up.
-    #[arg(long, default_value_t = 2)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 2))]
     pub retries: u32,
     /// Wait for the merge job and exit with its status.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub wait: bool,
     /// Print the batch scripts instead of submitting them.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dry_run: bool,
     /// Render flags every task gets (after `--`), e.g. `-- --photons 100000 --spp 8`.
-    #[arg(last = true)]
+    #[cfg_attr(feature = "cli", arg(last = true))]
     pub render: Vec<String>,
 }
 
