@@ -25,8 +25,8 @@ use rayon::prelude::*;
 
 use crate::Spectrum;
 use crate::photon::{
-    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, decode_spectral, encode_octahedral,
-    encode_rgbe, encode_spectral, rgbe_dither,
+    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, decode_spectral, encode_rgbe, encode_spectral,
+    rgbe_dither,
 };
 
 /// log2 of the photons a leaf holds.
@@ -170,14 +170,61 @@ impl<M: MapLayout> PhotonMap<M> {
     /// are fine (ties go to either side; the query visits both sides when the split
     /// distance is zero).
     pub fn build(stored: &StoredPhotons<M>) -> Self {
-        let n = stored.len();
+        let items = stored
+            .position
+            .par_iter()
+            .copied()
+            .zip(0..stored.len() as u32)
+            .collect();
+        let power = |i: u32| encode_power(stored, i);
+        Self::from_items(
+            items,
+            power,
+            &stored.dir,
+            &stored.flags,
+            !stored.lambda.is_empty(),
+        )
+    }
+
+    /// [`Self::build`] consuming `stored`, each column freed once it is encoded: the
+    /// powers first, then the positions once the balancing buffer holds them (35 bytes a
+    /// photon at the peak instead of 49).
+    pub fn build_owned(stored: StoredPhotons<M>) -> Self {
+        let codes: Vec<u32> = (0..stored.len() as u32)
+            .into_par_iter()
+            .map(|i| encode_power(&stored, i))
+            .collect();
+        let StoredPhotons {
+            position,
+            power,
+            dir,
+            flags,
+            lambda,
+            ..
+        } = stored;
+        drop(power);
+        let n = position.len() as u32;
+        let items = position.into_par_iter().zip(0..n).collect();
+        Self::from_items(items, |i| codes[i as usize], &dir, &flags, !lambda.is_empty())
+    }
+
+    /// Balances `items` (each photon's position and index) into a kd-tree over the
+    /// photons' columns: `power(i)` the code of photon i's power, `dir` and `flags` indexed
+    /// by i.
+    fn from_items(
+        mut items: Vec<(Vec3, u32)>,
+        power: impl Fn(u32) -> u32 + Sync,
+        dir: &[u16],
+        flags: &[u8],
+        spectral: bool,
+    ) -> Self {
+        let n = items.len();
         let mut map = Self::default();
         if n == 0 {
             return map;
         }
         let filled = n.div_ceil(LEAF);
         let leaves = filled.next_power_of_two();
-        let mut items: Vec<(Vec3, u32)> = stored.position.par_iter().copied().zip(0..n as u32).collect();
         let nodes = NodeSlots {
             split: (0..leaves - 1)
                 .map(|_| AtomicU32::new(f32::INFINITY.to_bits()))
@@ -198,9 +245,12 @@ impl<M: MapLayout> PhotonMap<M> {
         // Each leaf's box, then its positions quantised in it. The step is nudged down until
         // the largest code decodes inside the box: every decoded position stays on its side
         // of every split, so queries on decoded positions are exact.
-        let blocks: Vec<(LeafBox, [u16; 3 * LEAF])> = items
+        map.len = n;
+        map.pos = vec![0u16; filled * 3 * LEAF];
+        map.leaves = items
             .par_chunks(LEAF)
-            .map(|slots| {
+            .zip(map.pos.par_chunks_mut(3 * LEAF))
+            .map(|(slots, codes)| {
                 let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
                 for (p, _) in slots {
                     lo = lo.min(*p);
@@ -212,7 +262,6 @@ impl<M: MapLayout> PhotonMap<M> {
                         step[a] = step[a].next_down();
                     }
                 }
-                let mut codes = [0u16; 3 * LEAF];
                 for (j, (p, _)) in slots.iter().enumerate() {
                     for a in 0..3 {
                         if step[a] > 0.0 {
@@ -220,34 +269,22 @@ impl<M: MapLayout> PhotonMap<M> {
                         }
                     }
                 }
-                (LeafBox { lo, step }, codes)
+                LeafBox { lo, step }
             })
             .collect();
-        map.len = n;
-        map.leaves = blocks.par_iter().map(|b| b.0).collect();
-        map.pos = blocks.par_iter().flat_map_iter(|b| b.1).collect();
-        debug_assert_eq!(map.leaves.len(), filled);
-        map.power = items
-            .par_iter()
-            .map(|&(_, i)| {
-                let (phi, u) = (stored.power[i as usize], rgbe_dither(i));
-                match stored.wavelength(i as usize).nm() {
-                    Some(l) => encode_spectral(l, phi.x, u),
-                    None => encode_rgbe(phi, u),
-                }
-            })
-            .collect();
-        map.dir = items
-            .par_iter()
-            .map(|&(_, i)| encode_octahedral(stored.dir[i as usize]))
-            .collect();
-        map.flags = items.par_iter().map(|&(_, i)| stored.flags[i as usize]).collect();
+        // The positions are encoded: the balancing buffer becomes the slots' photon
+        // indices in place (a quarter of it) before the other columns are gathered.
+        let mut order: Vec<u32> = items.into_iter().map(|(_, i)| i).collect();
+        order.shrink_to_fit();
+        map.power = order.par_iter().map(|&i| power(i)).collect();
+        map.dir = order.par_iter().map(|&i| dir[i as usize]).collect();
+        map.flags = order.par_iter().map(|&i| flags[i as usize]).collect();
         map.incident = M::KEEPS_NORMAL
             && map
                 .flags
                 .par_iter()
                 .any(|f| f & crate::photon::flags::surface::INCIDENT != 0);
-        map.spectral = !stored.lambda.is_empty();
+        map.spectral = spectral;
         map
     }
 
@@ -325,6 +362,12 @@ impl<M: MapLayout> PhotonMap<M> {
     #[inline]
     pub fn dir(&self, i: u32) -> Vec3 {
         decode_octahedral(self.dir[i as usize])
+    }
+
+    /// The octahedral code of slot `i`'s direction ([`Self::dir`] decodes it).
+    #[inline]
+    pub fn dir_code(&self, i: u32) -> u16 {
+        self.dir[i as usize]
     }
 
     /// Photon flags of slot `i`.
@@ -483,6 +526,16 @@ impl<M: MapLayout> PhotonMap<M> {
 /// Moves the `k` smallest of `v` (1 <= k <= len) to `v[..k]`, the k-th smallest at
 /// `v[k - 1]`. Quickselect with a branch-free Lomuto partition and a median-of-three
 /// pivot; the standard library's generic selection does not inline its comparisons and
+/// The 4-byte code of photon `i`'s power: RGBE dithered by its index, or its wavelength
+/// and scalar power.
+fn encode_power<M: MapLayout>(stored: &StoredPhotons<M>, i: u32) -> u32 {
+    let (phi, u) = (stored.power[i as usize], rgbe_dither(i));
+    match stored.wavelength(i as usize).nm() {
+        Some(l) => encode_spectral(l, phi.x, u),
+        None => encode_rgbe(phi, u),
+    }
+}
+
 /// costed a third of a query.
 fn select_smallest(v: &mut [u64], k: usize) {
     let nth = k - 1;

@@ -171,6 +171,7 @@ pub mod cli;
 pub mod dipole;
 pub mod direct;
 pub mod effects;
+pub mod emission;
 pub mod error;
 pub mod estimate;
 pub mod export;

@@ -127,69 +127,48 @@ pub mod flags {
     }
 }
 
-/// Photons leaving the lights, in flight (output of emission, input of bouncing).
+/// Photons leaving the lights (output of emission, input of bouncing): per photon only
+/// which emission attempt reached the target, 2 bytes; the photon pass regenerates each
+/// ray from it ([`crate::emission::Emission::photon`]).
 #[derive(Resource)]
 pub struct PhotonRays<M: PhotonPass> {
-    /// Origin, m.
-    pub origin: Vec<Vec3>,
-    /// Unit direction.
-    pub dir: Vec<Vec3>,
-    /// Power Φ, W per channel.
-    pub power: Vec<Spectrum>,
+    /// The photons of each emitter, by increasing first photon index.
+    pub runs: Vec<crate::emission::EmitterRun>,
+    /// Per photon: its accepted emission attempt, 1 for point j of its emitter's sequence,
+    /// later ones for retries; 0 when none of them reached the target (not traced).
+    pub attempt: Vec<u16>,
     /// Emission samples taken, including directions skipped because they missed the
     /// target (the n in P_light / n).
     pub emitted: u64,
-    /// The volumes ([`crate::nested`]) the photons from index `.0` on start in, for lights
-    /// inside volumes, by increasing index (empty: every photon starts outside them all).
-    pub starts: Vec<(u32, crate::nested::MediumStack)>,
-    /// Index ranges of the photons of volume lights ([`crate::lights::VolumeLight`]), whose
-    /// light no shadow ray samples: their first diffuse hits belong to the caustic map.
-    pub from_volume_lights: Vec<std::ops::Range<u32>>,
     _kind: PhantomData<M>,
 }
 
 impl<M: PhotonPass> Default for PhotonRays<M> {
     fn default() -> Self {
         Self {
-            origin: Vec::new(),
-            dir: Vec::new(),
-            power: Vec::new(),
+            runs: Vec::new(),
+            attempt: Vec::new(),
             emitted: 0,
-            starts: Vec::new(),
-            from_volume_lights: Vec::new(),
             _kind: PhantomData,
         }
     }
 }
 
 impl<M: PhotonPass> PhotonRays<M> {
-    /// Number of photons in flight.
+    /// Number of photons emitted, traced or not.
     pub fn len(&self) -> usize {
-        self.origin.len()
+        self.attempt.len()
     }
 
     /// True when no photon was emitted.
     pub fn is_empty(&self) -> bool {
-        self.origin.is_empty()
-    }
-
-    /// The volumes photon `i` starts in.
-    #[inline]
-    pub fn start_stack(&self, i: usize) -> crate::nested::MediumStack {
-        let k = self.starts.partition_point(|(first, _)| *first as usize <= i);
-        k.checked_sub(1)
-            .map_or(crate::nested::MediumStack::OUTSIDE, |k| self.starts[k].1)
-    }
-
-    /// True when photon `i` left a volume light.
-    #[inline]
-    pub fn from_volume_light(&self, i: usize) -> bool {
-        self.from_volume_lights.iter().any(|r| r.contains(&(i as u32)))
+        self.attempt.is_empty()
     }
 }
 
-/// Photons stored at diffuse hits, full precision, in photon-index order (output of
-/// bouncing, input of the map build).
+/// Photons stored at diffuse hits, in photon-index order (output of bouncing, input of the
+/// map build): position and power at full precision, the direction as the map codes it;
+/// 27 bytes a photon.
 #[derive(Resource)]
 pub struct StoredPhotons<M: MapLayout> {
     /// Position, m.
@@ -200,8 +179,9 @@ pub struct StoredPhotons<M: MapLayout> {
     /// normal of the surface (before any normal map) on the side the photon arrived from
     /// (surface maps), or the unit direction towards where it came from, wi (the volume
     /// map, and photons on glossy or textured surfaces, flagged
-    /// [`flags::surface::INCIDENT`]).
-    pub dir: Vec<Vec3>,
+    /// [`flags::surface::INCIDENT`]), octahedral-coded as the balanced map keeps it
+    /// ([`encode_octahedral`], 2 bytes; [`Self::direction`] decodes it).
+    pub dir: Vec<u16>,
     /// [`flags`] bits.
     pub flags: Vec<u8>,
     /// Wavelength of each photon, nm (0 for RGB photons); empty while every photon is RGB,
@@ -254,7 +234,8 @@ impl<M: MapLayout> StoredPhotons<M> {
         w: Wavelength,
     ) {
         let normal_kept = M::KEEPS_NORMAL && flag & flags::surface::INCIDENT == 0;
-        self.dir.push(if normal_kept { normal } else { wi });
+        self.dir
+            .push(encode_octahedral(if normal_kept { normal } else { wi }));
         match w.nm() {
             Some(l) => {
                 self.lambda.resize(self.position.len(), 0.0);
@@ -270,6 +251,12 @@ impl<M: MapLayout> StoredPhotons<M> {
         }
         self.position.push(position);
         self.power.push(power);
+    }
+
+    /// The unit direction photon `i` keeps (decoded [`Self::dir`]).
+    #[inline]
+    pub fn direction(&self, i: usize) -> Vec3 {
+        decode_octahedral(self.dir[i])
     }
 
     /// What photon `i` carries.

@@ -256,8 +256,10 @@ fn build<R: InteractionRule>(
     }
     if upto(BuildMaps) {
         s.add_systems((
+            // After the caustic map: a build that consumes its photons frees them first.
             build_photon_map::<Global>
                 .in_set(BuildMaps)
+                .after(build_photon_map::<Caustic>)
                 .run_if(map_traced::<Global>),
             build_photon_map::<Caustic>
                 .in_set(BuildMaps)

@@ -32,6 +32,7 @@ use crate::photon::{
 use crate::pipeline::{RenderSet, schedule_sets};
 use crate::report::{Progress, RenderStats};
 use crate::settings::RenderSettings;
+use crate::systems::build_maps::ConsumeStoredPhotons;
 use crate::systems::validate_scene::InvalidScene;
 
 /// The pass count of a render that a time budget ends: more than any budget holds.
@@ -158,14 +159,20 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             return Err(e);
         }
         // ---- The pilot: first radii from photons no pass uses ----
+        // Its maps are only measured: no irradiance cache, and memory as in a pass.
         let pilot = RenderSettings {
             seed: pass_seed(base.seed, u32::MAX),
+            irradiance_stride: 0,
             ..base.clone()
         };
         world.insert_resource(pilot.clone());
+        world.insert_resource(ConsumeStoredPhotons);
         // The report counts the passes' photons only: the pilot's go with its stats.
         let mut stats = world.resource::<RenderStats>().clone();
-        schedule_sets(&pilot, RenderSet::Emit, RenderSet::BuildMaps).run(world);
+        schedule_sets(&pilot, RenderSet::Emit, RenderSet::Bounce).run(world);
+        world.remove_resource::<PhotonRays<Global>>();
+        world.remove_resource::<PhotonRays<Caustic>>();
+        schedule_sets(&pilot, RenderSet::BuildMaps, RenderSet::BuildMaps).run(world);
         let max = Searches::from_settings(&base, world.resource::<SceneGeometry>().bounds.radius);
         let first = [
             pilot_radius::<Caustic>(world, max.caustic),
@@ -207,8 +214,8 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                 volume: Search::within(radii[2]),
             });
             // The previous pass's photons go before this pass's are traced, the rays once
-            // they are, and the full-precision photons once the maps are built: memory
-            // holds one pass.
+            // they are, and the full-precision photons while the maps are built (each column
+            // once encoded, the caustic map first): memory holds one pass.
             drop_photons(world, true);
             world.insert_resource(RenderStats::default());
             photons.run(world);
@@ -257,6 +264,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                 );
             }
         }
+        world.remove_resource::<ConsumeStoredPhotons>();
         let sums = sums.expect("at least one pass");
         world.insert_resource(stats);
         world.insert_resource(base.clone());

@@ -1,6 +1,6 @@
 //! Stage `Bounce`: photon paths through the scene with Russian roulette.
 //!
-//! Reads: [`PhotonRays<M>`], [`SceneGeometry`], [`RenderSettings`]. Writes:
+//! Reads: [`PhotonRays<M>`], [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`], [`RenderSettings`]. Writes:
 //! [`StoredPhotons<M>`], the pass's [`crate::photon::VolumeScatter<M>`] in a scene with
 //! media, and (the global pass, under the translucency effect) [`SubsurfaceDeposits`].
 //! Cost: ~3 ray segments per global photon path.
@@ -24,13 +24,16 @@ use rayon::prelude::*;
 use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
 use crate::effects::Effects;
+use crate::emission::Emission;
 use crate::geometry::SceneGeometry;
 use crate::glossy::GlossyLobe;
+use crate::lights::LightSet;
 use crate::math::Frame;
 use crate::math::is_valid_sample;
 use crate::medium::{Medium, sample_henyey_greenstein};
 use crate::nested::MediumStack;
 use crate::photon::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
+use crate::projection::ProjectionMaps;
 use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
 use crate::rng::{Domain, Rng, mix64};
 use crate::sampling::cosine_hemisphere;
@@ -170,6 +173,8 @@ impl InteractionRule for TotalPower {
 pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     rays: Res<PhotonRays<M>>,
     geom: Res<SceneGeometry>,
+    lights: Res<LightSet>,
+    projection: Res<ProjectionMaps>,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
@@ -179,7 +184,8 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let ctx = PathContext::new::<M>(&geom, medium.as_deref(), effects.as_deref(), &settings);
+    let emission = Emission::new::<M>(&geom, &lights, &projection, settings.seed);
+    let ctx = PathContext::new::<M>(&geom, emission, medium.as_deref(), effects.as_deref(), &settings);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
     // Per chunk: segments traced, invalid photons, the first invalid one.
     type Chunk = (u64, u64, Option<(usize, PhotonFault)>);
@@ -299,6 +305,8 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
 /// What every photon path of a pass reads.
 struct PathContext<'a> {
     geom: &'a SceneGeometry,
+    /// Regenerates the emitted photons.
+    emission: Emission<'a>,
     /// The medium outside closed objects, if it can interact at all (σ_t > 0).
     medium: Option<&'a Medium>,
     max_depth: u32,
@@ -323,12 +331,14 @@ struct PathContext<'a> {
 impl<'a> PathContext<'a> {
     fn new<M: PhotonPass>(
         geom: &'a SceneGeometry,
+        emission: Emission<'a>,
         medium: Option<&'a Medium>,
         effects: Option<&Effects>,
         settings: &RenderSettings,
     ) -> Self {
         PathContext {
             geom,
+            emission,
             medium: crate::effects::active_medium(medium, effects),
             max_depth: settings.max_photon_segments,
             volume_caustics_elsewhere: settings.caustic_photons > 0 && effects.is_some_and(|e| e.caustics.on),
@@ -353,7 +363,8 @@ impl<'a> PathContext<'a> {
         }
     }
 
-    /// Traces photon `i` of `rays` with its own random stream; returns its segments.
+    /// Traces photon `i` of `rays` with its own random stream; returns its segments (none
+    /// for a photon no emission attempt sent towards the target).
     #[inline]
     fn trace<M: PhotonPass, R: InteractionRule>(
         &self,
@@ -363,15 +374,18 @@ impl<'a> PathContext<'a> {
         segment: &mut impl FnMut(Vec3, Vec3),
         fault: &mut Option<PhotonFault>,
     ) -> u64 {
+        let Some(emitted) = self.emission.photon(rays, i) else {
+            return 0;
+        };
         let mut rng = Rng::new(self.seed, self.domain, i as u64);
         let u_lambda = crate::spectral::wavelength_u(self.lambda_shift, i as u64);
         let (w, power) = if self.spectral && self.everywhere {
-            Wavelength::split_power(rays.power[i], u_lambda, self.wavelengths)
+            Wavelength::split_power(emitted.power, u_lambda, self.wavelengths)
         } else {
-            (Wavelength::Rgb, rays.power[i])
+            (Wavelength::Rgb, emitted.power)
         };
-        let photon = (rays.origin[i], rays.dir[i], power);
-        let start = (rays.start_stack(i), rays.from_volume_light(i));
+        let photon = (emitted.origin, emitted.dir, power);
+        let start = (emitted.start, emitted.from_volume_light);
         trace_path::<M, R>(
             self,
             photon,
@@ -392,8 +406,15 @@ pub fn photon_segment_rays<M: PhotonPass, R: InteractionRule>(world: &World) -> 
     let geom = world.resource::<SceneGeometry>();
     let rays = world.resource::<PhotonRays<M>>();
     let settings = world.resource::<RenderSettings>();
+    let emission = Emission::new::<M>(
+        geom,
+        world.resource::<LightSet>(),
+        world.resource::<ProjectionMaps>(),
+        settings.seed,
+    );
     let ctx = PathContext::new::<M>(
         geom,
+        emission,
         world.get_resource::<Medium>(),
         world.get_resource::<Effects>(),
         settings,

@@ -12,16 +12,28 @@ use crate::photon::{Caustic, Global, MapLayout, StoredPhotons, Volume, VolumeSca
 use crate::report::{RenderStats, Stage, StageTimes};
 use crate::settings::RenderSettings;
 
-/// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`].
+/// Present: each map build consumes its [`StoredPhotons<M>`], freeing each column once it
+/// is encoded (progressive passes, which read no full-precision photon after the maps).
+#[derive(Resource, Debug, Default)]
+pub struct ConsumeStoredPhotons;
+
+/// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`] (removing them under
+/// [`ConsumeStoredPhotons`]).
 pub fn build_photon_map<M: MapLayout>(
-    stored: Res<StoredPhotons<M>>,
+    mut stored: ResMut<StoredPhotons<M>>,
+    consume: Option<Res<ConsumeStoredPhotons>>,
     settings: Res<RenderSettings>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let map = PhotonMap::<M>::build(&stored);
+    let map = if consume.is_some() {
+        commands.remove_resource::<StoredPhotons<M>>();
+        PhotonMap::<M>::build_owned(std::mem::take(&mut *stored))
+    } else {
+        PhotonMap::<M>::build(&stored)
+    };
     let noted = stats.effects.iter().any(|(n, _)| n == "irradiance cache");
     if M::NAME == Global::NAME && map.has_spectral() && settings.irradiance_stride > 0 && !noted {
         stats.effects.push((

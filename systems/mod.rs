@@ -8,8 +8,8 @@
 //! | `BuildScene` | [`build_projection_maps::build_projection_maps`] | `SceneGeometry`, `LightSet`, `Medium` | `ProjectionMaps` |
 //! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `ProjectionMaps`, `Medium` | `Effects` |
 //! | `BuildScene` | [`plan_searches::plan_searches`] | `SceneGeometry`, `RenderSettings` | `Searches` |
-//! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet`, `ProjectionMaps` | `PhotonRays<M>` |
-//! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` | `StoredPhotons<M>`, `SubsurfaceDeposits` (global) |
+//! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet`, `ProjectionMaps` | `PhotonRays<M>` (each photon's accepted attempt) |
+//! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` (rays regenerated per chunk), `LightSet`, `ProjectionMaps` | `StoredPhotons<M>`, `SubsurfaceDeposits` (global) |
 //! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
 //! | `BuildMaps` | [`precompute_irradiance::precompute_irradiance`] | `PhotonMap<Global>` | `PhotonMap<Irradiance>` |
 //! | `BuildMaps` | [`sample_subsurface::sample_subsurface_irradiance`] | `SceneGeometry`, `LightSet`, `SubsurfaceDeposits`, `Medium` | `Subsurface` |

@@ -12,10 +12,10 @@ use photonmap::kdtree::{KnnScratch, PhotonMap};
 use photonmap::photon::{Global, StoredPhotons};
 use photonmap::settings::RenderSettings;
 
-/// The same estimate by brute force over the full-precision photons.
+/// The same estimate by brute force over the full-precision positions and powers.
 fn exact(stored: &StoredPhotons<Global>, p: Vec3, n: Vec3, k: usize, max_r2: f32) -> Vec3 {
     let mut near: Vec<(f32, usize)> = (0..stored.len())
-        .filter(|&i| stored.dir[i].dot(n) > photonmap::estimate::NORMAL_AGREEMENT)
+        .filter(|&i| stored.direction(i).dot(n) > photonmap::estimate::NORMAL_AGREEMENT)
         .map(|i| (stored.position[i].distance_squared(p), i))
         .filter(|(d, _)| *d < max_r2)
         .collect();
@@ -45,7 +45,7 @@ fn compact_photons_change_the_estimate_by_under_half_a_percent() {
     let (mut sq, mut sum, mut n) = (0.0f64, 0.0f64, 0);
     let mut scratch = KnnScratch::default();
     for i in (0..stored.len()).step_by(stored.len() / 300) {
-        let (p, nrm) = (stored.position[i], stored.dir[i]);
+        let (p, nrm) = (stored.position[i], stored.direction(i));
         let a = irradiance(
             map,
             p,

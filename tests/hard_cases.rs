@@ -9,6 +9,7 @@ use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::direct::direct_irradiance;
 use photonmap::effects::{EffectName, EffectOverrides, Effects};
+use photonmap::emission::emitted_photons;
 use photonmap::film::Film;
 use photonmap::geometry::{Origin, SceneGeometry};
 use photonmap::kdtree::{KnnScratch, PhotonMap};
@@ -262,7 +263,7 @@ fn total_internal_reflection_trapped_photons_terminate() {
         }
         *per_photon.last_mut().expect("a path starts at the light") += 1;
     }
-    let dirs = &world.resource::<PhotonRays<Global>>().dir;
+    let dirs: Vec<Vec3> = emitted_photons::<Global>(&world).iter().map(|p| p.dir).collect();
     assert_eq!(per_photon.len(), dirs.len());
     let c = (1.0 - 1.0 / (ior * ior)).sqrt();
     // Within δ of the cone's edge Fresnel reflects over 60% (escape may take more than the
@@ -906,9 +907,9 @@ fn a_single_photon() {
     let stats = world.resource::<RenderStats>().clone();
     let emitted = |m: &str| stats.emitted.iter().find(|e| e.0 == m).expect(m).1;
     assert_eq!(emitted("global"), 1);
-    let global = world.resource::<PhotonRays<Global>>();
+    let global = emitted_photons::<Global>(&world);
     assert_eq!(global.len(), 1);
-    assert!(close(global.power[0], phi), "{} vs {phi}", global.power[0]);
+    assert!(close(global[0].power, phi), "{} vs {phi}", global[0].power);
     // Its first diffuse hit stores it, direct, with that power unchanged.
     let stored = world.resource::<StoredPhotons<Global>>();
     assert!(!stored.is_empty());
@@ -917,16 +918,16 @@ fn a_single_photon() {
         photonmap::photon::flags::surface::DIRECT
     );
     assert!(close(stored.power[0], phi), "{} vs {phi}", stored.power[0]);
-    let caustic = world.resource::<PhotonRays<photonmap::photon::Caustic>>();
+    let caustic = emitted_photons::<photonmap::photon::Caustic>(&world);
     assert_eq!(caustic.len(), 1);
     let n = emitted("caustic") as f32;
     assert!(n >= 1.0);
     let coverage = stats.light_coverage[0].2 as f32;
     assert!(coverage > 0.0 && coverage < 1.0, "caustic coverage {coverage}");
     assert!(
-        close(caustic.power[0] * n, phi * coverage),
+        close(caustic[0].power * n, phi * coverage),
         "{} x {n} vs {phi} x {coverage}",
-        caustic.power[0]
+        caustic[0].power
     );
 }
 
@@ -1178,10 +1179,26 @@ fn invalid_bundles_are_refused_by_validation_naming_the_entity() {
 }
 
 /// Test-only stage: one emitted global photon's power becomes NaN, after the scene was
-/// validated and the photons emitted.
-fn poison_photon_7(rays: Option<ResMut<photonmap::photon::PhotonRays<Global>>>) {
+/// validated and the photons emitted (photon 7 gets a run of its own).
+fn poison_photon_7(rays: Option<ResMut<PhotonRays<Global>>>) {
     if let Some(mut rays) = rays {
-        rays.power[7] = Spectrum::new(0.1, f32::NAN, 0.1);
+        assert!(
+            rays.runs.len() == 1 && rays.len() > 8,
+            "one light, more than 8 photons"
+        );
+        let run = rays.runs[0];
+        let bad = photonmap::emission::EmitterRun {
+            first: 7,
+            sample: 7,
+            power: Spectrum::new(0.1, f32::NAN, 0.1),
+            ..run
+        };
+        let rest = photonmap::emission::EmitterRun {
+            first: 8,
+            sample: 8,
+            ..run
+        };
+        rays.runs.extend([bad, rest]);
     }
 }
 

@@ -22,7 +22,7 @@ fn floor_power<M: MapLayout>(world: &World, keep: impl Fn(u8) -> bool) -> (f64, 
     };
     let (mut sum, mut sq) = (0.0, 0.0);
     for i in 0..s.len() {
-        if s.position[i].y.abs() < 1e-4 && s.dir[i].y > 0.99 && keep(s.flags[i]) {
+        if s.position[i].y.abs() < 1e-4 && s.direction(i).y > 0.99 && keep(s.flags[i]) {
             let p = s.power[i].element_sum() as f64;
             sum += p;
             sq += p * p;

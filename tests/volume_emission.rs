@@ -8,6 +8,7 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::{Quat, Vec3};
 use photonmap::Spectrum;
+use photonmap::emission::emitted_photons;
 use photonmap::lights::LightSet;
 use photonmap::photon::{Global, PhotonRays};
 use photonmap::scene::{Camera, Emissive, Interior, Material, SurfaceBundle};
@@ -136,10 +137,10 @@ fn the_photons_of_a_glowing_volume_carry_four_pi_epsilon_v() {
         ((power / want) - glam::DVec3::ONE).abs().max_element() < 1e-5,
         "the light's power {power} is not 4π ε V = {want}"
     );
-    let rays = world.resource::<PhotonRays<Global>>();
-    let sum: glam::DVec3 = rays.power.iter().map(|p| p.as_dvec3()).sum();
-    let accepted = rays.len() as f64;
-    let a = accepted / rays.emitted as f64;
+    let photons = emitted_photons::<Global>(&world);
+    let sum: glam::DVec3 = photons.iter().map(|p| p.power.as_dvec3()).sum();
+    let accepted = photons.len() as f64;
+    let a = accepted / world.resource::<PhotonRays<Global>>().emitted as f64;
     let sigma = ((1.0 - a) / accepted).sqrt();
     let ratio = sum / want;
     eprintln!("photon power / 4π ε V = {ratio:.5} (acceptance {a:.3}, σ {sigma:.5})");
