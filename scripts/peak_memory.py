@@ -6,7 +6,7 @@ report lists.
 Usage: scripts/peak_memory.py [--bin PATH] [--photons N] [--caustic-photons N] [--runs R]
 (a release build; the embedded default scene, 2 passes of 1 sample a pixel).
 """
-import argparse, json, os, resource, statistics, subprocess, tempfile
+import argparse, json, os, statistics, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -15,10 +15,13 @@ def peak_kib(cmd):
     """Peak resident set (KiB) of a child running `cmd`, alone (fork, exec, wait4)."""
     pid = os.fork()
     if pid == 0:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
-        os.execv(cmd[0], cmd)
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 1)
+            os.dup2(devnull, 2)
+            os.execv(cmd[0], cmd)
+        finally:
+            os._exit(127)
     _, status, usage = os.wait4(pid, 0)
     if os.waitstatus_to_exitcode(status) != 0:
         raise SystemExit(f"{' '.join(cmd)} failed")

@@ -202,10 +202,11 @@ impl<M: MapLayout> PhotonMap<M> {
             lambda,
             ..
         } = stored;
-        drop(power);
+        let spectral = !lambda.is_empty();
+        drop((power, lambda));
         let n = position.len() as u32;
         let items = position.into_par_iter().zip(0..n).collect();
-        Self::from_items(items, |i| codes[i as usize], &dir, &flags, !lambda.is_empty())
+        Self::from_items(items, |i| codes[i as usize], &dir, &flags, spectral)
     }
 
     /// Balances `items` (each photon's position and index) into a kd-tree over the
@@ -523,9 +524,6 @@ impl<M: MapLayout> PhotonMap<M> {
     }
 }
 
-/// Moves the `k` smallest of `v` (1 <= k <= len) to `v[..k]`, the k-th smallest at
-/// `v[k - 1]`. Quickselect with a branch-free Lomuto partition and a median-of-three
-/// pivot; the standard library's generic selection does not inline its comparisons and
 /// The 4-byte code of photon `i`'s power: RGBE dithered by its index, or its wavelength
 /// and scalar power.
 fn encode_power<M: MapLayout>(stored: &StoredPhotons<M>, i: u32) -> u32 {
@@ -536,6 +534,9 @@ fn encode_power<M: MapLayout>(stored: &StoredPhotons<M>, i: u32) -> u32 {
     }
 }
 
+/// Moves the `k` smallest of `v` (1 <= k <= len) to `v[..k]`, the k-th smallest at
+/// `v[k - 1]`. Quickselect with a branch-free Lomuto partition and a median-of-three
+/// pivot; the standard library's generic selection does not inline its comparisons and
 /// costed a third of a query.
 fn select_smallest(v: &mut [u64], k: usize) {
     let nth = k - 1;

@@ -19,7 +19,7 @@ fn main() -> ExitCode {
 /// Buffers of 4 MiB and more (a pass's photons, its maps) come from mmap and go back to the
 /// system when freed. glibc raises that threshold to 32 MiB the first time such a buffer is
 /// freed, so a progressive render's later passes took theirs from the heap, which keeps
-/// freed memory: peak memory 310 MB instead of 274 MB at 7 million photons a pass.
+/// freed memory: peak memory 302 MiB instead of 268 MiB at 7 million photons a pass.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn return_large_buffers_to_the_system() {
     // SAFETY: mallopt only sets an allocator parameter, before any other thread runs.

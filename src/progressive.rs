@@ -166,13 +166,10 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             ..base.clone()
         };
         world.insert_resource(pilot.clone());
-        world.insert_resource(ConsumeStoredPhotons);
         // The report counts the passes' photons only: the pilot's go with its stats.
         let mut stats = world.resource::<RenderStats>().clone();
         schedule_sets(&pilot, RenderSet::Emit, RenderSet::Bounce).run(world);
-        world.remove_resource::<PhotonRays<Global>>();
-        world.remove_resource::<PhotonRays<Caustic>>();
-        schedule_sets(&pilot, RenderSet::BuildMaps, RenderSet::BuildMaps).run(world);
+        build_maps_consuming(world, &mut schedule_sets(&pilot, RenderSet::BuildMaps, RenderSet::BuildMaps));
         let max = Searches::from_settings(&base, world.resource::<SceneGeometry>().bounds.radius);
         let first = [
             pilot_radius::<Caustic>(world, max.caustic),
@@ -219,9 +216,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             drop_photons(world, true);
             world.insert_resource(RenderStats::default());
             photons.run(world);
-            world.remove_resource::<PhotonRays<Global>>();
-            world.remove_resource::<PhotonRays<Caustic>>();
-            maps.run(world);
+            build_maps_consuming(world, &mut maps);
             drop_photons(world, false);
             render.run(world);
             let mut pass = world.remove_resource::<RenderStats>().unwrap_or_default();
@@ -264,7 +259,6 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                 );
             }
         }
-        world.remove_resource::<ConsumeStoredPhotons>();
         let sums = sums.expect("at least one pass");
         world.insert_resource(stats);
         world.insert_resource(base.clone());
@@ -280,8 +274,18 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
     })
 }
 
-/// Removes a pass's photon rays and full-precision stored photons, and with `maps` its
-/// photon maps too.
+/// Drops the rays of the photons just traced, then runs the map schedule `maps` with each
+/// build consuming its stored photons ([`ConsumeStoredPhotons`]).
+fn build_maps_consuming(world: &mut World, maps: &mut Schedule) {
+    world.remove_resource::<PhotonRays<Global>>();
+    world.remove_resource::<PhotonRays<Caustic>>();
+    world.insert_resource(ConsumeStoredPhotons);
+    maps.run(world);
+    world.remove_resource::<ConsumeStoredPhotons>();
+}
+
+/// Removes what is left of a pass's photons (rays, stored photons, volume photons,
+/// subsurface deposits), and with `maps` its photon maps too.
 fn drop_photons(world: &mut World, maps: bool) {
     world.remove_resource::<PhotonRays<Global>>();
     world.remove_resource::<PhotonRays<Caustic>>();

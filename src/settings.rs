@@ -246,14 +246,14 @@ impl RenderSettings {
     }
 
     /// Upper estimate of the memory the photon passes need, in bytes: per global photon
-    /// 36 B in flight plus up to 4 stored photons of 37 B (full precision), 24 B of
-    /// balancing scratch and 15 B in the map; per caustic photon the same with one stored;
-    /// with a medium (`medium`), each pass's volume store at its bound
-    /// (`max_volume_photons`) plus one wave of chunks over it, and the merged volume map.
+    /// 2 B of emission record plus up to 4 stored photons of 27 B, 24 B of balancing
+    /// scratch and 15 B in the map; per caustic photon the same with one stored; with a
+    /// medium (`medium`), each pass's volume store at its bound (`max_volume_photons`) plus
+    /// one wave of chunks over it, and the merged volume map.
     pub fn photon_bytes(&self, medium: bool) -> u64 {
-        const GLOBAL: u64 = 36 + 4 * (37 + 24 + 15);
-        const CAUSTIC: u64 = 36 + 37 + 24 + 15;
-        const VOLUME: u64 = 37 + 24 + 15;
+        const GLOBAL: u64 = 2 + 4 * (27 + 24 + 15);
+        const CAUSTIC: u64 = 2 + 27 + 24 + 15;
+        const VOLUME: u64 = 27 + 24 + 15;
         let volume = if medium {
             2 * (self.max_volume_photons as u64 + self.max_volume_photons as u64 / 2) * VOLUME
         } else {

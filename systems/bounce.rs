@@ -1,8 +1,8 @@
 //! Stage `Bounce`: photon paths through the scene with Russian roulette.
 //!
-//! Reads: [`PhotonRays<M>`], [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`], [`RenderSettings`]. Writes:
-//! [`StoredPhotons<M>`], the pass's [`crate::photon::VolumeScatter<M>`] in a scene with
-//! media, and (the global pass, under the translucency effect) [`SubsurfaceDeposits`].
+//! Reads: [`PhotonRays<M>`], [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`],
+//! [`RenderSettings`]. Writes: [`StoredPhotons<M>`], the pass's
+//! [`crate::photon::VolumeScatter<M>`] in a scene with media, and (the global pass, under the translucency effect) [`SubsurfaceDeposits`].
 //! Cost: ~3 ray segments per global photon path.
 //!
 //! At every hit Russian roulette chooses diffuse reflection, specular reflection or

@@ -34,6 +34,7 @@ use crate::settings::RenderSettings;
 /// Emission attempts per photon before giving up on a target nothing points at (fits the
 /// 16-bit attempt column).
 const MAX_ATTEMPTS: u64 = 4096;
+const _: () = assert!(MAX_ATTEMPTS <= u16::MAX as u64);
 
 /// Emits the photons of map `M` into [`PhotonRays<M>`].
 pub fn emit_photons<M: PhotonPass>(

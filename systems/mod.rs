@@ -9,8 +9,8 @@
 //! | `BuildScene` | [`analyze_effects::analyze_scene_effects`] | `SceneGeometry`, `LightSet`, `ProjectionMaps`, `Medium` | `Effects` |
 //! | `BuildScene` | [`plan_searches::plan_searches`] | `SceneGeometry`, `RenderSettings` | `Searches` |
 //! | `Emit` | [`emit::emit_photons`] | `SceneGeometry`, `LightSet`, `ProjectionMaps` | `PhotonRays<M>` (each photon's accepted attempt) |
-//! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` (rays regenerated per chunk), `LightSet`, `ProjectionMaps` | `StoredPhotons<M>`, `SubsurfaceDeposits` (global) |
-//! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` | `PhotonMap<M>` |
+//! | `Bounce` | [`bounce::trace_photon_bounces`] | `PhotonRays<M>` (each ray regenerated where it is traced), `LightSet`, `ProjectionMaps` | `StoredPhotons<M>`, `SubsurfaceDeposits` (global) |
+//! | `BuildMaps` | [`build_maps::build_photon_map`] | `StoredPhotons<M>` (consumed under `ConsumeStoredPhotons`) | `PhotonMap<M>` |
 //! | `BuildMaps` | [`precompute_irradiance::precompute_irradiance`] | `PhotonMap<Global>` | `PhotonMap<Irradiance>` |
 //! | `BuildMaps` | [`sample_subsurface::sample_subsurface_irradiance`] | `SceneGeometry`, `LightSet`, `SubsurfaceDeposits`, `Medium` | `Subsurface` |
 //! | `Render` | [`render_tiles::render_tiles`] | camera, settings | `Film`, by running per `CameraTile`: |

@@ -1,6 +1,6 @@
 //! The compact photon map (at most 15 bytes a photon: quantised position, RGBE power, octahedral
-//! direction) against full-precision photons: the radiance estimates agree to well under
-//! 0.5% RMS.
+//! direction) against the stored photons' full-precision positions and powers: the radiance
+//! estimates agree to well under 0.5% RMS.
 
 mod common;
 
