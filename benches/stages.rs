@@ -228,6 +228,7 @@ fn traced_tile(world: &mut World) {
         count: w * h,
         width: w,
         spp: 1,
+        sequence: Default::default(),
     });
     photonmap::systems::render_tiles::insert_render_resources(world, w, h, photonmap::aov::AovMode::All);
     let mut trace = Schedule::default();

@@ -9,14 +9,15 @@
 //! [`crate::nested`]) are recorded for the march, and every segment attenuates the path
 //! by the transmittance of the medium it crosses.
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 use crate::Spectrum;
 use crate::bsdf::{Material, TransportMode};
 use crate::geometry::SceneGeometry;
 use crate::medium::Medium;
 use crate::nested::MediumStack;
-use crate::rng::Rng;
+use crate::rng::{Domain, Rng};
+use crate::sampler::{PointSource, SampleSequence};
 use crate::scene::Camera;
 use crate::spectral::Wavelength;
 use crate::visible::VisiblePoints;
@@ -46,6 +47,8 @@ pub struct CameraPaths<'a> {
     pub wavelengths: crate::spectral::WavelengthSampling,
     /// The diffusion volumes' irradiance samples, if built (the translucency effect).
     pub subsurface: Option<&'a crate::subsurface::Subsurface>,
+    /// Where each pixel's film positions come from (point n of its film sequence).
+    pub sequence: SampleSequence,
 }
 
 /// The vertices of a camera sample still to trace, kept between samples so tracing one
@@ -71,8 +74,8 @@ struct Vertex {
 }
 
 impl CameraPaths<'_> {
-    /// Traces camera sample `s` of pixel (`x`, `y`) of `camera` (stratified over a
-    /// √spp × √spp grid of the pixel, uniform past it) into `out`; `key` is the sample's
+    /// Traces camera sample `s` of pixel (`x`, `y`) of `camera` (at the point of the
+    /// pixel's film sequence that the sample takes, [`SampleSequence`]) into `out`; `key` is the sample's
     /// `pixel · spp + s`, `rng` the pixel's stream, `stack` the thread's scratch.
     #[allow(clippy::too_many_arguments)]
     pub fn trace_sample(
@@ -86,13 +89,7 @@ impl CameraPaths<'_> {
         stack: &mut PathStack,
         out: &mut VisiblePoints,
     ) {
-        let side = (spp as f32).sqrt().floor().max(1.0) as u32;
-        let j = rng.uniform2();
-        let u = if s < side * side {
-            (Vec2::new((s % side) as f32, (s / side) as f32) + j) / side as f32
-        } else {
-            j
-        };
+        let u = self.sequence.points(Domain::Pixel, key << 16, spp).point(0, 0, 1);
         let (o, d) = camera.ray(x as f32 + u.x, y as f32 + u.y);
         let sample = out.samples() as u32;
         out.sample_pixel.push(y * camera.width + x);

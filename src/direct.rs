@@ -8,7 +8,7 @@ use crate::geometry::{Origin, SceneGeometry};
 use crate::lights::{Emitter, LightSet};
 use crate::medium::Medium;
 use crate::nested::MediumStack;
-use crate::rng::Rng;
+use crate::sampler::PointSource;
 use crate::spectral::Wavelength;
 
 /// Irradiance (W/m²) at the surface point `o` (geometric normal `ng`, shading normal `ns`,
@@ -16,16 +16,17 @@ use crate::spectral::Wavelength;
 /// and sun, `shadow_rays` per area light (soft shadows), each attenuated by the media it
 /// crosses from the volumes of `stack` on (`outside`: the scene's medium), through null
 /// interfaces ([`SceneGeometry::transmittance`]). A Lambertian surface of albedo ρ
-/// reflects ρ/π times it.
+/// reflects ρ/π times it. Shadow ray j of light e samples the light at `points`' point j
+/// of stream e.
 pub fn direct_irradiance(
     geom: &SceneGeometry,
     lights: &LightSet,
     medium: (&MediumStack, Option<&Medium>),
     shadow_rays: u32,
     at: (Origin, Vec3, Vec3),
-    rng: &mut Rng,
+    points: &mut impl PointSource,
 ) -> Spectrum {
-    direct_reflected(geom, lights, medium, shadow_rays, at, rng, |_| Spectrum::ONE)
+    direct_reflected(geom, lights, medium, shadow_rays, at, points, |_| Spectrum::ONE)
 }
 
 /// Radiance (W/(m² sr)) reflected by the surface point `o` from every emitter's direct
@@ -40,18 +41,19 @@ pub fn direct_reflected(
     (stack, outside): (&MediumStack, Option<&Medium>),
     shadow_rays: u32,
     (o, ng, ns): (Origin, Vec3, Vec3),
-    rng: &mut Rng,
+    points: &mut impl PointSource,
     f: impl Fn(Vec3) -> Spectrum,
 ) -> Spectrum {
     let mut e = Spectrum::ZERO;
-    for emitter in &lights.emitters {
+    for (stream, emitter) in lights.emitters.iter().enumerate() {
         let m = if matches!(emitter, Emitter::Area(_)) {
             shadow_rays.max(1)
         } else {
             1
         };
-        for _ in 0..m {
-            let Some(ls) = emitter.sample_li(geom, o.p, rng.uniform2()) else {
+        for j in 0..m {
+            let u = points.point(stream as u32, j, m);
+            let Some(ls) = emitter.sample_li(geom, o.p, u) else {
                 continue;
             };
             let cos = ns.dot(ls.wi);

@@ -8,7 +8,7 @@
 //! those paths). A gather ray crossing a dispersive interface takes one wavelength there
 //! and returns the film RGB of what it finds past it ([`crate::spectral`]).
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 use crate::Spectrum;
 use crate::bsdf::TransportMode;
@@ -22,20 +22,9 @@ use crate::medium::Medium;
 use crate::nested::MediumStack;
 use crate::photon::{Global, Irradiance};
 use crate::rng::Rng;
+use crate::sampler::PointSource;
 use crate::sampling::cosine_hemisphere;
 use crate::spectral::Wavelength;
-
-/// Uniform sample `i` of `n` over a √n × √n grid of [0, 1)² (uniform past the grid).
-#[inline]
-fn stratified(i: u32, n: u32, rng: &mut Rng) -> Vec2 {
-    let side = (n as f32).sqrt().floor().max(1.0) as u32;
-    let j = rng.uniform2();
-    if i < side * side {
-        (Vec2::new((i % side) as f32, (i / side) as f32) + j) / side as f32
-    } else {
-        j
-    }
-}
 
 /// Specular bounces a final-gather ray follows before it gives up.
 pub const GATHER_SPECULAR_DEPTH: u32 = 8;
@@ -64,7 +53,7 @@ pub struct FinalGather<'a> {
 }
 
 impl FinalGather<'_> {
-    /// Mean over `n` gather rays (stratified over a √n × √n grid, uniform past it) of the
+    /// Mean over `n` gather rays (ray j along `points`' point j of stream 0) of the
     /// radiance arriving at `o` from the hemisphere of `ns`, weighted cos/π: the irradiance
     /// from indirect light over π, W/(m² sr). A Lambertian point of albedo ρ reflects ρ
     /// times it. `w`: what the visible point's path carries (its gather rays keep its
@@ -74,13 +63,13 @@ impl FinalGather<'_> {
         (o, ng, ns, stack): (Origin, Vec3, Vec3, MediumStack),
         w: Wavelength,
         n: u32,
-        rng: &mut Rng,
+        (points, rng): (&mut impl PointSource, &mut Rng),
         scratch: &mut KnnScratch,
     ) -> Spectrum {
         let frame = Frame::from_normal(ns);
         let mut sum = Spectrum::ZERO;
         for i in 0..n {
-            let u = stratified(i, n, rng);
+            let u = points.point(0, i, n);
             let wi = frame.to_world(cosine_hemisphere(u));
             if wi.dot(ng) <= 0.0 {
                 continue;
@@ -91,7 +80,7 @@ impl FinalGather<'_> {
         sum / n.max(1) as f32
     }
 
-    /// Mean over `n` gather rays sampled from a glossy point's BSDF (stratified as
+    /// Mean over `n` gather rays sampled from a glossy point's BSDF (at points as
     /// [`Self::incident`]) of f_r L |cos| / pdf: the radiance it reflects (or transmits)
     /// towards `g.wo` from indirect light, W/(m² sr). `o` and `ng` as for
     /// [`Self::incident`], `stacks` the volumes on the viewer's side and past the surface
@@ -102,12 +91,12 @@ impl FinalGather<'_> {
         (o, ng, stacks): (Origin, Vec3, [MediumStack; 2]),
         w: Wavelength,
         n: u32,
-        rng: &mut Rng,
+        (points, rng): (&mut impl PointSource, &mut Rng),
         scratch: &mut KnnScratch,
     ) -> Spectrum {
         let mut sum = Spectrum::ZERO;
         for i in 0..n {
-            let u = stratified(i, n, rng);
+            let u = points.point(0, i, n);
             let mode = TransportMode::Radiance;
             let Some(s) = g
                 .material

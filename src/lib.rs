@@ -195,6 +195,7 @@ pub mod progressive;
 pub mod projection;
 pub mod report;
 pub mod rng;
+pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod settings;

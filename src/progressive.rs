@@ -31,6 +31,7 @@ use crate::photon::{
 };
 use crate::pipeline::{RenderSet, schedule_sets};
 use crate::report::{Progress, RenderStats};
+use crate::sampler::SampleSequence;
 use crate::settings::RenderSettings;
 use crate::systems::build_maps::ConsumeStoredPhotons;
 use crate::systems::validate_scene::InvalidScene;
@@ -218,7 +219,14 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             photons.run(world);
             build_maps_consuming(world, &mut maps);
             drop_photons(world, false);
+            // Camera samples i·spp.. of every pixel's sequences: the passes' samples are
+            // stratified together.
+            world.insert_resource(SampleSequence {
+                seed: base.seed,
+                first: i.saturating_mul(base.spp.max(1)),
+            });
             render.run(world);
+            world.remove_resource::<SampleSequence>();
             let mut pass = world.remove_resource::<RenderStats>().unwrap_or_default();
             if let Some(v) = pass.first_invalid.as_mut() {
                 v.path.push(format!(

@@ -30,6 +30,8 @@ pub struct CameraTile {
     pub width: u32,
     /// Camera samples per pixel.
     pub spp: u32,
+    /// The stretch of each pixel's sample sequences these samples take.
+    pub sequence: crate::sampler::SampleSequence,
 }
 
 impl CameraTile {

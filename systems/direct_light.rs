@@ -2,7 +2,7 @@
 //! ([`crate::direct`]), ρ/π E_direct, or Σ f_r L cos / pdf at a glossy point (path class
 //! L D).
 //!
-//! Reads: [`VisiblePoints`], [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated),
+//! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences), [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated),
 //! [`RenderSettings`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
 //! Cost: visible points · (point lights + shadow_rays · area lights) rays.
 
@@ -19,14 +19,15 @@ use crate::geometry::SceneGeometry;
 use crate::lights::LightSet;
 use crate::medium::Medium;
 use crate::report::{Stage, StageTimes};
-use crate::rng::{Domain, Rng};
+use crate::rng::Domain;
 use crate::settings::RenderSettings;
-use crate::visible::{Direct, Radiance, VisiblePoints};
+use crate::visible::{CameraTile, Direct, Radiance, VisiblePoints};
 
 /// Fills [`Radiance<Direct>`] for the tile's visible points.
 #[allow(clippy::too_many_arguments)]
 pub fn direct_light(
     points: Res<VisiblePoints>,
+    tile: Res<CameraTile>,
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     medium: Option<Res<Medium>>,
@@ -43,7 +44,7 @@ pub fn direct_light(
         (0..p.len())
             .into_par_iter()
             .map(|i| {
-                let mut rng = Rng::new(settings.seed, Domain::DirectLight, p.key[i]);
+                let mut points = tile.sequence.points(Domain::DirectLight, p.key[i], tile.spp);
                 let at = (p.origin[i], p.ng[i], p.ns[i]);
                 let (m, rays) = (p.material[i], settings.shadow_rays);
                 // Shadow rays cross the media from the point's volumes on, through null
@@ -52,9 +53,9 @@ pub fn direct_light(
                 if m.is_glossy() {
                     let (wo, ns, eta) = (p.wo[i], p.ns[i], p.eta[i]);
                     let f = |wi| m.f_glossy(wo, wi, ns, eta, TransportMode::Radiance);
-                    return direct_reflected(&geom, &lights, medium, rays, at, &mut rng, f);
+                    return direct_reflected(&geom, &lights, medium, rays, at, &mut points, f);
                 }
-                let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut rng);
+                let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut points);
                 m.diffuse_albedo() / PI * e
             })
             .collect_into_vec(&mut out.values);

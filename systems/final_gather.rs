@@ -2,7 +2,7 @@
 //! gathering against the global map ([`crate::final_gather`], path class L … D S* D).
 //! In the `--show global` view, the global map's estimate ρ/π E_g read directly instead.
 //!
-//! Reads: [`VisiblePoints`], [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if
+//! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences), [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if
 //! precomputed), [`Effects`] (whether the scene has interreflection), [`Searches`], [`SceneGeometry`],
 //! [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Indirect>`]. Runs only
 //! when the global map was built. Cost: visible points · gather_rays rays and lookups.
@@ -23,12 +23,13 @@ use crate::photon::{Global, Irradiance};
 use crate::report::{Stage, StageTimes};
 use crate::rng::{Domain, Rng};
 use crate::settings::{RenderSettings, ShowMap};
-use crate::visible::{Indirect, Radiance, VisiblePoints};
+use crate::visible::{CameraTile, Indirect, Radiance, VisiblePoints};
 
 /// Fills [`Radiance<Indirect>`] for the tile's visible points.
 #[allow(clippy::too_many_arguments)]
 pub fn final_gather(
     points: Res<VisiblePoints>,
+    tile: Res<CameraTile>,
     global: Res<PhotonMap<Global>>,
     irradiance: Option<Res<PhotonMap<Irradiance>>>,
     effects: Option<Res<Effects>>,
@@ -70,12 +71,14 @@ pub fn final_gather(
                     return gather.global_irradiance(p.origin[i].p, p.n_surface[i], albedo(i), scratch) / PI;
                 }
                 let mut rng = Rng::new(settings.seed, Domain::FinalGather, p.key[i]);
+                let mut points = tile.sequence.points(Domain::FinalGather, p.key[i], tile.spp);
+                let sources = (&mut points, &mut rng);
                 if let Some(g) = glossy {
                     let at = (p.origin[i], p.ng[i], p.stack[i]);
-                    return gather.glossy(&g, at, p.wavelength[i], settings.gather_rays, &mut rng, scratch);
+                    return gather.glossy(&g, at, p.wavelength[i], settings.gather_rays, sources, scratch);
                 }
                 let at = (p.origin[i], p.ng[i], p.ns[i], p.stack[i][0]);
-                albedo(i) * gather.incident(at, p.wavelength[i], settings.gather_rays, &mut rng, scratch)
+                albedo(i) * gather.incident(at, p.wavelength[i], settings.gather_rays, sources, scratch)
             })
             .collect_into_vec(&mut out.values);
     }

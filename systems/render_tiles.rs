@@ -2,7 +2,8 @@
 //! after another, each run through the tile schedule
 //! ([`crate::pipeline::tile_schedule`]: trace camera paths, shade, composite).
 //!
-//! Reads: [`Camera`], [`RenderSettings`], [`Progress`]. Writes: [`Film`] and [`Aovs`] (through the
+//! Reads: [`Camera`], [`RenderSettings`], [`SampleSequence`] (if set: a progressive pass's;
+//! otherwise samples 0..spp under the render's seed), [`Progress`]. Writes: [`Film`] and [`Aovs`] (through the
 //! tile schedule's `composite`), [`CameraTile`], [`VisiblePoints`] and the radiance
 //! columns (left holding the last tile). Cost: that of the tile schedule; the driver
 //! itself only clears columns between tiles.
@@ -12,6 +13,7 @@ use bevy_ecs::prelude::*;
 use crate::aov::{AovMode, Aovs};
 use crate::film::Film;
 use crate::report::Progress;
+use crate::sampler::SampleSequence;
 use crate::scene::Camera;
 use crate::settings::RenderSettings;
 use crate::visible::{CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints};
@@ -27,6 +29,13 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
         };
         let settings = world.resource::<RenderSettings>();
         let (spp, tile_samples, aov) = (settings.spp.max(1), settings.tile_samples, settings.aov);
+        let sequence = world
+            .get_resource::<SampleSequence>()
+            .copied()
+            .unwrap_or(SampleSequence {
+                seed: settings.seed,
+                first: 0,
+            });
         let (width, pixels) = (camera.width, camera.width * camera.height);
         insert_render_resources(world, camera.width, camera.height, aov);
         let per_tile = CameraTile::pixels_for(tile_samples, spp);
@@ -38,6 +47,7 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
                 count,
                 width,
                 spp,
+                sequence,
             });
             // A column whose system does not run this render reads as zero.
             world.resource_mut::<Radiance<Direct>>().values.clear();

@@ -56,6 +56,7 @@ pub fn trace_camera_paths(
         lambda_shift: crate::spectral::sequence_shift(settings.seed, Domain::Pixel),
         wavelengths: settings.wavelengths,
         subsurface: subsurface.as_deref(),
+        sequence: tile.sequence,
     };
     let spp = tile.spp;
     let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))

@@ -829,7 +829,7 @@ fn single_pixel_and_one_by_n_images() {
     let z = eye.normalize(); // the camera looks at the origin down its -Z
     let x_axis = Vec3::Y.cross(z).normalize();
     let y_axis = z.cross(x_axis);
-    let spp = 256; // a 16 x 16 stratified grid
+    let spp = 256; // 256 Sobol points over each pixel
     for (w, h) in [(1u32, 1u32), (1, 16), (16, 1)] {
         let mut world = World::new();
         world.spawn(surface(plane(100.0), diffuse(rho)));
@@ -862,7 +862,7 @@ fn single_pixel_and_one_by_n_images() {
                 }
                 let m = (n * n) as f64;
                 let (mean, var) = (sum / m, (sq / m - (sum / m).powi(2)).max(0.0));
-                // Jittered stratified sampling has at most the variance of independent
+                // Scrambled Sobol points have at most the variance of independent
                 // samples, var / spp: 3 of its standard deviations, and 1e-4 for rounding.
                 let bound = 3.0 * (var / spp as f64).sqrt() + 1e-4 * mean;
                 let got = film.pixels[(py * w + px) as usize].x as f64;

@@ -1,6 +1,6 @@
 //! Progressive photon mapping: passes merge bit for bit whatever the split, and the error
 //! of the average at points of a closed-form scene falls at the rate the radius schedule
-//! predicts.
+//! predicts, and the passes' camera samples are stratified together.
 
 mod common;
 
@@ -146,7 +146,16 @@ fn plane_under_light() -> World {
 }
 
 fn camera() -> Camera {
-    Camera::look_at(Vec3::new(0.2, 3.0, 0.1), Vec3::new(0.2, 0.0, 0.1), 0.8, 8, 8)
+    Camera::look_at(Vec3::new(0.2, 3.0, 0.1), Vec3::new(0.2, 0.0, 0.1), 0.8, 32, 32)
+}
+
+/// Whether the MSE test scores pixel `i`: every 4th pixel each way, 64 pixels spread over
+/// the view, each with a sixteenth of the footprint an 8 x 8 image's pixel would have.
+/// The passes' film positions are stratified together ([`photonmap::sampler`]), so a wide
+/// footprint's variance would fall faster than any photon estimate's error.
+fn scored(i: usize) -> bool {
+    let w = camera().width as usize;
+    (i % w) % 4 == 2 && (i / w) % 4 == 2
 }
 
 /// The exact pixel values: ρ/π E averaged over each pixel (16 x 16 points).
@@ -175,7 +184,7 @@ fn exact_pixels() -> Vec<f64> {
 }
 
 /// MSE of the progressive average at N = 1, 2, 4, …, 256 passes over `SEEDS` seeds, at
-/// every pixel of the plane under the point light (exact values known).
+/// the [`scored`] pixels of the plane under the point light (exact values known).
 ///
 /// * **2N against N.** Where variance dominates, MSE ∝ Σᵢ 1/r²ᵢ / N²; where bias does (the
 ///   irradiance's curvature over the kernel), MSE ∝ (Σᵢ r²ᵢ / N)²; any mixture's ratio
@@ -185,7 +194,7 @@ fn exact_pixels() -> Vec<f64> {
 /// * **The rate.** The least-squares slope of log MSE against log N over 1..256 lies
 ///   between the slopes of the two extremes' predicted curves over the same N (−0.73
 ///   variance-bound, −0.50 bias-bound: the asymptotic −2/3 is reached only slowly), with
-///   three jackknife standard errors either side (measured: −0.710 ± 0.010).
+///   three jackknife standard errors either side (measured: −0.591 ± 0.011).
 ///
 /// Tolerances are three jackknife standard errors over the seeds.
 #[test]
@@ -217,7 +226,9 @@ fn error_falls_as_the_radius_schedule_predicts() {
                 .mean()
                 .iter()
                 .zip(&exact)
-                .map(|(p, e)| (p.x as f64 - e).powi(2))
+                .enumerate()
+                .filter(|(i, _)| scored(*i))
+                .map(|(_, (p, e))| (p.x as f64 - e).powi(2))
                 .sum();
             if k + 1 < ns.len() {
                 sums.merge(&passes(&plane_under_light, &settings, ns[k]..ns[k + 1]))
@@ -290,5 +301,86 @@ fn error_falls_as_the_radius_schedule_predicts() {
     assert!(
         slope + 3.0 * jse < -0.5,
         "the error must fall: slope {slope:.3} ± {jse:.3} (a fixed radius, bias-bound, gives 0)"
+    );
+}
+
+/// A diffuse plane under a square lamp (half-width A m at height 1 m, radiance 1), seen
+/// at the point under the lamp's centre by a one-pixel camera of 0.01 rad: direct light
+/// only (the one estimate there, so the pixel's exact value is known).
+fn plane_under_lamp() -> World {
+    let mut world = World::new();
+    let grey = Material::Diffuse {
+        albedo: Spectrum::splat(ALBEDO),
+    };
+    world.spawn(SurfaceBundle::new("plane", common::square(2.0, 0.0, true), grey));
+    world.spawn((
+        SurfaceBundle::new("lamp", common::square(LAMP_HALF, 1.0, false), grey),
+        photonmap::scene::Emissive {
+            radiance: Spectrum::ONE,
+        },
+    ));
+    world.spawn(Camera::look_at(Vec3::new(0.0, 0.5, 0.01), Vec3::ZERO, 0.01, 1, 1));
+    world.insert_resource(EffectOverrides {
+        force: vec![],
+        disable: vec![EffectName::IndirectDiffuse],
+    });
+    world
+}
+
+/// The lamp's half-width in [`plane_under_lamp`], m.
+const LAMP_HALF: f32 = 0.5;
+
+/// Passes stratify together ([`photonmap::sampler`]): the mean of N passes of one shadow
+/// ray each is far closer to the exact direct light than N independent shadow rays would
+/// be (σ/√N, σ measured from the single passes themselves), and unbiased.
+///
+/// Exact: each quarter of the lamp is a rectangle with a corner over the point, of form
+/// factor (1/2π) · 2 s atan s for s = A/√(1 + A²), A = a/h; so E = π L · 4 of them
+/// = 4 L s atan s, and the pixel reads ρ/π E.
+#[test]
+fn passes_stratify_their_shadow_rays() {
+    const SEEDS: u64 = 8;
+    const N: u32 = 64;
+    let a = LAMP_HALF as f64 / 1.0;
+    let s = a / (1.0 + a * a).sqrt();
+    let exact = ALBEDO as f64 / std::f64::consts::PI * 4.0 * s * s.atan();
+    let (mut errors, mut singles) = (Vec::new(), Vec::new());
+    for seed in 0..SEEDS {
+        let settings = RenderSettings {
+            global_photons: 0,
+            caustic_photons: 0,
+            spp: 1,
+            shadow_rays: 1,
+            seed: 77 + seed,
+            progressive: progressive(N),
+            aov: photonmap::aov::AovMode::None,
+            ..RenderSettings::default()
+        };
+        let mean = passes(&plane_under_lamp, &settings, 0..N).mean()[0].x as f64;
+        errors.push(mean - exact);
+        for i in 0..N {
+            singles.push(passes(&plane_under_lamp, &settings, i..i + 1).mean()[0].x as f64);
+        }
+    }
+    let m = singles.len() as f64;
+    let mu = singles.iter().sum::<f64>() / m;
+    let sigma = (singles.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (m - 1.0)).sqrt();
+    // The single passes are the same estimator as independent sampling: unbiased within
+    // 3 of their standard errors.
+    assert!(
+        (mu - exact).abs() <= 3.0 * sigma / m.sqrt(),
+        "single passes {mu} vs {exact}"
+    );
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / SEEDS as f64).sqrt();
+    let independent = sigma / (N as f64).sqrt();
+    eprintln!(
+        "exact {exact}: sigma {sigma:.3e}, rms of {N}-pass means {rms:.3e}, independent {independent:.3e}"
+    );
+    assert!(sigma > 0.01 * exact, "the lamp's shadow rays vary: {sigma}");
+    // Owen-scrambled (0,2)-points: error O(N⁻¹ log N) on a smooth integrand, against
+    // N^(−1/2) for independent points: at N = 64 a factor of about 8; asked for 4.
+    assert!(
+        rms <= independent / 4.0,
+        "rms {rms} not 4x below independent {independent}"
     );
 }
