@@ -153,6 +153,15 @@ impl AreaLight {
         })
     }
 
+    /// Where `u` lands: a triangle by power with `u.x` (its index `k` among the emitter's and
+    /// in the scene), then a point in it ([`Self::sample_point`]: barycentrics and density).
+    #[inline]
+    pub fn pick(&self, u: Vec2) -> (usize, usize, [f32; 3], f32) {
+        let (k, _, ux) = self.by_power.sample_remap(u.x);
+        let (b, density) = self.sample_point(k, Vec2::new(ux, u.y));
+        (k, self.tris[k] as usize, b, density)
+    }
+
     /// A point of triangle `k` for `u` in [0, 1)²: its barycentrics and its area density
     /// relative to uniform (1 for a uniform emitter; a textured one picks a cell by its
     /// power with `u.y`, then a uniform point in it with `u.x` and what is left of `u.y`).
@@ -350,6 +359,22 @@ impl Emitter {
         !matches!(self, Emitter::Volume(_))
     }
 
+    /// The point [`Self::sample_li`] with `u` samples on this emitter, m, which does not
+    /// depend on the receiving point (`None` for a directional light, no position, and a
+    /// volume's light, which shadow rays do not sample).
+    pub fn position_for(&self, geom: &SceneGeometry, u: Vec2) -> Option<Vec3> {
+        match self {
+            Emitter::Punctual(Light::Point { position, .. } | Light::Spot { position, .. }) => {
+                Some(*position)
+            }
+            Emitter::Punctual(Light::Directional { .. }) | Emitter::Volume(_) => None,
+            Emitter::Area(a) => {
+                let (_, tri, b, _) = a.pick(u);
+                Some(geom.triangle_point(tri, b).p)
+            }
+        }
+    }
+
     /// Samples incident light at `p` (normal `n`) with uniforms `u`; `None` if the sample
     /// carries no light (back of an emitter, outside a spot cone) and for a volume emitter
     /// ([`Self::sampled_by_shadow_rays`]).
@@ -402,9 +427,7 @@ impl Emitter {
                 pdf: f32::INFINITY,
             }),
             Emitter::Area(a) => {
-                let (k, _, ux) = a.by_power.sample_remap(u.x);
-                let tri = a.tris[k] as usize;
-                let (b, density) = a.sample_point(k, Vec2::new(ux, u.y));
+                let (k, tri, b, density) = a.pick(u);
                 let y = geom.triangle_point(tri, b);
                 let ny = geom.ng[tri];
                 let d = y.p - p;

@@ -1,6 +1,9 @@
 //! Ray marching a camera segment through a medium, the scene's or a volume's (path classes
-//! L M and L … M along the segment): stratified points, at each single scattering by shadow rays to every emitter
-//! and multiple scattering (and volume caustics) from the volume map.
+//! L M and L … M along the segment): single scattering by shadow rays to every emitter at
+//! points drawn equi-angularly towards a point on it (Kulla & Fajardo 2012: the density
+//! cancels the 1/r² of a light the segment passes close to, where uniform points give
+//! unbounded variance), and multiple scattering (and volume caustics) from the volume map
+//! at stratified points.
 
 use glam::Vec3;
 
@@ -35,8 +38,9 @@ pub struct March<'a> {
 
 impl March<'_> {
     /// Radiance scattered towards `o` along the segment from `o` in unit direction `d`
-    /// of length `length` (m) through `medium`, W/(m² sr): Σ T(t) S(t) Δt over stratified
-    /// points up to the reach, where the transmittance of the clearest channel that
+    /// of length `length` (m) through `medium`, W/(m² sr): Σ T(t) S(t) Δt over `steps`
+    /// points (equi-angular ones for each light's single scattering, stratified ones for
+    /// the volume map) up to the reach, where the transmittance of the clearest channel that
     /// scatters at all falls below 1e-3 (a channel with σ_t = 0 has σ_s = 0: no glow).
     /// `stack` and `w`: the volumes the segment lies in and what its path carries, where its
     /// shadow rays start ([`SceneGeometry::transmittance`]: they cross null interfaces; a
@@ -68,15 +72,25 @@ impl March<'_> {
             let mut source = Spectrum::ZERO;
             // ---- Single scattering: shadow rays through the medium ----
             for emitter in self.lights.emitters.iter().filter(|_| single) {
-                let Some(ls) = emitter.sample_li(self.geom, x, rng.uniform2()) else {
+                let u = rng.uniform2();
+                // The step's point: equi-angular towards the light's point, stratum i of
+                // its angle; uniform in the step (the scattering point's own) for a light
+                // without a position. Weight: Δt = 1 / (steps · pdf).
+                let (ts, weight) = match emitter.position_for(self.geom, u) {
+                    Some(y) => equi_angular(o, d, y, t_max, (i as f32 + rng.uniform()) / steps as f32)
+                        .map_or((t, dt), |(ts, pdf)| (ts, 1.0 / (steps as f32 * pdf))),
+                    None => (t, dt),
+                };
+                let xs = o + d * ts;
+                let Some(ls) = emitter.sample_li(self.geom, xs, u) else {
                     continue;
                 };
                 let tr = self
                     .geom
-                    .transmittance((x, ls.wi, ls.dist), stack, self.outside, w);
+                    .transmittance((xs, ls.wi, ls.dist), stack, self.outside, w);
                 if tr.max_element() > 0.0 {
                     let phase = henyey_greenstein(ls.wi.dot(d), m.g);
-                    source += m.sigma_s * phase * ls.li_over_pdf * tr;
+                    l += m.transmittance(ts) * m.sigma_s * phase * ls.li_over_pdf * tr * weight;
                 }
             }
             // ---- Multiple scattering (and volume caustics): the volume map ----
@@ -101,5 +115,46 @@ impl March<'_> {
             l += m.transmittance(t) * source * dt;
         }
         l
+    }
+}
+
+/// A distance along the ray `o + t d` (unit `d`) in [0, `t_max`] drawn with density
+/// ∝ 1/|x(t) − y|² (equal angles seen from `y`) by the uniform `xi`, and that density (1/m).
+/// `None` where `y` lies on the ray's line (no angle to spread) or the range is empty.
+fn equi_angular(o: Vec3, d: Vec3, y: Vec3, t_max: f32, xi: f32) -> Option<(f32, f32)> {
+    let delta = (y - o).dot(d);
+    let h = (o + d * delta - y).length();
+    if !(h > 1e-6 * (delta.abs() + t_max) && t_max > 0.0) {
+        return None;
+    }
+    let (a, b) = ((-delta / h).atan(), ((t_max - delta) / h).atan());
+    let theta = a + xi * (b - a);
+    let t = (delta + h * theta.tan()).clamp(0.0, t_max);
+    let r = t - delta;
+    let pdf = h / ((b - a) * (h * h + r * r));
+    (pdf > 0.0 && pdf.is_finite()).then_some((t, pdf))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The equi-angular density integrates ∫ 1/(h² + (t−Δ)²) dt exactly: the mean of
+    /// f/pdf is the integral, with no variance for f ∝ the density itself.
+    #[test]
+    fn equi_angular_is_exact_for_its_own_shape() {
+        let (o, d, y, t_max) = (Vec3::ZERO, Vec3::X, Vec3::new(0.7, 0.05, 0.0), 2.0);
+        let (h, delta) = (0.05f64, 0.7f64);
+        let exact = (((t_max as f64 - delta) / h).atan() + (delta / h).atan()) / h;
+        for i in 0..64 {
+            let (t, pdf) = equi_angular(o, d, y, t_max, (i as f32 + 0.5) / 64.0).unwrap();
+            let f = 1.0 / (h * h + (t as f64 - delta).powi(2));
+            assert!(
+                (f / pdf as f64 - exact).abs() <= 1e-3 * exact,
+                "{t}: {} vs {exact}",
+                f / pdf as f64
+            );
+        }
+        assert!(equi_angular(o, d, Vec3::new(0.5, 0.0, 0.0), t_max, 0.5).is_none());
     }
 }

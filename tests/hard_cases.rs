@@ -862,9 +862,10 @@ fn single_pixel_and_one_by_n_images() {
                 }
                 let m = (n * n) as f64;
                 let (mean, var) = (sum / m, (sq / m - (sum / m).powi(2)).max(0.0));
-                // Scrambled Sobol points have at most the variance of independent
-                // samples, var / spp: 3 of its standard deviations, and 1e-4 for rounding.
-                let bound = 3.0 * (var / spp as f64).sqrt() + 1e-4 * mean;
+                // 256 scrambled Sobol points are a scrambled (0,8,2)-net: at most twice
+                // the variance of independent samples, 2 var / spp (Owen 1997): 3 of its
+                // standard deviations, and 1e-4 for rounding.
+                let bound = 3.0 * (2.0 * var / spp as f64).sqrt() + 1e-4 * mean;
                 let got = film.pixels[(py * w + px) as usize].x as f64;
                 assert!(
                     (got - mean).abs() <= bound,

@@ -591,9 +591,9 @@ fn glass_in_fog() -> World {
 
 #[test]
 fn fog_focused_by_glass() {
-    // Eight seeds: at four, the spread of the photon-map renders' luminance estimated from
-    // three degrees of freedom put the 3σ tolerance over 1% of the mean about as often as
-    // under it.
+    // Eight seeds: the tolerance is 0.4% of the image. Before single scattering took
+    // equi-angular points it was 1-1.7% (march points next to the lamp in the ceiling
+    // gave unbounded variance: one pixel 10x its neighbours).
     compare_seeds("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024, 8, &[]);
 }
 
