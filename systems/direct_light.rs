@@ -2,8 +2,8 @@
 //! ([`crate::direct`]), ρ/π E_direct, or Σ f_r L cos / pdf at a glossy point (path class
 //! L D).
 //!
-//! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences), [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated),
-//! [`RenderSettings`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
+//! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
+//! [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
 //! Cost: visible points · (point lights + shadow_rays · area lights) rays.
 
 use std::f32::consts::PI;

@@ -2,8 +2,8 @@
 //! gathering against the global map ([`crate::final_gather`], path class L … D S* D).
 //! In the `--show global` view, the global map's estimate ρ/π E_g read directly instead.
 //!
-//! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences), [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if
-//! precomputed), [`Effects`] (whether the scene has interreflection), [`Searches`], [`SceneGeometry`],
+//! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
+//! [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if precomputed), [`Effects`] (whether the scene has interreflection), [`Searches`], [`SceneGeometry`],
 //! [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Indirect>`]. Runs only
 //! when the global map was built. Cost: visible points · gather_rays rays and lookups.
 

@@ -3,8 +3,8 @@
 //! ([`crate::pipeline::tile_schedule`]: trace camera paths, shade, composite).
 //!
 //! Reads: [`Camera`], [`RenderSettings`], [`SampleSequence`] (if set: a progressive pass's;
-//! otherwise samples 0..spp under the render's seed), [`Progress`]. Writes: [`Film`] and [`Aovs`] (through the
-//! tile schedule's `composite`), [`CameraTile`], [`VisiblePoints`] and the radiance
+//! otherwise samples 0..spp under the render's seed), [`Progress`]. Writes: [`Film`] and
+//! [`Aovs`] (through the tile schedule's `composite`), [`CameraTile`], [`VisiblePoints`] and the radiance
 //! columns (left holding the last tile). Cost: that of the tile schedule; the driver
 //! itself only clears columns between tiles.
 
