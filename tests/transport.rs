@@ -610,7 +610,7 @@ fn fog_of_albedo(a: f32) -> World {
 }
 
 #[test]
-#[ignore = "slow and not yet sharp: with 8 seeds of 2 000 000 photons (3 min in release) photon mapping agrees within 1.3σ, but 3σ is 1.1-1.8% of the mean, not 1%"]
+#[ignore = "slow for CI (41 s in release, minutes in the dev profile); passes since equi-angular single scattering: +0.17% at 1.1σ, 3σ = 0.48% of the mean"]
 fn medium_scattering_at_albedo_0_3() {
     compare_seeds(
         "medium, albedo 0.3",
@@ -623,7 +623,7 @@ fn medium_scattering_at_albedo_0_3() {
 }
 
 #[test]
-#[ignore = "slow and not yet sharp: with 8 seeds of 2 000 000 photons (3 min in release) photon mapping agrees within 1.3σ, but 3σ is 1.1-1.8% of the mean, not 1%"]
+#[ignore = "slow for CI (about a minute in release) and at the edge: +0.36% of the mean at 3.0σ (3σ = 0.36%) since equi-angular single scattering sharpened it"]
 fn medium_scattering_at_albedo_0_7() {
     compare_seeds(
         "medium, albedo 0.7",
@@ -636,7 +636,7 @@ fn medium_scattering_at_albedo_0_7() {
 }
 
 #[test]
-#[ignore = "slow and not yet sharp: with 8 seeds of 1 000 000 photons (3 min in release) photon mapping agrees within 1.3σ, but 3σ is 1.05% of the mean, not 1%"]
+#[ignore = "fails, now that equi-angular single scattering made it sharp: photon mapping +0.90% over the oracle at 3.8σ (3σ = 0.71%), a multiple-scattering bias not yet explained"]
 fn medium_scattering_at_albedo_0_95() {
     compare_seeds(
         "medium, albedo 0.95",
