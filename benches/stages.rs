@@ -18,7 +18,7 @@
 //! * `march_media`: the ray march on the default scene filled with fog (σ_s = 0.4/m,
 //!   σ_a = 0.1/m), in camera segments per second;
 //! * `sample_subsurface`: the dipole's irradiance samples and their exitance on the marble
-//!   scene's figure (`crate::subsurface`), in samples per second.
+//!   scene's figure (`crate::render::subsurface`), in samples per second.
 //!
 //! Run: `cargo bench --bench stages` (add `-- knn` to run one group).
 
@@ -29,19 +29,19 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use glam::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use obvhs::ray::RayHit;
-use photonmap::geometry::SceneGeometry;
-use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::photon::{Global, StoredPhotons};
-use photonmap::pipeline::{RenderSet, prepare_world, schedule_until};
-use photonmap::report::RenderStats;
-use photonmap::rng::{Domain, Rng};
-use photonmap::settings::RenderSettings;
+use photonmap::geometry::bvh::SceneGeometry;
+use photonmap::geometry::triangle::ShearedRay;
+use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::store::{Global, StoredPhotons};
+use photonmap::pipeline::schedule::{RenderSet, prepare_world, schedule_until};
+use photonmap::pipeline::settings::RenderSettings;
 use photonmap::systems::analyze_effects::analyze_scene_effects;
 use photonmap::systems::bounce::{MaxPower, photon_segment_rays, trace_photon_bounces};
 use photonmap::systems::build_bvh::build_scene_bvh;
 use photonmap::systems::build_projection_maps::build_projection_maps;
 use photonmap::systems::emit::emit_photons;
-use photonmap::triangle::ShearedRay;
+use photonmap::util::report::RenderStats;
+use photonmap::util::rng::{Domain, Rng};
 
 const PHOTONS: u32 = 200_000;
 
@@ -200,9 +200,9 @@ fn rendered_default_scene(gather_rays: u32, fog: bool) -> World {
     let size = 64u32;
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    photonmap::pipeline::set_camera_size(&mut world, size, size);
+    photonmap::pipeline::schedule::set_camera_size(&mut world, size, size);
     if fog {
-        world.insert_resource(photonmap::medium::Medium {
+        world.insert_resource(photonmap::media::medium::Medium {
             sigma_a: Vec3::splat(0.1),
             sigma_s: Vec3::splat(0.4),
             g: 0.0,
@@ -221,8 +221,8 @@ fn rendered_default_scene(gather_rays: u32, fog: bool) -> World {
 
 /// `world` (from [`rendered_default_scene`]) with its one tile's visible points traced.
 fn traced_tile(world: &mut World) {
-    use photonmap::visible::CameraTile;
-    let (w, h) = photonmap::pipeline::camera_size(world);
+    use photonmap::render::visible::CameraTile;
+    let (w, h) = photonmap::pipeline::schedule::camera_size(world);
     world.insert_resource(CameraTile {
         first: 0,
         count: w * h,
@@ -230,15 +230,20 @@ fn traced_tile(world: &mut World) {
         spp: 1,
         sequence: Default::default(),
     });
-    photonmap::systems::render_tiles::insert_render_resources(world, w, h, photonmap::aov::AovMode::All);
+    photonmap::systems::render_tiles::insert_render_resources(
+        world,
+        w,
+        h,
+        photonmap::render::aov::AovMode::All,
+    );
     let mut trace = Schedule::default();
     trace.add_systems(photonmap::systems::trace_camera_paths::trace_camera_paths);
     trace.run(world);
 }
 
 fn caustic_estimate(c: &mut Criterion) {
-    use photonmap::estimate::{Estimate, Filter, filtered_irradiance, nearest_photons};
-    use photonmap::photon::Caustic;
+    use photonmap::photon::estimate::{Estimate, Filter, filtered_irradiance, nearest_photons};
+    use photonmap::photon::store::Caustic;
     let world = rendered_default_scene(1, false);
     let map = world.resource::<PhotonMap<Caustic>>();
     let settings = world.resource::<RenderSettings>();
@@ -294,7 +299,9 @@ fn render_stage(c: &mut Criterion) {
     let (size, gather_rays) = (64u32, 16u32);
     let mut world = rendered_default_scene(gather_rays, false);
     traced_tile(&mut world);
-    let points = world.resource::<photonmap::visible::VisiblePoints>().len() as u64;
+    let points = world
+        .resource::<photonmap::render::visible::VisiblePoints>()
+        .len() as u64;
     let mut g = c.benchmark_group("render_stage");
     g.sample_size(10);
     let mut bench = |name: &str, mut stage: Schedule, n: u64| {
@@ -309,7 +316,7 @@ fn render_stage(c: &mut Criterion) {
     bench("direct_light", alone(direct_light::direct_light), points);
     bench(
         "caustic_radiance",
-        alone(caustic_radiance::caustic_radiance::<photonmap::estimate::Filter>),
+        alone(caustic_radiance::caustic_radiance::<photonmap::photon::estimate::Filter>),
         points,
     );
     bench("final_gather", alone(final_gather::final_gather), points);
@@ -321,7 +328,7 @@ fn render_stage(c: &mut Criterion) {
     bench("composite", alone(composite::composite), points);
     // The whole stage: every tile through the tile schedule.
     let whole = alone(photonmap::systems::render_tiles::render_tiles(
-        photonmap::pipeline::tile_schedule::<photonmap::estimate::Filter>(),
+        photonmap::pipeline::schedule::tile_schedule::<photonmap::photon::estimate::Filter>(),
     ));
     bench("whole_stage_camera_samples", whole, (size * size) as u64);
     g.finish();
@@ -338,7 +345,7 @@ fn march_media(c: &mut Criterion) {
     let mut world = rendered_default_scene(16, true);
     traced_tile(&mut world);
     let segments = world
-        .resource::<photonmap::visible::VisiblePoints>()
+        .resource::<photonmap::render::visible::VisiblePoints>()
         .segments
         .sample
         .len();
@@ -358,7 +365,7 @@ fn sample_subsurface(c: &mut Criterion) {
     prepare_world(&mut world, settings, Default::default(), Default::default());
     maps.run(&mut world);
     let samples: usize = world
-        .resource::<photonmap::subsurface::Subsurface>()
+        .resource::<photonmap::render::subsurface::Subsurface>()
         .clouds
         .iter()
         .map(|c| c.position.len())

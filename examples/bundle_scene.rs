@@ -10,7 +10,7 @@ use glam::Vec3;
 use photonmap::prelude::*;
 use photonmap::scenes::quad;
 
-fn main() -> Result<(), photonmap::error::Error> {
+fn main() -> Result<(), photonmap::util::error::Error> {
     let (albedo, intensity, height) = (0.6f32, 20.0f32, 2.0f32);
     let mut world = World::new();
     world.spawn(SurfaceBundle::new(

@@ -21,10 +21,10 @@ impl PhotonFilter for Epanechnikov {
     }
 }
 
-fn render<F: PhotonFilter>(filter: F) -> Result<Film, photonmap::error::Error> {
+fn render<F: PhotonFilter>(filter: F) -> Result<Film, photonmap::util::error::Error> {
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    photonmap::pipeline::set_camera_size(&mut world, 48, 48);
+    photonmap::pipeline::schedule::set_camera_size(&mut world, 48, 48);
     let settings = RenderSettings {
         spp: 4,
         gather_rays: 4,
@@ -38,7 +38,7 @@ fn render<F: PhotonFilter>(filter: F) -> Result<Film, photonmap::error::Error> {
     Ok(world.resource::<Film>().clone())
 }
 
-fn main() -> Result<(), photonmap::error::Error> {
+fn main() -> Result<(), photonmap::util::error::Error> {
     let ours = render(Epanechnikov)?.mean();
     let cone = render(Filter::Cone)?.mean();
     println!("image mean: Epanechnikov {ours}, cone {cone}");

@@ -20,10 +20,10 @@ impl InteractionRule for MeanReflectance {
     }
 }
 
-fn render<R: InteractionRule>() -> Result<(Film, RenderStats), photonmap::error::Error> {
+fn render<R: InteractionRule>() -> Result<(Film, RenderStats), photonmap::util::error::Error> {
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    photonmap::pipeline::set_camera_size(&mut world, 48, 48);
+    photonmap::pipeline::schedule::set_camera_size(&mut world, 48, 48);
     let settings = RenderSettings {
         spp: 4,
         gather_rays: 8,
@@ -40,7 +40,7 @@ fn render<R: InteractionRule>() -> Result<(Film, RenderStats), photonmap::error:
     ))
 }
 
-fn main() -> Result<(), photonmap::error::Error> {
+fn main() -> Result<(), photonmap::util::error::Error> {
     let (ours, ours_stats) = render::<MeanReflectance>()?;
     let (max, max_stats) = render::<MaxPower>()?;
     let (a, b) = (ours.mean(), max.mean());

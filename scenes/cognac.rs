@@ -1,6 +1,6 @@
 //! `cognac`: the seed's glass of cognac. A lathed glass of about 12 000 triangles holding a
 //! coloured liquid whose bottom and side lie half a millimetre inside the glass (the glass
-//! has the higher priority: [`crate::nested`]), on a table lit by a small square lamp: the
+//! has the higher priority: [`crate::media::nested`]), on a table lit by a small square lamp: the
 //! amber caustic on the table.
 
 use std::f32::consts::PI;
@@ -10,9 +10,9 @@ use glam::Vec3;
 
 use super::{lathe, quad, surface};
 use crate::Spectrum;
-use crate::loader::SceneDefaults;
-use crate::nested::Interior;
-use crate::scene::{Camera, Emissive, Material};
+use crate::media::nested::Interior;
+use crate::scene::components::{Camera, Emissive, Material};
+use crate::scene::loader::SceneDefaults;
 
 /// The seed's settings: 200 000 photons, 40 in each estimate.
 pub const DEFAULTS: SceneDefaults = SceneDefaults {

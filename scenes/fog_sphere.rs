@@ -13,9 +13,9 @@ use glam::Vec3;
 
 use super::{cuboid, icosphere, quad, surface};
 use crate::Spectrum;
-use crate::loader::SceneDefaults;
-use crate::nested::Interior;
-use crate::scene::{Camera, Light, Material};
+use crate::media::nested::Interior;
+use crate::scene::components::{Camera, Light, Material};
+use crate::scene::loader::SceneDefaults;
 
 /// 200 000 photons in each map, 60 in each estimate.
 pub const DEFAULTS: SceneDefaults = SceneDefaults {

@@ -3,7 +3,7 @@
 //! Jensen et al.'s (2001) measured marble (σ_s' 2.19-3.00 /mm, σ_a 0.0021-0.0071 /mm, index
 //! 1.5) on a dark table, lit from behind by a spot and from the front by a dim lamp. Its
 //! mean chord spans about 40 reduced mean free paths, so the dipole renders it
-//! ([`crate::subsurface`]); the thin collar and the stem glow with the light that diffused
+//! ([`crate::render::subsurface`]); the thin collar and the stem glow with the light that diffused
 //! through them, warmer where thicker (blue is absorbed first).
 
 use bevy_ecs::prelude::*;
@@ -11,9 +11,9 @@ use glam::Vec3;
 
 use super::{lathe, quad, surface};
 use crate::Spectrum;
-use crate::loader::SceneDefaults;
-use crate::nested::Interior;
-use crate::scene::{Camera, Emissive, Light, Material};
+use crate::media::nested::Interior;
+use crate::scene::components::{Camera, Emissive, Light, Material};
+use crate::scene::loader::SceneDefaults;
 
 /// 200 000 global photons; few caustic ones (only the marble's surface reflection makes
 /// caustics).

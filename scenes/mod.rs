@@ -17,8 +17,8 @@ use bevy_ecs::prelude::*;
 use glam::{Mat4, Quat, Vec3};
 
 use crate::Spectrum;
-use crate::loader::SceneDefaults;
-use crate::scene::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
+use crate::scene::components::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
+use crate::scene::loader::SceneDefaults;
 
 pub mod cognac;
 pub mod fog_sphere;

@@ -3,16 +3,16 @@
 //! spot light's narrow beam (0.3° half-angle) meets its left face at the angle of minimum
 //! deviation for n_d and leaves through the right face fanned out by wavelength, onto a
 //! white screen 1 m away: a rainbow, red deviated least. A dim ceiling panel lights the
-//! rest. Paths take one wavelength where they meet the prism ([`crate::spectral`]).
+//! rest. Paths take one wavelength where they meet the prism ([`crate::util::spectral`]).
 
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
 use super::{quad, surface};
 use crate::Spectrum;
-use crate::loader::SceneDefaults;
-use crate::nested::Interior;
-use crate::scene::{Camera, Emissive, Light, Material, TriangleMesh};
+use crate::media::nested::Interior;
+use crate::scene::components::{Camera, Emissive, Light, Material, TriangleMesh};
+use crate::scene::loader::SceneDefaults;
 
 /// 500 000 caustic photons, 80 in the caustic estimate, within 2% of the scene's radius
 /// (3 cm: the table is large, and a caustic estimate reaching 15 cm from the rainbow

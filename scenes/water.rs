@@ -6,8 +6,8 @@ use glam::Vec3;
 
 use super::{cornell_camera, cornell_room, surface};
 use crate::Spectrum;
-use crate::loader::SceneDefaults;
-use crate::scene::{Material, TriangleMesh};
+use crate::scene::components::{Material, TriangleMesh};
+use crate::scene::loader::SceneDefaults;
 
 /// The seed's settings: 500 000 photons in both maps, 100 in each estimate.
 pub const DEFAULTS: SceneDefaults = SceneDefaults {

@@ -71,8 +71,8 @@
 //! `examples/custom_rule.rs`):
 //! ```
 //! use bevy_ecs::prelude::*;
-//! use photonmap::estimate::{CausticFilter, PhotonFilter};
-//! use photonmap::pipeline::{prepare_world, render_schedule_with, run};
+//! use photonmap::photon::estimate::{CausticFilter, PhotonFilter};
+//! use photonmap::pipeline::schedule::{prepare_world, render_schedule_with, run};
 //! use photonmap::systems::bounce::MaxPower;
 //!
 //! /// Epanechnikov: w = 1 − d²/r², whose disk integral is half the disk's area.
@@ -84,8 +84,8 @@
 //!
 //! let mut world = World::new();
 //! photonmap::scenes::cornell_box(&mut world);
-//! photonmap::pipeline::set_camera_size(&mut world, 8, 8);
-//! let settings = photonmap::settings::RenderSettings {
+//! photonmap::pipeline::schedule::set_camera_size(&mut world, 8, 8);
+//! let settings = photonmap::pipeline::settings::RenderSettings {
 //!     global_photons: 1000, caustic_photons: 10_000, spp: 1, gather_rays: 1,
 //!     ..Default::default()
 //! };
@@ -101,8 +101,8 @@
 //! ```
 //! use bevy_ecs::prelude::*;
 //! use bevy_ecs::schedule::ScheduleCleanupPolicy;
-//! use photonmap::photon::{Global, StoredPhotons};
-//! use photonmap::pipeline::{prepare_world, render_schedule, run, RenderSet};
+//! use photonmap::photon::store::{Global, StoredPhotons};
+//! use photonmap::pipeline::schedule::{prepare_world, render_schedule, run, RenderSet};
 //! use photonmap::systems::bounce::{trace_photon_bounces, MaxPower};
 //!
 //! /// A bounce rule that absorbs every photon at its first hit: no global map at all.
@@ -112,7 +112,7 @@
 //!
 //! let mut world = World::new();
 //! photonmap::scenes::cornell_box(&mut world);
-//! let settings = photonmap::settings::RenderSettings {
+//! let settings = photonmap::pipeline::settings::RenderSettings {
 //!     global_photons: 1000, caustic_photons: 1000, spp: 1, gather_rays: 1,
 //!     ..Default::default()
 //! };
@@ -133,9 +133,9 @@
 //! ```
 //! use bevy_ecs::prelude::*;
 //! use bevy_ecs::schedule::ScheduleCleanupPolicy;
-//! use photonmap::pipeline::{prepare_world, render_schedule_with_tiles, run, tile_schedule, TileSet};
+//! use photonmap::pipeline::schedule::{prepare_world, render_schedule_with_tiles, run, tile_schedule, TileSet};
 //! use photonmap::systems::{bounce::MaxPower, direct_light::direct_light};
-//! use photonmap::visible::{Direct, Radiance};
+//! use photonmap::render::visible::{Direct, Radiance};
 //!
 //! /// Direct light switched off: its column stays empty (zero).
 //! fn no_direct_light(mut column: ResMut<Radiance<Direct>>) {
@@ -144,69 +144,36 @@
 //!
 //! let mut world = World::new();
 //! photonmap::scenes::cornell_box(&mut world);
-//! photonmap::pipeline::set_camera_size(&mut world, 8, 8);
-//! let settings = photonmap::settings::RenderSettings {
+//! photonmap::pipeline::schedule::set_camera_size(&mut world, 8, 8);
+//! let settings = photonmap::pipeline::settings::RenderSettings {
 //!     global_photons: 1000, caustic_photons: 1000, spp: 1, gather_rays: 1,
 //!     ..Default::default()
 //! };
 //! prepare_world(&mut world, settings.clone(), Default::default(), Default::default());
-//! let mut tiles = tile_schedule::<photonmap::estimate::Filter>();
+//! let mut tiles = tile_schedule::<photonmap::photon::estimate::Filter>();
 //! tiles
 //!     .remove_systems_in_set(direct_light, &mut world, ScheduleCleanupPolicy::RemoveSystemsOnly)
 //!     .unwrap();
 //! tiles.add_systems(no_direct_light.in_set(TileSet::Shade));
 //! let mut schedule = render_schedule_with_tiles::<MaxPower>(&settings, tiles);
 //! run(&mut world, &mut schedule, Some(1)).unwrap();
-//! let times = world.resource::<photonmap::report::StageTimes>();
+//! let times = world.resource::<photonmap::util::report::StageTimes>();
 //! assert!(times.stages.iter().all(|(name, _)| name != "direct_light"));
 //! ```
 
 #![warn(missing_docs)]
-pub mod aov;
-pub mod bsdf;
-pub mod budget;
-pub mod camera_path;
 #[cfg(feature = "cli")]
-pub mod cli;
-pub mod dipole;
-pub mod direct;
-pub mod effects;
-pub mod emission;
-pub mod error;
-pub mod estimate;
-pub mod export;
-pub mod farm;
-pub mod film;
-pub mod final_gather;
+pub mod app;
 pub mod geometry;
-pub mod glossy;
-pub mod kdtree;
 pub mod lights;
-pub mod loader;
-pub mod march;
-pub mod math;
-pub mod medium;
-pub mod microfacet;
-pub mod nested;
-pub mod path;
+pub mod materials;
+pub mod media;
 pub mod photon;
 pub mod pipeline;
 pub mod progressive;
-pub mod projection;
-pub mod report;
-pub mod rng;
-pub mod sampler;
-pub mod sampling;
+pub mod render;
 pub mod scene;
-pub mod settings;
-pub mod spectral;
-pub mod subsurface;
-#[cfg(feature = "cli")]
-pub mod sweep;
-pub mod texture;
-pub mod triangle;
-pub mod validate;
-pub mod visible;
+pub mod util;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;
@@ -220,16 +187,18 @@ pub type Spectrum = glam::Vec3;
 /// What a scene author or a stage swapper needs, in one `use photonmap::prelude::*`.
 pub mod prelude {
     pub use crate::Spectrum;
-    pub use crate::error::Error;
-    pub use crate::estimate::{CausticFilter, Filter, PhotonFilter};
-    pub use crate::film::{Film, OutputPaths};
-    pub use crate::loader::load_gltf;
-    pub use crate::medium::Medium;
-    pub use crate::pipeline::{RenderSet, prepare_world, render_schedule, render_schedule_with, run};
-    pub use crate::report::{Progress, RenderStats, StageTimes};
-    pub use crate::scene::{
+    pub use crate::media::medium::Medium;
+    pub use crate::photon::estimate::{CausticFilter, Filter, PhotonFilter};
+    pub use crate::pipeline::schedule::{
+        RenderSet, prepare_world, render_schedule, render_schedule_with, run,
+    };
+    pub use crate::pipeline::settings::RenderSettings;
+    pub use crate::render::film::{Film, OutputPaths};
+    pub use crate::scene::components::{
         Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh,
     };
-    pub use crate::settings::RenderSettings;
+    pub use crate::scene::loader::load_gltf;
     pub use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower};
+    pub use crate::util::error::Error;
+    pub use crate::util::report::{Progress, RenderStats, StageTimes};
 }

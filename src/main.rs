@@ -6,8 +6,8 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     return_large_buffers_to_the_system();
-    let cli = photonmap::cli::Cli::parse();
-    match photonmap::cli::run(cli) {
+    let cli = photonmap::app::cli::Cli::parse();
+    match photonmap::app::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("photonmap: {e}");

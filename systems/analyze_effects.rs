@@ -14,14 +14,14 @@
 //! * media: a scene medium with σ_t > 0 is present, or a closed mesh's inside scatters
 //!   (and the dipole does not render it);
 //! * glass absorption: some glass has a non-zero absorption coefficient;
-//! * dispersion (spectral transport, [`crate::spectral`]): a volume's index varies with
+//! * dispersion (spectral transport, [`crate::util::spectral`]): a volume's index varies with
 //!   wavelength (`KHR_materials_dispersion`; the reason says whether probe rays from a
 //!   light reach its surface first, as for caustics), or `--spectral-everywhere` asks;
-//! * translucency (the dipole, [`crate::subsurface`]): a scattering volume behind smooth
+//! * translucency (the dipole, [`crate::render::subsurface`]): a scattering volume behind smooth
 //!   glass is thick enough in reduced mean free paths (the reason gives each volume's
 //!   numbers and whether the dipole or photon tracing renders it);
 //! * and, for the report only, the volumes closed transmissive meshes bound
-//!   ([`crate::nested`]): ior, what fills them (a glowing one is a light: the caustic
+//!   ([`crate::media::nested`]): ior, what fills them (a glowing one is a light: the caustic
 //!   map carries its light on surfaces, the volume map its in-scattering), priority.
 
 use std::time::Instant;
@@ -29,17 +29,17 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
-use crate::bsdf::{Material, TransportMode};
-use crate::effects::{Effect, EffectOverrides, Effects};
-use crate::geometry::SceneGeometry;
-use crate::lights::{Emitter, LightSet};
-use crate::math::Frame;
-use crate::medium::Medium;
-use crate::projection::ProjectionMaps;
-use crate::report::{RenderStats, Stage, StageTimes};
-use crate::rng::kronecker;
-use crate::sampling::cosine_hemisphere;
-use crate::scene::Light;
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::{Emitter, LightSet};
+use crate::lights::projection::ProjectionMaps;
+use crate::materials::bsdf::{Material, TransportMode};
+use crate::media::medium::Medium;
+use crate::scene::components::Light;
+use crate::scene::effects::{Effect, EffectOverrides, Effects};
+use crate::util::math::Frame;
+use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::rng::kronecker;
+use crate::util::sampling::cosine_hemisphere;
 
 /// Diffuse triangles probed for interreflection (spread over the scene).
 const PROBE_TRIANGLES: usize = 256;
@@ -53,7 +53,7 @@ pub fn analyze_scene_effects(
     projection: Res<ProjectionMaps>,
     medium: Option<Res<Medium>>,
     overrides: Option<Res<EffectOverrides>>,
-    settings: Option<Res<crate::settings::RenderSettings>>,
+    settings: Option<Res<crate::pipeline::settings::RenderSettings>>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
@@ -91,9 +91,10 @@ pub fn analyze_scene_effects(
     };
     // Scattering inside closed meshes the photon passes trace: every scattering volume
     // but those the dipole renders (unless the translucency effect is turned off).
-    let dipole_off = overrides
-        .as_ref()
-        .is_some_and(|o| o.disable.contains(&crate::effects::EffectName::Translucency));
+    let dipole_off = overrides.as_ref().is_some_and(|o| {
+        o.disable
+            .contains(&crate::scene::effects::EffectName::Translucency)
+    });
     let inside = geom.volumes.list.iter().enumerate().any(|(v, vol)| {
         vol.medium.is_some_and(|m| m.sigma_s.max_element() > 0.0)
             && (dipole_off || geom.volumes.diffusion(v as u16).is_none())
@@ -288,7 +289,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     kronecker(i, 1, 0.5),
                 )));
                 let (mut o, mut d) = (geom.spawn(centre, n, w), w);
-                let mut stack = crate::nested::MediumStack::OUTSIDE;
+                let mut stack = crate::media::nested::MediumStack::OUTSIDE;
                 for bounce in 0..PROBE_SPECULAR_DEPTH {
                     let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
                         break;
@@ -301,7 +302,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                     if !material.is_specular() {
                         return true;
                     }
-                    let rgb = crate::spectral::Wavelength::Rgb;
+                    let rgb = crate::util::spectral::Wavelength::Rgb;
                     let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
                         Ok(c) => c,
                         Err(passed) => {

@@ -2,7 +2,7 @@
 //!
 //! Reads: [`PhotonRays<M>`], [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`],
 //! [`RenderSettings`]. Writes: [`StoredPhotons<M>`], the pass's
-//! [`crate::photon::VolumeScatter<M>`] in a scene with media, and (the global pass, under the translucency effect) [`SubsurfaceDeposits`].
+//! [`crate::photon::store::VolumeScatter<M>`] in a scene with media, and (the global pass, under the translucency effect) [`SubsurfaceDeposits`].
 //! Cost: ~3 ray segments per global photon path.
 //!
 //! At every hit Russian roulette chooses diffuse reflection, specular reflection or
@@ -22,24 +22,24 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::bsdf::{Material, TransportMode};
-use crate::effects::Effects;
-use crate::emission::Emission;
-use crate::geometry::SceneGeometry;
-use crate::glossy::GlossyLobe;
-use crate::lights::LightSet;
-use crate::math::Frame;
-use crate::math::is_valid_sample;
-use crate::medium::{Medium, sample_henyey_greenstein};
-use crate::nested::MediumStack;
-use crate::photon::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
-use crate::projection::ProjectionMaps;
-use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
-use crate::rng::{Domain, Rng, mix64};
-use crate::sampling::cosine_hemisphere;
-use crate::settings::RenderSettings;
-use crate::spectral::Wavelength;
-use crate::subsurface::SubsurfaceDeposits;
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
+use crate::lights::projection::ProjectionMaps;
+use crate::materials::bsdf::{Material, TransportMode};
+use crate::materials::glossy::GlossyLobe;
+use crate::media::medium::{Medium, sample_henyey_greenstein};
+use crate::media::nested::MediumStack;
+use crate::photon::emission::Emission;
+use crate::photon::store::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
+use crate::pipeline::settings::RenderSettings;
+use crate::render::subsurface::SubsurfaceDeposits;
+use crate::scene::effects::Effects;
+use crate::util::math::Frame;
+use crate::util::math::is_valid_sample;
+use crate::util::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
+use crate::util::rng::{Domain, Rng, mix64};
+use crate::util::sampling::cosine_hemisphere;
+use crate::util::spectral::Wavelength;
 
 /// Photons per work item; fixed, so the result does not depend on the thread count.
 const CHUNK: usize = 4096;
@@ -322,9 +322,9 @@ struct PathContext<'a> {
     /// Shift of the van der Corput sequence that picks the photons' wavelengths.
     lambda_shift: f32,
     /// How the wavelengths are picked.
-    wavelengths: crate::spectral::WavelengthSampling,
+    wavelengths: crate::util::spectral::WavelengthSampling,
     /// Photons entering a diffusion volume leave their flux there and are re-emitted (the
-    /// translucency effect, [`crate::subsurface`]).
+    /// translucency effect, [`crate::render::subsurface`]).
     diffusion: bool,
 }
 
@@ -339,7 +339,7 @@ impl<'a> PathContext<'a> {
         PathContext {
             geom,
             emission,
-            medium: crate::effects::active_medium(medium, effects),
+            medium: crate::scene::effects::active_medium(medium, effects),
             max_depth: settings.max_photon_segments,
             volume_caustics_elsewhere: settings.caustic_photons > 0 && effects.is_some_and(|e| e.caustics.on),
             seed: settings.seed,
@@ -348,11 +348,11 @@ impl<'a> PathContext<'a> {
             } else {
                 Domain::GlobalPhotons
             },
-            spectral: crate::effects::spectral_enabled(effects),
+            spectral: crate::scene::effects::spectral_enabled(effects),
             everywhere: settings.spectral_everywhere,
             wavelengths: settings.wavelengths,
             diffusion: effects.is_some_and(|e| e.translucency.on),
-            lambda_shift: crate::spectral::sequence_shift(
+            lambda_shift: crate::util::spectral::sequence_shift(
                 settings.seed,
                 if M::CAUSTIC_PATHS_ONLY {
                     Domain::CausticPhotons
@@ -378,7 +378,7 @@ impl<'a> PathContext<'a> {
             return 0;
         };
         let mut rng = Rng::new(self.seed, self.domain, i as u64);
-        let u_lambda = crate::spectral::wavelength_u(self.lambda_shift, i as u64);
+        let u_lambda = crate::util::spectral::wavelength_u(self.lambda_shift, i as u64);
         let (w, power) = if self.spectral && self.everywhere {
             Wavelength::split_power(emitted.power, u_lambda, self.wavelengths)
         } else {
@@ -715,7 +715,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                         deposits.position.push(sp.p);
                         // In RGB, as the photon maps read a photon of one wavelength.
                         deposits.power.push(match w.nm() {
-                            Some(l) => crate::spectral::film_rgb(l) * phi_in.x,
+                            Some(l) => crate::util::spectral::film_rgb(l) * phi_in.x,
                             None => phi_in,
                         });
                         deposits.normal.push(ng);

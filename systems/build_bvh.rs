@@ -16,16 +16,16 @@ use obvhs::BvhBuildParams;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::triangle::Triangle;
 
-use crate::geometry::{
+use crate::geometry::bvh::{
     BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
 };
-use crate::lights::{AreaLight, Emitter, LightSet, VolumeLight};
-use crate::nested::Interior;
-use crate::report::{Stage, StageTimes};
-use crate::scene::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
-use crate::settings::RenderSettings;
-use crate::subsurface::Translucency;
-use crate::texture::{SurfaceTextures, Textures};
+use crate::lights::emitter::{AreaLight, Emitter, LightSet, VolumeLight};
+use crate::materials::texture::{SurfaceTextures, Textures};
+use crate::media::nested::Interior;
+use crate::pipeline::settings::RenderSettings;
+use crate::render::subsurface::Translucency;
+use crate::scene::components::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
+use crate::util::report::{Stage, StageTimes};
 
 /// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.
 #[allow(clippy::type_complexity)]

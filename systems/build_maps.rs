@@ -7,10 +7,10 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
-use crate::kdtree::PhotonMap;
-use crate::photon::{Caustic, Global, MapLayout, StoredPhotons, Volume, VolumeScatter};
-use crate::report::{RenderStats, Stage, StageTimes};
-use crate::settings::RenderSettings;
+use crate::photon::kdtree::PhotonMap;
+use crate::photon::store::{Caustic, Global, MapLayout, StoredPhotons, Volume, VolumeScatter};
+use crate::pipeline::settings::RenderSettings;
+use crate::util::report::{RenderStats, Stage, StageTimes};
 
 /// Present: each map build consumes its [`StoredPhotons<M>`], freeing each column once it
 /// is encoded (progressive passes, which read no full-precision photon after the maps).

@@ -1,5 +1,5 @@
 //! Stage `BuildScene` (after the BVH, before scene analysis): every light's projection
-//! maps for both photon maps ([`crate::projection`]).
+//! maps for both photon maps ([`crate::lights::projection`]).
 //!
 //! Reads: [`SceneGeometry`], [`LightSet`], `Medium`, [`RenderSettings`]. Writes:
 //! [`ProjectionMaps`], each light's coverage in [`RenderStats`]. Cost: 1024 cone tests per
@@ -10,13 +10,13 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
-use crate::geometry::SceneGeometry;
-use crate::lights::{Emitter, LightSet};
-use crate::medium::Medium;
-use crate::projection::ProjectionMaps;
-use crate::report::{RenderStats, Stage, StageTimes};
-use crate::scene::Light;
-use crate::settings::{Emission, RenderSettings};
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::{Emitter, LightSet};
+use crate::lights::projection::ProjectionMaps;
+use crate::media::medium::Medium;
+use crate::pipeline::settings::{Emission, RenderSettings};
+use crate::scene::components::Light;
+use crate::util::report::{RenderStats, Stage, StageTimes};
 
 /// Builds [`ProjectionMaps`] and reports each light's coverage.
 pub fn build_projection_maps(

@@ -14,12 +14,12 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::estimate::{CausticFilter, PhotonFilter, Searches, glossy_radiance, irradiance};
-use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::photon::Caustic;
-use crate::report::{Stage, StageTimes};
-use crate::settings::{RenderSettings, ShowMap};
-use crate::visible::{Caustics, Radiance, VisiblePoints};
+use crate::photon::estimate::{CausticFilter, PhotonFilter, Searches, glossy_radiance, irradiance};
+use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::store::Caustic;
+use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::visible::{Caustics, Radiance, VisiblePoints};
+use crate::util::report::{Stage, StageTimes};
 
 /// Fills [`Radiance<Caustics>`] for the tile's visible points.
 pub fn caustic_radiance<F: PhotonFilter>(

@@ -18,12 +18,14 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::Spectrum;
-use crate::aov::{Aovs, PathClass, PixelSums, SampleValue};
-use crate::film::Film;
-use crate::math::is_valid_film_sample;
-use crate::report::{InvalidValue, RenderStats, Stage, StageTimes};
-use crate::settings::RenderSettings;
-use crate::visible::{CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints};
+use crate::pipeline::settings::RenderSettings;
+use crate::render::aov::{Aovs, PathClass, PixelSums, SampleValue};
+use crate::render::film::Film;
+use crate::render::visible::{
+    CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints,
+};
+use crate::util::math::is_valid_film_sample;
+use crate::util::report::{InvalidValue, RenderStats, Stage, StageTimes};
 
 /// The render stage's radiance columns, as one parameter.
 #[derive(bevy_ecs::system::SystemParam)]
@@ -47,7 +49,7 @@ pub fn composite(
     points: Res<VisiblePoints>,
     columns: Columns,
     settings: Res<RenderSettings>,
-    effects: Option<Res<crate::effects::Effects>>,
+    effects: Option<Res<crate::scene::effects::Effects>>,
     mut film: ResMut<Film>,
     mut aovs: Option<ResMut<Aovs>>,
     mut stats: ResMut<RenderStats>,
@@ -84,7 +86,7 @@ pub fn composite(
             s.wavelength[i].weigh(s.weight[i], l);
     }
     let spp = tile.spp.max(1) as usize;
-    let spectral = crate::effects::spectral_enabled(effects.as_deref());
+    let spectral = crate::scene::effects::spectral_enabled(effects.as_deref());
     let mut invalid = 0;
     for (n, pixel) in samples.chunks(spp).enumerate() {
         let index = p.sample_pixel[n * spp] as usize;

@@ -1,5 +1,5 @@
 //! Render stage, set `Shade`: direct light at every visible point by shadow rays
-//! ([`crate::direct`]), ρ/π E_direct, or Σ f_r L cos / pdf at a glossy point (path class
+//! ([`crate::render::direct`]), ρ/π E_direct, or Σ f_r L cos / pdf at a glossy point (path class
 //! L D).
 //!
 //! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
@@ -12,16 +12,16 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::bsdf::TransportMode;
-use crate::direct::{direct_irradiance, direct_reflected};
-use crate::effects::{Effects, active_medium};
-use crate::geometry::SceneGeometry;
-use crate::lights::LightSet;
-use crate::medium::Medium;
-use crate::report::{Stage, StageTimes};
-use crate::rng::Domain;
-use crate::settings::RenderSettings;
-use crate::visible::{CameraTile, Direct, Radiance, VisiblePoints};
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
+use crate::materials::bsdf::TransportMode;
+use crate::media::medium::Medium;
+use crate::pipeline::settings::RenderSettings;
+use crate::render::direct::{direct_irradiance, direct_reflected};
+use crate::render::visible::{CameraTile, Direct, Radiance, VisiblePoints};
+use crate::scene::effects::{Effects, active_medium};
+use crate::util::report::{Stage, StageTimes};
+use crate::util::rng::Domain;
 
 /// Fills [`Radiance<Direct>`] for the tile's visible points.
 #[allow(clippy::too_many_arguments)]

@@ -2,7 +2,7 @@
 //!
 //! Reads: [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`], [`RenderSettings`], `Medium`.
 //! Writes: [`PhotonRays<M>`] (which attempt of each photon reached the target: the photon
-//! pass regenerates the rays, [`crate::emission`]).
+//! pass regenerates the rays, [`crate::photon::emission`]).
 //! Cost: O(n) samples; no rays are traced here.
 //!
 //! Photons leave each light only into the cells of its projection map
@@ -22,14 +22,14 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::emission::{Emission, EmitterRun};
-use crate::geometry::SceneGeometry;
-use crate::lights::LightSet;
-use crate::photon::{PhotonPass, PhotonRays};
-use crate::projection::{ProjectionMaps, photon_targets};
-use crate::report::{RenderStats, Stage, StageTimes};
-use crate::rng::{Domain, Rng};
-use crate::settings::RenderSettings;
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
+use crate::lights::projection::{ProjectionMaps, photon_targets};
+use crate::photon::emission::{Emission, EmitterRun};
+use crate::photon::store::{PhotonPass, PhotonRays};
+use crate::pipeline::settings::RenderSettings;
+use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::rng::{Domain, Rng};
 
 /// Emission attempts per photon before giving up on a target nothing points at (fits the
 /// 16-bit attempt column).
@@ -42,7 +42,7 @@ pub fn emit_photons<M: PhotonPass>(
     lights: Res<LightSet>,
     projection: Res<ProjectionMaps>,
     settings: Res<RenderSettings>,
-    medium: Option<Res<crate::medium::Medium>>,
+    medium: Option<Res<crate::media::medium::Medium>>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,

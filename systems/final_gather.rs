@@ -1,5 +1,5 @@
 //! Render stage, set `Shade`: indirect diffuse light at every visible point by final
-//! gathering against the global map ([`crate::final_gather`], path class L … D S* D).
+//! gathering against the global map ([`crate::render::final_gather`], path class L … D S* D).
 //! In the `--show global` view, the global map's estimate ρ/π E_g read directly instead.
 //!
 //! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
@@ -13,17 +13,17 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::effects::{Effects, active_medium};
-use crate::estimate::Searches;
-use crate::final_gather::FinalGather;
-use crate::geometry::SceneGeometry;
-use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::medium::Medium;
-use crate::photon::{Global, Irradiance};
-use crate::report::{Stage, StageTimes};
-use crate::rng::{Domain, Rng};
-use crate::settings::{RenderSettings, ShowMap};
-use crate::visible::{CameraTile, Indirect, Radiance, VisiblePoints};
+use crate::geometry::bvh::SceneGeometry;
+use crate::media::medium::Medium;
+use crate::photon::estimate::Searches;
+use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::store::{Global, Irradiance};
+use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::final_gather::FinalGather;
+use crate::render::visible::{CameraTile, Indirect, Radiance, VisiblePoints};
+use crate::scene::effects::{Effects, active_medium};
+use crate::util::report::{Stage, StageTimes};
+use crate::util::rng::{Domain, Rng};
 
 /// Fills [`Radiance<Indirect>`] for the tile's visible points.
 #[allow(clippy::too_many_arguments)]
@@ -38,7 +38,7 @@ pub fn final_gather(
     medium: Option<Res<Medium>>,
     settings: Res<RenderSettings>,
     mut out: ResMut<Radiance<Indirect>>,
-    subsurface: Option<Res<crate::subsurface::Subsurface>>,
+    subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
@@ -50,7 +50,7 @@ pub fn final_gather(
         medium: active_medium(medium.as_deref(), effects.as_deref()),
         search: searches.global,
         estimate: settings.global_estimate,
-        spectral: crate::effects::spectral_enabled(effects.as_deref()),
+        spectral: crate::scene::effects::spectral_enabled(effects.as_deref()),
         wavelengths: settings.wavelengths,
         subsurface: subsurface.as_deref(),
     };

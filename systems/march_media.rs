@@ -1,5 +1,5 @@
 //! Render stage, set `Shade`: the media's glow. Along every camera segment through a
-//! scattering medium, the ray march ([`crate::march`]: single scattering by shadow rays, multiple
+//! scattering medium, the ray march ([`crate::render::march`]: single scattering by shadow rays, multiple
 //! scattering from the volume map); at every visible point, light the medium scattered
 //! onto it (global photons flagged `MEDIUM_LAST`, read directly: gather rays only see
 //! surfaces), path class L … M S* D.
@@ -18,18 +18,18 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::effects::{Effects, active_medium};
-use crate::estimate::{Filter, Searches, glossy_radiance, medium_last_irradiance};
-use crate::geometry::SceneGeometry;
-use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::lights::LightSet;
-use crate::march::March;
-use crate::medium::Medium;
-use crate::photon::{Global, Volume, flags};
-use crate::report::{Stage, StageTimes};
-use crate::rng::{Domain, Rng};
-use crate::settings::{RenderSettings, ShowMap};
-use crate::visible::{InScattered, Media, Radiance, VisiblePoints};
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
+use crate::media::medium::Medium;
+use crate::photon::estimate::{Filter, Searches, glossy_radiance, medium_last_irradiance};
+use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::store::{Global, Volume, flags};
+use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::march::March;
+use crate::render::visible::{InScattered, Media, Radiance, VisiblePoints};
+use crate::scene::effects::{Effects, active_medium};
+use crate::util::report::{Stage, StageTimes};
+use crate::util::rng::{Domain, Rng};
 
 /// Fills [`InScattered`] and [`Radiance<Media>`] for the tile.
 #[allow(clippy::too_many_arguments)]

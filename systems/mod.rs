@@ -1,5 +1,5 @@
 //! The stages of a render, one file each, in schedule order (see
-//! [`crate::pipeline::render_schedule`]):
+//! [`crate::pipeline::schedule::render_schedule`]):
 //!
 //! | set | system | reads | writes |
 //! |---|---|---|---|

@@ -1,4 +1,4 @@
-//! Stage `Gather` of `--method path`: the path-tracing oracle ([`crate::path`]) renders the
+//! Stage `Gather` of `--method path`: the path-tracing oracle ([`crate::render::path`]) renders the
 //! film directly, with no photon pass. `spp` stratified camera samples a pixel (box filter,
 //! the same stratification as the photon mapper's camera); the pixel's value is their mean,
 //! split by path class into the [`Aovs`] layers with its variance (the sample variance
@@ -18,17 +18,17 @@ use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::aov::{AovMode, AovPixel, Aovs, PixelSums};
-use crate::film::Film;
-use crate::geometry::SceneGeometry;
-use crate::lights::LightSet;
-use crate::math::is_valid_film_sample;
-use crate::medium::Medium;
-use crate::path::PathTracer;
-use crate::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
-use crate::rng::{Domain, Rng};
-use crate::scene::Camera;
-use crate::settings::RenderSettings;
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
+use crate::media::medium::Medium;
+use crate::pipeline::settings::RenderSettings;
+use crate::render::aov::{AovMode, AovPixel, Aovs, PixelSums};
+use crate::render::film::Film;
+use crate::render::path::PathTracer;
+use crate::scene::components::Camera;
+use crate::util::math::is_valid_film_sample;
+use crate::util::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
+use crate::util::rng::{Domain, Rng};
 
 /// Renders the film from the first camera by path tracing.
 #[allow(clippy::too_many_arguments)]

@@ -12,11 +12,11 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::estimate::{Filter, Searches, irradiance};
-use crate::kdtree::{KnnScratch, PhotonMap};
-use crate::photon::{Global, Irradiance, StoredPhotons, flags};
-use crate::report::{Stage, StageTimes};
-use crate::settings::RenderSettings;
+use crate::photon::estimate::{Filter, Searches, irradiance};
+use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::store::{Global, Irradiance, StoredPhotons, flags};
+use crate::pipeline::settings::RenderSettings;
+use crate::util::report::{Stage, StageTimes};
 
 /// Builds [`PhotonMap<Irradiance>`] from every `settings.irradiance_stride`-th photon of the
 /// global map, in slot order.

@@ -1,6 +1,6 @@
 //! Render stage driver, set `Render`: the film from the first camera, one [`CameraTile`]
 //! after another, each run through the tile schedule
-//! ([`crate::pipeline::tile_schedule`]: trace camera paths, shade, composite).
+//! ([`crate::pipeline::schedule::tile_schedule`]: trace camera paths, shade, composite).
 //!
 //! Reads: [`Camera`], [`RenderSettings`], [`SampleSequence`] (if set: a progressive pass's;
 //! otherwise samples 0..spp under the render's seed), [`Progress`]. Writes: [`Film`] and
@@ -10,16 +10,18 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::aov::{AovMode, Aovs};
-use crate::film::Film;
-use crate::report::Progress;
-use crate::sampler::SampleSequence;
-use crate::scene::Camera;
-use crate::settings::RenderSettings;
-use crate::visible::{CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints};
+use crate::pipeline::settings::RenderSettings;
+use crate::render::aov::{AovMode, Aovs};
+use crate::render::film::Film;
+use crate::render::visible::{
+    CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints,
+};
+use crate::scene::components::Camera;
+use crate::util::report::Progress;
+use crate::util::sampler::SampleSequence;
 
 /// An exclusive system that renders the film tile by tile with `tiles`, a schedule over
-/// the current [`CameraTile`] (see [`crate::pipeline::tile_schedule`]).
+/// the current [`CameraTile`] (see [`crate::pipeline::schedule::tile_schedule`]).
 pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
     move |world: &mut World| {
         let camera = world.query::<&Camera>().iter(world).next().copied();

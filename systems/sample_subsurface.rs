@@ -1,5 +1,5 @@
 //! Stage `BuildMaps` (after the global photons are traced): the dipole's irradiance samples
-//! on every diffusion volume's surface and their exitance ([`crate::subsurface`]).
+//! on every diffusion volume's surface and their exitance ([`crate::render::subsurface`]).
 //!
 //! Reads: [`SceneGeometry`], [`LightSet`], [`SubsurfaceDeposits`] (the global pass's),
 //! `Medium` (if simulated), [`RenderSettings`]. Writes: [`Subsurface`]. Runs under the
@@ -11,15 +11,15 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
-use crate::effects::{Effects, active_medium};
-use crate::geometry::SceneGeometry;
-use crate::lights::LightSet;
-use crate::medium::Medium;
-use crate::report::{RenderStats, Stage, StageTimes};
-use crate::settings::RenderSettings;
-use crate::subsurface::{Sources, SubsurfaceDeposits, build};
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
+use crate::media::medium::Medium;
+use crate::pipeline::settings::RenderSettings;
+use crate::render::subsurface::{Sources, SubsurfaceDeposits, build};
+use crate::scene::effects::{Effects, active_medium};
+use crate::util::report::{RenderStats, Stage, StageTimes};
 
-/// Builds [`crate::subsurface::Subsurface`].
+/// Builds [`crate::render::subsurface::Subsurface`].
 #[allow(clippy::too_many_arguments)]
 pub fn sample_subsurface_irradiance(
     geom: Res<SceneGeometry>,

@@ -1,5 +1,5 @@
 //! Render stage, set `TraceCameraPaths`: each camera sample of the tile is traced through
-//! mirrors and glass ([`crate::camera_path`]) to its visible points.
+//! mirrors and glass ([`crate::render::camera_path`]) to its visible points.
 //!
 //! Reads: [`CameraTile`], [`Camera`] (the first), [`SceneGeometry`], [`Medium`] (if
 //! simulated), [`RenderSettings`]. Writes: [`VisiblePoints`] (the tile's samples, visible
@@ -10,15 +10,15 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::camera_path::{CameraPaths, PathStack};
-use crate::effects::{Effects, active_medium};
-use crate::geometry::SceneGeometry;
-use crate::medium::Medium;
-use crate::report::{Stage, StageTimes};
-use crate::rng::{Domain, Rng};
-use crate::scene::Camera;
-use crate::settings::{RenderSettings, ShowMap};
-use crate::visible::{CameraTile, VisiblePoints};
+use crate::geometry::bvh::SceneGeometry;
+use crate::media::medium::Medium;
+use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::camera_path::{CameraPaths, PathStack};
+use crate::render::visible::{CameraTile, VisiblePoints};
+use crate::scene::components::Camera;
+use crate::scene::effects::{Effects, active_medium};
+use crate::util::report::{Stage, StageTimes};
+use crate::util::rng::{Domain, Rng};
 
 /// Pixels a thread traces at a time.
 const CHUNK: u32 = 64;
@@ -33,7 +33,7 @@ pub fn trace_camera_paths(
     effects: Option<Res<Effects>>,
     settings: Res<RenderSettings>,
     mut points: ResMut<VisiblePoints>,
-    subsurface: Option<Res<crate::subsurface::Subsurface>>,
+    subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
@@ -51,9 +51,9 @@ pub fn trace_camera_paths(
                 .ray(0.5 * camera.width as f32, 0.5 * camera.height as f32)
                 .0,
         ),
-        spectral: crate::effects::spectral_enabled(effects.as_deref()),
+        spectral: crate::scene::effects::spectral_enabled(effects.as_deref()),
         everywhere: settings.spectral_everywhere,
-        lambda_shift: crate::spectral::sequence_shift(settings.seed, Domain::Pixel),
+        lambda_shift: crate::util::spectral::sequence_shift(settings.seed, Domain::Pixel),
         wavelengths: settings.wavelengths,
         subsurface: subsurface.as_deref(),
         sequence: tile.sequence,

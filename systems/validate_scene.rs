@@ -1,7 +1,7 @@
 //! Stage `BuildScene`, first: every scene entity checked against the rules of
-//! [`crate::validate`], whatever the scene's source, so the stages after it can trust the
+//! [`crate::scene::validate`], whatever the scene's source, so the stages after it can trust the
 //! scene. A violation writes [`InvalidScene`], which stops every later stage (the
-//! `scene_is_valid` run condition) and which [`crate::pipeline::run`] returns as the
+//! `scene_is_valid` run condition) and which [`crate::pipeline::schedule::run`] returns as the
 //! render's error, naming the entity and the reason.
 //!
 //! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `Camera`, `Label`
@@ -12,13 +12,13 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
-use crate::error::Error;
-use crate::medium::Medium;
-use crate::report::{Stage, StageTimes};
-use crate::scene::{Camera, Emissive, Label, Light, Material, Transform, TriangleMesh};
-use crate::validate;
+use crate::media::medium::Medium;
+use crate::scene::components::{Camera, Emissive, Label, Light, Material, Transform, TriangleMesh};
+use crate::scene::validate;
+use crate::util::error::Error;
+use crate::util::report::{Stage, StageTimes};
 
-/// The first rule the scene breaks: what [`crate::pipeline::run`] returns.
+/// The first rule the scene breaks: what [`crate::pipeline::schedule::run`] returns.
 #[derive(Resource, Debug)]
 pub struct InvalidScene(pub Error);
 

@@ -6,13 +6,13 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
-use crate::aov::Aovs;
-use crate::film::{Film, OutputPaths};
-use crate::report::{Stage, StageTimes};
+use crate::render::aov::Aovs;
+use crate::render::film::{Film, OutputPaths};
+use crate::util::report::{Stage, StageTimes};
 
 /// Errors of the write stage, for the caller to report (a system cannot return them).
 #[derive(Resource, Default, Debug)]
-pub struct WriteErrors(pub Vec<crate::error::Error>);
+pub struct WriteErrors(pub Vec<crate::util::error::Error>);
 
 /// Writes the film to the requested paths.
 pub fn write_film(
@@ -26,7 +26,7 @@ pub fn write_film(
     if let Some(Err(e)) = paths
         .exr
         .as_ref()
-        .map(|p| crate::aov::write_exr(p, &film, aovs.as_deref()))
+        .map(|p| crate::render::aov::write_exr(p, &film, aovs.as_deref()))
     {
         errors.0.push(e);
     }

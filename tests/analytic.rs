@@ -6,17 +6,17 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::direct::direct_irradiance;
-use photonmap::effects::{EffectName, EffectOverrides};
-use photonmap::estimate::{Estimate, Filter, irradiance};
-use photonmap::geometry::{Origin, SceneGeometry};
-use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::lights::LightSet;
-use photonmap::photon::Global;
-use photonmap::rng::{Domain, Rng};
-use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform};
+use photonmap::geometry::bvh::{Origin, SceneGeometry};
+use photonmap::lights::emitter::LightSet;
+use photonmap::photon::estimate::{Estimate, Filter, irradiance};
+use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::store::Global;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::render::direct::direct_irradiance;
+use photonmap::scene::components::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform};
+use photonmap::scene::effects::{EffectName, EffectOverrides};
 use photonmap::scenes::{icosphere, quad};
-use photonmap::settings::RenderSettings;
+use photonmap::util::rng::{Domain, Rng};
 
 const H: f32 = 1.0;
 const I: f32 = 2.0;
@@ -96,7 +96,7 @@ fn point_light_over_plane_irradiance_from_photon_map_and_shadow_rays() {
         let d = direct_irradiance(
             geom,
             lights,
-            (&photonmap::nested::MediumStack::OUTSIDE, None),
+            (&photonmap::media::nested::MediumStack::OUTSIDE, None),
             settings.shadow_rays,
             at,
             &mut rng,

@@ -20,10 +20,10 @@ use std::f64::consts::PI;
 
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::bsdf::{Material, TransportMode, fresnel_dielectric};
-use photonmap::glossy::{GlossyLobe, GlossySample, MetalRough, RoughDielectric};
-use photonmap::microfacet::Ggx;
-use photonmap::rng::{Domain, Rng};
+use photonmap::materials::bsdf::{Material, TransportMode, fresnel_dielectric};
+use photonmap::materials::glossy::{GlossyLobe, GlossySample, MetalRough, RoughDielectric};
+use photonmap::materials::microfacet::Ggx;
+use photonmap::util::rng::{Domain, Rng};
 
 /// Samples per chi-square case and per Monte Carlo estimate.
 const N: usize = 200_000;
@@ -510,7 +510,7 @@ fn weights_match_f_cos_over_pdf() {
                 if let Some(s) = m.sample_glossy(None, wo_w, ns, ns, eta, r.uniform(), r.uniform2(), mode) {
                     let f = m.f_glossy(wo_w, s.wi, ns, eta, mode);
                     let pdf = m.pdf_glossy(wo_w, s.wi, ns, eta);
-                    let frame = photonmap::math::Frame::from_normal(ns);
+                    let frame = photonmap::util::math::Frame::from_normal(ns);
                     let what = format!(
                         "world {m:?} eta {eta} ns {ns} wo {} wi {}",
                         frame.to_local(wo_w),

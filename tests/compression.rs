@@ -6,16 +6,16 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use glam::Vec3;
-use photonmap::estimate::{Estimate, Filter, irradiance};
-use photonmap::geometry::SceneGeometry;
-use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::photon::{Global, StoredPhotons};
-use photonmap::settings::RenderSettings;
+use photonmap::geometry::bvh::SceneGeometry;
+use photonmap::photon::estimate::{Estimate, Filter, irradiance};
+use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::store::{Global, StoredPhotons};
+use photonmap::pipeline::settings::RenderSettings;
 
 /// The same estimate by brute force over the full-precision positions and powers.
 fn exact(stored: &StoredPhotons<Global>, p: Vec3, n: Vec3, k: usize, max_r2: f32) -> Vec3 {
     let mut near: Vec<(f32, usize)> = (0..stored.len())
-        .filter(|&i| stored.direction(i).dot(n) > photonmap::estimate::NORMAL_AGREEMENT)
+        .filter(|&i| stored.direction(i).dot(n) > photonmap::photon::estimate::NORMAL_AGREEMENT)
         .map(|i| (stored.position[i].distance_squared(p), i))
         .filter(|(d, _)| *d < max_r2)
         .collect();

@@ -4,8 +4,8 @@
 mod common;
 
 use bevy_ecs::prelude::*;
-use photonmap::film::Film;
-use photonmap::settings::RenderSettings;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::render::film::Film;
 
 fn render_default(threads: usize, seed: u64) -> Film {
     render_tiled(threads, seed, RenderSettings::default().tile_samples).0
@@ -27,7 +27,7 @@ fn render_tiled(threads: usize, seed: u64, tile_samples: u32) -> (Film, usize) {
         ..RenderSettings::default()
     };
     let film = common::render_threads(&mut world, settings, Some(threads));
-    let points = world.resource::<photonmap::visible::VisiblePoints>();
+    let points = world.resource::<photonmap::render::visible::VisiblePoints>();
     (film, points.samples())
 }
 

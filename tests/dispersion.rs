@@ -1,4 +1,4 @@
-//! Dispersion and spectral transport ([`photonmap::spectral`]): the prism's rainbow against
+//! Dispersion and spectral transport ([`photonmap::util::spectral`]): the prism's rainbow against
 //! Snell's law per wavelength, white light through a parallel slab, and spectral against
 //! RGB transport on a grey scene.
 
@@ -6,15 +6,15 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Vec3};
-use photonmap::aov::PathClass;
-use photonmap::effects::{EffectName, EffectOverrides};
-use photonmap::film::OutputPaths;
-use photonmap::photon::{Caustic, StoredPhotons};
-use photonmap::pipeline::{RenderSet, prepare_world, run, schedule_until};
-use photonmap::report::Progress;
+use photonmap::photon::store::{Caustic, StoredPhotons};
+use photonmap::pipeline::schedule::{RenderSet, prepare_world, run, schedule_until};
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::render::aov::PathClass;
+use photonmap::render::film::OutputPaths;
+use photonmap::scene::effects::{EffectName, EffectOverrides};
 use photonmap::scenes::prism;
-use photonmap::settings::RenderSettings;
-use photonmap::spectral::{Wavelength, dispersive_ior};
+use photonmap::util::report::Progress;
+use photonmap::util::spectral::{Wavelength, dispersive_ior};
 
 /// Fraunhofer lines: F (hydrogen, 486.13 nm), d (helium, 587.56 nm), C (hydrogen, 656.27 nm).
 const LINES: [(&str, f32); 3] = [("F", 486.13), ("d", 587.56), ("C", 656.27)];
@@ -94,7 +94,7 @@ fn run_until(world: &mut World, settings: RenderSettings, last: RenderSet) {
 /// The entities labelled `name`.
 fn labelled(world: &mut World, name: &str) -> Vec<Entity> {
     world
-        .query::<(Entity, &photonmap::scene::Label)>()
+        .query::<(Entity, &photonmap::scene::components::Label)>()
         .iter(world)
         .filter(|(_, l)| l.0 == name)
         .map(|(e, _)| e)
@@ -106,7 +106,7 @@ fn flint_sphere_box() -> World {
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
     for e in labelled(&mut world, "glass_sphere") {
-        world.entity_mut(e).insert(photonmap::nested::Interior {
+        world.entity_mut(e).insert(photonmap::media::nested::Interior {
             dispersion: 20.0 / 36.37,
             ..Default::default()
         });
@@ -230,7 +230,7 @@ fn rainbow_angles_follow_snell_per_wavelength() {
 }
 
 /// Channel means of `film`'s pixels.
-fn channel_means(film: &photonmap::film::Film) -> DVec3 {
+fn channel_means(film: &photonmap::render::film::Film) -> DVec3 {
     film.pixels.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / film.pixels.len() as f64
 }
 
@@ -240,8 +240,8 @@ fn channel_means(film: &photonmap::film::Film) -> DVec3 {
 /// spread changes the slab's Fresnel transmittance by 0.4% from blue to red).
 #[test]
 fn white_light_through_a_parallel_slab_stays_white() {
-    use photonmap::nested::Interior;
-    use photonmap::scene::{Camera, Light, Material, SurfaceBundle};
+    use photonmap::media::nested::Interior;
+    use photonmap::scene::components::{Camera, Light, Material, SurfaceBundle};
     let mut world = World::new();
     world.spawn(SurfaceBundle::new(
         "floor",
@@ -287,7 +287,7 @@ fn white_light_through_a_parallel_slab_stays_white() {
         ..RenderSettings::default()
     };
     let film = common::render(&mut world, settings);
-    let effects = world.resource::<photonmap::effects::Effects>();
+    let effects = world.resource::<photonmap::scene::effects::Effects>();
     assert!(effects.dispersion.on, "{:?}", effects.dispersion);
     let m = channel_means(&film);
     let grey = (m.x + m.y + m.z) / 3.0;
@@ -347,7 +347,7 @@ fn grey_scene_spectral_matches_rgb_within_noise() {
 }
 
 /// Where world point `p` appears in `camera`'s image, pixels.
-fn project(camera: &photonmap::scene::Camera, p: DVec3) -> (f64, f64) {
+fn project(camera: &photonmap::scene::components::Camera, p: DVec3) -> (f64, f64) {
     let local = camera
         .world_from_camera
         .inverse()
@@ -374,7 +374,7 @@ fn rainbow_colours_on_the_film() {
     prism::prism(&mut world);
     common::set_resolution(&mut world, 96, 96);
     let camera = *world
-        .query::<&photonmap::scene::Camera>()
+        .query::<&photonmap::scene::components::Camera>()
         .iter(&world)
         .next()
         .expect("camera");
@@ -441,7 +441,7 @@ fn a_dispersive_sphere_in_the_cornell_box_agrees_with_the_oracle() {
 /// why, and no stored photon carries a wavelength (their maps keep no wavelength column).
 #[test]
 fn rgb_scenes_run_no_spectral_code() {
-    use photonmap::photon::Global;
+    use photonmap::photon::store::Global;
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
     let settings = RenderSettings {
@@ -450,7 +450,7 @@ fn rgb_scenes_run_no_spectral_code() {
         ..RenderSettings::default()
     };
     photon_pass(&mut world, settings);
-    let effects = world.resource::<photonmap::effects::Effects>();
+    let effects = world.resource::<photonmap::scene::effects::Effects>();
     assert!(!effects.dispersion.on);
     assert!(
         effects.dispersion.reason.contains("no dispersive material"),
@@ -469,9 +469,9 @@ fn rgb_scenes_run_no_spectral_code() {
 /// photons it was built from (within the 1/256 encoding's dithering), and some are spectral.
 #[test]
 fn volume_photons_keep_their_wavelength_in_the_map() {
-    use photonmap::kdtree::PhotonMap;
-    use photonmap::medium::Medium;
-    use photonmap::photon::{Volume, flags};
+    use photonmap::media::medium::Medium;
+    use photonmap::photon::kdtree::PhotonMap;
+    use photonmap::photon::store::{Volume, flags};
     let mut world = flint_sphere_box();
     world.insert_resource(Medium {
         sigma_a: photonmap::Spectrum::splat(0.1),
@@ -487,7 +487,7 @@ fn volume_photons_keep_their_wavelength_in_the_map() {
     let stored = world.resource::<StoredPhotons<Volume>>();
     let expected: DVec3 = (0..stored.len())
         .map(|i| match stored.wavelength(i) {
-            Wavelength::Nm(l) => (photonmap::spectral::film_rgb(l) * stored.power[i].x).as_dvec3(),
+            Wavelength::Nm(l) => (photonmap::util::spectral::film_rgb(l) * stored.power[i].x).as_dvec3(),
             Wavelength::Rgb => stored.power[i].as_dvec3(),
         })
         .sum();
@@ -512,8 +512,8 @@ fn volume_photons_keep_their_wavelength_in_the_map() {
 /// says so; an RGB scene keeps its cache.
 #[test]
 fn no_irradiance_is_cached_from_single_wavelength_photons() {
-    use photonmap::kdtree::PhotonMap;
-    use photonmap::photon::Irradiance;
+    use photonmap::photon::kdtree::PhotonMap;
+    use photonmap::photon::store::Irradiance;
     let maps = |build: fn(&mut World)| {
         let mut world = World::new();
         build(&mut world);
@@ -528,7 +528,7 @@ fn no_irradiance_is_cached_from_single_wavelength_photons() {
     let prism = maps(prism::prism);
     assert!(
         prism
-            .resource::<PhotonMap<photonmap::photon::Global>>()
+            .resource::<PhotonMap<photonmap::photon::store::Global>>()
             .has_spectral()
     );
     assert!(
@@ -536,7 +536,7 @@ fn no_irradiance_is_cached_from_single_wavelength_photons() {
             .get_resource::<PhotonMap<Irradiance>>()
             .is_none_or(|m| m.is_empty())
     );
-    let stats = prism.resource::<photonmap::report::RenderStats>();
+    let stats = prism.resource::<photonmap::util::report::RenderStats>();
     assert!(
         stats
             .effects
@@ -552,7 +552,7 @@ fn no_irradiance_is_cached_from_single_wavelength_photons() {
 /// Per-channel means of the `classes` layers of the Cornell box (its walls red and green,
 /// or grey with `grey_walls`) under a white light, spectral everywhere or not, `seed`.
 fn white_lit_box(grey_walls: bool, spectral_everywhere: bool, seed: u64, classes: &[PathClass]) -> DVec3 {
-    use photonmap::scene::{Emissive, Material};
+    use photonmap::scene::components::{Emissive, Material};
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
     let grey =
@@ -578,7 +578,7 @@ fn white_lit_box(grey_walls: bool, spectral_everywhere: bool, seed: u64, classes
         ..RenderSettings::default()
     };
     common::render(&mut world, settings);
-    let a = world.resource::<photonmap::aov::Aovs>();
+    let a = world.resource::<photonmap::render::aov::Aovs>();
     classes.iter().map(|c| channel_means(&a.class(*c))).sum()
 }
 
@@ -615,7 +615,7 @@ fn rendered_deviation(lambda: f32, overrides: EffectOverrides) -> f64 {
     world.insert_resource(overrides);
     common::set_resolution(&mut world, 128, 128);
     let camera = *world
-        .query::<&photonmap::scene::Camera>()
+        .query::<&photonmap::scene::components::Camera>()
         .iter(&world)
         .next()
         .expect("camera");
@@ -626,11 +626,13 @@ fn rendered_deviation(lambda: f32, overrides: EffectOverrides) -> f64 {
         max_radius: 0.02,
         spp: 4,
         gather_rays: 0,
-        wavelengths: photonmap::spectral::WavelengthSampling::Fixed(lambda),
+        wavelengths: photonmap::util::spectral::WavelengthSampling::Fixed(lambda),
         ..RenderSettings::default()
     };
     common::render(&mut world, settings);
-    let caustic = world.resource::<photonmap::aov::Aovs>().class(PathClass::Caustic);
+    let caustic = world
+        .resource::<photonmap::render::aov::Aovs>()
+        .class(PathClass::Caustic);
     let (sc, sn) = prism::screen();
     let (mut sum, mut weight) = (DVec3::ZERO, 0.0);
     for (i, p) in caustic.pixels.iter().enumerate() {

@@ -6,13 +6,13 @@ mod common;
 mod gltf_writer;
 
 use bevy_ecs::prelude::*;
-use photonmap::effects::{EffectName, EffectOverrides, Effects};
-use photonmap::kdtree::PhotonMap;
-use photonmap::loader::load_gltf;
-use photonmap::photon::{Caustic, Global, PhotonRays, StoredPhotons, Volume};
-use photonmap::report::RenderStats;
-use photonmap::scene::Material;
-use photonmap::settings::RenderSettings;
+use photonmap::photon::kdtree::PhotonMap;
+use photonmap::photon::store::{Caustic, Global, PhotonRays, StoredPhotons, Volume};
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::scene::components::Material;
+use photonmap::scene::effects::{EffectName, EffectOverrides, Effects};
+use photonmap::scene::loader::load_gltf;
+use photonmap::util::report::RenderStats;
 
 fn quick() -> RenderSettings {
     RenderSettings {
@@ -60,7 +60,7 @@ fn diffuse_only_scene_traces_no_caustic_photons_and_allocates_no_caustic_map() {
 #[test]
 fn a_lone_plane_has_no_indirect_diffuse_and_traces_no_global_photons() {
     let mut world = World::new();
-    world.spawn(photonmap::scene::SurfaceBundle {
+    world.spawn(photonmap::scene::components::SurfaceBundle {
         mesh: photonmap::scenes::quad([
             glam::Vec3::new(-1.0, 0.0, 1.0),
             glam::Vec3::new(1.0, 0.0, 1.0),
@@ -71,9 +71,9 @@ fn a_lone_plane_has_no_indirect_diffuse_and_traces_no_global_photons() {
         material: Material::Diffuse {
             albedo: photonmap::Spectrum::splat(0.5),
         },
-        label: photonmap::scene::Label("plane".into()),
+        label: photonmap::scene::components::Label("plane".into()),
     });
-    world.spawn(photonmap::scene::Light::Point {
+    world.spawn(photonmap::scene::components::Light::Point {
         position: glam::Vec3::Y,
         intensity: photonmap::Spectrum::ONE,
     });
@@ -135,7 +135,7 @@ fn effects_of_the_shared_scenes() {
 
 #[test]
 fn show_modes_render_one_map_directly() {
-    use photonmap::settings::ShowMap;
+    use photonmap::pipeline::settings::ShowMap;
     // Diffuse only: the caustic view is black except for the light seen directly.
     let mut world = diffuse_box();
     let film = common::render(
@@ -186,7 +186,7 @@ fn show_modes_render_one_map_directly() {
 #[test]
 fn render_stage_systems_report_their_time_and_skip_what_is_off() {
     let names = |world: &World| -> Vec<String> {
-        let times = world.resource::<photonmap::report::StageTimes>();
+        let times = world.resource::<photonmap::util::report::StageTimes>();
         times
             .stages
             .iter()
@@ -211,7 +211,7 @@ fn render_stage_systems_report_their_time_and_skip_what_is_off() {
         ],
         "no medium: no march"
     );
-    let times = spheres.resource::<photonmap::report::StageTimes>();
+    let times = spheres.resource::<photonmap::util::report::StageTimes>();
     for stage in ["direct_light", "caustic_radiance", "final_gather"] {
         let t = times.stages.iter().find(|(n, _)| n == stage).expect("ran").1;
         assert!(t > 0.0, "{stage} took no time");
@@ -341,7 +341,7 @@ fn rough_gltf_materials_load_as_glossy() {
 /// shared scenes (specularFactor 0, smooth metal and glass, no textures) have no note.
 #[test]
 fn unrendered_gltf_features_are_noted() {
-    use photonmap::loader::SceneNotes;
+    use photonmap::scene::loader::SceneNotes;
     let mut v = gltf_writer::scene(None);
     v["extensionsUsed"] = serde_json::json!(["KHR_materials_clearcoat"]);
     v["textures"] = serde_json::json!([{"source": 0}]);

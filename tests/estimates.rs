@@ -5,9 +5,9 @@
 
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::estimate::{Estimate, Filter, irradiance};
-use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::photon::{Caustic, StoredPhotons};
+use photonmap::photon::estimate::{Estimate, Filter, irradiance};
+use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::store::{Caustic, StoredPhotons};
 
 const N: usize = 400; // grid side: N² photons on [0, 1]², total power 1 W.
 
@@ -120,8 +120,8 @@ fn k_nearest_box_estimate_on_random_photons_is_k_over_k_minus_one_unless_the_bou
     // k/(k − 1) (1.0204 at k = 50), and the k − 1 photons inside r give 1: what the volume
     // estimate does ([`boundary_photon`]). Means over 4000 queries in [0.2, 0.8]² (disks of
     // radius 0.009, nearly disjoint), standard error from their spread, 4σ (about 0.9%).
-    use photonmap::estimate::{boundary_photon, nearest_photons};
-    use photonmap::rng::{Domain, Rng};
+    use photonmap::photon::estimate::{boundary_photon, nearest_photons};
+    use photonmap::util::rng::{Domain, Rng};
     let n = 200_000;
     let mut rng = Rng::new(9, Domain::GlobalPhotons, 0);
     let mut s = StoredPhotons::<Caustic>::default();
@@ -200,10 +200,10 @@ fn the_share_of_a_ball_within_a_plane_matches_monte_carlo() {
     // Points uniform in the unit ball (rejection from the cube), counted on the near side
     // of the plane x = h: the share within 4σ of the binomial noise, and exactly 1/2 at
     // h = 0 and 1 at h ≥ r.
-    use photonmap::estimate::ball_share_within;
+    use photonmap::photon::estimate::ball_share_within;
     assert!((ball_share_within(0.0, 1.0) - 0.5).abs() < 1e-6);
     assert_eq!(ball_share_within(1.0, 1.0), 1.0);
-    let mut rng = photonmap::rng::Rng::new(3, photonmap::rng::Domain::Pixel, 0);
+    let mut rng = photonmap::util::rng::Rng::new(3, photonmap::util::rng::Domain::Pixel, 0);
     let points: Vec<glam::Vec3> =
         std::iter::repeat_with(|| glam::Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 2.0 - 1.0)
             .filter(|p| p.length_squared() <= 1.0)

@@ -6,13 +6,13 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::bsdf::fresnel_dielectric;
-use photonmap::estimate::{Estimate, Filter, irradiance};
-use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::photon::Caustic;
-use photonmap::scene::{Camera, Emissive, Light, Material, SurfaceBundle};
+use photonmap::materials::bsdf::fresnel_dielectric;
+use photonmap::photon::estimate::{Estimate, Filter, irradiance};
+use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::store::Caustic;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::scene::components::{Camera, Emissive, Light, Material, SurfaceBundle};
 use photonmap::scenes::{cuboid, quad};
-use photonmap::settings::RenderSettings;
 
 /// A 1.8 x 1.8 m floor at y = 0 (front up), emitting `le` when given.
 fn floor(world: &mut World, albedo: f32, le: Option<f32>) {
@@ -144,7 +144,7 @@ fn a_clear_channel_of_a_chromatic_medium_transmits_light_from_infinity() {
     // radiance is exactly (ρ/π E cos θ, 0, 0) (T(∞) = 1 where σ = 0). The camera sees it
     // through 1.5 m of the same medium: red unattenuated. Deterministic up to the pixel
     // jitter (a shadow ray a sample): bound 1e-3.
-    use photonmap::medium::Medium;
+    use photonmap::media::medium::Medium;
     let (rho, e) = (0.5f32, 2.0f32);
     let theta = 20f32.to_radians();
     let mut world = World::new();

@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 
 use bevy_ecs::prelude::*;
 use photonmap::Spectrum;
-use photonmap::film::Film;
-use photonmap::loader::load_gltf;
-use photonmap::scene::RenderOrigin;
-use photonmap::settings::RenderSettings;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::render::film::Film;
+use photonmap::scene::components::RenderOrigin;
+use photonmap::scene::loader::load_gltf;
 
 fn settings(seed: u64) -> RenderSettings {
     RenderSettings {

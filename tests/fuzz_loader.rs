@@ -10,8 +10,8 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
-use photonmap::rng::{Domain, Rng};
-use photonmap::settings::RenderSettings;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::util::rng::{Domain, Rng};
 use serde_json::{Value, json};
 
 static LAST_PANIC: Mutex<Option<String>> = Mutex::new(None);
@@ -134,12 +134,17 @@ fn mutated_scenes_never_panic() {
         let s = settings.clone();
         let result = std::panic::catch_unwind(|| {
             let mut world = World::new();
-            if photonmap::loader::load_gltf(&path, &mut world).is_ok() {
-                photonmap::pipeline::set_camera_size(&mut world, 2, 2);
-                let mut schedule = photonmap::pipeline::render_schedule(&s);
-                photonmap::pipeline::prepare_world(&mut world, s, Default::default(), Default::default());
-                photonmap::pipeline::run(&mut world, &mut schedule, Some(1)).ok();
-                let film = world.get_resource::<photonmap::film::Film>();
+            if photonmap::scene::loader::load_gltf(&path, &mut world).is_ok() {
+                photonmap::pipeline::schedule::set_camera_size(&mut world, 2, 2);
+                let mut schedule = photonmap::pipeline::schedule::render_schedule(&s);
+                photonmap::pipeline::schedule::prepare_world(
+                    &mut world,
+                    s,
+                    Default::default(),
+                    Default::default(),
+                );
+                photonmap::pipeline::schedule::run(&mut world, &mut schedule, Some(1)).ok();
+                let film = world.get_resource::<photonmap::render::film::Film>();
                 assert!(
                     film.is_none_or(|f| f.non_finite_pixels() == 0),
                     "NaN or Inf in the image"

@@ -7,22 +7,24 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::direct::direct_irradiance;
-use photonmap::effects::{EffectName, EffectOverrides, Effects};
-use photonmap::emission::emitted_photons;
-use photonmap::film::Film;
-use photonmap::geometry::{Origin, SceneGeometry};
-use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::lights::LightSet;
-use photonmap::medium::Medium;
-use photonmap::photon::{Global, PhotonRays, StoredPhotons};
-use photonmap::report::RenderStats;
-use photonmap::rng::{Domain, Rng};
-use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh};
+use photonmap::geometry::bvh::{Origin, SceneGeometry};
+use photonmap::lights::emitter::LightSet;
+use photonmap::media::medium::Medium;
+use photonmap::photon::emission::emitted_photons;
+use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::store::{Global, PhotonRays, StoredPhotons};
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::render::direct::direct_irradiance;
+use photonmap::render::film::Film;
+use photonmap::scene::components::{
+    Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh,
+};
+use photonmap::scene::effects::{EffectName, EffectOverrides, Effects};
 use photonmap::scenes::{icosphere, quad};
-use photonmap::settings::RenderSettings;
 use photonmap::systems::bounce::MaxPower;
 use photonmap::systems::build_bvh::build_scene_bvh;
+use photonmap::util::report::RenderStats;
+use photonmap::util::rng::{Domain, Rng};
 
 fn diffuse(albedo: f32) -> Material {
     Material::Diffuse {
@@ -84,7 +86,7 @@ fn direct_at(world: &World, p: Vec3) -> Spectrum {
     direct_irradiance(
         world.resource::<SceneGeometry>(),
         world.resource::<LightSet>(),
-        (&photonmap::nested::MediumStack::OUTSIDE, None),
+        (&photonmap::media::nested::MediumStack::OUTSIDE, None),
         world.resource::<RenderSettings>().shadow_rays,
         (Origin::exact(p), Vec3::Y, Vec3::Y),
         &mut Rng::new(1, Domain::Pixel, 0),
@@ -187,7 +189,8 @@ fn tiny_and_huge_scene_scales_give_the_same_image() {
     for scale in [1e-4f32, 1e4] {
         let film = common::render(&mut scaled_cornell(scale), s.clone());
         let (relmse, _) = film.error_against(&reference).unwrap();
-        let ratio = photonmap::math::luminance(film.mean()) / photonmap::math::luminance(reference.mean());
+        let ratio = photonmap::util::math::luminance(film.mean())
+            / photonmap::util::math::luminance(reference.mean());
         assert!(
             (ratio - 1.0).abs() < 0.01,
             "scale {scale}: mean luminance ratio {ratio}"
@@ -354,7 +357,7 @@ fn caustic_photons_carry_the_power_a_glass_sphere_intercepts() {
             0.5483,
             0.2395 + 0.08 * rng.uniform(),
         );
-        let c = photonmap::sampling::cosine_hemisphere(rng.uniform2());
+        let c = photonmap::util::sampling::cosine_hemisphere(rng.uniform2());
         let d = Vec3::new(c.x, -c.z, c.y);
         if let Some(h) = geom.intersect(o + d * 1e-5, d, f32::INFINITY)
             && matches!(
@@ -366,7 +369,7 @@ fn caustic_photons_carry_the_power_a_glass_sphere_intercepts() {
         }
     }
     let p = hits as f64 / n as f64;
-    let caustic = glass.resource::<StoredPhotons<photonmap::photon::Caustic>>();
+    let caustic = glass.resource::<StoredPhotons<photonmap::photon::store::Caustic>>();
     let got: f64 = caustic.power.iter().map(|c| c.x as f64).sum();
     let emitted = glass
         .resource::<RenderStats>()
@@ -401,14 +404,14 @@ fn glass_of_ior_one_is_invisible() {
     let without = common::render(&mut cornell_with_glass(None), s);
     assert!(
         glass
-            .get_resource::<StoredPhotons<photonmap::photon::Caustic>>()
+            .get_resource::<StoredPhotons<photonmap::photon::store::Caustic>>()
             .is_none_or(|c| c.is_empty()),
         "caustic photons for a null interface"
     );
 
     // (2) Both images use the same seed, so most camera samples coincide; the noise of the
     // mean difference is the standard error of the per-pixel differences (3 of them).
-    let lum = |c: Spectrum| photonmap::math::luminance(c) as f64;
+    let lum = |c: Spectrum| photonmap::util::math::luminance(c) as f64;
     let d: Vec<f64> = with
         .pixels
         .iter()
@@ -461,13 +464,13 @@ fn albedo_zero_absorbs_every_photon() {
             .resource::<StoredPhotons<Global>>()
             .flags
             .iter()
-            .all(|f| f & photonmap::photon::flags::surface::DIRECT != 0)
+            .all(|f| f & photonmap::photon::store::flags::surface::DIRECT != 0)
     );
 }
 
 #[test]
 fn albedo_near_one_terminates_and_conserves_energy() {
-    use photonmap::pipeline::{RenderSet, prepare_world};
+    use photonmap::pipeline::schedule::{RenderSet, prepare_world};
     use photonmap::systems::{
         analyze_effects::analyze_scene_effects, bounce::*, build_bvh::build_scene_bvh, build_projection_maps,
         emit::emit_photons,
@@ -619,7 +622,7 @@ fn k_larger_than_the_photon_count() {
         sum * (a as f64 / n as f64) * (std::f64::consts::TAU / n as f64)
             / (std::f64::consts::PI * (a * a) as f64)
     };
-    let cache = world.resource::<PhotonMap<photonmap::photon::Irradiance>>();
+    let cache = world.resource::<PhotonMap<photonmap::photon::store::Irradiance>>();
     let mut scratch = KnnScratch::default();
     // Radiance photons next to points at least 1 m apart, so the disks (a = 0.42 m) barely
     // overlap and the five checks are nearly independent.
@@ -751,7 +754,8 @@ fn flipped_normals_on_diffuse_walls_change_nothing() {
         m.indices.iter_mut().for_each(|t| t.swap(1, 2));
     }
     let flipped = common::render(&mut world, s);
-    let ratio = photonmap::math::luminance(flipped.mean()) / photonmap::math::luminance(normal.mean());
+    let ratio =
+        photonmap::util::math::luminance(flipped.mean()) / photonmap::util::math::luminance(normal.mean());
     let (relmse, _) = flipped.error_against(&normal).unwrap();
     assert!(
         (ratio - 1.0).abs() < 0.02 && relmse < 0.02,
@@ -915,11 +919,11 @@ fn a_single_photon() {
     let stored = world.resource::<StoredPhotons<Global>>();
     assert!(!stored.is_empty());
     assert_eq!(
-        stored.flags[0] & photonmap::photon::flags::surface::DIRECT,
-        photonmap::photon::flags::surface::DIRECT
+        stored.flags[0] & photonmap::photon::store::flags::surface::DIRECT,
+        photonmap::photon::store::flags::surface::DIRECT
     );
     assert!(close(stored.power[0], phi), "{} vs {phi}", stored.power[0]);
-    let caustic = emitted_photons::<photonmap::photon::Caustic>(&world);
+    let caustic = emitted_photons::<photonmap::photon::store::Caustic>(&world);
     assert_eq!(caustic.len(), 1);
     let n = emitted("caustic") as f32;
     assert!(n >= 1.0);
@@ -949,7 +953,7 @@ fn shading_normals_far_from_geometric_normals_leave_no_black_terminator() {
     let (mut lit, mut black) = (0, 0);
     for _ in 0..20_000 {
         // Random points on the sphere's facets (shoot rays at it from outside).
-        let d = photonmap::sampling::uniform_sphere(rng.uniform2());
+        let d = photonmap::util::sampling::uniform_sphere(rng.uniform2());
         let Some(hit) = geom.intersect(-d * 3.0, d, f32::INFINITY) else {
             continue;
         };
@@ -1044,10 +1048,10 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
     // A plane whose albedo turns NaN after validation (a test-only stage) under a point
     // light fills the frame: every camera sample is invalid. Both methods count
     // them, and no NaN reaches the film. (Every other test asserts the count is 0.)
-    use photonmap::film::OutputPaths;
-    use photonmap::pipeline::{RenderSet, prepare_world, render_schedule, run};
-    use photonmap::report::{Progress, RenderStats};
-    use photonmap::settings::Method;
+    use photonmap::pipeline::schedule::{RenderSet, prepare_world, render_schedule, run};
+    use photonmap::pipeline::settings::Method;
+    use photonmap::render::film::OutputPaths;
+    use photonmap::util::report::{Progress, RenderStats};
     for method in [Method::Photon, Method::Path] {
         let mut world = World::new();
         world.spawn(surface(
@@ -1074,7 +1078,7 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
         schedule.add_systems(poison_albedo.after(build_scene_bvh).before(RenderSet::Emit));
         prepare_world(&mut world, settings, OutputPaths::default(), Progress::default());
         run(&mut world, &mut schedule, None).expect("render");
-        let film = world.resource::<photonmap::film::Film>();
+        let film = world.resource::<photonmap::render::film::Film>();
         assert_eq!(film.non_finite_pixels(), 0, "{method:?}: a NaN reached the film");
         assert_eq!(
             world.resource::<RenderStats>().non_finite_samples,
@@ -1112,10 +1116,10 @@ fn poison_albedo(mut geom: ResMut<SceneGeometry>) {
 /// that is not a unit vector, a mesh placed beyond f32's reach, a 0x0 camera.
 #[test]
 fn invalid_bundles_are_refused_by_validation_naming_the_entity() {
-    use photonmap::error::Error;
-    use photonmap::film::OutputPaths;
-    use photonmap::pipeline::{prepare_world, render_schedule, run};
-    use photonmap::report::Progress;
+    use photonmap::pipeline::schedule::{prepare_world, render_schedule, run};
+    use photonmap::render::film::OutputPaths;
+    use photonmap::util::error::Error;
+    use photonmap::util::report::Progress;
     let glass = |ior: f32| Material::Glass {
         ior,
         absorption: Spectrum::ZERO,
@@ -1188,13 +1192,13 @@ fn poison_photon_7(rays: Option<ResMut<PhotonRays<Global>>>) {
             "one light, more than 8 photons"
         );
         let run = rays.runs[0];
-        let bad = photonmap::emission::EmitterRun {
+        let bad = photonmap::photon::emission::EmitterRun {
             first: 7,
             sample: 7,
             power: Spectrum::new(0.1, f32::NAN, 0.1),
             ..run
         };
-        let rest = photonmap::emission::EmitterRun {
+        let rest = photonmap::photon::emission::EmitterRun {
             first: 8,
             sample: 8,
             ..run
@@ -1205,9 +1209,9 @@ fn poison_photon_7(rays: Option<ResMut<PhotonRays<Global>>>) {
 
 #[test]
 fn an_injected_nan_photon_is_counted_once_and_located() {
-    use photonmap::film::OutputPaths;
-    use photonmap::pipeline::{RenderSet, prepare_world, render_schedule, run};
-    use photonmap::report::Progress;
+    use photonmap::pipeline::schedule::{RenderSet, prepare_world, render_schedule, run};
+    use photonmap::render::film::OutputPaths;
+    use photonmap::util::report::Progress;
     let mut world = World::new();
     world.spawn(surface(plane(1.0), diffuse(0.5)));
     world.spawn(Light::Point {

@@ -3,9 +3,9 @@
 
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::kdtree::{KnnScratch, PhotonMap};
-use photonmap::photon::{Global, StoredPhotons};
-use photonmap::rng::{Domain, Rng};
+use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::store::{Global, StoredPhotons};
+use photonmap::util::rng::{Domain, Rng};
 
 fn map_of(points: &[Vec3]) -> PhotonMap<Global> {
     let mut s = StoredPhotons::<Global>::default();

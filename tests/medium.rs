@@ -8,13 +8,13 @@ use std::f32::consts::PI;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::kdtree::PhotonMap;
-use photonmap::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
-use photonmap::photon::{Global, StoredPhotons, Volume, flags};
-use photonmap::rng::{Domain, Rng};
-use photonmap::scene::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform};
+use photonmap::media::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
+use photonmap::photon::kdtree::PhotonMap;
+use photonmap::photon::store::{Global, StoredPhotons, Volume, flags};
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::scene::components::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform};
 use photonmap::scenes::{icosphere, quad};
-use photonmap::settings::RenderSettings;
+use photonmap::util::rng::{Domain, Rng};
 
 fn absorbing(sigma: f32) -> Medium {
     Medium {
@@ -68,7 +68,7 @@ fn photon_transmittance_through_an_absorbing_medium_is_exp_minus_sigma_d() {
     // 0.18% for T = exp(-0.5) and N = 200 000 emitted; 3 sigma.
     let t = (-sigma).exp() as f64;
     let emitted: f64 = world
-        .resource::<photonmap::report::RenderStats>()
+        .resource::<photonmap::util::report::RenderStats>()
         .emitted
         .iter()
         .map(|e| e.1 as f64)
@@ -191,7 +191,7 @@ fn infinite_medium_power_per_scattering_order_is_albedo_to_the_k_plus_one() {
     let stored = world.resource::<StoredPhotons<Volume>>();
     let power = 4.0 * PI as f64;
     let emitted: f64 = world
-        .resource::<photonmap::report::RenderStats>()
+        .resource::<photonmap::util::report::RenderStats>()
         .emitted
         .iter()
         .map(|e| e.1 as f64)
@@ -324,8 +324,8 @@ fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
         intensity: Spectrum::ONE,
     });
     // One diffuse surface sees no other: the global map is forced on to keep them.
-    world.insert_resource(photonmap::effects::EffectOverrides {
-        force: vec![photonmap::effects::EffectName::IndirectDiffuse],
+    world.insert_resource(photonmap::scene::effects::EffectOverrides {
+        force: vec![photonmap::scene::effects::EffectName::IndirectDiffuse],
         disable: Vec::new(),
     });
     common::render(
@@ -336,7 +336,7 @@ fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
             ..RenderSettings::default()
         },
     );
-    let direct = world.resource::<StoredPhotons<photonmap::photon::Global>>();
+    let direct = world.resource::<StoredPhotons<photonmap::photon::store::Global>>();
     let axis: Vec<Spectrum> = (0..direct.len())
         .filter(|&i| direct.position[i].truncate().length() < 0.05)
         .map(|i| direct.power[i])
@@ -381,7 +381,7 @@ fn volume_store_is_bounded_without_bias_for_any_thread_count() {
     };
     let world = run(2);
     let stored = world.resource::<StoredPhotons<Volume>>();
-    let stats = world.resource::<photonmap::report::RenderStats>();
+    let stats = world.resource::<photonmap::util::report::RenderStats>();
     let p = stats
         .volume_keep_probability
         .iter()

@@ -1,4 +1,4 @@
-//! Nested dielectrics and media inside closed meshes ([`photonmap::nested`]) against closed
+//! Nested dielectrics and media inside closed meshes ([`photonmap::media::nested`]) against closed
 //! forms and the oracle, and the project's two scenes built on them (`water`, `cognac`).
 
 mod common;
@@ -8,10 +8,10 @@ mod gltf_writer;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::bsdf::fresnel_dielectric;
-use photonmap::scene::{Camera, Emissive, Interior, Material, SurfaceBundle, TriangleMesh};
+use photonmap::materials::bsdf::fresnel_dielectric;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::scene::components::{Camera, Emissive, Interior, Material, SurfaceBundle, TriangleMesh};
 use photonmap::scenes::{cuboid, quad};
-use photonmap::settings::RenderSettings;
 
 const N_GLASS: f32 = 1.5;
 const N_WATER: f32 = 1.33;
@@ -303,7 +303,7 @@ fn assert_closed_outward(what: &str, meshes: &[&TriangleMesh]) -> f64 {
 
 /// The meshes of `world` labelled `labels`.
 fn meshes<'a>(world: &'a mut World, labels: &[&str]) -> Vec<&'a TriangleMesh> {
-    let mut q = world.query::<(&photonmap::scene::Label, &TriangleMesh)>();
+    let mut q = world.query::<(&photonmap::scene::components::Label, &TriangleMesh)>();
     q.iter(world)
         .filter(|(l, _)| labels.contains(&l.0.as_str()))
         .map(|(_, m)| m)
@@ -346,7 +346,7 @@ type SurfaceSummary = (String, usize, Material, Option<Interior>, Option<Spectru
 /// Each surface's [`SurfaceSummary`], sorted by label.
 fn surfaces(w: &mut World) -> Vec<SurfaceSummary> {
     let mut q = w.query::<(
-        &photonmap::scene::Label,
+        &photonmap::scene::components::Label,
         &TriangleMesh,
         &Material,
         Option<&Interior>,
@@ -379,7 +379,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);
         let out = dir.join(format!("{name}.gltf"));
-        photonmap::export::write_gltf(&mut world, &out, &entry.defaults).unwrap();
+        photonmap::scene::export::write_gltf(&mut world, &out, &entry.defaults).unwrap();
         let shipped = entry.path().unwrap();
         for ext in ["gltf", "bin"] {
             let a = std::fs::read(out.with_extension(ext)).unwrap();
@@ -392,7 +392,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
         // And the file loads back to the builder's triangles, materials and interiors
         // (floats through JSON and exp/ln: to 1e-5).
         let mut loaded = World::new();
-        photonmap::loader::load_gltf(&shipped, &mut loaded).unwrap();
+        photonmap::scene::loader::load_gltf(&shipped, &mut loaded).unwrap();
         let (a, b) = (surfaces(&mut world), surfaces(&mut loaded));
         assert_eq!(a.len(), b.len(), "{name}: surfaces");
         for (x, y) in a.iter().zip(&b) {
@@ -439,13 +439,13 @@ fn the_shipped_scene_files_are_their_builders_exported() {
             );
         }
         // Punctual lights (the prism's spot, the fog's sun) load back as built.
-        use photonmap::scene::Light;
+        use photonmap::scene::components::Light;
         let lights = |w: &mut World| w.query::<&Light>().iter(w).copied().collect::<Vec<_>>();
         let (a, b) = (lights(&mut world), lights(&mut loaded));
         assert_eq!(a.len(), b.len(), "{name}: lights");
         // The loader moves the scene so the camera sits at the origin (`RenderOrigin`).
         let shift = loaded
-            .get_resource::<photonmap::scene::RenderOrigin>()
+            .get_resource::<photonmap::scene::components::RenderOrigin>()
             .map_or(Vec3::ZERO, |o| o.0.as_vec3());
         let near = |p: Vec3, q: Vec3| (p - q).abs().max_element() <= 1e-5 * p.abs().max_element().max(1.0);
         for (p, q) in a.iter().zip(&b) {
@@ -602,7 +602,7 @@ fn load_water_material(extend: impl FnOnce(&mut serde_json::Value)) -> (Material
     let path = std::env::temp_dir().join(format!("photonmap-volume-{}-{:p}.gltf", std::process::id(), &v));
     std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
     let mut world = World::new();
-    let loaded = photonmap::loader::load_gltf(&path, &mut world);
+    let loaded = photonmap::scene::loader::load_gltf(&path, &mut world);
     std::fs::remove_file(&path).ok();
     loaded.unwrap();
     let mut q = world.query::<(&Material, Option<&Interior>)>();
@@ -633,7 +633,7 @@ fn photons_of_a_light_under_water_start_in_the_water() {
         cuboid(Vec3::new(-10.0, -0.05, -10.0), Vec3::new(10.0, 10.0, 10.0), false),
         glass(N_WATER, Spectrum::splat(sigma)),
     ));
-    world.spawn(photonmap::scene::Light::Point {
+    world.spawn(photonmap::scene::components::Light::Point {
         position: Vec3::new(0.0, h, 0.0),
         intensity: Spectrum::splat(intensity),
     });
@@ -659,13 +659,13 @@ fn photons_of_a_light_under_water_start_in_the_water() {
             "pixel ({x}, {y}): {got} vs {want}"
         );
     }
-    let map = world.resource::<photonmap::kdtree::PhotonMap<photonmap::photon::Global>>();
+    let map = world.resource::<photonmap::photon::kdtree::PhotonMap<photonmap::photon::store::Global>>();
     let (mut got, mut squares, mut n) = (0.0f64, 0.0f64, 0u32);
     for i in 0..map.len() as u32 {
         let p = map.position(i);
         if p.y.abs() < 1e-3
             && (p.x * p.x + p.z * p.z) < r * r
-            && map.photon_flags(i) & photonmap::photon::flags::surface::DIRECT != 0
+            && map.photon_flags(i) & photonmap::photon::store::flags::surface::DIRECT != 0
         {
             let w = map.power(i).x as f64;
             (got, squares, n) = (got + w, squares + w * w, n + 1);
@@ -766,7 +766,7 @@ fn shadow_rays_cross_a_null_interface_with_the_media_beyond() {
             cuboid(Vec3::new(-0.5, 1.0, -0.5), Vec3::new(0.5, 1.0 + h, 0.5), false),
             glass(1.0, sigma),
         ));
-        world.spawn(photonmap::scene::Light::Directional {
+        world.spawn(photonmap::scene::components::Light::Directional {
             direction: Vec3::NEG_Y,
             irradiance: Spectrum::splat(e),
         });
@@ -784,7 +784,7 @@ fn shadow_rays_cross_a_null_interface_with_the_media_beyond() {
     let photon = common::render(&mut world, settings).pixels.clone();
     assert!(
         world
-            .get_resource::<photonmap::kdtree::PhotonMap<photonmap::photon::Caustic>>()
+            .get_resource::<photonmap::photon::kdtree::PhotonMap<photonmap::photon::store::Caustic>>()
             .is_none_or(|m| m.is_empty()),
         "a caustic map for a null interface"
     );
@@ -810,14 +810,14 @@ fn the_fog_sphere_scene_without_its_sphere_agrees_with_the_oracle() {
     // but the volume one within noise; the volume layer, its k-nearest ball corrected for
     // the fog's faces, within 2.5% (see `tests/volume_emission.rs`; 3.7% low without the
     // correction).
-    use photonmap::aov::PathClass;
+    use photonmap::render::aov::PathClass;
     let entry = photonmap::scenes::find("fog-sphere").unwrap();
     let settings = scene_settings(entry);
     let build = || {
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);
         let sphere: Vec<Entity> = world
-            .query::<(Entity, &photonmap::scene::Label)>()
+            .query::<(Entity, &photonmap::scene::components::Label)>()
             .iter(&world)
             .filter(|(_, l)| l.0 == "glass sphere")
             .map(|(e, _)| e)

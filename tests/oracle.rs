@@ -11,11 +11,11 @@ use std::f32::consts::PI;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Vec3};
 use photonmap::Spectrum;
-use photonmap::bsdf::fresnel_dielectric;
-use photonmap::film::Film;
-use photonmap::loader::load_gltf;
-use photonmap::medium::Medium;
-use photonmap::scene::{Camera, Emissive, Light, Material, SurfaceBundle, TriangleMesh};
+use photonmap::materials::bsdf::fresnel_dielectric;
+use photonmap::media::medium::Medium;
+use photonmap::render::film::Film;
+use photonmap::scene::components::{Camera, Emissive, Light, Material, SurfaceBundle, TriangleMesh};
+use photonmap::scene::loader::load_gltf;
 use photonmap::scenes::{cuboid, icosphere, quad};
 
 /// Standard errors a closed-form check may be off by (a 4σ event has probability 6e-5).
@@ -42,7 +42,7 @@ fn inward_cube(s: f32) -> TriangleMesh {
 }
 
 /// Mean of the film and its standard error, per channel.
-fn mean_and_se(film: &Film, var: &photonmap::aov::Aovs) -> (DVec3, DVec3) {
+fn mean_and_se(film: &Film, var: &photonmap::render::aov::Aovs) -> (DVec3, DVec3) {
     let n = film.pixels.len() as f64;
     let mean = film.pixels.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n;
     let v = var.variance.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / (n * n);

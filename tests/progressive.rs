@@ -7,13 +7,13 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::effects::{EffectName, EffectOverrides};
-use photonmap::film::OutputPaths;
-use photonmap::pipeline::prepare_world;
-use photonmap::progressive::{PassSums, Progressive, pass_radius, render_passes};
-use photonmap::report::Progress;
-use photonmap::scene::{Camera, Light, Material, SurfaceBundle};
-use photonmap::settings::{RenderSettings, ShowMap};
+use photonmap::pipeline::schedule::prepare_world;
+use photonmap::pipeline::settings::{RenderSettings, ShowMap};
+use photonmap::progressive::passes::{PassSums, Progressive, pass_radius, render_passes};
+use photonmap::render::film::OutputPaths;
+use photonmap::scene::components::{Camera, Light, Material, SurfaceBundle};
+use photonmap::scene::effects::{EffectName, EffectOverrides};
+use photonmap::util::report::Progress;
 
 /// Renders passes `range` of a progressive render of `build()`'s scene.
 fn passes(build: &dyn Fn() -> World, settings: &RenderSettings, range: std::ops::Range<u32>) -> PassSums {
@@ -25,7 +25,7 @@ fn passes(build: &dyn Fn() -> World, settings: &RenderSettings, range: std::ops:
         Progress::default(),
     );
     let sums = render_passes(&mut world, range.clone(), Some(2)).expect("progressive render");
-    let stats = world.resource::<photonmap::report::RenderStats>();
+    let stats = world.resource::<photonmap::util::report::RenderStats>();
     assert_eq!(stats.non_finite_samples, 0);
     // The report sums the passes' photons by map (the pilot's not among them): one entry a
     // map, at least the photons asked for in every pass (less the lights' rounding).
@@ -87,7 +87,7 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     );
 
     // Through part files, as `photonmap merge` reads them; and the refusals.
-    use photonmap::progressive::{PartHeader, merge_parts, write_part};
+    use photonmap::progressive::passes::{PartHeader, merge_parts, write_part};
     let dir = std::env::temp_dir().join(format!("photonmap-parts-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let write = |name: &str, s: &RenderSettings, r: std::ops::Range<u32>| {
@@ -101,7 +101,7 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     let (header, from_files) = merge_parts(&[a.clone(), b.clone()]).expect("merge");
     assert_eq!(header.passes, [0, 5]);
     assert!(from_files == all, "merged part files differ from one run");
-    let err = |r: photonmap::error::Result<_>| r.err().map(|e| e.to_string()).unwrap_or_default();
+    let err = |r: photonmap::util::error::Result<_>| r.err().map(|e| e.to_string()).unwrap_or_default();
     let missing = err(merge_parts(std::slice::from_ref(&a)));
     assert!(missing.contains("passes 0..2 are missing"), "{missing}");
     let overlap = write("c.sums", &settings, 1..3);
@@ -151,7 +151,7 @@ fn camera() -> Camera {
 
 /// Whether the MSE test scores pixel `i`: every 4th pixel each way, 64 pixels spread over
 /// the view, each with a sixteenth of the footprint an 8 x 8 image's pixel would have.
-/// The passes' film positions are stratified together ([`photonmap::sampler`]), so a wide
+/// The passes' film positions are stratified together ([`photonmap::util::sampler`]), so a wide
 /// footprint's variance would fall faster than any photon estimate's error.
 fn scored(i: usize) -> bool {
     let w = camera().width as usize;
@@ -217,7 +217,7 @@ fn error_falls_as_the_radius_schedule_predicts() {
             seed: 1000 + seed,
             show: Some(ShowMap::Global),
             progressive: progressive(ns[DOUBLINGS]),
-            aov: photonmap::aov::AovMode::None,
+            aov: photonmap::render::aov::AovMode::None,
             ..RenderSettings::default()
         };
         let mut sums = passes(&plane_under_light, &settings, 0..1);
@@ -315,7 +315,7 @@ fn plane_under_lamp() -> World {
     world.spawn(SurfaceBundle::new("plane", common::square(2.0, 0.0, true), grey));
     world.spawn((
         SurfaceBundle::new("lamp", common::square(LAMP_HALF, 1.0, false), grey),
-        photonmap::scene::Emissive {
+        photonmap::scene::components::Emissive {
             radiance: Spectrum::ONE,
         },
     ));
@@ -330,7 +330,7 @@ fn plane_under_lamp() -> World {
 /// The lamp's half-width in [`plane_under_lamp`], m.
 const LAMP_HALF: f32 = 0.5;
 
-/// Passes stratify together ([`photonmap::sampler`]): the mean of N passes of one shadow
+/// Passes stratify together ([`photonmap::util::sampler`]): the mean of N passes of one shadow
 /// ray each is far closer to the exact direct light than N independent shadow rays would
 /// be (σ/√N, σ measured from the single passes themselves), and unbiased.
 ///
@@ -353,7 +353,7 @@ fn passes_stratify_their_shadow_rays() {
             shadow_rays: 1,
             seed: 77 + seed,
             progressive: progressive(N),
-            aov: photonmap::aov::AovMode::None,
+            aov: photonmap::render::aov::AovMode::None,
             ..RenderSettings::default()
         };
         let mean = passes(&plane_under_lamp, &settings, 0..N).mean()[0].x as f64;

@@ -8,11 +8,11 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::photon::{Caustic, Global, MapLayout, StoredPhotons, flags};
-use photonmap::report::RenderStats;
-use photonmap::scene::{Camera, Light, Material, SurfaceBundle};
+use photonmap::photon::store::{Caustic, Global, MapLayout, StoredPhotons, flags};
+use photonmap::pipeline::settings::{Emission, RenderSettings};
+use photonmap::scene::components::{Camera, Light, Material, SurfaceBundle};
 use photonmap::scenes::{cornell_box, icosphere, quad};
-use photonmap::settings::{Emission, RenderSettings};
+use photonmap::util::report::RenderStats;
 
 /// Total power (sum of channels, W) of the photons of `M` on the floor (y ≈ 0, facing up)
 /// that pass `keep`, and the variance of that total as a sum of independent photons.

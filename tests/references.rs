@@ -15,9 +15,9 @@
 mod common;
 
 use bevy_ecs::prelude::*;
-use photonmap::film::Film;
-use photonmap::loader::load_gltf;
-use photonmap::settings::RenderSettings;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::render::film::Film;
+use photonmap::scene::loader::load_gltf;
 
 /// Largest overestimate of the global-map estimates final gathering reads (module docs).
 const GATHER_BIAS: f64 = 0.04;

@@ -2,8 +2,8 @@
 //! channel, for chromatic reflectances; and the survival probability is Jensen's max rule.
 
 use photonmap::Spectrum;
-use photonmap::rng::{Domain, Rng};
 use photonmap::systems::bounce::{InteractionRule, MaxPower, TotalPower};
+use photonmap::util::rng::{Domain, Rng};
 
 #[test]
 fn survival_probability_is_the_max_rule() {

@@ -11,11 +11,11 @@ mod gltf_writer;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::geometry::SceneGeometry;
-use photonmap::loader::load_gltf;
-use photonmap::scene::Material;
-use photonmap::settings::RenderSettings;
-use photonmap::texture::srgb_to_linear;
+use photonmap::geometry::bvh::SceneGeometry;
+use photonmap::materials::texture::srgb_to_linear;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::scene::components::Material;
+use photonmap::scene::loader::load_gltf;
 use serde_json::{Value, json};
 
 /// A 4 x 2 RGBA image: row 0 (top) red, green, blue, white; row 1 black, grey 128, the
@@ -155,7 +155,7 @@ fn geometry(v: &Value, name: &str) -> World {
 }
 
 /// The surface point where the ray from (x, y, 3) straight down −Z meets the scene.
-fn probe(geom: &SceneGeometry, x: f32, y: f32) -> Option<photonmap::geometry::SurfacePoint> {
+fn probe(geom: &SceneGeometry, x: f32, y: f32) -> Option<photonmap::geometry::bvh::SurfacePoint> {
     let hit = geom.intersect(Vec3::new(x, y, 3.0), -Vec3::Z, f32::INFINITY)?;
     Some(geom.surface_point(&hit))
 }
@@ -358,7 +358,7 @@ fn emissive_texels_set_the_radiance_and_the_power() {
     }
     let mean: Spectrum = TEXELS.iter().map(|t| srgb(*t)).sum::<Spectrum>() / 8.0;
     let want = mean * (std::f32::consts::PI * 4.0 * 2.0);
-    let lights = world.resource::<photonmap::lights::LightSet>();
+    let lights = world.resource::<photonmap::lights::emitter::LightSet>();
     let got = lights.power[0];
     assert!(
         ((got - want) / want).abs().max_element() < 0.01,

@@ -1,5 +1,5 @@
 //! Translucency: scattering volumes behind glass, photon-traced inside against the oracle
-//! at two optical thicknesses, and the dipole diffusion estimate ([`photonmap::subsurface`])
+//! at two optical thicknesses, and the dipole diffusion estimate ([`photonmap::render::subsurface`])
 //! against its closed form and against photon tracing on a slab where both apply.
 
 mod common;
@@ -7,13 +7,13 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Vec3};
 use photonmap::Spectrum;
-use photonmap::dipole::Dipole;
-use photonmap::effects::Effects;
-use photonmap::medium::Medium;
-use photonmap::scene::{Camera, Interior, Light, Material, SurfaceBundle};
+use photonmap::media::dipole::Dipole;
+use photonmap::media::medium::Medium;
+use photonmap::pipeline::settings::{RenderSettings, Translucency};
+use photonmap::render::subsurface::Subsurface;
+use photonmap::scene::components::{Camera, Interior, Light, Material, SurfaceBundle};
+use photonmap::scene::effects::Effects;
 use photonmap::scenes::cuboid;
-use photonmap::settings::{RenderSettings, Translucency};
-use photonmap::subsurface::Subsurface;
 
 const N: f32 = 1.5;
 /// Half the thick slab's width, m.
@@ -161,7 +161,7 @@ fn the_dipole_is_within_five_percent_of_photon_tracing_on_a_thick_slab() {
     // steep fluence under the surface is low at low density (measured on this slab, wider:
     // 4% low at 200 000 photons, 1.1% at 1 000 000 against a random walk's 0.558), so it
     // gets a dense map. The dipole is 1.2% above that random walk at normal incidence
-    // (the study in `photonmap::dipole`).
+    // (the study in `photonmap::media::dipole`).
     let medium = thick_medium();
     let render = |translucency| {
         let mut world = thick_slab(medium);
@@ -368,9 +368,9 @@ fn turning_the_translucency_effect_off_traces_the_volume_with_photons() {
     let render = |translucency, disable: bool| {
         let mut world = block_under_a_panel();
         if disable {
-            world.insert_resource(photonmap::effects::EffectOverrides {
+            world.insert_resource(photonmap::scene::effects::EffectOverrides {
                 force: Vec::new(),
-                disable: vec![photonmap::effects::EffectName::Translucency],
+                disable: vec![photonmap::scene::effects::EffectName::Translucency],
             });
         }
         let settings = RenderSettings {
@@ -405,7 +405,7 @@ fn the_dipole_leaves_out_volumes_it_cannot_model() {
             ..RenderSettings::default()
         };
         common::render(&mut world, settings);
-        let geom = world.resource::<photonmap::geometry::SceneGeometry>();
+        let geom = world.resource::<photonmap::geometry::bvh::SceneGeometry>();
         geom.volumes.diffusion(0).is_some()
     };
     assert!(dipole_of(&|_| {}));
@@ -417,7 +417,7 @@ fn the_dipole_leaves_out_volumes_it_cannot_model() {
     }));
     let set_block = |f: fn(&mut Material, &mut Interior)| {
         move |w: &mut World| {
-            let mut q = w.query::<(&photonmap::scene::Label, &mut Material, &mut Interior)>();
+            let mut q = w.query::<(&photonmap::scene::components::Label, &mut Material, &mut Interior)>();
             for (label, mut m, mut i) in q.iter_mut(w) {
                 if label.0 == "block" {
                     f(&mut m, &mut i);

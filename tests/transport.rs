@@ -23,11 +23,11 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::aov::{Aovs, PathClass};
-use photonmap::medium::Medium;
-use photonmap::scene::{Camera, Emissive, Label, Material, SurfaceBundle};
+use photonmap::media::medium::Medium;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::render::aov::{Aovs, PathClass};
+use photonmap::scene::components::{Camera, Emissive, Label, Material, SurfaceBundle};
 use photonmap::scenes::{cuboid, icosphere, quad};
-use photonmap::settings::RenderSettings;
 
 /// Independent seeds per method.
 const SEEDS: u64 = 4;
@@ -74,14 +74,14 @@ fn seeded_means<const N: usize>(seeds: u64, mut render: impl FnMut(u64) -> [f64;
     })
 }
 
-fn image_luminance(film: &photonmap::film::Film) -> f64 {
+fn image_luminance(film: &photonmap::render::film::Film) -> f64 {
     common::luminance(film.mean().as_dvec3())
 }
 
 /// Mean luminance of the whole image less the layers in `unpredicted`, then of each path
 /// class's layer (emission, direct, caustic, indirect, volume) of the render just made in
 /// `world`.
-fn luminances(world: &World, film: &photonmap::film::Film, unpredicted: &[PathClass]) -> [f64; 6] {
+fn luminances(world: &World, film: &photonmap::render::film::Film, unpredicted: &[PathClass]) -> [f64; 6] {
     let aovs = world.resource::<Aovs>();
     let mut out = [image_luminance(film); 6];
     for c in PathClass::ALL {
@@ -265,7 +265,7 @@ fn glossy_floor_and_wall(floor: Material) -> World {
 
 /// Rough metal: base 0.9, metallic 1, roughness 0.3 (α 0.09).
 fn rough_metal() -> Material {
-    Material::Rough(photonmap::glossy::MetalRough {
+    Material::Rough(photonmap::materials::glossy::MetalRough {
         base: Spectrum::splat(0.9),
         metallic: 1.0,
         alpha: 0.09,
@@ -277,7 +277,7 @@ fn rough_metal() -> Material {
 /// Rough plastic: a Lambertian base 0.6 under glTF's dielectric layer (F0 0.04, F90 1),
 /// roughness 0.4 (α 0.16): the diffuse and the GGX lobe in one material.
 fn rough_plastic() -> Material {
-    Material::Rough(photonmap::glossy::MetalRough {
+    Material::Rough(photonmap::materials::glossy::MetalRough {
         base: Spectrum::splat(0.6),
         metallic: 0.0,
         alpha: 0.16,
@@ -341,10 +341,10 @@ fn rough_glass_sphere() {
 /// metallic-roughness texture varies (0.3 and 0.6 by check): every pass reads the material
 /// per hit, the wall's gather rays the floor's glossy estimates.
 fn textured_floor() -> World {
-    use photonmap::scene::VertexAttributes;
-    use photonmap::texture::{
+    use photonmap::materials::texture::{
         Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap, uv_transform,
     };
+    use photonmap::scene::components::VertexAttributes;
     let mut world = mixed_floor_and_wall();
     let floor = labelled(&mut world, "floor");
     let mesh = common::square(2.0, 0.0, true);
@@ -421,8 +421,8 @@ fn textured_glossy_floor() {
 /// by each triangle's power and photons carry L(y) per channel, against the oracle's
 /// power-sampled next-event estimation and the emitter seen through the floor's mirror.
 fn textured_light() -> World {
-    use photonmap::scene::{Emissive, VertexAttributes};
-    use photonmap::texture::{Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap};
+    use photonmap::materials::texture::{Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap};
+    use photonmap::scene::components::{Emissive, VertexAttributes};
     let mut world = mixed_floor_and_wall();
     let light = labelled(&mut world, "light");
     let mesh = common::square(0.3, 1.0, false);

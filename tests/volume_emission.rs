@@ -8,12 +8,12 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::{Quat, Vec3};
 use photonmap::Spectrum;
-use photonmap::emission::emitted_photons;
-use photonmap::lights::LightSet;
-use photonmap::photon::{Global, PhotonRays};
-use photonmap::scene::{Camera, Emissive, Interior, Material, SurfaceBundle};
+use photonmap::lights::emitter::LightSet;
+use photonmap::photon::emission::emitted_photons;
+use photonmap::photon::store::{Global, PhotonRays};
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::scene::components::{Camera, Emissive, Interior, Material, SurfaceBundle};
 use photonmap::scenes::cuboid;
-use photonmap::settings::RenderSettings;
 
 /// Emission ε of the test volumes, W/(m³ sr).
 const GLOW: Spectrum = Spectrum::new(2.0, 3.0, 4.0);
@@ -22,7 +22,7 @@ const GLOW: Spectrum = Spectrum::new(2.0, 3.0, 4.0);
 /// reflection), absorbing `sigma_a` and scattering `sigma_s`, 1/m.
 fn glowing(
     name: &str,
-    mesh: photonmap::scene::TriangleMesh,
+    mesh: photonmap::scene::components::TriangleMesh,
     sigma_a: Spectrum,
     sigma_s: Spectrum,
 ) -> (SurfaceBundle, Interior) {
@@ -200,7 +200,7 @@ fn a_glowing_scattering_block_in_a_box_agrees_with_the_oracle() {
     // without the correction); the march divides by the ball's share inside the planes
     // the segment starts and ends on. What is left is the density's gradient across the
     // ball (its kept part's centroid is up to 3r/8 off its centre): bounded at 2.5%.
-    use photonmap::aov::PathClass;
+    use photonmap::render::aov::PathClass;
     let settings = RenderSettings {
         global_photons: 400_000,
         caustic_photons: 400_000,
@@ -230,7 +230,7 @@ fn a_light_inside_a_scattering_block_agrees_with_the_oracle() {
     // not store their first collision (a glowing volume's do: no shadow ray samples it).
     // The volume layer is bounded as in the glowing block's test (the density falls
     // towards the faces here: 1.9% high measured, 2.5% allowed).
-    use photonmap::aov::PathClass;
+    use photonmap::render::aov::PathClass;
     let build = || {
         let mut world = box_with_block(Spectrum::ZERO);
         world.spawn((

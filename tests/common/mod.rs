@@ -6,13 +6,13 @@ use std::path::PathBuf;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use photonmap::Spectrum;
-use photonmap::aov::Aovs;
-use photonmap::film::{Film, OutputPaths};
-use photonmap::pipeline::{prepare_world, render_schedule, run};
-use photonmap::report::Progress;
-use photonmap::report::RenderStats;
-use photonmap::scene::{Camera, TriangleMesh};
-use photonmap::settings::{Method, RenderSettings};
+use photonmap::pipeline::schedule::{prepare_world, render_schedule, run};
+use photonmap::pipeline::settings::{Method, RenderSettings};
+use photonmap::render::aov::Aovs;
+use photonmap::render::film::{Film, OutputPaths};
+use photonmap::scene::components::{Camera, TriangleMesh};
+use photonmap::util::report::Progress;
+use photonmap::util::report::RenderStats;
 
 /// Runs the default schedule on `world` with `settings` and `threads`, no files written.
 pub fn render_threads(world: &mut World, settings: RenderSettings, threads: Option<usize>) -> Film {
@@ -110,7 +110,7 @@ pub fn render(world: &mut World, settings: RenderSettings) -> Film {
 /// Despawns every mirror and glass mesh (the default box then has diffuse surfaces only).
 pub fn remove_specular(world: &mut World) {
     let specular: Vec<Entity> = world
-        .query::<(Entity, &photonmap::scene::Material)>()
+        .query::<(Entity, &photonmap::scene::components::Material)>()
         .iter(world)
         .filter(|(_, m)| m.is_specular())
         .map(|(e, _)| e)
@@ -145,14 +145,14 @@ pub fn agrees(name: &str, build: impl Fn() -> World, settings: RenderSettings, s
 }
 
 /// [`agrees`] on the images less the layers `less` (a bias the caller bounds itself);
-/// returns the luminance of every [`photonmap::aov::PathClass`] layer's mean, photon
+/// returns the luminance of every [`photonmap::render::aov::PathClass`] layer's mean, photon
 /// mapping then the oracle.
 pub fn agrees_less(
     name: &str,
     build: impl Fn() -> World,
     settings: RenderSettings,
     spp: u32,
-    less: &[photonmap::aov::PathClass],
+    less: &[photonmap::render::aov::PathClass],
 ) -> ([f64; 5], [f64; 5]) {
     agrees_in(name, build, settings, spp, false, less)
 }
@@ -168,7 +168,7 @@ pub fn agrees_per_channel(name: &str, build: impl Fn() -> World, settings: Rende
 /// The volume layer's luminance, photon mapping over the oracle (the layer means
 /// [`agrees_less`] returns), within `tol` of 1 (a bias the caller states).
 pub fn volume_layer_within(pm: &[f64; 5], pt: &[f64; 5], tol: f64) {
-    let v = photonmap::aov::PathClass::Volume as usize;
+    let v = photonmap::render::aov::PathClass::Volume as usize;
     let ratio = pm[v] / pt[v];
     eprintln!("volume layer: photon mapping / oracle = {ratio:.4}");
     assert!(
@@ -186,9 +186,9 @@ fn agrees_in(
     settings: RenderSettings,
     spp: u32,
     per_channel: bool,
-    less: &[photonmap::aov::PathClass],
+    less: &[photonmap::render::aov::PathClass],
 ) -> ([f64; 5], [f64; 5]) {
-    use photonmap::aov::{Aovs, PathClass};
+    use photonmap::render::aov::{Aovs, PathClass};
     // Each layer's mean luminance, and the image less the layers in `less`.
     let layers = |aovs: &Aovs| PathClass::ALL.map(|c| luminance(aovs.class(c).mean().as_dvec3()));
     let without = |pixels: &[Spectrum], aovs: &Aovs| -> Vec<Spectrum> {
@@ -265,7 +265,7 @@ fn agrees_in(
 /// A world holding a grey (albedo 0.5) box from −1 to 1 m, lit by a square lamp of
 /// half-width `half` m and radiance `radiance` facing down just under its ceiling.
 pub fn grey_room_with_lamp(half: f32, radiance: f32) -> World {
-    use photonmap::scene::{Emissive, Material, SurfaceBundle};
+    use photonmap::scene::components::{Emissive, Material, SurfaceBundle};
     let mut world = World::new();
     let grey = Material::Diffuse {
         albedo: Spectrum::splat(0.5),

@@ -1,0 +1,647 @@
+//! The `photonmap` command line.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+use serde::Serialize;
+
+use crate::photon::estimate::{Estimate, Filter};
+use crate::photon::kdtree::PhotonMap;
+use crate::photon::store::{Caustic, Global, Volume};
+use crate::pipeline::schedule::render_scene;
+use crate::pipeline::settings::{Interaction, Method, RenderSettings, ShowMap};
+use crate::render::aov::AovMode;
+use crate::render::film::{Film, OutputPaths};
+use crate::scene::effects::{EffectName, EffectOverrides};
+use crate::util::error::{Error, Result};
+use crate::util::report::{Progress, RenderStats, Stage, StageTimes};
+
+/// photonmap: two-pass photon mapping (Jensen) on a bevy_ecs schedule.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a glTF scene (or the embedded Cornell box) to EXR and PNG.
+    Render(Box<RenderArgs>),
+    /// Measure what accuracy costs: render parameter variations, score each against a
+    /// reference, write DIR/sweep.csv and DIR/sweep.png (relMSE against seconds).
+    Sweep(crate::app::sweep::SweepArgs),
+    /// Add the pass sums of a progressive render's parts (`render --only I..J`, in any
+    /// order, from any machines) into one image, bit-identical to rendering all passes.
+    Merge(MergeArgs),
+    /// List the project's scenes (`render --scene NAME`): name, source and what each shows.
+    Scenes,
+    /// Render on a cluster: progressive passes as a batch job array, merged by a job that
+    /// depends on it.
+    #[command(subcommand)]
+    Farm(FarmCommand),
+    /// Write one of the project's Rust-built scenes as glTF (`.gltf` and `.bin`): how the
+    /// files under `scenes/` are made.
+    Export(ExportArgs),
+}
+
+/// Batch systems `photonmap farm` submits to.
+#[derive(Subcommand, Debug)]
+pub enum FarmCommand {
+    /// Slurm: `sbatch` a job array of `render --only` tasks and a merge job (`afterany`).
+    Slurm(crate::app::farm::SlurmArgs),
+}
+
+/// Arguments of `photonmap export`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ExportArgs {
+    /// The scene (`photonmap scenes` lists them; those with a Rust builder).
+    #[arg(long = "scene", value_name = "NAME")]
+    pub scene: String,
+    /// The `.gltf` to write (its `.bin` beside it).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// Arguments of `photonmap merge`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// Part files (`.sums`), each written by `render --progressive --only I..J`.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Linear float EXR output.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// sRGB PNG preview [default: the EXR path with .png].
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// JSON report summing the parts' stage times (each part's `--report`, read from the
+    /// part's path with `.json`).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+}
+
+/// Parses `I..J` (half-open).
+fn parse_range(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (i, j) = s.split_once("..").ok_or_else(|| format!("{s}: expected I..J"))?;
+    let n = |x: &str| x.trim().parse::<u32>().map_err(|e| format!("{s}: {e}"));
+    Ok((n(i)?, n(j)?))
+}
+
+/// `photonmap merge`.
+pub fn merge(args: &MergeArgs) -> Result<()> {
+    let (header, sums) = crate::progressive::passes::merge_parts(&args.parts)?;
+    let mut film = Film::new(header.width, header.height);
+    film.pixels = sums.mean();
+    crate::render::aov::write_exr(&args.output, &film, sums.aovs().as_ref())?;
+    let png = args
+        .png
+        .clone()
+        .unwrap_or_else(|| args.output.with_extension("png"));
+    film.write_png(&png)?;
+    if let Some(path) = &args.report {
+        merged_report(&args.parts, &header, path)?;
+    }
+    eprintln!(
+        "merged {} parts: passes 0..{} of {} -> {} and {}",
+        args.parts.len(),
+        header.passes[1],
+        header.scene,
+        args.output.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+/// Writes the report of a merge: the parts' stage times summed by stage (each part's
+/// report is its `.sums` path with `.json`), their total, and the parts whose report is
+/// missing.
+fn merged_report(
+    parts: &[PathBuf],
+    header: &crate::progressive::passes::PartHeader,
+    path: &std::path::Path,
+) -> Result<()> {
+    let mut stages: Vec<(String, f64)> = Vec::new();
+    let (mut total, mut missing) = (0.0f64, Vec::new());
+    for part in parts {
+        let report = part.with_extension("json");
+        let Some(json) = std::fs::read(&report)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        else {
+            missing.push(report.display().to_string());
+            continue;
+        };
+        total += json["total_seconds"].as_f64().unwrap_or(0.0);
+        for s in json["stages"].as_array().into_iter().flatten() {
+            let (Some(name), Some(secs)) = (s[0].as_str(), s[1].as_f64()) else {
+                continue;
+            };
+            match stages.iter_mut().find(|(n, _)| n == name) {
+                Some((_, t)) => *t += secs,
+                None => stages.push((name.to_string(), secs)),
+            }
+        }
+    }
+    let out = serde_json::json!({
+        "scene": header.scene,
+        "passes": header.passes,
+        "parts": parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "stages": stages,
+        "total_seconds": total,
+        "missing_reports": missing,
+    });
+    let text = serde_json::to_string_pretty(&out).map_err(|e| Error::Settings(e.to_string()))?;
+    std::fs::write(path, text).map_err(|e| Error::output(path, e))
+}
+
+/// Arguments of `photonmap render`. Defaults render the shared 256x256 scenes in well under
+/// a minute on 2 cores.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// glTF 2.0 scene; without it, the embedded Cornell box with a chrome and a glass sphere.
+    pub scene: Option<PathBuf>,
+    /// One of the project's scenes by name instead of a file (`photonmap scenes` lists them).
+    #[arg(long = "scene", value_name = "NAME", conflicts_with = "scene")]
+    pub scene_name: Option<String>,
+    /// The settings the scene file proposes (read from it before the render).
+    #[arg(skip)]
+    pub scene_defaults: crate::scene::loader::SceneDefaults,
+    /// Linear float EXR output.
+    #[arg(short, long, default_value = "photonmap.exr")]
+    pub output: PathBuf,
+    /// sRGB PNG preview [default: the EXR path with .png].
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Light-transport algorithm: photon mapping, or the path-tracing oracle (unbiased; only
+    /// --spp, --seed and --threads apply; cannot see caustics of point, spot or directional
+    /// lights).
+    #[arg(long, value_enum, default_value_t = Method::Photon)]
+    pub method: Method,
+    /// Photons for the global map [default: the scene file's `extras.render.photons`, else
+    /// 200000].
+    #[arg(long)]
+    pub photons: Option<u32>,
+    /// Photons for the caustic map (aimed at specular objects) [default: the scene's, else
+    /// 500000].
+    #[arg(long)]
+    pub caustic_photons: Option<u32>,
+    /// Most volume photons a photon pass keeps; past it the store is thinned without bias
+    /// (each photon kept with probability 1/2, twice its power).
+    #[arg(long, default_value_t = RenderSettings::default().max_volume_photons)]
+    pub max_volume_photons: u32,
+    /// Camera samples the render stage holds at a time (bounds its memory; the image does
+    /// not depend on it).
+    #[arg(long, default_value_t = RenderSettings::default().tile_samples)]
+    pub tile_samples: u32,
+    /// Photons per global-map estimate (k nearest) [default: the scene's, else 50].
+    #[arg(long)]
+    pub k: Option<u32>,
+    /// Photons per caustic-map estimate [default: the scene's, else 60].
+    #[arg(long)]
+    pub k_caustic: Option<u32>,
+    /// Maximum estimate radius, as a fraction of the scene's bounding-sphere radius
+    /// [default: the scene's, else 0.1].
+    #[arg(long, value_name = "FRACTION")]
+    pub max_radius: Option<f32>,
+    /// Final-gather rays per diffuse camera hit.
+    #[arg(long, default_value_t = RenderSettings::default().gather_rays)]
+    pub gather_rays: u32,
+    /// Final gathering reads irradiance precomputed at every n-th global photon; 0 = full
+    /// k-NN estimate at every gather hit.
+    #[arg(long, default_value_t = RenderSettings::default().irradiance_stride)]
+    pub precompute_every: u32,
+    /// Camera samples per pixel.
+    #[arg(long, default_value_t = RenderSettings::default().spp)]
+    pub spp: u32,
+    /// Shadow rays per area light per shading point.
+    #[arg(long, default_value_t = RenderSettings::default().shadow_rays)]
+    pub shadow_rays: u32,
+    /// Filter of the caustic estimate.
+    #[arg(long, value_enum, default_value_t = Filter::Cone)]
+    pub filter: Filter,
+    /// Photons the caustic estimate counts.
+    #[arg(long, value_enum, default_value_t = Estimate::Sphere)]
+    pub caustic_estimate: Estimate,
+    /// Photons the global estimate counts (final gathering); the disk keeps photons on the
+    /// far side of thin walls out of the estimate.
+    #[arg(long, value_enum, default_value_t = Estimate::Disk)]
+    pub global_estimate: Estimate,
+    /// Russian-roulette rule of the photon bounce.
+    #[arg(long, value_enum, default_value_t = Interaction::Max)]
+    pub interaction: Interaction,
+    /// Debug view: a map's radiance estimate at the first diffuse hit.
+    #[arg(long, value_enum)]
+    pub show: Option<ShowMap>,
+    /// Progressive photon mapping (Knaus & Zwicker): `--passes` passes, each with photons
+    /// and camera samples of its own (`--photons`, `--spp` a pass) and fixed-radius
+    /// estimates that shrink pass by pass; the image is their mean.
+    #[arg(long)]
+    pub progressive: bool,
+    /// Passes of a progressive render.
+    #[arg(long, default_value_t = crate::progressive::passes::Progressive::default().passes, requires = "progressive")]
+    pub passes: u32,
+    /// Render only passes I to J−1 of the `--passes` and write their sums beside the EXR
+    /// (`OUTPUT.sums`) for `photonmap merge`.
+    #[arg(long, value_name = "I..J", value_parser = parse_range, requires = "progressive")]
+    pub only: Option<(u32, u32)>,
+    /// α of the surface radius schedule r²ᵢ₊₁ = r²ᵢ (i + α)/(i + 1).
+    #[arg(long, default_value_t = crate::progressive::passes::Progressive::default().alpha, requires = "progressive")]
+    pub alpha: f64,
+    /// α of the volume radius schedule (on r³).
+    #[arg(long, default_value_t = crate::progressive::passes::Progressive::default().alpha_volume, requires = "progressive")]
+    pub alpha_volume: f64,
+    /// Layers written beside the beauty in the EXR: all (emission, direct, caustic,
+    /// indirect, volume, albedo, normal, depth, variance, samples) or none.
+    #[arg(long, value_enum, default_value_t = AovMode::All)]
+    pub aov: AovMode,
+    /// Every photon and camera path carries one wavelength from its start (spectral
+    /// transport everywhere, not only past dispersive glass): to compare with RGB.
+    #[arg(long)]
+    pub spectral_everywhere: bool,
+    /// Every path that takes one wavelength takes this one, nm (a monochromatic render of
+    /// where that wavelength goes, 360-830).
+    #[arg(long, value_name = "NM")]
+    pub wavelength: Option<f32>,
+    /// How scattering volumes under smooth glass-like boundaries are rendered: the dipole
+    /// diffusion estimate where it applies (auto), photon tracing inside, or the dipole.
+    #[arg(long, value_enum, default_value_t = crate::pipeline::settings::Translucency::Auto)]
+    pub translucency: crate::pipeline::settings::Translucency,
+    /// Under auto translucency, the dipole takes a volume whose mean chord spans at least
+    /// this many reduced mean free paths.
+    #[arg(long, default_value_t = RenderSettings::default().dipole_thickness)]
+    pub dipole_thickness: f32,
+    /// Turn an effect on whatever the scene analysis says (repeatable).
+    #[arg(long, value_enum)]
+    pub force_effect: Vec<EffectName>,
+    /// Turn an effect off whatever the scene analysis says (repeatable; wins over force).
+    #[arg(long, value_enum)]
+    pub disable_effect: Vec<EffectName>,
+    /// Render for about this many seconds: progressive passes until the budget is spent,
+    /// each of 4 spp with 4 gather rays and the photons given, shrunk if a pass would exceed 1/8 of the budget
+    /// (a calibrated cost model; the choice is printed and reported). With `--progressive`:
+    /// passes of the knobs given. With `--single-pass` (or `--method path`): photons,
+    /// gather rays and spp of one pass picked to fit.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_budget: Option<f64>,
+    /// Refuse a scene file that asks for something photonmap does not render (the
+    /// `not rendered` notes: textures, ignored extensions, animations, …) instead of
+    /// rendering without it.
+    #[arg(long)]
+    pub strict: bool,
+    /// With `--time-budget`: plan one pass instead of progressive passes.
+    #[arg(long, requires = "time_budget", conflicts_with = "progressive")]
+    pub single_pass: bool,
+    /// `photonmap sweep` CSV to fit the error model the one-pass budget planner minimises.
+    #[arg(long, value_name = "CSV", requires = "single_pass")]
+    pub sweep_data: Option<PathBuf>,
+    /// Seed of every random number (same seed, same image, any thread count).
+    #[arg(long, default_value_t = RenderSettings::default().seed)]
+    pub seed: u64,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write a JSON report: stage times, photon counts, bytes per photon, settings, seed.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// No progress bars or summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+impl RenderArgs {
+    /// The render settings these arguments ask for.
+    pub fn settings(&self) -> RenderSettings {
+        let (d, scene) = (RenderSettings::default(), &self.scene_defaults);
+        RenderSettings {
+            method: self.method,
+            global_photons: self.photons.or(scene.photons).unwrap_or(d.global_photons),
+            caustic_photons: self
+                .caustic_photons
+                .or(scene.caustic_photons)
+                .unwrap_or(d.caustic_photons),
+            max_volume_photons: self.max_volume_photons,
+            tile_samples: self.tile_samples,
+            k_global: self.k.or(scene.k).unwrap_or(d.k_global),
+            k_caustic: self.k_caustic.or(scene.k_caustic).unwrap_or(d.k_caustic),
+            max_radius: self.max_radius.or(scene.max_radius).unwrap_or(d.max_radius),
+            gather_rays: self.gather_rays,
+            irradiance_stride: self.precompute_every,
+            spp: self.spp,
+            shadow_rays: self.shadow_rays,
+            seed: self.seed,
+            filter: self.filter,
+            caustic_estimate: self.caustic_estimate,
+            global_estimate: self.global_estimate,
+            interaction: self.interaction,
+            show: self.show,
+            aov: self.aov,
+            spectral_everywhere: self.spectral_everywhere,
+            translucency: self.translucency,
+            dipole_thickness: self.dipole_thickness,
+            wavelengths: self.wavelength.map_or(
+                crate::util::spectral::WavelengthSampling::Visible,
+                crate::util::spectral::WavelengthSampling::Fixed,
+            ),
+            progressive: self
+                .progressive
+                .then_some(crate::progressive::passes::Progressive {
+                    // Under a time budget the budget decides how many passes run.
+                    passes: if self.time_budget.is_some() {
+                        crate::progressive::passes::UNBOUNDED_PASSES
+                    } else {
+                        self.passes
+                    },
+                    only: self.only,
+                    time_budget: self.time_budget,
+                    alpha: self.alpha,
+                    alpha_volume: self.alpha_volume,
+                }),
+            ..RenderSettings::default()
+        }
+    }
+}
+
+/// The `--report` JSON.
+#[derive(Serialize)]
+pub struct Report {
+    /// Scene file, or "embedded:cornell-box".
+    pub scene: String,
+    /// Wall time of every stage, s.
+    pub stages: Vec<(String, f64)>,
+    /// Wall time of the whole render including loading, s.
+    pub total_seconds: f64,
+    /// Counters of the photon passes and the effects that ran.
+    pub stats: RenderStats,
+    /// Each balanced map: name, photons, bytes held.
+    pub maps: Vec<(String, usize, usize)>,
+    /// Knobs used (the seed among them).
+    pub settings: RenderSettings,
+    /// Worker threads.
+    pub threads: usize,
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// Mean radiance of the image, W/(m² sr), RGB.
+    pub mean_radiance: [f32; 3],
+    /// What `--time-budget` chose, and why.
+    pub budget: Option<crate::app::budget::BudgetPlan>,
+    /// `--method path`: camera samples per pixel per second of the path-tracing stage.
+    pub spp_per_second: Option<f64>,
+    /// World position of the render-space origin (the camera), m.
+    pub render_origin: [f64; 3],
+    /// Camera samples dropped for a non-finite channel.
+    pub non_finite_samples: u64,
+    /// A progressive render's passes: each one's time and radii.
+    pub progressive: Option<crate::progressive::passes::ProgressiveReport>,
+    /// What the scene file asks for that is not rendered (textures, roughness, …).
+    pub scene_notes: Vec<String>,
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(mut args) => {
+            if let Some(name) = args.scene_name.take() {
+                let entry = crate::scenes::find(&name).ok_or_else(|| {
+                    let names: Vec<&str> = crate::scenes::registry().iter().map(|e| e.name).collect();
+                    Error::Settings(format!(
+                        "--scene {name}: no such scene (photonmap scenes lists {})",
+                        names.join(", ")
+                    ))
+                })?;
+                args.scene = entry.path();
+            }
+            if let Some(path) = &args.scene {
+                args.scene_defaults = crate::scene::loader::scene_defaults(path);
+            }
+            render(&args)
+        }
+        Command::Sweep(args) => crate::app::sweep::sweep(&args),
+        Command::Merge(args) => merge(&args),
+        Command::Farm(FarmCommand::Slurm(args)) => crate::app::farm::slurm(&args),
+        Command::Export(args) => {
+            let entry = crate::scenes::find(&args.scene)
+                .filter(|e| e.build.is_some())
+                .ok_or_else(|| {
+                    Error::Settings(format!("--scene {}: no scene with a Rust builder", args.scene))
+                })?;
+            let mut world = bevy_ecs::world::World::new();
+            (entry.build.expect("filtered"))(&mut world);
+            crate::scene::export::write_gltf(&mut world, &args.output, &entry.defaults)
+        }
+        Command::Scenes => {
+            for e in crate::scenes::registry() {
+                let source = e
+                    .path()
+                    .map_or("embedded (Rust builder)".to_string(), |p| p.display().to_string());
+                println!("{:<16} {}\n{:<16} {source}", e.name, e.about, "");
+            }
+            Ok(())
+        }
+    }
+}
+
+/// `photonmap render`.
+pub fn render(args: &RenderArgs) -> Result<()> {
+    let start = Instant::now();
+    let mut settings = args.settings();
+    settings.validate()?;
+    let overrides = EffectOverrides {
+        force: args.force_effect.clone(),
+        disable: args.disable_effect.clone(),
+    };
+    if let (true, Some(path)) = (args.strict, args.scene.as_deref()) {
+        let notes = crate::scene::loader::load_gltf(path, &mut bevy_ecs::world::World::new())?.notes;
+        if !notes.is_empty() {
+            return Err(Error::Scene {
+                path: path.to_path_buf(),
+                reason: format!("--strict: not rendered: {}", notes.join("; ")),
+            });
+        }
+    }
+    if let Some(seconds) = args.time_budget
+        && !(seconds.is_finite() && seconds > 0.0)
+    {
+        return Err(Error::Settings(format!(
+            "--time-budget {seconds}: must be a positive number of seconds"
+        )));
+    }
+    // With --progressive the budget bounds the passes of the knobs given
+    // (`Progressive::time_budget`); else the planner sizes progressive passes (the
+    // default) or, with --single-pass or the oracle, one pass.
+    let budget = match args.time_budget.filter(|_| !args.progressive) {
+        Some(seconds) => {
+            let model = match &args.sweep_data {
+                Some(csv) => crate::app::budget::ErrorModel::from_sweep_csv(csv)?,
+                None => crate::app::budget::ErrorModel::default(),
+            };
+            let plan = if args.single_pass || settings.method == Method::Path {
+                crate::app::budget::plan(
+                    args.scene.as_deref(),
+                    &settings,
+                    seconds,
+                    model,
+                    &overrides,
+                    args.threads,
+                )?
+            } else {
+                crate::app::budget::plan_progressive(
+                    args.scene.as_deref(),
+                    &settings,
+                    seconds,
+                    &overrides,
+                    args.threads,
+                )?
+            };
+            if !args.quiet {
+                let s = &plan.settings;
+                let passes = match &s.progressive {
+                    Some(_) => "progressive passes of ",
+                    None => "",
+                };
+                eprintln!(
+                    "time budget {seconds} s: {passes}{} + {} photons, {} gather rays, {} spp (predicted {:.1} s after {:.1} s of calibration, relMSE {:.2e})",
+                    s.global_photons,
+                    s.caustic_photons,
+                    s.gather_rays,
+                    s.spp,
+                    plan.predicted_seconds,
+                    plan.calibration_seconds,
+                    plan.predicted_relmse
+                );
+            }
+            settings = plan.settings.clone();
+            Some(plan)
+        }
+        None => None,
+    };
+    for p in std::iter::once(&args.output)
+        .chain(args.png.as_ref())
+        .chain(args.report.as_ref())
+    {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(d) = dir.filter(|d| !d.is_dir()) {
+            return Err(Error::output(p, format!("folder {} does not exist", d.display())));
+        }
+    }
+    let png = args
+        .png
+        .clone()
+        .unwrap_or_else(|| args.output.with_extension("png"));
+    let world = render_scene(
+        args.scene.as_deref(),
+        &settings,
+        overrides,
+        OutputPaths {
+            exr: Some(args.output.clone()),
+            png: Some(png.clone()),
+        },
+        Progress { enabled: !args.quiet },
+        args.threads,
+    )?;
+    let total = start.elapsed().as_secs_f64();
+
+    let film = world.resource::<Film>();
+    let times = world.resource::<StageTimes>();
+    let mut maps = Vec::new();
+    if let Some(m) = world.get_resource::<PhotonMap<Global>>() {
+        maps.push(("global".to_string(), m.len(), m.bytes()));
+    }
+    if let Some(m) = world.get_resource::<PhotonMap<Caustic>>() {
+        maps.push(("caustic".to_string(), m.len(), m.bytes()));
+    }
+    if let Some(m) = world.get_resource::<PhotonMap<Volume>>() {
+        maps.push(("volume".to_string(), m.len(), m.bytes()));
+    }
+    let mean = film.mean();
+    let spp_per_second = times
+        .get(Stage::PathTrace)
+        .filter(|t| *t > 0.0)
+        .map(|t| settings.spp as f64 / t);
+    let non_finite_samples = world.resource::<RenderStats>().non_finite_samples;
+    let report = Report {
+        scene: args
+            .scene
+            .as_ref()
+            .map_or("embedded:cornell-box".to_string(), |p| p.display().to_string()),
+        stages: times.stages.clone(),
+        total_seconds: total,
+        stats: world.resource::<RenderStats>().clone(),
+        maps,
+        settings,
+        threads: args.threads.unwrap_or_else(rayon::current_num_threads),
+        width: film.width,
+        height: film.height,
+        mean_radiance: mean.to_array(),
+        budget,
+        spp_per_second,
+        render_origin: world
+            .get_resource::<crate::scene::components::RenderOrigin>()
+            .map_or([0.0; 3], |o| o.0.to_array()),
+        non_finite_samples,
+        progressive: world
+            .get_resource::<crate::progressive::passes::ProgressiveReport>()
+            .cloned(),
+        scene_notes: world
+            .get_resource::<crate::scene::loader::SceneNotes>()
+            .map_or_else(Vec::new, |n| n.0.clone()),
+    };
+    if !args.quiet {
+        for (name, secs) in &report.stages {
+            eprintln!("{name:>24} {secs:8.3} s");
+        }
+        for (name, n, bytes) in &report.maps {
+            let per = *bytes as f64 / (*n).max(1) as f64;
+            eprintln!(
+                "{:>24} {n} photons, {bytes} B ({per:.2} B a photon)",
+                format!("{name} map")
+            );
+        }
+        for (name, why) in &report.stats.effects {
+            eprintln!("{name:>24} {why}");
+        }
+        if let Some(rate) = report.spp_per_second {
+            eprintln!(
+                "{:>24} {rate:.2} spp/s ({} spp)",
+                "path tracing", report.settings.spp
+            );
+        }
+        for n in &report.scene_notes {
+            eprintln!("{:>24} {n}", "not rendered");
+        }
+        if report.non_finite_samples > 0 {
+            eprintln!(
+                "{:>24} {} samples dropped for a NaN, infinite or negative value",
+                "warning", report.non_finite_samples
+            );
+        }
+        for (map, n) in report.stats.non_finite_photons.iter().filter(|(_, n)| *n > 0) {
+            eprintln!(
+                "{:>24} {n} {map} photons ended for a NaN, infinite or negative power",
+                "warning"
+            );
+        }
+        if let Some(v) = &report.stats.first_invalid {
+            eprintln!("{:>24} first: {} {:?}, {:?}", "warning", v.kind, v.at, v.value);
+            for step in &v.path {
+                eprintln!("{:>24}   {step}", "");
+            }
+        }
+        eprintln!(
+            "{:>24} {total:8.3} s -> {} and {}",
+            "total",
+            args.output.display(),
+            png.display()
+        );
+    }
+    if let Some(path) = &args.report {
+        let json = serde_json::to_string_pretty(&report).map_err(|e| Error::output(path, e))?;
+        std::fs::write(path, json).map_err(|e| Error::output(path, e))?;
+    }
+    Ok(())
+}

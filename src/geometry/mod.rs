@@ -1,0 +1,4 @@
+//! TODO
+
+pub mod bvh;
+pub mod triangle;

@@ -1,0 +1,4 @@
+//! TODO
+
+pub mod emitter;
+pub mod projection;

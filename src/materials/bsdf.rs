@@ -1,0 +1,381 @@
+//! Scattering at surfaces: the material model and the specular laws (reflection, Snell
+//! refraction, unpolarised Fresnel reflectance). Directions point away from the surface.
+
+use bevy_ecs::prelude::Component;
+use glam::Vec3;
+
+use crate::Spectrum;
+use crate::materials::glossy::{GlossyLobe, GlossySample, MetalRough, RoughDielectric};
+use crate::util::math::Frame;
+
+/// How a surface scatters light. Parameters are validated at load; hot code trusts them.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub enum Material {
+    /// Lambertian reflector on both sides; `albedo` in [0, 1] per channel.
+    Diffuse {
+        /// Hemispherical reflectance ρ.
+        albedo: Spectrum,
+    },
+    /// The seed's surface: Lambertian reflection with coefficient `diffuse` and perfect
+    /// mirror reflection with coefficient `specular` on both sides, `diffuse + specular`
+    /// at most 1 per channel. Photons choose between the two (or absorption) by the
+    /// three-way Russian roulette of [`crate::systems::bounce::InteractionRule::choose`].
+    Mixed {
+        /// Diffuse (Lambertian) reflectance d.
+        diffuse: Spectrum,
+        /// Specular (mirror) reflectance s.
+        specular: Spectrum,
+    },
+    /// Perfect specular reflector on both sides, constant `reflectance` (no Fresnel term).
+    Mirror {
+        /// Reflectance per channel, in [0, 1].
+        reflectance: Spectrum,
+    },
+    /// Smooth dielectric interface of a closed solid; the normal side is outside (ior 1).
+    Glass {
+        /// Index of refraction inside, > 0.
+        ior: f32,
+        /// Beer-Lambert absorption coefficient inside, 1/m per channel
+        /// (KHR_materials_volume: -ln(attenuationColor) / attenuationDistance).
+        absorption: Spectrum,
+    },
+    /// The glTF metallic-roughness BRDF with a GGX lobe ([`MetalRough`]): glossy metal, or
+    /// a Lambertian base under a rough dielectric layer; reflects on both sides.
+    Rough(MetalRough),
+    /// Rough dielectric interface of a closed solid (Walter et al. 2007, [`RoughDielectric`]);
+    /// the normal side is outside (ior 1).
+    RoughGlass {
+        /// Index of refraction inside, > 0.
+        ior: f32,
+        /// GGX width α = roughness², in (0, 1].
+        alpha: f32,
+        /// Beer-Lambert absorption coefficient inside, 1/m per channel.
+        absorption: Spectrum,
+    },
+}
+
+impl Material {
+    /// Lambertian reflectance (zero for specular and glossy materials).
+    #[inline]
+    pub fn diffuse_albedo(&self) -> Spectrum {
+        match *self {
+            Material::Diffuse { albedo } => albedo,
+            Material::Mixed { diffuse, .. } => diffuse,
+            _ => Spectrum::ZERO,
+        }
+    }
+
+    /// The albedo AOV's value seen from `cos_o` (shading cosine of the viewer): the
+    /// Lambertian reflectance, a glossy BRDF's directional albedo, 1 for rough glass.
+    pub fn albedo(&self, cos_o: f32) -> Spectrum {
+        match *self {
+            Material::Rough(b) => {
+                let (d, s) = b.lobe_albedos(cos_o);
+                d + s
+            }
+            Material::RoughGlass { .. } => Spectrum::ONE,
+            m => m.diffuse_albedo(),
+        }
+    }
+
+    /// True for mirror and glass: surfaces with only delta lobes, that never store photons.
+    #[inline]
+    pub fn is_specular(&self) -> bool {
+        matches!(self, Material::Mirror { .. } | Material::Glass { .. })
+    }
+
+    /// True for glossy (rough metal, rough dielectric layer, rough glass) materials: they
+    /// store photons with their incident direction, and estimates weight each by f_r.
+    #[inline]
+    pub fn is_glossy(&self) -> bool {
+        matches!(self, Material::Rough(_) | Material::RoughGlass { .. })
+    }
+
+    /// True for materials that transmit through a non-delta lobe (rough glass): photons
+    /// from both sides of the surface count.
+    #[inline]
+    pub fn transmits_glossy(&self) -> bool {
+        matches!(self, Material::RoughGlass { .. })
+    }
+
+    /// True for surfaces with a delta lobe (mirror, glass, a mixed surface's mirror part):
+    /// what caustics are made of.
+    #[inline]
+    pub fn has_specular(&self) -> bool {
+        match *self {
+            Material::Diffuse { .. } | Material::Rough(_) | Material::RoughGlass { .. } => false,
+            Material::Mixed { specular, .. } => specular.max_element() > 0.0,
+            Material::Mirror { .. } | Material::Glass { .. } => true,
+        }
+    }
+
+    /// The reflectances the photon pass's three-way roulette weighs at a hit seen from
+    /// `wo` (shading normal `ns` turned to it): (diffuse, specular) = (ρ, 0) Lambertian,
+    /// (d, s) mixed, (0, r) mirror, (0, 1) glass and rough glass (Fresnel picks the way
+    /// on), and a glossy BRDF's lobes' directional albedos at wo.
+    #[inline]
+    pub fn roulette_reflectances(&self, wo: Vec3, ns: Vec3) -> (Spectrum, Spectrum) {
+        match *self {
+            Material::Diffuse { albedo } => (albedo, Spectrum::ZERO),
+            Material::Mixed { diffuse, specular } => (diffuse, specular),
+            Material::Mirror { reflectance } => (Spectrum::ZERO, reflectance),
+            Material::Glass { .. } | Material::RoughGlass { .. } => (Spectrum::ZERO, Spectrum::ONE),
+            Material::Rough(b) => b.lobe_albedos(wo.dot(ns).clamp(0.0, 1.0)),
+        }
+    }
+
+    /// f(wo, wi) of a glossy material in world space, 1/sr (zero for other materials):
+    /// `ns` is the shading normal turned to the side of `wo`, `eta` the relative index
+    /// η_t / η_i of the interface seen from that side (rough glass: [`crate::media::nested`]).
+    #[inline]
+    pub fn f_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, eta: f32, mode: TransportMode) -> Spectrum {
+        let frame = Frame::from_normal(ns);
+        let (lo, li) = (frame.to_local(wo), frame.to_local(wi));
+        match *self {
+            Material::Rough(b) => b.f(lo, li),
+            Material::RoughGlass { alpha, .. } => {
+                Spectrum::splat(RoughDielectric { alpha, eta }.f(lo, li, mode))
+            }
+            _ => Spectrum::ZERO,
+        }
+    }
+
+    /// Solid-angle pdf of [`Self::sample_glossy`] for `wi`, 1/sr.
+    #[inline]
+    pub fn pdf_glossy(&self, wo: Vec3, wi: Vec3, ns: Vec3, eta: f32) -> f32 {
+        let frame = Frame::from_normal(ns);
+        let (lo, li) = (frame.to_local(wo), frame.to_local(wi));
+        match *self {
+            Material::Rough(b) => b.pdf(lo, li),
+            Material::RoughGlass { alpha, .. } => RoughDielectric { alpha, eta }.pdf(lo, li),
+            _ => 0.0,
+        }
+    }
+
+    /// Samples a glossy material with `u_lobe` and `u` in [0, 1): its whole BSDF for `lobe`
+    /// `None` (both lobes of a glossy BRDF by their mixture, weight f |cos| / pdf), or one
+    /// lobe for the photon pass's roulette (weight f_lobe |cos| / pdf_lobe); rough glass
+    /// has one lobe, reflection or refraction by Fresnel with `u_lobe`. `None` for other
+    /// materials, and where the direction falls on the wrong side of the geometric normal
+    /// `ng`.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_glossy(
+        &self,
+        lobe: Option<GlossyLobe>,
+        wo: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        eta: f32,
+        u_lobe: f32,
+        u: glam::Vec2,
+        mode: TransportMode,
+    ) -> Option<GlossySample> {
+        let frame = Frame::from_normal(ns);
+        let lo = frame.to_local(wo);
+        if lo.z <= 0.0 {
+            return None;
+        }
+        let s = match (*self, lobe) {
+            (Material::Rough(b), None) => b.sample(lo, u_lobe, u)?,
+            (Material::Rough(b), Some(lobe)) => b.sample_lobe(lobe, lo, u)?,
+            (Material::RoughGlass { alpha, .. }, _) => {
+                RoughDielectric { alpha, eta }.sample(lo, u_lobe, u, mode)?
+            }
+            _ => return None,
+        };
+        Self::to_world(s, &frame, ng)
+    }
+
+    /// A local sample in world space, dropped if the geometric surface disagrees with the
+    /// shading frame about its side.
+    #[inline]
+    fn to_world(s: GlossySample, frame: &Frame, ng: Vec3) -> Option<GlossySample> {
+        let wi = frame.to_world(s.wi);
+        ((wi.dot(ng) > 0.0) != s.transmitted).then_some(GlossySample { wi, ..s })
+    }
+}
+
+/// What a path carries across an interface (Veach's thesis §5.2; pbrt-v4's TransportMode).
+/// Radiance divided by n² is invariant across a lossless refraction, so a camera path
+/// scales by (η_i/η_t)² when it refracts; photons carry flux and need no such factor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransportMode {
+    /// A path from the camera: the quantity is radiance.
+    Radiance,
+    /// A path from a light: the quantity is power (importance is transported back).
+    Importance,
+}
+
+/// One sampled direction of a mirror or glass (a delta lobe).
+#[derive(Clone, Copy, Debug)]
+pub struct SpecularSample {
+    /// Unit direction of the scattered ray, away from the surface.
+    pub wi: Vec3,
+    /// Throughput factor of the sample: f · |cos| / (pdf · P(lobe)) per channel.
+    pub weight: Spectrum,
+    /// The ray crossed the interface (refraction) instead of reflecting.
+    pub transmitted: bool,
+}
+
+/// The delta lobes of a mirror or glass at one vertex, each with the probability
+/// [`Material::sample_specular`] picks it with: a caller follows one, or every lobe with its
+/// sample's weight times that probability (the camera pass's split at the first glass hits).
+pub type SpecularLobes = [Option<(SpecularSample, f32)>; 2];
+
+impl Material {
+    /// The delta lobes of a mirror or glass seen from `wo`, with `ns`/`ng` the shading and
+    /// geometric normals turned to the side of `wo` and `eta` the relative index η_t / η_i
+    /// of the interface seen from that side (glass: [`crate::media::nested::Volumes::crossing`]): reflection, then refraction with the
+    /// Fresnel split as their probabilities. A refraction that the shading normal bends to
+    /// the wrong side of the geometric surface, or total internal reflection, leaves
+    /// reflection alone with probability 1; a mixed surface's mirror part is its one lobe
+    /// (weight s: the choice between its parts is the caller's). `None` for diffuse
+    /// materials. The one rule every pass uses for mirrors and glass.
+    #[inline]
+    pub fn specular_lobes(
+        &self,
+        wo: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        eta: f32,
+        mode: TransportMode,
+    ) -> Option<SpecularLobes> {
+        match *self {
+            Material::Diffuse { .. } | Material::Rough(_) | Material::RoughGlass { .. } => None,
+            Material::Mixed { specular, .. } => Some([
+                Some((
+                    SpecularSample {
+                        wi: specular_reflection(wo, ns, ng),
+                        weight: specular,
+                        transmitted: false,
+                    },
+                    1.0,
+                )),
+                None,
+            ]),
+            Material::Mirror { reflectance } => Some([
+                Some((
+                    SpecularSample {
+                        wi: specular_reflection(wo, ns, ng),
+                        weight: reflectance,
+                        transmitted: false,
+                    },
+                    1.0,
+                )),
+                None,
+            ]),
+            Material::Glass { .. } => {
+                let reflected = SpecularSample {
+                    wi: specular_reflection(wo, ns, ng),
+                    weight: Spectrum::ONE,
+                    transmitted: false,
+                };
+                Some(match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
+                    None => [Some((reflected, 1.0)), None],
+                    Some(t) => {
+                        let f = fresnel_dielectric(wo.dot(ns), eta);
+                        let transmitted = SpecularSample {
+                            wi: t,
+                            weight: Spectrum::splat(match mode {
+                                TransportMode::Radiance => 1.0 / (eta * eta),
+                                TransportMode::Importance => 1.0,
+                            }),
+                            transmitted: true,
+                        };
+                        [Some((reflected, f)), Some((transmitted, 1.0 - f))]
+                    }
+                })
+            }
+        }
+    }
+
+    /// Samples one of [`Self::specular_lobes`] with `u` in [0, 1): reflection when
+    /// `u` < its probability (the Fresnel reflectance for glass), else refraction. `None`
+    /// for diffuse materials.
+    #[inline]
+    pub fn sample_specular(
+        &self,
+        wo: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        eta: f32,
+        u: f32,
+        mode: TransportMode,
+    ) -> Option<SpecularSample> {
+        match self.specular_lobes(wo, ns, ng, eta, mode)? {
+            [Some((r, p)), Some((t, _))] => Some(if u < p { r } else { t }),
+            [Some((r, _)), None] => Some(r),
+            _ => None,
+        }
+    }
+}
+
+/// Mirror reflection about the shading normal, falling back to the geometric normal when
+/// the shading normal would send the ray into the surface.
+#[inline]
+pub fn specular_reflection(wo: Vec3, ns: Vec3, ng: Vec3) -> Vec3 {
+    let r = reflect(wo, ns);
+    if r.dot(ng) > 0.0 { r } else { reflect(wo, ng) }
+}
+
+/// Mirror reflection of `wo` about `n`.
+#[inline]
+pub fn reflect(wo: Vec3, n: Vec3) -> Vec3 {
+    2.0 * wo.dot(n) * n - wo
+}
+
+/// Refraction of `wo` through a surface with normal `n` on the side of `wo`, where
+/// `eta` = n_transmitted / n_incident. `None` on total internal reflection.
+#[inline]
+pub fn refract(wo: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = wo.dot(n);
+    let sin2_i = (1.0 - cos_i * cos_i).max(0.0);
+    let sin2_t = sin2_i / (eta * eta);
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    Some((-wo / eta + (cos_i / eta - cos_t) * n).normalize())
+}
+
+/// Unpolarised Fresnel reflectance of a dielectric interface for incident cosine
+/// `cos_i` >= 0 and relative index `eta` = n_t / n_i; 1 on total internal reflection.
+#[inline]
+pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
+    let cos_i = cos_i.clamp(0.0, 1.0);
+    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let r_parl = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let r_perp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    (0.5 * (r_parl * r_parl + r_perp * r_perp)).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fresnel_matches_closed_forms() {
+        // Normal incidence: ((n - 1) / (n + 1))^2 = 0.04 for n = 1.5.
+        assert!((fresnel_dielectric(1.0, 1.5) - 0.04).abs() < 1e-6);
+        // Grazing incidence reflects everything; beyond the critical angle inside: TIR.
+        assert!(fresnel_dielectric(0.0, 1.5) > 0.999);
+        assert_eq!(fresnel_dielectric(0.3, 1.0 / 1.5), 1.0);
+        // ior 1: invisible interface.
+        assert!(fresnel_dielectric(0.5, 1.0) < 1e-12);
+    }
+
+    #[test]
+    fn refraction_obeys_snell() {
+        let n = Vec3::Z;
+        let wo = Vec3::new(0.6, 0.0, 0.8);
+        let wt = refract(wo, n, 1.5).unwrap();
+        let sin_t = (1.0 - wt.z * wt.z).sqrt();
+        assert!((0.6 - 1.5 * sin_t).abs() < 1e-5 && wt.z < 0.0);
+        assert!(refract(wo, n, 1.0 / 1.5 * 0.5).is_none());
+    }
+}

@@ -1,0 +1,6 @@
+//! TODO
+
+pub mod bsdf;
+pub mod glossy;
+pub mod microfacet;
+pub mod texture;

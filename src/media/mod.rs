@@ -1,0 +1,5 @@
+//! TODO
+
+pub mod dipole;
+pub mod medium;
+pub mod nested;

@@ -1,0 +1,6 @@
+//! TODO
+
+pub mod emission;
+pub mod estimate;
+pub mod kdtree;
+pub mod store;

@@ -1,0 +1,4 @@
+//! TODO
+
+pub mod schedule;
+pub mod settings;

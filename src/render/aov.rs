@@ -1,0 +1,406 @@
+//! Arbitrary output variables (AOVs): per-pixel layers beside the beauty, written as named
+//! channels of the one EXR part (`direct.R`, `normal.X`, …, the beauty as plain `R G B`,
+//! so readers that want one image find it).
+//!
+//! * **Light by path class** ([`PathClass`]): the beauty split by the events after the
+//!   first diffuse point x of the camera path (Heckbert's notation, from the camera side):
+//!   `emission` E S* L, `direct` E S* D L, `caustic` E S* D S+ L, `indirect` E S* D S* D …,
+//!   `volume` E S* M … and E S* D S* M … (a medium scattering on a camera segment, or as
+//!   the next event after x). The five sum to the beauty; the photon mapper's terms and the
+//!   oracle's paths fall into the same classes, so each can be checked against the other.
+//! * **Albedo**: the diffuse reflectance at x times the camera path's weight through
+//!   mirrors and glass (OIDN's convention for denoising guides), mean over samples.
+//! * **Normal** (world, unit shading normal facing the camera) and **depth** (m along the
+//!   camera ray) of the first surface the camera ray meets: means over the samples that
+//!   hit one; 0 where none did (as Mitsuba's depth).
+//! * **Variance** of the pixel's estimate, (W/(m² sr))² per channel: in one pass, the
+//!   sample variance over the pixel's camera samples divided by their count (the camera's
+//!   noise; the photon maps' noise, shared by all samples of a pass, is not in it); in a
+//!   progressive render, the variance across the independent passes divided by their
+//!   count, which holds all of it.
+//! * **Samples**: camera samples that reached the pixel (those dropped for a non-finite
+//!   value not counted), summed over passes.
+
+use std::path::Path;
+
+use bevy_ecs::prelude::Resource;
+use glam::{DVec3, Vec3};
+use serde::Serialize;
+
+use crate::Spectrum;
+use crate::render::film::Film;
+use crate::util::error::Result;
+
+/// Which layers a render writes (`--aov`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum AovMode {
+    /// The beauty and every layer of [`Aovs`].
+    #[default]
+    All,
+    /// The beauty alone.
+    None,
+}
+
+/// The class of a light path, by its first event after the camera path's first diffuse
+/// point (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum PathClass {
+    /// E S* L: emission seen directly or through mirrors and glass.
+    Emission,
+    /// E S* D L: direct light at the first diffuse point.
+    Direct,
+    /// E S* D S+ L: caustics at the first diffuse point.
+    Caustic,
+    /// E S* D S* D …: indirect diffuse light.
+    Indirect,
+    /// E S* M … or E S* D S* M …: light the medium scattered.
+    Volume,
+}
+
+impl PathClass {
+    /// Every class, in layer order.
+    pub const ALL: [PathClass; 5] = [
+        PathClass::Emission,
+        PathClass::Direct,
+        PathClass::Caustic,
+        PathClass::Indirect,
+        PathClass::Volume,
+    ];
+
+    /// The class's layer name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PathClass::Emission => "emission",
+            PathClass::Direct => "direct",
+            PathClass::Caustic => "caustic",
+            PathClass::Indirect => "indirect",
+            PathClass::Volume => "volume",
+        }
+    }
+}
+
+/// One camera sample's radiance by class, W/(m² sr), and its guide values.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SampleValue {
+    /// Radiance per [`PathClass`] (index = class).
+    pub light: [Spectrum; 5],
+    /// Diffuse reflectance at the first diffuse point times the path weight to it.
+    pub albedo: Spectrum,
+    /// The first surface the camera ray meets: distance (m) and shading normal.
+    pub first_hit: Option<(f32, Vec3)>,
+}
+
+impl SampleValue {
+    /// The sample's radiance, all classes.
+    #[inline]
+    pub fn total(&self) -> Spectrum {
+        self.light.iter().copied().sum()
+    }
+}
+
+/// Running sums over one pixel's samples.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PixelSums {
+    light: [Spectrum; 5],
+    albedo: Spectrum,
+    total: DVec3,
+    total2: DVec3,
+    depth: f64,
+    normal: Vec3,
+    hits: u32,
+    samples: u32,
+}
+
+impl PixelSums {
+    /// Adds a valid sample whose radiance is `total` (its classes summed).
+    #[inline]
+    pub fn add(&mut self, s: &SampleValue, total: Spectrum) {
+        for (a, l) in self.light.iter_mut().zip(s.light) {
+            *a += l;
+        }
+        self.albedo += s.albedo;
+        let t = total.as_dvec3();
+        self.total += t;
+        self.total2 += t * t;
+        if let Some((d, n)) = s.first_hit {
+            self.depth += d as f64;
+            self.normal += n;
+            self.hits += 1;
+        }
+        self.samples += 1;
+    }
+
+    /// The pixel's layers for `spp` samples taken (dropped ones count as zero radiance).
+    pub fn finish(&self, spp: u32) -> AovPixel {
+        let n = spp.max(1) as f32;
+        let nd = n as f64;
+        let mean = self.total / nd;
+        let variance = if spp > 1 {
+            ((self.total2 / nd - mean * mean).max(DVec3::ZERO) / (nd - 1.0)).as_vec3()
+        } else {
+            Spectrum::ZERO
+        };
+        let h = self.hits.max(1);
+        AovPixel {
+            beauty: mean.as_vec3(),
+            light: self.light.map(|l| l / n),
+            albedo: self.albedo / n,
+            normal: self.normal / h as f32,
+            depth: (self.depth / h as f64) as f32,
+            variance,
+            samples: self.samples,
+            hits: self.hits,
+        }
+    }
+}
+
+/// One pixel of every layer.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AovPixel {
+    /// The pixel's radiance: the mean of its samples' totals, W/(m² sr).
+    pub beauty: Spectrum,
+    /// Radiance per [`PathClass`], W/(m² sr).
+    pub light: [Spectrum; 5],
+    /// Albedo.
+    pub albedo: Spectrum,
+    /// Mean first-hit shading normal.
+    pub normal: Vec3,
+    /// Mean first-hit distance, m.
+    pub depth: f32,
+    /// Variance of the pixel's estimate.
+    pub variance: Spectrum,
+    /// Camera samples counted.
+    pub samples: u32,
+    /// Of them, those whose camera ray met a surface (what `normal` and `depth` average).
+    pub hits: u32,
+}
+
+/// Every layer beside the beauty, per pixel, row-major like [`Film::pixels`] (see the
+/// module docs for what each holds).
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct Aovs {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Radiance per [`PathClass`] (index = class), W/(m² sr).
+    pub light: [Vec<Spectrum>; 5],
+    /// Albedo (dimensionless).
+    pub albedo: Vec<Spectrum>,
+    /// First-hit shading normal (world space; a mean, so not unit at edges).
+    pub normal: Vec<Vec3>,
+    /// First-hit distance along the camera ray, m.
+    pub depth: Vec<f32>,
+    /// Variance of the pixel's estimate, (W/(m² sr))².
+    pub variance: Vec<Spectrum>,
+    /// Camera samples counted.
+    pub samples: Vec<u32>,
+    /// Of them, those whose camera ray met a surface: the weights `normal` and `depth` are
+    /// averaged with across passes (not written to the file).
+    pub hits: Vec<u32>,
+}
+
+impl Aovs {
+    /// All-zero layers for a `width` x `height` image.
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = (width * height) as usize;
+        Self {
+            width,
+            height,
+            light: std::array::from_fn(|_| vec![Spectrum::ZERO; n]),
+            albedo: vec![Spectrum::ZERO; n],
+            normal: vec![Vec3::ZERO; n],
+            depth: vec![0.0; n],
+            variance: vec![Spectrum::ZERO; n],
+            samples: vec![0; n],
+            hits: vec![0; n],
+        }
+    }
+
+    /// Pixel `index`'s layers.
+    pub fn set(&mut self, index: usize, px: &AovPixel) {
+        for (layer, l) in self.light.iter_mut().zip(px.light) {
+            layer[index] = l;
+        }
+        self.albedo[index] = px.albedo;
+        self.normal[index] = px.normal;
+        self.depth[index] = px.depth;
+        self.variance[index] = px.variance;
+        self.samples[index] = px.samples;
+        self.hits[index] = px.hits;
+    }
+
+    /// Layer `class` as a film, for comparisons.
+    pub fn class(&self, class: PathClass) -> Film {
+        Film {
+            width: self.width,
+            height: self.height,
+            pixels: self.light[class as usize].clone(),
+        }
+    }
+}
+
+/// Channel names and values of the beauty and (when given) every layer, in file order.
+fn channels(film: &Film, aovs: Option<&Aovs>) -> Vec<(String, exr::prelude::FlatSamples)> {
+    use exr::prelude::FlatSamples;
+    let rgb = |prefix: &str, px: &[Spectrum], names: [&str; 3]| {
+        (0..3)
+            .map(|c| {
+                (
+                    format!("{prefix}{}", names[c]),
+                    FlatSamples::F32(px.iter().map(|p| p[c]).collect()),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let mut out = rgb("", &film.pixels, ["R", "G", "B"]);
+    let Some(a) = aovs else {
+        return out;
+    };
+    for class in PathClass::ALL {
+        out.extend(rgb(
+            &format!("{}.", class.name()),
+            &a.light[class as usize],
+            ["R", "G", "B"],
+        ));
+    }
+    out.extend(rgb("albedo.", &a.albedo, ["R", "G", "B"]));
+    out.extend(rgb("normal.", &a.normal, ["X", "Y", "Z"]));
+    out.push(("depth.Z".into(), FlatSamples::F32(a.depth.clone())));
+    out.extend(rgb("variance.", &a.variance, ["R", "G", "B"]));
+    out.push(("samples.N".into(), FlatSamples::U32(a.samples.clone())));
+    out
+}
+
+/// Writes the beauty and the layers as one EXR part of 32-bit channels (ZIP), through a
+/// temporary file renamed over `path`.
+pub fn write_exr(path: &Path, film: &Film, aovs: Option<&Aovs>) -> Result<()> {
+    use exr::prelude::*;
+    if let Some(a) = aovs
+        && (a.width, a.height) != (film.width, film.height)
+    {
+        return Err(crate::util::error::Error::output(
+            path,
+            "layers of another size than the image",
+        ));
+    }
+    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels(film, aovs)
+        .into_iter()
+        .map(|(name, samples)| AnyChannel::new(name.as_str(), samples))
+        .collect();
+    let size = (film.width as usize, film.height as usize);
+    crate::render::film::write_atomically(path, |tmp| {
+        Image::from_layer(Layer::new(
+            size,
+            LayerAttributes::default(),
+            Encoding::SMALL_LOSSLESS,
+            AnyChannels::sort(list),
+        ))
+        .write()
+        .to_file(tmp)
+        .map_err(|e| e.to_string())
+    })
+}
+
+/// An EXR's channels: width, height, and each channel's name and values (row-major).
+pub type Channels = (u32, u32, Vec<(String, Vec<f32>)>);
+
+/// Every channel of an EXR's first part by name, as f32 (counts converted), and its size:
+/// what tests and tools read layers with.
+pub fn read_channels(path: &Path) -> Result<Channels> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| crate::util::error::Error::scene(path, e.to_string()))?;
+    let layer = image.layer_data;
+    let list = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect();
+    Ok((layer.size.x() as u32, layer.size.y() as u32, list))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layers_round_trip_through_the_exr() {
+        let (w, h) = (3u32, 2u32);
+        let mut film = Film::new(w, h);
+        let mut aovs = Aovs::new(w, h);
+        for i in 0..(w * h) as usize {
+            let v = i as f32 + 0.25;
+            film.pixels[i] = Spectrum::new(v, 2.0 * v, 3.0 * v);
+            aovs.set(
+                i,
+                &AovPixel {
+                    beauty: Spectrum::ZERO,
+                    light: std::array::from_fn(|c| Spectrum::splat(v * (c + 1) as f32)),
+                    albedo: Spectrum::splat(0.5),
+                    normal: Vec3::new(0.0, 1.0, -v),
+                    depth: 10.0 + v,
+                    variance: Spectrum::splat(1e-3 * v),
+                    samples: 7 + i as u32,
+                    hits: 7,
+                },
+            );
+        }
+        let path = std::env::temp_dir().join(format!("photonmap-aov-{}.exr", std::process::id()));
+        write_exr(&path, &film, Some(&aovs)).unwrap();
+        let (rw, rh, list) = read_channels(&path).unwrap();
+        let get = |n: &str| {
+            &list
+                .iter()
+                .find(|(name, _)| name == n)
+                .unwrap_or_else(|| panic!("{n}"))
+                .1
+        };
+        assert_eq!((rw, rh), (w, h));
+        assert_eq!(list.len(), 3 + 15 + 3 + 3 + 1 + 3 + 1);
+        assert_eq!(get("G")[4], film.pixels[4].y);
+        assert_eq!(
+            get("indirect.B")[5],
+            aovs.light[PathClass::Indirect as usize][5].z
+        );
+        assert_eq!(get("normal.Z")[1], -1.25);
+        assert_eq!(get("depth.Z")[2], 12.25);
+        assert_eq!(get("samples.N")[5], 12.0);
+        // The beauty still reads as the file's image.
+        assert_eq!(Film::read_exr(&path).unwrap(), film);
+        let _ = std::fs::remove_file(&path);
+    }
+
+    #[test]
+    fn pixel_sums_give_means_and_the_variance_of_the_mean() {
+        let mut p = PixelSums::default();
+        for v in [1.0f32, 3.0] {
+            let s = SampleValue {
+                light: [
+                    Spectrum::ZERO,
+                    Spectrum::splat(v),
+                    Spectrum::ZERO,
+                    Spectrum::ZERO,
+                    Spectrum::ZERO,
+                ],
+                albedo: Spectrum::splat(0.5),
+                first_hit: Some((2.0 * v, Vec3::Y)),
+            };
+            p.add(&s, s.total());
+        }
+        let px = p.finish(2);
+        assert_eq!(px.light[PathClass::Direct as usize], Spectrum::splat(2.0));
+        // Sample variance 2, over 2 samples: 1.
+        assert_eq!(px.variance, Spectrum::splat(1.0));
+        assert_eq!((px.depth, px.normal, px.samples, px.hits), (4.0, Vec3::Y, 2, 2));
+    }
+}

@@ -1,0 +1,71 @@
+//! Direct light at a surface point: shadow rays to every emitter, the one term of the
+//! render computed without photons (path class L D).
+
+use glam::Vec3;
+
+use crate::Spectrum;
+use crate::geometry::bvh::{Origin, SceneGeometry};
+use crate::lights::emitter::{Emitter, LightSet};
+use crate::media::medium::Medium;
+use crate::media::nested::MediumStack;
+use crate::util::sampler::PointSource;
+use crate::util::spectral::Wavelength;
+
+/// Irradiance (W/m²) at the surface point `o` (geometric normal `ng`, shading normal `ns`,
+/// both on the lit side) from every emitter, by shadow rays: one per point light, spot
+/// and sun, `shadow_rays` per area light (soft shadows), each attenuated by the media it
+/// crosses from the volumes of `stack` on (`outside`: the scene's medium), through null
+/// interfaces ([`SceneGeometry::transmittance`]). A Lambertian surface of albedo ρ
+/// reflects ρ/π times it. Shadow ray j of light e samples the light at `points`' point j
+/// of stream e.
+pub fn direct_irradiance(
+    geom: &SceneGeometry,
+    lights: &LightSet,
+    medium: (&MediumStack, Option<&Medium>),
+    shadow_rays: u32,
+    at: (Origin, Vec3, Vec3),
+    points: &mut impl PointSource,
+) -> Spectrum {
+    direct_reflected(geom, lights, medium, shadow_rays, at, points, |_| Spectrum::ONE)
+}
+
+/// Radiance (W/(m² sr)) reflected by the surface point `o` from every emitter's direct
+/// light, by the shadow rays of [`direct_irradiance`], each weighted by the BRDF `f(ωi)`
+/// (1/sr) towards the viewer: Σ f L cos θ / pdf. Light from behind the surface is not
+/// sampled (a rough dielectric's transmission of direct light from the far side is left
+/// to the photon maps).
+#[allow(clippy::too_many_arguments)]
+pub fn direct_reflected(
+    geom: &SceneGeometry,
+    lights: &LightSet,
+    (stack, outside): (&MediumStack, Option<&Medium>),
+    shadow_rays: u32,
+    (o, ng, ns): (Origin, Vec3, Vec3),
+    points: &mut impl PointSource,
+    f: impl Fn(Vec3) -> Spectrum,
+) -> Spectrum {
+    let mut e = Spectrum::ZERO;
+    for (stream, emitter) in lights.emitters.iter().enumerate() {
+        let m = if matches!(emitter, Emitter::Area(_)) {
+            shadow_rays.max(1)
+        } else {
+            1
+        };
+        for j in 0..m {
+            let u = points.point(stream as u32, j, m);
+            let Some(ls) = emitter.sample_li(geom, o.p, u) else {
+                continue;
+            };
+            let cos = ns.dot(ls.wi);
+            if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
+                continue;
+            }
+            let origin = geom.spawn(o, ng, ls.wi);
+            let t = geom.transmittance((origin, ls.wi, ls.dist), stack, outside, Wavelength::Rgb);
+            if t.max_element() > 0.0 {
+                e += t * ls.li_over_pdf * f(ls.wi) * (cos / m as f32);
+            }
+        }
+    }
+    e
+}

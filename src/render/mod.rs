@@ -1,0 +1,11 @@
+//! TODO
+
+pub mod aov;
+pub mod camera_path;
+pub mod direct;
+pub mod film;
+pub mod final_gather;
+pub mod march;
+pub mod path;
+pub mod subsurface;
+pub mod visible;

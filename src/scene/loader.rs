@@ -1,0 +1,488 @@
+//! glTF 2.0 loader: spawns the same components as the Rust builders in `scenes/`, following
+//! `../shared/refs/README.md`:
+//!
+//! * triangles only (mode 4); POSITION required, NORMAL used as the shading normal;
+//! * node hierarchies: world = parent · local (matrix or T·R·S), composed in f64 and then
+//!   moved to **render space**, the world translated so the camera sits at the origin
+//!   (pbrt-v4's camera-world frame): a scene 15 km from the world origin keeps the f32
+//!   precision of one at the origin, because only render-space coordinates reach f32;
+//! * materials: glass, mirror or Lambertian, and emission (`materials`);
+//! * `KHR_lights_punctual`: intensity in W/sr (point, spot) or W/m² (directional), colour
+//!   times intensity, position and -Z axis from the node's world transform;
+//! * the first perspective camera; image size from `scenes[0].extras.render`.
+//!
+//! Three steps: `checks` refuses what the gltf crate must not see (unknown required
+//! extensions, accessor indices out of range, which gltf-json 1.4.1 would index
+//! unchecked) and bounds every accessor; parsing reads nodes, meshes, the camera and
+//! lights into plain bundles; `materials` translates glTF materials. Meshes and materials
+//! are checked by `crate::scene::validate`'s rules, naming the file, and nothing is spawned
+//! unless the whole file is valid (`validate_scene` checks the spawned entities again, as
+//! it does any scene). Loading has no side effect beyond the world it fills.
+
+use std::path::Path;
+
+use bevy_ecs::prelude::*;
+use glam::{DMat4, DVec3, Mat4, Vec3};
+use serde::Deserialize;
+
+mod checks;
+mod materials;
+
+pub use checks::SUPPORTED_EXTENSIONS;
+
+use crate::Spectrum;
+use crate::materials::texture::{Image, SurfaceTextures, Textures};
+use crate::media::medium::Medium;
+use crate::scene::components::{
+    Camera, Emissive, Interior, Label, Light, RenderOrigin, SurfaceBundle, Transform, TriangleMesh,
+    VertexAttributes,
+};
+use crate::scene::validate;
+use crate::util::error::{Error, Result};
+
+/// What the loader found, for the report.
+#[derive(Clone, Debug, Default)]
+pub struct LoadedScene {
+    /// What the file asks for that is not rendered (see [`SceneNotes`]).
+    pub notes: Vec<String>,
+    /// Mesh primitives spawned.
+    pub meshes: usize,
+    /// Triangles spawned.
+    pub triangles: usize,
+    /// Punctual lights spawned.
+    pub lights: usize,
+}
+
+#[derive(Deserialize, Default)]
+struct SceneExtras {
+    render: Option<RenderExtras>,
+    medium: Option<MediumExtras>,
+}
+
+#[derive(Deserialize)]
+struct MediumExtras {
+    sigma_a: [f32; 3],
+    sigma_s: [f32; 3],
+    #[serde(default)]
+    g: f32,
+}
+
+#[derive(Deserialize)]
+struct RenderExtras {
+    width: u32,
+    height: u32,
+    #[serde(flatten)]
+    defaults: SceneDefaults,
+}
+
+/// Settings a scene file proposes for itself (`scenes[0].extras.render`: `photons`,
+/// `caustic_photons`, `k`, `k_caustic`, `max_radius`); the command line's flags win.
+#[derive(Deserialize, Default, Clone, Copy, Debug, PartialEq)]
+pub struct SceneDefaults {
+    /// Global photons.
+    pub photons: Option<u32>,
+    /// Caustic photons.
+    pub caustic_photons: Option<u32>,
+    /// Photons per global estimate.
+    pub k: Option<u32>,
+    /// Photons per caustic estimate.
+    pub k_caustic: Option<u32>,
+    /// Largest estimate radius, a fraction of the scene's bounding sphere radius.
+    pub max_radius: Option<f32>,
+}
+
+impl SceneDefaults {
+    /// Nothing proposed.
+    pub const NONE: SceneDefaults = SceneDefaults {
+        photons: None,
+        caustic_photons: None,
+        k: None,
+        k_caustic: None,
+        max_radius: None,
+    };
+}
+
+/// The settings the scene file at `path` proposes (none if it cannot be read: the loader
+/// reports that file's problems when it loads it).
+pub fn scene_defaults(path: &Path) -> SceneDefaults {
+    (|| {
+        let json = checks::json_of(&std::fs::read(path).ok()?)?;
+        let scene = json.get("scene").and_then(|s| s.as_u64()).unwrap_or(0) as usize;
+        let render = json["scenes"].get(scene)?["extras"].get("render")?.clone();
+        serde_json::from_value::<RenderExtras>(render)
+            .ok()
+            .map(|r| r.defaults)
+    })()
+    .unwrap_or_default()
+}
+
+/// The JSON of a `.gltf` file's bytes, or of a `.glb` file's JSON chunk (`None` if it is
+/// neither).
+pub fn json_chunk(bytes: &[u8]) -> Option<serde_json::Value> {
+    checks::json_of(bytes)
+}
+
+/// Loads a `.gltf` or `.glb` file into `world`: nothing is spawned unless the whole file
+/// is valid.
+pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
+    let (info, scene) = parse(path)?;
+    for (surface, emissive, textured, interior) in scene.surfaces {
+        let mut e = world.spawn(surface);
+        if let Some(i) = interior {
+            e.insert(i);
+        }
+        if let Some(em) = emissive {
+            e.insert(em);
+        }
+        if let Some((t, attributes)) = textured {
+            e.insert((t, attributes));
+        }
+    }
+    world.insert_resource(scene.textures);
+    for light in scene.lights {
+        world.spawn(light);
+    }
+    world.spawn(scene.camera);
+    if let Some(m) = scene.medium {
+        world.insert_resource(m);
+    }
+    world.insert_resource(scene.origin);
+    world.insert_resource(SceneNotes(info.notes.clone()));
+    Ok(info)
+}
+
+/// What the loaded file asks for that photonmap does not render yet (occlusion and
+/// emissive textures, unmodelled extensions, animations, …), one note each: printed by
+/// `photonmap render` and listed in its report.
+#[derive(bevy_ecs::prelude::Resource, Clone, Debug, Default, PartialEq)]
+pub struct SceneNotes(pub Vec<String>);
+
+/// What a file describes, before anything is spawned.
+/// A parsed surface: its bundle, its emission, and its textures with the vertex
+/// attributes they read.
+type ParsedSurface = (
+    SurfaceBundle,
+    Option<Emissive>,
+    Option<(SurfaceTextures, VertexAttributes)>,
+    Option<Interior>,
+);
+
+struct Parsed {
+    surfaces: Vec<ParsedSurface>,
+    textures: Textures,
+    lights: Vec<(Light, Label)>,
+    camera: Camera,
+    medium: Option<Medium>,
+    origin: RenderOrigin,
+}
+
+/// The loader proper: the file's scene, validated, nothing spawned.
+fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
+    let err = |reason: String| Error::scene(path, reason);
+    let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    let bytes = checks::required_extensions(bytes).map_err(err)?;
+    checks::indices(&bytes).map_err(err)?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
+    let base = path.parent().filter(|p| !p.as_os_str().is_empty());
+    let buffers =
+        gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| err(e.to_string()))?;
+    let doc = &gltf.document;
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| err("no scene".into()))?;
+    let extras: SceneExtras = match scene.extras() {
+        Some(raw) => serde_json::from_str(raw.get()).map_err(|e| err(format!("scene extras: {e}")))?,
+        None => SceneExtras::default(),
+    };
+    let (width, height) = extras.render.map(|r| (r.width, r.height)).unwrap_or((256, 256));
+    let medium = extras.medium.map(|m| Medium {
+        sigma_a: m.sigma_a.into(),
+        sigma_s: m.sigma_s.into(),
+        g: m.g,
+    });
+    if let Some(m) = &medium {
+        m.validate().map_err(|r| err(format!("scene extras: {r}")))?;
+    }
+    if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
+        return Err(err(format!("image size {width}x{height} out of range")));
+    }
+
+    // World transforms in f64, in the order the nodes are visited.
+    let mut nodes: Vec<(gltf::Node, DMat4)> = Vec::new();
+    let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+    while let Some((node, parent)) = stack.pop() {
+        if nodes.len() >= 1_000_000 {
+            return Err(err("node hierarchy too deep or cyclic".into()));
+        }
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let m = parent * local;
+        if !m.is_finite() {
+            return Err(err(format!("node {}: non-finite transform", node.index())));
+        }
+        stack.extend(node.children().map(|c| (c, m)));
+        nodes.push((node, m));
+    }
+    // Render space: the first perspective camera at the origin.
+    let is_camera = |n: &gltf::Node| {
+        n.camera()
+            .is_some_and(|c| matches!(c.projection(), gltf::camera::Projection::Perspective(_)))
+    };
+    let origin = nodes
+        .iter()
+        .find(|(n, _)| is_camera(n))
+        .map_or(DVec3::ZERO, |(_, m)| m.transform_point3(DVec3::ZERO));
+    let render_from_world = DMat4::from_translation(-origin);
+
+    let mut out = LoadedScene {
+        notes: checks::json_of(&bytes).map_or_else(Vec::new, |j| checks::ignored_features(&j)),
+        ..LoadedScene::default()
+    };
+    let mut camera = None;
+    let (mut surfaces, mut lights) = (Vec::new(), Vec::new());
+    for (node, world_m) in nodes {
+        let m: Mat4 = (render_from_world * world_m).as_mat4();
+        let name = node.name().unwrap_or("").to_string();
+        if let Some(mesh) = node.mesh() {
+            for prim in mesh.primitives() {
+                let (tri_mesh, translated, attributes) = read_primitive(&prim, &buffers).map_err(|r| {
+                    err(format!(
+                        "mesh {} ({}): {r}",
+                        mesh.index(),
+                        mesh.name().unwrap_or("")
+                    ))
+                })?;
+                out.meshes += 1;
+                out.triangles += tri_mesh.indices.len();
+                let surface = SurfaceBundle {
+                    mesh: tri_mesh,
+                    transform: Transform(m),
+                    material: translated.material,
+                    label: Label(name.clone()),
+                };
+                let emissive = translated.emission.map(|radiance| Emissive { radiance });
+                let textures = translated.textures.map(|t| (t, attributes));
+                surfaces.push((surface, emissive, textures, translated.interior));
+            }
+        }
+        if let (Some(cam), None) = (node.camera(), camera.as_ref())
+            && let gltf::camera::Projection::Perspective(p) = cam.projection()
+        {
+            let yfov = p.yfov();
+            if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) {
+                return Err(err(format!("camera {}: yfov {yfov} out of range", cam.index())));
+            }
+            let (_, rot, pos) = m.to_scale_rotation_translation();
+            camera = Some(Camera {
+                world_from_camera: Mat4::from_rotation_translation(rot.normalize(), pos),
+                yfov,
+                width,
+                height,
+            });
+        }
+        if let Some(light) = node.light() {
+            let c = Spectrum::from(light.color()) * light.intensity();
+            if !c.is_finite() || c.min_element() < 0.0 {
+                return Err(err(format!(
+                    "light {}: colour x intensity must be finite and non-negative",
+                    light.index()
+                )));
+            }
+            let position = m.transform_point3(Vec3::ZERO);
+            let axis = m.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
+            let l = match light.kind() {
+                gltf::khr_lights_punctual::Kind::Point => Light::Point {
+                    position,
+                    intensity: c,
+                },
+                gltf::khr_lights_punctual::Kind::Spot {
+                    inner_cone_angle,
+                    outer_cone_angle,
+                } => Light::Spot {
+                    position,
+                    direction: axis,
+                    intensity: c,
+                    cos_inner: inner_cone_angle.cos(),
+                    cos_outer: outer_cone_angle.cos().min(inner_cone_angle.cos() - 1e-6),
+                },
+                gltf::khr_lights_punctual::Kind::Directional => Light::Directional {
+                    direction: axis,
+                    irradiance: c,
+                },
+            };
+            lights.push((l, Label(name.clone())));
+            out.lights += 1;
+        }
+    }
+    let camera = camera.ok_or_else(|| err("no perspective camera in the scene".into()))?;
+    // The images textured materials read (decoded by the `image` crate: PNG, JPEG).
+    let mut textures = Textures::default();
+    let used: std::collections::BTreeSet<usize> = surfaces
+        .iter()
+        .filter_map(|s| s.2.as_ref())
+        .flat_map(|(t, _)| {
+            [
+                t.base_color,
+                t.metallic_roughness,
+                t.normal.map(|n| n.0),
+                t.emissive,
+            ]
+        })
+        .flatten()
+        .map(|r| r.image as usize)
+        .collect();
+    if !used.is_empty() {
+        let mut images = vec![Image::default(); doc.images().len()];
+        for image in doc.images().filter(|i| used.contains(&i.index())) {
+            let data = gltf::image::Data::from_source(image.source(), base, &buffers)
+                .map_err(|e| err(format!("image {}: {e}", image.index())))?;
+            images[image.index()] = image_of(data);
+        }
+        textures.0 = std::sync::Arc::new(images);
+    }
+    if out.triangles == 0 {
+        return Err(err("the scene has no triangles".into()));
+    }
+    Ok((
+        out,
+        Parsed {
+            surfaces,
+            textures,
+            lights,
+            camera,
+            medium,
+            origin: RenderOrigin(origin),
+        },
+    ))
+}
+
+/// A decoded glTF image as 8-bit RGBA (16-bit channels rounded to 8, float ones clamped
+/// to [0, 1]; a missing alpha is opaque).
+fn image_of(d: gltf::image::Data) -> Image {
+    use gltf::image::Format;
+    let (channels, bytes) = match d.format {
+        Format::R8 => (1, 1),
+        Format::R8G8 => (2, 1),
+        Format::R8G8B8 => (3, 1),
+        Format::R8G8B8A8 => (4, 1),
+        Format::R16 => (1, 2),
+        Format::R16G16 => (2, 2),
+        Format::R16G16B16 => (3, 2),
+        Format::R16G16B16A16 => (4, 2),
+        Format::R32G32B32FLOAT => (3, 4),
+        Format::R32G32B32A32FLOAT => (4, 4),
+    };
+    let value = |c: &[u8]| -> u8 {
+        match bytes {
+            1 => c[0],
+            2 => (u16::from_le_bytes([c[0], c[1]]) as f32 / 257.0).round() as u8,
+            _ => (f32::from_le_bytes([c[0], c[1], c[2], c[3]]).clamp(0.0, 1.0) * 255.0).round() as u8,
+        }
+    };
+    let texels = d
+        .pixels
+        .chunks_exact(channels * bytes)
+        .map(|px| {
+            let c: Vec<u8> = px.chunks_exact(bytes).map(value).collect();
+            match channels {
+                1 => [c[0], c[0], c[0], 255],
+                2 => [c[0], c[0], c[0], c[1]],
+                3 => [c[0], c[1], c[2], 255],
+                _ => [c[0], c[1], c[2], c[3]],
+            }
+        })
+        .collect();
+    Image {
+        width: d.width,
+        height: d.height,
+        texels,
+    }
+}
+
+/// Reads one primitive: mesh, material, its texture coordinates and vertex colours.
+fn read_primitive(
+    prim: &gltf::Primitive,
+    buffers: &[gltf::buffer::Data],
+) -> std::result::Result<(TriangleMesh, materials::Translated, VertexAttributes), String> {
+    if prim.mode() != gltf::mesh::Mode::Triangles {
+        return Err(format!(
+            "primitive mode {:?} is not supported (triangles only)",
+            prim.mode()
+        ));
+    }
+    let pos_acc = prim
+        .get(&gltf::Semantic::Positions)
+        .ok_or("no POSITION attribute")?;
+    use gltf::accessor::{DataType, Dimensions};
+    let vec3 = |a: &gltf::Accessor, what: &str| {
+        if a.dimensions() == Dimensions::Vec3 && a.data_type() == DataType::F32 {
+            checks::accessor(a, buffers)
+        } else {
+            Err(format!("{what} accessor {} must be float VEC3", a.index()))
+        }
+    };
+    vec3(&pos_acc, "POSITION")?;
+    if let Some(n) = prim.get(&gltf::Semantic::Normals) {
+        vec3(&n, "NORMAL")?;
+    }
+    if let Some(i) = prim.indices() {
+        if i.dimensions() != Dimensions::Scalar
+            || !matches!(i.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+        {
+            return Err(format!(
+                "index accessor {} must be an unsigned integer SCALAR",
+                i.index()
+            ));
+        }
+        checks::accessor(&i, buffers)?;
+    }
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or("no POSITION attribute")?
+        .map(Vec3::from)
+        .collect();
+    let normals: Vec<Vec3> = match reader.read_normals() {
+        Some(n) => n.map(|v| Vec3::from(v).normalize_or_zero()).collect(),
+        None => Vec::new(),
+    };
+    let normals = if normals.len() == positions.len() {
+        normals
+    } else {
+        Vec::new()
+    };
+    let flat: Vec<u32> = match reader.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    if !flat.len().is_multiple_of(3) {
+        return Err(format!("{} indices is not a multiple of 3", flat.len()));
+    }
+    let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+
+    let mesh = TriangleMesh {
+        positions,
+        normals,
+        indices,
+    };
+    validate::mesh(&mesh)?;
+    let n = mesh.positions.len();
+    let uv = |set: u32| -> Vec<glam::Vec2> {
+        reader
+            .read_tex_coords(set)
+            .map(|t| t.into_f32().map(glam::Vec2::from).collect::<Vec<_>>())
+            .filter(|t| t.len() == n)
+            .unwrap_or_default()
+    };
+    let colors: Vec<glam::Vec4> = reader
+        .read_colors(0)
+        .map(|c| c.into_rgba_f32().map(glam::Vec4::from).collect::<Vec<_>>())
+        .filter(|c| c.len() == n)
+        .unwrap_or_default();
+    let attributes = VertexAttributes {
+        uv: [uv(0), uv(1)],
+        colors,
+    };
+    let translated = materials::translate(&prim.material(), !attributes.colors.is_empty())?;
+    Ok((mesh, translated, attributes))
+}

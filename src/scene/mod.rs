@@ -1,0 +1,7 @@
+//! TODO
+
+pub mod components;
+pub mod effects;
+pub mod export;
+pub mod loader;
+pub mod validate;
