@@ -13,8 +13,9 @@ use glam::Vec3;
 
 use super::{cuboid, icosphere, quad, surface};
 use crate::Spectrum;
+use crate::lights::light::Light;
 use crate::media::nested::Interior;
-use crate::scene::components::{Camera, Light, Material};
+use crate::scene::components::{Camera, Material};
 use crate::scene::loader::SceneDefaults;
 
 /// 200 000 photons in each map, 60 in each estimate.

@@ -11,8 +11,9 @@ use glam::Vec3;
 
 use super::{lathe, quad, surface};
 use crate::Spectrum;
+use crate::lights::light::Light;
 use crate::media::nested::Interior;
-use crate::scene::components::{Camera, Emissive, Light, Material};
+use crate::scene::components::{Camera, Emissive, Material};
 use crate::scene::loader::SceneDefaults;
 
 /// 200 000 global photons; few caustic ones (only the marble's surface reflection makes

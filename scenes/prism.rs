@@ -10,8 +10,9 @@ use glam::Vec3;
 
 use super::{quad, surface};
 use crate::Spectrum;
+use crate::lights::light::Light;
 use crate::media::nested::Interior;
-use crate::scene::components::{Camera, Emissive, Light, Material, TriangleMesh};
+use crate::scene::components::{Camera, Emissive, Material, TriangleMesh};
 use crate::scene::loader::SceneDefaults;
 
 /// 500 000 caustic photons, 80 in the caustic estimate, within 2% of the scene's radius

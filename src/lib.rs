@@ -36,6 +36,27 @@
 //! Scenes, lights, materials and cameras are entities with components ([`scene`]); photons
 //! live in structure-of-arrays resources ([`photon`]), never one entity each.
 //!
+//! ## Layers
+//! Each folder is a layer that imports only from the layers below it (the crate root's
+//! [`Spectrum`] is everyone's); no file imports one that imports it back. `tests/layers.rs`
+//! reads this list and fails on any import against it, naming the file, the line and both
+//! layers. Highest first:
+//! ```text
+//! app          the command line, sweeps, the budget planner, the farm (feature `cli`)
+//! pipeline     render sets and schedules, the render driver, settings and per-stage parameters
+//! systems      the stages, one thin system a file (top-level systems/)
+//! scenes       the project's own scenes as bundle builders (top-level scenes/)
+//! progressive  radius schedule, fixed-point pass sums, part files, merging
+//! render       visible points, camera paths, direct light, gathering, the march, subsurface, film, the oracle
+//! photon       photon storage, emission, tracing rules, kd-tree, estimates
+//! scene        components, validation, effects analysis, translucency plan, glTF loader and exporter
+//! lights       emitters, light components, projection maps
+//! geometry     triangles, the BVH, transmittance along rays
+//! media        homogeneous media, nested dielectric volumes, the dipole
+//! materials    BSDFs, microfacets, textures, the optics all of them share
+//! util         math, random numbers, sampling, spectra, errors, statistics
+//! ```
+//!
 //! ## Every light path counted once
 //! Camera paths follow mirrors and glass (S*) to their first diffuse point x; what reaches
 //! the camera is split by the last events before x (Heckbert's notation, L light, D diffuse,
@@ -187,6 +208,7 @@ pub type Spectrum = glam::Vec3;
 /// What a scene author or a stage swapper needs, in one `use photonmap::prelude::*`.
 pub mod prelude {
     pub use crate::Spectrum;
+    pub use crate::lights::light::Light;
     pub use crate::media::medium::Medium;
     pub use crate::photon::estimate::{CausticFilter, Filter, PhotonFilter};
     pub use crate::pipeline::schedule::{
@@ -195,7 +217,7 @@ pub mod prelude {
     pub use crate::pipeline::settings::RenderSettings;
     pub use crate::render::film::{Film, OutputPaths};
     pub use crate::scene::components::{
-        Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh,
+        Camera, Emissive, Label, Material, SurfaceBundle, Transform, TriangleMesh,
     };
     pub use crate::scene::loader::load_gltf;
     pub use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower};

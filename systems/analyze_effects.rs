@@ -31,10 +31,11 @@ use glam::Vec2;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::{Emitter, LightSet};
+use crate::lights::light::Light;
 use crate::lights::projection::ProjectionMaps;
-use crate::materials::bsdf::{Material, TransportMode};
+use crate::materials::bsdf::Material;
+use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
-use crate::scene::components::Light;
 use crate::scene::effects::{Effect, EffectOverrides, Effects};
 use crate::util::math::Frame;
 use crate::util::report::{RenderStats, Stage, StageTimes};

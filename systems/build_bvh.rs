@@ -20,11 +20,12 @@ use crate::geometry::bvh::{
     BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
 };
 use crate::lights::emitter::{AreaLight, Emitter, LightSet, VolumeLight};
+use crate::lights::light::Light;
 use crate::materials::texture::{SurfaceTextures, Textures};
 use crate::media::nested::Interior;
 use crate::pipeline::settings::RenderSettings;
 use crate::render::subsurface::Translucency;
-use crate::scene::components::{Emissive, Light, Material, Transform, TriangleMesh, VertexAttributes};
+use crate::scene::components::{Emissive, Material, Transform, TriangleMesh, VertexAttributes};
 use crate::util::report::{Stage, StageTimes};
 
 /// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.

@@ -8,14 +8,11 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::photon::kdtree::PhotonMap;
-use crate::photon::store::{Caustic, Global, MapLayout, StoredPhotons, Volume, VolumeScatter};
+use crate::photon::store::{
+    Caustic, ConsumeStoredPhotons, Global, MapLayout, StoredPhotons, Volume, VolumeScatter,
+};
 use crate::pipeline::settings::RenderSettings;
 use crate::util::report::{RenderStats, Stage, StageTimes};
-
-/// Present: each map build consumes its [`StoredPhotons<M>`], freeing each column once it
-/// is encoded (progressive passes, which read no full-precision photon after the maps).
-#[derive(Resource, Debug, Default)]
-pub struct ConsumeStoredPhotons;
 
 /// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`] (removing them under
 /// [`ConsumeStoredPhotons`]).

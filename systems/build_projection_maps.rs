@@ -12,10 +12,10 @@ use bevy_ecs::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::{Emitter, LightSet};
+use crate::lights::light::Light;
 use crate::lights::projection::ProjectionMaps;
 use crate::media::medium::Medium;
 use crate::pipeline::settings::{Emission, RenderSettings};
-use crate::scene::components::Light;
 use crate::util::report::{RenderStats, Stage, StageTimes};
 
 /// Builds [`ProjectionMaps`] and reports each light's coverage.

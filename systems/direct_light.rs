@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
-use crate::materials::bsdf::TransportMode;
+use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::pipeline::settings::RenderSettings;
 use crate::render::direct::{direct_irradiance, direct_reflected};

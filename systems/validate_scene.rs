@@ -12,15 +12,12 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
+use crate::lights::light::Light;
 use crate::media::medium::Medium;
-use crate::scene::components::{Camera, Emissive, Label, Light, Material, Transform, TriangleMesh};
-use crate::scene::validate;
+use crate::scene::components::{Camera, Emissive, Label, Material, Transform, TriangleMesh};
+use crate::scene::validate::{self, InvalidScene};
 use crate::util::error::Error;
 use crate::util::report::{Stage, StageTimes};
-
-/// The first rule the scene breaks: what [`crate::pipeline::schedule::run`] returns.
-#[derive(Resource, Debug)]
-pub struct InvalidScene(pub Error);
 
 /// Run condition: [`validate_scene`] found nothing wrong.
 pub fn scene_is_valid(invalid: Option<Res<InvalidScene>>) -> bool {

@@ -26,7 +26,7 @@ pub fn write_film(
     if let Some(Err(e)) = paths
         .exr
         .as_ref()
-        .map(|p| crate::render::aov::write_exr(p, &film, aovs.as_deref()))
+        .map(|p| crate::render::exr::write_exr(p, &film, aovs.as_deref()))
     {
         errors.0.push(e);
     }

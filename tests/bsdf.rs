@@ -20,9 +20,10 @@ use std::f64::consts::PI;
 
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::materials::bsdf::{Material, TransportMode, fresnel_dielectric};
+use photonmap::materials::bsdf::Material;
 use photonmap::materials::glossy::{GlossyLobe, GlossySample, MetalRough, RoughDielectric};
 use photonmap::materials::microfacet::Ggx;
+use photonmap::materials::optics::{TransportMode, fresnel_dielectric};
 use photonmap::util::rng::{Domain, Rng};
 
 /// Samples per chi-square case and per Monte Carlo estimate.

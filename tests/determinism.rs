@@ -62,8 +62,8 @@ fn one_and_two_threads_give_identical_bytes() {
     // Written files are identical too.
     let dir = std::env::temp_dir().join(format!("photonmap-det-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    a.write_exr(&dir.join("a.exr")).unwrap();
-    b.write_exr(&dir.join("b.exr")).unwrap();
+    photonmap::render::exr::write_exr(&dir.join("a.exr"), &a, None).unwrap();
+    photonmap::render::exr::write_exr(&dir.join("b.exr"), &b, None).unwrap();
     assert_eq!(
         std::fs::read(dir.join("a.exr")).unwrap(),
         std::fs::read(dir.join("b.exr")).unwrap()

@@ -240,8 +240,9 @@ fn channel_means(film: &photonmap::render::film::Film) -> DVec3 {
 /// spread changes the slab's Fresnel transmittance by 0.4% from blue to red).
 #[test]
 fn white_light_through_a_parallel_slab_stays_white() {
+    use photonmap::lights::light::Light;
     use photonmap::media::nested::Interior;
-    use photonmap::scene::components::{Camera, Light, Material, SurfaceBundle};
+    use photonmap::scene::components::{Camera, Material, SurfaceBundle};
     let mut world = World::new();
     world.spawn(SurfaceBundle::new(
         "floor",

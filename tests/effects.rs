@@ -73,7 +73,7 @@ fn a_lone_plane_has_no_indirect_diffuse_and_traces_no_global_photons() {
         },
         label: photonmap::scene::components::Label("plane".into()),
     });
-    world.spawn(photonmap::scene::components::Light::Point {
+    world.spawn(photonmap::lights::light::Light::Point {
         position: glam::Vec3::Y,
         intensity: photonmap::Spectrum::ONE,
     });

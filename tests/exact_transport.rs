@@ -6,12 +6,13 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::materials::bsdf::fresnel_dielectric;
+use photonmap::lights::light::Light;
+use photonmap::materials::optics::fresnel_dielectric;
 use photonmap::photon::estimate::{Estimate, Filter, irradiance};
 use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
 use photonmap::photon::store::Caustic;
 use photonmap::pipeline::settings::RenderSettings;
-use photonmap::scene::components::{Camera, Emissive, Light, Material, SurfaceBundle};
+use photonmap::scene::components::{Camera, Emissive, Material, SurfaceBundle};
 use photonmap::scenes::{cuboid, quad};
 
 /// A 1.8 x 1.8 m floor at y = 0 (front up), emitting `le` when given.

@@ -9,6 +9,7 @@ use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::geometry::bvh::{Origin, SceneGeometry};
 use photonmap::lights::emitter::LightSet;
+use photonmap::lights::light::Light;
 use photonmap::media::medium::Medium;
 use photonmap::photon::emission::emitted_photons;
 use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
@@ -17,7 +18,7 @@ use photonmap::pipeline::settings::RenderSettings;
 use photonmap::render::direct::direct_irradiance;
 use photonmap::render::film::Film;
 use photonmap::scene::components::{
-    Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform, TriangleMesh,
+    Camera, Emissive, Label, Material, SurfaceBundle, Transform, TriangleMesh,
 };
 use photonmap::scene::effects::{EffectName, EffectOverrides, Effects};
 use photonmap::scenes::{icosphere, quad};
@@ -1192,13 +1193,13 @@ fn poison_photon_7(rays: Option<ResMut<PhotonRays<Global>>>) {
             "one light, more than 8 photons"
         );
         let run = rays.runs[0];
-        let bad = photonmap::photon::emission::EmitterRun {
+        let bad = photonmap::photon::store::EmitterRun {
             first: 7,
             sample: 7,
             power: Spectrum::new(0.1, f32::NAN, 0.1),
             ..run
         };
-        let rest = photonmap::photon::emission::EmitterRun {
+        let rest = photonmap::photon::store::EmitterRun {
             first: 8,
             sample: 8,
             ..run

@@ -8,11 +8,12 @@ use std::f32::consts::PI;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
+use photonmap::lights::light::Light;
 use photonmap::media::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
 use photonmap::photon::kdtree::PhotonMap;
 use photonmap::photon::store::{Global, StoredPhotons, Volume, flags};
 use photonmap::pipeline::settings::RenderSettings;
-use photonmap::scene::components::{Camera, Emissive, Label, Light, Material, SurfaceBundle, Transform};
+use photonmap::scene::components::{Camera, Emissive, Label, Material, SurfaceBundle, Transform};
 use photonmap::scenes::{icosphere, quad};
 use photonmap::util::rng::{Domain, Rng};
 

@@ -8,7 +8,7 @@ mod gltf_writer;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
-use photonmap::materials::bsdf::fresnel_dielectric;
+use photonmap::materials::optics::fresnel_dielectric;
 use photonmap::pipeline::settings::RenderSettings;
 use photonmap::scene::components::{Camera, Emissive, Interior, Material, SurfaceBundle, TriangleMesh};
 use photonmap::scenes::{cuboid, quad};
@@ -439,7 +439,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
             );
         }
         // Punctual lights (the prism's spot, the fog's sun) load back as built.
-        use photonmap::scene::components::Light;
+        use photonmap::lights::light::Light;
         let lights = |w: &mut World| w.query::<&Light>().iter(w).copied().collect::<Vec<_>>();
         let (a, b) = (lights(&mut world), lights(&mut loaded));
         assert_eq!(a.len(), b.len(), "{name}: lights");
@@ -633,7 +633,7 @@ fn photons_of_a_light_under_water_start_in_the_water() {
         cuboid(Vec3::new(-10.0, -0.05, -10.0), Vec3::new(10.0, 10.0, 10.0), false),
         glass(N_WATER, Spectrum::splat(sigma)),
     ));
-    world.spawn(photonmap::scene::components::Light::Point {
+    world.spawn(photonmap::lights::light::Light::Point {
         position: Vec3::new(0.0, h, 0.0),
         intensity: Spectrum::splat(intensity),
     });
@@ -766,7 +766,7 @@ fn shadow_rays_cross_a_null_interface_with_the_media_beyond() {
             cuboid(Vec3::new(-0.5, 1.0, -0.5), Vec3::new(0.5, 1.0 + h, 0.5), false),
             glass(1.0, sigma),
         ));
-        world.spawn(photonmap::scene::components::Light::Directional {
+        world.spawn(photonmap::lights::light::Light::Directional {
             direction: Vec3::NEG_Y,
             irradiance: Spectrum::splat(e),
         });

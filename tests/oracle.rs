@@ -11,10 +11,11 @@ use std::f32::consts::PI;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Vec3};
 use photonmap::Spectrum;
-use photonmap::materials::bsdf::fresnel_dielectric;
+use photonmap::lights::light::Light;
+use photonmap::materials::optics::fresnel_dielectric;
 use photonmap::media::medium::Medium;
 use photonmap::render::film::Film;
-use photonmap::scene::components::{Camera, Emissive, Light, Material, SurfaceBundle, TriangleMesh};
+use photonmap::scene::components::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
 use photonmap::scene::loader::load_gltf;
 use photonmap::scenes::{cuboid, icosphere, quad};
 

@@ -7,11 +7,12 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
+use photonmap::lights::light::Light;
 use photonmap::pipeline::schedule::prepare_world;
 use photonmap::pipeline::settings::{RenderSettings, ShowMap};
 use photonmap::progressive::passes::{PassSums, Progressive, pass_radius, render_passes};
 use photonmap::render::film::OutputPaths;
-use photonmap::scene::components::{Camera, Light, Material, SurfaceBundle};
+use photonmap::scene::components::{Camera, Material, SurfaceBundle};
 use photonmap::scene::effects::{EffectName, EffectOverrides};
 use photonmap::util::report::Progress;
 

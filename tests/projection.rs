@@ -8,9 +8,10 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
+use photonmap::lights::light::Light;
 use photonmap::photon::store::{Caustic, Global, MapLayout, StoredPhotons, flags};
 use photonmap::pipeline::settings::{Emission, RenderSettings};
-use photonmap::scene::components::{Camera, Light, Material, SurfaceBundle};
+use photonmap::scene::components::{Camera, Material, SurfaceBundle};
 use photonmap::scenes::{cornell_box, icosphere, quad};
 use photonmap::util::report::RenderStats;
 

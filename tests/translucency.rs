@@ -7,11 +7,12 @@ mod common;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Vec3};
 use photonmap::Spectrum;
+use photonmap::lights::light::Light;
 use photonmap::media::dipole::Dipole;
 use photonmap::media::medium::Medium;
 use photonmap::pipeline::settings::{RenderSettings, Translucency};
 use photonmap::render::subsurface::Subsurface;
-use photonmap::scene::components::{Camera, Interior, Light, Material, SurfaceBundle};
+use photonmap::scene::components::{Camera, Interior, Material, SurfaceBundle};
 use photonmap::scene::effects::Effects;
 use photonmap::scenes::cuboid;
 

@@ -96,7 +96,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let (header, sums) = crate::progressive::passes::merge_parts(&args.parts)?;
     let mut film = Film::new(header.width, header.height);
     film.pixels = sums.mean();
-    crate::render::aov::write_exr(&args.output, &film, sums.aovs().as_ref())?;
+    crate::render::exr::write_exr(&args.output, &film, sums.aovs().as_ref())?;
     let png = args
         .png
         .clone()

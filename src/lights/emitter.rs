@@ -24,8 +24,8 @@ use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
 use crate::geometry::bvh::{SceneGeometry, Sphere};
-use crate::lights::projection::EmitterProjection;
-use crate::scene::components::Light;
+use crate::lights::light::Light;
+use crate::lights::projection_map::EmitterProjection;
 use crate::util::math::Frame;
 use crate::util::sampling::{
     Distribution1D, cone_solid_angle, cosine_hemisphere_polar, uniform_cone, uniform_triangle,

@@ -1,4 +1,6 @@
 //! TODO
 
 pub mod emitter;
+pub mod light;
 pub mod projection;
+pub mod projection_map;

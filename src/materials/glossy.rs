@@ -20,8 +20,8 @@ use std::sync::OnceLock;
 use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
-use crate::materials::bsdf::{TransportMode, fresnel_dielectric, reflect, refract};
 use crate::materials::microfacet::{Ggx, schlick_weight};
+use crate::materials::optics::{TransportMode, fresnel_dielectric, reflect, refract};
 use crate::util::sampling::cosine_hemisphere;
 
 /// Roughness (glTF's, α = roughness²) at or below which a surface is taken as perfectly

@@ -27,7 +27,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
-use crate::materials::bsdf::fresnel_dielectric;
+use crate::materials::optics::fresnel_dielectric;
 use crate::media::medium::Medium;
 
 /// The reduced albedo α' below which the dipole is not used (its total reflectance is 20%

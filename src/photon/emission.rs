@@ -13,29 +13,11 @@ use crate::Spectrum;
 use crate::geometry::bvh::SceneGeometry;
 use crate::geometry::bvh::Sphere;
 use crate::lights::emitter::{EmittedRay, Emitter, LightSet};
-use crate::lights::projection::{EmitterProjection, ProjectionMaps, photon_targets};
+use crate::lights::projection::{ProjectionMaps, photon_targets};
+use crate::lights::projection_map::EmitterProjection;
 use crate::media::nested::MediumStack;
 use crate::photon::store::{PhotonPass, PhotonRays};
 use crate::util::rng::{Domain, Rng, kronecker};
-
-/// The photons of one emitter: a run of consecutive photon indices.
-#[derive(Clone, Copy, Debug)]
-pub struct EmitterRun {
-    /// Index of the emitter in [`LightSet`].
-    pub light: u32,
-    /// Index of the run's first photon in [`PhotonRays::attempt`].
-    pub first: u32,
-    /// The emitter's sample number j of the run's first photon.
-    pub sample: u64,
-    /// Power of a photon of unit emission weight, W per channel: c Φ / n, with c the
-    /// emitter's coverage and n its emission samples.
-    pub power: Spectrum,
-    /// Shift of the emitter's R_4 sequence.
-    pub shift: [f64; 4],
-    /// The volumes the photons start in, unless the emitter finds them per photon (a
-    /// volume light).
-    pub start: MediumStack,
-}
 
 /// One emitted photon, as the photon pass traces it.
 #[derive(Clone, Copy, Debug)]
@@ -159,7 +141,7 @@ impl<'a> Emission<'a> {
     /// or just in front of an area light's first triangle (directional light: none, it is
     /// at infinity; a volume light's photons find theirs one by one).
     pub fn light_volumes(&self, li: usize) -> MediumStack {
-        use crate::scene::components::Light;
+        use crate::lights::light::Light;
         let geom = self.geom;
         let at = match &self.lights.emitters[li] {
             Emitter::Punctual(Light::Point { position, .. } | Light::Spot { position, .. }) => *position,

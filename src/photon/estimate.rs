@@ -329,7 +329,7 @@ pub fn glossy_radiance<M: MapLayout, F: PhotonFilter>(
         return Spectrum::ZERO;
     }
     let in_disk = |i: u32| in_slab(map, i, g.p, g.n_surface, r2);
-    let mode = crate::materials::bsdf::TransportMode::Radiance;
+    let mode = crate::materials::optics::TransportMode::Radiance;
     let found = scratch.found().filter(|&(i, _)| in_disk(i)).map(|(i, d2)| {
         let f = g.material.f_glossy(g.wo, map.dir(i), g.ns, g.eta, mode);
         (d2, map.reflected_power(i, f))

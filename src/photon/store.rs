@@ -13,6 +13,7 @@ use bevy_ecs::prelude::Resource;
 use glam::{Vec2, Vec3};
 
 use crate::Spectrum;
+use crate::media::nested::MediumStack;
 use crate::util::spectral::Wavelength;
 
 /// How a map's photons are stored: its name and what its direction column holds. Flag
@@ -127,13 +128,32 @@ pub mod flags {
     }
 }
 
+/// The photons of one emitter: a run of consecutive photon indices.
+#[derive(Clone, Copy, Debug)]
+pub struct EmitterRun {
+    /// Index of the emitter in [`LightSet`].
+    pub light: u32,
+    /// Index of the run's first photon in [`PhotonRays::attempt`].
+    pub first: u32,
+    /// The emitter's sample number j of the run's first photon.
+    pub sample: u64,
+    /// Power of a photon of unit emission weight, W per channel: c Φ / n, with c the
+    /// emitter's coverage and n its emission samples.
+    pub power: Spectrum,
+    /// Shift of the emitter's R_4 sequence.
+    pub shift: [f64; 4],
+    /// The volumes the photons start in, unless the emitter finds them per photon (a
+    /// volume light).
+    pub start: MediumStack,
+}
+
 /// Photons leaving the lights (output of emission, input of bouncing): per photon only
 /// which emission attempt reached the target, 2 bytes; the photon pass regenerates each
 /// ray from it ([`crate::photon::emission::Emission::photon`]).
 #[derive(Resource)]
 pub struct PhotonRays<M: PhotonPass> {
     /// The photons of each emitter, by increasing first photon index.
-    pub runs: Vec<crate::photon::emission::EmitterRun>,
+    pub runs: Vec<crate::photon::store::EmitterRun>,
     /// Per photon: its accepted emission attempt, 1 for point j of its emitter's sequence,
     /// later ones for retries; 0 when none of them reached the target (not traced).
     pub attempt: Vec<u16>,
@@ -397,6 +417,11 @@ pub fn decode_octahedral(v: u16) -> Vec3 {
     let yy = y + if y >= 0.0 { -t } else { t };
     Vec3::new(xx, yy, z).normalize_or(Vec3::Z)
 }
+
+/// Present: each map build consumes its [`StoredPhotons<M>`], freeing each column once it
+/// is encoded (progressive passes, which read no full-precision photon after the maps).
+#[derive(Resource, Debug, Default)]
+pub struct ConsumeStoredPhotons;
 
 #[cfg(test)]
 mod tests {

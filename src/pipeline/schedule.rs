@@ -22,6 +22,7 @@ use crate::render::film::OutputPaths;
 use crate::scene::effects::{
     EffectOverrides, Effects, caustics_enabled, global_pass_enabled, media_enabled, translucency_enabled,
 };
+use crate::scene::validate::InvalidScene;
 use crate::systems::analyze_effects::analyze_scene_effects;
 use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower, trace_photon_bounces};
 use crate::systems::build_bvh::build_scene_bvh;
@@ -39,7 +40,7 @@ use crate::systems::precompute_irradiance::precompute_irradiance;
 use crate::systems::render_tiles::render_tiles;
 use crate::systems::sample_subsurface::sample_subsurface_irradiance;
 use crate::systems::trace_camera_paths::trace_camera_paths;
-use crate::systems::validate_scene::{InvalidScene, scene_is_valid, validate_scene};
+use crate::systems::validate_scene::{scene_is_valid, validate_scene};
 use crate::systems::write_film::{WriteErrors, write_film};
 use crate::util::error::{Error, Result};
 use crate::util::report::{Progress, RenderStats, StageTimes};

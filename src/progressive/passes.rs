@@ -23,6 +23,7 @@ use crate::Spectrum;
 use crate::geometry::bvh::SceneGeometry;
 use crate::photon::estimate::{Search, Searches};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::store::ConsumeStoredPhotons;
 use crate::photon::store::{
     Caustic, Global, Irradiance, MapLayout, PhotonRays, StoredPhotons, Volume, VolumeScatter,
 };
@@ -30,8 +31,7 @@ use crate::pipeline::schedule::{RenderSet, schedule_sets};
 use crate::pipeline::settings::RenderSettings;
 use crate::render::aov::{AovPixel, Aovs};
 use crate::render::film::Film;
-use crate::systems::build_maps::ConsumeStoredPhotons;
-use crate::systems::validate_scene::InvalidScene;
+use crate::scene::validate::InvalidScene;
 use crate::util::error::{Error, Result};
 use crate::util::report::{Progress, RenderStats};
 use crate::util::sampler::SampleSequence;

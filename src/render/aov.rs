@@ -21,15 +21,12 @@
 //! * **Samples**: camera samples that reached the pixel (those dropped for a non-finite
 //!   value not counted), summed over passes.
 
-use std::path::Path;
-
 use bevy_ecs::prelude::Resource;
 use glam::{DVec3, Vec3};
 use serde::Serialize;
 
 use crate::Spectrum;
 use crate::render::film::Film;
-use crate::util::error::Result;
 
 /// Which layers a render writes (`--aov`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -242,143 +239,9 @@ impl Aovs {
     }
 }
 
-/// Channel names and values of the beauty and (when given) every layer, in file order.
-fn channels(film: &Film, aovs: Option<&Aovs>) -> Vec<(String, exr::prelude::FlatSamples)> {
-    use exr::prelude::FlatSamples;
-    let rgb = |prefix: &str, px: &[Spectrum], names: [&str; 3]| {
-        (0..3)
-            .map(|c| {
-                (
-                    format!("{prefix}{}", names[c]),
-                    FlatSamples::F32(px.iter().map(|p| p[c]).collect()),
-                )
-            })
-            .collect::<Vec<_>>()
-    };
-    let mut out = rgb("", &film.pixels, ["R", "G", "B"]);
-    let Some(a) = aovs else {
-        return out;
-    };
-    for class in PathClass::ALL {
-        out.extend(rgb(
-            &format!("{}.", class.name()),
-            &a.light[class as usize],
-            ["R", "G", "B"],
-        ));
-    }
-    out.extend(rgb("albedo.", &a.albedo, ["R", "G", "B"]));
-    out.extend(rgb("normal.", &a.normal, ["X", "Y", "Z"]));
-    out.push(("depth.Z".into(), FlatSamples::F32(a.depth.clone())));
-    out.extend(rgb("variance.", &a.variance, ["R", "G", "B"]));
-    out.push(("samples.N".into(), FlatSamples::U32(a.samples.clone())));
-    out
-}
-
-/// Writes the beauty and the layers as one EXR part of 32-bit channels (ZIP), through a
-/// temporary file renamed over `path`.
-pub fn write_exr(path: &Path, film: &Film, aovs: Option<&Aovs>) -> Result<()> {
-    use exr::prelude::*;
-    if let Some(a) = aovs
-        && (a.width, a.height) != (film.width, film.height)
-    {
-        return Err(crate::util::error::Error::output(
-            path,
-            "layers of another size than the image",
-        ));
-    }
-    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels(film, aovs)
-        .into_iter()
-        .map(|(name, samples)| AnyChannel::new(name.as_str(), samples))
-        .collect();
-    let size = (film.width as usize, film.height as usize);
-    crate::render::film::write_atomically(path, |tmp| {
-        Image::from_layer(Layer::new(
-            size,
-            LayerAttributes::default(),
-            Encoding::SMALL_LOSSLESS,
-            AnyChannels::sort(list),
-        ))
-        .write()
-        .to_file(tmp)
-        .map_err(|e| e.to_string())
-    })
-}
-
-/// An EXR's channels: width, height, and each channel's name and values (row-major).
-pub type Channels = (u32, u32, Vec<(String, Vec<f32>)>);
-
-/// Every channel of an EXR's first part by name, as f32 (counts converted), and its size:
-/// what tests and tools read layers with.
-pub fn read_channels(path: &Path) -> Result<Channels> {
-    use exr::prelude::*;
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .map_err(|e| crate::util::error::Error::scene(path, e.to_string()))?;
-    let layer = image.layer_data;
-    let list = layer
-        .channel_data
-        .list
-        .iter()
-        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
-        .collect();
-    Ok((layer.size.x() as u32, layer.size.y() as u32, list))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn layers_round_trip_through_the_exr() {
-        let (w, h) = (3u32, 2u32);
-        let mut film = Film::new(w, h);
-        let mut aovs = Aovs::new(w, h);
-        for i in 0..(w * h) as usize {
-            let v = i as f32 + 0.25;
-            film.pixels[i] = Spectrum::new(v, 2.0 * v, 3.0 * v);
-            aovs.set(
-                i,
-                &AovPixel {
-                    beauty: Spectrum::ZERO,
-                    light: std::array::from_fn(|c| Spectrum::splat(v * (c + 1) as f32)),
-                    albedo: Spectrum::splat(0.5),
-                    normal: Vec3::new(0.0, 1.0, -v),
-                    depth: 10.0 + v,
-                    variance: Spectrum::splat(1e-3 * v),
-                    samples: 7 + i as u32,
-                    hits: 7,
-                },
-            );
-        }
-        let path = std::env::temp_dir().join(format!("photonmap-aov-{}.exr", std::process::id()));
-        write_exr(&path, &film, Some(&aovs)).unwrap();
-        let (rw, rh, list) = read_channels(&path).unwrap();
-        let get = |n: &str| {
-            &list
-                .iter()
-                .find(|(name, _)| name == n)
-                .unwrap_or_else(|| panic!("{n}"))
-                .1
-        };
-        assert_eq!((rw, rh), (w, h));
-        assert_eq!(list.len(), 3 + 15 + 3 + 3 + 1 + 3 + 1);
-        assert_eq!(get("G")[4], film.pixels[4].y);
-        assert_eq!(
-            get("indirect.B")[5],
-            aovs.light[PathClass::Indirect as usize][5].z
-        );
-        assert_eq!(get("normal.Z")[1], -1.25);
-        assert_eq!(get("depth.Z")[2], 12.25);
-        assert_eq!(get("samples.N")[5], 12.0);
-        // The beauty still reads as the file's image.
-        assert_eq!(Film::read_exr(&path).unwrap(), film);
-        let _ = std::fs::remove_file(&path);
-    }
 
     #[test]
     fn pixel_sums_give_means_and_the_variance_of_the_mean() {

@@ -13,7 +13,8 @@ use glam::Vec3;
 
 use crate::Spectrum;
 use crate::geometry::bvh::SceneGeometry;
-use crate::materials::bsdf::{Material, TransportMode};
+use crate::materials::bsdf::Material;
+use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
 use crate::render::visible::VisiblePoints;

@@ -99,12 +99,6 @@ impl Film {
         self.pixels.iter().copied().sum::<Spectrum>() / self.pixels.len().max(1) as f32
     }
 
-    /// Writes a 32-bit float RGB EXR (ZIP compression), the beauty alone (see
-    /// [`crate::render::aov::write_exr`] for the layers).
-    pub fn write_exr(&self, path: &Path) -> Result<()> {
-        crate::render::aov::write_exr(path, self, None)
-    }
-
     /// Writes the 8-bit sRGB PNG preview (clamped, no exposure).
     pub fn write_png(&self, path: &Path) -> Result<()> {
         let img = image::RgbImage::from_fn(self.width, self.height, |x, y| {

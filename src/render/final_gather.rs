@@ -12,7 +12,7 @@ use glam::Vec3;
 
 use crate::Spectrum;
 use crate::geometry::bvh::{Origin, SceneGeometry};
-use crate::materials::bsdf::TransportMode;
+use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
 use crate::photon::estimate::{
@@ -206,7 +206,7 @@ impl FinalGather<'_> {
             {
                 // Into a diffusion volume, picked with probability F_t: its radiance
                 // F_t M_o/(c π) over F_t.
-                let f_t = 1.0 - crate::materials::bsdf::fresnel_dielectric(wo.dot(ns), eta);
+                let f_t = 1.0 - crate::materials::optics::fresnel_dielectric(wo.dot(ns), eta);
                 let l = cloud.radiance(sp.p, ng, wo.dot(ns)) / f_t.max(1e-6);
                 return sum + weigh(w, beta, l);
             }

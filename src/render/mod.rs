@@ -3,6 +3,7 @@
 pub mod aov;
 pub mod camera_path;
 pub mod direct;
+pub mod exr;
 pub mod film;
 pub mod final_gather;
 pub mod march;

@@ -119,10 +119,11 @@ impl Translucency {
     /// relative to the volume around it.
     pub fn for_scene(
         geom: &SceneGeometry,
-        lights: &[crate::scene::components::Light],
+        lights: &[crate::lights::light::Light],
         settings: &crate::pipeline::settings::RenderSettings,
     ) -> Vec<Self> {
-        use crate::scene::components::{Light, Material};
+        use crate::lights::light::Light;
+        use crate::scene::components::Material;
         let punctual: Vec<Vec3> = lights
             .iter()
             .filter_map(|l| match l {

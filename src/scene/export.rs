@@ -19,9 +19,10 @@ use glam::{Mat4, Vec3};
 use serde_json::{Value, json};
 
 use crate::Spectrum;
+use crate::lights::light::Light;
 use crate::media::medium::Medium;
 use crate::media::nested::Interior;
-use crate::scene::components::{Camera, Emissive, Label, Light, Material, Transform, TriangleMesh};
+use crate::scene::components::{Camera, Emissive, Label, Material, Transform, TriangleMesh};
 use crate::scene::loader::SceneDefaults;
 use crate::util::error::{Error, Result};
 

@@ -31,11 +31,11 @@ mod materials;
 pub use checks::SUPPORTED_EXTENSIONS;
 
 use crate::Spectrum;
+use crate::lights::light::Light;
 use crate::materials::texture::{Image, SurfaceTextures, Textures};
 use crate::media::medium::Medium;
 use crate::scene::components::{
-    Camera, Emissive, Interior, Label, Light, RenderOrigin, SurfaceBundle, Transform, TriangleMesh,
-    VertexAttributes,
+    Camera, Emissive, Interior, Label, RenderOrigin, SurfaceBundle, Transform, TriangleMesh, VertexAttributes,
 };
 use crate::scene::validate;
 use crate::util::error::{Error, Result};

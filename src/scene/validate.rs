@@ -4,11 +4,14 @@
 //! it reads a file (naming the file); [`crate::systems::validate_scene`] applies them to
 //! every entity at the start of the build set (naming the entity).
 
+use bevy_ecs::prelude::Resource;
 use glam::{Mat4, Vec3};
 
 use crate::Spectrum;
+use crate::lights::light::Light;
 use crate::materials::bsdf::Material;
-use crate::scene::components::{Camera, Light, TriangleMesh};
+use crate::scene::components::{Camera, TriangleMesh};
+use crate::util::error::Error;
 use crate::util::math::is_valid_sample;
 
 /// Largest coordinate a vertex may have, m: f32 geometry beyond it is meaningless next to
@@ -216,3 +219,7 @@ pub fn camera(c: &Camera) -> Result<(), String> {
     }
     transform(&c.world_from_camera).map_err(|_| "non-finite camera transform".to_string())
 }
+
+/// The first rule the scene breaks: what [`crate::pipeline::schedule::run`] returns.
+#[derive(Resource, Debug)]
+pub struct InvalidScene(pub Error);
