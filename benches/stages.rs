@@ -33,7 +33,8 @@ use photonmap::geometry::bvh::SceneGeometry;
 use photonmap::geometry::triangle::ShearedRay;
 use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
 use photonmap::photon::store::{Global, StoredPhotons};
-use photonmap::pipeline::schedule::{RenderSet, prepare_world, schedule_until};
+use photonmap::pipeline::driver::prepare_world;
+use photonmap::pipeline::schedule::{RenderSet, schedule_until};
 use photonmap::pipeline::settings::RenderSettings;
 use photonmap::systems::analyze_effects::analyze_scene_effects;
 use photonmap::systems::bounce::{MaxPower, photon_segment_rays, trace_photon_bounces};
@@ -200,7 +201,7 @@ fn rendered_default_scene(gather_rays: u32, fog: bool) -> World {
     let size = 64u32;
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    photonmap::pipeline::schedule::set_camera_size(&mut world, size, size);
+    photonmap::pipeline::driver::set_camera_size(&mut world, size, size);
     if fog {
         world.insert_resource(photonmap::media::medium::Medium {
             sigma_a: Vec3::splat(0.1),
@@ -222,7 +223,7 @@ fn rendered_default_scene(gather_rays: u32, fog: bool) -> World {
 /// `world` (from [`rendered_default_scene`]) with its one tile's visible points traced.
 fn traced_tile(world: &mut World) {
     use photonmap::render::visible::CameraTile;
-    let (w, h) = photonmap::pipeline::schedule::camera_size(world);
+    let (w, h) = photonmap::pipeline::driver::camera_size(world);
     world.insert_resource(CameraTile {
         first: 0,
         count: w * h,
@@ -247,7 +248,9 @@ fn caustic_estimate(c: &mut Criterion) {
     let world = rendered_default_scene(1, false);
     let map = world.resource::<PhotonMap<Caustic>>();
     let settings = world.resource::<RenderSettings>();
-    let max_r = settings.search_radius(world.resource::<SceneGeometry>().bounds.radius);
+    let max_r = settings
+        .estimate_params()
+        .search_radius(world.resource::<SceneGeometry>().bounds.radius);
     let stride = (map.len() / 20_000).max(1);
     let queries: Vec<(Vec3, Vec3)> = (0..map.len())
         .step_by(stride)

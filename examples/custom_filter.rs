@@ -24,7 +24,7 @@ impl PhotonFilter for Epanechnikov {
 fn render<F: PhotonFilter>(filter: F) -> Result<Film, photonmap::util::error::Error> {
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    photonmap::pipeline::schedule::set_camera_size(&mut world, 48, 48);
+    photonmap::pipeline::driver::set_camera_size(&mut world, 48, 48);
     let settings = RenderSettings {
         spp: 4,
         gather_rays: 4,

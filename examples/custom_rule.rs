@@ -23,7 +23,7 @@ impl InteractionRule for MeanReflectance {
 fn render<R: InteractionRule>() -> Result<(Film, RenderStats), photonmap::util::error::Error> {
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    photonmap::pipeline::schedule::set_camera_size(&mut world, 48, 48);
+    photonmap::pipeline::driver::set_camera_size(&mut world, 48, 48);
     let settings = RenderSettings {
         spp: 4,
         gather_rays: 8,

@@ -93,7 +93,7 @@
 //! ```
 //! use bevy_ecs::prelude::*;
 //! use photonmap::photon::estimate::{CausticFilter, PhotonFilter};
-//! use photonmap::pipeline::schedule::{prepare_world, render_schedule_with, run};
+//! use photonmap::pipeline::schedule::render_schedule_with, photonmap::pipeline::driver::{prepare_world, run};
 //! use photonmap::systems::bounce::MaxPower;
 //!
 //! /// Epanechnikov: w = 1 − d²/r², whose disk integral is half the disk's area.
@@ -105,7 +105,7 @@
 //!
 //! let mut world = World::new();
 //! photonmap::scenes::cornell_box(&mut world);
-//! photonmap::pipeline::schedule::set_camera_size(&mut world, 8, 8);
+//! photonmap::pipeline::driver::set_camera_size(&mut world, 8, 8);
 //! let settings = photonmap::pipeline::settings::RenderSettings {
 //!     global_photons: 1000, caustic_photons: 10_000, spp: 1, gather_rays: 1,
 //!     ..Default::default()
@@ -123,7 +123,7 @@
 //! use bevy_ecs::prelude::*;
 //! use bevy_ecs::schedule::ScheduleCleanupPolicy;
 //! use photonmap::photon::store::{Global, StoredPhotons};
-//! use photonmap::pipeline::schedule::{prepare_world, render_schedule, run, RenderSet};
+//! use photonmap::pipeline::schedule::{render_schedule, RenderSet}, photonmap::pipeline::driver::{prepare_world, run};
 //! use photonmap::systems::bounce::{trace_photon_bounces, MaxPower};
 //!
 //! /// A bounce rule that absorbs every photon at its first hit: no global map at all.
@@ -154,7 +154,7 @@
 //! ```
 //! use bevy_ecs::prelude::*;
 //! use bevy_ecs::schedule::ScheduleCleanupPolicy;
-//! use photonmap::pipeline::schedule::{prepare_world, render_schedule_with_tiles, run, tile_schedule, TileSet};
+//! use photonmap::pipeline::schedule::{render_schedule_with_tiles, tile_schedule, TileSet}, photonmap::pipeline::driver::{prepare_world, run};
 //! use photonmap::systems::{bounce::MaxPower, direct_light::direct_light};
 //! use photonmap::render::visible::{Direct, Radiance};
 //!
@@ -165,7 +165,7 @@
 //!
 //! let mut world = World::new();
 //! photonmap::scenes::cornell_box(&mut world);
-//! photonmap::pipeline::schedule::set_camera_size(&mut world, 8, 8);
+//! photonmap::pipeline::driver::set_camera_size(&mut world, 8, 8);
 //! let settings = photonmap::pipeline::settings::RenderSettings {
 //!     global_photons: 1000, caustic_photons: 1000, spp: 1, gather_rays: 1,
 //!     ..Default::default()
@@ -211,9 +211,8 @@ pub mod prelude {
     pub use crate::lights::light::Light;
     pub use crate::media::medium::Medium;
     pub use crate::photon::estimate::{CausticFilter, Filter, PhotonFilter};
-    pub use crate::pipeline::schedule::{
-        RenderSet, prepare_world, render_schedule, render_schedule_with, run,
-    };
+    pub use crate::pipeline::driver::{prepare_world, run};
+    pub use crate::pipeline::schedule::{RenderSet, render_schedule, render_schedule_with};
     pub use crate::pipeline::settings::RenderSettings;
     pub use crate::render::film::{Film, OutputPaths};
     pub use crate::scene::components::{

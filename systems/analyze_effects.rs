@@ -37,10 +37,12 @@ use crate::materials::bsdf::Material;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::scene::effects::{Effect, EffectOverrides, Effects};
+use crate::scene::translucency::TranslucencyPlan;
 use crate::util::math::Frame;
 use crate::util::report::{RenderStats, Stage, StageTimes};
 use crate::util::rng::kronecker;
 use crate::util::sampling::cosine_hemisphere;
+use crate::util::spectral::SpectralParams;
 
 /// Diffuse triangles probed for interreflection (spread over the scene).
 const PROBE_TRIANGLES: usize = 256;
@@ -54,11 +56,14 @@ pub fn analyze_scene_effects(
     projection: Res<ProjectionMaps>,
     medium: Option<Res<Medium>>,
     overrides: Option<Res<EffectOverrides>>,
-    settings: Option<Res<crate::pipeline::settings::RenderSettings>>,
+    spectral: Option<Res<SpectralParams>>,
+    plan: Option<Res<TranslucencyPlan>>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
+    let empty = TranslucencyPlan::default();
+    let plan = plan.as_deref().unwrap_or(&empty);
     let start = Instant::now();
     let powered = |i: usize| lights.power[i].max_element() > 0.0;
     let lit = (0..lights.emitters.len()).any(|i| powered(i) && projection.global[i].coverage > 0.0);
@@ -85,7 +90,7 @@ pub fn analyze_scene_effects(
     };
     let indirect_diffuse = if !lit {
         Effect::off("no light with power reaches the scene")
-    } else if diffuse_sees_diffuse(&geom) {
+    } else if diffuse_sees_diffuse(&geom, plan) {
         Effect::on("diffuse surfaces see each other (directly or through mirrors and glass)")
     } else {
         Effect::off("no diffuse surface sees another")
@@ -98,7 +103,7 @@ pub fn analyze_scene_effects(
     });
     let inside = geom.volumes.list.iter().enumerate().any(|(v, vol)| {
         vol.medium.is_some_and(|m| m.sigma_s.max_element() > 0.0)
-            && (dipole_off || geom.volumes.diffusion(v as u16).is_none())
+            && (dipole_off || plan.diffusion(v as u16).is_none())
     });
     let media = match medium.as_deref() {
         Some(m) if m.sampling_sigma() > 0.0 => Effect::on(format!(
@@ -138,7 +143,7 @@ pub fn analyze_scene_effects(
             .flatten()
             .is_some_and(|v| geom.volumes.list[v as usize].disperses())
     };
-    let everywhere = settings.is_some_and(|s| s.spectral_everywhere);
+    let everywhere = spectral.is_some_and(|s| s.everywhere);
     let dispersion = if everywhere {
         Effect::on("--spectral-everywhere: every photon and camera path carries one wavelength")
     } else if dispersive.is_empty() {
@@ -161,7 +166,7 @@ pub fn analyze_scene_effects(
                 .join(", ")
         ))
     };
-    let chosen = &geom.volumes.translucency;
+    let chosen = &plan.volumes;
     let lines: Vec<String> = chosen.iter().map(|t| t.describe()).collect();
     let translucency = if chosen.iter().any(|t| t.dipole.is_some()) {
         Effect::on(lines.join("; "))
@@ -274,7 +279,7 @@ const PROBE_SPECULAR_DEPTH: u32 = 8;
 /// diffuse surface, directly or through mirrors and glass (L D S+ D: a floor lit again by
 /// its own light off a mirror, or under water by total internal reflection)? At glass the
 /// probe takes the Fresnel-chosen branch, like a photon.
-fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
+fn diffuse_sees_diffuse(geom: &SceneGeometry, plan: &TranslucencyPlan) -> bool {
     let diffuse: Vec<usize> = (0..geom.len())
         .filter(|&t| !geom.surfaces[geom.surface_of[t] as usize].material.is_specular())
         .collect();
@@ -311,7 +316,7 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry) -> bool {
                             continue;
                         }
                     };
-                    if geom.volumes.enters_diffusion(&stack, &beyond).is_some() {
+                    if plan.enters_diffusion(&geom.volumes, &stack, &beyond).is_some() {
                         return true; // a diffusion volume: its surface re-emits diffusely
                     }
                     let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);

@@ -31,15 +31,19 @@ use crate::materials::optics::TransportMode;
 use crate::media::medium::{Medium, sample_henyey_greenstein};
 use crate::media::nested::MediumStack;
 use crate::photon::emission::Emission;
+use crate::photon::emission::EmissionParams;
 use crate::photon::store::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter, flags};
-use crate::pipeline::settings::RenderSettings;
+use crate::photon::tracing::TracingParams;
 use crate::render::subsurface::SubsurfaceDeposits;
 use crate::scene::effects::Effects;
+use crate::scene::translucency::TranslucencyPlan;
 use crate::util::math::Frame;
 use crate::util::math::is_valid_sample;
 use crate::util::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
+use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng, mix64};
 use crate::util::sampling::cosine_hemisphere;
+use crate::util::spectral::SpectralParams;
 use crate::util::spectral::Wavelength;
 
 /// Photons per work item; fixed, so the result does not depend on the thread count.
@@ -178,20 +182,30 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     projection: Res<ProjectionMaps>,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
-    settings: Res<RenderSettings>,
+    seed: Res<Seed>,
+    params: (Res<EmissionParams>, Res<TracingParams>, Res<SpectralParams>),
+    plan: Option<Res<TranslucencyPlan>>,
     progress: Res<Progress>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let emission = Emission::new::<M>(&geom, &lights, &projection, settings.seed);
-    let ctx = PathContext::new::<M>(&geom, emission, medium.as_deref(), effects.as_deref(), &settings);
+    let (emission_params, tracing, spectral) = (&*params.0, &*params.1, &*params.2);
+    let emission = Emission::new::<M>(&geom, &lights, &projection, seed.0);
+    let pass = PassParams {
+        seed: seed.0,
+        emission: emission_params,
+        tracing,
+        spectral,
+        plan: plan.as_deref(),
+    };
+    let ctx = PathContext::new::<M>(&geom, emission, medium.as_deref(), effects.as_deref(), &pass);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
     // Per chunk: segments traced, invalid photons, the first invalid one.
     type Chunk = (u64, u64, Option<(usize, PhotonFault)>);
     let n_chunks = rays.len().div_ceil(CHUNK);
-    let budget = settings.max_volume_photons as usize;
+    let budget = tracing.max_volume_photons as usize;
     let mut volume = StoredPhotons::<Volume>::default();
     // Volume photons are kept with probability 2^-level (power × 2^level): see
     // `VOLUME_WAVE`.
@@ -226,7 +240,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
                         }
                     }
                     for l in 0..level {
-                        vol = thin_half(vol, settings.seed, c as u64, l);
+                        vol = thin_half(vol, seed.0, c as u64, l);
                     }
                     bar.inc(range.len() as u64);
                     (out, (segments, invalid, first), vol, deposits)
@@ -239,7 +253,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
             chunks.push(chunk);
         }
         while volume.len() > budget {
-            volume = thin_half(volume, settings.seed, u64::MAX, level);
+            volume = thin_half(volume, seed.0, u64::MAX, level);
             level += 1;
         }
     }
@@ -253,11 +267,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
         at: [i as u64, f.segment],
         sample: 0,
         path: vec![
-            format!(
-                "emitted (photon {i} of the {} pass, seed {})",
-                M::NAME,
-                settings.seed
-            ),
+            format!("emitted (photon {i} of the {} pass, seed {})", M::NAME, seed.0),
             format!(
                 "{} diffuse, {} specular and {} medium events",
                 f.events[0], f.events[1], f.events[2]
@@ -318,7 +328,7 @@ struct PathContext<'a> {
     domain: Domain,
     /// Photons take one wavelength at dispersive interfaces (the dispersion effect).
     spectral: bool,
-    /// Every photon takes one wavelength at emission (`RenderSettings::spectral_everywhere`).
+    /// Every photon takes one wavelength at emission ([`SpectralParams::everywhere`]).
     everywhere: bool,
     /// Shift of the van der Corput sequence that picks the photons' wavelengths.
     lambda_shift: f32,
@@ -327,6 +337,22 @@ struct PathContext<'a> {
     /// Photons entering a diffusion volume leave their flux there and are re-emitted (the
     /// translucency effect, [`crate::render::subsurface`]).
     diffusion: bool,
+    /// Which volumes the dipole renders.
+    plan: Option<&'a TranslucencyPlan>,
+}
+
+/// The parameters one photon pass reads.
+pub struct PassParams<'a> {
+    /// The pass's seed.
+    pub seed: u64,
+    /// Photon counts and aiming.
+    pub emission: &'a EmissionParams,
+    /// Path limits.
+    pub tracing: &'a TracingParams,
+    /// Wavelength sampling.
+    pub spectral: &'a SpectralParams,
+    /// Which volumes the dipole renders, once planned.
+    pub plan: Option<&'a TranslucencyPlan>,
 }
 
 impl<'a> PathContext<'a> {
@@ -335,26 +361,28 @@ impl<'a> PathContext<'a> {
         emission: Emission<'a>,
         medium: Option<&'a Medium>,
         effects: Option<&Effects>,
-        settings: &RenderSettings,
+        params: &PassParams<'a>,
     ) -> Self {
         PathContext {
             geom,
             emission,
             medium: crate::scene::effects::active_medium(medium, effects),
-            max_depth: settings.max_photon_segments,
-            volume_caustics_elsewhere: settings.caustic_photons > 0 && effects.is_some_and(|e| e.caustics.on),
-            seed: settings.seed,
+            max_depth: params.tracing.max_photon_segments,
+            volume_caustics_elsewhere: params.emission.caustic_photons > 0
+                && effects.is_some_and(|e| e.caustics.on),
+            seed: params.seed,
             domain: if M::CAUSTIC_PATHS_ONLY {
                 Domain::CausticPhotons
             } else {
                 Domain::GlobalPhotons
             },
             spectral: crate::scene::effects::spectral_enabled(effects),
-            everywhere: settings.spectral_everywhere,
-            wavelengths: settings.wavelengths,
+            everywhere: params.spectral.everywhere,
+            wavelengths: params.spectral.wavelengths,
             diffusion: effects.is_some_and(|e| e.translucency.on),
+            plan: params.plan,
             lambda_shift: crate::util::spectral::sequence_shift(
-                settings.seed,
+                params.seed,
                 if M::CAUSTIC_PATHS_ONLY {
                     Domain::CausticPhotons
                 } else {
@@ -406,19 +434,26 @@ impl<'a> PathContext<'a> {
 pub fn photon_segment_rays<M: PhotonPass, R: InteractionRule>(world: &World) -> Vec<(Vec3, Vec3)> {
     let geom = world.resource::<SceneGeometry>();
     let rays = world.resource::<PhotonRays<M>>();
-    let settings = world.resource::<RenderSettings>();
+    let seed = world.resource::<Seed>().0;
     let emission = Emission::new::<M>(
         geom,
         world.resource::<LightSet>(),
         world.resource::<ProjectionMaps>(),
-        settings.seed,
+        seed,
     );
+    let pass = PassParams {
+        seed,
+        emission: world.resource::<EmissionParams>(),
+        tracing: world.resource::<TracingParams>(),
+        spectral: world.resource::<SpectralParams>(),
+        plan: world.get_resource::<TranslucencyPlan>(),
+    };
     let ctx = PathContext::new::<M>(
         geom,
         emission,
         world.get_resource::<Medium>(),
         world.get_resource::<Effects>(),
-        settings,
+        &pass,
     );
     let (mut out, mut vol) = (StoredPhotons::<M>::default(), StoredPhotons::<Volume>::default());
     let mut deposits = SubsurfaceDeposits::default();
@@ -700,15 +735,16 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 let Some(s) = m.sample_specular(wo, ns, ng, eta, xi, TransportMode::Importance) else {
                     return depth as u64 + 1;
                 };
-                if let Some(v) = (s.transmitted && ctx.diffusion)
-                    .then(|| geom.volumes.enters_diffusion(&stack, &beyond))
+                if let Some((v, plan)) = (s.transmitted && ctx.diffusion)
+                    .then_some(ctx.plan)
                     .flatten()
+                    .and_then(|plan| Some((plan.enters_diffusion(&geom.volumes, &stack, &beyond)?, plan)))
                 {
                     // ---- Into a diffusion volume: the flux stays, R_d of it comes back out ----
                     if M::CAUSTIC_PATHS_ONLY {
                         return depth as u64 + 1; // the global pass carries this flux
                     }
-                    let dipole = geom.volumes.diffusion(v).expect("a diffusion volume");
+                    let dipole = plan.diffusion(v).expect("a diffusion volume");
                     let phi_in = phi * w.tint(s.weight);
                     if specular_bounces + diffuse_bounces + medium_scatters > 0 || from_volume_light {
                         // Not straight from a light shadow rays sample (the points' direct

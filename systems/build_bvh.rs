@@ -2,8 +2,7 @@
 //! builds the CWBVH (obvhs, medium preset) and collects the emitters.
 //!
 //! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `SurfaceTextures`,
-//! `VertexAttributes` and `Interior` components, [`Textures`], [`RenderSettings`] (which
-//! scattering volumes the dipole renders: [`Translucency`]).
+//! `VertexAttributes` and `Interior` components, [`Textures`].
 //! Writes: [`SceneGeometry`], [`LightSet`]. Cost: O(T log T) for T triangles; ~10 ms at 20k.
 //! Zero-area triangles are dropped here (they cannot be hit and have no normal), and so
 //! are exact duplicates.
@@ -23,8 +22,6 @@ use crate::lights::emitter::{AreaLight, Emitter, LightSet, VolumeLight};
 use crate::lights::light::Light;
 use crate::materials::texture::{SurfaceTextures, Textures};
 use crate::media::nested::Interior;
-use crate::pipeline::settings::RenderSettings;
-use crate::render::subsurface::Translucency;
 use crate::scene::components::{Emissive, Material, Transform, TriangleMesh, VertexAttributes};
 use crate::util::report::{Stage, StageTimes};
 
@@ -41,7 +38,6 @@ pub fn build_scene_bvh(
     )>,
     lights: Query<&Light>,
     textures: Option<Res<Textures>>,
-    settings: Option<Res<RenderSettings>>,
     mut commands: Commands,
     mut times: ResMut<StageTimes>,
 ) {
@@ -199,11 +195,6 @@ pub fn build_scene_bvh(
         // takes their first diffuse hits.
         geom.specular_bounds.push(Sphere::around(light.lo, light.hi));
         set.emitters.push(Emitter::Volume(light));
-    }
-    // ---- How each scattering volume behind smooth glass is rendered ----
-    if let Some(settings) = settings {
-        let lights: Vec<Light> = lights.iter().copied().collect();
-        geom.volumes.translucency = Translucency::for_scene(&geom, &lights, &settings);
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();

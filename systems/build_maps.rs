@@ -11,7 +11,7 @@ use crate::photon::kdtree::PhotonMap;
 use crate::photon::store::{
     Caustic, ConsumeStoredPhotons, Global, MapLayout, StoredPhotons, Volume, VolumeScatter,
 };
-use crate::pipeline::settings::RenderSettings;
+use crate::render::final_gather::GatherParams;
 use crate::util::report::{RenderStats, Stage, StageTimes};
 
 /// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`] (removing them under
@@ -19,7 +19,7 @@ use crate::util::report::{RenderStats, Stage, StageTimes};
 pub fn build_photon_map<M: MapLayout>(
     mut stored: ResMut<StoredPhotons<M>>,
     consume: Option<Res<ConsumeStoredPhotons>>,
-    settings: Res<RenderSettings>,
+    gather: Res<GatherParams>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
@@ -32,7 +32,7 @@ pub fn build_photon_map<M: MapLayout>(
         PhotonMap::<M>::build(&stored)
     };
     let noted = stats.effects.iter().any(|(n, _)| n == "irradiance cache");
-    if M::NAME == Global::NAME && map.has_spectral() && settings.irradiance_stride > 0 && !noted {
+    if M::NAME == Global::NAME && map.has_spectral() && gather.irradiance_stride > 0 && !noted {
         stats.effects.push((
             "irradiance cache".into(),
             "off: the global map holds single-wavelength photons (gather hits apply their reflectance per photon)".into(),

@@ -15,7 +15,8 @@ use crate::lights::emitter::{Emitter, LightSet};
 use crate::lights::light::Light;
 use crate::lights::projection::ProjectionMaps;
 use crate::media::medium::Medium;
-use crate::pipeline::settings::{Emission, RenderSettings};
+use crate::photon::emission::Aiming;
+use crate::photon::emission::EmissionParams;
 use crate::util::report::{RenderStats, Stage, StageTimes};
 
 /// Builds [`ProjectionMaps`] and reports each light's coverage.
@@ -23,7 +24,7 @@ pub fn build_projection_maps(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     medium: Option<Res<Medium>>,
-    settings: Res<RenderSettings>,
+    emission_params: Res<EmissionParams>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
@@ -34,7 +35,7 @@ pub fn build_projection_maps(
         &geom,
         &lights,
         unbounded_medium,
-        settings.emission == Emission::Rejection,
+        emission_params.aim == Aiming::Rejection,
     );
     stats.light_coverage = lights
         .emitters

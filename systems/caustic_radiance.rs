@@ -14,10 +14,12 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+use crate::photon::estimate::EstimateParams;
 use crate::photon::estimate::{CausticFilter, PhotonFilter, Searches, glossy_radiance, irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::store::Caustic;
-use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::camera_path::CameraParams;
+use crate::render::camera_path::ShowMap;
 use crate::render::visible::{Caustics, Radiance, VisiblePoints};
 use crate::util::report::{Stage, StageTimes};
 
@@ -27,14 +29,15 @@ pub fn caustic_radiance<F: PhotonFilter>(
     map: Res<PhotonMap<Caustic>>,
     filter: Res<CausticFilter<F>>,
     searches: Res<Searches>,
-    settings: Res<RenderSettings>,
+    estimates: Res<EstimateParams>,
+    cam: Res<CameraParams>,
     mut out: ResMut<Radiance<Caustics>>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
     out.values.clear();
-    if matches!(settings.show, None | Some(ShowMap::Caustic)) && !map.is_empty() {
-        let (search, estimate) = (searches.caustic, settings.caustic_estimate);
+    if matches!(cam.show, None | Some(ShowMap::Caustic)) && !map.is_empty() {
+        let (search, estimate) = (searches.caustic, estimates.caustic_estimate);
         let p = &*points;
         (0..p.len())
             .into_par_iter()

@@ -18,7 +18,6 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::Spectrum;
-use crate::pipeline::settings::RenderSettings;
 use crate::render::aov::{Aovs, PathClass, PixelSums, SampleValue};
 use crate::render::film::Film;
 use crate::render::visible::{
@@ -26,6 +25,7 @@ use crate::render::visible::{
 };
 use crate::util::math::is_valid_film_sample;
 use crate::util::report::{InvalidValue, RenderStats, Stage, StageTimes};
+use crate::util::rng::Seed;
 
 /// The render stage's radiance columns, as one parameter.
 #[derive(bevy_ecs::system::SystemParam)]
@@ -48,7 +48,7 @@ pub fn composite(
     tile: Res<CameraTile>,
     points: Res<VisiblePoints>,
     columns: Columns,
-    settings: Res<RenderSettings>,
+    seed: Res<Seed>,
     effects: Option<Res<crate::scene::effects::Effects>>,
     mut film: ResMut<Film>,
     mut aovs: Option<ResMut<Aovs>>,
@@ -98,7 +98,7 @@ pub fn composite(
             } else {
                 invalid += 1;
                 if stats.first_invalid.is_none() {
-                    let v = describe_invalid(&tile, p, &columns, n * spp + j, l, settings.seed);
+                    let v = describe_invalid(&tile, p, &columns, n * spp + j, l, seed.0);
                     stats.note_invalid(Some(v));
                 }
             }

@@ -16,7 +16,7 @@ use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
-use crate::pipeline::settings::RenderSettings;
+use crate::render::camera_path::CameraParams;
 use crate::render::direct::{direct_irradiance, direct_reflected};
 use crate::render::visible::{CameraTile, Direct, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
@@ -32,13 +32,13 @@ pub fn direct_light(
     lights: Res<LightSet>,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
-    settings: Res<RenderSettings>,
+    cam: Res<CameraParams>,
     mut out: ResMut<Radiance<Direct>>,
     mut times: ResMut<StageTimes>,
 ) {
     let start = Instant::now();
     out.values.clear();
-    if settings.show.is_none() {
+    if cam.show.is_none() {
         let medium = active_medium(medium.as_deref(), effects.as_deref());
         let p = &*points;
         (0..p.len())
@@ -46,7 +46,7 @@ pub fn direct_light(
             .map(|i| {
                 let mut points = tile.sequence.points(Domain::DirectLight, p.key[i], tile.spp);
                 let at = (p.origin[i], p.ng[i], p.ns[i]);
-                let (m, rays) = (p.material[i], settings.shadow_rays);
+                let (m, rays) = (p.material[i], cam.shadow_rays);
                 // Shadow rays cross the media from the point's volumes on, through null
                 // interfaces; any other boundary blocks them.
                 let medium = (&p.stack[i][0], medium);

@@ -26,10 +26,11 @@ use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
 use crate::lights::projection::{ProjectionMaps, photon_targets};
 use crate::photon::emission::Emission;
+use crate::photon::emission::EmissionParams;
 use crate::photon::store::EmitterRun;
 use crate::photon::store::{PhotonPass, PhotonRays};
-use crate::pipeline::settings::RenderSettings;
 use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
 
 /// Emission attempts per photon before giving up on a target nothing points at (fits the
@@ -42,7 +43,8 @@ pub fn emit_photons<M: PhotonPass>(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     projection: Res<ProjectionMaps>,
-    settings: Res<RenderSettings>,
+    emission_params: Res<EmissionParams>,
+    seed: Res<Seed>,
     medium: Option<Res<crate::media::medium::Medium>>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
@@ -50,11 +52,11 @@ pub fn emit_photons<M: PhotonPass>(
 ) {
     let start = Instant::now();
     let budget = if M::CAUSTIC_PATHS_ONLY {
-        settings.caustic_photons
+        emission_params.caustic_photons
     } else {
-        settings.global_photons
+        emission_params.global_photons
     } as u64;
-    let emission = Emission::new::<M>(&geom, &lights, &projection, settings.seed);
+    let emission = Emission::new::<M>(&geom, &lights, &projection, seed.0);
     let maps = emission.maps();
     let weights: Vec<f64> = lights
         .power
@@ -73,7 +75,7 @@ pub fn emit_photons<M: PhotonPass>(
                 continue;
             }
             let mut shift_rng = Rng::new(
-                settings.seed,
+                seed.0,
                 Domain::EmissionShift,
                 (li as u64) << 1 | M::CAUSTIC_PATHS_ONLY as u64,
             );

@@ -15,15 +15,20 @@ use rayon::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::media::medium::Medium;
+use crate::photon::estimate::EstimateParams;
 use crate::photon::estimate::Searches;
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::store::{Global, Irradiance};
-use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::camera_path::CameraParams;
+use crate::render::camera_path::ShowMap;
 use crate::render::final_gather::FinalGather;
+use crate::render::final_gather::GatherParams;
 use crate::render::visible::{CameraTile, Indirect, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
 use crate::util::report::{Stage, StageTimes};
+use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
+use crate::util::spectral::SpectralParams;
 
 /// Fills [`Radiance<Indirect>`] for the tile's visible points.
 #[allow(clippy::too_many_arguments)]
@@ -36,7 +41,11 @@ pub fn final_gather(
     searches: Res<Searches>,
     geom: Res<SceneGeometry>,
     medium: Option<Res<Medium>>,
-    settings: Res<RenderSettings>,
+    gather_params: Res<GatherParams>,
+    estimates: Res<EstimateParams>,
+    seed: Res<Seed>,
+    cam: Res<CameraParams>,
+    spectral: Res<SpectralParams>,
     mut out: ResMut<Radiance<Indirect>>,
     subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
     mut times: ResMut<StageTimes>,
@@ -49,16 +58,16 @@ pub fn final_gather(
         irradiance: irradiance.as_deref().filter(|m| !m.is_empty()),
         medium: active_medium(medium.as_deref(), effects.as_deref()),
         search: searches.global,
-        estimate: settings.global_estimate,
+        estimate: estimates.global_estimate,
         spectral: crate::scene::effects::spectral_enabled(effects.as_deref()),
-        wavelengths: settings.wavelengths,
+        wavelengths: spectral.wavelengths,
         subsurface: subsurface.as_deref(),
     };
     let interreflection = effects.as_ref().is_some_and(|e| e.indirect_diffuse.on);
     let p = &*points;
     let albedo = |i: usize| p.material[i].diffuse_albedo();
-    let show_global = settings.show == Some(ShowMap::Global);
-    let gathers = settings.show.is_none() && interreflection && settings.gather_rays > 0;
+    let show_global = cam.show == Some(ShowMap::Global);
+    let gathers = cam.show.is_none() && interreflection && gather_params.gather_rays > 0;
     if !global.is_empty() && (show_global || gathers) {
         (0..p.len())
             .into_par_iter()
@@ -70,15 +79,22 @@ pub fn final_gather(
                     }
                     return gather.global_irradiance(p.origin[i].p, p.n_surface[i], albedo(i), scratch) / PI;
                 }
-                let mut rng = Rng::new(settings.seed, Domain::FinalGather, p.key[i]);
+                let mut rng = Rng::new(seed.0, Domain::FinalGather, p.key[i]);
                 let mut points = tile.sequence.points(Domain::FinalGather, p.key[i], tile.spp);
                 let sources = (&mut points, &mut rng);
                 if let Some(g) = glossy {
                     let at = (p.origin[i], p.ng[i], p.stack[i]);
-                    return gather.glossy(&g, at, p.wavelength[i], settings.gather_rays, sources, scratch);
+                    return gather.glossy(
+                        &g,
+                        at,
+                        p.wavelength[i],
+                        gather_params.gather_rays,
+                        sources,
+                        scratch,
+                    );
                 }
                 let at = (p.origin[i], p.ng[i], p.ns[i], p.stack[i][0]);
-                albedo(i) * gather.incident(at, p.wavelength[i], settings.gather_rays, sources, scratch)
+                albedo(i) * gather.incident(at, p.wavelength[i], gather_params.gather_rays, sources, scratch)
             })
             .collect_into_vec(&mut out.values);
     }

@@ -24,11 +24,14 @@ use crate::media::medium::Medium;
 use crate::photon::estimate::{Filter, Searches, glossy_radiance, medium_last_irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::store::{Global, Volume, flags};
-use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::camera_path::CameraParams;
+use crate::render::camera_path::ShowMap;
 use crate::render::march::March;
+use crate::render::march::MediaParams;
 use crate::render::visible::{InScattered, Media, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
 use crate::util::report::{Stage, StageTimes};
+use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
 
 /// Fills [`InScattered`] and [`Radiance<Media>`] for the tile.
@@ -42,7 +45,9 @@ pub fn march_media(
     lights: Res<LightSet>,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
-    settings: Res<RenderSettings>,
+    media_params: Res<MediaParams>,
+    seed: Res<Seed>,
+    cam: Res<CameraParams>,
     mut in_scattered: ResMut<InScattered>,
     mut on_surfaces: ResMut<Radiance<Media>>,
     mut times: ResMut<StageTimes>,
@@ -50,13 +55,13 @@ pub fn march_media(
     let start = Instant::now();
     in_scattered.values.clear();
     on_surfaces.values.clear();
-    let (show, p) = (settings.show, &*points);
+    let (show, p) = (cam.show, &*points);
     if matches!(show, None | Some(ShowMap::Volume)) {
         let march = March {
             geom: &geom,
             lights: &lights,
             volume: volume.as_deref().filter(|m| !m.is_empty()),
-            steps: settings.march_steps,
+            steps: media_params.march_steps,
             search: searches.volume,
             single_scattering: show.is_none(),
             outside: active_medium(medium.as_deref(), effects.as_deref()),
@@ -65,7 +70,7 @@ pub fn march_media(
         (0..s.sample.len())
             .into_par_iter()
             .map_init(KnnScratch::default, |scratch, i| {
-                let mut rng = Rng::new(settings.seed, Domain::MarchMedia, s.key[i]);
+                let mut rng = Rng::new(seed.0, Domain::MarchMedia, s.key[i]);
                 let medium = (&s.medium[i], &s.stack[i], s.wavelength[i], s.planes[i]);
                 march.in_scattered(s.origin[i], s.dir[i], s.length[i], medium, &mut rng, scratch)
             })

@@ -36,6 +36,7 @@ pub mod final_gather;
 pub mod march_media;
 pub mod path_trace;
 pub mod plan_searches;
+pub mod plan_translucency;
 pub mod precompute_irradiance;
 pub mod render_tiles;
 pub mod sample_subsurface;

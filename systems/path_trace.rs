@@ -21,14 +21,17 @@ use crate::Spectrum;
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
 use crate::media::medium::Medium;
-use crate::pipeline::settings::RenderSettings;
+use crate::render::aov::OutputParams;
 use crate::render::aov::{AovMode, AovPixel, Aovs, PixelSums};
+use crate::render::camera_path::CameraParams;
 use crate::render::film::Film;
 use crate::render::path::PathTracer;
 use crate::scene::components::Camera;
 use crate::util::math::is_valid_film_sample;
 use crate::util::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
+use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
+use crate::util::spectral::SpectralParams;
 
 /// Renders the film from the first camera by path tracing.
 #[allow(clippy::too_many_arguments)]
@@ -37,7 +40,10 @@ pub fn render_path_traced(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     medium: Option<Res<Medium>>,
-    settings: Res<RenderSettings>,
+    output: Res<OutputParams>,
+    cam: Res<CameraParams>,
+    seed: Res<Seed>,
+    spectral: Res<SpectralParams>,
     progress: Res<Progress>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
@@ -56,13 +62,13 @@ pub fn render_path_traced(
         .ray(0.5 * camera.width as f32, 0.5 * camera.height as f32)
         .0;
     // The oracle disperses wherever the scene does (it runs no effect analysis).
-    let everywhere = settings.spectral_everywhere;
+    let (everywhere, wavelengths) = (spectral.everywhere, spectral.wavelengths);
     let spectral = everywhere || geom.volumes.any_dispersive();
-    let tracer = PathTracer::new(&geom, &lights, medium.as_deref(), settings.max_depth)
+    let tracer = PathTracer::new(&geom, &lights, medium.as_deref(), cam.max_depth)
         .starting_in(geom.volumes_at(eye))
-        .spectral(spectral, everywhere, settings.wavelengths);
+        .spectral(spectral, everywhere, wavelengths);
     let (w, h) = (camera.width, camera.height);
-    let spp = settings.spp;
+    let spp = cam.spp;
     let side = (spp as f32).sqrt().floor().max(1.0) as u32;
     let bar = progress.bar(h as u64, "path tracing");
     let mut film = Film::new(w, h);
@@ -73,7 +79,7 @@ pub fn render_path_traced(
         .into_par_iter()
         .map(|index| {
             let (x, y) = (index % w, index / w);
-            let mut rng = Rng::new(settings.seed, Domain::PathPixel, index as u64);
+            let mut rng = Rng::new(seed.0, Domain::PathPixel, index as u64);
             let mut sums = PixelSums::default();
             for s in 0..spp {
                 let j = rng.uniform2();
@@ -110,7 +116,7 @@ pub fn render_path_traced(
             sample: s,
             path: vec![format!(
                 "path-traced camera ray, pixel ({x}, {y}), sample {s}, seed {}",
-                settings.seed
+                seed.0
             )],
             value: l.to_array(),
         }));
@@ -121,7 +127,7 @@ pub fn render_path_traced(
         aovs.set(i, px);
     }
     commands.insert_resource(film);
-    if settings.aov == AovMode::All {
+    if output.aov == AovMode::All {
         commands.insert_resource(aovs);
     }
     times.record(Stage::PathTrace, start.elapsed());

@@ -12,23 +12,25 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+use crate::photon::estimate::EstimateParams;
 use crate::photon::estimate::{Filter, Searches, irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::store::{Global, Irradiance, StoredPhotons, flags};
-use crate::pipeline::settings::RenderSettings;
+use crate::render::final_gather::GatherParams;
 use crate::util::report::{Stage, StageTimes};
 
-/// Builds [`PhotonMap<Irradiance>`] from every `settings.irradiance_stride`-th photon of the
+/// Builds [`PhotonMap<Irradiance>`] from every `gather.irradiance_stride`-th photon of the
 /// global map, in slot order.
 pub fn precompute_irradiance(
     global: Res<PhotonMap<Global>>,
     searches: Res<Searches>,
-    settings: Res<RenderSettings>,
+    estimates: Res<EstimateParams>,
+    gather: Res<GatherParams>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
     let start = Instant::now();
-    let stride = settings.irradiance_stride.max(1);
+    let stride = gather.irradiance_stride.max(1);
     let g = searches.global;
     // Every stride-th slot of the map: slots run leaf by leaf, so neighbouring queries
     // touch the same leaves and the map stays in cache. Photons on glossy surfaces keep
@@ -51,7 +53,7 @@ pub fn precompute_irradiance(
                 cache.direction(j),
                 g.k,
                 g.max_r2,
-                (settings.global_estimate, crate::Spectrum::ONE),
+                (estimates.global_estimate, crate::Spectrum::ONE),
                 &Filter::None,
                 scratch,
             )

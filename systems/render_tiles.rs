@@ -2,7 +2,7 @@
 //! after another, each run through the tile schedule
 //! ([`crate::pipeline::schedule::tile_schedule`]: trace camera paths, shade, composite).
 //!
-//! Reads: [`Camera`], [`RenderSettings`], [`SampleSequence`] (if set: a progressive pass's;
+//! Reads: [`Camera`], [`CameraParams`], [`OutputParams`], [`Seed`], [`SampleSequence`] (if set: a progressive pass's;
 //! otherwise samples 0..spp under the render's seed), [`Progress`]. Writes: [`Film`] and
 //! [`Aovs`] (through the tile schedule's `composite`), [`CameraTile`], [`VisiblePoints`] and the radiance
 //! columns (left holding the last tile). Cost: that of the tile schedule; the driver
@@ -10,14 +10,15 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::pipeline::settings::RenderSettings;
-use crate::render::aov::{AovMode, Aovs};
+use crate::render::aov::{AovMode, Aovs, OutputParams};
+use crate::render::camera_path::CameraParams;
 use crate::render::film::Film;
 use crate::render::visible::{
     CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints,
 };
 use crate::scene::components::Camera;
 use crate::util::report::Progress;
+use crate::util::rng::Seed;
 use crate::util::sampler::SampleSequence;
 
 /// An exclusive system that renders the film tile by tile with `tiles`, a schedule over
@@ -29,13 +30,14 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
             world.insert_resource(Film::default());
             return;
         };
-        let settings = world.resource::<RenderSettings>();
-        let (spp, tile_samples, aov) = (settings.spp.max(1), settings.tile_samples, settings.aov);
+        let cam = world.resource::<CameraParams>();
+        let (spp, tile_samples) = (cam.spp.max(1), cam.tile_samples);
+        let aov = world.resource::<OutputParams>().aov;
         let sequence = world
             .get_resource::<SampleSequence>()
             .copied()
             .unwrap_or(SampleSequence {
-                seed: settings.seed,
+                seed: world.resource::<Seed>().0,
                 first: 0,
             });
         let (width, pixels) = (camera.width, camera.width * camera.height);

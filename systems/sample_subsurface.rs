@@ -14,10 +14,12 @@ use bevy_ecs::prelude::*;
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
 use crate::media::medium::Medium;
-use crate::pipeline::settings::RenderSettings;
+use crate::render::camera_path::CameraParams;
 use crate::render::subsurface::{Sources, SubsurfaceDeposits, build};
 use crate::scene::effects::{Effects, active_medium};
+use crate::scene::translucency::TranslucencyPlan;
 use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::rng::Seed;
 
 /// Builds [`crate::render::subsurface::Subsurface`].
 #[allow(clippy::too_many_arguments)]
@@ -25,21 +27,25 @@ pub fn sample_subsurface_irradiance(
     geom: Res<SceneGeometry>,
     lights: Res<LightSet>,
     deposits: Option<Res<SubsurfaceDeposits>>,
+    plan: Option<Res<TranslucencyPlan>>,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
-    settings: Res<RenderSettings>,
+    seed: Res<Seed>,
+    cam: Res<CameraParams>,
     mut stats: ResMut<RenderStats>,
     mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
     let start = Instant::now();
     let none = SubsurfaceDeposits::default();
+    let no_plan = TranslucencyPlan::default();
     let src = Sources {
+        plan: plan.as_deref().unwrap_or(&no_plan),
         lights: &lights,
         medium: active_medium(medium.as_deref(), effects.as_deref()),
         deposits: deposits.as_deref().unwrap_or(&none),
-        shadow_rays: settings.shadow_rays,
-        seed: settings.seed,
+        shadow_rays: cam.shadow_rays,
+        seed: seed.0,
     };
     let subsurface = build(&geom, &src);
     for c in &subsurface.clouds {

@@ -12,13 +12,16 @@ use rayon::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::media::medium::Medium;
-use crate::pipeline::settings::{RenderSettings, ShowMap};
+use crate::render::camera_path::CameraParams;
+use crate::render::camera_path::ShowMap;
 use crate::render::camera_path::{CameraPaths, PathStack};
 use crate::render::visible::{CameraTile, VisiblePoints};
 use crate::scene::components::Camera;
 use crate::scene::effects::{Effects, active_medium};
 use crate::util::report::{Stage, StageTimes};
+use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
+use crate::util::spectral::SpectralParams;
 
 /// Pixels a thread traces at a time.
 const CHUNK: u32 = 64;
@@ -31,7 +34,9 @@ pub fn trace_camera_paths(
     geom: Res<SceneGeometry>,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
-    settings: Res<RenderSettings>,
+    cam: Res<CameraParams>,
+    seed: Res<Seed>,
+    spectral: Res<SpectralParams>,
     mut points: ResMut<VisiblePoints>,
     subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
     mut times: ResMut<StageTimes>,
@@ -44,17 +49,17 @@ pub fn trace_camera_paths(
     let paths = CameraPaths {
         geom: &geom,
         medium: active_medium(medium.as_deref(), effects.as_deref()),
-        max_depth: settings.max_depth,
-        media_only: settings.show == Some(ShowMap::Volume),
+        max_depth: cam.max_depth,
+        media_only: cam.show == Some(ShowMap::Volume),
         start: geom.volumes_at(
             camera
                 .ray(0.5 * camera.width as f32, 0.5 * camera.height as f32)
                 .0,
         ),
         spectral: crate::scene::effects::spectral_enabled(effects.as_deref()),
-        everywhere: settings.spectral_everywhere,
-        lambda_shift: crate::util::spectral::sequence_shift(settings.seed, Domain::Pixel),
-        wavelengths: settings.wavelengths,
+        everywhere: spectral.everywhere,
+        lambda_shift: crate::util::spectral::sequence_shift(seed.0, Domain::Pixel),
+        wavelengths: spectral.wavelengths,
         subsurface: subsurface.as_deref(),
         sequence: tile.sequence,
     };
@@ -65,7 +70,7 @@ pub fn trace_camera_paths(
             let (mut out, mut stack) = (VisiblePoints::default(), PathStack::default());
             let end = ((c + 1) * CHUNK).min(tile.count);
             for index in tile.first + c * CHUNK..tile.first + end {
-                let mut rng = Rng::new(settings.seed, Domain::Pixel, index as u64);
+                let mut rng = Rng::new(seed.0, Domain::Pixel, index as u64);
                 for s in 0..spp {
                     let key = index as u64 * spp as u64 + s as u64;
                     paths.trace_sample(

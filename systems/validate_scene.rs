@@ -1,7 +1,7 @@
 //! Stage `BuildScene`, first: every scene entity checked against the rules of
 //! [`crate::scene::validate`], whatever the scene's source, so the stages after it can trust the
 //! scene. A violation writes [`InvalidScene`], which stops every later stage (the
-//! `scene_is_valid` run condition) and which [`crate::pipeline::schedule::run`] returns as the
+//! `scene_is_valid` run condition) and which [`crate::pipeline::driver::run`] returns as the
 //! render's error, naming the entity and the reason.
 //!
 //! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `Camera`, `Label`

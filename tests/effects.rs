@@ -135,7 +135,7 @@ fn effects_of_the_shared_scenes() {
 
 #[test]
 fn show_modes_render_one_map_directly() {
-    use photonmap::pipeline::settings::ShowMap;
+    use photonmap::render::camera_path::ShowMap;
     // Diffuse only: the caustic view is black except for the light seen directly.
     let mut world = diffuse_box();
     let film = common::render(

@@ -135,15 +135,15 @@ fn mutated_scenes_never_panic() {
         let result = std::panic::catch_unwind(|| {
             let mut world = World::new();
             if photonmap::scene::loader::load_gltf(&path, &mut world).is_ok() {
-                photonmap::pipeline::schedule::set_camera_size(&mut world, 2, 2);
+                photonmap::pipeline::driver::set_camera_size(&mut world, 2, 2);
                 let mut schedule = photonmap::pipeline::schedule::render_schedule(&s);
-                photonmap::pipeline::schedule::prepare_world(
+                photonmap::pipeline::driver::prepare_world(
                     &mut world,
                     s,
                     Default::default(),
                     Default::default(),
                 );
-                photonmap::pipeline::schedule::run(&mut world, &mut schedule, Some(1)).ok();
+                photonmap::pipeline::driver::run(&mut world, &mut schedule, Some(1)).ok();
                 let film = world.get_resource::<photonmap::render::film::Film>();
                 assert!(
                     film.is_none_or(|f| f.non_finite_pixels() == 0),

@@ -471,7 +471,8 @@ fn albedo_zero_absorbs_every_photon() {
 
 #[test]
 fn albedo_near_one_terminates_and_conserves_energy() {
-    use photonmap::pipeline::schedule::{RenderSet, prepare_world};
+    use photonmap::pipeline::driver::prepare_world;
+    use photonmap::pipeline::schedule::RenderSet;
     use photonmap::systems::{
         analyze_effects::analyze_scene_effects, bounce::*, build_bvh::build_scene_bvh, build_projection_maps,
         emit::emit_photons,
@@ -604,7 +605,9 @@ fn k_larger_than_the_photon_count() {
     common::render(&mut world, s.clone());
     let stored = world.resource::<StoredPhotons<Global>>().len();
     assert!(stored < s.k_global as usize / 10, "{stored} photons");
-    let a = s.search_radius(world.resource::<SceneGeometry>().bounds.radius);
+    let a = s
+        .estimate_params()
+        .search_radius(world.resource::<SceneGeometry>().bounds.radius);
     let emitted: u64 = world.resource::<RenderStats>().emitted.iter().map(|e| e.1).sum();
     let photon_power = 4.0 * std::f64::consts::PI * intensity as f64 / emitted as f64;
     // The disk's mean irradiance by a polar midpoint rule (converged far below the noise).
@@ -1049,7 +1052,8 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
     // A plane whose albedo turns NaN after validation (a test-only stage) under a point
     // light fills the frame: every camera sample is invalid. Both methods count
     // them, and no NaN reaches the film. (Every other test asserts the count is 0.)
-    use photonmap::pipeline::schedule::{RenderSet, prepare_world, render_schedule, run};
+    use photonmap::pipeline::driver::{prepare_world, run};
+    use photonmap::pipeline::schedule::{RenderSet, render_schedule};
     use photonmap::pipeline::settings::Method;
     use photonmap::render::film::OutputPaths;
     use photonmap::util::report::{Progress, RenderStats};
@@ -1117,7 +1121,8 @@ fn poison_albedo(mut geom: ResMut<SceneGeometry>) {
 /// that is not a unit vector, a mesh placed beyond f32's reach, a 0x0 camera.
 #[test]
 fn invalid_bundles_are_refused_by_validation_naming_the_entity() {
-    use photonmap::pipeline::schedule::{prepare_world, render_schedule, run};
+    use photonmap::pipeline::driver::{prepare_world, run};
+    use photonmap::pipeline::schedule::render_schedule;
     use photonmap::render::film::OutputPaths;
     use photonmap::util::error::Error;
     use photonmap::util::report::Progress;
@@ -1210,7 +1215,8 @@ fn poison_photon_7(rays: Option<ResMut<PhotonRays<Global>>>) {
 
 #[test]
 fn an_injected_nan_photon_is_counted_once_and_located() {
-    use photonmap::pipeline::schedule::{RenderSet, prepare_world, render_schedule, run};
+    use photonmap::pipeline::driver::{prepare_world, run};
+    use photonmap::pipeline::schedule::{RenderSet, render_schedule};
     use photonmap::render::film::OutputPaths;
     use photonmap::util::report::Progress;
     let mut world = World::new();

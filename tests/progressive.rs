@@ -8,9 +8,12 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::lights::light::Light;
-use photonmap::pipeline::schedule::prepare_world;
-use photonmap::pipeline::settings::{RenderSettings, ShowMap};
-use photonmap::progressive::passes::{PassSums, Progressive, pass_radius, render_passes};
+use photonmap::pipeline::driver::prepare_world;
+use photonmap::pipeline::driver::render_passes;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::progressive::schedule::{Progressive, pass_radius};
+use photonmap::progressive::sums::PassSums;
+use photonmap::render::camera_path::ShowMap;
 use photonmap::render::film::OutputPaths;
 use photonmap::scene::components::{Camera, Material, SurfaceBundle};
 use photonmap::scene::effects::{EffectName, EffectOverrides};
@@ -88,7 +91,7 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     );
 
     // Through part files, as `photonmap merge` reads them; and the refusals.
-    use photonmap::progressive::passes::{PartHeader, merge_parts, write_part};
+    use photonmap::progressive::part::{PartHeader, merge_parts, write_part};
     let dir = std::env::temp_dir().join(format!("photonmap-parts-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let write = |name: &str, s: &RenderSettings, r: std::ops::Range<u32>| {

@@ -9,8 +9,9 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::lights::light::Light;
+use photonmap::photon::emission::Aiming;
 use photonmap::photon::store::{Caustic, Global, MapLayout, StoredPhotons, flags};
-use photonmap::pipeline::settings::{Emission, RenderSettings};
+use photonmap::pipeline::settings::RenderSettings;
 use photonmap::scene::components::{Camera, Material, SurfaceBundle};
 use photonmap::scenes::{cornell_box, icosphere, quad};
 use photonmap::util::report::RenderStats;
@@ -35,7 +36,7 @@ fn floor_power<M: MapLayout>(world: &World, keep: impl Fn(u8) -> bool) -> (f64, 
 /// Renders `build`'s scene with both emission modes and compares the floor's direct
 /// global power and caustic power: |a − b| < 4 σ of the difference.
 fn projection_matches_rejection(name: &str, build: impl Fn(&mut World)) -> [World; 2] {
-    let worlds = [Emission::ProjectionMaps, Emission::Rejection].map(|emission| {
+    let worlds = [Aiming::ProjectionMaps, Aiming::Rejection].map(|emission| {
         let mut world = World::new();
         build(&mut world);
         common::set_resolution(&mut world, 4, 4);

@@ -10,10 +10,11 @@ use photonmap::Spectrum;
 use photonmap::lights::light::Light;
 use photonmap::media::dipole::Dipole;
 use photonmap::media::medium::Medium;
-use photonmap::pipeline::settings::{RenderSettings, Translucency};
+use photonmap::pipeline::settings::RenderSettings;
 use photonmap::render::subsurface::Subsurface;
 use photonmap::scene::components::{Camera, Interior, Material, SurfaceBundle};
 use photonmap::scene::effects::Effects;
+use photonmap::scene::translucency::TranslucencyMode;
 use photonmap::scenes::cuboid;
 
 const N: f32 = 1.5;
@@ -176,11 +177,11 @@ fn the_dipole_is_within_five_percent_of_photon_tracing_on_a_thick_slab() {
         };
         let film = common::render(&mut world, settings);
         let on = world.resource::<Effects>().translucency.on;
-        assert_eq!(on, translucency == Translucency::Auto);
+        assert_eq!(on, translucency == TranslucencyMode::Auto);
         mean(&film.pixels)
     };
-    let photons = render(Translucency::Photons);
-    let dipole = render(Translucency::Auto);
+    let photons = render(TranslucencyMode::Photons);
+    let dipole = render(TranslucencyMode::Auto);
     println!(
         "photon tracing {photons}, dipole {dipole}, its closed form {}",
         dipole_closed_form(&medium)
@@ -267,12 +268,12 @@ fn a_diffusion_volume_lights_the_room_as_photon_tracing_does() {
         let film = common::render(&mut world, settings);
         assert_eq!(
             world.resource::<Effects>().translucency.on,
-            translucency == Translucency::Auto
+            translucency == TranslucencyMode::Auto
         );
         mean(&film.pixels)
     };
-    let photons = render(Translucency::Photons);
-    let dipole = render(Translucency::Auto);
+    let photons = render(TranslucencyMode::Photons);
+    let dipole = render(TranslucencyMode::Auto);
     println!("panel: photon tracing {photons}, dipole {dipole}");
     assert!(
         (dipole / photons - DVec3::ONE).abs().max_element() < 0.05,
@@ -387,7 +388,7 @@ fn turning_the_translucency_effect_off_traces_the_volume_with_photons() {
         assert!(!effects.translucency.on && effects.media.on, "{effects:?}");
         film.pixels.clone()
     };
-    assert!(render(Translucency::Auto, true) == render(Translucency::Photons, false));
+    assert!(render(TranslucencyMode::Auto, true) == render(TranslucencyMode::Photons, false));
 }
 
 #[test]
@@ -406,8 +407,8 @@ fn the_dipole_leaves_out_volumes_it_cannot_model() {
             ..RenderSettings::default()
         };
         common::render(&mut world, settings);
-        let geom = world.resource::<photonmap::geometry::bvh::SceneGeometry>();
-        geom.volumes.diffusion(0).is_some()
+        let plan = world.resource::<photonmap::scene::translucency::TranslucencyPlan>();
+        plan.diffusion(0).is_some()
     };
     assert!(dipole_of(&|_| {}));
     assert!(!dipole_of(&|w: &mut World| {

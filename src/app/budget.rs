@@ -258,9 +258,9 @@ fn calibrate(
             progressive: None,
             ..base.clone()
         };
-        let mut world = crate::pipeline::schedule::load_scene(scene)?;
-        let (w, h) = crate::pipeline::schedule::camera_size(&mut world);
-        crate::pipeline::schedule::set_camera_size(&mut world, (w / 8).max(8), (h / 8).max(8));
+        let mut world = crate::pipeline::driver::load_scene(scene)?;
+        let (w, h) = crate::pipeline::driver::camera_size(&mut world);
+        crate::pipeline::driver::set_camera_size(&mut world, (w / 8).max(8), (h / 8).max(8));
         let px = ((w / 8).max(8) * (h / 8).max(8)) as f64;
         let world = render_scene_in(world, &s, overrides, threads)?;
         Ok((world.resource::<StageTimes>().clone(), px))
@@ -280,8 +280,8 @@ fn calibrate(
         fixed: fixed.max(0.0),
     };
     let pixels = {
-        let mut world = crate::pipeline::schedule::load_scene(scene)?;
-        let (w, h) = crate::pipeline::schedule::camera_size(&mut world);
+        let mut world = crate::pipeline::driver::load_scene(scene)?;
+        let (w, h) = crate::pipeline::driver::camera_size(&mut world);
         (w * h) as f64
     };
     Ok((cost, start.elapsed().as_secs_f64(), pixels))
@@ -331,8 +331,8 @@ pub fn plan_progressive(
         s.caustic_photons = shrink(s.caustic_photons);
         s.spp = ((PASS_SPP as f64 * scale).round() as u32).max(1);
     }
-    s.progressive = Some(crate::progressive::passes::Progressive {
-        passes: crate::progressive::passes::UNBOUNDED_PASSES,
+    s.progressive = Some(crate::progressive::schedule::Progressive {
+        passes: crate::progressive::schedule::UNBOUNDED_PASSES,
         time_budget: Some(left),
         ..base.progressive.clone().unwrap_or_default()
     });
@@ -360,10 +360,10 @@ fn plan_path(
     threads: Option<usize>,
 ) -> Result<BudgetPlan> {
     let start = Instant::now();
-    let mut world = crate::pipeline::schedule::load_scene(scene)?;
-    let (w, h) = crate::pipeline::schedule::camera_size(&mut world);
+    let mut world = crate::pipeline::driver::load_scene(scene)?;
+    let (w, h) = crate::pipeline::driver::camera_size(&mut world);
     let (sw, sh) = ((w / 8).max(8), (h / 8).max(8));
-    crate::pipeline::schedule::set_camera_size(&mut world, sw, sh);
+    crate::pipeline::driver::set_camera_size(&mut world, sw, sh);
     let calib = RenderSettings {
         spp: 4,
         ..base.clone()
@@ -400,7 +400,7 @@ fn render_scene_in(
     overrides: &EffectOverrides,
     threads: Option<usize>,
 ) -> Result<bevy_ecs::world::World> {
-    crate::pipeline::schedule::prepare_world(
+    crate::pipeline::driver::prepare_world(
         &mut world,
         s.clone(),
         OutputPaths::default(),
@@ -408,7 +408,7 @@ fn render_scene_in(
     );
     world.insert_resource(overrides.clone());
     let mut schedule = crate::pipeline::schedule::render_schedule(s);
-    crate::pipeline::schedule::run(&mut world, &mut schedule, threads)?;
+    crate::pipeline::driver::run(&mut world, &mut schedule, threads)?;
     Ok(world)
 }
 

@@ -9,9 +9,11 @@ use serde::Serialize;
 use crate::photon::estimate::{Estimate, Filter};
 use crate::photon::kdtree::PhotonMap;
 use crate::photon::store::{Caustic, Global, Volume};
-use crate::pipeline::schedule::render_scene;
-use crate::pipeline::settings::{Interaction, Method, RenderSettings, ShowMap};
+use crate::photon::tracing::Interaction;
+use crate::pipeline::driver::render_scene;
+use crate::pipeline::settings::{Method, RenderSettings};
 use crate::render::aov::AovMode;
+use crate::render::camera_path::ShowMap;
 use crate::render::film::{Film, OutputPaths};
 use crate::scene::effects::{EffectName, EffectOverrides};
 use crate::util::error::{Error, Result};
@@ -93,7 +95,7 @@ fn parse_range(s: &str) -> std::result::Result<(u32, u32), String> {
 
 /// `photonmap merge`.
 pub fn merge(args: &MergeArgs) -> Result<()> {
-    let (header, sums) = crate::progressive::passes::merge_parts(&args.parts)?;
+    let (header, sums) = crate::progressive::part::merge_parts(&args.parts)?;
     let mut film = Film::new(header.width, header.height);
     film.pixels = sums.mean();
     crate::render::exr::write_exr(&args.output, &film, sums.aovs().as_ref())?;
@@ -121,7 +123,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
 /// missing.
 fn merged_report(
     parts: &[PathBuf],
-    header: &crate::progressive::passes::PartHeader,
+    header: &crate::progressive::part::PartHeader,
     path: &std::path::Path,
 ) -> Result<()> {
     let mut stages: Vec<(String, f64)> = Vec::new();
@@ -242,17 +244,17 @@ pub struct RenderArgs {
     #[arg(long)]
     pub progressive: bool,
     /// Passes of a progressive render.
-    #[arg(long, default_value_t = crate::progressive::passes::Progressive::default().passes, requires = "progressive")]
+    #[arg(long, default_value_t = crate::progressive::schedule::Progressive::default().passes, requires = "progressive")]
     pub passes: u32,
     /// Render only passes I to J−1 of the `--passes` and write their sums beside the EXR
     /// (`OUTPUT.sums`) for `photonmap merge`.
     #[arg(long, value_name = "I..J", value_parser = parse_range, requires = "progressive")]
     pub only: Option<(u32, u32)>,
     /// α of the surface radius schedule r²ᵢ₊₁ = r²ᵢ (i + α)/(i + 1).
-    #[arg(long, default_value_t = crate::progressive::passes::Progressive::default().alpha, requires = "progressive")]
+    #[arg(long, default_value_t = crate::progressive::schedule::Progressive::default().alpha, requires = "progressive")]
     pub alpha: f64,
     /// α of the volume radius schedule (on r³).
-    #[arg(long, default_value_t = crate::progressive::passes::Progressive::default().alpha_volume, requires = "progressive")]
+    #[arg(long, default_value_t = crate::progressive::schedule::Progressive::default().alpha_volume, requires = "progressive")]
     pub alpha_volume: f64,
     /// Layers written beside the beauty in the EXR: all (emission, direct, caustic,
     /// indirect, volume, albedo, normal, depth, variance, samples) or none.
@@ -268,8 +270,8 @@ pub struct RenderArgs {
     pub wavelength: Option<f32>,
     /// How scattering volumes under smooth glass-like boundaries are rendered: the dipole
     /// diffusion estimate where it applies (auto), photon tracing inside, or the dipole.
-    #[arg(long, value_enum, default_value_t = crate::pipeline::settings::Translucency::Auto)]
-    pub translucency: crate::pipeline::settings::Translucency,
+    #[arg(long, value_enum, default_value_t = crate::scene::translucency::TranslucencyMode::Auto)]
+    pub translucency: crate::scene::translucency::TranslucencyMode,
     /// Under auto translucency, the dipole takes a volume whose mean chord spans at least
     /// this many reduced mean free paths.
     #[arg(long, default_value_t = RenderSettings::default().dipole_thickness)]
@@ -348,10 +350,10 @@ impl RenderArgs {
             ),
             progressive: self
                 .progressive
-                .then_some(crate::progressive::passes::Progressive {
+                .then_some(crate::progressive::schedule::Progressive {
                     // Under a time budget the budget decides how many passes run.
                     passes: if self.time_budget.is_some() {
-                        crate::progressive::passes::UNBOUNDED_PASSES
+                        crate::progressive::schedule::UNBOUNDED_PASSES
                     } else {
                         self.passes
                     },
@@ -397,7 +399,7 @@ pub struct Report {
     /// Camera samples dropped for a non-finite channel.
     pub non_finite_samples: u64,
     /// A progressive render's passes: each one's time and radii.
-    pub progressive: Option<crate::progressive::passes::ProgressiveReport>,
+    pub progressive: Option<crate::progressive::schedule::ProgressiveReport>,
     /// What the scene file asks for that is not rendered (textures, roughness, …).
     pub scene_notes: Vec<String>,
 }
@@ -585,7 +587,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             .map_or([0.0; 3], |o| o.0.to_array()),
         non_finite_samples,
         progressive: world
-            .get_resource::<crate::progressive::passes::ProgressiveReport>()
+            .get_resource::<crate::progressive::schedule::ProgressiveReport>()
             .cloned(),
         scene_notes: world
             .get_resource::<crate::scene::loader::SceneNotes>()

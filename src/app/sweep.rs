@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use plotters::prelude::*;
 
-use crate::pipeline::schedule::render_scene;
+use crate::pipeline::driver::render_scene;
 use crate::pipeline::settings::{Method, RenderSettings};
 use crate::render::film::{Film, OutputPaths};
 use crate::scene::effects::EffectOverrides;
@@ -231,7 +231,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         // A budget's row records the passes it rendered.
         if let (Some(p), Some(r)) = (
             settings.progressive.as_mut(),
-            world.get_resource::<crate::progressive::passes::ProgressiveReport>(),
+            world.get_resource::<crate::progressive::schedule::ProgressiveReport>(),
         ) {
             p.passes = r.passes.len() as u32;
         }

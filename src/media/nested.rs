@@ -181,9 +181,6 @@ pub struct Volumes {
     pub of_surface: Vec<Option<VolumeId>>,
     /// The material and interior of each volume.
     keys: Vec<(Material, Interior)>,
-    /// How each scattering volume behind a smooth boundary is rendered (the dipole or
-    /// photon tracing), decided when the scene is built.
-    pub translucency: Vec<crate::render::subsurface::Translucency>,
 }
 
 impl Volumes {
@@ -230,26 +227,6 @@ impl Volumes {
             }
         };
         self.of_surface.push(Some(id as VolumeId));
-    }
-
-    /// The dipole of volume `v`, if it is rendered by diffusion.
-    #[inline]
-    pub fn diffusion(&self, v: VolumeId) -> Option<&crate::media::dipole::Dipole> {
-        self.translucency
-            .iter()
-            .find(|t| t.volume == v)
-            .and_then(|t| t.dipole.as_ref())
-    }
-
-    /// The diffusion volume a ray entering `beyond` from `here` enters, if any (its light
-    /// is the dipole's, not traced inside).
-    #[inline]
-    pub fn enters_diffusion(&self, here: &MediumStack, beyond: &MediumStack) -> Option<VolumeId> {
-        if self.translucency.is_empty() {
-            return None;
-        }
-        let v = self.owner(beyond)?;
-        (self.owner(here) != Some(v) && self.diffusion(v).is_some()).then_some(v)
     }
 
     /// True when some volume's inside scatters (its segments are marched, its photons

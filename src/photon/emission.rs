@@ -18,6 +18,7 @@ use crate::lights::projection_map::EmitterProjection;
 use crate::media::nested::MediumStack;
 use crate::photon::store::{PhotonPass, PhotonRays};
 use crate::util::rng::{Domain, Rng, kronecker};
+use serde::Serialize;
 
 /// One emitted photon, as the photon pass traces it.
 #[derive(Clone, Copy, Debug)]
@@ -171,7 +172,28 @@ pub fn emitted_photons<M: PhotonPass>(world: &bevy_ecs::world::World) -> Vec<Emi
         world.resource::<SceneGeometry>(),
         world.resource::<LightSet>(),
         world.resource::<ProjectionMaps>(),
-        world.resource::<crate::pipeline::settings::RenderSettings>().seed,
+        world.resource::<crate::util::rng::Seed>().0,
     );
     (0..rays.len()).filter_map(|i| emission.photon(rays, i)).collect()
+}
+
+/// How emission aims photons at a map's targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Aiming {
+    /// Only into the cells of the projection maps that can reach a target
+    /// ([`crate::lights::projection`]), retrying the misses within them.
+    ProjectionMaps,
+    /// Anywhere the light emits, retrying every miss (up to 4096 tries a photon).
+    Rejection,
+}
+
+/// How many photons each map's pass emits and how they are aimed. A resource.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
+pub struct EmissionParams {
+    /// Photons emitted for the global map (all lights together). Default 200 000.
+    pub global_photons: u32,
+    /// Photons emitted towards specular objects for the caustic map. Default 500 000.
+    pub caustic_photons: u32,
+    /// How photons are aimed. Default projection maps.
+    pub aim: Aiming,
 }

@@ -90,7 +90,7 @@ pub struct Searches {
 impl Searches {
     /// The k-nearest searches of `settings`, the maximum radius scaled to a scene of
     /// bounding-sphere radius `scene_radius` (m).
-    pub fn from_settings(settings: &crate::pipeline::settings::RenderSettings, scene_radius: f32) -> Self {
+    pub fn from_params(settings: &EstimateParams, scene_radius: f32) -> Self {
         let max_r = settings.search_radius(scene_radius);
         Self {
             caustic: Search::nearest(settings.k_caustic, max_r),
@@ -518,4 +518,46 @@ pub fn cached_irradiance(
             && off * off <= DISK_THICKNESS * DISK_THICKNESS * max_r2
     });
     scratch.found().next().map(|(i, _)| cache.power(i))
+}
+
+/// The radiance estimates' parameters: how many photons each counts, how far it looks,
+/// which photons it counts and the caustic filter. A resource, read when the searches are
+/// planned ([`Searches::from_params`]) and by each estimate.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
+pub struct EstimateParams {
+    /// k: photons per radiance estimate (global map, final gathering). Default 50.
+    pub k_global: u32,
+    /// k for the caustic map's estimate. Default 60.
+    pub k_caustic: u32,
+    /// k for the volume map's estimate. Default 50.
+    pub k_volume: u32,
+    /// Maximum search radius, as a fraction of the scene's bounding sphere radius.
+    /// Default 0.1.
+    pub max_radius: f32,
+    /// Filter of the caustic map's estimate. Default cone.
+    pub filter: Filter,
+    /// Photons the caustic estimate counts. Default sphere.
+    pub caustic_estimate: Estimate,
+    /// Photons the global estimate counts (final gathering, precomputed irradiance).
+    /// Default disk.
+    pub global_estimate: Estimate,
+}
+
+impl EstimateParams {
+    /// Refuses k = 0 and a radius that is not a positive number.
+    pub fn validate(&self) -> crate::util::error::Result<()> {
+        let bad = |what: &str| Err(crate::util::error::Error::Settings(what.to_string()));
+        if self.k_global == 0 || self.k_caustic == 0 {
+            return bad("k must be at least 1");
+        }
+        if !(self.max_radius.is_finite() && self.max_radius > 0.0) {
+            return bad("max radius must be a positive number");
+        }
+        Ok(())
+    }
+
+    /// The maximum estimate radius in metres for a scene of bounding radius `scene_radius`.
+    pub fn search_radius(&self, scene_radius: f32) -> f32 {
+        self.max_radius * scene_radius
+    }
 }

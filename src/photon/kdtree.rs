@@ -42,12 +42,18 @@ const LEAF_BYTES: usize = 24;
 /// Bytes of one internal node (split f32, axis u8).
 const NODE_BYTES: usize = 8;
 /// Bytes a photon costs in the worst case: the last level half empty.
+/// Most bytes the balanced map keeps a photon: its columns plus its share of leaf boxes and
+/// splits.
 pub const MAX_BYTES_PER_PHOTON: usize = COLUMN_BYTES + (2 * (LEAF_BYTES + NODE_BYTES)).div_ceil(LEAF);
 const _: () = assert!(
     MAX_BYTES_PER_PHOTON <= 16,
     "the map must beat Jensen's 20 bytes a photon"
 );
 /// Below this many photons a subtree is balanced on the calling thread.
+/// Bytes a photon of balancing scratch while a map is built: the (position, index) items,
+/// the power codes and the leaf order.
+pub const BUILD_SCRATCH_BYTES_PER_PHOTON: usize = size_of::<(glam::Vec3, u32)>() + 2 * size_of::<u32>();
+
 const PARALLEL_BUILD: usize = 1 << 15;
 
 /// A balanced kd-tree photon map.

@@ -4,3 +4,4 @@ pub mod emission;
 pub mod estimate;
 pub mod kdtree;
 pub mod store;
+pub mod tracing;

@@ -186,9 +186,15 @@ impl<M: PhotonPass> PhotonRays<M> {
     }
 }
 
+/// Bytes a stored photon of [`StoredPhotons`] takes (RGB: no wavelength column).
+pub const STORED_BYTES_PER_PHOTON: usize = 2 * size_of::<Vec3>() + size_of::<u16>() + size_of::<u8>();
+
+/// Bytes a photon's emission record takes in [`PhotonRays`] (its accepted attempt).
+pub const RAY_BYTES_PER_PHOTON: usize = size_of::<u16>();
+
 /// Photons stored at diffuse hits, in photon-index order (output of bouncing, input of the
 /// map build): position and power at full precision, the direction as the map codes it;
-/// 27 bytes a photon.
+/// [`STORED_BYTES_PER_PHOTON`] (27) bytes a photon.
 #[derive(Resource)]
 pub struct StoredPhotons<M: MapLayout> {
     /// Position, m.

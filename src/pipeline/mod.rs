@@ -1,4 +1,5 @@
 //! TODO
 
+pub mod driver;
 pub mod schedule;
 pub mod settings;

@@ -13,16 +13,15 @@
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::SingleThreadedExecutor;
 
-use crate::photon::estimate::{CausticFilter, Filter, PhotonFilter};
+use crate::photon::estimate::{Filter, PhotonFilter};
 use crate::photon::kdtree::PhotonMap;
 use crate::photon::store::{Caustic, Global, MapLayout, PhotonPass, PhotonRays, StoredPhotons};
+use crate::photon::tracing::Interaction;
+use crate::pipeline::settings::Method;
 use crate::pipeline::settings::RenderSettings;
-use crate::pipeline::settings::{Interaction, Method};
-use crate::render::film::OutputPaths;
 use crate::scene::effects::{
-    EffectOverrides, Effects, caustics_enabled, global_pass_enabled, media_enabled, translucency_enabled,
+    Effects, caustics_enabled, global_pass_enabled, media_enabled, translucency_enabled,
 };
-use crate::scene::validate::InvalidScene;
 use crate::systems::analyze_effects::analyze_scene_effects;
 use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower, trace_photon_bounces};
 use crate::systems::build_bvh::build_scene_bvh;
@@ -36,14 +35,13 @@ use crate::systems::final_gather::final_gather;
 use crate::systems::march_media::march_media;
 use crate::systems::path_trace::render_path_traced;
 use crate::systems::plan_searches::plan_searches;
+use crate::systems::plan_translucency::plan_translucency;
 use crate::systems::precompute_irradiance::precompute_irradiance;
 use crate::systems::render_tiles::render_tiles;
 use crate::systems::sample_subsurface::sample_subsurface_irradiance;
 use crate::systems::trace_camera_paths::trace_camera_paths;
 use crate::systems::validate_scene::{scene_is_valid, validate_scene};
-use crate::systems::write_film::{WriteErrors, write_film};
-use crate::util::error::{Error, Result};
-use crate::util::report::{Progress, RenderStats, StageTimes};
+use crate::systems::write_film::write_film;
 
 /// The coarse phases of a render, run in this order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -228,6 +226,7 @@ fn build<R: InteractionRule>(
                 validate_scene,
                 (
                     build_scene_bvh,
+                    plan_translucency,
                     build_projection_maps,
                     analyze_scene_effects,
                     plan_searches,
@@ -282,104 +281,4 @@ fn build<R: InteractionRule>(
         s.add_systems(write_film.in_set(Write));
     }
     s
-}
-
-/// Inserts the resources every stage expects (settings, outputs, counters).
-pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: OutputPaths, progress: Progress) {
-    world.insert_resource(CausticFilter(settings.filter));
-    world.insert_resource(settings);
-    world.insert_resource(outputs);
-    world.insert_resource(progress);
-    world.init_resource::<StageTimes>();
-    world.init_resource::<EffectOverrides>();
-    world.init_resource::<RenderStats>();
-    world.init_resource::<WriteErrors>();
-}
-
-/// Checks the world's settings (every knob, and the photon passes' memory) and builds the
-/// rayon pool of `threads` threads (all cores if `None`) a render runs in.
-pub fn checked_pool(world: &World, threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    let settings = world.resource::<RenderSettings>();
-    settings.validate()?;
-    settings.check_memory(world.contains_resource::<crate::media::medium::Medium>())?;
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Error::Settings(format!("thread pool: {e}")))
-}
-
-/// Runs `schedule` on `world` in a rayon pool of `threads` threads (all cores if `None`),
-/// then returns the first write error, if any.
-pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -> Result<()> {
-    checked_pool(world, threads)?.install(|| schedule.run(world));
-    if let Some(InvalidScene(e)) = world.remove_resource::<InvalidScene>() {
-        return Err(e);
-    }
-    match world.resource_mut::<WriteErrors>().0.drain(..).next() {
-        Some(e) => Err(e),
-        None => Ok(()),
-    }
-}
-
-/// Loads `scene` (a glTF file, or the embedded Cornell box for `None`), renders it with
-/// `settings` (all passes of a progressive render, [`crate::progressive::passes::render_passes`])
-/// and returns the world with every stage's resources.
-pub fn render_scene(
-    scene: Option<&std::path::Path>,
-    settings: &RenderSettings,
-    overrides: EffectOverrides,
-    outputs: OutputPaths,
-    progress: Progress,
-    threads: Option<usize>,
-) -> Result<World> {
-    settings.validate()?;
-    let mut world = load_scene(scene)?;
-    prepare_world(&mut world, settings.clone(), outputs, progress);
-    world.insert_resource(overrides);
-    if let Some(p) = &settings.progressive {
-        let sums = crate::progressive::passes::render_passes(&mut world, p.range(), threads)?;
-        if let (Some(_), Some(exr)) = (p.only, &world.resource::<OutputPaths>().exr) {
-            let part = exr.with_extension("sums");
-            let header = crate::progressive::passes::PartHeader::new(scene, settings, p.range(), &sums)?;
-            crate::progressive::passes::write_part(&part, &header, &sums)?;
-        }
-        let mut write = schedule_sets(settings, RenderSet::Write, RenderSet::Write);
-        run(&mut world, &mut write, threads)?;
-        return Ok(world);
-    }
-    let mut schedule = render_schedule(settings);
-    run(&mut world, &mut schedule, threads)?;
-    Ok(world)
-}
-
-/// A fresh world with `scene` (a glTF file, or the embedded Cornell box for `None`).
-pub fn load_scene(scene: Option<&std::path::Path>) -> Result<World> {
-    let mut world = World::new();
-    match scene {
-        Some(path) => {
-            crate::scene::loader::load_gltf(path, &mut world)?;
-        }
-        None => crate::scenes::cornell_box(&mut world),
-    }
-    Ok(world)
-}
-
-/// Image size of the first camera (0x0 without one).
-pub fn camera_size(world: &mut World) -> (u32, u32) {
-    world
-        .query::<&crate::scene::components::Camera>()
-        .iter(world)
-        .next()
-        .map_or((0, 0), |c| (c.width, c.height))
-}
-
-/// Sets the image size of every camera.
-pub fn set_camera_size(world: &mut World, width: u32, height: u32) {
-    for mut c in world
-        .query::<&mut crate::scene::components::Camera>()
-        .iter_mut(world)
-    {
-        c.width = width;
-        c.height = height;
-    }
 }

@@ -1,10 +1,24 @@
-//! Render settings: the knobs that trade error for seconds. One resource, validated once.
+//! Render settings: every knob of a render in one serialisable group, the form the
+//! command line, the report and part files use. Stages never read it:
+//! [`RenderSettings::insert_stage_params`] splits it into each stage's own parameter
+//! resource, each validated where it is defined.
 
-use bevy_ecs::prelude::Resource;
+use bevy_ecs::prelude::{Resource, World};
 use serde::Serialize;
 
-use crate::photon::estimate::{Estimate, Filter};
+use crate::photon::emission::{Aiming, EmissionParams};
+use crate::photon::estimate::{Estimate, EstimateParams, Filter};
+use crate::photon::kdtree::{BUILD_SCRATCH_BYTES_PER_PHOTON, MAX_BYTES_PER_PHOTON};
+use crate::photon::store::{RAY_BYTES_PER_PHOTON, STORED_BYTES_PER_PHOTON};
+use crate::photon::tracing::{Interaction, TracingParams};
+use crate::render::aov::OutputParams;
+use crate::render::camera_path::{CameraParams, ShowMap};
+use crate::render::final_gather::GatherParams;
+use crate::render::march::MediaParams;
+use crate::scene::translucency::{TranslucencyMode, TranslucencyParams};
 use crate::util::error::{Error, Result};
+use crate::util::rng::Seed;
+use crate::util::spectral::SpectralParams;
 
 /// All quality knobs of a render, with the defaults of `photonmap render`.
 #[derive(Resource, Clone, Debug, Serialize, PartialEq)]
@@ -70,11 +84,11 @@ pub struct RenderSettings {
     /// Progressive photon mapping (`--progressive`): passes of their own photons and camera
     /// samples with shrinking fixed-radius estimates, averaged. Default off (one pass of
     /// k-nearest estimates).
-    pub progressive: Option<crate::progressive::passes::Progressive>,
+    pub progressive: Option<crate::progressive::schedule::Progressive>,
     /// How photons are aimed. Default projection maps; rejection sampling alone is kept as
     /// the unbiased-by-construction reference the tests compare them with (not on the
     /// command line).
-    pub emission: Emission,
+    pub emission: Aiming,
     /// Layers written beside the beauty ([`crate::render::aov`]). Default all.
     pub aov: crate::render::aov::AovMode,
     /// Every photon and camera path carries one wavelength from its start
@@ -87,33 +101,11 @@ pub struct RenderSettings {
     /// How light crosses a scattering volume behind a smooth dielectric boundary: photon
     /// tracing inside, or the dipole diffusion estimate ([`crate::render::subsurface`]). Default
     /// auto.
-    pub translucency: Translucency,
+    pub translucency: TranslucencyMode,
     /// Under `Translucency::Auto`, the dipole takes a volume whose mean chord 4V/S spans at
     /// least this many reduced mean free paths 1/σ_t' (and whose reduced albedo is at least
     /// [`crate::media::dipole::MIN_REDUCED_ALBEDO`]). Default 20.
     pub dipole_thickness: f32,
-}
-
-/// How a scattering volume under a smooth dielectric boundary is rendered.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum Translucency {
-    /// The dipole where it applies (`dipole_thickness`), photon tracing elsewhere.
-    Auto,
-    /// Photon tracing inside every volume (hundreds of collisions a photon in marble).
-    Photons,
-    /// The dipole in every volume it can model (reduced albedo high enough), however thin.
-    Dipole,
-}
-
-/// How emission aims photons at a map's targets.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub enum Emission {
-    /// Only into the cells of the projection maps that can reach a target
-    /// ([`crate::lights::projection`]), retrying the misses within them.
-    ProjectionMaps,
-    /// Anywhere the light emits, retrying every miss (up to 4096 tries a photon).
-    Rejection,
 }
 
 /// The light-transport algorithm of a render.
@@ -135,28 +127,6 @@ impl Method {
             Method::Path => "path",
         }
     }
-}
-
-/// Which rule turns reflectance and photon power into a survival probability.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum Interaction {
-    /// P = max(r Φ) / max(Φ) (Jensen's chromatic rule).
-    Max,
-    /// P = Σ r Φ / Σ Φ (the total-power alternative).
-    Total,
-}
-
-/// A photon map to look at directly (`--show`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum ShowMap {
-    /// The global map's estimate ρ/π E_g: all light, blotchy.
-    Global,
-    /// The caustic map's estimate ρ/π E_c.
-    Caustic,
-    /// The volume map's in-scattered radiance along camera rays (black without a medium).
-    Volume,
 }
 
 impl Default for RenderSettings {
@@ -185,75 +155,135 @@ impl Default for RenderSettings {
             interaction: Interaction::Max,
             show: None,
             progressive: None,
-            emission: Emission::ProjectionMaps,
+            emission: Aiming::ProjectionMaps,
             aov: crate::render::aov::AovMode::All,
             spectral_everywhere: false,
             wavelengths: crate::util::spectral::WavelengthSampling::Visible,
-            translucency: Translucency::Auto,
+            translucency: TranslucencyMode::Auto,
             dipole_thickness: 20.0,
         }
     }
 }
 
 impl RenderSettings {
-    /// Checks every knob once, so the stages can trust them.
+    /// Checks every knob once, each by the parameters that hold it, so the stages can
+    /// trust them.
     pub fn validate(&self) -> Result<()> {
-        let bad = |what: &str| Err(Error::Settings(what.to_string()));
-        if self.k_global == 0 || self.k_caustic == 0 {
-            return bad("k must be at least 1");
-        }
-        if !(self.dipole_thickness.is_finite() && self.dipole_thickness >= 0.0) {
-            return bad("dipole thickness must be a number >= 0");
-        }
-        if self.tile_samples == 0 {
-            return bad("tile_samples must be at least 1");
-        }
-        if !(self.max_radius.is_finite() && self.max_radius > 0.0) {
-            return bad("max radius must be a positive number");
-        }
-        if self.spp == 0 {
-            return bad("spp must be at least 1");
-        }
-        if self.max_volume_photons == 0 {
-            return bad("max volume photons must be at least 1");
-        }
-        if self.max_photon_segments == 0 {
-            return bad("max photon segments must be at least 1");
-        }
-        if self.max_depth == 0 {
-            return bad("max depth must be at least 1");
-        }
-        if let crate::util::spectral::WavelengthSampling::Fixed(l) = self.wavelengths
-            && !(crate::util::spectral::LAMBDA_MIN..=crate::util::spectral::LAMBDA_MAX).contains(&l)
-        {
-            return bad("the wavelength must be within 360-830 nm");
-        }
+        self.estimate_params().validate()?;
+        self.translucency_params().validate()?;
+        self.camera_params().validate()?;
+        self.tracing_params().validate()?;
+        self.spectral_params().validate()?;
         if let Some(p) = &self.progressive {
             p.validate()?;
             if self.filter == Filter::Differential {
-                return bad(
+                return Err(Error::Settings(
                     "the differential filter picks its radius from the photons it finds: \
-                     not allowed with --progressive (use cone, gaussian or none)",
-                );
+                     not allowed with --progressive (use cone, gaussian or none)"
+                        .into(),
+                ));
             }
         }
         Ok(())
     }
 
-    /// The maximum estimate radius in metres for a scene of bounding radius `scene_radius`.
-    pub fn search_radius(&self, scene_radius: f32) -> f32 {
-        self.max_radius * scene_radius
+    /// Inserts each stage's parameters into `world`: [`Seed`], [`EmissionParams`],
+    /// [`TracingParams`], [`EstimateParams`], [`GatherParams`], [`CameraParams`],
+    /// [`MediaParams`], [`TranslucencyParams`], [`SpectralParams`] and [`OutputParams`],
+    /// and the settings themselves (for the report).
+    pub fn insert_stage_params(&self, world: &mut World) {
+        world.insert_resource(Seed(self.seed));
+        world.insert_resource(self.emission_params());
+        world.insert_resource(self.tracing_params());
+        world.insert_resource(self.estimate_params());
+        world.insert_resource(self.gather_params());
+        world.insert_resource(self.camera_params());
+        world.insert_resource(MediaParams {
+            march_steps: self.march_steps,
+        });
+        world.insert_resource(self.translucency_params());
+        world.insert_resource(self.spectral_params());
+        world.insert_resource(OutputParams { aov: self.aov });
+        world.insert_resource(self.clone());
+    }
+
+    /// The emission stage's parameters.
+    pub fn emission_params(&self) -> EmissionParams {
+        EmissionParams {
+            global_photons: self.global_photons,
+            caustic_photons: self.caustic_photons,
+            aim: self.emission,
+        }
+    }
+
+    /// The photon tracer's limits.
+    pub fn tracing_params(&self) -> TracingParams {
+        TracingParams {
+            max_photon_segments: self.max_photon_segments,
+            max_volume_photons: self.max_volume_photons,
+        }
+    }
+
+    /// The radiance estimates' parameters.
+    pub fn estimate_params(&self) -> EstimateParams {
+        EstimateParams {
+            k_global: self.k_global,
+            k_caustic: self.k_caustic,
+            k_volume: self.k_volume,
+            max_radius: self.max_radius,
+            filter: self.filter,
+            caustic_estimate: self.caustic_estimate,
+            global_estimate: self.global_estimate,
+        }
+    }
+
+    /// Final gathering's parameters.
+    pub fn gather_params(&self) -> GatherParams {
+        GatherParams {
+            gather_rays: self.gather_rays,
+            irradiance_stride: self.irradiance_stride,
+        }
+    }
+
+    /// The camera's sampling.
+    pub fn camera_params(&self) -> CameraParams {
+        CameraParams {
+            spp: self.spp,
+            tile_samples: self.tile_samples,
+            max_depth: self.max_depth,
+            shadow_rays: self.shadow_rays,
+            show: self.show,
+        }
+    }
+
+    /// What decides the translucency plan.
+    pub fn translucency_params(&self) -> TranslucencyParams {
+        TranslucencyParams {
+            mode: self.translucency,
+            dipole_thickness: self.dipole_thickness,
+        }
+    }
+
+    /// Wavelength sampling.
+    pub fn spectral_params(&self) -> SpectralParams {
+        SpectralParams {
+            everywhere: self.spectral_everywhere,
+            wavelengths: self.wavelengths,
+        }
     }
 
     /// Upper estimate of the memory the photon passes need, in bytes: per global photon
-    /// 2 B of emission record plus up to 4 stored photons of 27 B, 24 B of balancing
-    /// scratch and 15 B in the map; per caustic photon the same with one stored; with a
+    /// its emission record (2 B) plus up to 4 stored photons (27 B each) with their
+    /// balancing scratch (24 B) and their bytes in the map (15 B); per caustic photon the
+    /// same with one stored; with a
     /// medium (`medium`), each pass's volume store at its bound (`max_volume_photons`) plus
     /// one wave of chunks over it, and the merged volume map.
     pub fn photon_bytes(&self, medium: bool) -> u64 {
-        const GLOBAL: u64 = 2 + 4 * (27 + 24 + 15);
-        const CAUSTIC: u64 = 2 + 27 + 24 + 15;
-        const VOLUME: u64 = 27 + 24 + 15;
+        const STORED: u64 =
+            (STORED_BYTES_PER_PHOTON + BUILD_SCRATCH_BYTES_PER_PHOTON + MAX_BYTES_PER_PHOTON) as u64;
+        const GLOBAL: u64 = RAY_BYTES_PER_PHOTON as u64 + 4 * STORED;
+        const CAUSTIC: u64 = RAY_BYTES_PER_PHOTON as u64 + STORED;
+        const VOLUME: u64 = STORED;
         let volume = if medium {
             2 * (self.max_volume_photons as u64 + self.max_volume_photons as u64 / 2) * VOLUME
         } else {

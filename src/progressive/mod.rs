@@ -1,3 +1,5 @@
 //! TODO
 
-pub mod passes;
+pub mod part;
+pub mod schedule;
+pub mod sums;

@@ -239,6 +239,13 @@ impl Aovs {
     }
 }
 
+/// What the render writes beside the beauty. A resource.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct OutputParams {
+    /// Layers written beside the beauty. Default all.
+    pub aov: AovMode,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

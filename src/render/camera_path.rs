@@ -22,6 +22,7 @@ use crate::scene::components::Camera;
 use crate::util::rng::{Domain, Rng};
 use crate::util::sampler::{PointSource, SampleSequence};
 use crate::util::spectral::Wavelength;
+use serde::Serialize;
 
 /// Glass hits (along a camera path) at which both Fresnel branches are traced.
 pub const SPLIT_DEPTH: u32 = 2;
@@ -324,5 +325,53 @@ impl CameraPaths<'_> {
                 }
             }
         }
+    }
+}
+
+/// A photon map to look at directly (`--show`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum ShowMap {
+    /// The global map's estimate ρ/π E_g: all light, blotchy.
+    Global,
+    /// The caustic map's estimate ρ/π E_c.
+    Caustic,
+    /// The volume map's in-scattered radiance along camera rays (black without a medium).
+    Volume,
+}
+
+/// The camera's sampling: samples per pixel, how many the render stage holds at once, the
+/// depth of camera paths, shadow rays per light and the debug view. A resource.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
+pub struct CameraParams {
+    /// Camera samples per pixel (stratified, box filter). Default 32.
+    pub spp: u32,
+    /// Camera samples the render stage works on at a time (whole pixels, at least one):
+    /// bounds the visible points held in memory; the image does not depend on it.
+    /// Default 32 768.
+    pub tile_samples: u32,
+    /// Longest camera path, in specular bounces; for the oracle, in scattering vertices of
+    /// any kind. Default 64.
+    pub max_depth: u32,
+    /// Shadow rays per area light per shading point. Default 1.
+    pub shadow_rays: u32,
+    /// Debug view: a map's estimate at the first diffuse hit instead of the full solution.
+    pub show: Option<ShowMap>,
+}
+
+impl CameraParams {
+    /// Refuses counts of 0.
+    pub fn validate(&self) -> crate::util::error::Result<()> {
+        let bad = |what: &str| Err(crate::util::error::Error::Settings(what.to_string()));
+        if self.tile_samples == 0 {
+            return bad("tile_samples must be at least 1");
+        }
+        if self.spp == 0 {
+            return bad("spp must be at least 1");
+        }
+        if self.max_depth == 0 {
+            return bad("max depth must be at least 1");
+        }
+        Ok(())
     }
 }

@@ -247,3 +247,13 @@ impl FinalGather<'_> {
         )
     }
 }
+
+/// Final gathering's parameters. A resource.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
+pub struct GatherParams {
+    /// Final-gather rays at the first diffuse hit of each camera sample. Default 16.
+    pub gather_rays: u32,
+    /// Final gathering looks up irradiance precomputed at every n-th global photon
+    /// (Christensen); 0 runs a full k-NN estimate at every gather hit. Default 4.
+    pub irradiance_stride: u32,
+}

@@ -135,6 +135,14 @@ fn equi_angular(o: Vec3, d: Vec3, y: Vec3, t_max: f32, xi: f32) -> Option<(f32, 
     (pdf > 0.0 && pdf.is_finite()).then_some((t, pdf))
 }
 
+/// The march through media along camera segments. A resource.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
+pub struct MediaParams {
+    /// Ray-marching points per camera-ray segment through a medium (stratified; the camera
+    /// samples average them). Default 4.
+    pub march_steps: u32,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -55,136 +55,6 @@ pub const DEPOSIT_K: usize = 16;
 /// would leave blotches the dipole does not blur away.
 pub const POINT_SHADOW_RAYS: u32 = 16;
 
-/// How one scattering volume is rendered, and the numbers that decided it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Translucency {
-    /// The volume.
-    pub volume: VolumeId,
-    /// Its mean chord 4V/S, m.
-    pub chord: f32,
-    /// Reduced mean free paths across the chord, in the least extinct channel.
-    pub thickness: f32,
-    /// Diffusion lengths 1/σ_tr across the chord, in the channel that diffuses farthest.
-    pub lengths: f32,
-    /// Its least reduced albedo over the channels.
-    pub albedo: f32,
-    /// The dipole, if it is rendered by diffusion.
-    pub dipole: Option<Dipole>,
-}
-
-impl Translucency {
-    /// The choice for volume `v` of medium `m` behind a smooth boundary of relative index
-    /// `eta`, bounded by triangles `tris` of `geom`, under `settings`.
-    pub fn choose(
-        geom: &SceneGeometry,
-        (v, m, eta): (VolumeId, &Medium, f32),
-        tris: &[u32],
-        settings: &crate::pipeline::settings::RenderSettings,
-    ) -> Self {
-        use crate::pipeline::settings::Translucency as Mode;
-        let volume = geom.enclosed(tris).2;
-        let area: f64 = tris.iter().map(|&t| geom.area[t as usize] as f64).sum();
-        let chord = if area > 0.0 {
-            (4.0 * volume.abs() / area) as f32
-        } else {
-            0.0
-        };
-        let dipole = Dipole::new(m, eta);
-        let thickness = dipole.extinction.min_element() * chord;
-        let albedo = dipole.albedo.min_element();
-        let lengths = dipole.sigma_tr.min_element() * chord;
-        let models =
-            albedo >= crate::media::dipole::MIN_REDUCED_ALBEDO && dipole.sigma_tr.min_element() > 0.0;
-        let chosen = models
-            && match settings.translucency {
-                Mode::Auto => thickness >= settings.dipole_thickness,
-                Mode::Photons => false,
-                Mode::Dipole => true,
-            };
-        Self {
-            volume: v,
-            chord,
-            thickness,
-            lengths,
-            albedo,
-            dipole: chosen.then_some(dipole),
-        }
-    }
-
-    /// The choice for every scattering volume of `geom` behind a smooth glass boundary
-    /// (`lights`: the scene's punctual lights). The dipole models a refracting boundary of a
-    /// volume that holds nothing; photon tracing keeps the rest: a null interface (crossed
-    /// like a false hit), a glowing volume, one with a light or another surface inside
-    /// (their light would start inside), a dispersive or rough one. The dipole's index is
-    /// relative to the volume around it.
-    pub fn for_scene(
-        geom: &SceneGeometry,
-        lights: &[crate::lights::light::Light],
-        settings: &crate::pipeline::settings::RenderSettings,
-    ) -> Vec<Self> {
-        use crate::lights::light::Light;
-        use crate::scene::components::Material;
-        let punctual: Vec<Vec3> = lights
-            .iter()
-            .filter_map(|l| match l {
-                Light::Point { position, .. } | Light::Spot { position, .. } => Some(*position),
-                Light::Directional { .. } => None,
-            })
-            .collect();
-        let mut out = Vec::new();
-        for (v, volume) in geom.volumes.list.iter().enumerate() {
-            let v = v as VolumeId;
-            let Some(m) = volume.medium.filter(|m| m.sigma_s.max_element() > 0.0) else {
-                continue;
-            };
-            let tris = geom.boundary_of(v);
-            let smooth = tris.iter().all(|&t| {
-                matches!(
-                    geom.surfaces[geom.surface_of[t as usize] as usize].material,
-                    Material::Glass { .. }
-                )
-            });
-            if tris.is_empty() || !smooth || volume.disperses() || volume.emission.max_element() > 0.0 {
-                continue;
-            }
-            let (lo, hi, _) = geom.enclosed(&tris);
-            let holds =
-                |p: Vec3| p.cmpge(lo).all() && p.cmple(hi).all() && geom.volumes_at(p).entries().contains(&v);
-            let others = (0..geom.len())
-                .filter(|&t| geom.volumes.of_surface[geom.surface_of[t] as usize] != Some(v))
-                .map(|t| geom.verts[t].iter().copied().sum::<Vec3>() / 3.0);
-            if punctual.iter().copied().chain(others).any(holds) {
-                continue;
-            }
-            let t0 = tris[0] as usize;
-            let centre = geom.verts[t0].iter().copied().sum::<Vec3>() / 3.0;
-            let around = geom.volumes_at(centre + geom.ng[t0] * (1e-4 * geom.bounds.radius));
-            let n_out = geom
-                .volumes
-                .owner(&around)
-                .map_or(1.0, |o| geom.volumes.list[o as usize].ior);
-            if (volume.ior / n_out - 1.0).abs() < 1e-6 {
-                continue; // a null interface
-            }
-            out.push(Self::choose(geom, (v, &m, volume.ior / n_out), &tris, settings));
-        }
-        out
-    }
-
-    /// The report's line for it.
-    pub fn describe(&self) -> String {
-        let how = if self.dipole.is_some() {
-            "dipole diffusion"
-        } else {
-            "photon tracing"
-        };
-        format!(
-            "volume {}: {how} (mean chord {:.3} m = {:.1} reduced mean free paths = {:.1} diffusion lengths, reduced albedo {:.4})",
-            self.volume, self.chord, self.thickness, self.lengths, self.albedo
-        )
-    }
-}
-
 /// Flux refracted into diffusion volumes by the global pass's photons (not those straight
 /// from a light), W: the indirect part of the irradiance samples.
 #[derive(Resource, Clone, Debug, Default)]
@@ -344,7 +214,7 @@ impl Subsurface {
 }
 
 /// The cloud of the diffusion volume a ray from `here` into `beyond` enters, if the
-/// clouds are built and it enters one.
+/// clouds are built and it enters one (clouds exist for the plan's diffusion volumes only).
 #[inline]
 pub fn entered<'a>(
     subsurface: Option<&'a Subsurface>,
@@ -352,11 +222,18 @@ pub fn entered<'a>(
     here: &crate::media::nested::MediumStack,
     beyond: &crate::media::nested::MediumStack,
 ) -> Option<&'a Cloud> {
-    subsurface?.cloud(volumes.enters_diffusion(here, beyond)?)
+    let v = volumes.owner(beyond)?;
+    if volumes.owner(here) == Some(v) {
+        return None;
+    }
+    // Clouds are built for diffusion volumes only.
+    subsurface?.cloud(v)
 }
 
 /// What building the clouds reads besides the geometry.
 pub struct Sources<'a> {
+    /// Which volumes the dipole renders.
+    pub plan: &'a crate::scene::translucency::TranslucencyPlan,
     /// The emitters, for direct irradiance.
     pub lights: &'a LightSet,
     /// The scene's medium outside volumes, if simulated.
@@ -527,9 +404,9 @@ pub fn build_cloud(
 
 /// The clouds of every diffusion volume of `geom`.
 pub fn build(geom: &SceneGeometry, src: &Sources) -> Subsurface {
-    let clouds = geom
+    let clouds = src
+        .plan
         .volumes
-        .translucency
         .iter()
         .filter_map(|t| Some((t.volume, t.dipole?, t.chord)))
         .map(|(v, dipole, chord)| build_cloud(geom, (v, dipole, chord), &geom.boundary_of(v), src))

@@ -4,4 +4,5 @@ pub mod components;
 pub mod effects;
 pub mod export;
 pub mod loader;
+pub mod translucency;
 pub mod validate;

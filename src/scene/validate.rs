@@ -220,6 +220,6 @@ pub fn camera(c: &Camera) -> Result<(), String> {
     transform(&c.world_from_camera).map_err(|_| "non-finite camera transform".to_string())
 }
 
-/// The first rule the scene breaks: what [`crate::pipeline::schedule::run`] returns.
+/// The first rule the scene breaks: what [`crate::pipeline::driver::run`] returns.
 #[derive(Resource, Debug)]
 pub struct InvalidScene(pub Error);

@@ -100,6 +100,11 @@ pub fn kronecker(index: u64, dim: usize, shift: f64) -> f32 {
     f.min(1.0 - f32::EPSILON / 2.0)
 }
 
+/// The seed every random number of a render derives from (`--seed`; each progressive pass
+/// has its own). A resource: every stage that draws random numbers reads it.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Seed(pub u64);
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -374,6 +374,32 @@ const CIE_Z: [f32; TABLE_LEN] = [
     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
 ];
 
+/// Which paths carry one wavelength and how they pick it: read by the photon pass, camera
+/// paths, final gathering and the oracle. A resource.
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct SpectralParams {
+    /// Every photon and camera path carries one wavelength from its start
+    /// (`--spectral-everywhere`), not only past dispersive interfaces: for comparing
+    /// spectral with RGB transport. Default off.
+    pub everywhere: bool,
+    /// How paths that take one wavelength pick it. Default by the eye's sensitivity.
+    pub wavelengths: WavelengthSampling,
+}
+
+impl SpectralParams {
+    /// Refuses a fixed wavelength outside 360-830 nm.
+    pub fn validate(&self) -> crate::util::error::Result<()> {
+        if let WavelengthSampling::Fixed(l) = self.wavelengths
+            && !(LAMBDA_MIN..=LAMBDA_MAX).contains(&l)
+        {
+            return Err(crate::util::error::Error::Settings(
+                "the wavelength must be within 360-830 nm".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,254 @@
+//! Part files: a range of passes' sums with a header that names the scene (and its hash),
+//! the settings and the passes, so parts rendered apart (the farm's tasks, `--only`) merge
+//! into one render, or are refused naming the file and the reason.
+
+use std::ops::Range;
+
+use crate::progressive::sums::{LAYER_CHANNELS, PassSums};
+use crate::util::error::{Error, Result};
+
+/// Format tag of a part file.
+const PART_FORMAT: &str = "photonmap-pass-sums/3";
+
+/// What a part file says about itself (its first line, JSON).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PartHeader {
+    /// The format tag, `photonmap-pass-sums/3`.
+    pub format: String,
+    /// The scene file, as given (or "embedded:cornell-box").
+    pub scene: String,
+    /// FNV-1a hash of the scene's bytes: the file and the buffers and images it names (the
+    /// name, for the embedded scene), hex.
+    pub scene_hash: String,
+    /// Every render setting (the pass range aside), as JSON.
+    pub settings: serde_json::Value,
+    /// Passes summed: `passes[0]..passes[1]`.
+    pub passes: [u32; 2],
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Fixed-point channels per pixel ([`PassSums::channels`]); absent in older formats,
+    /// which the format tag then refuses.
+    #[serde(default)]
+    pub channels: usize,
+}
+
+/// 64-bit FNV-1a of `bytes`, hex.
+fn fnv1a(bytes: &[u8]) -> String {
+    let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    });
+    format!("{h:016x}")
+}
+
+impl PartHeader {
+    /// The header of passes `range` of `scene` (a glTF file, or the embedded scene) under
+    /// `settings`, for `sums`.
+    pub fn new(
+        scene: Option<&std::path::Path>,
+        settings: &impl serde::Serialize,
+        range: Range<u32>,
+        sums: &PassSums,
+    ) -> Result<Self> {
+        let (name, hash) = match scene {
+            Some(p) => (
+                p.display().to_string(),
+                fnv1a(&crate::scene::loader::scene_bytes(p)?),
+            ),
+            None => ("embedded:cornell-box".to_string(), fnv1a(b"embedded:cornell-box")),
+        };
+        Ok(Self {
+            format: PART_FORMAT.to_string(),
+            scene: name,
+            scene_hash: hash,
+            settings: serde_json::to_value(settings).map_err(|e| Error::Settings(e.to_string()))?,
+            passes: [range.start, range.end],
+            width: sums.width,
+            height: sums.height,
+            channels: sums.channels,
+        })
+    }
+}
+
+/// Writes a part: the header as one JSON line, then little-endian integers, each array
+/// row-major: the i64 sums (`channels` a pixel), then with layers the i128 squares (RGB a
+/// pixel), the u64 sample counts and the u64 hit counts. Written to a temporary file and
+/// renamed.
+pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) -> Result<()> {
+    let mut bytes = serde_json::to_vec(header).map_err(|e| Error::output(path, e))?;
+    bytes.push(b'\n');
+    for c in &sums.sums {
+        bytes.extend_from_slice(&c.to_le_bytes());
+    }
+    for c in sums.squares.iter().flatten() {
+        bytes.extend_from_slice(&c.to_le_bytes());
+    }
+    for c in sums.samples.iter().chain(&sums.hits) {
+        bytes.extend_from_slice(&c.to_le_bytes());
+    }
+    let tmp = path.with_extension("sums.tmp");
+    std::fs::write(&tmp, &bytes).map_err(|e| Error::output(path, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
+}
+
+/// Reads a part written by [`write_part`].
+pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
+    let bad = |reason: String| Error::Part {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+    let nl = bytes
+        .iter()
+        .position(|b| *b == b'\n')
+        .ok_or_else(|| bad("not a part file (no header line)".into()))?;
+    let header: PartHeader =
+        serde_json::from_slice(&bytes[..nl]).map_err(|e| bad(format!("not a part file: {e}")))?;
+    if header.format != PART_FORMAT {
+        return Err(bad(format!("format {} is not {PART_FORMAT}", header.format)));
+    }
+    let layers = match header.channels {
+        3 => false,
+        LAYER_CHANNELS => true,
+        c => {
+            return Err(bad(format!(
+                "{c} channels a pixel: neither 3 nor {LAYER_CHANNELS}"
+            )));
+        }
+    };
+    let n = header.width as usize * header.height as usize;
+    let mut sums = PassSums::new(header.width, header.height, layers);
+    let expected = n * (8 * header.channels + if layers { 3 * 16 + 8 + 8 } else { 0 });
+    let body = &bytes[nl + 1..];
+    if body.len() != expected {
+        return Err(bad(format!(
+            "{} bytes of sums for a {}x{} image of {} channels (expected {expected})",
+            body.len(),
+            header.width,
+            header.height,
+            header.channels,
+        )));
+    }
+    let (a, rest) = body.split_at(n * 8 * header.channels);
+    for (c, b) in sums.sums.iter_mut().zip(a.chunks_exact(8)) {
+        *c = i64::from_le_bytes(b.try_into().expect("8 bytes"));
+    }
+    let (q, counts) = rest.split_at(if layers { n * 48 } else { 0 });
+    for (c, b) in sums.squares.iter_mut().flatten().zip(q.chunks_exact(16)) {
+        *c = i128::from_le_bytes(b.try_into().expect("16 bytes"));
+    }
+    for (c, b) in sums
+        .samples
+        .iter_mut()
+        .chain(&mut sums.hits)
+        .zip(counts.chunks_exact(8))
+    {
+        *c = u64::from_le_bytes(b.try_into().expect("8 bytes"));
+    }
+    sums.passes = header.passes[1].saturating_sub(header.passes[0]);
+    Ok((header, sums))
+}
+
+/// Adds the parts in `paths` (any order) into the sums of one render: refused, naming the
+/// file, if a part is of another scene, settings or image size, or overlaps another, and
+/// refused if the parts do not cover all N passes.
+pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums)> {
+    let first = paths
+        .first()
+        .ok_or_else(|| Error::Settings("merge: no parts given".into()))?;
+    let mut parts = Vec::new();
+    for p in paths {
+        parts.push((p.clone(), read_part(p)?));
+    }
+    let h0 = parts[0].1.0.clone();
+    let total = h0.settings["progressive"]["passes"]
+        .as_u64()
+        .ok_or_else(|| Error::Part {
+            path: first.clone(),
+            reason: "its settings name no progressive pass count".into(),
+        })? as u32;
+    for (p, (h, _)) in &parts[1..] {
+        let differs = |what: &str| Error::Part {
+            path: p.clone(),
+            reason: format!("another {what} than {}", first.display()),
+        };
+        if h.scene_hash != h0.scene_hash {
+            return Err(differs("scene"));
+        }
+        if h.settings != h0.settings {
+            return Err(differs("settings"));
+        }
+        if (h.width, h.height, h.channels) != (h0.width, h0.height, h0.channels) {
+            return Err(differs("image size or layout"));
+        }
+    }
+    parts.sort_by_key(|(_, (h, _))| h.passes[0]);
+    let mut next = 0;
+    for (p, (h, _)) in &parts {
+        let [i, j] = h.passes;
+        if i < next {
+            return Err(Error::Part {
+                path: p.clone(),
+                reason: format!("passes {i}..{j} overlap another part's passes before {next}"),
+            });
+        }
+        if i > next {
+            return Err(Error::Settings(format!("merge: passes {next}..{i} are missing")));
+        }
+        next = j;
+    }
+    if next != total {
+        return Err(Error::Settings(format!(
+            "merge: passes {next}..{total} are missing"
+        )));
+    }
+    let mut sums = PassSums::new(h0.width, h0.height, h0.channels == LAYER_CHANNELS);
+    for (_, (_, s)) in &parts {
+        sums.merge(s)?;
+    }
+    let mut header = h0;
+    header.passes = [0, total];
+    Ok((header, sums))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scene_hash_covers_external_buffers() {
+        let dir = std::env::temp_dir().join(format!("photonmap-hash-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let gltf = dir.join("s.gltf");
+        // A percent-encoded name (as the loader decodes it), a data URI, and an image that
+        // is not there (skipped: the loader does not read it).
+        std::fs::write(
+            &gltf,
+            r#"{"buffers":[{"uri":"s%20b.bin"},{"uri":"data:,x"}],"images":[{"uri":"gone.png"}]}"#,
+        )
+        .unwrap();
+        let hash = |bin: &[u8]| {
+            std::fs::write(dir.join("s b.bin"), bin).unwrap();
+            let sums = PassSums::new(1, 1, false);
+            PartHeader::new(Some(&gltf), &serde_json::json!({}), 0..1, &sums)
+                .unwrap()
+                .scene_hash
+        };
+        let (a, b, a2) = (hash(b"one"), hash(b"two"), hash(b"one"));
+        assert_ne!(a, b, "editing the .bin must change the hash");
+        assert_eq!(a, a2);
+        std::fs::remove_file(dir.join("s b.bin")).unwrap();
+        assert!(
+            PartHeader::new(
+                Some(&gltf),
+                &serde_json::json!({}),
+                0..1,
+                &PassSums::new(1, 1, false)
+            )
+            .is_err(),
+            "a missing buffer is an error"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
