@@ -34,12 +34,10 @@ use photonmap::geometry::triangle::ShearedRay;
 use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
 use photonmap::photon::store::{Global, StoredPhotons};
 use photonmap::pipeline::driver::prepare_world;
-use photonmap::pipeline::schedule::{RenderSet, schedule_until};
+use photonmap::pipeline::schedule::schedule_until;
+use photonmap::pipeline::sets::RenderSet;
 use photonmap::pipeline::settings::RenderSettings;
-use photonmap::systems::analyze_effects::analyze_scene_effects;
 use photonmap::systems::bounce::{MaxPower, photon_segment_rays, trace_photon_bounces};
-use photonmap::systems::build_bvh::build_scene_bvh;
-use photonmap::systems::build_projection_maps::build_projection_maps;
 use photonmap::systems::emit::emit_photons;
 use photonmap::util::report::RenderStats;
 use photonmap::util::rng::{Domain, Rng};
@@ -54,15 +52,9 @@ fn world_with_photons(n: u32) -> World {
         global_photons: n,
         ..RenderSettings::default()
     };
+    // The render's own plugins, through emission.
+    let mut s = schedule_until(&settings, RenderSet::Emit);
     prepare_world(&mut world, settings, Default::default(), Default::default());
-    let mut s = Schedule::default();
-    s.configure_sets((RenderSet::BuildScene, RenderSet::Emit).chain());
-    s.add_systems((
-        (build_scene_bvh, build_projection_maps, analyze_scene_effects)
-            .chain()
-            .in_set(RenderSet::BuildScene),
-        emit_photons::<Global>.in_set(RenderSet::Emit),
-    ));
     s.run(&mut world);
     world
 }
@@ -231,12 +223,15 @@ fn traced_tile(world: &mut World) {
         spp: 1,
         sequence: Default::default(),
     });
+    let columns = photonmap::pipeline::schedule::builder(world.resource::<RenderSettings>()).columns;
     photonmap::systems::render_tiles::insert_render_resources(
         world,
         w,
         h,
         photonmap::render::aov::AovMode::All,
+        &columns,
     );
+    world.insert_resource(columns);
     let mut trace = Schedule::default();
     trace.add_systems(photonmap::systems::trace_camera_paths::trace_camera_paths);
     trace.run(world);
@@ -305,6 +300,7 @@ fn render_stage(c: &mut Criterion) {
     let points = world
         .resource::<photonmap::render::visible::VisiblePoints>()
         .len() as u64;
+    let plugins = photonmap::pipeline::schedule::builder(world.resource::<RenderSettings>());
     let mut g = c.benchmark_group("render_stage");
     g.sample_size(10);
     let mut bench = |name: &str, mut stage: Schedule, n: u64| {
@@ -329,9 +325,10 @@ fn render_stage(c: &mut Criterion) {
         points * gather_rays as u64,
     );
     bench("composite", alone(composite::composite), points);
-    // The whole stage: every tile through the tile schedule.
+    // The whole stage: every tile through the render's own tile schedule.
     let whole = alone(photonmap::systems::render_tiles::render_tiles(
-        photonmap::pipeline::schedule::tile_schedule::<photonmap::photon::estimate::Filter>(),
+        plugins.tiles,
+        plugins.columns,
     ));
     bench("whole_stage_camera_samples", whole, (size * size) as u64);
     g.finish();

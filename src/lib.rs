@@ -3,38 +3,52 @@
 //! An offline global-illumination renderer built on Henrik Wann Jensen's two-pass photon
 //! mapping, organised as a data-oriented ECS on `bevy_ecs`.
 //!
-//! * **Pass 1** (view independent): [`systems::emit`] sends photons from every light,
-//!   [`systems::bounce`] traces them with Russian roulette and stores them at diffuse hits,
-//!   [`systems::build_maps`] balances each map into an implicit-heap kd-tree ([`kdtree`]).
-//! * **Pass 2** (render), one camera tile at a time: [`systems::trace_camera_paths`] follows
-//!   camera rays through mirrors and glass to visible points ([`visible`]); direct light,
-//!   the caustic map, final gathering against the global map and the medium's glow each
-//!   write their own radiance column; [`systems::composite`] sums them into the film and
-//!   [`systems::write_film`] writes the EXR and PNG.
-//! * **The oracle** (`--method path`): [`path`] is an unbiased path tracer over the same
-//!   scene, emitters and materials and none of the photon maps; the test suite judges the
-//!   photon mapper against it.
+//! * **Pass 1** (view independent): photons leave every light, are traced with Russian
+//!   roulette and stored at diffuse hits, and each map is balanced into an implicit-heap
+//!   kd-tree ([`photon`]).
+//! * **Pass 2** (render), one camera tile at a time: camera rays follow mirrors and glass
+//!   to visible points ([`render::visible`]); direct light, the caustic map, final
+//!   gathering against the global map and the medium's glow each write their own radiance
+//!   column ([`render::columns`]); the composite sums them into the film, and the files are
+//!   written.
+//! * **The oracle** (`--method path`): [`render::path`] is an unbiased path tracer over the
+//!   same scene, emitters and materials and none of the photon maps; the test suite judges
+//!   the photon mapper against it.
 //!
-//! The stages are systems in one [`bevy_ecs::schedule::Schedule`], ordered by the
-//! [`pipeline::RenderSet`] sets; [`pipeline::render_schedule_with`] is the table of
-//! contents:
-//!
-//! | set (postcondition) | systems, in order |
-//! |---|---|
-//! | `BuildScene`: the scene is valid; geometry, lights, projection maps, `Effects` and the estimates' `Searches` exist | [`systems::validate_scene`], [`systems::build_bvh`], [`systems::build_projection_maps`], [`systems::analyze_effects`], [`systems::plan_searches`] |
-//! | `Emit`: each enabled map has photons leaving the lights | [`systems::emit`] (global, caustic) |
-//! | `Bounce`: every photon stored or absorbed, with rule `R` | [`systems::bounce`] (global, caustic) |
-//! | `BuildMaps`: balanced kd-trees | [`systems::build_maps`] (global, caustic, volume), [`systems::precompute_irradiance`] |
-//! | `Render`: the film holds the radiance | [`systems::render_tiles`] runs [`pipeline::tile_schedule`] per camera tile (or [`systems::path_trace`] for `--method path`): |
-//! | ↳ `TraceCameraPaths`: the tile's visible points and medium segments | [`systems::trace_camera_paths`] |
-//! | ↳ `Shade`: one radiance column per effect | [`systems::direct_light`], [`systems::caustic_radiance`] (filter `F`), [`systems::final_gather`], [`systems::march_media`] |
-//! | ↳ `Composite`: the tile's pixels | [`systems::composite`] |
-//! | `Write`: the files are on disk | [`systems::write_film`] |
-//!
-//! Each system adds its wall time to [`report::StageTimes`] under its own name (the
-//! render stage's systems summed over tiles).
 //! Scenes, lights, materials and cameras are entities with components ([`scene`]); photons
-//! live in structure-of-arrays resources ([`photon`]), never one entity each.
+//! live in structure-of-arrays resources ([`photon::store`]), never one entity each.
+//!
+//! ## Stages
+//! The stages are systems in one [`bevy_ecs::schedule::Schedule`], ordered by the
+//! [`pipeline::schedule::RenderSet`] sets and added by plugins ([`pipeline::plugin`], one
+//! file an effect in [`pipeline::effects`]); this is the one table of them. Every stage is
+//! timed by a wrapper ([`pipeline::stage`]): the report lists each system's seconds, keyed
+//! by the system and its set, a stage swapped in included.
+//!
+//! | set (postcondition) | system (plugin) | reads | writes |
+//! |---|---|---|---|
+//! | `BuildScene`: the scene obeys [`scene::validate`], or `InvalidScene` says why and nothing later runs | [`systems::validate_scene`] (Base) | every scene entity, `Medium` | `InvalidScene` |
+//! | | [`systems::build_bvh`] (Base) | mesh entities, lights | `SceneGeometry`, `LightSet` |
+//! | | [`systems::plan_translucency`] (Base) | `SceneGeometry`, `Light`s, `TranslucencyParams` | `TranslucencyPlan` |
+//! | | [`systems::build_projection_maps`] (Base) | `SceneGeometry`, `LightSet`, `Medium`, `EmissionParams` | `ProjectionMaps` |
+//! | | [`systems::analyze_effects`] (Base) | geometry, lights, projection maps, `Medium`, overrides, `TranslucencyPlan` | `Effects` |
+//! | | [`systems::plan_searches`] (Base) | `SceneGeometry`, `EstimateParams` | `Searches` |
+//! | `Emit`: each enabled map's photons leave the lights | [`systems::emit`] (GlobalIllumination, Caustics) | geometry, lights, projection maps, `EmissionParams`, `Seed` | `PhotonRays<M>` |
+//! | `Bounce`: every photon stored or absorbed, with rule `R` | [`systems::bounce`] (GlobalIllumination, Caustics) | `PhotonRays<M>`, lights, `TracingParams`, `SpectralParams`, `TranslucencyPlan` | `StoredPhotons<M>`, `SubsurfaceDeposits` |
+//! | `BuildMaps`: balanced kd-trees | [`systems::build_maps`] (GlobalIllumination, Caustics, Media) | `StoredPhotons<M>` | `PhotonMap<M>` |
+//! | | [`systems::precompute_irradiance`] (GlobalIllumination) | `PhotonMap<Global>`, `EstimateParams`, `GatherParams` | `PhotonMap<Irradiance>` |
+//! | | [`systems::sample_subsurface`] (Translucency) | geometry, lights, `SubsurfaceDeposits`, `TranslucencyPlan` | `Subsurface` |
+//! | `Render`: the film holds the radiance | [`systems::render_tiles`] runs the tile schedule per camera tile ([`systems::path_trace`] instead for the oracle, plugin Oracle) | `Camera`, `CameraParams`, `OutputParams` | `Film`, `Aovs` |
+//! | ↳ `TraceCameraPaths`: the tile's visible points and medium segments | [`systems::trace_camera_paths`] (Base) | `CameraTile`, camera, geometry, `CameraParams`, `SpectralParams` | `VisiblePoints` |
+//! | ↳ `Shade`: one radiance column per effect | [`systems::direct_light`] (Base) | visible points, lights, `CameraParams` | `Radiance<Direct>` |
+//! | | [`systems::caustic_radiance`] (Caustics, filter `F`) | visible points, `PhotonMap<Caustic>`, `CausticFilter<F>` | `Radiance<Caustics>` |
+//! | | [`systems::final_gather`] (GlobalIllumination) | visible points, `PhotonMap<Global>`, `PhotonMap<Irradiance>`, `GatherParams` | `Radiance<Indirect>` |
+//! | | [`systems::march_media`] (Media) | visible points, `Medium`, `PhotonMap<Volume>`, `MediaParams` | `Radiance<Media>`, `InScattered` |
+//! | ↳ `Composite`: the tile's pixels | [`systems::composite`] (Base) | visible points, every registered column | the tile's `Film` and `Aovs` pixels, `RenderStats` |
+//! | `Write`: the files are on disk | [`systems::write_film`] (Base, Oracle) | `Film`, `Aovs`, `OutputPaths` | files |
+//!
+//! Each stage reads its own parameters (`…Params`, [`Seed`](util::rng::Seed)), which
+//! [`pipeline::settings::RenderSettings::insert_stage_params`] splits the settings into.
 //!
 //! ## Layers
 //! Each folder is a layer that imports only from the layers below it (the crate root's
@@ -86,14 +100,15 @@
 //!   render repeats bit for bit with any thread count.
 //!
 //! ## Swapping a filter or a roulette rule
-//! Both are types: implement [`estimate::PhotonFilter`] (or
-//! [`systems::bounce::InteractionRule`]) and name it in [`pipeline::render_schedule_with`];
-//! the filter's value goes in the world (`examples/custom_filter.rs`,
-//! `examples/custom_rule.rs`):
+//! Both are types: implement [`photon::estimate::PhotonFilter`] (or
+//! [`systems::bounce::InteractionRule`]) and name it in
+//! [`pipeline::schedule::render_schedule_with`]; the filter's value goes in the world
+//! (`examples/custom_filter.rs`, `examples/custom_rule.rs`):
 //! ```
 //! use bevy_ecs::prelude::*;
 //! use photonmap::photon::estimate::{CausticFilter, PhotonFilter};
-//! use photonmap::pipeline::schedule::render_schedule_with, photonmap::pipeline::driver::{prepare_world, run};
+//! use photonmap::pipeline::driver::{prepare_world, run};
+//! use photonmap::pipeline::schedule::render_schedule_with;
 //! use photonmap::systems::bounce::MaxPower;
 //!
 //! /// Epanechnikov: w = 1 − d²/r², whose disk integral is half the disk's area.
@@ -117,13 +132,15 @@
 //! ```
 //!
 //! ## Swapping a stage
-//! A stage is one system; remove it from the schedule and add a function of your own in the
-//! same set. Here the global map's bounce rule is replaced by one that absorbs every photon:
+//! A stage is one system; [`pipeline::stage::Stages::replace_stage`] swaps it for a
+//! function of your own in one call, timed like the rest. Here the global map's bounce
+//! rule gives way to one that absorbs every photon, and its time is in the report:
 //! ```
 //! use bevy_ecs::prelude::*;
-//! use bevy_ecs::schedule::ScheduleCleanupPolicy;
 //! use photonmap::photon::store::{Global, StoredPhotons};
-//! use photonmap::pipeline::schedule::{render_schedule, RenderSet}, photonmap::pipeline::driver::{prepare_world, run};
+//! use photonmap::pipeline::driver::{prepare_world, run};
+//! use photonmap::pipeline::schedule::render_schedule, photonmap::pipeline::sets::RenderSet;
+//! use photonmap::pipeline::stage::Stages;
 //! use photonmap::systems::bounce::{trace_photon_bounces, MaxPower};
 //!
 //! /// A bounce rule that absorbs every photon at its first hit: no global map at all.
@@ -140,22 +157,24 @@
 //! let mut schedule = render_schedule(&settings);
 //! prepare_world(&mut world, settings, Default::default(), Default::default());
 //! schedule
-//!     .remove_systems_in_set(trace_photon_bounces::<Global, MaxPower>, &mut world,
-//!                            ScheduleCleanupPolicy::RemoveSystemsOnly)
+//!     .replace_stage(&mut world, trace_photon_bounces::<Global, MaxPower>,
+//!                    RenderSet::Bounce, absorb_everything)
 //!     .unwrap();
-//! schedule.add_systems(absorb_everything.in_set(RenderSet::Bounce));
 //! run(&mut world, &mut schedule, Some(1)).unwrap();
 //! assert_eq!(world.resource::<StoredPhotons<Global>>().len(), 0);
+//! let times = world.resource::<photonmap::util::report::StageTimes>();
+//! assert!(times.named("absorb_everything").is_some());
 //! ```
 //!
-//! The render stage is a schedule of its own ([`pipeline::tile_schedule`], run once per
-//! camera tile), so one of its systems is swapped the same way; here direct light gives
-//! way to a system that adds none:
+//! The render stage is a schedule of its own, run once per camera tile: take the render's
+//! plugins unfinished ([`pipeline::schedule::builder`]), swap the stage in `tiles`, then
+//! finish. Here direct light gives way to a system that adds none:
 //! ```
 //! use bevy_ecs::prelude::*;
-//! use bevy_ecs::schedule::ScheduleCleanupPolicy;
-//! use photonmap::pipeline::schedule::{render_schedule_with_tiles, tile_schedule, TileSet}, photonmap::pipeline::driver::{prepare_world, run};
-//! use photonmap::systems::{bounce::MaxPower, direct_light::direct_light};
+//! use photonmap::pipeline::driver::{prepare_world, run};
+//! use photonmap::pipeline::schedule::builder, photonmap::pipeline::sets::TileSet;
+//! use photonmap::pipeline::stage::Stages;
+//! use photonmap::systems::direct_light::direct_light;
 //! use photonmap::render::visible::{Direct, Radiance};
 //!
 //! /// Direct light switched off: its column stays empty (zero).
@@ -171,16 +190,19 @@
 //!     ..Default::default()
 //! };
 //! prepare_world(&mut world, settings.clone(), Default::default(), Default::default());
-//! let mut tiles = tile_schedule::<photonmap::photon::estimate::Filter>();
-//! tiles
-//!     .remove_systems_in_set(direct_light, &mut world, ScheduleCleanupPolicy::RemoveSystemsOnly)
-//!     .unwrap();
-//! tiles.add_systems(no_direct_light.in_set(TileSet::Shade));
-//! let mut schedule = render_schedule_with_tiles::<MaxPower>(&settings, tiles);
+//! let mut plugins = builder(&settings);
+//! plugins.tiles.replace_stage(&mut world, direct_light, TileSet::Shade, no_direct_light).unwrap();
+//! let mut schedule = plugins.finish();
 //! run(&mut world, &mut schedule, Some(1)).unwrap();
 //! let times = world.resource::<photonmap::util::report::StageTimes>();
-//! assert!(times.stages.iter().all(|(name, _)| name != "direct_light"));
+//! assert!(times.named("direct_light").is_none());
+//! assert!(times.named("no_direct_light").is_some());
 //! ```
+//!
+//! ## Adding an effect
+//! An effect is a [`pipeline::plugin::RenderPlugin`]: one file that adds its stages and
+//! registers its columns, and one [`pipeline::plugin::RenderBuilder::add`] line;
+//! `examples/ambient_occlusion.rs` adds an ambient-occlusion layer that way.
 
 #![warn(missing_docs)]
 #[cfg(feature = "cli")]
@@ -212,8 +234,11 @@ pub mod prelude {
     pub use crate::media::medium::Medium;
     pub use crate::photon::estimate::{CausticFilter, Filter, PhotonFilter};
     pub use crate::pipeline::driver::{prepare_world, run};
-    pub use crate::pipeline::schedule::{RenderSet, render_schedule, render_schedule_with};
+    pub use crate::pipeline::plugin::{RenderBuilder, RenderPlugin};
+    pub use crate::pipeline::schedule::{builder, render_schedule, render_schedule_with};
+    pub use crate::pipeline::sets::{RenderSet, TileSet};
     pub use crate::pipeline::settings::RenderSettings;
+    pub use crate::pipeline::stage::{Stages, stage};
     pub use crate::render::film::{Film, OutputPaths};
     pub use crate::scene::components::{
         Camera, Emissive, Label, Material, SurfaceBundle, Transform, TriangleMesh,

@@ -24,8 +24,6 @@
 //!   ([`crate::media::nested`]): ior, what fills them (a glowing one is a light: the caustic
 //!   map carries its light on surfaces, the volume map its in-scattering), priority.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 
@@ -39,7 +37,7 @@ use crate::media::medium::Medium;
 use crate::scene::effects::{Effect, EffectOverrides, Effects};
 use crate::scene::translucency::TranslucencyPlan;
 use crate::util::math::Frame;
-use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::report::RenderStats;
 use crate::util::rng::kronecker;
 use crate::util::sampling::cosine_hemisphere;
 use crate::util::spectral::SpectralParams;
@@ -59,12 +57,10 @@ pub fn analyze_scene_effects(
     spectral: Option<Res<SpectralParams>>,
     plan: Option<Res<TranslucencyPlan>>,
     mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
     let empty = TranslucencyPlan::default();
     let plan = plan.as_deref().unwrap_or(&empty);
-    let start = Instant::now();
     let powered = |i: usize| lights.power[i].max_element() > 0.0;
     let lit = (0..lights.emitters.len()).any(|i| powered(i) && projection.global[i].coverage > 0.0);
     let aimed = (0..lights.emitters.len()).any(|i| powered(i) && projection.caustic[i].coverage > 0.0);
@@ -227,7 +223,6 @@ pub fn analyze_scene_effects(
         ));
     }
     commands.insert_resource(effects);
-    times.record(Stage::AnalyzeSceneEffects, start.elapsed());
 }
 
 /// Probe rays from every emitter whose caustic projection map marks a cell, from its

@@ -15,8 +15,6 @@
 //! and ends it there. Paths longer than `max_photon_segments` end (trapped photons, e.g.
 //! total internal reflection forever, cannot loop).
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -39,7 +37,7 @@ use crate::scene::effects::Effects;
 use crate::scene::translucency::TranslucencyPlan;
 use crate::util::math::Frame;
 use crate::util::math::is_valid_sample;
-use crate::util::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
+use crate::util::report::{InvalidValue, Progress, RenderStats};
 use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng, mix64};
 use crate::util::sampling::cosine_hemisphere;
@@ -187,10 +185,8 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     plan: Option<Res<TranslucencyPlan>>,
     progress: Res<Progress>,
     mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let (emission_params, tracing, spectral) = (&*params.0, &*params.1, &*params.2);
     let emission = Emission::new::<M>(&geom, &lights, &projection, seed.0);
     let pass = PassParams {
@@ -310,7 +306,6 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
         commands.insert_resource(deposits);
     }
     commands.insert_resource(stored);
-    times.record(Stage::TracePhotons(M::NAME), start.elapsed());
 }
 
 /// What every photon path of a pass reads.

@@ -7,7 +7,7 @@
 //! Zero-area triangles are dropped here (they cannot be hit and have no normal), and so
 //! are exact duplicates.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use bevy_ecs::prelude::*;
 use glam::{Mat3, Vec3, Vec3A, Vec4};
@@ -23,7 +23,6 @@ use crate::lights::light::Light;
 use crate::materials::texture::{SurfaceTextures, Textures};
 use crate::media::nested::Interior;
 use crate::scene::components::{Emissive, Material, Transform, TriangleMesh, VertexAttributes};
-use crate::util::report::{Stage, StageTimes};
 
 /// Builds [`SceneGeometry`] and [`LightSet`] from the scene's entities.
 #[allow(clippy::type_complexity)]
@@ -39,9 +38,7 @@ pub fn build_scene_bvh(
     lights: Query<&Light>,
     textures: Option<Res<Textures>>,
     mut commands: Commands,
-    mut times: ResMut<StageTimes>,
 ) {
-    let start = Instant::now();
     let mut geom = SceneGeometry::default();
     let mut verts = Vec::new();
     let mut ns = Vec::new();
@@ -201,7 +198,6 @@ pub fn build_scene_bvh(
 
     commands.insert_resource(geom);
     commands.insert_resource(set);
-    times.record(Stage::BuildSceneBvh, start.elapsed());
 }
 
 /// A triangle's texture coordinates and colours at vertices `idx` of its mesh (white,

@@ -3,8 +3,6 @@
 //! Reads: [`StoredPhotons<M>`] (and each pass's [`VolumeScatter`] for the volume map).
 //! Writes: [`PhotonMap<M>`]. Cost: O(n log n).
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 
 use crate::photon::kdtree::PhotonMap;
@@ -12,7 +10,7 @@ use crate::photon::store::{
     Caustic, ConsumeStoredPhotons, Global, MapLayout, StoredPhotons, Volume, VolumeScatter,
 };
 use crate::render::final_gather::GatherParams;
-use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::report::RenderStats;
 
 /// Builds [`PhotonMap<M>`] from [`StoredPhotons<M>`] (removing them under
 /// [`ConsumeStoredPhotons`]).
@@ -21,10 +19,8 @@ pub fn build_photon_map<M: MapLayout>(
     consume: Option<Res<ConsumeStoredPhotons>>,
     gather: Res<GatherParams>,
     mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let map = if consume.is_some() {
         commands.remove_resource::<StoredPhotons<M>>();
         PhotonMap::<M>::build_owned(std::mem::take(&mut *stored))
@@ -39,7 +35,6 @@ pub fn build_photon_map<M: MapLayout>(
         ));
     }
     commands.insert_resource(map);
-    times.record(Stage::BuildMap(M::NAME), start.elapsed());
 }
 
 /// Merges the volume photons of both passes (global first, then caustic) and balances
@@ -47,10 +42,8 @@ pub fn build_photon_map<M: MapLayout>(
 pub fn build_volume_map(
     global: Option<Res<VolumeScatter<Global>>>,
     caustic: Option<Res<VolumeScatter<Caustic>>>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let mut stored = StoredPhotons::<Volume>::default();
     for part in [
         global.as_deref().map(|v| &v.photons),
@@ -63,5 +56,4 @@ pub fn build_volume_map(
     }
     commands.insert_resource(PhotonMap::<Volume>::build(&stored));
     commands.insert_resource(stored);
-    times.record(Stage::BuildVolumeMap, start.elapsed());
 }

@@ -6,8 +6,6 @@
 //! light and target (per triangle of an area light); well under a millisecond for the
 //! shared scenes.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
@@ -17,7 +15,7 @@ use crate::lights::projection::ProjectionMaps;
 use crate::media::medium::Medium;
 use crate::photon::emission::Aiming;
 use crate::photon::emission::EmissionParams;
-use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::report::RenderStats;
 
 /// Builds [`ProjectionMaps`] and reports each light's coverage.
 pub fn build_projection_maps(
@@ -26,10 +24,8 @@ pub fn build_projection_maps(
     medium: Option<Res<Medium>>,
     emission_params: Res<EmissionParams>,
     mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let unbounded_medium = medium.is_some_and(|m| m.sampling_sigma() > 0.0);
     let maps = ProjectionMaps::build(
         &geom,
@@ -57,5 +53,4 @@ pub fn build_projection_maps(
         })
         .collect();
     commands.insert_resource(maps);
-    times.record(Stage::BuildProjectionMaps, start.elapsed());
 }

@@ -8,11 +8,9 @@
 //! photons count. Runs only when the
 //! caustic map was built. Cost: one k-NN query and filter a visible point.
 
-use std::f32::consts::PI;
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+use std::f32::consts::PI;
 
 use crate::photon::estimate::EstimateParams;
 use crate::photon::estimate::{CausticFilter, PhotonFilter, Searches, glossy_radiance, irradiance};
@@ -21,7 +19,6 @@ use crate::photon::store::Caustic;
 use crate::render::camera_path::CameraParams;
 use crate::render::camera_path::ShowMap;
 use crate::render::visible::{Caustics, Radiance, VisiblePoints};
-use crate::util::report::{Stage, StageTimes};
 
 /// Fills [`Radiance<Caustics>`] for the tile's visible points.
 pub fn caustic_radiance<F: PhotonFilter>(
@@ -32,9 +29,7 @@ pub fn caustic_radiance<F: PhotonFilter>(
     estimates: Res<EstimateParams>,
     cam: Res<CameraParams>,
     mut out: ResMut<Radiance<Caustics>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let start = Instant::now();
     out.values.clear();
     if matches!(cam.show, None | Some(ShowMap::Caustic)) && !map.is_empty() {
         let (search, estimate) = (searches.caustic, estimates.caustic_estimate);
@@ -62,5 +57,4 @@ pub fn caustic_radiance<F: PhotonFilter>(
             })
             .collect_into_vec(&mut out.values);
     }
-    times.record(Stage::CausticRadiance, start.elapsed());
 }

@@ -8,55 +8,39 @@
 //! and counted in [`RenderStats::non_finite_samples`]; the first one is described in
 //! [`RenderStats::first_invalid`] with its visible points' columns.
 //!
-//! Reads: [`CameraTile`], [`VisiblePoints`], the four [`Radiance`] columns, [`InScattered`],
-//! [`RenderSettings`]. Writes: the tile's pixels of [`Film`] and [`Aovs`] (if present),
+//! Reads: [`CameraTile`], [`VisiblePoints`], every column of [`RadianceColumns`], [`Seed`],
+//! `Effects`. Writes: the tile's pixels of [`Film`] and [`Aovs`] (if present),
 //! [`RenderStats`].
 //! Cost: one pass over the tile's columns.
-
-use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
 use crate::Spectrum;
 use crate::render::aov::{Aovs, PathClass, PixelSums, SampleValue};
+use crate::render::columns::{ColumnRole, RadianceColumns, Rows};
 use crate::render::film::Film;
-use crate::render::visible::{
-    CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints,
-};
+use crate::render::visible::{CameraTile, VisiblePoints};
 use crate::util::math::is_valid_film_sample;
-use crate::util::report::{InvalidValue, RenderStats, Stage, StageTimes};
+use crate::util::report::{InvalidValue, RenderStats};
 use crate::util::rng::Seed;
 
-/// The render stage's radiance columns, as one parameter.
-#[derive(bevy_ecs::system::SystemParam)]
-pub struct Columns<'w> {
-    /// Direct light.
-    pub direct: Res<'w, Radiance<Direct>>,
-    /// Caustics.
-    pub caustic: Res<'w, Radiance<Caustics>>,
-    /// Final gathering.
-    pub indirect: Res<'w, Radiance<Indirect>>,
-    /// Light the medium scattered onto visible points.
-    pub media: Res<'w, Radiance<Media>>,
-    /// Light the medium scattered along camera segments.
-    pub in_scattered: Res<'w, InScattered>,
-}
-
-/// Sums the tile's columns into its pixels of the film and, when written, of the layers.
-#[allow(clippy::too_many_arguments)]
-pub fn composite(
-    tile: Res<CameraTile>,
-    points: Res<VisiblePoints>,
-    columns: Columns,
-    seed: Res<Seed>,
-    effects: Option<Res<crate::scene::effects::Effects>>,
-    mut film: ResMut<Film>,
-    mut aovs: Option<ResMut<Aovs>>,
-    mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
-) {
-    let start = Instant::now();
-    let p = &*points;
+/// Sums the tile's registered columns ([`RadianceColumns`]) into its pixels of the film
+/// and, when written, of the layers (the AOV-only columns as layers of their own). An
+/// exclusive system: it reads whichever column resources are registered.
+pub fn composite(world: &mut World) {
+    let columns = world
+        .get_resource::<RadianceColumns>()
+        .cloned()
+        .unwrap_or_default();
+    let extra_names = columns.aov_names();
+    let n_extra = extra_names.len();
+    // ---- Read: every sample's value by class, the AOV-only columns beside ----
+    let w: &World = world;
+    let (tile, p) = (w.resource::<CameraTile>(), w.resource::<VisiblePoints>());
+    let seed = w.resource::<Seed>().0;
+    let spectral =
+        crate::scene::effects::spectral_enabled(w.get_resource::<crate::scene::effects::Effects>());
+    let mut noted = w.resource::<RenderStats>().first_invalid.is_some();
     let mut samples: Vec<SampleValue> = (0..p.samples())
         .map(|s| {
             let mut v = SampleValue {
@@ -69,56 +53,88 @@ pub fn composite(
             v
         })
         .collect();
+    let mut extra = vec![Spectrum::ZERO; samples.len() * n_extra];
     for i in 0..p.len() {
-        let (w, v) = (p.weight[i], &mut samples[p.sample[i] as usize]);
         // RGB: w · L; one wavelength: the RGB estimate upsampled at it, onto the film.
-        let weigh = |l: Spectrum| p.wavelength[i].weigh(w, l);
-        v.light[PathClass::Direct as usize] += weigh(columns.direct.get(i));
-        v.light[PathClass::Caustic as usize] += weigh(columns.caustic.get(i));
-        v.light[PathClass::Indirect as usize] += weigh(columns.indirect.get(i));
-        v.light[PathClass::Volume as usize] += weigh(columns.media.get(i));
-        v.albedo += weigh(p.material[i].albedo(p.wo[i].dot(p.ns[i])));
+        let v = &mut samples[p.sample[i] as usize];
+        v.albedo += p.wavelength[i].weigh(p.weight[i], p.material[i].albedo(p.wo[i].dot(p.ns[i])));
     }
-    let s = &p.segments;
-    for i in 0..s.sample.len() {
-        let l = columns.in_scattered.values.get(i).copied().unwrap_or_default();
-        samples[s.sample[i] as usize].light[PathClass::Volume as usize] +=
-            s.wavelength[i].weigh(s.weight[i], l);
+    let mut k = 0;
+    for entry in &columns.entries {
+        let values = entry.values(w);
+        let (rows, weight, wavelength, sample) = match entry.rows {
+            Rows::VisiblePoints => (p.len(), &p.weight, &p.wavelength, &p.sample),
+            Rows::Segments => {
+                let s = &p.segments;
+                (s.sample.len(), &s.weight, &s.wavelength, &s.sample)
+            }
+        };
+        // Every row adds, an empty column's as zero: a non-finite weight is caught
+        // whichever columns ran.
+        let at = |i: usize| wavelength[i].weigh(weight[i], values.get(i).copied().unwrap_or(Spectrum::ZERO));
+        match entry.role {
+            ColumnRole::Beauty(class) => {
+                for i in 0..rows {
+                    samples[sample[i] as usize].light[class as usize] += at(i);
+                }
+            }
+            ColumnRole::Aov => {
+                for i in 0..rows {
+                    extra[sample[i] as usize * n_extra + k] += at(i);
+                }
+                k += 1;
+            }
+        }
     }
     let spp = tile.spp.max(1) as usize;
-    let spectral = crate::scene::effects::spectral_enabled(effects.as_deref());
     let mut invalid = 0;
+    let mut first = None;
+    let mut pixels = Vec::with_capacity(samples.len() / spp);
+    let mut layers = vec![Spectrum::ZERO; samples.len() / spp * n_extra];
     for (n, pixel) in samples.chunks(spp).enumerate() {
-        let index = p.sample_pixel[n * spp] as usize;
         let mut sums = PixelSums::default();
         for (j, v) in pixel.iter().enumerate() {
             let l = v.total();
             if is_valid_film_sample(l, spectral) {
                 sums.add(v, l);
+                for e in 0..n_extra {
+                    layers[n * n_extra + e] += extra[(n * spp + j) * n_extra + e];
+                }
             } else {
                 invalid += 1;
-                if stats.first_invalid.is_none() {
-                    let v = describe_invalid(&tile, p, &columns, n * spp + j, l, seed.0);
-                    stats.note_invalid(Some(v));
+                if !noted {
+                    first = Some(describe_invalid(w, tile, p, &columns, n * spp + j, l, seed));
+                    noted = true;
                 }
             }
         }
-        let px = sums.finish(spp as u32);
-        film.pixels[index] = px.beauty;
-        if let Some(a) = aovs.as_deref_mut() {
-            a.set(index, &px);
+        pixels.push((p.sample_pixel[n * spp] as usize, sums.finish(spp as u32)));
+    }
+    // ---- Write: the tile's pixels, layers and counters ----
+    let mut film = world.resource_mut::<Film>();
+    for (index, px) in &pixels {
+        film.pixels[*index] = px.beauty;
+    }
+    if let Some(mut a) = world.get_resource_mut::<Aovs>() {
+        for (n, (index, px)) in pixels.iter().enumerate() {
+            a.set(*index, px);
+            for (e, layer) in a.extra.iter_mut().enumerate().take(n_extra) {
+                layer.1[*index] = layers[n * n_extra + e] / spp as f32;
+            }
         }
     }
+    let mut stats = world.resource_mut::<RenderStats>();
+    stats.note_invalid(first);
     stats.non_finite_samples += invalid;
-    times.record(Stage::Composite, start.elapsed());
 }
 
 /// The report's account of invalid camera sample `sample`: where it is, and each
 /// visible point and segment of its path with its columns.
 fn describe_invalid(
+    world: &World,
     tile: &CameraTile,
     p: &VisiblePoints,
-    columns: &Columns,
+    columns: &RadianceColumns,
     sample: usize,
     value: Spectrum,
     seed: u64,
@@ -129,27 +145,39 @@ fn describe_invalid(
         "camera ray, pixel ({x}, {y}), sample {s}, seed {seed}; emission seen {}",
         p.emitted[sample]
     )];
+    let of = |rows: Rows, i: usize| -> String {
+        let list: Vec<String> = columns
+            .entries
+            .iter()
+            .filter(|e| e.rows == rows)
+            .map(|e| {
+                format!(
+                    "{} {}",
+                    e.name,
+                    e.values(world).get(i).copied().unwrap_or_default()
+                )
+            })
+            .collect();
+        list.join(", ")
+    };
     for i in (0..p.len()).filter(|i| p.sample[*i] as usize == sample) {
         path.push(format!(
-            "visible point {:?} at {}, weight {}: direct {}, caustic {}, indirect {}, medium {}",
+            "visible point {:?} at {}, weight {}: {}",
             p.material[i],
             p.origin[i].p,
             p.weight[i],
-            columns.direct.get(i),
-            columns.caustic.get(i),
-            columns.indirect.get(i),
-            columns.media.get(i)
+            of(Rows::VisiblePoints, i)
         ));
     }
     let seg = &p.segments;
     for i in (0..seg.sample.len()).filter(|i| seg.sample[*i] as usize == sample) {
         path.push(format!(
-            "medium segment from {} along {} for {} m, weight {}: in-scattered {}",
+            "medium segment from {} along {} for {} m, weight {}: {}",
             seg.origin[i],
             seg.dir[i],
             seg.length[i],
             seg.weight[i],
-            columns.in_scattered.values.get(i).copied().unwrap_or_default()
+            of(Rows::Segments, i)
         ));
     }
     InvalidValue {

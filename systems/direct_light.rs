@@ -6,11 +6,9 @@
 //! [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
 //! Cost: visible points · (point lights + shadow_rays · area lights) rays.
 
-use std::f32::consts::PI;
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+use std::f32::consts::PI;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
@@ -20,7 +18,6 @@ use crate::render::camera_path::CameraParams;
 use crate::render::direct::{direct_irradiance, direct_reflected};
 use crate::render::visible::{CameraTile, Direct, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
-use crate::util::report::{Stage, StageTimes};
 use crate::util::rng::Domain;
 
 /// Fills [`Radiance<Direct>`] for the tile's visible points.
@@ -34,9 +31,7 @@ pub fn direct_light(
     effects: Option<Res<Effects>>,
     cam: Res<CameraParams>,
     mut out: ResMut<Radiance<Direct>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let start = Instant::now();
     out.values.clear();
     if cam.show.is_none() {
         let medium = active_medium(medium.as_deref(), effects.as_deref());
@@ -60,5 +55,4 @@ pub fn direct_light(
             })
             .collect_into_vec(&mut out.values);
     }
-    times.record(Stage::DirectLight, start.elapsed());
 }

@@ -17,8 +17,6 @@
 //! stratifies the photons over the light; retries after a miss are independent random
 //! samples.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -29,7 +27,7 @@ use crate::photon::emission::Emission;
 use crate::photon::emission::EmissionParams;
 use crate::photon::store::EmitterRun;
 use crate::photon::store::{PhotonPass, PhotonRays};
-use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::report::RenderStats;
 use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
 
@@ -47,10 +45,8 @@ pub fn emit_photons<M: PhotonPass>(
     seed: Res<Seed>,
     medium: Option<Res<crate::media::medium::Medium>>,
     mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let budget = if M::CAUSTIC_PATHS_ONLY {
         emission_params.caustic_photons
     } else {
@@ -113,5 +109,4 @@ pub fn emit_photons<M: PhotonPass>(
     }
     stats.emitted.push((M::NAME.to_string(), rays.emitted));
     commands.insert_resource(rays);
-    times.record(Stage::EmitPhotons(M::NAME), start.elapsed());
 }

@@ -7,11 +7,9 @@
 //! [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Indirect>`]. Runs only
 //! when the global map was built. Cost: visible points · gather_rays rays and lookups.
 
-use std::f32::consts::PI;
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+use std::f32::consts::PI;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::media::medium::Medium;
@@ -25,7 +23,6 @@ use crate::render::final_gather::FinalGather;
 use crate::render::final_gather::GatherParams;
 use crate::render::visible::{CameraTile, Indirect, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
-use crate::util::report::{Stage, StageTimes};
 use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
 use crate::util::spectral::SpectralParams;
@@ -48,9 +45,7 @@ pub fn final_gather(
     spectral: Res<SpectralParams>,
     mut out: ResMut<Radiance<Indirect>>,
     subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let start = Instant::now();
     out.values.clear();
     let gather = FinalGather {
         geom: &geom,
@@ -98,5 +93,4 @@ pub fn final_gather(
             })
             .collect_into_vec(&mut out.values);
     }
-    times.record(Stage::FinalGather, start.elapsed());
 }

@@ -12,11 +12,9 @@
 //! when media are simulated (the scene's, or scattering inside closed meshes). Cost: segments · march_steps · (emitters rays +
 //! one k-NN query), plus one k-NN query a visible point.
 
-use std::f32::consts::PI;
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+use std::f32::consts::PI;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
@@ -30,7 +28,6 @@ use crate::render::march::March;
 use crate::render::march::MediaParams;
 use crate::render::visible::{InScattered, Media, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
-use crate::util::report::{Stage, StageTimes};
 use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
 
@@ -50,9 +47,7 @@ pub fn march_media(
     cam: Res<CameraParams>,
     mut in_scattered: ResMut<InScattered>,
     mut on_surfaces: ResMut<Radiance<Media>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let start = Instant::now();
     in_scattered.values.clear();
     on_surfaces.values.clear();
     let (show, p) = (cam.show, &*points);
@@ -90,5 +85,4 @@ pub fn march_media(
             })
             .collect_into_vec(&mut on_surfaces.values);
     }
-    times.record(Stage::MarchMedia, start.elapsed());
 }

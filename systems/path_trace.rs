@@ -10,12 +10,10 @@
 //! Writes: [`Film`], [`Aovs`] (unless `--aov none`), [`RenderStats`]. Cost: pixels · spp · path length
 //! rays (two a vertex: the bounce and the shadow ray).
 
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::Spectrum;
 use crate::geometry::bvh::SceneGeometry;
@@ -28,7 +26,7 @@ use crate::render::film::Film;
 use crate::render::path::PathTracer;
 use crate::scene::components::Camera;
 use crate::util::math::is_valid_film_sample;
-use crate::util::report::{InvalidValue, Progress, RenderStats, Stage, StageTimes};
+use crate::util::report::{InvalidValue, Progress, RenderStats};
 use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
 use crate::util::spectral::SpectralParams;
@@ -46,10 +44,8 @@ pub fn render_path_traced(
     spectral: Res<SpectralParams>,
     progress: Res<Progress>,
     mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     stats.effects.push((
         "method".into(),
         "path: unidirectional path tracing with NEE and MIS; no photon maps".into(),
@@ -130,5 +126,4 @@ pub fn render_path_traced(
     if output.aov == AovMode::All {
         commands.insert_resource(aovs);
     }
-    times.record(Stage::PathTrace, start.elapsed());
 }

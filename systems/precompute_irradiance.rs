@@ -7,8 +7,6 @@
 //! Reads: [`PhotonMap<Global>`], [`Searches`], [`RenderSettings`].
 //! Writes: [`PhotonMap<Irradiance>`]. Cost: n / stride k-NN estimates.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -17,7 +15,6 @@ use crate::photon::estimate::{Filter, Searches, irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::store::{Global, Irradiance, StoredPhotons, flags};
 use crate::render::final_gather::GatherParams;
-use crate::util::report::{Stage, StageTimes};
 
 /// Builds [`PhotonMap<Irradiance>`] from every `gather.irradiance_stride`-th photon of the
 /// global map, in slot order.
@@ -26,10 +23,8 @@ pub fn precompute_irradiance(
     searches: Res<Searches>,
     estimates: Res<EstimateParams>,
     gather: Res<GatherParams>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let stride = gather.irradiance_stride.max(1);
     let g = searches.global;
     // Every stride-th slot of the map: slots run leaf by leaf, so neighbouring queries
@@ -61,5 +56,4 @@ pub fn precompute_irradiance(
         .collect();
     drop(picked);
     commands.insert_resource(PhotonMap::build(&cache));
-    times.record(Stage::PrecomputeIrradiance, start.elapsed());
 }

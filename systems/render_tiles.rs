@@ -12,19 +12,20 @@ use bevy_ecs::prelude::*;
 
 use crate::render::aov::{AovMode, Aovs, OutputParams};
 use crate::render::camera_path::CameraParams;
+use crate::render::columns::RadianceColumns;
 use crate::render::film::Film;
-use crate::render::visible::{
-    CameraTile, Caustics, Direct, InScattered, Indirect, Media, Radiance, VisiblePoints,
-};
+use crate::render::visible::{CameraTile, VisiblePoints};
 use crate::scene::components::Camera;
 use crate::util::report::Progress;
 use crate::util::rng::Seed;
 use crate::util::sampler::SampleSequence;
 
 /// An exclusive system that renders the film tile by tile with `tiles`, a schedule over
-/// the current [`CameraTile`] (see [`crate::pipeline::schedule::tile_schedule`]).
-pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
+/// the current [`CameraTile`] whose shading systems fill `columns` (see
+/// [`crate::pipeline::plugin`]).
+pub fn render_tiles(mut tiles: Schedule, columns: RadianceColumns) -> impl FnMut(&mut World) {
     move |world: &mut World| {
+        world.insert_resource(columns.clone());
         let camera = world.query::<&Camera>().iter(world).next().copied();
         let Some(camera) = camera else {
             world.insert_resource(Film::default());
@@ -41,7 +42,7 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
                 first: 0,
             });
         let (width, pixels) = (camera.width, camera.width * camera.height);
-        insert_render_resources(world, camera.width, camera.height, aov);
+        insert_render_resources(world, camera.width, camera.height, aov, &columns);
         let per_tile = CameraTile::pixels_for(tile_samples, spp);
         let bar = world.resource::<Progress>().bar(pixels as u64, "rendering");
         for first in (0..pixels).step_by(per_tile as usize) {
@@ -54,11 +55,9 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
                 sequence,
             });
             // A column whose system does not run this render reads as zero.
-            world.resource_mut::<Radiance<Direct>>().values.clear();
-            world.resource_mut::<Radiance<Caustics>>().values.clear();
-            world.resource_mut::<Radiance<Indirect>>().values.clear();
-            world.resource_mut::<Radiance<Media>>().values.clear();
-            world.resource_mut::<InScattered>().values.clear();
+            for c in &columns.entries {
+                c.reset(world);
+            }
             tiles.run(world);
             bar.inc(count as u64);
         }
@@ -67,20 +66,24 @@ pub fn render_tiles(mut tiles: Schedule) -> impl FnMut(&mut World) {
 }
 
 /// Inserts what the tile schedule reads and writes besides the scene and maps: a black
-/// `width` x `height` film, its layers unless `aov` is none, and empty visible points and
-/// columns.
-pub fn insert_render_resources(world: &mut World, width: u32, height: u32, aov: AovMode) {
+/// `width` x `height` film, its layers unless `aov` is none (one extra layer per AOV-only
+/// column of `columns`), and empty visible points and columns.
+pub fn insert_render_resources(
+    world: &mut World,
+    width: u32,
+    height: u32,
+    aov: AovMode,
+    columns: &RadianceColumns,
+) {
     world.insert_resource(Film::new(width, height));
     match aov {
-        AovMode::All => world.insert_resource(Aovs::new(width, height)),
+        AovMode::All => world.insert_resource(Aovs::with_layers(width, height, &columns.aov_names())),
         AovMode::None => {
             world.remove_resource::<Aovs>();
         }
     }
     world.insert_resource(VisiblePoints::default());
-    world.insert_resource(Radiance::<Direct>::default());
-    world.insert_resource(Radiance::<Caustics>::default());
-    world.insert_resource(Radiance::<Indirect>::default());
-    world.insert_resource(Radiance::<Media>::default());
-    world.insert_resource(InScattered::default());
+    for c in &columns.entries {
+        c.reset(world);
+    }
 }

@@ -7,8 +7,6 @@
 //! 16 × `shadow_rays` per area light, a 16-nearest search of the deposits, and a sum over
 //! the points within the dipole's reach (a few hundred to a few thousand).
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
@@ -18,7 +16,7 @@ use crate::render::camera_path::CameraParams;
 use crate::render::subsurface::{Sources, SubsurfaceDeposits, build};
 use crate::scene::effects::{Effects, active_medium};
 use crate::scene::translucency::TranslucencyPlan;
-use crate::util::report::{RenderStats, Stage, StageTimes};
+use crate::util::report::RenderStats;
 use crate::util::rng::Seed;
 
 /// Builds [`crate::render::subsurface::Subsurface`].
@@ -33,10 +31,8 @@ pub fn sample_subsurface_irradiance(
     seed: Res<Seed>,
     cam: Res<CameraParams>,
     mut stats: ResMut<RenderStats>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let none = SubsurfaceDeposits::default();
     let no_plan = TranslucencyPlan::default();
     let src = Sources {
@@ -58,5 +54,4 @@ pub fn sample_subsurface_irradiance(
         ));
     }
     commands.insert_resource(subsurface);
-    times.record(Stage::SampleSubsurface, start.elapsed());
 }

@@ -5,8 +5,6 @@
 //! simulated), [`RenderSettings`]. Writes: [`VisiblePoints`] (the tile's samples, visible
 //! points and medium segments). Cost: one ray a specular vertex.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -18,7 +16,6 @@ use crate::render::camera_path::{CameraPaths, PathStack};
 use crate::render::visible::{CameraTile, VisiblePoints};
 use crate::scene::components::Camera;
 use crate::scene::effects::{Effects, active_medium};
-use crate::util::report::{Stage, StageTimes};
 use crate::util::rng::Seed;
 use crate::util::rng::{Domain, Rng};
 use crate::util::spectral::SpectralParams;
@@ -39,9 +36,7 @@ pub fn trace_camera_paths(
     spectral: Res<SpectralParams>,
     mut points: ResMut<VisiblePoints>,
     subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let start = Instant::now();
     points.clear();
     let Some(camera) = cameras.iter().next() else {
         return;
@@ -91,5 +86,4 @@ pub fn trace_camera_paths(
     for mut c in chunks {
         points.append(&mut c);
     }
-    times.record(Stage::TraceCameraPaths, start.elapsed());
 }

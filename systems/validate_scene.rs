@@ -8,8 +8,6 @@
 //! components, `Medium`. Writes: [`InvalidScene`] on a violation. Cost: one pass over the
 //! vertices.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 
 use crate::lights::light::Light;
@@ -17,7 +15,6 @@ use crate::media::medium::Medium;
 use crate::scene::components::{Camera, Emissive, Label, Material, Transform, TriangleMesh};
 use crate::scene::validate::{self, InvalidScene};
 use crate::util::error::Error;
-use crate::util::report::{Stage, StageTimes};
 
 /// Run condition: [`validate_scene`] found nothing wrong.
 pub fn scene_is_valid(invalid: Option<Res<InvalidScene>>) -> bool {
@@ -39,10 +36,8 @@ pub fn validate_scene(
     lights: Query<(Entity, &Light, Option<&Label>)>,
     cameras: Query<(Entity, &Camera)>,
     medium: Option<Res<Medium>>,
-    mut times: ResMut<StageTimes>,
     mut commands: Commands,
 ) {
-    let start = Instant::now();
     let name = |e: Entity, label: Option<&Label>, kind: &str| match label {
         Some(Label(l)) if !l.is_empty() => format!("{kind} '{l}' ({e})"),
         _ => format!("{kind} {e}"),
@@ -78,5 +73,4 @@ pub fn validate_scene(
     if let Some(error) = first {
         commands.insert_resource(InvalidScene(error));
     }
-    times.record(Stage::ValidateScene, start.elapsed());
 }

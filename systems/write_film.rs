@@ -2,13 +2,10 @@
 //!
 //! Reads: [`Film`], [`Aovs`] (layers, if rendered), [`OutputPaths`]. Writes: files; errors into [`WriteErrors`].
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 
 use crate::render::aov::Aovs;
 use crate::render::film::{Film, OutputPaths};
-use crate::util::report::{Stage, StageTimes};
 
 /// Errors of the write stage, for the caller to report (a system cannot return them).
 #[derive(Resource, Default, Debug)]
@@ -20,9 +17,7 @@ pub fn write_film(
     aovs: Option<Res<Aovs>>,
     paths: Res<OutputPaths>,
     mut errors: ResMut<WriteErrors>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let start = Instant::now();
     if let Some(Err(e)) = paths
         .exr
         .as_ref()
@@ -33,5 +28,4 @@ pub fn write_film(
     if let Some(Err(e)) = paths.png.as_ref().map(|p| film.write_png(p)) {
         errors.0.push(e);
     }
-    times.record(Stage::WriteFilm, start.elapsed());
 }

@@ -185,16 +185,21 @@ fn show_modes_render_one_map_directly() {
 /// does not run (no entry in the report).
 #[test]
 fn render_stage_systems_report_their_time_and_skip_what_is_off() {
+    // The render stage's entries: those of the tile schedule's sets, sorted by name.
     let names = |world: &World| -> Vec<String> {
+        use bevy_ecs::schedule::SystemSet;
+        use photonmap::pipeline::sets::TileSet;
+        let tile_sets = [TileSet::TraceCameraPaths, TileSet::Shade, TileSet::Composite].map(|s| s.intern());
         let times = world.resource::<photonmap::util::report::StageTimes>();
-        times
+        let mut names: Vec<String> = times
             .stages
             .iter()
-            .filter(|(_, t)| *t >= 0.0)
-            .zip(&times.kinds)
-            .filter(|(_, k)| k.is_render_stage())
+            .zip(&times.keys)
+            .filter(|(_, k)| tile_sets.contains(&k.set))
             .map(|((n, _), _)| n.clone())
-            .collect()
+            .collect();
+        names.sort();
+        names
     };
     let mut spheres = World::new();
     photonmap::scenes::cornell_box(&mut spheres);
@@ -203,24 +208,24 @@ fn render_stage_systems_report_their_time_and_skip_what_is_off() {
     assert_eq!(
         names(&spheres),
         [
-            "trace_camera_paths",
+            "caustic_radiance<Filter>",
+            "composite",
             "direct_light",
-            "caustic_radiance",
             "final_gather",
-            "composite"
+            "trace_camera_paths",
         ],
         "no medium: no march"
     );
     let times = spheres.resource::<photonmap::util::report::StageTimes>();
-    for stage in ["direct_light", "caustic_radiance", "final_gather"] {
-        let t = times.stages.iter().find(|(n, _)| n == stage).expect("ran").1;
+    for stage in ["direct_light", "caustic_radiance<Filter>", "final_gather"] {
+        let t = times.named(stage).expect("ran");
         assert!(t > 0.0, "{stage} took no time");
     }
 
     let mut diffuse = diffuse_box();
     common::render(&mut diffuse, quick());
     assert!(
-        !names(&diffuse).iter().any(|n| n == "caustic_radiance"),
+        !names(&diffuse).iter().any(|n| n.starts_with("caustic_radiance")),
         "no caustic map, yet the caustic estimate ran: {:?}",
         names(&diffuse)
     );

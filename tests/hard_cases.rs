@@ -472,7 +472,7 @@ fn albedo_zero_absorbs_every_photon() {
 #[test]
 fn albedo_near_one_terminates_and_conserves_energy() {
     use photonmap::pipeline::driver::prepare_world;
-    use photonmap::pipeline::schedule::RenderSet;
+    use photonmap::pipeline::sets::RenderSet;
     use photonmap::systems::{
         analyze_effects::analyze_scene_effects, bounce::*, build_bvh::build_scene_bvh, build_projection_maps,
         emit::emit_photons,
@@ -1053,7 +1053,8 @@ fn a_nan_sample_is_counted_and_kept_out_of_the_image() {
     // light fills the frame: every camera sample is invalid. Both methods count
     // them, and no NaN reaches the film. (Every other test asserts the count is 0.)
     use photonmap::pipeline::driver::{prepare_world, run};
-    use photonmap::pipeline::schedule::{RenderSet, render_schedule};
+    use photonmap::pipeline::schedule::render_schedule;
+    use photonmap::pipeline::sets::RenderSet;
     use photonmap::pipeline::settings::Method;
     use photonmap::render::film::OutputPaths;
     use photonmap::util::report::{Progress, RenderStats};
@@ -1216,7 +1217,8 @@ fn poison_photon_7(rays: Option<ResMut<PhotonRays<Global>>>) {
 #[test]
 fn an_injected_nan_photon_is_counted_once_and_located() {
     use photonmap::pipeline::driver::{prepare_world, run};
-    use photonmap::pipeline::schedule::{RenderSet, render_schedule};
+    use photonmap::pipeline::schedule::render_schedule;
+    use photonmap::pipeline::sets::RenderSet;
     use photonmap::render::film::OutputPaths;
     use photonmap::util::report::Progress;
     let mut world = World::new();

@@ -19,11 +19,12 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::pipeline::schedule::{photon_pass_seconds, render_seconds, total_seconds};
 use crate::pipeline::settings::{Method, RenderSettings};
 use crate::render::film::OutputPaths;
 use crate::scene::effects::EffectOverrides;
 use crate::util::error::{Error, Result};
-use crate::util::report::{Progress, Stage, StageTimes};
+use crate::util::report::{Progress, StageTimes};
 
 /// relMSE = a / spp + b / (spp g) + c / N.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
@@ -268,11 +269,11 @@ fn calibrate(
     let (with_gather, px_small) = run(16)?;
     let (without, _) = run(0)?;
     let photons = (base.global_photons + base.caustic_photons).max(1) as f64;
-    let render = |t: &StageTimes| t.render_stage();
+    let render = render_seconds;
     let per_sample = render(&without) / px_small;
     let per_gather_ray = ((render(&with_gather) - render(&without)) / (px_small * 16.0)).max(0.0);
-    let per_photon = with_gather.photon_pass().min(without.photon_pass()) / photons;
-    let fixed = with_gather.total() - with_gather.photon_pass() - render(&with_gather);
+    let per_photon = photon_pass_seconds(&with_gather).min(photon_pass_seconds(&without)) / photons;
+    let fixed = total_seconds(&with_gather) - photon_pass_seconds(&with_gather) - render(&with_gather);
     let cost = CostModel {
         per_photon,
         per_sample,
@@ -370,8 +371,8 @@ fn plan_path(
     };
     let world = render_scene_in(world, &calib, overrides, threads)?;
     let times = world.resource::<StageTimes>();
-    let per_sample = times.get(Stage::PathTrace).unwrap_or(0.0) / (sw * sh * 4) as f64;
-    let fixed = (times.total() - times.get(Stage::PathTrace).unwrap_or(0.0)).max(0.0);
+    let per_sample = render_seconds(times) / (sw * sh * 4) as f64;
+    let fixed = (total_seconds(times) - render_seconds(times)).max(0.0);
     let calibration_seconds = start.elapsed().as_secs_f64();
     let pixels = (w * h) as f64;
     let left = (budget - calibration_seconds - fixed).max(0.0);

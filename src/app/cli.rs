@@ -17,7 +17,7 @@ use crate::render::camera_path::ShowMap;
 use crate::render::film::{Film, OutputPaths};
 use crate::scene::effects::{EffectName, EffectOverrides};
 use crate::util::error::{Error, Result};
-use crate::util::report::{Progress, RenderStats, Stage, StageTimes};
+use crate::util::report::{Progress, RenderStats, StageTimes};
 
 /// photonmap: two-pass photon mapping (Jensen) on a bevy_ecs schedule.
 #[derive(Parser, Debug)]
@@ -561,9 +561,8 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         maps.push(("volume".to_string(), m.len(), m.bytes()));
     }
     let mean = film.mean();
-    let spp_per_second = times
-        .get(Stage::PathTrace)
-        .filter(|t| *t > 0.0)
+    let spp_per_second = Some(crate::pipeline::schedule::render_seconds(times))
+        .filter(|t| settings.method == Method::Path && *t > 0.0)
         .map(|t| settings.spp as f64 / t);
     let non_finite_samples = world.resource::<RenderStats>().non_finite_samples;
     let report = Report {

@@ -252,7 +252,10 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             stages: {
                 // Every stage, and the render stage's systems summed as `render_stage`.
                 let times = world.resource::<StageTimes>();
-                let render = ("render_stage".to_string(), times.render_stage());
+                let render = (
+                    "render_stage".to_string(),
+                    crate::pipeline::schedule::render_seconds(times),
+                );
                 times.stages.iter().cloned().chain([render]).collect()
             },
             settings,

@@ -16,7 +16,8 @@ use crate::photon::store::{
     Caustic, ConsumeStoredPhotons, Global, Irradiance, MapLayout, PhotonRays, StoredPhotons, Volume,
     VolumeScatter,
 };
-use crate::pipeline::schedule::{RenderSet, render_schedule, schedule_sets};
+use crate::pipeline::schedule::{render_schedule, schedule_sets};
+use crate::pipeline::sets::RenderSet;
 use crate::pipeline::settings::RenderSettings;
 use crate::progressive::part::{PartHeader, write_part};
 use crate::progressive::schedule::{PassRecord, ProgressiveReport, pass_radius, pass_seed};

@@ -197,6 +197,9 @@ pub struct Aovs {
     /// Of them, those whose camera ray met a surface: the weights `normal` and `depth` are
     /// averaged with across passes (not written to the file).
     pub hits: Vec<u32>,
+    /// Layers of the AOV-only columns effects registered (name, radiance per pixel), in
+    /// registration order; a single-pass render writes them (`name.R` …).
+    pub extra: Vec<(String, Vec<Spectrum>)>,
 }
 
 impl Aovs {
@@ -213,6 +216,19 @@ impl Aovs {
             variance: vec![Spectrum::ZERO; n],
             samples: vec![0; n],
             hits: vec![0; n],
+            extra: Vec::new(),
+        }
+    }
+
+    /// [`Self::new`] with an all-zero extra layer for each of `names`.
+    pub fn with_layers(width: u32, height: u32, names: &[&str]) -> Self {
+        let n = (width * height) as usize;
+        Self {
+            extra: names
+                .iter()
+                .map(|s| (s.to_string(), vec![Spectrum::ZERO; n]))
+                .collect(),
+            ..Self::new(width, height)
         }
     }
 

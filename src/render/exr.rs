@@ -37,6 +37,9 @@ fn channels(film: &Film, aovs: Option<&Aovs>) -> Vec<(String, exr::prelude::Flat
     out.push(("depth.Z".into(), FlatSamples::F32(a.depth.clone())));
     out.extend(rgb("variance.", &a.variance, ["R", "G", "B"]));
     out.push(("samples.N".into(), FlatSamples::U32(a.samples.clone())));
+    for (name, layer) in &a.extra {
+        out.extend(rgb(&format!("{name}."), layer, ["R", "G", "B"]));
+    }
     out
 }
 

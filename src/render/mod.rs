@@ -2,6 +2,7 @@
 
 pub mod aov;
 pub mod camera_path;
+pub mod columns;
 pub mod direct;
 pub mod exr;
 pub mod film;

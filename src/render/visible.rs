@@ -16,6 +16,8 @@ use crate::geometry::bvh::Origin;
 use crate::materials::bsdf::Material;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
+use crate::render::aov::PathClass;
+use crate::render::columns::{Column, ColumnKind, ColumnRole, Rows};
 use crate::util::spectral::Wavelength;
 
 /// The pixels the render stage works on now: `count` pixels from index `first`
@@ -271,6 +273,35 @@ impl<T: Send + Sync + 'static> Radiance<T> {
     }
 }
 
+impl ColumnKind for Direct {
+    const NAME: &'static str = "direct";
+    const ROLE: ColumnRole = ColumnRole::Beauty(PathClass::Direct);
+}
+impl ColumnKind for Caustics {
+    const NAME: &'static str = "caustic";
+    const ROLE: ColumnRole = ColumnRole::Beauty(PathClass::Caustic);
+}
+impl ColumnKind for Indirect {
+    const NAME: &'static str = "indirect";
+    const ROLE: ColumnRole = ColumnRole::Beauty(PathClass::Indirect);
+}
+impl ColumnKind for Media {
+    const NAME: &'static str = "medium";
+    const ROLE: ColumnRole = ColumnRole::Beauty(PathClass::Volume);
+}
+
+impl<T: ColumnKind> Column for Radiance<T> {
+    const NAME: &'static str = T::NAME;
+    const ROLE: ColumnRole = T::ROLE;
+    const ROWS: Rows = Rows::VisiblePoints;
+    fn values(&self) -> &[Spectrum] {
+        &self.values
+    }
+    fn values_mut(&mut self) -> &mut Vec<Spectrum> {
+        &mut self.values
+    }
+}
+
 /// Radiance the medium scatters towards the camera along each of the tile's medium
 /// segments (row `i` for segment `i`), W/(m² sr), before the segment's weight; empty
 /// without a medium.
@@ -278,4 +309,16 @@ impl<T: Send + Sync + 'static> Radiance<T> {
 pub struct InScattered {
     /// In-scattered radiance per segment.
     pub values: Vec<Spectrum>,
+}
+
+impl Column for InScattered {
+    const NAME: &'static str = "in-scattered";
+    const ROLE: ColumnRole = ColumnRole::Beauty(PathClass::Volume);
+    const ROWS: Rows = Rows::Segments;
+    fn values(&self) -> &[Spectrum] {
+        &self.values
+    }
+    fn values_mut(&mut self) -> &mut Vec<Spectrum> {
+        &mut self.values
+    }
 }

@@ -1,158 +1,73 @@
 //! What a render measured: stage wall times, photon counts, bytes per photon, settings.
 
+use std::any::TypeId;
 use std::time::Duration;
 
 use bevy_ecs::prelude::Resource;
+use bevy_ecs::schedule::{InternedSystemSet, SystemSet};
 use serde::Serialize;
 
-/// Every stage a render times. Its [`Stage::name`] is what the report prints
-/// (`emit_global_photons`); code asks the enum, never the name.
+/// What a stage's time is keyed by: the system's identity (its type) and the set it runs
+/// in. Names are for display only.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Stage {
-    /// Scene validation.
-    ValidateScene,
-    /// Triangles, BVH and emitters.
-    BuildSceneBvh,
-    /// Every light's projection maps.
-    BuildProjectionMaps,
-    /// Which effects the scene calls for.
-    AnalyzeSceneEffects,
-    /// Emission of a photon map's photons (the map's name).
-    EmitPhotons(&'static str),
-    /// Tracing a photon map's photons.
-    TracePhotons(&'static str),
-    /// Balancing a photon map's kd-tree.
-    BuildMap(&'static str),
-    /// Merging and balancing the volume map.
-    BuildVolumeMap,
-    /// Irradiance precomputed at global photons.
-    PrecomputeIrradiance,
-    /// The dipole's irradiance samples and exitance on translucent surfaces.
-    SampleSubsurface,
-    /// Render stage: camera paths to the tile's visible points.
-    TraceCameraPaths,
-    /// Render stage: shadow rays at visible points.
-    DirectLight,
-    /// Render stage: the caustic map's filtered estimate at visible points.
-    CausticRadiance,
-    /// Render stage: final gathering at visible points.
-    FinalGather,
-    /// Render stage: ray marching the medium along camera segments.
-    MarchMedia,
-    /// Render stage: summing the columns into the film.
-    Composite,
-    /// The path-tracing oracle's render stage.
-    PathTrace,
-    /// Writing the files.
-    WriteFilm,
+pub struct StageKey {
+    /// The system's type ([`bevy_ecs::system::System::system_type`]).
+    pub system: TypeId,
+    /// The set it was added to.
+    pub set: InternedSystemSet,
 }
 
-impl Stage {
-    /// Name in reports.
-    pub fn name(self) -> String {
-        match self {
-            Stage::ValidateScene => "validate_scene".into(),
-            Stage::BuildSceneBvh => "build_scene_bvh".into(),
-            Stage::BuildProjectionMaps => "build_projection_maps".into(),
-            Stage::AnalyzeSceneEffects => "analyze_scene_effects".into(),
-            Stage::EmitPhotons(m) => format!("emit_{m}_photons"),
-            Stage::TracePhotons(m) => format!("trace_{m}_photons"),
-            Stage::BuildMap(m) => format!("build_{m}_map"),
-            Stage::BuildVolumeMap => "build_volume_map".into(),
-            Stage::PrecomputeIrradiance => "precompute_irradiance".into(),
-            Stage::SampleSubsurface => "sample_subsurface_irradiance".into(),
-            Stage::TraceCameraPaths => "trace_camera_paths".into(),
-            Stage::DirectLight => "direct_light".into(),
-            Stage::CausticRadiance => "caustic_radiance".into(),
-            Stage::FinalGather => "final_gather".into(),
-            Stage::MarchMedia => "march_media".into(),
-            Stage::Composite => "composite".into(),
-            Stage::PathTrace => "path_trace".into(),
-            Stage::WriteFilm => "write_film".into(),
-        }
-    }
-
-    /// Part of the photon mapper's render stage (the systems run per camera tile).
-    pub fn is_render_stage(self) -> bool {
-        matches!(
-            self,
-            Stage::TraceCameraPaths
-                | Stage::DirectLight
-                | Stage::CausticRadiance
-                | Stage::FinalGather
-                | Stage::MarchMedia
-                | Stage::Composite
-        )
-    }
-
-    /// Part of the photon pass (emission, tracing, map building, precomputation): the
-    /// time that scales with the photon count.
-    pub fn is_photon_pass(self) -> bool {
-        matches!(
-            self,
-            Stage::EmitPhotons(_)
-                | Stage::TracePhotons(_)
-                | Stage::BuildMap(_)
-                | Stage::BuildVolumeMap
-                | Stage::PrecomputeIrradiance
-        )
-    }
-}
-
-/// Wall time of every stage that ran, in schedule order.
+/// Wall time of every stage that ran, in the order they first ran. Every system added to a
+/// render set is timed by a wrapper (`pipeline::stage::Timed`), so a stage swapped in is
+/// reported like the shipped ones.
 #[derive(Resource, Default, Clone, Debug, Serialize)]
 pub struct StageTimes {
     /// (stage name, seconds), as the report prints them.
     pub stages: Vec<(String, f64)>,
-    /// The stage of each entry of `stages`.
+    /// The key of each entry of `stages`.
     #[serde(skip)]
-    pub kinds: Vec<Stage>,
+    pub keys: Vec<StageKey>,
 }
 
 impl StageTimes {
-    /// Adds `elapsed` to `stage`'s entry (a stage run once per camera tile or per
-    /// progressive pass sums its runs), or records it if the stage has none yet.
-    pub fn record(&mut self, stage: Stage, elapsed: Duration) {
-        match self.kinds.iter().position(|k| *k == stage) {
+    /// Adds `elapsed` to `key`'s entry (a stage run once per camera tile or per progressive
+    /// pass sums its runs), or records it under `name` if the stage has none yet.
+    pub fn record(&mut self, key: StageKey, name: &str, elapsed: Duration) {
+        match self.keys.iter().position(|k| *k == key) {
             Some(i) => self.stages[i].1 += elapsed.as_secs_f64(),
             None => {
-                self.stages.push((stage.name(), elapsed.as_secs_f64()));
-                self.kinds.push(stage);
+                self.stages.push((name.to_string(), elapsed.as_secs_f64()));
+                self.keys.push(key);
             }
         }
     }
 
-    /// Seconds of `stage`, if it ran.
-    pub fn get(&self, stage: Stage) -> Option<f64> {
-        self.kinds
-            .iter()
-            .position(|k| *k == stage)
-            .map(|i| self.stages[i].1)
-    }
-
-    /// Seconds of the photon mapper's render stage ([`Stage::is_render_stage`]).
-    pub fn render_stage(&self) -> f64 {
-        self.kinds
+    /// Seconds of the stages in `set`.
+    pub fn in_set(&self, set: impl SystemSet) -> f64 {
+        let set = set.intern();
+        self.keys
             .iter()
             .zip(&self.stages)
-            .filter(|(k, _)| k.is_render_stage())
+            .filter(|(k, _)| k.set == set)
             .map(|(_, (_, t))| t)
             .sum()
     }
 
-    /// Seconds of the photon pass ([`Stage::is_photon_pass`]).
-    pub fn photon_pass(&self) -> f64 {
-        self.kinds
+    /// Seconds of the stages whose system has type `system` (in any set), if one ran.
+    pub fn of_system(&self, system: TypeId) -> Option<f64> {
+        let mut ran = self
+            .keys
             .iter()
             .zip(&self.stages)
-            .filter(|(k, _)| k.is_photon_pass())
-            .map(|(_, (_, t))| t)
-            .sum()
+            .filter(|(k, _)| k.system == system)
+            .peekable();
+        ran.peek()?;
+        Some(ran.map(|(_, (_, t))| t).sum())
     }
 
-    /// Sum over all stages, s.
-    pub fn total(&self) -> f64 {
-        self.stages.iter().map(|(_, s)| s).sum()
+    /// Seconds of the entry named `name`, if one ran (for tests and tools that read names).
+    pub fn named(&self, name: &str) -> Option<f64> {
+        self.stages.iter().find(|(n, _)| n == name).map(|(_, t)| *t)
     }
 }
 
