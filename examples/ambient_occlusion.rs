@@ -46,7 +46,8 @@ fn ambient_occlusion(
                 .filter(|&j| {
                     let u = Vec2::new(kronecker(j, 0, 0.5), kronecker(j, 1, 0.5));
                     let d = frame.to_world(cosine_hemisphere(u));
-                    geom.intersect(geom.spawn(points.origin[i], n, d), d, reach).is_none()
+                    geom.intersect(geom.spawn(points.origin[i], n, d), d, reach)
+                        .is_none()
                 })
                 .count();
             Spectrum::splat(open as f32 / RAYS as f32)
@@ -97,7 +98,10 @@ fn main() -> Result<(), photonmap::util::error::Error> {
     println!("mean ambient occlusion over the image: {mean:.3}");
     // Every pixel sees a surface; its value is a share of rays, between 0 and 1 (times the
     // camera path's weight through mirrors and glass).
-    assert!(ao.iter().all(|v| v.is_finite() && v.min_element() >= 0.0 && v.max_element() <= 1.0 + 1e-6));
+    assert!(
+        ao.iter()
+            .all(|v| v.is_finite() && v.min_element() >= 0.0 && v.max_element() <= 1.0 + 1e-6)
+    );
     assert!((0.3..=1.0).contains(&mean), "mean {mean}");
     assert_eq!(
         with.resource::<Film>().pixels,

@@ -20,7 +20,7 @@
 //!
 //! ## Stages
 //! The stages are systems in one [`bevy_ecs::schedule::Schedule`], ordered by the
-//! [`pipeline::schedule::RenderSet`] sets and added by plugins ([`pipeline::plugin`], one
+//! [`pipeline::sets::RenderSet`] sets and added by plugins ([`pipeline::plugin`], one
 //! file an effect in [`pipeline::effects`]); this is the one table of them. Every stage is
 //! timed by a wrapper ([`pipeline::stage`]): the report lists each system's seconds, keyed
 //! by the system and its set, a stage swapped in included.
@@ -86,13 +86,13 @@
 //! | L M (along a camera segment) | ray-marched shadow rays |
 //! | L (D, S or M)+ M (along a camera segment) | the volume map: global photons after their first flight, L S+ M from the caustic pass |
 //!
-//! The oracle ([`path`]) counts all of them with one estimator, and `tests/transport.rs`
+//! The oracle ([`render::path`]) counts all of them with one estimator, and `tests/transport.rs`
 //! compares the two class by class.
 //!
 //! ## Conventions (stated once, used everywhere)
 //! * Lengths in metres; glTF's right-handed frame with +Y up; a camera looks down its local -Z.
 //! * Colours are linear Rec.709 RGB, each channel transported independently ([`Spectrum`]);
-//!   past a dispersive glass a path carries one wavelength in nm instead ([`spectral`]).
+//!   past a dispersive glass a path carries one wavelength in nm instead ([`util::spectral`]).
 //! * Power (flux) Φ in W, radiant intensity in W/sr, irradiance in W/m², radiance in W/(m² sr).
 //! * Directions `wo` and `wi` point *away* from the surface; a stored photon keeps `wi`, the
 //!   direction towards where it came from.
@@ -101,7 +101,7 @@
 //!
 //! ## Swapping a filter or a roulette rule
 //! Both are types: implement [`photon::estimate::PhotonFilter`] (or
-//! [`systems::bounce::InteractionRule`]) and name it in
+//! [`photon::roulette::InteractionRule`]) and name it in
 //! [`pipeline::schedule::render_schedule_with`]; the filter's value goes in the world
 //! (`examples/custom_filter.rs`, `examples/custom_rule.rs`):
 //! ```
@@ -109,7 +109,7 @@
 //! use photonmap::photon::estimate::{CausticFilter, PhotonFilter};
 //! use photonmap::pipeline::driver::{prepare_world, run};
 //! use photonmap::pipeline::schedule::render_schedule_with;
-//! use photonmap::systems::bounce::MaxPower;
+//! use photonmap::photon::roulette::MaxPower;
 //!
 //! /// Epanechnikov: w = 1 − d²/r², whose disk integral is half the disk's area.
 //! struct Epanechnikov;
@@ -141,7 +141,7 @@
 //! use photonmap::pipeline::driver::{prepare_world, run};
 //! use photonmap::pipeline::schedule::render_schedule, photonmap::pipeline::sets::RenderSet;
 //! use photonmap::pipeline::stage::Stages;
-//! use photonmap::systems::bounce::{trace_photon_bounces, MaxPower};
+//! use photonmap::systems::bounce::trace_photon_bounces, photonmap::photon::roulette::MaxPower;
 //!
 //! /// A bounce rule that absorbs every photon at its first hit: no global map at all.
 //! fn absorb_everything(mut commands: Commands) {
@@ -233,6 +233,7 @@ pub mod prelude {
     pub use crate::lights::light::Light;
     pub use crate::media::medium::Medium;
     pub use crate::photon::estimate::{CausticFilter, Filter, PhotonFilter};
+    pub use crate::photon::roulette::{InteractionRule, MaxPower, TotalPower};
     pub use crate::pipeline::driver::{prepare_world, run};
     pub use crate::pipeline::plugin::{RenderBuilder, RenderPlugin};
     pub use crate::pipeline::schedule::{builder, render_schedule, render_schedule_with};
@@ -244,7 +245,6 @@ pub mod prelude {
         Camera, Emissive, Label, Material, SurfaceBundle, Transform, TriangleMesh,
     };
     pub use crate::scene::loader::load_gltf;
-    pub use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower};
     pub use crate::util::error::Error;
     pub use crate::util::report::{Progress, RenderStats, StageTimes};
 }

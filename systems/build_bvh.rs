@@ -18,8 +18,10 @@ use obvhs::triangle::Triangle;
 use crate::geometry::bvh::{
     BVH_RADIUS, MAX_GLOBAL_TARGETS, SceneGeometry, Sphere, SurfaceRecord, TriangleShading,
 };
-use crate::lights::emitter::{AreaLight, Emitter, LightSet, VolumeLight};
+use crate::lights::area::AreaLight;
+use crate::lights::emitter::{Emitter, LightSet};
 use crate::lights::light::Light;
+use crate::lights::volume::VolumeLight;
 use crate::materials::texture::{SurfaceTextures, Textures};
 use crate::media::nested::Interior;
 use crate::scene::components::{Emissive, Material, Transform, TriangleMesh, VertexAttributes};

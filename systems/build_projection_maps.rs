@@ -1,7 +1,7 @@
 //! Stage `BuildScene` (after the BVH, before scene analysis): every light's projection
 //! maps for both photon maps ([`crate::lights::projection`]).
 //!
-//! Reads: [`SceneGeometry`], [`LightSet`], `Medium`, [`RenderSettings`]. Writes:
+//! Reads: [`SceneGeometry`], [`LightSet`], `Medium`, [`EmissionParams`]. Writes:
 //! [`ProjectionMaps`], each light's coverage in [`RenderStats`]. Cost: 1024 cone tests per
 //! light and target (per triangle of an area light); well under a millisecond for the
 //! shared scenes.

@@ -3,7 +3,7 @@
 //! (path class L S+ D).
 //!
 //! Reads: [`VisiblePoints`], [`PhotonMap<Caustic>`], [`CausticFilter<F>`], [`Searches`],
-//! [`RenderSettings`]. Writes:
+//! [`EstimateParams`], [`CameraParams`]. Writes:
 //! [`Radiance<Caustics>`] (empty in the global and volume views); [`Searches`] says which
 //! photons count. Runs only when the
 //! caustic map was built. Cost: one k-NN query and filter a visible point.
@@ -12,9 +12,10 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 use std::f32::consts::PI;
 
-use crate::photon::estimate::EstimateParams;
-use crate::photon::estimate::{CausticFilter, PhotonFilter, Searches, glossy_radiance, irradiance};
+use crate::photon::estimate::{CausticFilter, PhotonFilter, glossy_radiance, irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::search::EstimateParams;
+use crate::photon::search::Searches;
 use crate::photon::store::Caustic;
 use crate::render::camera_path::CameraParams;
 use crate::render::camera_path::ShowMap;

@@ -3,7 +3,7 @@
 //! L D).
 //!
 //! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
-//! [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
+//! [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated), [`CameraParams`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
 //! Cost: visible points · (point lights + shadow_rays · area lights) rays.
 
 use bevy_ecs::prelude::*;

@@ -1,6 +1,6 @@
 //! Stage `Emit`: photons leave the lights.
 //!
-//! Reads: [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`], [`RenderSettings`], `Medium`.
+//! Reads: [`SceneGeometry`], [`LightSet`], [`ProjectionMaps`], [`EmissionParams`], [`Seed`], `Medium`.
 //! Writes: [`PhotonRays<M>`] (which attempt of each photon reached the target: the photon
 //! pass regenerates the rays, [`crate::photon::emission`]).
 //! Cost: O(n) samples; no rays are traced here.

@@ -4,7 +4,7 @@
 //!
 //! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
 //! [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if precomputed), [`Effects`] (whether the scene has interreflection), [`Searches`], [`SceneGeometry`],
-//! [`Medium`] (if simulated), [`RenderSettings`]. Writes: [`Radiance<Indirect>`]. Runs only
+//! [`Medium`] (if simulated), [`GatherParams`], [`EstimateParams`], [`CameraParams`], [`SpectralParams`], [`Seed`]. Writes: [`Radiance<Indirect>`]. Runs only
 //! when the global map was built. Cost: visible points · gather_rays rays and lookups.
 
 use bevy_ecs::prelude::*;
@@ -13,9 +13,9 @@ use std::f32::consts::PI;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::media::medium::Medium;
-use crate::photon::estimate::EstimateParams;
-use crate::photon::estimate::Searches;
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::search::EstimateParams;
+use crate::photon::search::Searches;
 use crate::photon::store::{Global, Irradiance};
 use crate::render::camera_path::CameraParams;
 use crate::render::camera_path::ShowMap;

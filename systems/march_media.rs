@@ -6,7 +6,7 @@
 //!
 //! Reads: [`VisiblePoints`] (its segments carry their medium), [`PhotonMap<Volume>`] and [`PhotonMap<Global>`]
 //! (if built), [`Searches`], [`SceneGeometry`], [`LightSet`], `Medium` (shadow rays
-//! leaving a volume cross it), [`RenderSettings`]. Writes:
+//! leaving a volume cross it), [`MediaParams`], [`CameraParams`], [`Seed`]. Writes:
 //! [`InScattered`] (per segment) and [`Radiance<Media>`] (per visible point); in the
 //! volume view only the volume map's part, in the surface-map views nothing. Runs only
 //! when media are simulated (the scene's, or scattering inside closed meshes). Cost: segments · march_steps · (emitters rays +
@@ -19,8 +19,9 @@ use std::f32::consts::PI;
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
 use crate::media::medium::Medium;
-use crate::photon::estimate::{Filter, Searches, glossy_radiance, medium_last_irradiance};
+use crate::photon::estimate::{Filter, glossy_radiance, medium_last_irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::search::Searches;
 use crate::photon::store::{Global, Volume, flags};
 use crate::render::camera_path::CameraParams;
 use crate::render::camera_path::ShowMap;

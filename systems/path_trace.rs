@@ -6,7 +6,7 @@
 //! infinite or negative channel is dropped and counted in
 //! [`RenderStats::non_finite_samples`], the first one located in `first_invalid`.
 //!
-//! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`Medium`], [`RenderSettings`].
+//! Reads: [`Camera`], [`SceneGeometry`], [`LightSet`], [`Medium`], [`CameraParams`], [`SpectralParams`], [`OutputParams`], [`Seed`].
 //! Writes: [`Film`], [`Aovs`] (unless `--aov none`), [`RenderStats`]. Cost: pixels · spp · path length
 //! rays (two a vertex: the bounce and the shadow ray).
 

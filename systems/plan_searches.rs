@@ -9,7 +9,7 @@
 use bevy_ecs::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
-use crate::photon::estimate::{EstimateParams, Searches};
+use crate::photon::search::{EstimateParams, Searches};
 
 /// Inserts [`Searches`] from the [`EstimateParams`].
 pub fn plan_searches(geom: Res<SceneGeometry>, params: Res<EstimateParams>, mut commands: Commands) {

@@ -4,15 +4,16 @@
 //! normal; final-gather rays then look up the nearest radiance photon with a matching
 //! normal (a k = 1 search) instead of running a full k-nearest estimate.
 //!
-//! Reads: [`PhotonMap<Global>`], [`Searches`], [`RenderSettings`].
+//! Reads: [`PhotonMap<Global>`], [`Searches`], [`EstimateParams`], [`GatherParams`].
 //! Writes: [`PhotonMap<Irradiance>`]. Cost: n / stride k-NN estimates.
 
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::photon::estimate::EstimateParams;
-use crate::photon::estimate::{Filter, Searches, irradiance};
+use crate::photon::estimate::{Filter, irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::search::EstimateParams;
+use crate::photon::search::Searches;
 use crate::photon::store::{Global, Irradiance, StoredPhotons, flags};
 use crate::render::final_gather::GatherParams;
 

@@ -1,6 +1,6 @@
 //! Render stage driver, set `Render`: the film from the first camera, one [`CameraTile`]
 //! after another, each run through the tile schedule
-//! ([`crate::pipeline::schedule::tile_schedule`]: trace camera paths, shade, composite).
+//! (the plugins' tile stages: trace camera paths, shade, composite).
 //!
 //! Reads: [`Camera`], [`CameraParams`], [`OutputParams`], [`Seed`], [`SampleSequence`] (if set: a progressive pass's;
 //! otherwise samples 0..spp under the render's seed), [`Progress`]. Writes: [`Film`] and

@@ -2,7 +2,7 @@
 //! on every diffusion volume's surface and their exitance ([`crate::render::subsurface`]).
 //!
 //! Reads: [`SceneGeometry`], [`LightSet`], [`SubsurfaceDeposits`] (the global pass's),
-//! `Medium` (if simulated), [`RenderSettings`]. Writes: [`Subsurface`]. Runs under the
+//! `Medium` (if simulated), [`CameraParams`], [`Seed`], `TranslucencyPlan`. Writes: [`crate::render::subsurface::Subsurface`]. Runs under the
 //! translucency effect. Cost: per point, one shadow ray per punctual light and
 //! 16 × `shadow_rays` per area light, a 16-nearest search of the deposits, and a sum over
 //! the points within the dipole's reach (a few hundred to a few thousand).
@@ -12,8 +12,9 @@ use bevy_ecs::prelude::*;
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
 use crate::media::medium::Medium;
+use crate::photon::deposits::SubsurfaceDeposits;
 use crate::render::camera_path::CameraParams;
-use crate::render::subsurface::{Sources, SubsurfaceDeposits, build};
+use crate::render::subsurface::{Sources, build};
 use crate::scene::effects::{Effects, active_medium};
 use crate::scene::translucency::TranslucencyPlan;
 use crate::util::report::RenderStats;

@@ -2,7 +2,7 @@
 //! mirrors and glass ([`crate::render::camera_path`]) to its visible points.
 //!
 //! Reads: [`CameraTile`], [`Camera`] (the first), [`SceneGeometry`], [`Medium`] (if
-//! simulated), [`RenderSettings`]. Writes: [`VisiblePoints`] (the tile's samples, visible
+//! simulated), [`CameraParams`], [`SpectralParams`], [`Seed`]. Writes: [`VisiblePoints`] (the tile's samples, visible
 //! points and medium segments). Cost: one ray a specular vertex.
 
 use bevy_ecs::prelude::*;

@@ -200,7 +200,7 @@ fn the_share_of_a_ball_within_a_plane_matches_monte_carlo() {
     // Points uniform in the unit ball (rejection from the cube), counted on the near side
     // of the plane x = h: the share within 4σ of the binomial noise, and exactly 1/2 at
     // h = 0 and 1 at h ≥ r.
-    use photonmap::photon::estimate::ball_share_within;
+    use photonmap::photon::volume_estimate::ball_share_within;
     assert!((ball_share_within(0.0, 1.0) - 0.5).abs() < 1e-6);
     assert_eq!(ball_share_within(1.0, 1.0), 1.0);
     let mut rng = photonmap::util::rng::Rng::new(3, photonmap::util::rng::Domain::Pixel, 0);

@@ -13,6 +13,7 @@ use photonmap::lights::light::Light;
 use photonmap::media::medium::Medium;
 use photonmap::photon::emission::emitted_photons;
 use photonmap::photon::kdtree::{KnnScratch, PhotonMap};
+use photonmap::photon::roulette::MaxPower;
 use photonmap::photon::store::{Global, PhotonRays, StoredPhotons};
 use photonmap::pipeline::settings::RenderSettings;
 use photonmap::render::direct::direct_irradiance;
@@ -22,7 +23,6 @@ use photonmap::scene::components::{
 };
 use photonmap::scene::effects::{EffectName, EffectOverrides, Effects};
 use photonmap::scenes::{icosphere, quad};
-use photonmap::systems::bounce::MaxPower;
 use photonmap::systems::build_bvh::build_scene_bvh;
 use photonmap::util::report::RenderStats;
 use photonmap::util::rng::{Domain, Rng};
@@ -251,7 +251,7 @@ fn total_internal_reflection_trapped_photons_terminate() {
     common::render(&mut world, s);
     // Each photon's segments: the pass's own rays, in photon order; a photon's first
     // segment is the only one that starts at the light.
-    let segments = photonmap::systems::bounce::photon_segment_rays::<Global, MaxPower>(&world);
+    let segments = photonmap::photon::tracing::photon_segment_rays::<Global, MaxPower>(&world);
     let stats = world.resource::<RenderStats>();
     let counted: u64 = stats
         .photon_segments

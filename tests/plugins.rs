@@ -55,16 +55,28 @@ fn an_added_effect_is_timed_and_written_as_a_layer_without_touching_the_beauty()
     let with = render(true);
     let without = render(false);
     let times = with.resource::<StageTimes>();
-    assert!(times.named("fill_quarter").is_some_and(|t| t > 0.0), "{:?}", times.stages);
+    assert!(
+        times.named("fill_quarter").is_some_and(|t| t > 0.0),
+        "{:?}",
+        times.stages
+    );
     assert!(without.resource::<StageTimes>().named("fill_quarter").is_none());
     assert_eq!(with.resource::<Film>().pixels, without.resource::<Film>().pixels);
     // The layer is the mean over a pixel's samples of 0.25 times each visible point's path
     // weight: exactly 0.25 where the camera sees a diffuse wall directly (weight 1), at
     // most 0.25 where it first crosses a mirror or glass (weight ≤ 1 in this scene).
     let aovs = with.resource::<Aovs>();
-    let (_, layer) = aovs.extra.iter().find(|(n, _)| n == "quarter").expect("the layer");
+    let (_, layer) = aovs
+        .extra
+        .iter()
+        .find(|(n, _)| n == "quarter")
+        .expect("the layer");
     let exact = layer.iter().filter(|v| (v.x - 0.25).abs() < 1e-6).count();
-    assert!(exact * 2 > layer.len(), "{exact} of {} pixels at exactly 0.25", layer.len());
+    assert!(
+        exact * 2 > layer.len(),
+        "{exact} of {} pixels at exactly 0.25",
+        layer.len()
+    );
     assert!(layer.iter().all(|v| v.x >= 0.0 && v.x <= 0.25 + 1e-6));
     assert!(without.resource::<Aovs>().extra.is_empty());
     let dir = std::env::temp_dir().join(format!("photonmap-plugin-{}", std::process::id()));
@@ -72,7 +84,10 @@ fn an_added_effect_is_timed_and_written_as_a_layer_without_touching_the_beauty()
     let exr = dir.join("q.exr");
     photonmap::render::exr::write_exr(&exr, with.resource::<Film>(), Some(aovs)).unwrap();
     let (_, _, channels) = photonmap::render::exr::read_channels(&exr).unwrap();
-    let g = channels.iter().find(|(n, _)| n == "quarter.G").expect("quarter.G in the EXR");
+    let g = channels
+        .iter()
+        .find(|(n, _)| n == "quarter.G")
+        .expect("quarter.G in the EXR");
     assert_eq!(g.1, layer.iter().map(|v| v.y).collect::<Vec<_>>());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -2,7 +2,7 @@
 //! channel, for chromatic reflectances; and the survival probability is Jensen's max rule.
 
 use photonmap::Spectrum;
-use photonmap::systems::bounce::{InteractionRule, MaxPower, TotalPower};
+use photonmap::photon::roulette::{InteractionRule, MaxPower, TotalPower};
 use photonmap::util::rng::{Domain, Rng};
 
 #[test]
@@ -82,7 +82,7 @@ fn total_power_rule_is_unbiased_too() {
 /// every channel); for both rules.
 #[test]
 fn three_way_roulette_keeps_each_lobes_mean_power() {
-    use photonmap::systems::bounce::Lobe;
+    use photonmap::photon::roulette::Lobe;
     fn check<R: InteractionRule>(d: Spectrum, s: Spectrum, phi: Spectrum) {
         let n = 1_000_000;
         let (mut sd, mut ss, mut nd, mut ns) = (glam::DVec3::ZERO, glam::DVec3::ZERO, 0u32, 0u32);

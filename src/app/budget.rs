@@ -301,7 +301,7 @@ pub const PASS_GATHER_RAYS: u32 = 4;
 /// a pass larger than 1/8 of the budget is shrunk.
 pub const MIN_PASSES: f64 = 8.0;
 
-/// The default plan under `--time-budget`: progressive passes ([`crate::progressive::passes`]),
+/// The default plan under `--time-budget`: progressive passes ([`crate::progressive`]),
 /// as many as the budget holds. A pass has [`PASS_SPP`] samples a pixel with
 /// [`PASS_GATHER_RAYS`] gather rays each and `base`'s photons, unless the calibrated cost
 /// model predicts it longer than the budget left after calibration over [`MIN_PASSES`]:

@@ -8,8 +8,8 @@ use serde::Serialize;
 
 use crate::photon::estimate::{Estimate, Filter};
 use crate::photon::kdtree::PhotonMap;
+use crate::photon::roulette::Interaction;
 use crate::photon::store::{Caustic, Global, Volume};
-use crate::photon::tracing::Interaction;
 use crate::pipeline::driver::render_scene;
 use crate::pipeline::settings::{Method, RenderSettings};
 use crate::render::aov::AovMode;

@@ -145,7 +145,7 @@ pub struct SceneGeometry {
     /// Bounding sphere of the whole scene.
     pub bounds: Sphere,
     /// Targets of caustic photons: bounding spheres of specular meshes, and of glowing
-    /// volumes (their light on surfaces is the caustic map's, [`crate::lights::emitter::VolumeLight`]).
+    /// volumes (their light on surfaces is the caustic map's, [`crate::lights::volume::VolumeLight`]).
     pub specular_bounds: Vec<Sphere>,
     /// What global photons are aimed at: the bounding sphere of every mesh, or, past
     /// [`MAX_GLOBAL_TARGETS`] meshes, the scene's alone.
@@ -275,51 +275,6 @@ impl SceneGeometry {
         // (a floor seen straight down); a 1e-9 tilt changes no physics and avoids it.
         let d = d.map(|c| if c == 0.0 { 1e-9 } else { c });
         Ray::new(Vec3A::from(o), Vec3A::from(d), 0.0, tmax * self.bvh_scale)
-    }
-
-    /// Transmittance of a shadow ray from `o` along unit `d` over `dist` m, starting in the
-    /// volumes of `stack` (`outside`: the scene's medium) and carrying `w`: the product of
-    /// Beer-Lambert over its segments, crossing false hits and null interfaces
-    /// ([`crate::media::nested::Boundary::Pass`]); zero where any other surface blocks it. A ray
-    /// nothing blocks costs one occlusion query, as without volumes.
-    pub fn transmittance(
-        &self,
-        (o, d, dist): (Vec3, Vec3, f32),
-        stack: &crate::media::nested::MediumStack,
-        outside: Option<&crate::media::medium::Medium>,
-        w: crate::util::spectral::Wavelength,
-    ) -> Spectrum {
-        let beer = |s: &crate::media::nested::MediumStack, t: f32| {
-            self.volumes
-                .medium(s, outside)
-                .map_or(Spectrum::ONE, |m| m.seen_by(w).transmittance(t))
-        };
-        if self.unoccluded(o, d, dist) {
-            return beer(stack, dist);
-        }
-        if self.volumes.list.is_empty() {
-            return Spectrum::ZERO;
-        }
-        let (mut o, mut left, mut stack, mut tr) = (o, dist, *stack, Spectrum::ONE);
-        // Each crossing moves on past the surface; a ray through more than this many
-        // boundaries (a pathological mesh) counts as blocked.
-        for _ in 0..64 {
-            let Some(hit) = self.intersect(o, d, left) else {
-                return tr * beer(&stack, left);
-            };
-            let sp = self.surface_point(&hit);
-            let front = d.dot(sp.ng) <= 0.0;
-            match self.volumes.crossing(&stack, sp.surface, front, w) {
-                Err(passed) => {
-                    tr *= beer(&stack, hit.t);
-                    stack = passed;
-                    left -= hit.t;
-                    o = self.spawn(sp.origin(), sp.ng, d);
-                }
-                Ok(_) => return Spectrum::ZERO,
-            }
-        }
-        Spectrum::ZERO
     }
 
     /// The triangles (BVH order) bounding volume `v` ([`crate::media::nested`]).

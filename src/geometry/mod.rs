@@ -1,4 +1,5 @@
 //! TODO
 
 pub mod bvh;
+pub mod transmittance;
 pub mod triangle;

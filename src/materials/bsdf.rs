@@ -20,7 +20,7 @@ pub enum Material {
     /// The seed's surface: Lambertian reflection with coefficient `diffuse` and perfect
     /// mirror reflection with coefficient `specular` on both sides, `diffuse + specular`
     /// at most 1 per channel. Photons choose between the two (or absorption) by the
-    /// three-way Russian roulette of [`crate::systems::bounce::InteractionRule::choose`].
+    /// three-way Russian roulette of [`crate::photon::roulette::InteractionRule::choose`].
     Mixed {
         /// Diffuse (Lambertian) reflectance d.
         diffuse: Spectrum,

@@ -58,6 +58,19 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
     (0.5 * (r_parl * r_parl + r_perp * r_perp)).clamp(0.0, 1.0)
 }
 
+/// Veach's adjoint factor for importance transport at a vertex with shading normal `ns` and
+/// geometric normal `ng`: |ωo·n_s| |ωi·n_g| / (|ωo·n_g| |ωi·n_s|); 1 on flat surfaces, and
+/// 1 where a cosine vanishes (grazing directions, which carry no power).
+#[inline]
+pub fn shading_normal_adjoint(wo: Vec3, wi: Vec3, ns: Vec3, ng: Vec3) -> f32 {
+    let den = wo.dot(ng).abs() * wi.dot(ns).abs();
+    if den > 0.0 {
+        wo.dot(ns).abs() * wi.dot(ng).abs() / den
+    } else {
+        1.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

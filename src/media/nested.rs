@@ -49,7 +49,7 @@ pub struct Interior {
     /// [`crate::util::spectral::dispersive_ior`].
     pub dispersion: f32,
     /// Isotropic emission ε inside, W/(m³ sr) per channel (radiance emitted per metre of
-    /// path): the volume is a light, its power 4π ε V ([`crate::lights::emitter::VolumeLight`]).
+    /// path): the volume is a light, its power 4π ε V ([`crate::lights::volume::VolumeLight`]).
     pub emission: Spectrum,
 }
 

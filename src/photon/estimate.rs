@@ -20,9 +20,8 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::Spectrum;
-use crate::media::medium::henyey_greenstein;
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
-use crate::photon::store::{Global, Irradiance, MapLayout, Volume, flags};
+use crate::photon::store::{Global, Irradiance, MapLayout, flags};
 
 /// Pavicic's Gaussian filter constants.
 pub const GAUSS_ALPHA: f32 = 0.918;
@@ -41,64 +40,6 @@ pub const IRRADIANCE_NORMAL_AGREEMENT: f32 = 0.9;
 
 /// Half-thickness of the disk estimate, as a fraction of the search radius.
 pub const DISK_THICKNESS: f32 = 0.15;
-
-/// How an estimate finds its photons: the k nearest within a maximum radius, or every
-/// photon within a fixed radius (a kernel estimate, as progressive passes need).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Search {
-    /// Photons the estimate counts at most (the k nearest); [`Search::ALL`] for a fixed
-    /// radius.
-    pub k: usize,
-    /// Squared radius, m²: the most a k-nearest search reaches, or the kernel's radius.
-    pub max_r2: f32,
-}
-
-impl Search {
-    /// `k` for "every photon within the radius".
-    pub const ALL: usize = u32::MAX as usize;
-
-    /// The `k` nearest photons within `max_r` (m).
-    pub fn nearest(k: u32, max_r: f32) -> Self {
-        Self {
-            k: k as usize,
-            max_r2: max_r * max_r,
-        }
-    }
-
-    /// Every photon within `r` (m).
-    pub fn within(r: f32) -> Self {
-        Self {
-            k: Self::ALL,
-            max_r2: r * r,
-        }
-    }
-}
-
-/// The searches the render's estimates use, per map (a resource): from the settings (k
-/// nearest within the maximum radius), or a progressive pass's radii.
-#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Searches {
-    /// The caustic map's estimate.
-    pub caustic: Search,
-    /// The global map's estimates (final gathering, precomputed irradiance, the
-    /// `MEDIUM_LAST` lookup).
-    pub global: Search,
-    /// The volume map's estimate.
-    pub volume: Search,
-}
-
-impl Searches {
-    /// The k-nearest searches of `settings`, the maximum radius scaled to a scene of
-    /// bounding-sphere radius `scene_radius` (m).
-    pub fn from_params(settings: &EstimateParams, scene_radius: f32) -> Self {
-        let max_r = settings.search_radius(scene_radius);
-        Self {
-            caustic: Search::nearest(settings.k_caustic, max_r),
-            global: Search::nearest(settings.k_global, max_r),
-            volume: Search::nearest(settings.k_volume, max_r),
-        }
-    }
-}
 
 /// Weighting of photons by their distance to the query point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -458,48 +399,6 @@ pub fn medium_last_irradiance(
     e / (PI * r2)
 }
 
-/// The volume map's estimate of the radiance scattered into direction `-d` at `x`, per
-/// unit σ_s-free length: Σ p(ω_p · d) Φ_p / (f(r) (4/3) π r³), W/(m³ sr), over the k
-/// nearest photons, the boundary photon left out. Henyey-Greenstein phase with asymmetry
-/// `g`. `inside(r)` is the share f of the ball of radius r that lies in the medium (1 away
-/// from its faces; a ball cut by a face holds photons on one side only, and dividing by
-/// the whole ball's volume would leave the estimate low there). (The stored powers already
-/// carry the scattering albedo: no σ_s factor here.)
-#[inline]
-pub fn in_scattered_radiance(
-    map: &PhotonMap<Volume>,
-    x: Vec3,
-    d: Vec3,
-    g: f32,
-    (k, max_r2): (usize, f32),
-    inside: impl Fn(f32) -> f32,
-    scratch: &mut KnnScratch,
-) -> Spectrum {
-    let r2 = map.knn(x, k, max_r2, scratch, |_| true);
-    if scratch.is_empty() || r2 <= 0.0 {
-        return Spectrum::ZERO;
-    }
-    let skip = boundary_photon(scratch, r2);
-    let sum: Spectrum = scratch
-        .found()
-        .filter(|(j, _)| Some(*j) != skip)
-        .map(|(j, _)| map.power(j) * henyey_greenstein(map.dir(j).dot(d), g))
-        .sum();
-    let r = r2.sqrt();
-    sum / (inside(r) * (4.0 / 3.0 * PI * r2 * r))
-}
-
-/// Share of a ball of radius `r` on the near side of a plane `h` from its centre (h ≥ 0):
-/// 1 − (1 − h/r)² (2 + h/r) / 4 where the plane cuts it, else 1.
-#[inline]
-pub fn ball_share_within(h: f32, r: f32) -> f32 {
-    if h >= r || r <= 0.0 {
-        return 1.0;
-    }
-    let x = h / r;
-    1.0 - (1.0 - x) * (1.0 - x) * (2.0 + x) / 4.0
-}
-
 /// Precomputed irradiance (W/m²) at `p`: the value of the nearest radiance photon whose
 /// normal agrees with `n` ([`IRRADIANCE_NORMAL_AGREEMENT`]) and that lies near the tangent
 /// plane (within the disk estimate's slab, so a wall's far side does not answer), or
@@ -518,46 +417,4 @@ pub fn cached_irradiance(
             && off * off <= DISK_THICKNESS * DISK_THICKNESS * max_r2
     });
     scratch.found().next().map(|(i, _)| cache.power(i))
-}
-
-/// The radiance estimates' parameters: how many photons each counts, how far it looks,
-/// which photons it counts and the caustic filter. A resource, read when the searches are
-/// planned ([`Searches::from_params`]) and by each estimate.
-#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
-pub struct EstimateParams {
-    /// k: photons per radiance estimate (global map, final gathering). Default 50.
-    pub k_global: u32,
-    /// k for the caustic map's estimate. Default 60.
-    pub k_caustic: u32,
-    /// k for the volume map's estimate. Default 50.
-    pub k_volume: u32,
-    /// Maximum search radius, as a fraction of the scene's bounding sphere radius.
-    /// Default 0.1.
-    pub max_radius: f32,
-    /// Filter of the caustic map's estimate. Default cone.
-    pub filter: Filter,
-    /// Photons the caustic estimate counts. Default sphere.
-    pub caustic_estimate: Estimate,
-    /// Photons the global estimate counts (final gathering, precomputed irradiance).
-    /// Default disk.
-    pub global_estimate: Estimate,
-}
-
-impl EstimateParams {
-    /// Refuses k = 0 and a radius that is not a positive number.
-    pub fn validate(&self) -> crate::util::error::Result<()> {
-        let bad = |what: &str| Err(crate::util::error::Error::Settings(what.to_string()));
-        if self.k_global == 0 || self.k_caustic == 0 {
-            return bad("k must be at least 1");
-        }
-        if !(self.max_radius.is_finite() && self.max_radius > 0.0) {
-            return bad("max radius must be a positive number");
-        }
-        Ok(())
-    }
-
-    /// The maximum estimate radius in metres for a scene of bounding radius `scene_radius`.
-    pub fn search_radius(&self, scene_radius: f32) -> f32 {
-        self.max_radius * scene_radius
-    }
 }

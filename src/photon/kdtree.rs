@@ -11,7 +11,7 @@
 //!
 //! Bytes per photon: position 6 (three 16-bit coordinates quantised over the photon's
 //! leaf box: error below leaf extent / 2^17), power 4 (RGBE; a single-wavelength photon's
-//! wavelength and scalar power, [`crate::photon::store::encode_spectral`]), a direction 2 (octahedral:
+//! wavelength and scalar power, [`crate::photon::encoding::encode_spectral`]), a direction 2 (octahedral:
 //! the surface normal, or wi in the volume map and for photons on glossy surfaces), flags 1: **13 bytes**, plus per leaf its
 //! box (24 bytes) and per internal node its split (8 bytes): 14.0 bytes a photon for a
 //! full last level, at most 15 (half of it empty), against Jensen's 20.
@@ -24,10 +24,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::Spectrum;
-use crate::photon::store::{
-    MapLayout, StoredPhotons, decode_octahedral, decode_rgbe, decode_spectral, encode_rgbe, encode_spectral,
-    rgbe_dither,
+use crate::photon::encoding::{
+    decode_octahedral, decode_rgbe, decode_spectral, encode_rgbe, encode_spectral, rgbe_dither,
 };
+use crate::photon::store::{MapLayout, StoredPhotons};
 
 /// log2 of the photons a leaf holds.
 const LEAF_BITS: u32 = 5;
@@ -65,7 +65,7 @@ pub struct PhotonMap<M: MapLayout> {
     /// Photons.
     len: usize,
     /// RGBE power (or a single-wavelength photon's wavelength and power,
-    /// [`crate::photon::store::encode_spectral`]), slot order.
+    /// [`crate::photon::encoding::encode_spectral`]), slot order.
     power: Vec<u32>,
     /// Octahedral direction, slot order.
     dir: Vec<u16>,

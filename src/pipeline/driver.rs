@@ -10,8 +10,10 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
-use crate::photon::estimate::{CausticFilter, Search, Searches};
+use crate::photon::deposits::SubsurfaceDeposits;
+use crate::photon::estimate::CausticFilter;
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::search::{Search, Searches};
 use crate::photon::store::{
     Caustic, ConsumeStoredPhotons, Global, Irradiance, MapLayout, PhotonRays, StoredPhotons, Volume,
     VolumeScatter,
@@ -24,7 +26,7 @@ use crate::progressive::schedule::{PassRecord, ProgressiveReport, pass_radius, p
 use crate::progressive::sums::PassSums;
 use crate::render::aov::Aovs;
 use crate::render::film::{Film, OutputPaths};
-use crate::render::subsurface::{Subsurface, SubsurfaceDeposits};
+use crate::render::subsurface::Subsurface;
 use crate::scene::effects::EffectOverrides;
 use crate::scene::validate::InvalidScene;
 use crate::systems::write_film::WriteErrors;

@@ -8,11 +8,11 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::SingleThreadedExecutor;
 
 use crate::photon::estimate::PhotonFilter;
+use crate::photon::roulette::InteractionRule;
 use crate::pipeline::effects::{Base, Caustics, GlobalIllumination, Media, Translucency};
 use crate::pipeline::sets::{RenderSet, TileSet};
 use crate::pipeline::stage::stage;
 use crate::render::columns::{Column, RadianceColumns};
-use crate::systems::bounce::InteractionRule;
 use crate::systems::render_tiles::render_tiles;
 
 /// What plugins build into: the render schedule, the render stage's schedule (run once per

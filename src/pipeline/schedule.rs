@@ -4,12 +4,12 @@
 use bevy_ecs::prelude::*;
 
 use crate::photon::estimate::{Filter, PhotonFilter};
-use crate::photon::tracing::Interaction;
+use crate::photon::roulette::Interaction;
+use crate::photon::roulette::{InteractionRule, MaxPower, TotalPower};
 use crate::pipeline::effects::Oracle;
 use crate::pipeline::plugin::RenderBuilder;
 use crate::pipeline::sets::RenderSet;
 use crate::pipeline::settings::{Method, RenderSettings};
-use crate::systems::bounce::{InteractionRule, MaxPower, TotalPower};
 use crate::util::report::StageTimes;
 
 /// The render schedule for `settings`: build the scene, both photon passes, render, write

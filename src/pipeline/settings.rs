@@ -7,10 +7,12 @@ use bevy_ecs::prelude::{Resource, World};
 use serde::Serialize;
 
 use crate::photon::emission::{Aiming, EmissionParams};
-use crate::photon::estimate::{Estimate, EstimateParams, Filter};
+use crate::photon::estimate::{Estimate, Filter};
 use crate::photon::kdtree::{BUILD_SCRATCH_BYTES_PER_PHOTON, MAX_BYTES_PER_PHOTON};
+use crate::photon::roulette::Interaction;
+use crate::photon::search::EstimateParams;
 use crate::photon::store::{RAY_BYTES_PER_PHOTON, STORED_BYTES_PER_PHOTON};
-use crate::photon::tracing::{Interaction, TracingParams};
+use crate::photon::tracing::TracingParams;
 use crate::render::aov::OutputParams;
 use crate::render::camera_path::{CameraParams, ShowMap};
 use crate::render::final_gather::GatherParams;

@@ -54,7 +54,7 @@ impl PartHeader {
         let (name, hash) = match scene {
             Some(p) => (
                 p.display().to_string(),
-                fnv1a(&crate::scene::loader::scene_bytes(p)?),
+                fnv1a(&crate::scene::loader::files::scene_bytes(p)?),
             ),
             None => ("embedded:cornell-box".to_string(), fnv1a(b"embedded:cornell-box")),
         };

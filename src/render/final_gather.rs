@@ -16,9 +16,10 @@ use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
 use crate::photon::estimate::{
-    Estimate, Filter, GlossyPoint, Search, cached_irradiance, glossy_radiance, irradiance,
+    Estimate, Filter, GlossyPoint, cached_irradiance, glossy_radiance, irradiance,
 };
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::search::Search;
 use crate::photon::store::{Global, Irradiance};
 use crate::util::math::Frame;
 use crate::util::rng::Rng;

@@ -12,9 +12,10 @@ use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
 use crate::media::medium::{Medium, henyey_greenstein};
 use crate::media::nested::MediumStack;
-use crate::photon::estimate::{Search, ball_share_within, in_scattered_radiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
+use crate::photon::search::Search;
 use crate::photon::store::Volume;
+use crate::photon::volume_estimate::{ball_share_within, in_scattered_radiance};
 use crate::util::rng::Rng;
 use crate::util::spectral::Wavelength;
 

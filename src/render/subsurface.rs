@@ -6,7 +6,7 @@
 //!    [`crate::pipeline::settings::RenderSettings::dipole_thickness`] reduced mean free paths and its
 //!    reduced albedo is at least [`crate::media::dipole::MIN_REDUCED_ALBEDO`] (marble: a 1 cm chord
 //!    is 22 reduced mean free paths, α' 0.998 or more); photon tracing inside otherwise
-//!    ([`Translucency`], in the report).
+//!    ([`crate::scene::translucency::Translucency`], in the report).
 //! 2. **Photons.** A global photon refracted into such a volume leaves its flux as a
 //!    [`SubsurfaceDeposits`] entry (unless it comes straight from a light: shadow rays give
 //!    that) and is re-emitted at the same point with R_d of its power (Russian roulette),
@@ -41,6 +41,7 @@ use crate::lights::emitter::LightSet;
 use crate::media::dipole::Dipole;
 use crate::media::medium::Medium;
 use crate::media::nested::VolumeId;
+use crate::photon::deposits::SubsurfaceDeposits;
 use crate::util::rng::{Domain, Rng};
 
 /// Most irradiance sample points a volume gets (the spacing grows past it).
@@ -54,30 +55,6 @@ pub const DEPOSIT_K: usize = 16;
 /// one-sample estimate of a large emitter (heavy-tailed: most samples see its far parts)
 /// would leave blotches the dipole does not blur away.
 pub const POINT_SHADOW_RAYS: u32 = 16;
-
-/// Flux refracted into diffusion volumes by the global pass's photons (not those straight
-/// from a light), W: the indirect part of the irradiance samples.
-#[derive(Resource, Clone, Debug, Default)]
-pub struct SubsurfaceDeposits {
-    /// Where the photon entered, m.
-    pub position: Vec<Vec3>,
-    /// The flux it carried in, W per channel.
-    pub power: Vec<Spectrum>,
-    /// The surface's outward normal there.
-    pub normal: Vec<Vec3>,
-    /// The volume it entered.
-    pub volume: Vec<VolumeId>,
-}
-
-impl SubsurfaceDeposits {
-    /// Appends `other`'s deposits.
-    pub fn append(&mut self, mut other: SubsurfaceDeposits) {
-        self.position.append(&mut other.position);
-        self.power.append(&mut other.power);
-        self.normal.append(&mut other.normal);
-        self.volume.append(&mut other.volume);
-    }
-}
 
 /// A uniform grid over points: the indices of the points in each cell, cell by cell.
 #[derive(Clone, Debug, Default)]

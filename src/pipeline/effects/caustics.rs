@@ -7,13 +7,14 @@ use std::marker::PhantomData;
 use bevy_ecs::prelude::*;
 
 use crate::photon::estimate::PhotonFilter;
+use crate::photon::roulette::InteractionRule;
 use crate::photon::store::Caustic;
 use crate::pipeline::plugin::{RenderBuilder, RenderPlugin};
 use crate::pipeline::sets::{RenderSet, TileSet, map_built, map_emitted, map_traced};
 use crate::pipeline::stage::stage;
 use crate::render::visible::{Caustics as CausticColumn, Radiance};
 use crate::scene::effects::caustics_enabled;
-use crate::systems::bounce::{InteractionRule, trace_photon_bounces};
+use crate::systems::bounce::trace_photon_bounces;
 use crate::systems::build_maps::build_photon_map;
 use crate::systems::caustic_radiance::caustic_radiance;
 use crate::systems::emit::emit_photons;

@@ -7,6 +7,7 @@ use std::marker::PhantomData;
 
 use bevy_ecs::prelude::*;
 
+use crate::photon::roulette::InteractionRule;
 use crate::photon::store::Global;
 use crate::pipeline::plugin::{RenderBuilder, RenderPlugin};
 use crate::pipeline::sets::{
@@ -15,7 +16,7 @@ use crate::pipeline::sets::{
 use crate::pipeline::stage::stage;
 use crate::render::visible::{Indirect, Radiance};
 use crate::scene::effects::global_pass_enabled;
-use crate::systems::bounce::{InteractionRule, trace_photon_bounces};
+use crate::systems::bounce::trace_photon_bounces;
 use crate::systems::build_maps::build_photon_map;
 use crate::systems::emit::emit_photons;
 use crate::systems::final_gather::final_gather;
