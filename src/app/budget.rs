@@ -263,7 +263,15 @@ fn calibrate(
         let (w, h) = crate::pipeline::driver::camera_size(&mut world);
         crate::pipeline::driver::set_camera_size(&mut world, (w / 8).max(8), (h / 8).max(8));
         let px = ((w / 8).max(8) * (h / 8).max(8)) as f64;
-        let world = render_scene_in(world, &s, overrides, threads)?;
+        let world = crate::pipeline::driver::render_world(
+            world,
+            None,
+            &s,
+            overrides.clone(),
+            OutputPaths::default(),
+            Progress::default(),
+            threads,
+        )?;
         Ok((world.resource::<StageTimes>().clone(), px))
     };
     let (with_gather, px_small) = run(16)?;
@@ -369,7 +377,15 @@ fn plan_path(
         spp: 4,
         ..base.clone()
     };
-    let world = render_scene_in(world, &calib, overrides, threads)?;
+    let world = crate::pipeline::driver::render_world(
+        world,
+        None,
+        &calib,
+        overrides.clone(),
+        OutputPaths::default(),
+        Progress::default(),
+        threads,
+    )?;
     let times = world.resource::<StageTimes>();
     let per_sample = render_seconds(times) / (sw * sh * 4) as f64;
     let fixed = (total_seconds(times) - render_seconds(times)).max(0.0);
@@ -393,24 +409,6 @@ fn plan_path(
         predicted_relmse: 0.0,
         settings,
     })
-}
-
-fn render_scene_in(
-    mut world: bevy_ecs::world::World,
-    s: &RenderSettings,
-    overrides: &EffectOverrides,
-    threads: Option<usize>,
-) -> Result<bevy_ecs::world::World> {
-    crate::pipeline::driver::prepare_world(
-        &mut world,
-        s.clone(),
-        OutputPaths::default(),
-        Progress::default(),
-    );
-    world.insert_resource(overrides.clone());
-    let mut schedule = crate::pipeline::schedule::render_schedule(s);
-    crate::pipeline::driver::run(&mut world, &mut schedule, threads)?;
-    Ok(world)
 }
 
 #[cfg(test)]

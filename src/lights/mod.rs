@@ -1,4 +1,6 @@
-//! TODO
+//! Lights: the punctual light component, emissive meshes and glowing volumes as emitters
+//! (sampling for shadow rays and for photons), and projection maps that aim photons at
+//! their targets.
 
 pub mod area;
 pub mod emitter;

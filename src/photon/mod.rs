@@ -1,4 +1,6 @@
-//! TODO
+//! The photon pass and its maps: structure-of-arrays photon storage and its compact
+//! encodings, emission as a function of the photon's index, Russian-roulette rules, the
+//! tracer, the balanced kd-tree, the searches and the radiance estimates read from it.
 
 pub mod deposits;
 pub mod emission;

@@ -71,9 +71,8 @@ pub fn run(world: &mut World, schedule: &mut Schedule, threads: Option<usize>) -
     }
 }
 
-/// Loads `scene` (a glTF file, or the embedded Cornell box for `None`), renders it with
-/// `settings` (all passes of a progressive render, [`render_passes`])
-/// and returns the world with every stage's resources.
+/// Loads `scene` (a glTF file, or the embedded Cornell box for `None`) and renders it
+/// ([`render_world`]).
 pub fn render_scene(
     scene: Option<&std::path::Path>,
     settings: &RenderSettings,
@@ -83,7 +82,25 @@ pub fn render_scene(
     threads: Option<usize>,
 ) -> Result<World> {
     settings.validate()?;
-    let mut world = load_scene(scene)?;
+    let world = load_scene(scene)?;
+    render_world(world, scene, settings, overrides, outputs, progress, threads)
+}
+
+/// Renders the scene in `world` (loaded from `scene`, which part files name) with
+/// `settings`: prepares each stage's parameters, then runs the render schedule, or every
+/// progressive pass ([`render_passes`]) with their sums (written as a part file for
+/// `--only`), and writes the files; returns the world with every stage's resources. What
+/// `render`, the farm's tasks, `sweep` and the budget planner's calibration all run.
+pub fn render_world(
+    mut world: World,
+    scene: Option<&std::path::Path>,
+    settings: &RenderSettings,
+    overrides: EffectOverrides,
+    outputs: OutputPaths,
+    progress: Progress,
+    threads: Option<usize>,
+) -> Result<World> {
+    settings.validate()?;
     prepare_world(&mut world, settings.clone(), outputs, progress);
     world.insert_resource(overrides);
     if let Some(p) = &settings.progressive {

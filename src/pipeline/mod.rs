@@ -1,4 +1,6 @@
-//! TODO
+//! The render as a schedule: its sets and run conditions, the stages added by plugins (one
+//! file an effect), each timed by a wrapper, the settings split into per-stage
+//! parameters, and the one render driver (load, prepare, passes, sums, write).
 
 pub mod driver;
 pub mod effects;

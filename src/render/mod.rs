@@ -1,4 +1,6 @@
-//! TODO
+//! The render pass: camera paths to visible points, the radiance columns effects fill,
+//! direct light, final gathering, the ray march through media, subsurface irradiance
+//! samples, the film and its AOV layers and files, and the path-tracing oracle.
 
 pub mod aov;
 pub mod camera_path;
