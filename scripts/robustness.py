@@ -91,7 +91,7 @@ def main():
     _, rep, _ = render(a.bin, spot_up(a.out), a.out)
     stages = dict(rep["stages"])
     print("spot up: emit global %.3f s, emit caustic %.3f s, coverage %s"
-          % (stages.get("emit_global_photons", 0), stages.get("emit_caustic_photons", 0),
+          % (stages.get("emit_photons<Global>", 0), stages.get("emit_photons<Caustic>", 0),
              rep["stats"].get("light_coverage")))
     _, rep, rss = render(a.bin, fog_albedo(0.99, a.out), a.out)
     print("fog albedo 0.99: peak RSS %.0f MB, volume map %s, keep probability %s, total %.1f s"

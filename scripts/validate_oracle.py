@@ -44,7 +44,7 @@ def validate(name, spp, out):
         subprocess.run([BIN, "render", os.path.join(REFS, "scenes", f"{name}.gltf"), "--method", "path",
                         "--spp", str(spp // 2), "--seed", str(seed), "-o", exr, "--report", rep, "--quiet"], check=True)
         halves.append(read(exr))
-        seconds.append(dict(json.load(open(rep))["stages"])["path_trace"])
+        seconds.append(dict(json.load(open(rep))["stages"])["render_path_traced"])
     a, b = halves
     m = (a + b) / 2
     ref = read(os.path.join(REFS, f"{name}.exr"))
