@@ -60,12 +60,15 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 /// The layer of a source file (relative to the root): its folder under `src/`, or
-/// `systems` / `scenes`; `None` for the crate root's own files (`lib.rs`, `main.rs`).
+/// `systems` / `scenes`; `None` for the crate root's own files (`lib.rs`, `main.rs`);
+/// `Some("")` for any other file directly in `src/`, which is in no layer.
 fn layer_of(rel: &Path) -> Option<String> {
     let parts: Vec<String> = rel.iter().map(|c| c.to_string_lossy().into_owned()).collect();
     match parts[0].as_str() {
         "systems" | "scenes" => Some(parts[0].clone()),
         "src" if parts.len() > 2 => Some(parts[1].clone()),
+        "src" if parts[1] == "lib.rs" || parts[1] == "main.rs" => None,
+        "src" => Some(String::new()),
         _ => None,
     }
 }
@@ -323,7 +326,10 @@ fn every_import_runs_down_the_declared_layers_and_none_closes_a_cycle() {
         let Some(from) = layer_of(&rel) else {
             continue; // the crate root declares every module and may name any
         };
-        if rank(&from).is_none() {
+        if from.is_empty() {
+            // Its imports still count towards cycles.
+            problems.push(format!("{}: directly in src/, in no layer folder", rel.display()));
+        } else if rank(&from).is_none() {
             problems.push(format!(
                 "{}: layer `{from}` is not in the crate docs' list",
                 rel.display()
@@ -356,7 +362,7 @@ fn every_import_runs_down_the_declared_layers_and_none_closes_a_cycle() {
                     rel.display(),
                     path.join("::")
                 )),
-                (_, None) => problems.push(format!(
+                (_, None) if !from.is_empty() => problems.push(format!(
                     "{}:{line}: `crate::{}` is in layer `{to}`, which the crate docs do not list",
                     rel.display(),
                     path.join("::")
