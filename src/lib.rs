@@ -139,9 +139,11 @@
 //! use bevy_ecs::prelude::*;
 //! use photonmap::photon::store::{Global, StoredPhotons};
 //! use photonmap::pipeline::driver::{prepare_world, run};
-//! use photonmap::pipeline::schedule::render_schedule, photonmap::pipeline::sets::RenderSet;
+//! use photonmap::pipeline::schedule::render_schedule;
+//! use photonmap::pipeline::sets::RenderSet;
 //! use photonmap::pipeline::stage::Stages;
-//! use photonmap::systems::bounce::trace_photon_bounces, photonmap::photon::roulette::MaxPower;
+//! use photonmap::photon::roulette::MaxPower;
+//! use photonmap::systems::bounce::trace_photon_bounces;
 //!
 //! /// A bounce rule that absorbs every photon at its first hit: no global map at all.
 //! fn absorb_everything(mut commands: Commands) {
@@ -172,7 +174,8 @@
 //! ```
 //! use bevy_ecs::prelude::*;
 //! use photonmap::pipeline::driver::{prepare_world, run};
-//! use photonmap::pipeline::schedule::builder, photonmap::pipeline::sets::TileSet;
+//! use photonmap::pipeline::schedule::builder;
+//! use photonmap::pipeline::sets::TileSet;
 //! use photonmap::pipeline::stage::Stages;
 //! use photonmap::systems::direct_light::direct_light;
 //! use photonmap::render::visible::{Direct, Radiance};

@@ -28,12 +28,15 @@ use crate::util::rng::Seed;
 /// and, when written, of the layers (the AOV-only columns as layers of their own). An
 /// exclusive system: it reads whichever column resources are registered.
 pub fn composite(world: &mut World) {
-    let columns = world
-        .get_resource::<RadianceColumns>()
-        .cloned()
-        .unwrap_or_default();
-    let extra_names = columns.aov_names();
-    let n_extra = extra_names.len();
+    let columns = world.resource::<RadianceColumns>().clone();
+    // The AOV-only columns, when layers are written: `Aovs::extra` holds them in this order.
+    let n_extra = match world.get_resource::<Aovs>() {
+        Some(a) => {
+            debug_assert!(a.extra.iter().map(|e| e.0.as_str()).eq(columns.aov_names()));
+            a.extra.len()
+        }
+        None => 0,
+    };
     // ---- Read: every sample's value by class, the AOV-only columns beside ----
     let w: &World = world;
     let (tile, p) = (w.resource::<CameraTile>(), w.resource::<VisiblePoints>());
@@ -59,6 +62,8 @@ pub fn composite(world: &mut World) {
         let v = &mut samples[p.sample[i] as usize];
         v.albedo += p.wavelength[i].weigh(p.weight[i], p.material[i].albedo(p.wo[i].dot(p.ns[i])));
     }
+    // Columns in registration order: a class's additions keep the order they always had
+    // (the media column before the segments' in-scattered light).
     let mut k = 0;
     for entry in &columns.entries {
         let values = entry.values(w);
@@ -78,12 +83,13 @@ pub fn composite(world: &mut World) {
                     samples[sample[i] as usize].light[class as usize] += at(i);
                 }
             }
-            ColumnRole::Aov => {
+            ColumnRole::Aov if k < n_extra => {
                 for i in 0..rows {
                     extra[sample[i] as usize * n_extra + k] += at(i);
                 }
                 k += 1;
             }
+            ColumnRole::Aov => {}
         }
     }
     let spp = tile.spp.max(1) as usize;

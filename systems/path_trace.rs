@@ -1,4 +1,4 @@
-//! Stage `Gather` of `--method path`: the path-tracing oracle ([`crate::render::path`]) renders the
+//! Stage `Render` of `--method path`: the path-tracing oracle ([`crate::render::path`]) renders the
 //! film directly, with no photon pass. `spp` stratified camera samples a pixel (box filter,
 //! the same stratification as the photon mapper's camera); the pixel's value is their mean,
 //! split by path class into the [`Aovs`] layers with its variance (the sample variance

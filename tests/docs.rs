@@ -31,7 +31,11 @@ fn anchors(path: &Path) -> HashSet<String> {
             .map(|c| if c == ' ' { '-' } else { c })
             .collect();
         let n = seen.entry(slug.clone()).or_insert(0);
-        out.insert(if *n == 0 { slug.clone() } else { format!("{slug}-{n}") });
+        out.insert(if *n == 0 {
+            slug.clone()
+        } else {
+            format!("{slug}-{n}")
+        });
         *n += 1;
     }
     out
@@ -67,7 +71,11 @@ fn link_targets(text: &str) -> Vec<String> {
 fn the_readme_is_short_and_every_relative_link_resolves() {
     let r = root();
     let readme = std::fs::read_to_string(r.join("README.md")).expect("README.md");
-    assert!(readme.lines().count() <= 250, "README.md has {} lines", readme.lines().count());
+    assert!(
+        readme.lines().count() <= 250,
+        "README.md has {} lines",
+        readme.lines().count()
+    );
     let mut pages = vec![r.join("README.md")];
     for e in std::fs::read_dir(r.join("docs")).expect("docs/") {
         let p = e.expect("an entry").path();
@@ -100,5 +108,10 @@ fn the_readme_is_short_and_every_relative_link_resolves() {
         }
     }
     assert!(checked > 50, "only {checked} links found: the reader is broken");
-    assert!(broken.is_empty(), "{} broken links:\n{}", broken.len(), broken.join("\n"));
+    assert!(
+        broken.is_empty(),
+        "{} broken links:\n{}",
+        broken.len(),
+        broken.join("\n")
+    );
 }

@@ -250,7 +250,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         let row = SweepRow {
             param,
             stages: {
-                // Every stage, and the render stage's systems summed as `render_stage`.
+                // Every stage, and the render stage (set `Render`) as `render_stage`.
                 let times = world.resource::<StageTimes>();
                 let render = (
                     "render_stage".to_string(),
@@ -440,7 +440,8 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
         "param,method,photons,caustic_photons,k,k_caustic,gather_rays,spp,max_radius,precompute_every,passes",
     );
     for n in &stage_names {
-        out.push_str(&format!(",{n}_s"));
+        // A stage's name may hold ", " (`trace_photon_bounces<Global, MaxPower>`).
+        out.push_str(&format!(",{}_s", n.replace(", ", ";")));
     }
     out.push_str(",total_s,relmse,rmse,lum_ratio\n");
     for r in rows {

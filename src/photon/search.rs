@@ -5,7 +5,7 @@
 
 use serde::Serialize;
 
-use crate::photon::estimate::{Estimate, Filter};
+use crate::photon::estimate::Estimate;
 
 /// How an estimate finds its photons: the k nearest within a maximum radius, or every
 /// photon within a fixed radius (a kernel estimate, as progressive passes need).
@@ -66,7 +66,7 @@ impl Searches {
 }
 
 /// The radiance estimates' parameters: how many photons each counts, how far it looks,
-/// which photons it counts and the caustic filter. A resource, read when the searches are
+/// which photons it counts (the caustic filter is a type, [`crate::photon::estimate::CausticFilter`]). A resource, read when the searches are
 /// planned ([`Searches::from_params`]) and by each estimate.
 #[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
 pub struct EstimateParams {
@@ -79,8 +79,6 @@ pub struct EstimateParams {
     /// Maximum search radius, as a fraction of the scene's bounding sphere radius.
     /// Default 0.1.
     pub max_radius: f32,
-    /// Filter of the caustic map's estimate. Default cone.
-    pub filter: Filter,
     /// Photons the caustic estimate counts. Default sphere.
     pub caustic_estimate: Estimate,
     /// Photons the global estimate counts (final gathering, precomputed irradiance).

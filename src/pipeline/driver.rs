@@ -81,7 +81,6 @@ pub fn render_scene(
     progress: Progress,
     threads: Option<usize>,
 ) -> Result<World> {
-    settings.validate()?;
     let world = load_scene(scene)?;
     render_world(world, scene, settings, overrides, outputs, progress, threads)
 }

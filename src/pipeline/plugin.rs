@@ -89,8 +89,9 @@ impl RenderBuilder {
         self
     }
 
-    /// The render schedule: the tile schedule runs per camera tile in `Render` (a timed
-    /// stage, `render_tiles`), unless a plugin put its own system in `Render` (the oracle).
+    /// The render schedule: when columns are registered (a photon-mapped render), the tile
+    /// schedule runs per camera tile in `Render` (a timed stage, `render_tiles`); without
+    /// any (the oracle, which renders in `Render` itself) it is left out.
     pub fn finish(self) -> Schedule {
         let Self {
             mut schedule,
@@ -106,9 +107,8 @@ impl RenderBuilder {
     /// [`Self::finish`] with only the sets from `first` to `last` running (the others
     /// disabled by a run condition).
     pub fn finish_sets(self, first: RenderSet, last: RenderSet) -> Schedule {
-        use RenderSet::*;
         let mut s = self.finish();
-        for set in [BuildScene, Emit, Bounce, BuildMaps, Render, Write] {
+        for set in RenderSet::ALL {
             if (set as u8) < first as u8 || (set as u8) > last as u8 {
                 s.configure_sets(set.run_if(|| false));
             }

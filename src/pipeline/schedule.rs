@@ -50,8 +50,12 @@ pub fn builder(settings: &RenderSettings) -> RenderBuilder {
 /// [`render_schedule`] with the photon bounce's Russian-roulette rule `R` and the caustic
 /// estimate's filter `F` given as types: a user's rule or filter goes in here, with its
 /// value inserted as `CausticFilter(f)` (see `examples/custom_filter.rs`). The command line
-/// maps to the same call; `settings.interaction` and `settings.filter` are not read.
-pub fn render_schedule_with<R: InteractionRule, F: PhotonFilter>(_settings: &RenderSettings) -> Schedule {
+/// maps to the same call; `settings.interaction` and `settings.filter` are not read (the
+/// oracle, `--method path`, takes neither).
+pub fn render_schedule_with<R: InteractionRule, F: PhotonFilter>(settings: &RenderSettings) -> Schedule {
+    if settings.method == Method::Path {
+        return builder(settings).finish();
+    }
     RenderBuilder::standard::<R, F>().finish()
 }
 
@@ -69,9 +73,5 @@ pub fn render_seconds(times: &StageTimes) -> f64 {
 /// Seconds of every stage of the render sets (the render stage's own systems are inside
 /// `Render`'s time, not added again).
 pub fn total_seconds(times: &StageTimes) -> f64 {
-    use RenderSet::*;
-    [BuildScene, Emit, Bounce, BuildMaps, Render, Write]
-        .into_iter()
-        .map(|s| times.in_set(s))
-        .sum()
+    RenderSet::ALL.into_iter().map(|s| times.in_set(s)).sum()
 }

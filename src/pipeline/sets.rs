@@ -40,6 +40,18 @@ pub enum RenderSet {
     Write,
 }
 
+impl RenderSet {
+    /// Every set, in run order.
+    pub const ALL: [RenderSet; 6] = [
+        RenderSet::BuildScene,
+        RenderSet::Emit,
+        RenderSet::Bounce,
+        RenderSet::BuildMaps,
+        RenderSet::Render,
+        RenderSet::Write,
+    ];
+}
+
 /// The render stage's sets, run in this order for each
 /// [`CameraTile`](crate::render::visible::CameraTile).
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -70,12 +82,11 @@ pub fn map_emitted<M: PhotonPass>(rays: Option<Res<PhotonRays<M>>>) -> bool {
 /// holding no single-wavelength photon (a cached irradiance could not apply the gather
 /// hit's reflectance at each photon's wavelength, nor keep negative channels).
 pub fn precomputed_irradiance_enabled(
-    gather: Res<GatherParams>,
+    gather: Option<Res<GatherParams>>,
     map: Option<Res<PhotonMap<Global>>>,
     effects: Option<Res<Effects>>,
 ) -> bool {
-    gather.irradiance_stride > 0
-        && gather.gather_rays > 0
+    gather.is_some_and(|g| g.irradiance_stride > 0 && g.gather_rays > 0)
         && map.is_some_and(|m| !m.is_empty() && !m.has_spectral())
         && effects.is_some_and(|e| e.indirect_diffuse.on)
 }

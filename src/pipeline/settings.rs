@@ -233,7 +233,6 @@ impl RenderSettings {
             k_caustic: self.k_caustic,
             k_volume: self.k_volume,
             max_radius: self.max_radius,
-            filter: self.filter,
             caustic_estimate: self.caustic_estimate,
             global_estimate: self.global_estimate,
         }

@@ -24,12 +24,15 @@ use bevy_ecs::world::{DeferredWorld, unsafe_world_cell::UnsafeWorldCell};
 use crate::util::report::{StageKey, StageTimes};
 
 /// A system that measures each of its runs and adds the time to [`StageTimes`] when its
-/// deferred buffers are applied (right after it runs, at the schedule's next sync point).
+/// deferred buffers are applied (at the schedule's next sync point after the run, or its
+/// end). Every stage is flagged deferred for that, so the executor puts a sync point after
+/// each: a stage's commands apply before the next stage runs.
 pub struct Timed<S: System<In = (), Out = ()>> {
     inner: S,
     set: InternedSystemSet,
     name: String,
-    pending: Duration,
+    /// Time of the runs not yet recorded; `None` when it has not run since.
+    pending: Option<Duration>,
 }
 
 impl<S: System<In = (), Out = ()>> Timed<S> {
@@ -39,7 +42,7 @@ impl<S: System<In = (), Out = ()>> Timed<S> {
             inner: system,
             set: set.intern(),
             name,
-            pending: Duration::ZERO,
+            pending: None,
         }
     }
 
@@ -49,11 +52,6 @@ impl<S: System<In = (), Out = ()>> Timed<S> {
             system: self.inner.system_type(),
             set: self.set,
         }
-    }
-
-    /// The name the report shows.
-    fn display_name(&self) -> String {
-        self.name.clone()
     }
 }
 
@@ -83,24 +81,30 @@ impl<S: System<In = (), Out = ()>> System for Timed<S> {
         // SAFETY: the caller upholds `run_unsafe`'s contract for this system's access, which
         // is exactly the inner system's (`initialize` returns it unchanged).
         let out = unsafe { self.inner.run_unsafe(input, world) };
-        self.pending += start.elapsed();
+        // A run skipped for its parameters did not run: it is not a stage's time.
+        if out.is_ok() {
+            *self.pending.get_or_insert(Duration::ZERO) += start.elapsed();
+        }
         out
     }
 
     fn apply_deferred(&mut self, world: &mut World) {
         self.inner.apply_deferred(world);
-        let elapsed = std::mem::take(&mut self.pending);
-        let (key, name) = (self.key(), self.display_name());
-        world
-            .get_resource_or_init::<StageTimes>()
-            .record(key, &name, elapsed);
+        if let Some(elapsed) = self.pending.take() {
+            let key = self.key();
+            world
+                .get_resource_or_init::<StageTimes>()
+                .record(key, &self.name, elapsed);
+        }
     }
 
     fn queue_deferred(&mut self, mut world: DeferredWorld) {
         self.inner.queue_deferred(world.reborrow());
-        let elapsed = std::mem::take(&mut self.pending);
-        if let Some(mut times) = world.get_resource_mut::<StageTimes>() {
-            times.record(self.key(), &self.display_name(), elapsed);
+        if let Some(elapsed) = self.pending.take() {
+            let key = self.key();
+            if let Some(mut times) = world.get_resource_mut::<StageTimes>() {
+                times.record(key, &self.name, elapsed);
+            }
         }
     }
 

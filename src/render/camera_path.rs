@@ -41,7 +41,7 @@ pub struct CameraPaths<'a> {
     pub start: MediumStack,
     /// Paths take one wavelength at dispersive interfaces (the dispersion effect).
     pub spectral: bool,
-    /// Every path takes one wavelength at the lens (`RenderSettings::spectral_everywhere`).
+    /// Every path takes one wavelength at the lens ([`crate::util::spectral::SpectralParams::everywhere`]).
     pub everywhere: bool,
     /// Shift of the van der Corput sequence over sample keys that picks the wavelengths.
     pub lambda_shift: f32,

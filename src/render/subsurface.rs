@@ -3,7 +3,7 @@
 //!
 //! 1. **Which volumes.** A scattering volume behind a smooth dielectric boundary is rendered
 //!    by the dipole when its mean chord 4V/S spans at least
-//!    [`crate::pipeline::settings::RenderSettings::dipole_thickness`] reduced mean free paths and its
+//!    [`crate::scene::translucency::TranslucencyParams::dipole_thickness`] reduced mean free paths and its
 //!    reduced albedo is at least [`crate::media::dipole::MIN_REDUCED_ALBEDO`] (marble: a 1 cm chord
 //!    is 22 reduced mean free paths, α' 0.998 or more); photon tracing inside otherwise
 //!    ([`crate::scene::translucency::Translucency`], in the report).
@@ -50,7 +50,7 @@ pub const MAX_POINTS: usize = 200_000;
 /// Deposits in a point's estimate of the irradiance they carry.
 pub const DEPOSIT_K: usize = 16;
 
-/// Shadow rays per area light at each point, times `RenderSettings::shadow_rays`: a point's
+/// Shadow rays per area light at each point, times [`crate::render::camera_path::CameraParams::shadow_rays`]: a point's
 /// irradiance is read by the ~10 points within s and by every camera path near it, so a
 /// one-sample estimate of a large emitter (heavy-tailed: most samples see its far parts)
 /// would leave blotches the dipole does not blur away.

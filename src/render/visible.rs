@@ -3,7 +3,7 @@
 //! [`VisiblePoints`] (structure of arrays, one row a visible point, plus the camera
 //! samples and the medium segments the paths crossed), each shading system writes its own
 //! [`Radiance`] column, and `composite` sums them into the film. A tile holds about
-//! `RenderSettings::tile_samples` camera samples, so memory does not grow with the image
+//! [`crate::render::camera_path::CameraParams::tile_samples`] camera samples, so memory does not grow with the image
 //! (a 4K frame at 64 spp held at once would need about 40 GB).
 
 use std::marker::PhantomData;

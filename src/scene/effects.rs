@@ -135,7 +135,7 @@ pub fn media_enabled(effects: Option<Res<Effects>>) -> bool {
 }
 
 /// Whether paths take one wavelength at dispersive interfaces (or everywhere, with
-/// `RenderSettings::spectral_everywhere`): the dispersion effect is on.
+/// `SpectralParams::everywhere`): the dispersion effect is on.
 pub fn spectral_enabled(effects: Option<&Effects>) -> bool {
     effects.is_some_and(|e| e.dispersion.on)
 }

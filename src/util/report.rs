@@ -53,18 +53,6 @@ impl StageTimes {
             .sum()
     }
 
-    /// Seconds of the stages whose system has type `system` (in any set), if one ran.
-    pub fn of_system(&self, system: TypeId) -> Option<f64> {
-        let mut ran = self
-            .keys
-            .iter()
-            .zip(&self.stages)
-            .filter(|(k, _)| k.system == system)
-            .peekable();
-        ran.peek()?;
-        Some(ran.map(|(_, (_, t))| t).sum())
-    }
-
     /// Seconds of the entry named `name`, if one ran (for tests and tools that read names).
     pub fn named(&self, name: &str) -> Option<f64> {
         self.stages.iter().find(|(n, _)| n == name).map(|(_, t)| *t)

@@ -4,7 +4,7 @@
 //!
 //! Paths are RGB (every channel transported at once) until they cross a dispersive
 //! interface, where they take one wavelength λ (nm) and go on carrying a scalar at λ
-//! ([`Wavelength`]); with `RenderSettings::spectral_everywhere` every photon and camera
+//! ([`Wavelength`]); with [`SpectralParams::everywhere`] every photon and camera
 //! path takes one at its start. A single wavelength is turned into film RGB only where its
 //! value is added to an estimate or a pixel ([`film_rgb`]): single wavelengths map to
 //! negative Rec.709 channels, which no stored RGB encoding keeps.
