@@ -42,7 +42,8 @@ def validate(name, spp, out):
         exr = os.path.join(out, f"{name}.path.seed{seed}.exr")
         rep = os.path.join(out, f"{name}.path.seed{seed}.json")
         subprocess.run([BIN, "render", os.path.join(REFS, "scenes", f"{name}.gltf"), "--method", "path",
-                        "--spp", str(spp // 2), "--seed", str(seed), "-o", exr, "--report", rep, "--quiet"], check=True)
+                        # The references were rendered at depth 64 (../shared/refs/README.md).
+                        "--max-depth", "64", "--spp", str(spp // 2), "--seed", str(seed), "-o", exr, "--report", rep, "--quiet"], check=True)
         halves.append(read(exr))
         seconds.append(dict(json.load(open(rep))["stages"])["render_path_traced"])
     a, b = halves

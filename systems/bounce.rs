@@ -178,6 +178,10 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
         / n;
     stats.photon_power.push((M::NAME.to_string(), mean, var));
     stats.photon_segments.push((M::NAME.to_string(), segments));
+    stats.capped_photon_paths.push((
+        M::NAME.to_string(),
+        ctx.capped.load(std::sync::atomic::Ordering::Relaxed),
+    ));
     if ctx.medium.is_some() || geom.volumes.scatters() {
         stats
             .stored

@@ -48,6 +48,7 @@ pub fn march_media(
     cam: Res<CameraParams>,
     mut in_scattered: ResMut<InScattered>,
     mut on_surfaces: ResMut<Radiance<Media>>,
+    mut stats: ResMut<crate::util::report::RenderStats>,
 ) {
     in_scattered.values.clear();
     on_surfaces.values.clear();
@@ -72,7 +73,16 @@ pub fn march_media(
             })
             .collect_into_vec(&mut in_scattered.values);
     }
-    if let (None, Some(map)) = (show, global.as_deref().filter(|m| !m.is_empty())) {
+    // The light the medium scattered onto visible points is read from the global map's
+    // `MEDIUM_LAST` photons: with none of them, the estimate is zero and not searched.
+    let map = global.as_deref().filter(|m| !m.is_empty());
+    let medium_last = map.is_some_and(|m| m.has_photon_with(flags::surface::MEDIUM_LAST));
+    if show.is_none() && map.is_some() {
+        let n = p.len() as u64;
+        let (run, skipped) = if medium_last { (n, 0) } else { (0, n) };
+        stats.count_searches("medium_last_irradiance", run, skipped);
+    }
+    if let (None, Some(map), true) = (show, map, medium_last) {
         let g = searches.global;
         (0..p.len())
             .into_par_iter()

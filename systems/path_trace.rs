@@ -104,6 +104,7 @@ pub fn render_path_traced(
         .collect();
     bar.finish_and_clear();
     stats.non_finite_samples += non_finite.into_inner();
+    stats.capped_camera_paths += tracer.capped();
     if let Some((index, s, l)) = first_invalid.into_inner().expect("no panics while held") {
         let (x, y) = (index % w as u64, index / w as u64);
         stats.note_invalid(Some(InvalidValue {

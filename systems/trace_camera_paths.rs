@@ -36,6 +36,7 @@ pub fn trace_camera_paths(
     spectral: Res<SpectralParams>,
     mut points: ResMut<VisiblePoints>,
     subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
+    mut stats: ResMut<crate::util::report::RenderStats>,
 ) {
     points.clear();
     let Some(camera) = cameras.iter().next() else {
@@ -57,6 +58,7 @@ pub fn trace_camera_paths(
         wavelengths: spectral.wavelengths,
         subsurface: subsurface.as_deref(),
         sequence: tile.sequence,
+        capped: Default::default(),
     };
     let spp = tile.spp;
     let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))
@@ -86,4 +88,5 @@ pub fn trace_camera_paths(
     for mut c in chunks {
         points.append(&mut c);
     }
+    stats.capped_camera_paths += paths.capped.into_inner();
 }

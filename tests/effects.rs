@@ -376,3 +376,46 @@ fn unrendered_gltf_features_are_noted() {
         assert_eq!(world.resource::<SceneNotes>().0, Vec::<String>::new(), "{name}");
     }
 }
+
+/// The medium's light on visible points is read from the global map's `MEDIUM_LAST`
+/// photons: in an absorbing medium no photon scatters, so none is flagged and the search
+/// is skipped at every visible point (the counters say so), while a scattering fog runs it
+/// at every one.
+#[test]
+fn an_estimate_whose_class_has_no_photon_is_skipped_and_counted() {
+    let searches = |sigma_s: f32| {
+        let mut world = diffuse_box();
+        world.insert_resource(photonmap::media::medium::Medium {
+            sigma_a: photonmap::Spectrum::splat(0.2),
+            sigma_s: photonmap::Spectrum::splat(sigma_s),
+            g: 0.0,
+        });
+        common::render(&mut world, quick());
+        assert!(world.resource::<Effects>().media.on);
+        let stats = world.resource::<photonmap::util::report::RenderStats>();
+        // One camera tile: the world still holds all its visible points.
+        let points = world
+            .resource::<photonmap::render::visible::VisiblePoints>()
+            .len();
+        assert!(points > 200);
+        let (_, run, skipped) = stats
+            .searches
+            .iter()
+            .find(|s| s.0 == "medium_last_irradiance")
+            .cloned()
+            .expect("counted");
+        (run, skipped, points)
+    };
+    let (run, skipped, points) = searches(0.0);
+    assert_eq!(
+        (run, skipped),
+        (0, points as u64),
+        "absorbing only: every search skipped"
+    );
+    let (run, skipped, points) = searches(0.3);
+    assert_eq!(
+        (run, skipped),
+        (points as u64, 0),
+        "a scattering fog: every search run"
+    );
+}

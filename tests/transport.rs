@@ -474,6 +474,10 @@ fn textured_light() -> World {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (14 s in release): cargo test --release --features full-tests"
+)]
 fn textured_emitter() {
     // The indirect layer as in `glossy_plastic_floor` (the same wall base: −0.12% of the
     // image); emission, direct and caustic layers within 1.3σ. Twelve seeds: with four,
@@ -590,6 +594,10 @@ fn glass_in_fog() -> World {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (26 s in release): cargo test --release --features full-tests"
+)]
 fn fog_focused_by_glass() {
     // Eight seeds: the tolerance is 0.4% of the image. Before single scattering took
     // equi-angular points it was 1-1.7% (march points next to the lamp in the ceiling
@@ -610,7 +618,10 @@ fn fog_of_albedo(a: f32) -> World {
 }
 
 #[test]
-#[ignore = "slow for CI (41 s in release, minutes in the dev profile); passes since equi-angular single scattering: +0.17% at 1.1σ, 3σ = 0.48% of the mean"]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (24 s; +0.17% at 1.1σ, 3σ = 0.48% of the mean in release): cargo test --release --features full-tests"
+)]
 fn medium_scattering_at_albedo_0_3() {
     compare_seeds(
         "medium, albedo 0.3",
@@ -623,7 +634,10 @@ fn medium_scattering_at_albedo_0_3() {
 }
 
 #[test]
-#[ignore = "slow for CI (about a minute in release) and at the edge: +0.36% of the mean at 3.0σ (3σ = 0.36%) since equi-angular single scattering sharpened it"]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (30 s; at the edge, +0.36% of the mean at 3.0σ (3σ = 0.36%) in release): cargo test --release --features full-tests"
+)]
 fn medium_scattering_at_albedo_0_7() {
     compare_seeds(
         "medium, albedo 0.7",
@@ -636,7 +650,7 @@ fn medium_scattering_at_albedo_0_7() {
 }
 
 #[test]
-#[ignore = "fails, now that equi-angular single scattering made it sharp: photon mapping +0.90% over the oracle at 3.8σ (3σ = 0.71%), a multiple-scattering bias not yet explained"]
+#[ignore = "fails (issue 36): photon mapping +0.86% over the unbounded oracle at 4.2σ (tolerance 0.62%), a multiple-scattering bias not yet explained; 45 s in release"]
 fn medium_scattering_at_albedo_0_95() {
     compare_seeds(
         "medium, albedo 0.95",
@@ -664,6 +678,10 @@ fn floor_under_water() -> World {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (11 s in release): cargo test --release --features full-tests"
+)]
 fn refraction_across_one_interface() {
     compare("refraction", floor_under_water, pm(100_000, 400_000, 64), 4096);
 }

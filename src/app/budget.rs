@@ -357,10 +357,16 @@ pub fn plan_progressive(
     })
 }
 
+/// Oracle passes a budget is split into, about: small passes, so the last one ends near
+/// the budget (the passes stop within half a pass of it).
+pub const PATH_PASSES: f64 = 64.0;
+
 /// The plan for `--method path`: the oracle's only cost is its samples, so one calibration
-/// render at 1/8 resolution (4 spp) gives seconds per sample and the budget buys as many
-/// samples a pixel as fit (its relMSE falls as 1/spp; no error model is fitted, the
-/// prediction is left at 0).
+/// render at 1/8 resolution (4 spp) sizes a pass of about 1/[`PATH_PASSES`] of the budget
+/// left (at least 1 spp), and progressive passes of that many samples, each with its own
+/// seed, run until the budget is spent: the clock, not the calibration's prediction,
+/// decides when the render ends. Their mean is the image (relMSE falls as 1/spp; no error
+/// model is fitted, the prediction is left at 0).
 fn plan_path(
     scene: Option<&Path>,
     base: &RenderSettings,
@@ -375,6 +381,7 @@ fn plan_path(
     crate::pipeline::driver::set_camera_size(&mut world, sw, sh);
     let calib = RenderSettings {
         spp: 4,
+        progressive: None,
         ..base.clone()
     };
     let world = crate::pipeline::driver::render_world(
@@ -391,19 +398,30 @@ fn plan_path(
     let fixed = (total_seconds(times) - render_seconds(times)).max(0.0);
     let calibration_seconds = start.elapsed().as_secs_f64();
     let pixels = (w * h) as f64;
-    let left = (budget - calibration_seconds - fixed).max(0.0);
-    let spp = ((left / (per_sample * pixels).max(1e-12)).floor() as u32).clamp(1, 1 << 20);
+    // The passes' clock starts before the scene is built: that is inside the budget left.
+    let left = (budget - calibration_seconds).max(0.0);
+    let pass = left / PATH_PASSES;
+    let spp = ((pass / (per_sample * pixels).max(1e-12)).floor() as u32).clamp(1, 1 << 16);
     let cost = CostModel {
         per_photon: 0.0,
         per_sample,
         per_gather_ray: 0.0,
         fixed,
     };
-    let settings = RenderSettings { spp, ..base.clone() };
+    let settings = RenderSettings {
+        spp,
+        progressive: Some(crate::progressive::schedule::Progressive {
+            passes: crate::progressive::schedule::UNBOUNDED_PASSES,
+            time_budget: Some(left),
+            ..base.progressive.clone().unwrap_or_default()
+        }),
+        ..base.clone()
+    };
     Ok(BudgetPlan {
         budget_seconds: budget,
         calibration_seconds,
-        predicted_seconds: fixed + per_sample * pixels * spp as f64,
+        // The passes stop when the budget is spent (within half a pass).
+        predicted_seconds: calibration_seconds + left,
         cost,
         error_model: ErrorModel::NONE,
         predicted_relmse: 0.0,

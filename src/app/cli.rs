@@ -222,6 +222,11 @@ pub struct RenderArgs {
     /// Shadow rays per area light per shading point.
     #[arg(long, default_value_t = RenderSettings::default().shadow_rays)]
     pub shadow_rays: u32,
+    /// Longest path: camera paths' specular bounces for photon mapping [default: 64], the
+    /// oracle's scattering vertices for `--method path` [default: unbounded, Russian
+    /// roulette alone].
+    #[arg(long, value_name = "N")]
+    pub max_depth: Option<u32>,
     /// Filter of the caustic estimate.
     #[arg(long, value_enum, default_value_t = Filter::Cone)]
     pub filter: Filter,
@@ -334,6 +339,7 @@ impl RenderArgs {
             irradiance_stride: self.precompute_every,
             spp: self.spp,
             shadow_rays: self.shadow_rays,
+            max_depth: self.max_depth,
             seed: self.seed,
             filter: self.filter,
             caustic_estimate: self.caustic_estimate,
@@ -561,9 +567,13 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         maps.push(("volume".to_string(), m.len(), m.bytes()));
     }
     let mean = film.mean();
+    // Samples a pixel per second of the oracle's render stage (every pass's samples).
+    let passes = world
+        .get_resource::<crate::progressive::schedule::ProgressiveReport>()
+        .map_or(1, |r| r.passes.len().max(1));
     let spp_per_second = Some(crate::pipeline::schedule::render_seconds(times))
         .filter(|t| settings.method == Method::Path && *t > 0.0)
-        .map(|t| settings.spp as f64 / t);
+        .map(|t| (settings.spp as usize * passes) as f64 / t);
     let non_finite_samples = world.resource::<RenderStats>().non_finite_samples;
     let report = Report {
         scene: args
@@ -609,7 +619,8 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         if let Some(rate) = report.spp_per_second {
             eprintln!(
                 "{:>24} {rate:.2} spp/s ({} spp)",
-                "path tracing", report.settings.spp
+                "path tracing",
+                report.settings.spp as usize * passes
             );
         }
         for n in &report.scene_notes {

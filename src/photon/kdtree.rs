@@ -76,6 +76,9 @@ pub struct PhotonMap<M: MapLayout> {
     incident: bool,
     /// Some photon carries one wavelength ([`crate::photon::store::flags::SPECTRAL`]).
     spectral: bool,
+    /// Every flag bit some photon has (the union): an estimate of a class no photon has is
+    /// skipped, not searched.
+    any_flags: u8,
     /// Each non-empty leaf's box.
     leaves: Vec<LeafBox>,
     /// Internal nodes, heap order.
@@ -93,6 +96,7 @@ impl<M: MapLayout> Default for PhotonMap<M> {
             flags: Vec::new(),
             incident: false,
             spectral: false,
+            any_flags: 0,
             leaves: Vec::new(),
             nodes: Vec::new(),
             _kind: PhantomData,
@@ -292,6 +296,7 @@ impl<M: MapLayout> PhotonMap<M> {
                 .par_iter()
                 .any(|f| f & crate::photon::store::flags::surface::INCIDENT != 0);
         map.spectral = spectral;
+        map.any_flags = map.flags.par_iter().copied().reduce(|| 0, |a, b| a | b);
         map
     }
 
@@ -300,6 +305,12 @@ impl<M: MapLayout> PhotonMap<M> {
     /// be cached for later multiplication.
     pub fn has_spectral(&self) -> bool {
         self.spectral
+    }
+
+    /// True when some photon has every bit of `flags` set (the class an estimate counts,
+    /// e.g. [`crate::photon::store::flags::surface::MEDIUM_LAST`]).
+    pub fn has_photon_with(&self, flags: u8) -> bool {
+        self.any_flags & flags == flags
     }
 
     /// True when some photon's direction column holds its incident direction (photons on

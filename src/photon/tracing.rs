@@ -70,6 +70,8 @@ pub struct PathContext<'a> {
     /// The medium outside closed objects, if it can interact at all (σ_t > 0).
     pub medium: Option<&'a Medium>,
     max_depth: u32,
+    /// Paths the segment guard ended.
+    pub capped: std::sync::atomic::AtomicU64,
     /// The caustic pass stores L S+ M volume photons, so the global pass must not.
     volume_caustics_elsewhere: bool,
     /// Seed and stream domain of the pass's random numbers.
@@ -119,6 +121,7 @@ impl<'a> PathContext<'a> {
             emission,
             medium: crate::scene::effects::active_medium(medium, effects),
             max_depth: params.tracing.max_photon_segments,
+            capped: std::sync::atomic::AtomicU64::new(0),
             volume_caustics_elsewhere: params.emission.caustic_photons > 0
                 && effects.is_some_and(|e| e.caustics.on),
             seed: params.seed,
@@ -544,5 +547,6 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             }
         }
     }
+    ctx.capped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     ctx.max_depth as u64
 }

@@ -8,12 +8,12 @@ use crate::progressive::sums::{LAYER_CHANNELS, PassSums};
 use crate::util::error::{Error, Result};
 
 /// Format tag of a part file.
-const PART_FORMAT: &str = "photonmap-pass-sums/3";
+const PART_FORMAT: &str = "photonmap-pass-sums/4";
 
 /// What a part file says about itself (its first line, JSON).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PartHeader {
-    /// The format tag, `photonmap-pass-sums/3`.
+    /// The format tag, `photonmap-pass-sums/4` (4: `max_depth` became optional).
     pub format: String,
     /// The scene file, as given (or "embedded:cornell-box").
     pub scene: String,

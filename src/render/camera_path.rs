@@ -51,6 +51,8 @@ pub struct CameraPaths<'a> {
     pub subsurface: Option<&'a crate::render::subsurface::Subsurface>,
     /// Where each pixel's film positions come from (point n of its film sequence).
     pub sequence: SampleSequence,
+    /// Branches the depth cap ended.
+    pub capped: std::sync::atomic::AtomicU64,
 }
 
 /// The vertices of a camera sample still to trace, kept between samples so tracing one
@@ -142,6 +144,7 @@ impl CameraPaths<'_> {
         stack: &mut Vec<Vertex>,
     ) {
         if v.depth >= self.max_depth {
+            self.capped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             return;
         }
         let mut next_key = || {
@@ -351,7 +354,7 @@ pub struct CameraParams {
     /// Default 32 768.
     pub tile_samples: u32,
     /// Longest camera path, in specular bounces; for the oracle, in scattering vertices of
-    /// any kind. Default 64.
+    /// any kind (`u32::MAX`: unbounded).
     pub max_depth: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,

@@ -61,8 +61,10 @@ pub struct PathTracer<'a> {
     lights: &'a LightSet,
     /// The medium outside closed objects, if it scatters or absorbs at all.
     medium: Option<&'a Medium>,
-    /// Longest path, in scattering vertices (surface and medium).
+    /// Longest path, in scattering vertices (surface and medium); `u32::MAX` for none.
     max_depth: u32,
+    /// Paths the depth cap ended.
+    capped: std::sync::atomic::AtomicU64,
     /// Next-event estimation picks an emitter in proportion to its power (sum of channels).
     light_pick: Distribution1D,
     /// Emitter index of each triangle (BVH order) of an area light, [`INVALID`] elsewhere,
@@ -121,6 +123,7 @@ impl<'a> PathTracer<'a> {
             lights,
             medium: medium.filter(|m| m.sigma_t().max_element() > 0.0),
             max_depth,
+            capped: Default::default(),
             light_pick: Distribution1D::new(&weights),
             tri_emitter,
             start: MediumStack::OUTSIDE,
@@ -146,6 +149,11 @@ impl<'a> PathTracer<'a> {
     /// ([`SceneGeometry::volumes_at`] the camera).
     pub fn starting_in(self, stack: MediumStack) -> Self {
         Self { start: stack, ..self }
+    }
+
+    /// Paths [`Self::radiance`] has ended at the depth cap so far.
+    pub fn capped(&self) -> u64 {
+        self.capped.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Radiance arriving at `o` from direction −`d` (a camera ray from `o` along unit `d`),
@@ -176,7 +184,11 @@ impl<'a> PathTracer<'a> {
         // The last scattering vertex and the solid-angle pdf of the direction it sampled,
         // for MIS at emitters; `None` after the camera and after specular bounces.
         let mut prev: Option<(Vec3, f32)> = None;
-        for depth in 0..self.max_depth {
+        for depth in 0..=self.max_depth {
+            if depth == self.max_depth {
+                self.capped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                break;
+            }
             let hit = self.geom.intersect(o, d, f32::INFINITY);
             let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
             if depth == 0

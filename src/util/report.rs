@@ -87,6 +87,14 @@ pub struct RenderStats {
     /// The first invalid value met (the lowest pixel, or the lowest photon index of the
     /// first pass that met one): where, and how to reproduce it.
     pub first_invalid: Option<InvalidValue>,
+    /// Photon paths the segment guard (`max_photon_segments`) ended, by map name: 0 unless
+    /// a photon is trapped, since Russian roulette ends the rest.
+    pub capped_photon_paths: Vec<(String, u64)>,
+    /// Camera path branches (the oracle's paths) the depth cap (`max_depth`) ended.
+    pub capped_camera_paths: u64,
+    /// Radiance estimates by name: (estimate, searches run, searches skipped because the
+    /// map holds no photon of the estimate's class).
+    pub searches: Vec<(String, u64, u64)>,
 }
 
 /// Where an invalid (NaN, infinite or negative) value appeared, for the report.
@@ -105,6 +113,17 @@ pub struct InvalidValue {
 }
 
 impl RenderStats {
+    /// Adds `run` searches and `skipped` ones to estimate `estimate`'s counters.
+    pub fn count_searches(&mut self, estimate: &str, run: u64, skipped: u64) {
+        match self.searches.iter_mut().find(|e| e.0 == estimate) {
+            Some(e) => {
+                e.1 += run;
+                e.2 += skipped;
+            }
+            None => self.searches.push((estimate.to_string(), run, skipped)),
+        }
+    }
+
     /// Keeps `v` as [`Self::first_invalid`] unless one is already recorded.
     pub fn note_invalid(&mut self, v: Option<InvalidValue>) {
         if self.first_invalid.is_none() {
@@ -153,6 +172,11 @@ impl RenderStats {
             }
         }
         self.non_finite_samples += pass.non_finite_samples;
+        add(&mut self.capped_photon_paths, pass.capped_photon_paths);
+        self.capped_camera_paths += pass.capped_camera_paths;
+        for (name, run, skipped) in pass.searches {
+            self.count_searches(&name, run, skipped);
+        }
         self.note_invalid(pass.first_invalid);
     }
 }

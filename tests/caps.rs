@@ -1,0 +1,107 @@
+//! The caps that remain on path length never end a path of a shipped scene: the photon
+//! tracer's segment guard (`max_photon_segments`, Russian roulette ends the rest) and the
+//! photon mapper's camera-path depth (specular bounces), each counted in the report; the
+//! oracle has no cap by default (Russian roulette alone), so it counts none.
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use photonmap::pipeline::driver::{render_world, set_camera_size};
+use photonmap::pipeline::settings::{Method, RenderSettings};
+use photonmap::util::report::RenderStats;
+
+fn stats_of(mut world: World, method: Method) -> RenderStats {
+    set_camera_size(&mut world, 24, 24);
+    let settings = RenderSettings {
+        method,
+        global_photons: 20_000,
+        caustic_photons: 20_000,
+        spp: 1,
+        gather_rays: 2,
+        ..RenderSettings::default()
+    };
+    let world = render_world(
+        world,
+        None,
+        &settings,
+        Default::default(),
+        Default::default(),
+        Default::default(),
+        Some(2),
+    )
+    .expect("renders");
+    world.resource::<RenderStats>().clone()
+}
+
+#[test]
+fn no_shipped_scene_meets_a_path_cap() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut scenes: Vec<(String, World)> = Vec::new();
+    for e in photonmap::scenes::registry() {
+        let mut world = World::new();
+        match (e.file, e.build) {
+            (Some(f), _) => {
+                photonmap::scene::loader::load_gltf(&root.join("scenes").join(f), &mut world).expect("loads");
+            }
+            (None, Some(build)) => build(&mut world),
+            (None, None) => unreachable!("a scene has a file or a builder"),
+        }
+        scenes.push((e.name.to_string(), world));
+    }
+    if let Some(refs) = common::shared_refs() {
+        for name in ["cornell-diffuse", "cornell-spheres", "cornell-fog"] {
+            let mut world = World::new();
+            photonmap::scene::loader::load_gltf(
+                &refs.join("scenes").join(format!("{name}.gltf")),
+                &mut world,
+            )
+            .expect("loads");
+            scenes.push((name.to_string(), world));
+        }
+    }
+    assert!(scenes.len() >= 7);
+    for (name, world) in scenes {
+        let s = stats_of(world, Method::Photon);
+        assert!(
+            s.capped_photon_paths.iter().all(|(_, n)| *n == 0),
+            "{name}: photon paths capped: {:?}",
+            s.capped_photon_paths
+        );
+        assert!(
+            !s.capped_photon_paths.is_empty(),
+            "{name}: the counter is reported"
+        );
+        assert_eq!(s.capped_camera_paths, 0, "{name}: camera paths capped");
+    }
+    // A cap set low does end paths, and the report says so: the default scene's glass
+    // sphere takes more than one specular bounce.
+    let mut world = World::new();
+    photonmap::scenes::cornell_box(&mut world);
+    set_camera_size(&mut world, 24, 24);
+    let settings = RenderSettings {
+        max_depth: Some(1),
+        global_photons: 2_000,
+        caustic_photons: 2_000,
+        spp: 1,
+        gather_rays: 1,
+        max_photon_segments: 2,
+        ..RenderSettings::default()
+    };
+    let world = render_world(
+        world,
+        None,
+        &settings,
+        Default::default(),
+        Default::default(),
+        Default::default(),
+        Some(2),
+    )
+    .expect("renders");
+    let s = world.resource::<RenderStats>();
+    assert!(s.capped_camera_paths > 0);
+    assert!(
+        s.capped_photon_paths.iter().any(|(_, n)| *n > 0),
+        "{:?}",
+        s.capped_photon_paths
+    );
+}
