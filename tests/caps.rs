@@ -1,7 +1,8 @@
-//! The caps that remain on path length never end a path of a shipped scene: the photon
-//! tracer's segment guard (`max_photon_segments`, Russian roulette ends the rest) and the
-//! photon mapper's camera-path depth (specular bounces), each counted in the report; the
-//! oracle has no cap by default (Russian roulette alone), so it counts none.
+//! The one cap that remains on path length, the photon tracer's segment guard
+//! (`max_photon_segments`: a photon trapped by total internal reflection in lossless glass
+//! is never absorbed), never ends a photon of a shipped scene at its own photon counts;
+//! camera paths and the oracle's have no cap by default (Russian roulette ends them), and
+//! a cap set with `--max-depth` is counted in the report like the photons'.
 
 mod common;
 
@@ -12,12 +13,11 @@ use photonmap::util::report::RenderStats;
 
 fn stats_of(mut world: World, method: Method) -> RenderStats {
     set_camera_size(&mut world, 24, 24);
+    // The default photon counts: every photon a default render traces.
     let settings = RenderSettings {
         method,
-        global_photons: 20_000,
-        caustic_photons: 20_000,
         spp: 1,
-        gather_rays: 2,
+        gather_rays: 1,
         ..RenderSettings::default()
     };
     let world = render_world(
@@ -34,6 +34,10 @@ fn stats_of(mut world: World, method: Method) -> RenderStats {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (5 s in release, about 30 s in the dev profile): cargo test --release --features full-tests"
+)]
 fn no_shipped_scene_meets_a_path_cap() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut scenes: Vec<(String, World)> = Vec::new();
@@ -73,8 +77,8 @@ fn no_shipped_scene_meets_a_path_cap() {
         );
         assert_eq!(s.capped_camera_paths, 0, "{name}: camera paths capped");
     }
-    // A cap set low does end paths, and the report says so: the default scene's glass
-    // sphere takes more than one specular bounce.
+    // Caps set low do end paths, and the report says so: the default scene's glass sphere
+    // takes more than one specular bounce, and its photons more than two segments.
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
     set_camera_size(&mut world, 24, 24);

@@ -222,8 +222,8 @@ pub struct RenderArgs {
     /// Shadow rays per area light per shading point.
     #[arg(long, default_value_t = RenderSettings::default().shadow_rays)]
     pub shadow_rays: u32,
-    /// Longest path: camera paths' specular bounces for photon mapping [default: 64], the
-    /// oracle's scattering vertices for `--method path` [default: unbounded, Russian
+    /// Longest path: camera paths' specular bounces for photon mapping, the oracle's
+    /// scattering vertices for `--method path` [default: unbounded, ended by Russian
     /// roulette alone].
     #[arg(long, value_name = "N")]
     pub max_depth: Option<u32>,

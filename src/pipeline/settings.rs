@@ -22,11 +22,6 @@ use crate::util::error::{Error, Result};
 use crate::util::rng::Seed;
 use crate::util::spectral::SpectralParams;
 
-/// The photon mapper's camera paths follow at most this many specular bounces unless
-/// `--max-depth` says otherwise (a guard against total internal reflection forever; the
-/// report counts the paths it ends).
-pub const PHOTON_MAX_DEPTH: u32 = 64;
-
 /// All quality knobs of a render, with the defaults of `photonmap render`.
 #[derive(Resource, Clone, Debug, Serialize, PartialEq)]
 pub struct RenderSettings {
@@ -61,11 +56,11 @@ pub struct RenderSettings {
     pub tile_samples: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,
-    /// Longest path: a photon-mapped render's camera paths, in specular bounces (`None`:
-    /// [`PHOTON_MAX_DEPTH`]); the oracle's paths, in scattering vertices of any kind
-    /// (`None`: unbounded, ended by Russian roulette alone, so unbiased at any albedo, as
-    /// Mitsuba 3's `max_depth = -1`). Paths the cap ends are counted in the report.
-    /// Default `None`.
+    /// Longest path: a photon-mapped render's camera paths, in specular bounces; the
+    /// oracle's paths, in scattering vertices of any kind. `None`: unbounded, both ended by
+    /// Russian roulette alone ([`crate::render::roulette`]), so unbiased at any albedo, as
+    /// Mitsuba 3's `max_depth = -1`. Paths a cap ends are counted in the report. Default
+    /// `None`.
     pub max_depth: Option<u32>,
     /// Longest photon path, in segments: a guard against photons trapped forever (total
     /// internal reflection in a sphere); Russian roulette ends nearly all paths long before
@@ -259,11 +254,7 @@ impl RenderSettings {
         CameraParams {
             spp: self.spp,
             tile_samples: self.tile_samples,
-            max_depth: match (self.max_depth, self.method) {
-                (Some(d), _) => d,
-                (None, Method::Photon) => PHOTON_MAX_DEPTH,
-                (None, Method::Path) => u32::MAX,
-            },
+            max_depth: self.max_depth.unwrap_or(u32::MAX),
             shadow_rays: self.shadow_rays,
             show: self.show,
         }

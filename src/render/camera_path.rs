@@ -17,6 +17,7 @@ use crate::materials::bsdf::Material;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
+use crate::render::roulette::roulette;
 use crate::render::visible::VisiblePoints;
 use crate::scene::components::Camera;
 use crate::util::rng::{Domain, Rng};
@@ -145,6 +146,12 @@ impl CameraPaths<'_> {
     ) {
         if v.depth >= self.max_depth {
             self.capped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            return;
+        }
+        // Long specular chains end by Russian roulette (the oracle's rule), not by the cap;
+        // a non-finite weight goes on, to be counted where it lands.
+        let mut v = v;
+        if v.weight.is_finite() && !roulette(&mut v.weight, 1.0, v.depth, rng) {
             return;
         }
         let mut next_key = || {
@@ -354,7 +361,7 @@ pub struct CameraParams {
     /// Default 32 768.
     pub tile_samples: u32,
     /// Longest camera path, in specular bounces; for the oracle, in scattering vertices of
-    /// any kind (`u32::MAX`: unbounded).
+    /// any kind (`u32::MAX`: unbounded, ended by Russian roulette).
     pub max_depth: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,

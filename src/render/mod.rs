@@ -11,5 +11,6 @@ pub mod film;
 pub mod final_gather;
 pub mod march;
 pub mod path;
+pub mod roulette;
 pub mod subsurface;
 pub mod visible;

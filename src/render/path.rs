@@ -20,7 +20,7 @@
 //!   σ_s,k e^(−σ_t,k t) / (⅓ Σ_j σ_t,j e^(−σ_t,j t)) (absorption folded into the weight), and
 //!   past the segment end d by e^(−σ_t,k d) / (⅓ Σ_j e^(−σ_t,j d)). Glass interiors are
 //!   clear of the medium and attenuate by their Beer-Lambert absorption.
-//! * **Russian roulette** on the throughput from vertex [`RR_DEPTH`] on; `max_depth`
+//! * **Russian roulette** on the throughput from vertex [`crate::render::roulette::RR_DEPTH`] on; `max_depth`
 //!   vertices at most (64 by default, as the shared references).
 //!
 //! It shares the scene ([`SceneGeometry`]), the emitters ([`LightSet`]), the materials'
@@ -46,14 +46,11 @@ use crate::materials::optics::TransportMode;
 use crate::media::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
 use crate::media::nested::MediumStack;
 use crate::render::aov::{PathClass, SampleValue};
+use crate::render::roulette::roulette;
 use crate::util::math::Frame;
 use crate::util::rng::Rng;
 use crate::util::sampling::{Distribution1D, cosine_hemisphere};
 use crate::util::spectral::{Wavelength, WavelengthSampling};
-
-/// Vertices after which Russian roulette may end a path (pbrt-v4 and the shared
-/// references start it after a few bounces so short paths keep their full weight).
-pub const RR_DEPTH: u32 = 5;
 
 /// Everything a camera path of the oracle reads, borrowed from the world.
 pub struct PathTracer<'a> {
@@ -490,20 +487,4 @@ impl Classify {
             _ => PathClass::Volume,
         }
     }
-}
-
-/// Russian roulette after vertex `depth`: survives with probability min(max β η², 0.95)
-/// (β without the radiance scaling of refractions) and divides β by it. False when the
-/// path ends.
-#[inline]
-fn roulette(beta: &mut Spectrum, eta_scale: f32, depth: u32, rng: &mut Rng) -> bool {
-    if depth + 1 < RR_DEPTH {
-        return true;
-    }
-    let q = (beta.max_element() * eta_scale).min(0.95);
-    if q.is_nan() || q <= 0.0 || rng.uniform() >= q {
-        return false;
-    }
-    *beta /= q;
-    true
 }
