@@ -17,7 +17,7 @@ use crate::materials::bsdf::Material;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
-use crate::render::roulette::roulette;
+use crate::render::roulette::chain_roulette;
 use crate::render::visible::VisiblePoints;
 use crate::scene::components::Camera;
 use crate::util::rng::{Domain, Rng};
@@ -148,10 +148,9 @@ impl CameraPaths<'_> {
             self.capped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             return;
         }
-        // Long specular chains end by Russian roulette (the oracle's rule), not by the cap;
-        // a non-finite weight goes on, to be counted where it lands.
+        // Long specular chains end by Russian roulette, not by a cap.
         let mut v = v;
-        if v.weight.is_finite() && !roulette(&mut v.weight, 1.0, v.depth, rng) {
+        if !chain_roulette(&mut v.weight, v.depth, rng) {
             return;
         }
         let mut next_key = || {
