@@ -11,19 +11,13 @@ use photonmap::pipeline::driver::{render_world, set_camera_size};
 use photonmap::pipeline::settings::{Method, RenderSettings};
 use photonmap::util::report::RenderStats;
 
-fn stats_of(mut world: World, method: Method) -> RenderStats {
+/// The render's counters for `world` at 24x24 under `settings`.
+fn stats_of(mut world: World, settings: &RenderSettings) -> RenderStats {
     set_camera_size(&mut world, 24, 24);
-    // The default photon counts: every photon a default render traces.
-    let settings = RenderSettings {
-        method,
-        spp: 1,
-        gather_rays: 1,
-        ..RenderSettings::default()
-    };
     let world = render_world(
         world,
         None,
-        &settings,
+        settings,
         Default::default(),
         Default::default(),
         Default::default(),
@@ -65,7 +59,14 @@ fn no_shipped_scene_meets_a_path_cap() {
     }
     assert!(scenes.len() >= 7);
     for (name, world) in scenes {
-        let s = stats_of(world, Method::Photon);
+        // The default photon counts: every photon a default render traces.
+        let settings = RenderSettings {
+            method: Method::Photon,
+            spp: 1,
+            gather_rays: 1,
+            ..RenderSettings::default()
+        };
+        let s = stats_of(world, &settings);
         assert!(
             s.capped_photon_paths.iter().all(|(_, n)| *n == 0),
             "{name}: photon paths capped: {:?}",
@@ -81,7 +82,6 @@ fn no_shipped_scene_meets_a_path_cap() {
     // takes more than one specular bounce, and its photons more than two segments.
     let mut world = World::new();
     photonmap::scenes::cornell_box(&mut world);
-    set_camera_size(&mut world, 24, 24);
     let settings = RenderSettings {
         max_depth: Some(1),
         global_photons: 2_000,
@@ -91,17 +91,7 @@ fn no_shipped_scene_meets_a_path_cap() {
         max_photon_segments: 2,
         ..RenderSettings::default()
     };
-    let world = render_world(
-        world,
-        None,
-        &settings,
-        Default::default(),
-        Default::default(),
-        Default::default(),
-        Some(2),
-    )
-    .expect("renders");
-    let s = world.resource::<RenderStats>();
+    let s = &stats_of(world, &settings);
     assert!(s.capped_camera_paths > 0);
     assert!(
         s.capped_photon_paths.iter().any(|(_, n)| *n > 0),

@@ -340,21 +340,37 @@ pub fn plan_progressive(
         s.caustic_photons = shrink(s.caustic_photons);
         s.spp = ((PASS_SPP as f64 * scale).round() as u32).max(1);
     }
+    Ok(passes_until_spent(
+        s,
+        base,
+        (budget, calibration_seconds, left),
+        cost,
+    ))
+}
+
+/// The plan of progressive passes of `s` that run until `left` of the `budget` seconds is
+/// spent (`calibration` seconds went before), `base`'s other progressive knobs kept: the
+/// passes stop within half a pass of it, and nothing is predicted of the error.
+fn passes_until_spent(
+    mut s: RenderSettings,
+    base: &RenderSettings,
+    (budget, calibration_seconds, left): (f64, f64, f64),
+    cost: CostModel,
+) -> BudgetPlan {
     s.progressive = Some(crate::progressive::schedule::Progressive {
         passes: crate::progressive::schedule::UNBOUNDED_PASSES,
         time_budget: Some(left),
         ..base.progressive.clone().unwrap_or_default()
     });
-    Ok(BudgetPlan {
+    BudgetPlan {
         budget_seconds: budget,
         calibration_seconds,
-        // The passes stop when the budget is spent (within half a pass).
         predicted_seconds: calibration_seconds + left,
         cost,
         error_model: ErrorModel::NONE,
         predicted_relmse: 0.0,
         settings: s,
-    })
+    }
 }
 
 /// Oracle passes a budget is split into, about: small passes, so the last one ends near
@@ -408,25 +424,13 @@ fn plan_path(
         per_gather_ray: 0.0,
         fixed,
     };
-    let settings = RenderSettings {
-        spp,
-        progressive: Some(crate::progressive::schedule::Progressive {
-            passes: crate::progressive::schedule::UNBOUNDED_PASSES,
-            time_budget: Some(left),
-            ..base.progressive.clone().unwrap_or_default()
-        }),
-        ..base.clone()
-    };
-    Ok(BudgetPlan {
-        budget_seconds: budget,
-        calibration_seconds,
-        // The passes stop when the budget is spent (within half a pass).
-        predicted_seconds: calibration_seconds + left,
+    let s = RenderSettings { spp, ..base.clone() };
+    Ok(passes_until_spent(
+        s,
+        base,
+        (budget, calibration_seconds, left),
         cost,
-        error_model: ErrorModel::NONE,
-        predicted_relmse: 0.0,
-        settings,
-    })
+    ))
 }
 
 #[cfg(test)]
