@@ -30,20 +30,19 @@ const SIGMA_T: f32 = 10.0;
 /// interpolator μ ↦ H(μ) (the same iteration at any μ, from the converged nodes).
 fn chandrasekhar_h(w: f64) -> impl Fn(f64) -> f64 {
     let (x, wt) = gauss_legendre_01(64);
+    // The right-hand side at μ, for H given at the nodes.
+    let step = move |mu: f64, h: &[f64], x: &[f64], wt: &[f64]| {
+        let s: f64 = x
+            .iter()
+            .zip(wt)
+            .zip(h)
+            .map(|((&m, &q), &hm)| q * m * hm / (mu + m))
+            .sum();
+        1.0 / ((1.0 - w).sqrt() + 0.5 * w * s)
+    };
     let mut h = vec![1.0; x.len()];
     for _ in 0..100_000 {
-        let next: Vec<f64> = x
-            .iter()
-            .map(|&mu| {
-                let s: f64 = x
-                    .iter()
-                    .zip(&wt)
-                    .zip(&h)
-                    .map(|((&m, &q), &hm)| q * m * hm / (mu + m))
-                    .sum();
-                1.0 / ((1.0 - w).sqrt() + 0.5 * w * s)
-            })
-            .collect();
+        let next: Vec<f64> = x.iter().map(|&mu| step(mu, &h, &x, &wt)).collect();
         let moved = next
             .iter()
             .zip(&h)
@@ -54,15 +53,7 @@ fn chandrasekhar_h(w: f64) -> impl Fn(f64) -> f64 {
             break;
         }
     }
-    move |mu: f64| {
-        let s: f64 = x
-            .iter()
-            .zip(&wt)
-            .zip(&h)
-            .map(|((&m, &q), &hm)| q * m * hm / (mu + m))
-            .sum();
-        1.0 / ((1.0 - w).sqrt() + 0.5 * w * s)
-    }
+    move |mu: f64| step(mu, &h, &x, &wt)
 }
 
 /// `n`-point Gauss-Legendre nodes and weights on [0, 1] (Newton on the Legendre
