@@ -17,7 +17,7 @@ use bevy_ecs::prelude::*;
 use glam::{Mat4, Quat, Vec3};
 
 use crate::Spectrum;
-use crate::scene::components::{Camera, Emissive, Material, SurfaceBundle, TriangleMesh};
+use crate::scene::components::{Camera, Emissive, Material, Projection, SurfaceBundle, TriangleMesh};
 use crate::scene::loader::SceneDefaults;
 
 pub mod cognac;
@@ -321,7 +321,7 @@ pub fn cornell_camera() -> Camera {
             Quat::from_xyzw(0.0, 1.0, 0.0, 0.0),
             Vec3::new(0.278, 0.273, -0.8),
         ),
-        yfov: 0.686_047_9,
+        projection: Projection::Perspective { yfov: 0.686_047_9 },
         width: 256,
         height: 256,
     }

@@ -256,7 +256,7 @@ fn empty_scene() {
 #[test]
 fn scene_without_camera() {
     let v = with(gltf_writer::scene(None), |v| v["scenes"][0]["nodes"] = json!([0]));
-    refuses("camera", &v, "no perspective camera");
+    refuses("camera", &v, "no camera in the scene");
 }
 
 #[test]

@@ -356,7 +356,10 @@ fn project(camera: &photonmap::scene::components::Camera, p: DVec3) -> (f64, f64
         .inverse()
         .transform_point3(p.as_vec3())
         .as_dvec3();
-    let tan_half = (0.5 * camera.yfov as f64).tan();
+    let photonmap::scene::components::Projection::Perspective { yfov } = camera.projection else {
+        panic!("the prism's camera is a pinhole");
+    };
+    let tan_half = (0.5 * yfov as f64).tan();
     let aspect = camera.width as f64 / camera.height as f64;
     let (u, v) = (
         local.x / -local.z / (tan_half * aspect),

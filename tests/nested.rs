@@ -438,7 +438,8 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                 y.4
             );
         }
-        // Punctual lights (the prism's spot, the fog's sun) load back as built.
+        // Punctual lights (the prism's spot, the fog's sun) load back as built: the
+        // exported candela and lux over 683 lm/W give back the watts bit for bit.
         use photonmap::lights::light::Light;
         let lights = |w: &mut World| w.query::<&Light>().iter(w).copied().collect::<Vec<_>>();
         let (a, b) = (lights(&mut world), lights(&mut loaded));
@@ -468,7 +469,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                 ) => {
                     near(p0, p1 + shift)
                         && near(d0, d1)
-                        && near(i0, i1)
+                        && i0 == i1
                         && (a0 - a1).abs() < 1e-6
                         && (b0 - b1).abs() < 1e-6
                 }
@@ -481,7 +482,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                         position: p1,
                         intensity: i1,
                     },
-                ) => near(p0, p1 + shift) && near(i0, i1),
+                ) => near(p0, p1 + shift) && i0 == i1,
                 (
                     Light::Directional {
                         direction: d0,
@@ -491,7 +492,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                         direction: d1,
                         irradiance: e1,
                     },
-                ) => near(d0, d1) && near(e0, e1),
+                ) => near(d0, d1) && e0 == e1,
                 _ => false,
             };
             assert!(same, "{name}: light {p:?} loads as {q:?}");

@@ -155,7 +155,7 @@ fn plane_seen_from_above(rho: f32, height: f32) -> World {
             glam::Quat::from_rotation_x(-PI / 2.0),
             Vec3::new(0.3, height, 0.2),
         ),
-        yfov: 0.02,
+        projection: photonmap::scene::components::Projection::Perspective { yfov: 0.02 },
         width: 5,
         height: 5,
     });

@@ -259,7 +259,7 @@ fn calibrate(
             progressive: None,
             ..base.clone()
         };
-        let mut world = crate::pipeline::driver::load_scene(scene)?;
+        let mut world = crate::pipeline::driver::load_scene(scene, &base.load)?;
         let (w, h) = crate::pipeline::driver::camera_size(&mut world);
         crate::pipeline::driver::set_camera_size(&mut world, (w / 8).max(8), (h / 8).max(8));
         let px = ((w / 8).max(8) * (h / 8).max(8)) as f64;
@@ -289,7 +289,7 @@ fn calibrate(
         fixed: fixed.max(0.0),
     };
     let pixels = {
-        let mut world = crate::pipeline::driver::load_scene(scene)?;
+        let mut world = crate::pipeline::driver::load_scene(scene, &base.load)?;
         let (w, h) = crate::pipeline::driver::camera_size(&mut world);
         (w * h) as f64
     };
@@ -391,7 +391,7 @@ fn plan_path(
     threads: Option<usize>,
 ) -> Result<BudgetPlan> {
     let start = Instant::now();
-    let mut world = crate::pipeline::driver::load_scene(scene)?;
+    let mut world = crate::pipeline::driver::load_scene(scene, &base.load)?;
     let (w, h) = crate::pipeline::driver::camera_size(&mut world);
     let (sw, sh) = ((w / 8).max(8), (h / 8).max(8));
     crate::pipeline::driver::set_camera_size(&mut world, sw, sh);

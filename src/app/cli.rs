@@ -16,6 +16,7 @@ use crate::render::aov::AovMode;
 use crate::render::camera_path::ShowMap;
 use crate::render::film::{Film, OutputPaths};
 use crate::scene::effects::{EffectName, EffectOverrides};
+use crate::scene::loader::ImageSize;
 use crate::util::error::{Error, Result};
 use crate::util::report::{Progress, RenderStats, StageTimes};
 
@@ -299,6 +300,23 @@ pub struct RenderArgs {
     /// rendering without it.
     #[arg(long)]
     pub strict: bool,
+    /// Units of the scene file's punctual lamps: candela and lux as `KHR_lights_punctual`
+    /// states (divided by 683 lm/W, as Blender's exporter writes them), or W/sr and W/m²
+    /// [default: the file's `extras.render.light_units`, else photometric].
+    #[arg(long, value_enum)]
+    pub light_units: Option<crate::scene::loader::LightUnits>,
+    /// The camera to render through: its index in the scene's node order or its name
+    /// [default: the first camera in node order; the report lists them all].
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub camera: Option<crate::scene::loader::CameraChoice>,
+    /// Image size [default: the file's `extras.render`, else 512 px on the long side at the
+    /// camera's aspect ratio]. The vertical field of view is kept; the horizontal one
+    /// follows the image.
+    #[arg(long, value_name = "WxH", value_parser = parse_resolution, conflicts_with = "width")]
+    pub resolution: Option<(u32, u32)>,
+    /// Image width; the height follows the camera's aspect ratio.
+    #[arg(long, value_name = "W")]
+    pub width: Option<u32>,
     /// With `--time-budget`: plan one pass instead of progressive passes.
     #[arg(long, requires = "time_budget", conflicts_with = "progressive")]
     pub single_pass: bool,
@@ -368,9 +386,32 @@ impl RenderArgs {
                     alpha: self.alpha,
                     alpha_volume: self.alpha_volume,
                 }),
+            load: crate::scene::loader::LoadOptions {
+                light_units: self.light_units,
+                camera: self.camera.clone(),
+                size: match (self.resolution, self.width) {
+                    (Some((width, height)), _) => Some(ImageSize::Exact { width, height }),
+                    (None, Some(w)) => Some(ImageSize::Width(w)),
+                    (None, None) => None,
+                },
+            },
             ..RenderSettings::default()
         }
     }
+}
+
+/// `W`x`H`, two positive pixel counts.
+fn parse_resolution(s: &str) -> std::result::Result<(u32, u32), String> {
+    let bad = || format!("{s}: expected WxH, e.g. 384x216");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if w == 0 || h == 0 {
+        return Err(bad());
+    }
+    Ok((w, h))
 }
 
 /// The `--report` JSON.
@@ -408,6 +449,9 @@ pub struct Report {
     pub progressive: Option<crate::progressive::schedule::ProgressiveReport>,
     /// What the scene file asks for that is not rendered (textures, roughness, …).
     pub scene_notes: Vec<String>,
+    /// How the scene file was read: its lamps' units, every camera, the image's frame
+    /// (absent for scenes built in Rust).
+    pub scene_file: Option<crate::scene::loader::LoadedScene>,
 }
 
 /// Runs a parsed command line.
@@ -464,7 +508,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         disable: args.disable_effect.clone(),
     };
     if let (true, Some(path)) = (args.strict, args.scene.as_deref()) {
-        let notes = crate::scene::loader::load_gltf(path, &mut bevy_ecs::world::World::new())?.notes;
+        let notes =
+            crate::scene::loader::load_gltf_with(path, &mut bevy_ecs::world::World::new(), &settings.load)?
+                .notes;
         if !notes.is_empty() {
             return Err(Error::Scene {
                 path: path.to_path_buf(),
@@ -601,6 +647,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         scene_notes: world
             .get_resource::<crate::scene::loader::SceneNotes>()
             .map_or_else(Vec::new, |n| n.0.clone()),
+        scene_file: world.get_resource::<crate::scene::loader::LoadedScene>().cloned(),
     };
     if !args.quiet {
         for (name, secs) in &report.stages {
@@ -622,6 +669,33 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 "path tracing",
                 report.settings.spp as usize * passes
             );
+        }
+        if let Some(f) = &report.scene_file {
+            if f.lights > 0 {
+                let units = match f.light_units {
+                    crate::scene::loader::LightUnits::Photometric => "candela and lux / 683 lm/W",
+                    crate::scene::loader::LightUnits::Radiometric => "W/sr and W/m²",
+                };
+                eprintln!("{:>24} {units} ({})", "lamps read in", f.light_units_from);
+            }
+            for c in &f.cameras {
+                let mark = if c.chosen { " (rendered)" } else { "" };
+                eprintln!(
+                    "{:>24} {}: {} ({}){mark}",
+                    "camera", c.index, c.name, c.projection
+                );
+            }
+            let fov = f
+                .frame
+                .horizontal_fov_degrees
+                .map_or(String::new(), |d| format!(", horizontal field {d:.2}°"));
+            eprintln!(
+                "{:>24} {}x{} ({}){fov}",
+                "frame", f.frame.width, f.frame.height, f.frame.size_from
+            );
+            if let Some(note) = &f.frame.note {
+                eprintln!("{:>24} {note}", "frame");
+            }
         }
         for n in &report.scene_notes {
             eprintln!("{:>24} {n}", "not rendered");

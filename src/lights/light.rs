@@ -5,6 +5,12 @@ use glam::Vec3;
 
 use crate::Spectrum;
 
+/// Luminous efficacy by which photometric light units become radiometric ones, lm/W: a
+/// glTF file's candela and lux over this are W/sr and W/m² (`KHR_lights_punctual` states
+/// photometric units; Blender's glTF importer and exporter convert by the same 683,
+/// `PBR_WATTS_TO_LUMENS`).
+pub const LUMENS_PER_WATT: f64 = 683.0;
+
 /// A punctual light (KHR_lights_punctual), already in world space.
 #[derive(Component, Clone, Copy, Debug)]
 pub enum Light {
@@ -12,7 +18,7 @@ pub enum Light {
     Point {
         /// Position, m.
         position: Vec3,
-        /// Radiant intensity I, W/sr (not candela).
+        /// Radiant intensity I, W/sr (a file's candela / [`LUMENS_PER_WATT`]).
         intensity: Spectrum,
     },
     /// Spot light: a point light limited to a cone with a smooth edge.
@@ -32,7 +38,8 @@ pub enum Light {
     Directional {
         /// Unit direction the light travels in.
         direction: Vec3,
-        /// Irradiance on a surface facing the light, W/m².
+        /// Irradiance on a surface facing the light, W/m² (a file's lux /
+        /// [`LUMENS_PER_WATT`]).
         irradiance: Spectrum,
     },
 }

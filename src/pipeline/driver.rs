@@ -28,6 +28,8 @@ use crate::render::aov::Aovs;
 use crate::render::film::{Film, OutputPaths};
 use crate::render::subsurface::Subsurface;
 use crate::scene::effects::EffectOverrides;
+use crate::scene::loader::LoadOptions;
+use crate::scene::loader::options::image_size;
 use crate::scene::validate::InvalidScene;
 use crate::systems::write_film::WriteErrors;
 use crate::util::error::{Error, Result};
@@ -81,7 +83,7 @@ pub fn render_scene(
     progress: Progress,
     threads: Option<usize>,
 ) -> Result<World> {
-    let world = load_scene(scene)?;
+    let world = load_scene(scene, &settings.load)?;
     render_world(world, scene, settings, overrides, outputs, progress, threads)
 }
 
@@ -118,14 +120,22 @@ pub fn render_world(
     Ok(world)
 }
 
-/// A fresh world with `scene` (a glTF file, or the embedded Cornell box for `None`).
-pub fn load_scene(scene: Option<&std::path::Path>) -> Result<World> {
+/// A fresh world with `scene` (a glTF file read with `options`, or the embedded Cornell
+/// box for `None`, sized by `options.size` at its camera's aspect).
+pub fn load_scene(scene: Option<&std::path::Path>, options: &LoadOptions) -> Result<World> {
     let mut world = World::new();
     match scene {
         Some(path) => {
-            crate::scene::loader::load_gltf(path, &mut world)?;
+            crate::scene::loader::load_gltf_with(path, &mut world, options)?;
         }
-        None => crate::scenes::cornell_box(&mut world),
+        None => {
+            crate::scenes::cornell_box(&mut world);
+            if let Some(size) = options.size {
+                let (w, h) = camera_size(&mut world);
+                let (w, h, _) = image_size(Some(size), None, Some(w as f32 / h as f32));
+                set_camera_size(&mut world, w, h);
+            }
+        }
     }
     Ok(world)
 }

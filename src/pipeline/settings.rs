@@ -111,6 +111,9 @@ pub struct RenderSettings {
     /// least this many reduced mean free paths 1/σ_t' (and whose reduced albedo is at least
     /// [`crate::media::dipole::MIN_REDUCED_ALBEDO`]). Default 20.
     pub dipole_thickness: f32,
+    /// How a scene file is read: its lamps' units, the camera, the image size
+    /// (`--light-units`, `--camera`, `--resolution`, `--width`). Default as the file states.
+    pub load: crate::scene::loader::LoadOptions,
 }
 
 /// The light-transport algorithm of a render.
@@ -166,6 +169,7 @@ impl Default for RenderSettings {
             wavelengths: crate::util::spectral::WavelengthSampling::Visible,
             translucency: TranslucencyMode::Auto,
             dipole_thickness: 20.0,
+            load: crate::scene::loader::LoadOptions::default(),
         }
     }
 }

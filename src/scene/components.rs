@@ -62,13 +62,32 @@ pub struct Emissive {
 #[derive(Component, Clone, Debug)]
 pub struct Label(pub String);
 
-/// A pinhole camera. Looks down its local -Z, +Y up, +X to the image's right.
+/// How a camera maps image positions to rays (glTF's two camera types).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Projection {
+    /// Pinhole: rays from the camera's position.
+    Perspective {
+        /// Full vertical field of view, radians, in (0, π); the horizontal field follows
+        /// the image's aspect ratio (`2·atan(aspect·tan(yfov/2))`).
+        yfov: f32,
+    },
+    /// Parallel rays along the camera's −Z from its image plane.
+    Orthographic {
+        /// Half the view's height, m (glTF's `ymag`); the half width is `ymag·aspect`.
+        ymag: f32,
+    },
+}
+
+/// A camera. Looks down its local −Z, +Y up, +X to the image's right; the vertical extent
+/// of the view is fixed and the horizontal one follows the image's aspect ratio (never
+/// stretched).
 #[derive(Component, Clone, Copy, Debug)]
 pub struct Camera {
     /// Camera-to-world transform (rigid).
     pub world_from_camera: Mat4,
-    /// Full vertical field of view, radians.
-    pub yfov: f32,
+    /// Perspective or orthographic.
+    pub projection: Projection,
     /// Image width, pixels.
     pub width: u32,
     /// Image height, pixels.
@@ -80,16 +99,39 @@ impl Camera {
     /// y down from the top row.
     #[inline]
     pub fn ray(&self, x: f32, y: f32) -> (Vec3, Vec3) {
-        let tan_half = (0.5 * self.yfov).tan();
         let aspect = self.width as f32 / self.height as f32;
-        let px = (2.0 * x / self.width as f32 - 1.0) * tan_half * aspect;
-        let py = (1.0 - 2.0 * y / self.height as f32) * tan_half;
-        let origin = self.world_from_camera.transform_point3(Vec3::ZERO);
-        let dir = self
-            .world_from_camera
-            .transform_vector3(Vec3::new(px, py, -1.0))
-            .normalize();
-        (origin, dir)
+        let sx = (2.0 * x / self.width as f32 - 1.0) * aspect;
+        let sy = 1.0 - 2.0 * y / self.height as f32;
+        match self.projection {
+            Projection::Perspective { yfov } => {
+                let tan_half = (0.5 * yfov).tan();
+                let origin = self.world_from_camera.transform_point3(Vec3::ZERO);
+                let dir = self
+                    .world_from_camera
+                    .transform_vector3(Vec3::new(sx * tan_half, sy * tan_half, -1.0))
+                    .normalize();
+                (origin, dir)
+            }
+            Projection::Orthographic { ymag } => {
+                let origin = self
+                    .world_from_camera
+                    .transform_point3(Vec3::new(sx * ymag, sy * ymag, 0.0));
+                let dir = self.world_from_camera.transform_vector3(-Vec3::Z).normalize();
+                (origin, dir)
+            }
+        }
+    }
+
+    /// Full horizontal field of view, radians, of a perspective camera at its image's
+    /// aspect ratio (`None` for an orthographic one).
+    pub fn horizontal_fov(&self) -> Option<f32> {
+        match self.projection {
+            Projection::Perspective { yfov } => {
+                let aspect = self.width as f32 / self.height as f32;
+                Some(2.0 * (aspect * (0.5 * yfov).tan()).atan())
+            }
+            Projection::Orthographic { .. } => None,
+        }
     }
 
     /// Camera at `eye` looking at `target` with +Y up.
@@ -102,7 +144,7 @@ impl Camera {
                 let y = z.cross(x);
                 Mat4::from_cols(x.extend(0.0), y.extend(0.0), z.extend(0.0), eye.extend(1.0))
             },
-            yfov,
+            projection: Projection::Perspective { yfov },
             width,
             height,
         }

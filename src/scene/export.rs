@@ -8,7 +8,8 @@
 //! `KHR_materials_volume` (attenuation distance 1/max σ_t) plus the interior's
 //! `extras` (`scatter_albedo`, `anisotropy`, `priority`, `volume_emission`); emission → `emissiveFactor`
 //! (normalised) × `KHR_materials_emissive_strength`; punctual lights → `KHR_lights_punctual`
-//! (colour × intensity, W/sr or W/m²); the scene's medium and the proposed settings →
+//! (colour × intensity in candela or lux, W/sr or W/m² times [`LUMENS_PER_WATT`]); the
+//! scene's medium and the proposed settings →
 //! `scenes[0].extras`. The seed's mixed surface and glossy metal-rough materials have no
 //! glTF form here and are refused by name.
 
@@ -19,10 +20,10 @@ use glam::{Mat4, Vec3};
 use serde_json::{Value, json};
 
 use crate::Spectrum;
-use crate::lights::light::Light;
+use crate::lights::light::{LUMENS_PER_WATT, Light};
 use crate::media::medium::Medium;
 use crate::media::nested::Interior;
-use crate::scene::components::{Camera, Emissive, Label, Material, Transform, TriangleMesh};
+use crate::scene::components::{Camera, Emissive, Label, Material, Projection, Transform, TriangleMesh};
 use crate::scene::loader::SceneDefaults;
 use crate::util::error::{Error, Result};
 
@@ -139,7 +140,9 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
         let (colour, strength) = normalised(c);
         let mut l = kind;
         l["color"] = json!(colour.to_array());
-        l["intensity"] = json!(strength);
+        // Candela or lux, as the extension states: exact in f64, so the loader's division
+        // gives back the f32 watts.
+        l["intensity"] = json!(f64::from(strength) * LUMENS_PER_WATT);
         punctual.push(l);
         // The light looks down its local −Z.
         let rot = glam::Quat::from_rotation_arc(Vec3::NEG_Z, direction.normalize());
@@ -177,8 +180,7 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
         "accessors": accessors,
         "bufferViews": views,
         "buffers": [{"uri": bin_name, "byteLength": bin.len()}],
-        "cameras": [{"type": "perspective", "perspective": {"yfov": camera.yfov,
-            "aspectRatio": camera.width as f32 / camera.height as f32, "znear": 1e-3}}],
+        "cameras": [camera_json(&camera)],
     });
     if !punctual.is_empty() {
         doc["extensions"] = json!({"KHR_lights_punctual": {"lights": punctual}});
@@ -194,6 +196,17 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
     std::fs::write(path, text + "\n").map_err(|e| err(e.to_string()))?;
     std::fs::write(path.with_extension("bin"), &bin).map_err(|e| err(e.to_string()))?;
     Ok(())
+}
+
+/// The glTF camera of `c`: its projection and the image's aspect ratio.
+fn camera_json(c: &Camera) -> Value {
+    let aspect = c.width as f32 / c.height as f32;
+    match c.projection {
+        Projection::Perspective { yfov } => json!({"type": "perspective",
+            "perspective": {"yfov": yfov, "aspectRatio": aspect, "znear": 1e-3}}),
+        Projection::Orthographic { ymag } => json!({"type": "orthographic",
+            "orthographic": {"xmag": ymag * aspect, "ymag": ymag, "znear": 0.0, "zfar": 1e6}}),
+    }
 }
 
 /// A colour as (colour with max 1, strength).

@@ -7,9 +7,13 @@
 //!   (pbrt-v4's camera-world frame): a scene 15 km from the world origin keeps the f32
 //!   precision of one at the origin, because only render-space coordinates reach f32;
 //! * materials: glass, mirror or Lambertian, and emission (`materials`);
-//! * `KHR_lights_punctual`: intensity in W/sr (point, spot) or W/m² (directional), colour
-//!   times intensity, position and -Z axis from the node's world transform;
-//! * the first perspective camera; image size from `scenes[0].extras.render`.
+//! * `KHR_lights_punctual`: intensity in candela (point, spot) or lux (directional), as the
+//!   extension states, divided by [`crate::lights::light::LUMENS_PER_WATT`] into W/sr and
+//!   W/m² (or read as W/sr and W/m² under [`LightUnits::Radiometric`], the caller's or the
+//!   file's `extras.render.light_units`); colour times intensity, position and −Z axis from
+//!   the node's world transform; `range` is noted, not honoured;
+//! * a perspective or orthographic camera: the first in the scene's node order, or the one
+//!   [`LoadOptions::camera`] names; the image size by [`options::image_size`].
 //!
 //! Three steps: `checks` refuses what the gltf crate must not see (unknown required
 //! extensions, accessor indices out of range, which gltf-json 1.4.1 would index
@@ -28,21 +32,24 @@ use serde::Deserialize;
 mod checks;
 pub mod files;
 mod materials;
+pub mod options;
 
 pub use checks::SUPPORTED_EXTENSIONS;
+pub use options::{CameraChoice, ImageSize, LightUnits, LoadOptions};
 
 use crate::Spectrum;
-use crate::lights::light::Light;
+use crate::lights::light::{LUMENS_PER_WATT, Light};
 use crate::materials::texture::{Image, SurfaceTextures, Textures};
 use crate::media::medium::Medium;
 use crate::scene::components::{
-    Camera, Emissive, Interior, Label, RenderOrigin, SurfaceBundle, Transform, TriangleMesh, VertexAttributes,
+    Camera, Emissive, Interior, Label, Projection, RenderOrigin, SurfaceBundle, Transform, TriangleMesh,
+    VertexAttributes,
 };
 use crate::scene::validate;
 use crate::util::error::{Error, Result};
 
-/// What the loader found, for the report.
-#[derive(Clone, Debug, Default)]
+/// What the loader found and chose, for the report (a resource of the loaded world).
+#[derive(Resource, Clone, Debug, Default, serde::Serialize)]
 pub struct LoadedScene {
     /// What the file asks for that is not rendered (see [`SceneNotes`]).
     pub notes: Vec<String>,
@@ -52,6 +59,14 @@ pub struct LoadedScene {
     pub triangles: usize,
     /// Punctual lights spawned.
     pub lights: usize,
+    /// Units the punctual lights were read in.
+    pub light_units: LightUnits,
+    /// Where they came from: "--light-units", "extras.render.light_units" or "default".
+    pub light_units_from: &'static str,
+    /// Every camera of the scene, in node order, the chosen one marked.
+    pub cameras: Vec<options::CameraEntry>,
+    /// The image the chosen camera makes.
+    pub frame: options::Frame,
 }
 
 #[derive(Deserialize, Default)]
@@ -70,8 +85,9 @@ struct MediumExtras {
 
 #[derive(Deserialize)]
 struct RenderExtras {
-    width: u32,
-    height: u32,
+    width: Option<u32>,
+    height: Option<u32>,
+    light_units: Option<LightUnits>,
     #[serde(flatten)]
     defaults: SceneDefaults,
 }
@@ -123,10 +139,16 @@ pub fn json_chunk(bytes: &[u8]) -> Option<serde_json::Value> {
     checks::json_of(bytes)
 }
 
-/// Loads a `.gltf` or `.glb` file into `world`: nothing is spawned unless the whole file
-/// is valid.
+/// Loads a `.gltf` or `.glb` file into `world` as it states itself
+/// ([`LoadOptions::default`]).
 pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
-    let (info, scene) = parse(path)?;
+    load_gltf_with(path, world, &LoadOptions::default())
+}
+
+/// Loads a `.gltf` or `.glb` file into `world` with `options`: nothing is spawned unless
+/// the whole file is valid.
+pub fn load_gltf_with(path: &Path, world: &mut World, options: &LoadOptions) -> Result<LoadedScene> {
+    let (info, scene) = parse(path, options)?;
     for (surface, emissive, textured, interior) in scene.surfaces {
         let mut e = world.spawn(surface);
         if let Some(i) = interior {
@@ -149,6 +171,7 @@ pub fn load_gltf(path: &Path, world: &mut World) -> Result<LoadedScene> {
     }
     world.insert_resource(scene.origin);
     world.insert_resource(SceneNotes(info.notes.clone()));
+    world.insert_resource(info.clone());
     Ok(info)
 }
 
@@ -178,7 +201,7 @@ struct Parsed {
 }
 
 /// The loader proper: the file's scene, validated, nothing spawned.
-fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
+fn parse(path: &Path, options: &LoadOptions) -> Result<(LoadedScene, Parsed)> {
     let err = |reason: String| Error::scene(path, reason);
     let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
     let bytes = checks::required_extensions(bytes).map_err(err)?;
@@ -196,7 +219,14 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
         Some(raw) => serde_json::from_str(raw.get()).map_err(|e| err(format!("scene extras: {e}")))?,
         None => SceneExtras::default(),
     };
-    let (width, height) = extras.render.map(|r| (r.width, r.height)).unwrap_or((256, 256));
+    let (file_size, file_units) = match &extras.render {
+        Some(r) => match (r.width, r.height) {
+            (Some(w), Some(h)) => (Some((w, h)), r.light_units),
+            (None, None) => (None, r.light_units),
+            _ => return Err(err("scene extras: render needs both width and height".into())),
+        },
+        None => (None, None),
+    };
     let medium = extras.medium.map(|m| Medium {
         sigma_a: m.sigma_a.into(),
         sigma_s: m.sigma_s.into(),
@@ -204,9 +234,6 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
     });
     if let Some(m) = &medium {
         m.validate().map_err(|r| err(format!("scene extras: {r}")))?;
-    }
-    if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
-        return Err(err(format!("image size {width}x{height} out of range")));
     }
 
     // World transforms in f64, in the order the nodes are visited.
@@ -224,19 +251,32 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
         stack.extend(node.children().map(|c| (c, m)));
         nodes.push((node, m));
     }
-    // Render space: the first perspective camera at the origin.
-    let is_camera = |n: &gltf::Node| {
-        n.camera()
-            .is_some_and(|c| matches!(c.projection(), gltf::camera::Projection::Perspective(_)))
-    };
+    // The cameras in the scene's node order (depth first, children in order), and the one
+    // rendered through.
+    let camera_nodes = cameras_in_node_order(&scene, nodes.len());
+    let chosen = choose_camera(&camera_nodes, options.camera.as_ref()).map_err(err)?;
+    // Render space: the chosen camera at the origin.
     let origin = nodes
         .iter()
-        .find(|(n, _)| is_camera(n))
+        .find(|(n, _)| Some(n.index()) == chosen)
         .map_or(DVec3::ZERO, |(_, m)| m.transform_point3(DVec3::ZERO));
     let render_from_world = DMat4::from_translation(-origin);
 
+    let json = checks::json_of(&bytes).unwrap_or_default();
+    let (light_units, light_units_from) = match (options.light_units, file_units) {
+        (Some(u), _) => (u, "--light-units"),
+        (None, Some(u)) => (u, "extras.render.light_units"),
+        (None, None) => (LightUnits::default(), "default"),
+    };
     let mut out = LoadedScene {
-        notes: checks::json_of(&bytes).map_or_else(Vec::new, |j| checks::ignored_features(&j)),
+        notes: checks::ignored_features(&json),
+        light_units,
+        light_units_from,
+        cameras: camera_nodes
+            .iter()
+            .enumerate()
+            .map(|(index, n)| camera_entry(index, n, Some(n.index()) == chosen))
+            .collect(),
         ..LoadedScene::default()
     };
     let mut camera = None;
@@ -266,23 +306,28 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
                 surfaces.push((surface, emissive, textures, translated.interior));
             }
         }
-        if let (Some(cam), None) = (node.camera(), camera.as_ref())
-            && let gltf::camera::Projection::Perspective(p) = cam.projection()
-        {
-            let yfov = p.yfov();
-            if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) {
-                return Err(err(format!("camera {}: yfov {yfov} out of range", cam.index())));
-            }
-            let (_, rot, pos) = m.to_scale_rotation_translation();
-            camera = Some(Camera {
-                world_from_camera: Mat4::from_rotation_translation(rot.normalize(), pos),
-                yfov,
-                width,
-                height,
-            });
+        if let (Some(cam), true) = (node.camera(), Some(node.index()) == chosen) {
+            let (c, frame) = read_camera(&cam, m, options.size, file_size).map_err(err)?;
+            camera = Some(c);
+            out.frame = frame;
         }
         if let Some(light) = node.light() {
-            let c = Spectrum::from(light.color()) * light.intensity();
+            // The intensity as written, in f64: candela / 683 gives back the watts an
+            // exporter multiplied exactly.
+            let written = json["extensions"]["KHR_lights_punctual"]["lights"][light.index()]["intensity"]
+                .as_f64()
+                .unwrap_or(f64::from(light.intensity()));
+            let intensity = match light_units {
+                LightUnits::Photometric => (written / LUMENS_PER_WATT) as f32,
+                LightUnits::Radiometric => written as f32,
+            };
+            if let Some(range) = light.range() {
+                out.notes.push(format!(
+                    "light {} ({name}): range {range} m not honoured (inverse-square falloff without a cut-off)",
+                    light.index()
+                ));
+            }
+            let c = Spectrum::from(light.color()) * intensity;
             if !c.is_finite() || c.min_element() < 0.0 {
                 return Err(err(format!(
                     "light {}: colour x intensity must be finite and non-negative",
@@ -315,7 +360,7 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
             out.lights += 1;
         }
     }
-    let camera = camera.ok_or_else(|| err("no perspective camera in the scene".into()))?;
+    let camera = camera.ok_or_else(|| err("no camera in the scene".into()))?;
     // The images textured materials read (decoded by the `image` crate: PNG, JPEG).
     let mut textures = Textures::default();
     let used: std::collections::BTreeSet<usize> = surfaces
@@ -355,6 +400,136 @@ fn parse(path: &Path) -> Result<(LoadedScene, Parsed)> {
             origin: RenderOrigin(origin),
         },
     ))
+}
+
+/// The camera nodes of `scene` in its node order: depth first, each node before its
+/// children, children in the order the file lists them (at most `limit` nodes visited).
+fn cameras_in_node_order<'a>(scene: &gltf::Scene<'a>, limit: usize) -> Vec<gltf::Node<'a>> {
+    let (mut out, mut visited) = (Vec::new(), 0);
+    let mut stack: Vec<gltf::Node> = scene.nodes().collect();
+    stack.reverse();
+    while let Some(node) = stack.pop() {
+        visited += 1;
+        if visited > limit {
+            break;
+        }
+        if node.camera().is_some() {
+            out.push(node.clone());
+        }
+        let first = stack.len();
+        stack.extend(node.children());
+        stack[first..].reverse();
+    }
+    out
+}
+
+/// The node index of the camera `choice` picks among `cameras` (the first without a
+/// choice; `None` for a scene without cameras, which the loader refuses later), or why
+/// there is none.
+fn choose_camera(
+    cameras: &[gltf::Node],
+    choice: Option<&CameraChoice>,
+) -> std::result::Result<Option<usize>, String> {
+    let names = || {
+        cameras
+            .iter()
+            .enumerate()
+            .map(|(i, n)| format!("{i}: {}", camera_name(n)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match choice {
+        None => Ok(cameras.first().map(|n| n.index())),
+        Some(CameraChoice::Index(i)) => cameras.get(*i).map(|n| Some(n.index())).ok_or_else(|| {
+            format!(
+                "--camera {i}: the scene has {} cameras ({})",
+                cameras.len(),
+                names()
+            )
+        }),
+        Some(CameraChoice::Name(name)) => cameras
+            .iter()
+            .find(|n| n.name() == Some(name.as_str()))
+            .or_else(|| {
+                cameras
+                    .iter()
+                    .find(|n| n.camera().and_then(|c| c.name()) == Some(name.as_str()))
+            })
+            .map(|n| Some(n.index()))
+            .ok_or_else(|| format!("--camera {name}: no camera of that name ({})", names())),
+    }
+}
+
+/// A camera node's name: the node's, else its camera's, else "camera N".
+fn camera_name(n: &gltf::Node) -> String {
+    n.name()
+        .or_else(|| n.camera().and_then(|c| c.name()))
+        .map_or_else(|| format!("camera {}", n.index()), str::to_string)
+}
+
+/// The camera's own aspect ratio, if it states one: `aspectRatio`, or `xmag / ymag`.
+fn stated_aspect(cam: &gltf::Camera) -> Option<f32> {
+    let a = match cam.projection() {
+        gltf::camera::Projection::Perspective(p) => p.aspect_ratio()?,
+        gltf::camera::Projection::Orthographic(o) => o.xmag() / o.ymag(),
+    };
+    (a.is_finite() && a > 0.0).then_some(a)
+}
+
+/// The report's entry for camera node `n`, the `index`-th in node order.
+fn camera_entry(index: usize, n: &gltf::Node, chosen: bool) -> options::CameraEntry {
+    let cam = n.camera().expect("a camera node");
+    options::CameraEntry {
+        index,
+        name: camera_name(n),
+        projection: match cam.projection() {
+            gltf::camera::Projection::Perspective(_) => "perspective",
+            gltf::camera::Projection::Orthographic(_) => "orthographic",
+        },
+        aspect_ratio: stated_aspect(&cam),
+        chosen,
+    }
+}
+
+/// The chosen camera at render-space transform `m` with the image size the caller, the
+/// file (`file_size`) or the default gives it, and the frame it makes.
+fn read_camera(
+    cam: &gltf::Camera,
+    m: Mat4,
+    size: Option<ImageSize>,
+    file_size: Option<(u32, u32)>,
+) -> std::result::Result<(Camera, options::Frame), String> {
+    let aspect = stated_aspect(cam);
+    let (projection, vertical) = match cam.projection() {
+        gltf::camera::Projection::Perspective(p) => {
+            let yfov = p.yfov();
+            (
+                Projection::Perspective { yfov },
+                format!("yfov {:.2}°", yfov.to_degrees()),
+            )
+        }
+        gltf::camera::Projection::Orthographic(o) => {
+            let ymag = o.ymag().abs();
+            (Projection::Orthographic { ymag }, format!("ymag {ymag} m"))
+        }
+    };
+    let (width, height, size_from) = options::image_size(size, file_size, aspect);
+    let (_, rot, pos) = m.to_scale_rotation_translation();
+    let camera = Camera {
+        world_from_camera: Mat4::from_rotation_translation(rot.normalize(), pos),
+        projection,
+        width,
+        height,
+    };
+    validate::camera(&camera).map_err(|r| format!("camera {}: {r}", cam.index()))?;
+    let frame = options::Frame {
+        width,
+        height,
+        size_from,
+        horizontal_fov_degrees: camera.horizontal_fov().map(f32::to_degrees),
+        note: options::aspect_note(width, height, aspect, &vertical),
+    };
+    Ok((camera, frame))
 }
 
 /// A decoded glTF image as 8-bit RGBA (16-bit channels rounded to 8, float ones clamped

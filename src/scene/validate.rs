@@ -10,7 +10,7 @@ use glam::{Mat4, Vec3};
 use crate::Spectrum;
 use crate::lights::light::Light;
 use crate::materials::bsdf::Material;
-use crate::scene::components::{Camera, TriangleMesh};
+use crate::scene::components::{Camera, Projection, TriangleMesh};
 use crate::util::error::Error;
 use crate::util::math::is_valid_sample;
 
@@ -208,14 +208,23 @@ pub fn light(l: &Light) -> Result<(), String> {
     }
 }
 
-/// An image of 1 to [`MAX_IMAGE_SIDE`] pixels a side, a field of view in (0, π), a finite
-/// rigid transform.
+/// An image of 1 to [`MAX_IMAGE_SIDE`] pixels a side, a field of view in (0, π) (or a
+/// positive orthographic height), a finite rigid transform.
 pub fn camera(c: &Camera) -> Result<(), String> {
     if c.width == 0 || c.height == 0 || c.width > MAX_IMAGE_SIDE || c.height > MAX_IMAGE_SIDE {
         return Err(format!("image size {}x{} out of range", c.width, c.height));
     }
-    if !(c.yfov.is_finite() && c.yfov > 0.0 && c.yfov < std::f32::consts::PI) {
-        return Err(format!("yfov {} out of range", c.yfov));
+    match c.projection {
+        Projection::Perspective { yfov } => {
+            if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) {
+                return Err(format!("yfov {yfov} out of range"));
+            }
+        }
+        Projection::Orthographic { ymag } => {
+            if !(ymag.is_finite() && ymag > 0.0) {
+                return Err(format!("ymag {ymag} must be positive"));
+            }
+        }
     }
     transform(&c.world_from_camera).map_err(|_| "non-finite camera transform".to_string())
 }

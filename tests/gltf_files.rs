@@ -1,0 +1,461 @@
+//! A user's own glTF file renders as it states itself: punctual lamps in candela and lux
+//! (`KHR_lights_punctual`) against their closed forms, the spot's cone edge and falloff, the
+//! camera's frame (aspect ratio, orthographic views, the camera chosen).
+
+mod common;
+#[path = "common/gltf.rs"]
+mod gltf_writer;
+
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+use photonmap::pipeline::settings::RenderSettings;
+use photonmap::scene::loader::{
+    CameraChoice, ImageSize, LightUnits, LoadOptions, LoadedScene, load_gltf_with,
+};
+use serde_json::{Value, json};
+
+/// Lambertian albedo of the floor.
+const RHO: f64 = 0.5;
+/// Lumens per watt of the photometric units.
+const LM_PER_W: f64 = 683.0;
+
+/// A buffer of `quads` (four positions each, two CCW triangles) as a base64 URI, with
+/// accessors and views appended to `doc`; returns the mesh indices.
+fn add_quads(doc: &mut Value, quads: &[([[f32; 3]; 4], usize)]) -> Vec<usize> {
+    let mut buf = Vec::new();
+    let mut meshes = Vec::new();
+    for (quad, material) in quads {
+        let at = buf.len();
+        for p in quad {
+            for c in p {
+                buf.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for i in [0u32, 1, 2, 0, 2, 3] {
+            buf.extend_from_slice(&i.to_le_bytes());
+        }
+        let lo: Vec<f32> = (0..3)
+            .map(|a| quad.iter().map(|p| p[a]).fold(f32::INFINITY, f32::min))
+            .collect();
+        let hi: Vec<f32> = (0..3)
+            .map(|a| quad.iter().map(|p| p[a]).fold(f32::NEG_INFINITY, f32::max))
+            .collect();
+        let views = doc["bufferViews"].as_array_mut().unwrap();
+        views.push(json!({"buffer": 0, "byteOffset": at, "byteLength": 48}));
+        views.push(json!({"buffer": 0, "byteOffset": at + 48, "byteLength": 24}));
+        let v = views.len();
+        let accessors = doc["accessors"].as_array_mut().unwrap();
+        accessors.push(json!({"bufferView": v - 2, "componentType": 5126, "count": 4, "type": "VEC3", "min": lo, "max": hi}));
+        accessors.push(json!({"bufferView": v - 1, "componentType": 5125, "count": 6, "type": "SCALAR"}));
+        let a = accessors.len();
+        let m = doc["meshes"].as_array_mut().unwrap();
+        m.push(json!({"primitives": [{"attributes": {"POSITION": a - 2}, "indices": a - 1, "material": material}]}));
+        meshes.push(m.len() - 1);
+    }
+    doc["buffers"] = json!([{"byteLength": buf.len(),
+        "uri": format!("data:application/octet-stream;base64,{}", gltf_writer::base64(&buf))}]);
+    meshes
+}
+
+/// A Lambertian material of albedo `rho` (glTF: metallic 0, roughness 1, specular 0).
+fn lambertian(rho: f64) -> Value {
+    json!({"pbrMetallicRoughness": {"baseColorFactor": [rho, rho, rho, 1.0], "metallicFactor": 0.0,
+        "roughnessFactor": 1.0}, "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}})
+}
+
+/// Half-size of the floor and of the orthographic view, m.
+const FLOOR: f32 = 4.0;
+const VIEW: f32 = 1.0;
+/// Image side, pixels.
+const SIDE: u32 = 16;
+
+/// A floor of albedo [`RHO`] at y = 0 (2·FLOOR wide, facing +Y) seen straight down by an
+/// orthographic camera 3 m up whose view is 2·VIEW m across ([`SIDE`]² pixels; image up is
+/// world −Z), lit by `light` at node `light_node` (its KHR_lights_punctual entry).
+fn floor_scene(light: Value, light_node: Value) -> Value {
+    let s = FLOOR;
+    let mut doc = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_lights_punctual", "KHR_materials_specular"],
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2], "extras": {"render": {"width": SIDE, "height": SIDE}}}],
+        "cameras": [{"type": "orthographic", "orthographic": {"xmag": VIEW, "ymag": VIEW, "znear": 0.0, "zfar": 100.0}}],
+        "materials": [lambertian(RHO)],
+        "meshes": [], "accessors": [], "bufferViews": [],
+        "extensions": {"KHR_lights_punctual": {"lights": [light]}},
+    });
+    add_quads(
+        &mut doc,
+        &[([[-s, 0.0, -s], [-s, 0.0, s], [s, 0.0, s], [s, 0.0, -s]], 0)],
+    );
+    let mut lamp = light_node;
+    lamp["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    let down = std::f32::consts::FRAC_1_SQRT_2;
+    doc["nodes"] = json!([
+        {"mesh": 0},
+        {"camera": 0, "translation": [0.0, 3.0, 0.0], "rotation": [-down, 0.0, 0.0, down]},
+        lamp,
+    ]);
+    doc
+}
+
+/// Writes `doc` to a temporary file named `name` and loads it with `options`, returning
+/// the world and what the loader chose.
+fn load(doc: &Value, name: &str, options: &LoadOptions) -> (World, LoadedScene) {
+    let dir = std::env::temp_dir().join(format!("photonmap-gltf-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(doc).unwrap()).unwrap();
+    let mut world = World::new();
+    let info = load_gltf_with(&path, &mut world, options).expect("loads");
+    (world, info)
+}
+
+/// The floor point (x, z) that image position (u, v) (pixels) of the orthographic camera
+/// sees.
+fn floor_point(u: f64, v: f64) -> (f64, f64) {
+    let side = SIDE as f64;
+    let x = (2.0 * u / side - 1.0) * VIEW as f64;
+    let z = -(1.0 - 2.0 * v / side) * VIEW as f64;
+    (x, z)
+}
+
+/// Settings with direct light alone mattering: a floor under a lamp sees nothing else, so
+/// its radiance is ρ/π · E exactly (no photons needed beyond a few).
+fn settings() -> RenderSettings {
+    RenderSettings {
+        global_photons: 2_000,
+        caustic_photons: 0,
+        spp: 64,
+        gather_rays: 4,
+        ..RenderSettings::default()
+    }
+}
+
+/// Asserts each pixel whose footprint `expected` reports as defined (it returns the mean of
+/// its closed form over the footprint, or `None` to skip the pixel) within `tol` relative
+/// plus [`ABS`]; returns how many pixels were scored.
+fn assert_pixels(
+    film: &photonmap::render::film::Film,
+    tol: f64,
+    mut expected: impl FnMut(u32, u32) -> Option<f64>,
+) -> usize {
+    let mut scored = 0;
+    for y in 0..film.height {
+        for x in 0..film.width {
+            let Some(want) = expected(x, y) else { continue };
+            let got = film.pixels[(y * film.width + x) as usize].as_dvec3();
+            for c in got.to_array() {
+                let err = (c - want).abs();
+                assert!(
+                    err <= tol * want + ABS,
+                    "pixel ({x}, {y}): {c} W/(m² sr), closed form {want} (error {err:.2e})"
+                );
+            }
+            scored += 1;
+        }
+    }
+    scored
+}
+
+/// The mean of `f` over pixel (x, y)'s footprint on the floor (an 8 x 8 grid: the closed
+/// forms curve over a pixel by a few 1e-4).
+fn footprint_mean(x: u32, y: u32, f: impl Fn(f64, f64) -> f64) -> f64 {
+    let n = 8;
+    let mut sum = 0.0;
+    for j in 0..n {
+        for i in 0..n {
+            let (px, pz) = floor_point(
+                x as f64 + (i as f64 + 0.5) / n as f64,
+                y as f64 + (j as f64 + 0.5) / n as f64,
+            );
+            sum += f(px, pz);
+        }
+    }
+    sum / (n * n) as f64
+}
+
+/// The pixel error the test allows: the closed form is the footprint's mean, so what is
+/// left is the 64 stratified samples' error over a footprint on which E varies by up to
+/// 15% (in the spot's falloff band; at 16 samples it reached 0.85% there, at 1024 it is
+/// below 0.2%), and f32 rounding.
+const TOL: f64 = 2e-3;
+/// Plus this, W/(m² sr): 0.14% of the brightest floor pixel of the lamps' tests
+/// (ρ/π · 1 W/sr / (1.5 m)² = 0.071), for pixels at a spot's outer edge, where the falloff
+/// t² rises from 0 within the footprint and 16 samples resolve it to about that.
+const ABS: f64 = 1e-4;
+
+#[test]
+fn a_point_lamp_in_candela_lights_the_floor_as_its_closed_form() {
+    // I = 2 W/sr, written as 2·683 cd, 1.5 m above the floor: E = I cos θ / d² = I h / d³.
+    let (i, h) = (2.0, 1.5);
+    let doc = floor_scene(
+        json!({"type": "point", "intensity": i * LM_PER_W}),
+        json!({"translation": [0.0, h, 0.0]}),
+    );
+    let (mut world, info) = load(&doc, "point", &LoadOptions::default());
+    assert_eq!(
+        (info.light_units, info.light_units_from),
+        (LightUnits::Photometric, "default")
+    );
+    let film = common::render(&mut world, settings());
+    let e = |x: f64, z: f64| i * h / (x * x + z * z + h * h).powf(1.5);
+    let n = assert_pixels(&film, TOL, |x, y| {
+        Some(RHO / std::f64::consts::PI * footprint_mean(x, y, e))
+    });
+    assert_eq!(n, (SIDE * SIDE) as usize);
+
+    // The same file with raw W/sr, marked radiometric by the file or by the caller, renders
+    // the same image.
+    let mut raw = doc.clone();
+    raw["extensions"]["KHR_lights_punctual"]["lights"][0]["intensity"] = json!(i);
+    raw["scenes"][0]["extras"]["render"]["light_units"] = json!("radiometric");
+    let (mut world, info) = load(&raw, "point-raw", &LoadOptions::default());
+    assert_eq!(info.light_units_from, "extras.render.light_units");
+    assert_eq!(common::render(&mut world, settings()).pixels, film.pixels);
+    raw["scenes"][0]["extras"]["render"]
+        .as_object_mut()
+        .unwrap()
+        .remove("light_units");
+    let radiometric = LoadOptions {
+        light_units: Some(LightUnits::Radiometric),
+        ..LoadOptions::default()
+    };
+    let (mut world, info) = load(&raw, "point-flag", &radiometric);
+    assert_eq!(info.light_units_from, "--light-units");
+    assert_eq!(common::render(&mut world, settings()).pixels, film.pixels);
+}
+
+#[test]
+fn a_sun_in_lux_gives_the_floor_s_cos_theta() {
+    // S = 3 W/m² (3·683 lx), the node turned −30° about X: the light travels along
+    // R·(0, 0, −1) = (0, −sin 30°, −cos 30°), 60° from the vertical, so E = S cos 60°.
+    let (s, tilt) = (3.0, -std::f64::consts::FRAC_PI_6);
+    let half = 0.5 * tilt;
+    let doc = floor_scene(
+        json!({"type": "directional", "intensity": s * LM_PER_W, "color": [1.0, 1.0, 1.0]}),
+        json!({"rotation": [half.sin(), 0.0, 0.0, half.cos()]}),
+    );
+    let (mut world, _) = load(&doc, "sun", &LoadOptions::default());
+    let film = common::render(&mut world, settings());
+    let d = glam::DQuat::from_rotation_x(tilt) * DVec3::NEG_Z;
+    assert!((-d.y - 0.5).abs() < 1e-12);
+    let want = RHO / std::f64::consts::PI * s * (-d.y);
+    assert_pixels(&film, TOL, |_, _| Some(want));
+}
+
+/// A spot 1.5 m above the floor pointing straight down with the given cone angles, in
+/// candela (1 W/sr on the axis); returns the render and the closed form of E at (x, z).
+fn spot(inner: f64, outer: f64, name: &str) -> (photonmap::render::film::Film, impl Fn(f64, f64) -> f64) {
+    let (i, h) = (1.0, 1.5);
+    let down = std::f64::consts::FRAC_1_SQRT_2;
+    let doc = floor_scene(
+        json!({"type": "spot", "intensity": i * LM_PER_W, "spot": {"innerConeAngle": inner, "outerConeAngle": outer}}),
+        json!({"translation": [0.0, h, 0.0], "rotation": [-down, 0.0, 0.0, down]}),
+    );
+    let (mut world, _) = load(&doc, name, &LoadOptions::default());
+    let film = common::render(&mut world, settings());
+    // KHR_lights_punctual's reference falloff: t = (cos θ − cos outer)/(cos inner − cos
+    // outer), clamped to [0, 1], squared.
+    let (ci, co) = (inner.cos(), outer.cos());
+    let e = move |x: f64, z: f64| {
+        let d2 = x * x + z * z + h * h;
+        let cos = h / d2.sqrt();
+        let t = ((cos - co) / (ci - co).max(1e-3)).clamp(0.0, 1.0);
+        i * cos / d2 * t * t
+    };
+    (film, e)
+}
+
+#[test]
+fn a_spot_whose_cones_are_equal_has_a_hard_edge() {
+    // Blender writes innerConeAngle == outerConeAngle for a blend of 0. At 25° and 1.5 m
+    // the edge is a circle of radius 0.70 m inside the 2 m view: pixels wholly inside get
+    // the point lamp's E, pixels wholly outside nothing; those the edge crosses are skipped.
+    let a = 25f64.to_radians();
+    let (film, _) = spot(a, a, "spot-hard");
+    let (i, h) = (1.0, 1.5);
+    let (mut inside, mut outside) = (0, 0);
+    let scored = assert_pixels(&film, TOL, |x, y| {
+        let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+            .map(|(du, dv)| floor_point(x as f64 + du, y as f64 + dv))
+            .map(|(px, pz)| (px * px + pz * pz).sqrt() < h * a.tan());
+        if corners.iter().all(|c| *c) {
+            inside += 1;
+            Some(
+                RHO / std::f64::consts::PI
+                    * footprint_mean(x, y, |px, pz| i * h / (px * px + pz * pz + h * h).powf(1.5)),
+            )
+        } else if corners.iter().all(|c| !*c) {
+            outside += 1;
+            Some(0.0)
+        } else {
+            None
+        }
+    });
+    assert!(
+        inside > 20 && outside > 20 && scored == inside + outside,
+        "{inside} in, {outside} out"
+    );
+}
+
+#[test]
+fn a_spot_falls_off_as_the_extension_defines() {
+    // Inner 15°, outer 30°: the band between them spans radii 0.40 to 0.87 m.
+    let (film, e) = spot(15f64.to_radians(), 30f64.to_radians(), "spot-soft");
+    let mut band = 0;
+    assert_pixels(&film, TOL, |x, y| {
+        let (px, pz) = floor_point(x as f64 + 0.5, y as f64 + 0.5);
+        let r = (px * px + pz * pz).sqrt();
+        if r > 0.45 && r < 0.8 {
+            band += 1;
+        }
+        // The footprint mean of the closed form holds everywhere (the falloff is smooth).
+        Some(RHO / std::f64::consts::PI * footprint_mean(x, y, &e))
+    });
+    assert!(band > 20, "{band} pixels in the falloff band");
+}
+
+/// A camera at the origin looking down −Z at a black wall 2 m away that carries two thin
+/// emissive strips, at ±`x` m, each `w` m wide; the camera's aspect ratio `aspect`.
+fn marker_scene(aspect: f64, yfov: f64, x: f32, w: f32) -> Value {
+    let (d, hgt) = (-2.0f32, 10.0f32);
+    let mut doc = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_materials_specular", "KHR_materials_emissive_strength"],
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2, 3]}],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": yfov, "aspectRatio": aspect, "znear": 0.01}}],
+        "materials": [lambertian(0.0), {
+            "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0},
+            "emissiveFactor": [1.0, 1.0, 1.0],
+            "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}
+        }],
+        "meshes": [], "accessors": [], "bufferViews": [],
+    });
+    let strip = |cx: f32| {
+        (
+            [
+                [cx - 0.5 * w, -hgt, d],
+                [cx + 0.5 * w, -hgt, d],
+                [cx + 0.5 * w, hgt, d],
+                [cx - 0.5 * w, hgt, d],
+            ],
+            1,
+        )
+    };
+    let wall = (
+        [
+            [-20.0, -20.0, d - 0.01],
+            [20.0, -20.0, d - 0.01],
+            [20.0, 20.0, d - 0.01],
+            [-20.0, 20.0, d - 0.01],
+        ],
+        0,
+    );
+    add_quads(&mut doc, &[wall, strip(x), strip(-x)]);
+    doc["nodes"] = json!([{"mesh": 0}, {"mesh": 1}, {"mesh": 2}, {"camera": 0}]);
+    doc
+}
+
+#[test]
+fn a_wide_camera_sees_its_horizontal_field_of_view() {
+    // 16:9, yfov 40°: the horizontal field is 2·atan(16/9 · tan 20°) = 65.9°. A strip a
+    // quarter of a pixel wide at the centre of the last column (and its mirror image in the
+    // first) must land there and nowhere else. The default size is 512 on the long side
+    // (512 x 288); `--width 128` gives 128 x 72.
+    let (aspect, yfov) = (16.0 / 9.0, 40f64.to_radians());
+    let width = 128u32;
+    let half = 2.0 * aspect * (0.5 * yfov).tan();
+    let pixel = 2.0 * half / width as f64;
+    let x = (half - 0.5 * pixel) as f32;
+    let doc = marker_scene(aspect, yfov, x, (0.25 * pixel) as f32);
+    let (_, info) = load(&doc, "marker-default", &LoadOptions::default());
+    assert_eq!(
+        (info.frame.width, info.frame.height, info.frame.size_from),
+        (512, 288, "default")
+    );
+    let options = LoadOptions {
+        size: Some(ImageSize::Width(width)),
+        ..LoadOptions::default()
+    };
+    let (mut world, info) = load(&doc, "marker", &options);
+    assert_eq!((info.frame.width, info.frame.height), (128, 72));
+    assert!(info.frame.note.is_none());
+    let hfov = info.frame.horizontal_fov_degrees.unwrap() as f64;
+    let want = 2.0 * (aspect * (0.5 * yfov).tan()).atan();
+    assert!(
+        (hfov - want.to_degrees()).abs() < 1e-3,
+        "{hfov}° against {}°",
+        want.to_degrees()
+    );
+    let film = common::render(&mut world, settings());
+    let row = film.height / 2;
+    let column = |c: u32| film.pixels[(row * film.width + c) as usize].x as f64;
+    // A quarter of the pixel is the strip's (L_e = 1): 0.25 within the 64 samples' noise.
+    for c in [0, width - 1] {
+        assert!((column(c) - 0.25).abs() < 0.1, "column {c}: {}", column(c));
+    }
+    for c in 1..width - 1 {
+        assert_eq!(column(c), 0.0, "column {c}");
+    }
+
+    // A square image of the same camera keeps yfov and narrows the horizontal field: the
+    // strips fall outside, and the report says so.
+    let square = LoadOptions {
+        size: Some(ImageSize::Exact {
+            width: 72,
+            height: 72,
+        }),
+        ..LoadOptions::default()
+    };
+    let (_, info) = load(&doc, "marker-square", &square);
+    assert!(
+        info.frame.note.as_deref().unwrap().contains("narrowed"),
+        "{:?}",
+        info.frame.note
+    );
+    assert!((info.frame.horizontal_fov_degrees.unwrap() as f64 - 40.0).abs() < 1e-3);
+}
+
+#[test]
+fn the_first_camera_in_node_order_is_the_default_and_the_origin_follows_the_choice() {
+    // Node 0 is a group whose child (node 3) is a camera; node 2 is a top-level camera
+    // after it. Node order (depth first) puts node 3 first.
+    let mut doc = gltf_writer::scene(None);
+    doc["cameras"] = json!([
+        {"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.01}, "name": "lens"},
+        {"type": "orthographic", "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.0, "zfar": 10.0}}
+    ]);
+    doc["scenes"][0]["nodes"] = json!([0, 1, 2]);
+    doc["nodes"] = json!([
+        {"name": "group", "children": [3], "translation": [0.0, 0.0, 1.0]},
+        {"mesh": 0},
+        {"name": "top", "camera": 1, "translation": [0.0, 0.0, 5.0]},
+        {"name": "child", "camera": 0, "translation": [0.0, 0.0, 2.0]},
+    ]);
+    let (_, info) = load(&doc, "cameras", &LoadOptions::default());
+    let names: Vec<(&str, bool)> = info.cameras.iter().map(|c| (c.name.as_str(), c.chosen)).collect();
+    assert_eq!(names, [("child", true), ("top", false)]);
+    let origin = |w: &World| w.resource::<photonmap::scene::components::RenderOrigin>().0;
+    let pick = |c: CameraChoice| LoadOptions {
+        camera: Some(c),
+        ..LoadOptions::default()
+    };
+    let (w, _) = load(&doc, "cameras-default", &LoadOptions::default());
+    assert_eq!(origin(&w), DVec3::new(0.0, 0.0, 3.0));
+    let (w, info) = load(&doc, "cameras-1", &pick(CameraChoice::Index(1)));
+    assert_eq!(origin(&w), DVec3::new(0.0, 0.0, 5.0));
+    assert_eq!(info.cameras[1].projection, "orthographic");
+    let (w, _) = load(&doc, "cameras-name", &pick(CameraChoice::Name("top".into())));
+    assert_eq!(origin(&w), DVec3::new(0.0, 0.0, 5.0));
+    // By the camera's own name too; an unknown choice names the cameras there are.
+    let (w, _) = load(&doc, "cameras-lens", &pick(CameraChoice::Name("lens".into())));
+    assert_eq!(origin(&w), DVec3::new(0.0, 0.0, 3.0));
+    let path = std::env::temp_dir().join(format!(
+        "photonmap-gltf-files-{}/cameras.gltf",
+        std::process::id()
+    ));
+    let e = load_gltf_with(&path, &mut World::new(), &pick(CameraChoice::Index(2))).unwrap_err();
+    assert!(e.to_string().contains("0: child, 1: top"), "{e}");
+}
