@@ -135,6 +135,7 @@ pub fn cognac(world: &mut World) {
         ),
         Emissive {
             radiance: Spectrum::new(120.0, 105.0, 85.0),
+            two_sided: false,
         },
     ));
     world.spawn((

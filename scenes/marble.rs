@@ -140,6 +140,7 @@ pub fn marble(world: &mut World) {
         ),
         Emissive {
             radiance: Spectrum::new(1.0, 1.05, 1.15),
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(

@@ -407,6 +407,7 @@ pub fn cornell_room(world: &mut World) {
         ),
         Emissive {
             radiance: Spectrum::new(39.216, 29.832, 14.404),
+            two_sided: false,
         },
     ));
 }

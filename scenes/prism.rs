@@ -176,6 +176,7 @@ pub fn prism(world: &mut World) {
         ),
         Emissive {
             radiance: Spectrum::splat(3.0),
+            two_sided: false,
         },
     ));
     // The camera: in front of the screen, a little to the right of the beam and above it.

@@ -95,6 +95,7 @@ pub fn build_scene_bvh(
         geom.surfaces.push(SurfaceRecord {
             material: *material,
             emission: emissive.map(|e| e.radiance).filter(|r| r.max_element() > 0.0),
+            two_sided: emissive.is_some_and(|e| e.two_sided),
         });
         geom.surface_textures.push(tex.map(|t| *t.0));
         geom.volumes.add_surface(material, interior);
@@ -175,9 +176,9 @@ pub fn build_scene_bvh(
         // An emissive texture: points sampled by the texels' power.
         let textured = matches!(geom.surface_textures.get(surface), Some(Some(t)) if t.emissive.is_some());
         let light = if textured {
-            AreaLight::textured(&geom, tris, radiance)
+            AreaLight::textured(&geom, tris, radiance, rec.two_sided)
         } else {
-            AreaLight::uniform(&geom, tris, radiance)
+            AreaLight::uniform(&geom, tris, radiance, rec.two_sided)
         };
         set.emitters.extend(light.map(Emitter::Area));
     }

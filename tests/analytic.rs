@@ -125,6 +125,7 @@ fn furnace_radiance_is_emission_over_one_minus_albedo() {
         },
         Emissive {
             radiance: Spectrum::splat(le),
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(

@@ -33,6 +33,7 @@ fn floor(world: &mut World, albedo: f32, le: Option<f32>) {
     if let Some(le) = le {
         e.insert(Emissive {
             radiance: Spectrum::splat(le),
+            two_sided: false,
         });
     }
 }

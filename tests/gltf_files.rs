@@ -459,3 +459,127 @@ fn the_first_camera_in_node_order_is_the_default_and_the_origin_follows_the_choi
     let e = load_gltf_with(&path, &mut World::new(), &pick(CameraChoice::Index(2))).unwrap_err();
     assert!(e.to_string().contains("0: child, 1: top"), "{e}");
 }
+
+/// A 0.5 m square emitter (L_e = 1) at y = 1 facing down, `double_sided` or not, between a
+/// floor at y = 0 and a ceiling at y = 2 (albedo [`RHO`]); two orthographic cameras look at
+/// the 0.1 m patch under and over the emitter's centre: "floor" from y = 0.5 looking down,
+/// "ceiling" from y = 1.5 looking up.
+fn two_sided_scene(double_sided: bool) -> Value {
+    let (s, a) = (FLOOR, 0.25f32);
+    let mut doc = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_materials_specular"],
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2, 3, 4], "extras": {"render": {"width": 8, "height": 8}}}],
+        "cameras": [{"type": "orthographic", "orthographic": {"xmag": 0.05, "ymag": 0.05, "znear": 0.0, "zfar": 10.0}}],
+        "materials": [lambertian(RHO), {
+            "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0},
+            "emissiveFactor": [1.0, 1.0, 1.0], "doubleSided": double_sided,
+            "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}
+        }],
+        "meshes": [], "accessors": [], "bufferViews": [],
+    });
+    add_quads(
+        &mut doc,
+        &[
+            ([[-s, 0.0, -s], [-s, 0.0, s], [s, 0.0, s], [s, 0.0, -s]], 0),
+            ([[-s, 2.0, -s], [s, 2.0, -s], [s, 2.0, s], [-s, 2.0, s]], 0),
+            ([[-a, 1.0, -a], [a, 1.0, -a], [a, 1.0, a], [-a, 1.0, a]], 1),
+        ],
+    );
+    let r = std::f32::consts::FRAC_1_SQRT_2;
+    doc["nodes"] = json!([
+        {"mesh": 0}, {"mesh": 1}, {"mesh": 2},
+        {"name": "floor", "camera": 0, "translation": [0.0, 0.5, 0.0], "rotation": [-r, 0.0, 0.0, r]},
+        {"name": "ceiling", "camera": 0, "translation": [0.0, 1.5, 0.0], "rotation": [r, 0.0, 0.0, r]},
+    ]);
+    doc
+}
+
+/// The mean direct and total radiance of the view through camera `name` with `settings`.
+fn direct_and_total(doc: &Value, name: &str, settings: RenderSettings) -> (f64, f64) {
+    let options = LoadOptions {
+        camera: Some(CameraChoice::Name(name.into())),
+        ..LoadOptions::default()
+    };
+    let (mut world, _) = load(doc, &format!("two-sided-{name}"), &options);
+    let film = common::render(&mut world, settings);
+    let aovs = world.resource::<photonmap::render::aov::Aovs>();
+    let mean = |v: &[photonmap::Spectrum]| v.iter().map(|c| c.as_dvec3().y).sum::<f64>() / v.len() as f64;
+    (
+        mean(&aovs.light[photonmap::render::aov::PathClass::Direct as usize]),
+        mean(&film.pixels),
+    )
+}
+
+#[test]
+fn a_double_sided_emitter_lights_both_sides_equally() {
+    // Irradiance at distance h under the centre of a square of half-side a and radiance L:
+    // E = 4 L (a/s) atan(a/s), s = √(a² + h²) (the rectangle-corner form factor, four
+    // times). The 0.1 m patch sees E fall by 0.4% from its centre to its corners, so the
+    // closed form is its mean to 0.2%; 8 x 8 pixels of 64 shadow-ray samples each leave
+    // about 0.1% of noise.
+    let (a, h) = (0.25f64, 1.0f64);
+    let corner = |x: f64, z: f64| {
+        // Sum over the four quadrants' rectangles of sides (a ∓ x, a ∓ z) above the point.
+        let f = |p: f64, q: f64| {
+            let (sp, sq) = ((p * p + h * h).sqrt(), (q * q + h * h).sqrt());
+            0.5 * (p / sp * (q / sp).atan() + q / sq * (p / sq).atan())
+        };
+        f(a - x, a - z) + f(a + x, a - z) + f(a - x, a + z) + f(a + x, a + z)
+    };
+    let centre = corner(0.0, 0.0);
+    let s = (a * a + h * h).sqrt();
+    assert!((centre - 4.0 * (a / s) * (a / s).atan()).abs() < 1e-12);
+    let patch = (0..16)
+        .map(|i| {
+            corner(
+                -0.05 + 0.1 * ((i % 4) as f64 + 0.5) / 4.0,
+                -0.05 + 0.1 * ((i / 4) as f64 + 0.5) / 4.0,
+            )
+        })
+        .sum::<f64>()
+        / 16.0;
+    let want = RHO / std::f64::consts::PI * patch;
+
+    let doc = two_sided_scene(true);
+    let photons = RenderSettings {
+        global_photons: 20_000,
+        ..settings()
+    };
+    let (floor, floor_total) = direct_and_total(&doc, "floor", photons.clone());
+    let (ceiling, ceiling_total) = direct_and_total(&doc, "ceiling", photons.clone());
+    for (side, got) in [("floor", floor), ("ceiling", ceiling)] {
+        assert!(
+            (got / want - 1.0).abs() < 4e-3,
+            "{side}: direct {got}, closed form {want}"
+        );
+    }
+    // With the interreflections the two sides' totals are equal by symmetry: within the
+    // final gather's noise (measured 0.1% apart; 0.04% each for the direct parts).
+    assert!(
+        (floor_total / ceiling_total - 1.0).abs() < 0.01,
+        "totals {floor_total} and {ceiling_total}"
+    );
+    // The oracle, whose emitter hits are weighted against next-event estimation by the
+    // back side's density too, agrees: at 256 paths a pixel it was 1.4% off, at 4096 0.1%,
+    // so at 2048 its noise is about 0.5%.
+    let oracle = RenderSettings {
+        method: photonmap::pipeline::settings::Method::Path,
+        spp: 2048,
+        ..settings()
+    };
+    let (_, ceiling_path) = direct_and_total(&doc, "ceiling", oracle);
+    assert!(
+        (ceiling_path / ceiling_total - 1.0).abs() < 0.015,
+        "oracle {ceiling_path}, photon mapping {ceiling_total}"
+    );
+    // A single-sided emitter leaves the ceiling without direct light and the floor as it was.
+    let doc = two_sided_scene(false);
+    let (floor1, _) = direct_and_total(&doc, "floor", photons.clone());
+    let (ceiling1, _) = direct_and_total(&doc, "ceiling", photons);
+    assert!(
+        (floor1 / want - 1.0).abs() < 4e-3 && ceiling1 == 0.0,
+        "{floor1}, {ceiling1}"
+    );
+}

@@ -442,6 +442,7 @@ fn furnace(albedo: f32, settings: RenderSettings) -> (World, Film) {
         surface(icosphere(Vec3::ZERO, 1.0, 2, true), diffuse(albedo)),
         Emissive {
             radiance: Spectrum::ONE,
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(Vec3::ZERO, Vec3::Z, 1.0, 4, 4));
@@ -483,6 +484,7 @@ fn albedo_near_one_terminates_and_conserves_energy() {
         surface(icosphere(Vec3::ZERO, 1.0, 2, true), diffuse(rho)),
         Emissive {
             radiance: Spectrum::ONE,
+            two_sided: false,
         },
     ));
     // RR noise: N paths of geometric length (mean 1000) give a relative error of
@@ -780,6 +782,7 @@ fn very_small_and_very_large_max_radius() {
             surface(icosphere(Vec3::ZERO, 1.0, 2, true), diffuse(rho)),
             Emissive {
                 radiance: Spectrum::ONE,
+                two_sided: false,
             },
         ));
         world.spawn(Camera::look_at(Vec3::ZERO, Vec3::Z, 1.0, 8, 8));

@@ -144,6 +144,7 @@ fn emitter_world(medium: Option<Medium>) -> World {
         },
         Emissive {
             radiance: Spectrum::new(1.0, 2.0, 3.0),
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(Vec3::ZERO, Vec3::Z, 0.05, 8, 8));
@@ -278,6 +279,7 @@ fn glass_absorption_follows_beer_lambert_for_camera_rays_and_photons() {
         },
         Emissive {
             radiance: Spectrum::ONE,
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(

@@ -32,6 +32,7 @@ fn emitting_floor(world: &mut World, le: f32) {
         ),
         Emissive {
             radiance: Spectrum::splat(le),
+            two_sided: false,
         },
     ));
 }
@@ -227,6 +228,7 @@ fn striped(solids: impl FnOnce(&mut World)) -> Vec<Spectrum> {
             ),
             Emissive {
                 radiance: Spectrum::splat(if i % 2 == 0 { 1.0 } else { 4.0 }),
+                two_sided: false,
             },
         ));
     }

@@ -71,6 +71,7 @@ fn furnace(rho: f32, le: f32) -> World {
         SurfaceBundle::new("walls", inward_cube(1.0), diffuse(rho)),
         Emissive {
             radiance: Spectrum::splat(le),
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(
@@ -238,6 +239,7 @@ fn radiance_through_a_chromatic_absorbing_medium_follows_beer_lambert() {
         ),
         Emissive {
             radiance: Spectrum::splat(le),
+            two_sided: false,
         },
     ));
     let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, 0.4, 8, 8);
@@ -272,6 +274,7 @@ fn radiance_seen_through_water_is_divided_by_n_squared() {
         SurfaceBundle::new("floor", common::square(0.9, 0.0, true), diffuse(0.0)),
         Emissive {
             radiance: Spectrum::splat(le),
+            two_sided: false,
         },
     ));
     let mut slab = inward_cube(1.0);
@@ -332,6 +335,7 @@ fn direct_light_through_an_absorbing_medium_matches_quadrature() {
         ),
         Emissive {
             radiance: Spectrum::splat(le),
+            two_sided: false,
         },
     ));
     let camera = Camera::look_at(Vec3::new(0.0, 0.5, -2.5), Vec3::new(0.0, 0.5, 1.0), 0.7, 64, 64);

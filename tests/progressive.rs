@@ -321,6 +321,7 @@ fn plane_under_lamp() -> World {
         SurfaceBundle::new("lamp", common::square(LAMP_HALF, 1.0, false), grey),
         photonmap::scene::components::Emissive {
             radiance: Spectrum::ONE,
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(Vec3::new(0.0, 0.5, 0.01), Vec3::ZERO, 0.01, 1, 1));

@@ -128,6 +128,7 @@ fn slab_radiance(mu: f32, max_depth: Option<u32>, seed: u64) -> (f64, f64) {
         ),
         Emissive {
             radiance: Spectrum::ONE,
+            two_sided: false,
         },
     ));
     let dir = Vec3::new((1.0 - mu * mu).sqrt(), mu, 0.0);

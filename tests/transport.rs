@@ -58,6 +58,7 @@ fn light_and_camera(world: &mut World, target: Vec3) {
         SurfaceBundle::new("light", common::square(0.3, 1.0, false), diffuse(0.0)),
         Emissive {
             radiance: Spectrum::splat(10.0),
+            two_sided: false,
         },
     ));
     world.spawn(Camera::look_at(Vec3::new(0.0, 1.3, -1.9), target, 0.9, 32, 32));
@@ -468,6 +469,7 @@ fn textured_light() -> World {
         },
         Emissive {
             radiance: Spectrum::splat(20.0),
+            two_sided: false,
         },
     ));
     world

@@ -243,6 +243,7 @@ fn a_light_inside_a_scattering_block_agrees_with_the_oracle() {
             ),
             Emissive {
                 radiance: Spectrum::splat(20.0),
+                two_sided: false,
             },
         ));
         world

@@ -40,6 +40,16 @@ pub struct SurfaceRecord {
     pub material: Material,
     /// Emitted radiance from the front side, W/(m² sr), if the mesh is an area light.
     pub emission: Option<Spectrum>,
+    /// The emission leaves the back side too.
+    pub two_sided: bool,
+}
+
+impl SurfaceRecord {
+    /// The radiance emitted towards a viewer on the front (`front`) or back side.
+    #[inline]
+    pub fn emission_towards(&self, front: bool) -> Option<Spectrum> {
+        self.emission.filter(|_| front || self.two_sided)
+    }
 }
 
 /// A bounding sphere (centre, radius in m).
@@ -446,6 +456,7 @@ impl SceneGeometry {
                 SurfaceRecord {
                     material: t.material(&self.textures, uv, color),
                     emission: self.emission_at(sp.prim as usize, b),
+                    two_sided: rec.two_sided,
                 }
             }
             _ => rec,

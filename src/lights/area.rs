@@ -11,15 +11,19 @@ use crate::geometry::bvh::SceneGeometry;
 use crate::util::sampling::{Distribution1D, uniform_triangle};
 
 /// An emissive mesh: its triangles (BVH order) and a distribution over them by emitted
-/// power (by area for a uniform emitter).
+/// power (by area for a uniform emitter). A two-sided emitter lists each triangle twice,
+/// once a side: the back sides are entries `n..2n`, which emit along −ng.
 #[derive(Clone, Debug)]
 pub struct AreaLight {
-    /// Triangle indices (BVH order).
+    /// Triangle indices (BVH order), one entry a side.
     pub tris: Vec<u32>,
+    /// Entries from this one on emit from their triangle's back side (`tris.len()` for a
+    /// one-sided emitter).
+    pub back_from: usize,
     /// Distribution over `tris` by area, or by area × mean radiance (its channels' sum)
     /// for a textured emitter: what points are sampled by.
     pub by_power: Distribution1D,
-    /// Total area, m².
+    /// Total emitting area, m² (each side of a two-sided emitter counted).
     pub area: f32,
     /// Emitted radiance L_e, W/(m² sr): the emitter's, or its emissive factor, which an
     /// emissive texture multiplies.
@@ -39,17 +43,35 @@ pub struct AreaLight {
     pub per_area: Vec<f32>,
 }
 
+/// `tris` once (front sides) or twice (front, then back sides), and where the back sides
+/// start.
+fn sides(tris: Vec<u32>, two_sided: bool) -> (Vec<u32>, usize) {
+    let n = tris.len();
+    if two_sided {
+        (tris.iter().chain(&tris).copied().collect(), n)
+    } else {
+        (tris, n)
+    }
+}
+
 /// Cells per axis of a textured emitter's triangle (see [`AreaLight::cells`]).
 pub const EMISSION_CELLS: usize = 16;
 
 impl AreaLight {
-    /// A uniform emitter of radiance `radiance` over triangles `tris` (BVH order); `None`
-    /// if they have no area.
-    pub fn uniform(geom: &SceneGeometry, tris: Vec<u32>, radiance: Spectrum) -> Option<Self> {
+    /// A uniform emitter of radiance `radiance` over triangles `tris` (BVH order), from
+    /// their front sides or from both (`two_sided`); `None` if they have no area.
+    pub fn uniform(
+        geom: &SceneGeometry,
+        tris: Vec<u32>,
+        radiance: Spectrum,
+        two_sided: bool,
+    ) -> Option<Self> {
+        let (tris, back_from) = sides(tris, two_sided);
         let areas: Vec<f32> = tris.iter().map(|&t| geom.area[t as usize]).collect();
         let by_power = Distribution1D::new(&areas);
         (by_power.total() > 0.0).then(|| Self {
             tris,
+            back_from,
             area: by_power.total(),
             by_power,
             radiance,
@@ -65,7 +87,13 @@ impl AreaLight {
     /// area × mean radiance, each mixed with a tenth of uniform (a defensive mixture: a
     /// cell whose centre misses a bright texel, or a triangle whose centres all do, keeps a
     /// positive density); `None` if it emits nothing.
-    pub fn textured(geom: &SceneGeometry, tris: Vec<u32>, radiance: Spectrum) -> Option<Self> {
+    pub fn textured(
+        geom: &SceneGeometry,
+        tris: Vec<u32>,
+        radiance: Spectrum,
+        two_sided: bool,
+    ) -> Option<Self> {
+        let (tris, back_from) = sides(tris, two_sided);
         let n = EMISSION_CELLS;
         let (mut cells, mut mean, mut sums) = (Vec::new(), Vec::new(), Vec::new());
         let (mut area, mut integral, mut flux) = (0.0, Spectrum::ZERO, 0.0);
@@ -105,6 +133,7 @@ impl AreaLight {
             .collect();
         Some(Self {
             tris,
+            back_from,
             by_power: Distribution1D::new(&weights),
             area,
             radiance,
@@ -113,6 +142,14 @@ impl AreaLight {
             cells,
             per_area,
         })
+    }
+
+    /// The unit normal entry `k` emits about: its triangle's geometric normal, reversed for
+    /// a back side.
+    #[inline]
+    pub fn normal(&self, geom: &SceneGeometry, k: usize) -> glam::Vec3 {
+        let ng = geom.ng[self.tris[k] as usize];
+        if k >= self.back_from { -ng } else { ng }
     }
 
     /// Where `u` lands: a triangle by power with `u.x` (its index `k` among the emitter's and
@@ -162,6 +199,13 @@ impl AreaLight {
     /// turned into solid angle.
     #[inline]
     pub fn pdf_li(&self, geom: &SceneGeometry, k: usize, b: [f32; 3], d2: f32, cos_y: f32) -> f32 {
+        // A two-sided emitter's point is reached from either side (by the entry of that
+        // side, whose weight is the front's).
+        let cos_y = if self.back_from < self.tris.len() {
+            cos_y.abs()
+        } else {
+            cos_y
+        };
         if cos_y <= 0.0 {
             0.0
         } else if self.mean.is_empty() {

@@ -198,7 +198,7 @@ impl Emitter {
             Emitter::Area(a) => {
                 let (k, tri, b, density) = a.pick(u);
                 let y = geom.triangle_point(tri, b);
-                let ny = geom.ng[tri];
+                let ny = a.normal(geom, k);
                 let d = y.p - p;
                 let d2 = d.length_squared();
                 if d2 <= 0.0 {
@@ -320,7 +320,7 @@ impl Emitter {
                         Spectrum::ZERO
                     }
                 };
-                let ny = geom.ng[tri];
+                let ny = a.normal(geom, k);
                 let local = cosine_hemisphere_polar(proj.maps[k].remap(Vec2::new(u[2], u[3])));
                 let dir = Frame::from_normal(ny).to_world(local);
                 EmittedRay {

@@ -93,14 +93,15 @@ impl EmitterProjection {
             Emitter::Area(a) => a
                 .tris
                 .iter()
-                .map(|&t| {
+                .enumerate()
+                .map(|(k, &t)| {
                     let [v0, v1, v2] = geom.verts[t as usize];
                     let centroid = (v0 + v1 + v2) / 3.0;
                     let extent = [v0, v1, v2]
                         .map(|v| (v - centroid).length())
                         .into_iter()
                         .fold(0.0, f32::max);
-                    let frame = Frame::from_normal(geom.ng[t as usize]);
+                    let frame = Frame::from_normal(a.normal(geom, k));
                     // Cosine-weighted polar directions: sin θ = √u₀.
                     let theta = |u: f32| u.sqrt().min(1.0).asin();
                     ProjectionMap::build(|x, y| {

@@ -215,7 +215,7 @@ impl CameraPaths<'_> {
             out.first_depth[sample as usize] = hit.t;
             out.first_normal[sample as usize] = ns;
         }
-        if let (Some(le), true) = (rec.emission, front) {
+        if let Some(le) = rec.emission_towards(front) {
             out.emitted[sample as usize] += v.w.weigh(weight, le);
         }
         let m = rec.material;

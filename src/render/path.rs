@@ -268,9 +268,7 @@ impl<'a> PathTracer<'a> {
                 }
             };
             // ---- Emission, weighted against next-event estimation ----
-            if let Some(le) = rec.emission
-                && front
-            {
+            if let Some(le) = rec.emission_towards(front) {
                 let (e, k) = self.tri_emitter[hit.prim as usize];
                 let w = match (prev, self.lights.emitters.get(e as usize)) {
                     (Some((p, pdf_b)), Some(Emitter::Area(a))) => {

@@ -51,11 +51,14 @@ impl Default for Transform {
     }
 }
 
-/// Makes a mesh an area light: uniform Lambertian emission from the front side only.
+/// Makes a mesh an area light: uniform Lambertian emission from the front side, or from
+/// both (a glTF `doubleSided` emissive material).
 #[derive(Component, Clone, Copy, Debug)]
 pub struct Emissive {
-    /// Emitted radiance L_e, W/(m² sr), per RGB channel. Power = π L_e area.
+    /// Emitted radiance L_e, W/(m² sr), per RGB channel. Power = π L_e area per side.
     pub radiance: Spectrum,
+    /// Emits from the back side too, with the same radiance (twice the power).
+    pub two_sided: bool,
 }
 
 /// A name for diagnostics (glTF node name or builder label).

@@ -289,6 +289,9 @@ fn material_json(
         let (colour, strength) = normalised(e.radiance);
         out["emissiveFactor"] = json!(colour.to_array());
         out["extensions"]["KHR_materials_emissive_strength"] = json!({"emissiveStrength": strength});
+        if e.two_sided {
+            out["doubleSided"] = json!(true);
+        }
     }
     Ok(out)
 }

@@ -301,7 +301,10 @@ fn parse(path: &Path, options: &LoadOptions) -> Result<(LoadedScene, Parsed)> {
                     material: translated.material,
                     label: Label(name.clone()),
                 };
-                let emissive = translated.emission.map(|radiance| Emissive { radiance });
+                let emissive = translated.emission.map(|radiance| Emissive {
+                    radiance,
+                    two_sided: prim.material().double_sided(),
+                });
                 let textures = translated.textures.map(|t| (t, attributes));
                 surfaces.push((surface, emissive, textures, translated.interior));
             }

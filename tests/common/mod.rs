@@ -280,6 +280,7 @@ pub fn grey_room_with_lamp(half: f32, radiance: f32) -> World {
         SurfaceBundle::new("light", square(half, 0.99, false), grey),
         Emissive {
             radiance: Spectrum::splat(radiance),
+            two_sided: false,
         },
     ));
     world

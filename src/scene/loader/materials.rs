@@ -25,7 +25,8 @@
 //!   (F0 = min(((η − 1)/(η + 1))² · specularColorFactor, 1) · specularFactor, F90 =
 //!   specularFactor) and `KHR_materials_ior`; metallic 0 with specularFactor 0 is exactly
 //!   Lambertian and loads as such (the shared scenes' walls);
-//! * emission = emissiveFactor · `KHR_materials_emissive_strength`, front side;
+//! * emission = emissiveFactor · `KHR_materials_emissive_strength`, from the front side, or
+//!   from both for a `doubleSided` material;
 //! * textures (base colour, metallic-roughness, normal, emissive), `alphaMode` MASK and vertex
 //!   colours modulate the factors per hit ([`SurfaceTextures`]) through the same mapping
 //!   ([`MaterialParams::material`]).
