@@ -118,7 +118,7 @@ pub fn analyze_scene_effects(
     let absorbing = geom
         .surfaces
         .iter()
-        .any(|s| matches!(s.material, Material::Glass { absorption, .. } if absorption.max_element() > 0.0));
+        .any(|s| matches!(s.material, Material::Glass { absorption, .. } | Material::Transmission { absorption, .. } if absorption.max_element() > 0.0));
     let glass_absorption = if absorbing {
         Effect::on("glass with KHR_materials_volume attenuation")
     } else {

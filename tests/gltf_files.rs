@@ -583,3 +583,91 @@ fn a_double_sided_emitter_lights_both_sides_equally() {
         "{floor1}, {ceiling1}"
     );
 }
+
+/// A 4 m square emitter (L_e = 1) facing down at y = 2, an open sheet at y = 1 with
+/// transmission `t` (ior 1.5, white, no `KHR_materials_volume`: thin-walled), a floor of
+/// albedo [`RHO`] at y = 0; orthographic cameras "up" (y = 0.5, looking up through the
+/// sheet at the emitter) and "down" (y = 0.5, looking down at the floor).
+fn sheet_scene(t: f64) -> Value {
+    let (s, e) = (FLOOR, 2.0f32);
+    let mut doc = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_materials_specular", "KHR_materials_transmission", "KHR_materials_ior"],
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2, 3, 4], "extras": {"render": {"width": 16, "height": 16}}}],
+        "cameras": [{"type": "orthographic", "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.0, "zfar": 10.0}}],
+        "materials": [lambertian(RHO), {
+            "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0},
+            "emissiveFactor": [1.0, 1.0, 1.0],
+            "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}
+        }, {
+            "name": "sheet",
+            "pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.0},
+            "extensions": {"KHR_materials_transmission": {"transmissionFactor": t}, "KHR_materials_ior": {"ior": 1.5}}
+        }],
+        "meshes": [], "accessors": [], "bufferViews": [],
+    });
+    add_quads(
+        &mut doc,
+        &[
+            ([[-s, 0.0, -s], [-s, 0.0, s], [s, 0.0, s], [s, 0.0, -s]], 0),
+            ([[-e, 2.0, -e], [e, 2.0, -e], [e, 2.0, e], [-e, 2.0, e]], 1),
+            ([[-s, 1.0, -s], [-s, 1.0, s], [s, 1.0, s], [s, 1.0, -s]], 2),
+        ],
+    );
+    let r = std::f32::consts::FRAC_1_SQRT_2;
+    doc["nodes"] = json!([
+        {"mesh": 0}, {"mesh": 1}, {"mesh": 2},
+        {"name": "up", "camera": 0, "translation": [0.0, 0.5, 0.0], "rotation": [r, 0.0, 0.0, r]},
+        {"name": "down", "camera": 0, "translation": [0.0, 0.5, 0.0], "rotation": [-r, 0.0, 0.0, r]},
+    ]);
+    doc
+}
+
+#[test]
+fn a_thin_sheet_at_half_transmission_transmits_half() {
+    let view = |t: f64, camera: &str| {
+        let options = LoadOptions {
+            camera: Some(CameraChoice::Name(camera.into())),
+            ..LoadOptions::default()
+        };
+        let (mut world, info) = load(&sheet_scene(t), &format!("sheet-{t}-{camera}"), &options);
+        assert!(
+            info.decisions
+                .iter()
+                .any(|d| d.contains("sheet") && d.contains("thin-walled")),
+            "{:?}",
+            info.decisions
+        );
+        let settings = RenderSettings {
+            caustic_photons: 400_000,
+            ..settings()
+        };
+        let film = common::render(&mut world, settings);
+        let aovs = world.resource::<photonmap::render::aov::Aovs>();
+        let mean = |v: &[photonmap::Spectrum]| v.iter().map(|c| c.as_dvec3().y).sum::<f64>() / v.len() as f64;
+        assert!(film.pixels.iter().all(|p| p.is_finite()));
+        (
+            mean(&aovs.light[photonmap::render::aov::PathClass::Emission as usize]),
+            mean(&aovs.light[photonmap::render::aov::PathClass::Caustic as usize]),
+        )
+    };
+    // Seen through the sheet at normal incidence, the emitter's L_e = 1 comes through as
+    // T (1 − F), F = ((1.5 − 1)/(1.5 + 1))² = 0.04: exact in the emission layer (the
+    // camera follows both lobes of its first glass hits; the reflected one sees the floor).
+    for t in [1.0, 0.5] {
+        let (through, _) = view(t, "up");
+        assert!((through - t * 0.96).abs() < 1e-5, "T = {t}: {through}");
+    }
+    // The floor's light through the sheet (its caustic layer: shadow rays stop at glass)
+    // halves with T, within the caustic estimates' noise over the 256 pixels (0.3% between
+    // seeds; the full sheet's 0.2473 is the quadrature of L (1 − F) cos cos / d², 0.2471).
+    // The photon pass once reused the roulette's uniform for the Fresnel split, which then
+    // never reflected: 0.525.
+    let (_, full) = view(1.0, "down");
+    let (_, half) = view(0.5, "down");
+    assert!(
+        full > 0.0 && (half / full - 0.5).abs() < 0.5 * 0.02,
+        "{half} / {full}"
+    );
+}

@@ -382,7 +382,8 @@ fn textured_floor() -> World {
         specular: 1.0,
         specular_tint: Spectrum::ONE,
         ior: 1.5,
-        transmission: false,
+        transmission: 0.0,
+        thin: false,
         absorption: Spectrum::ZERO,
     };
     world.entity_mut(floor).insert((
@@ -444,7 +445,8 @@ fn textured_light() -> World {
         specular: 0.0,
         specular_tint: Spectrum::ONE,
         ior: 1.5,
-        transmission: false,
+        transmission: 0.0,
+        thin: false,
         absorption: Spectrum::ZERO,
     };
     world.entity_mut(light).insert((

@@ -696,6 +696,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             if let Some(note) = &f.frame.note {
                 eprintln!("{:>24} {note}", "frame");
             }
+            for d in &f.decisions {
+                eprintln!("{:>24} {d}", "read as");
+            }
         }
         for n in &report.scene_notes {
             eprintln!("{:>24} {n}", "not rendered");

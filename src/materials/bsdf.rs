@@ -40,6 +40,23 @@ pub enum Material {
         /// (KHR_materials_volume: -ln(attenuationColor) / attenuationDistance).
         absorption: Spectrum,
     },
+    /// glTF's smooth transmission below 1, or through a thin wall: with weight
+    /// `transmission` T a smooth dielectric interface (Fresnel reflection and refraction
+    /// into the closed solid it bounds, or, `thin`, straight through a thin-walled sheet
+    /// with one interface and no volume, tinted by `base`), with weight 1 − T a Lambertian
+    /// base of albedo `base` on both sides.
+    Transmission {
+        /// Index of refraction (inside the solid, or of the sheet), > 0.
+        ior: f32,
+        /// Beer-Lambert absorption coefficient inside the solid, 1/m (zero for a sheet).
+        absorption: Spectrum,
+        /// Weight T of the interface, in (0, 1].
+        transmission: f32,
+        /// Lambertian albedo of the base, and a thin sheet's transmitted tint.
+        base: Spectrum,
+        /// A thin-walled sheet instead of the boundary of a solid.
+        thin: bool,
+    },
     /// The glTF metallic-roughness BRDF with a GGX lobe ([`MetalRough`]): glossy metal, or
     /// a Lambertian base under a rough dielectric layer; reflects on both sides.
     Rough(MetalRough),
@@ -62,6 +79,9 @@ impl Material {
         match *self {
             Material::Diffuse { albedo } => albedo,
             Material::Mixed { diffuse, .. } => diffuse,
+            Material::Transmission {
+                transmission, base, ..
+            } => base * (1.0 - transmission),
             _ => Spectrum::ZERO,
         }
     }
@@ -82,7 +102,22 @@ impl Material {
     /// True for mirror and glass: surfaces with only delta lobes, that never store photons.
     #[inline]
     pub fn is_specular(&self) -> bool {
-        matches!(self, Material::Mirror { .. } | Material::Glass { .. })
+        match *self {
+            Material::Mirror { .. } | Material::Glass { .. } => true,
+            Material::Transmission { transmission, .. } => transmission >= 1.0,
+            _ => false,
+        }
+    }
+
+    /// True for the interfaces of a closed solid that refract into it (glass, rough glass,
+    /// a solid's partial transmission): what bounds a volume.
+    #[inline]
+    pub fn bounds_volume(&self) -> bool {
+        match *self {
+            Material::Glass { .. } | Material::RoughGlass { .. } => true,
+            Material::Transmission { thin, .. } => !thin,
+            _ => false,
+        }
     }
 
     /// True for glossy (rough metal, rough dielectric layer, rough glass) materials: they
@@ -106,7 +141,7 @@ impl Material {
         match *self {
             Material::Diffuse { .. } | Material::Rough(_) | Material::RoughGlass { .. } => false,
             Material::Mixed { specular, .. } => specular.max_element() > 0.0,
-            Material::Mirror { .. } | Material::Glass { .. } => true,
+            Material::Mirror { .. } | Material::Glass { .. } | Material::Transmission { .. } => true,
         }
     }
 
@@ -121,6 +156,9 @@ impl Material {
             Material::Mixed { diffuse, specular } => (diffuse, specular),
             Material::Mirror { reflectance } => (Spectrum::ZERO, reflectance),
             Material::Glass { .. } | Material::RoughGlass { .. } => (Spectrum::ZERO, Spectrum::ONE),
+            Material::Transmission {
+                transmission, base, ..
+            } => (base * (1.0 - transmission), Spectrum::splat(transmission)),
             Material::Rough(b) => b.lobe_albedos(wo.dot(ns).clamp(0.0, 1.0)),
         }
     }
@@ -197,6 +235,41 @@ impl Material {
     }
 }
 
+/// A smooth dielectric interface's lobes seen from `wo` (see [`Material::specular_lobes`]),
+/// each weight times `scale`: reflection and refraction by the Fresnel split, or
+/// reflection alone past the critical angle.
+#[inline]
+fn dielectric_lobes(
+    wo: Vec3,
+    ns: Vec3,
+    ng: Vec3,
+    eta: f32,
+    mode: TransportMode,
+    scale: Spectrum,
+) -> SpecularLobes {
+    let reflected = SpecularSample {
+        wi: specular_reflection(wo, ns, ng),
+        weight: scale,
+        transmitted: false,
+    };
+    match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
+        None => [Some((reflected, 1.0)), None],
+        Some(t) => {
+            let f = fresnel_dielectric(wo.dot(ns), eta);
+            let transmitted = SpecularSample {
+                wi: t,
+                weight: scale
+                    * match mode {
+                        TransportMode::Radiance => 1.0 / (eta * eta),
+                        TransportMode::Importance => 1.0,
+                    },
+                transmitted: true,
+            };
+            [Some((reflected, f)), Some((transmitted, 1.0 - f))]
+        }
+    }
+}
+
 /// One sampled direction of a mirror or glass (a delta lobe).
 #[derive(Clone, Copy, Debug)]
 pub struct SpecularSample {
@@ -255,28 +328,39 @@ impl Material {
                 )),
                 None,
             ]),
-            Material::Glass { .. } => {
+            Material::Glass { .. } => Some(dielectric_lobes(wo, ns, ng, eta, mode, Spectrum::ONE)),
+            Material::Transmission {
+                ior,
+                transmission,
+                base,
+                thin: true,
+                ..
+            } => {
+                // One interface of index `ior` in air, passed straight through: Fresnel
+                // reflection F, transmission 1 − F tinted by the base, no bending and no
+                // radiance scaling (air on both sides).
+                let t = Spectrum::splat(transmission);
                 let reflected = SpecularSample {
                     wi: specular_reflection(wo, ns, ng),
-                    weight: Spectrum::ONE,
+                    weight: t,
                     transmitted: false,
                 };
-                Some(match refract(wo, ns, eta).filter(|t| t.dot(ng) < 0.0) {
-                    None => [Some((reflected, 1.0)), None],
-                    Some(t) => {
-                        let f = fresnel_dielectric(wo.dot(ns), eta);
-                        let transmitted = SpecularSample {
-                            wi: t,
-                            weight: Spectrum::splat(match mode {
-                                TransportMode::Radiance => 1.0 / (eta * eta),
-                                TransportMode::Importance => 1.0,
-                            }),
-                            transmitted: true,
-                        };
-                        [Some((reflected, f)), Some((transmitted, 1.0 - f))]
-                    }
-                })
+                let f = fresnel_dielectric(wo.dot(ns).abs(), ior);
+                let through = SpecularSample {
+                    wi: -wo,
+                    weight: t * base,
+                    transmitted: true,
+                };
+                Some([Some((reflected, f)), Some((through, 1.0 - f))])
             }
+            Material::Transmission { transmission, .. } => Some(dielectric_lobes(
+                wo,
+                ns,
+                ng,
+                eta,
+                mode,
+                Spectrum::splat(transmission),
+            )),
         }
     }
 

@@ -190,26 +190,43 @@ pub struct MaterialParams {
     pub specular_tint: Spectrum,
     /// `KHR_materials_ior` (1.5 by default).
     pub ior: f32,
-    /// `KHR_materials_transmission` factor > 0: a dielectric solid.
-    pub transmission: bool,
+    /// `KHR_materials_transmission` factor T in [0, 1]: above 0, a dielectric interface
+    /// of weight T over a Lambertian base.
+    pub transmission: f32,
+    /// The transmissive surface is a thin-walled sheet, not the boundary of a solid.
+    pub thin: bool,
     /// `KHR_materials_volume` Beer-Lambert absorption inside, 1/m.
     pub absorption: Spectrum,
 }
 
 impl MaterialParams {
     /// The material for base colour `base`, metallic `metallic` and roughness `rough`
-    /// (factors times texels, all in [0, 1]): glass or rough glass for transmission;
+    /// (factors times texels, all in [0, 1]): glass or rough glass for full transmission
+    /// through a solid, [`Material::Transmission`] for a smooth partial one or a thin
+    /// sheet (rough ones render as rough glass, which the loader notes);
     /// smooth (roughness ≤ [`SMOOTH_ROUGHNESS`]) mirror, Lambertian or the seed's mixed
     /// surface; the metallic-roughness BRDF otherwise, Lambertian where it has neither
     /// metal nor a specular layer. The one mapping of `crate::scene::loader`'s table.
     pub fn material(&self, base: Spectrum, metallic: f32, rough: f32) -> Material {
         let alpha = rough * rough;
         let smooth = rough <= SMOOTH_ROUGHNESS;
-        if self.transmission {
-            return if smooth {
+        if self.transmission > 0.0 {
+            return if smooth && self.transmission >= 1.0 && !self.thin {
                 Material::Glass {
                     ior: self.ior,
                     absorption: self.absorption,
+                }
+            } else if smooth {
+                Material::Transmission {
+                    ior: self.ior,
+                    absorption: if self.thin {
+                        Spectrum::ZERO
+                    } else {
+                        self.absorption
+                    },
+                    transmission: self.transmission.min(1.0),
+                    base,
+                    thin: self.thin,
                 }
             } else {
                 Material::RoughGlass {

@@ -190,6 +190,7 @@ impl Volumes {
     pub fn add_surface(&mut self, material: &Material, interior: Option<&Interior>) {
         let ior = match *material {
             Material::Glass { ior, .. } | Material::RoughGlass { ior, .. } => ior,
+            Material::Transmission { ior, thin: false, .. } => ior,
             _ => {
                 self.of_surface.push(None);
                 return;
@@ -201,9 +202,9 @@ impl Volumes {
             Some(i) => i,
             None => {
                 let absorption = match *material {
-                    Material::Glass { absorption, .. } | Material::RoughGlass { absorption, .. } => {
-                        absorption
-                    }
+                    Material::Glass { absorption, .. }
+                    | Material::RoughGlass { absorption, .. }
+                    | Material::Transmission { absorption, .. } => absorption,
                     _ => Spectrum::ZERO,
                 };
                 let medium = Medium {

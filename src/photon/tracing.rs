@@ -485,9 +485,16 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 // Mirrors and glass by the rule every pass uses, in importance mode (photons
                 // carry flux: no 1/η² at a refraction). The roulette kept the photon with
                 // P_s and scaled its power by s/P_s; for glass (s = 1, P_s = 1) the Fresnel
-                // split picks reflection or refraction with the same uniform number.
+                // split picks reflection or refraction with the same uniform number, for a
+                // partial transmission with a fresh one.
                 let m = material;
-                let Some(s) = m.sample_specular(wo, ns, ng, eta, xi, TransportMode::Importance) else {
+                // The roulette's uniform lies in the specular band when it picked it: only
+                // pure glass (P_s = 1) may reuse it for the Fresnel split.
+                let u = match m {
+                    Material::Transmission { .. } => rng.uniform(),
+                    _ => xi,
+                };
+                let Some(s) = m.sample_specular(wo, ns, ng, eta, u, TransportMode::Importance) else {
                     return depth as u64 + 1;
                 };
                 if let Some((v, plan)) = (s.transmitted && ctx.diffusion)
@@ -528,6 +535,10 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 }
                 phi = match m {
                     Material::Glass { .. } => phi * w.tint(s.weight),
+                    // The lobe's weight is T times a thin sheet's tint: s_part holds the T.
+                    Material::Transmission { transmission, .. } => {
+                        phi * w.tint(s.weight / transmission) * s_part / p_lobe
+                    }
                     _ => phi * s_part / p_lobe,
                 };
                 if s.transmitted {

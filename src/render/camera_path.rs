@@ -290,7 +290,7 @@ impl CameraPaths<'_> {
         let lobes = m
             .specular_lobes(wo, ns, ng, eta, TransportMode::Radiance)
             .expect("not diffuse");
-        let is_glass = matches!(m, Material::Glass { .. });
+        let is_glass = matches!(m, Material::Glass { .. } | Material::Transmission { .. });
         // Into a diffusion volume: its refracted branch is the dipole's radiance
         // F_t(θ_o)/(c π) M_o (added like emission: the irradiance samples hold the light),
         // and only the reflection is followed.

@@ -289,7 +289,8 @@ impl<'a> PathTracer<'a> {
             let albedo = m.diffuse_albedo();
             let p_diffuse = match m {
                 Material::Diffuse { .. } => 1.0,
-                Material::Mixed { diffuse, specular } => {
+                Material::Mixed { .. } | Material::Transmission { .. } => {
+                    let (diffuse, specular) = m.roulette_reflectances(wo, ns);
                     let (a, b) = (diffuse.max_element(), specular.max_element());
                     if a + b > 0.0 { a / (a + b) } else { 0.0 }
                 }

@@ -238,6 +238,8 @@ fn material_json(
         if interior.dispersion > 0.0 {
             ext["KHR_materials_dispersion"] = json!({"dispersion": interior.dispersion});
         }
+        // A solid: the volume extension marks it so, whatever its mesh.
+        ext["KHR_materials_volume"] = json!({"thicknessFactor": 1.0});
         if sigma_t.max_element() > 0.0 {
             let d = 1.0 / sigma_t.max_element();
             ext["KHR_materials_volume"] = json!({"thicknessFactor": 1.0, "attenuationDistance": d,
@@ -263,6 +265,21 @@ fn material_json(
         } => {
             let (p, e, i, s) = transmissive(ior, absorption, alpha.sqrt());
             (p, e, Some((i, s)))
+        }
+        Material::Transmission {
+            ior,
+            absorption,
+            transmission,
+            base,
+            thin,
+        } => {
+            let (_, mut e, i, s) = transmissive(ior, absorption, 0.0);
+            e["KHR_materials_transmission"] = json!({"transmissionFactor": transmission});
+            if thin {
+                // A sheet: no volume (the loader reads an open mesh as thin-walled).
+                e.as_object_mut().map(|o| o.remove("KHR_materials_volume"));
+            }
+            (pbr(base, 0.0, 0.0), e, (!thin).then_some((i, s)))
         }
         other => return Err(format!("{other:?} has no glTF form in the exporter")),
     };

@@ -67,6 +67,9 @@ pub struct LoadedScene {
     pub cameras: Vec<options::CameraEntry>,
     /// The image the chosen camera makes.
     pub frame: options::Frame,
+    /// How the file was read where glTF leaves it to the reader (transmission without
+    /// `KHR_materials_volume`: a solid or a thin-walled sheet), one line each.
+    pub decisions: Vec<String>,
 }
 
 #[derive(Deserialize, Default)]
@@ -295,6 +298,14 @@ fn parse(path: &Path, options: &LoadOptions) -> Result<(LoadedScene, Parsed)> {
                 })?;
                 out.meshes += 1;
                 out.triangles += tri_mesh.indices.len();
+                for (list, item) in [
+                    (&mut out.decisions, &translated.decision),
+                    (&mut out.notes, &translated.note),
+                ] {
+                    if let Some(d) = item.as_ref().filter(|d| !list.contains(d)) {
+                        list.push(d.clone());
+                    }
+                }
                 let surface = SurfaceBundle {
                     mesh: tri_mesh,
                     transform: Transform(m),
@@ -535,6 +546,20 @@ fn read_camera(
     Ok((camera, frame))
 }
 
+/// Whether `mesh` encloses a volume: every edge, its vertices welded by position, shared
+/// by exactly two triangles.
+fn is_closed(mesh: &TriangleMesh) -> bool {
+    let key = |i: u32| mesh.positions[i as usize].to_array().map(f32::to_bits);
+    let mut edges: std::collections::HashMap<([u32; 3], [u32; 3]), u32> = std::collections::HashMap::new();
+    for t in &mesh.indices {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (a, b) = (key(a), key(b));
+            *edges.entry(if a < b { (a, b) } else { (b, a) }).or_default() += 1;
+        }
+    }
+    !edges.is_empty() && edges.values().all(|&n| n == 2)
+}
+
 /// A decoded glTF image as 8-bit RGBA (16-bit channels rounded to 8, float ones clamped
 /// to [0, 1]; a missing alpha is opaque).
 fn image_of(d: gltf::image::Data) -> Image {
@@ -662,6 +687,6 @@ fn read_primitive(
         uv: [uv(0), uv(1)],
         colors,
     };
-    let translated = materials::translate(&prim.material(), !attributes.colors.is_empty())?;
+    let translated = materials::translate(&prim.material(), !attributes.colors.is_empty(), is_closed(&mesh))?;
     Ok((mesh, translated, attributes))
 }

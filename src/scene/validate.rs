@@ -92,6 +92,19 @@ pub fn material(m: &Material) -> Result<(), String> {
             reflectance(diffuse + specular, "diffuse + specular reflectance")
         }
         Material::Glass { ior, absorption } => glass(ior, absorption),
+        Material::Transmission {
+            ior,
+            absorption,
+            transmission,
+            base,
+            ..
+        } => {
+            if !(transmission > 0.0 && transmission <= 1.0) {
+                return Err(format!("transmission {transmission} must be in (0, 1]"));
+            }
+            reflectance(base, "base colour")?;
+            glass(ior, absorption)
+        }
         Material::RoughGlass {
             ior,
             alpha,

@@ -1,7 +1,12 @@
 //! glTF materials in photonmap's terms (`../shared/refs/README.md`), roughness r and
 //! α = r²:
 //!
-//! * `KHR_materials_transmission` > 0 → glass with `KHR_materials_ior` (default 1.5):
+//! * `KHR_materials_transmission` T > 0 → glass with `KHR_materials_ior` (default 1.5),
+//!   below 1 or through a thin wall [`Material::Transmission`] (an interface of weight T
+//!   over a Lambertian base of weight 1 − T, as glTF's BSDF mixes them); the surface bounds
+//!   a solid with `KHR_materials_volume` (thickness above 0) or, without it, when its mesh
+//!   is closed (Cycles' reading; glTF's would be thin-walled), and is a thin-walled sheet
+//!   when its mesh is open, both decisions reported. Full transmission through a solid is
 //!   smooth (exact Fresnel) for r ≤ [`crate::materials::glossy::SMOOTH_ROUGHNESS`], else rough glass
 //!   (Walter et al. 2007); the closed mesh bounds a volume ([`crate::media::nested`]) whose
 //!   extinction is `KHR_materials_volume`'s σ_t = −ln(attenuationColor) /
@@ -53,6 +58,11 @@ pub struct Translated {
     pub textures: Option<SurfaceTextures>,
     /// What fills the volume a transmissive material bounds, beyond its absorption.
     pub interior: Option<Interior>,
+    /// How the file's transmission was read, when glTF leaves it to the reader (the
+    /// report's `scene_file.decisions`).
+    pub decision: Option<String>,
+    /// What of it is not rendered (the report's `scene_notes`).
+    pub note: Option<String>,
 }
 
 /// The draft `KHR_materials_volume_scatter`'s single-scattering albedo of a
@@ -153,8 +163,13 @@ fn dispersion_of(m: &gltf::Material) -> std::result::Result<f32, String> {
 }
 
 /// Translates `m`; `vertex_colors`: the primitive has COLOR_0 (which multiplies the base
-/// colour in glTF).
-pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result<Translated, String> {
+/// colour in glTF); `closed`: the primitive's triangles enclose a volume (every edge shared
+/// by two of them), which decides a transmissive material without `KHR_materials_volume`.
+pub fn translate(
+    m: &gltf::Material,
+    vertex_colors: bool,
+    closed: bool,
+) -> std::result::Result<Translated, String> {
     let pbr = m.pbr_metallic_roughness();
     let base = Vec4::from(pbr.base_color_factor());
     if !base.is_finite() || base.min_element() < 0.0 {
@@ -179,7 +194,41 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
             Spectrum::ZERO
         }
     });
-    let transmission = m.transmission().is_some_and(|t| t.transmission_factor() > 0.0);
+    let factor = m.transmission().map_or(0.0, |t| t.transmission_factor());
+    if !factor.is_finite() {
+        return Err(format!("transmissionFactor {factor} must be a number"));
+    }
+    let factor = factor.clamp(0.0, 1.0);
+    let transmission = factor > 0.0;
+    // glTF: transmission without KHR_materials_volume (or with thickness 0) is thin-walled.
+    // Blender writes no volume extension for ordinary glass and Cycles renders a closed
+    // glass mesh as a solid, so a closed mesh is read as a solid and an open one as a sheet.
+    let volume = m.volume().is_some_and(|v| v.thickness_factor() > 0.0);
+    let name = m
+        .name()
+        .map_or_else(|| format!("{}", m.index().unwrap_or(0)), str::to_string);
+    let (thin, decision) = match (transmission, volume, closed) {
+        (false, _, _) | (true, true, _) => (false, None),
+        (true, false, true) => (
+            false,
+            Some(format!(
+                "material {name}: transmission without KHR_materials_volume on a closed mesh, read as a solid (as Cycles renders it; glTF would make it thin-walled)"
+            )),
+        ),
+        (true, false, false) => (
+            true,
+            Some(format!(
+                "material {name}: transmission without KHR_materials_volume on an open mesh, read as a thin-walled sheet"
+            )),
+        ),
+    };
+    let rough = pbr.roughness_factor() > crate::materials::glossy::SMOOTH_ROUGHNESS;
+    let note = (transmission && rough && (factor < 1.0 || thin)).then(|| {
+        format!(
+            "material {name}: rough transmission {factor}{} rendered as full rough glass",
+            if thin { " through a thin wall" } else { "" }
+        )
+    });
     let inside = interior_of(m)?;
     let absorption = sigma_t * (Spectrum::ONE - inside.albedo);
     let dispersion = dispersion_of(m)?;
@@ -190,7 +239,7 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
         dispersion,
         emission: inside.emission,
     };
-    let interior = (transmission && interior != Interior::default()).then_some(interior);
+    let interior = (transmission && !thin && interior != Interior::default()).then_some(interior);
     let (specular, tint) = m.specular().map_or((1.0, [1.0; 3]), |s| {
         (s.specular_factor(), s.specular_color_factor())
     });
@@ -205,7 +254,8 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
         specular: specular.clamp(0.0, 1.0),
         specular_tint: tint,
         ior: m.ior().unwrap_or(1.5),
-        transmission,
+        transmission: factor,
+        thin,
         absorption,
     };
     let material = params.untextured();
@@ -267,5 +317,7 @@ pub fn translate(m: &gltf::Material, vertex_colors: bool) -> std::result::Result
         emission,
         textures: (!plain).then_some(textures),
         interior,
+        decision,
+        note,
     })
 }
