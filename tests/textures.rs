@@ -12,7 +12,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::geometry::bvh::SceneGeometry;
-use photonmap::materials::texture::srgb_to_linear;
+use photonmap::materials::texture::{code16, srgb_to_linear};
 use photonmap::pipeline::settings::RenderSettings;
 use photonmap::scene::components::Material;
 use photonmap::scene::loader::load_gltf;
@@ -174,6 +174,7 @@ fn albedo(geom: &SceneGeometry, (x, y): (f32, f32)) -> Spectrum {
 }
 
 fn srgb(t: [u8; 4]) -> Spectrum {
+    let t = t.map(code16);
     Spectrum::new(srgb_to_linear(t[0]), srgb_to_linear(t[1]), srgb_to_linear(t[2]))
 }
 
@@ -387,13 +388,43 @@ fn jpeg_textures_decode() {
     let geom = world.resource::<SceneGeometry>();
     let got = albedo(geom, (0.1, 0.2));
     for (c, code) in [200u8, 120, 40].into_iter().enumerate() {
-        let (lo, hi) = (srgb_to_linear(code - 2), srgb_to_linear(code + 2));
+        let (lo, hi) = (srgb_to_linear(code16(code - 2)), srgb_to_linear(code16(code + 2)));
         assert!(
             got[c] >= lo && got[c] <= hi,
             "channel {c}: {} not in [{lo}, {hi}]",
             got[c]
         );
     }
+}
+
+#[test]
+fn sixteen_bit_png_textures_keep_sixteen_bits() {
+    // Two dark grey texels, codes 1000 and 1003 of 65535, which 8 bits would both round to
+    // code 4 (1000 / 257 = 3.89, 1003 / 257 = 3.90): decoded apart, each as its own sRGB
+    // value (a 16-bit dark gradient that 8 bits would band).
+    let codes = [1000u16, 1003];
+    let img = image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::from_fn(2, 1, |x, _| {
+        image::Rgb([codes[x as usize]; 3])
+    });
+    let mut png16 = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut png16, image::ImageFormat::Png).unwrap();
+    let mut v = textured_quad(
+        json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}),
+        json!({"magFilter": 9728}),
+        &TEXELS,
+        (4, 2),
+        None,
+    );
+    v["images"] =
+        json!([{"uri": format!("data:image/png;base64,{}", gltf_writer::base64(&png16.into_inner()))}]);
+    let world = geometry(&v, "png16");
+    let geom = world.resource::<SceneGeometry>();
+    for (i, code) in codes.into_iter().enumerate() {
+        let got = albedo(geom, at_uv((i as f32 + 0.5) / 2.0, 0.5)).y;
+        let want = srgb_to_linear(code);
+        assert!((got - want).abs() <= 1e-7, "texel {i}: {got} against {want}");
+    }
+    assert_ne!(srgb_to_linear(1000), srgb_to_linear(1003));
 }
 
 /// A metal whose metallic-roughness texture makes some texels smooth (roughness factor 1,

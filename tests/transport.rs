@@ -343,7 +343,7 @@ fn rough_glass_sphere() {
 /// per hit, the wall's gather rays the floor's glossy estimates.
 fn textured_floor() -> World {
     use photonmap::materials::texture::{
-        Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap, uv_transform,
+        Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap, code16, uv_transform,
     };
     use photonmap::scene::components::VertexAttributes;
     let mut world = mixed_floor_and_wall();
@@ -358,14 +358,18 @@ fn textured_floor() -> World {
     let checker = Image {
         width: 2,
         height: 2,
-        texels: vec![dark, light, light, dark],
+        texels: [dark, light, light, dark]
+            .map(|t: [u8; 4]| t.map(code16))
+            .to_vec(),
     };
     // Roughness in G: 0.3 (code 77) and 0.6 (153); metallic in B: 0.
     let (smooth, rough) = ([0, 77, 0, 255], [0, 153, 0, 255]);
     let mr = Image {
         width: 2,
         height: 2,
-        texels: vec![smooth, rough, rough, smooth],
+        texels: [smooth, rough, rough, smooth]
+            .map(|t: [u8; 4]| t.map(code16))
+            .to_vec(),
     };
     world.insert_resource(Textures(std::sync::Arc::new(vec![checker, mr])));
     let slot = |image| TextureRef {
@@ -423,7 +427,9 @@ fn textured_glossy_floor() {
 /// by each triangle's power and photons carry L(y) per channel, against the oracle's
 /// power-sampled next-event estimation and the emitter seen through the floor's mirror.
 fn textured_light() -> World {
-    use photonmap::materials::texture::{Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap};
+    use photonmap::materials::texture::{
+        Image, MaterialParams, SurfaceTextures, TextureRef, Textures, Wrap, code16,
+    };
     use photonmap::scene::components::{Emissive, VertexAttributes};
     let mut world = mixed_floor_and_wall();
     let light = labelled(&mut world, "light");
@@ -436,7 +442,9 @@ fn textured_light() -> World {
     world.insert_resource(Textures(std::sync::Arc::new(vec![Image {
         width: 2,
         height: 1,
-        texels: vec![[255, 255, 255, 255], [128, 64, 32, 255]],
+        texels: [[255, 255, 255, 255], [128, 64, 32, 255]]
+            .map(|t: [u8; 4]| t.map(code16))
+            .to_vec(),
     }])));
     let params = MaterialParams {
         base: glam::Vec4::ZERO,

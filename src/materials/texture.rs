@@ -51,8 +51,8 @@ pub struct Image {
     pub width: u32,
     /// Height, texels.
     pub height: u32,
-    /// Texels, row-major from the top-left.
-    pub texels: Vec<[u8; 4]>,
+    /// Texels as 16-bit codes (an 8-bit code c is c · 257), row-major from the top-left.
+    pub texels: Vec<[u16; 4]>,
 }
 
 impl Default for Image {
@@ -61,30 +61,39 @@ impl Default for Image {
         Self {
             width: 1,
             height: 1,
-            texels: vec![[255; 4]],
+            texels: vec![[u16::MAX; 4]],
         }
     }
 }
 
-/// The sRGB transfer function's inverse (IEC 61966-2-1) for each 8-bit code.
-fn srgb_table() -> &'static [f32; 256] {
-    static TABLE: OnceLock<[f32; 256]> = OnceLock::new();
+/// The sRGB transfer function's inverse (IEC 61966-2-1) for each 16-bit code (256 KiB,
+/// built on first use; an 8-bit code's entry, at c · 257, is the 8-bit value exactly).
+fn srgb_table() -> &'static [f32] {
+    static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        std::array::from_fn(|i| {
-            let c = i as f32 / 255.0;
-            if c <= 0.04045 {
-                c / 12.92
-            } else {
-                ((c + 0.055) / 1.055).powf(2.4)
-            }
-        })
+        (0..=u16::MAX as u32)
+            .map(|i| {
+                let c = i as f32 / 65535.0;
+                if c <= 0.04045 {
+                    c / 12.92
+                } else {
+                    ((c + 0.055) / 1.055).powf(2.4)
+                }
+            })
+            .collect()
     })
 }
 
-/// Linear value of an 8-bit sRGB code.
+/// Linear value of a 16-bit sRGB code.
 #[inline]
-pub fn srgb_to_linear(code: u8) -> f32 {
+pub fn srgb_to_linear(code: u16) -> f32 {
     srgb_table()[code as usize]
+}
+
+/// The 16-bit code of an 8-bit one (255 → 65535).
+#[inline]
+pub fn code16(code: u8) -> u16 {
+    code as u16 * 257
 }
 
 impl Image {
@@ -98,10 +107,10 @@ impl Image {
                 srgb_to_linear(t[0]),
                 srgb_to_linear(t[1]),
                 srgb_to_linear(t[2]),
-                t[3] as f32 / 255.0,
+                t[3] as f32 / 65535.0,
             )
         } else {
-            Vec4::from_array(t.map(|c| c as f32 / 255.0))
+            Vec4::from_array(t.map(|c| c as f32 / 65535.0))
         }
     }
 
@@ -339,12 +348,14 @@ mod tests {
         Image {
             width: 2,
             height: 2,
-            texels: vec![
+            texels: [
                 [0, 0, 0, 255],
                 [255, 255, 255, 255],
                 [255, 0, 0, 255],
                 [0, 0, 255, 128],
-            ],
+            ]
+            .map(|t: [u8; 4]| t.map(code16))
+            .to_vec(),
         }
     }
 
@@ -386,9 +397,9 @@ mod tests {
     #[test]
     fn srgb_decoding_matches_the_standard() {
         // IEC 61966-2-1: code 128 → 0.2158605, 255 → 1, 10 → 10/255/12.92.
-        assert!((srgb_to_linear(128) - 0.215_860_5).abs() < 1e-6);
-        assert_eq!(srgb_to_linear(255), 1.0);
-        assert!((srgb_to_linear(10) - 10.0 / 255.0 / 12.92).abs() < 1e-8);
+        assert!((srgb_to_linear(code16(128)) - 0.215_860_5).abs() < 1e-6);
+        assert_eq!(srgb_to_linear(u16::MAX), 1.0);
+        assert!((srgb_to_linear(code16(10)) - 10.0 / 255.0 / 12.92).abs() < 1e-8);
         // Colour decoded, alpha linear.
         let t = checker().texel(1, 1, true);
         assert_eq!((t.z, t.w), (1.0, 128.0 / 255.0));

@@ -560,8 +560,8 @@ fn is_closed(mesh: &TriangleMesh) -> bool {
     !edges.is_empty() && edges.values().all(|&n| n == 2)
 }
 
-/// A decoded glTF image as 8-bit RGBA (16-bit channels rounded to 8, float ones clamped
-/// to [0, 1]; a missing alpha is opaque).
+/// A decoded glTF image as 16-bit RGBA (8-bit channels widened exactly, 16-bit ones kept,
+/// float ones clamped to [0, 1]; a missing alpha is opaque).
 fn image_of(d: gltf::image::Data) -> Image {
     use gltf::image::Format;
     let (channels, bytes) = match d.format {
@@ -576,22 +576,22 @@ fn image_of(d: gltf::image::Data) -> Image {
         Format::R32G32B32FLOAT => (3, 4),
         Format::R32G32B32A32FLOAT => (4, 4),
     };
-    let value = |c: &[u8]| -> u8 {
+    let value = |c: &[u8]| -> u16 {
         match bytes {
-            1 => c[0],
-            2 => (u16::from_le_bytes([c[0], c[1]]) as f32 / 257.0).round() as u8,
-            _ => (f32::from_le_bytes([c[0], c[1], c[2], c[3]]).clamp(0.0, 1.0) * 255.0).round() as u8,
+            1 => crate::materials::texture::code16(c[0]),
+            2 => u16::from_le_bytes([c[0], c[1]]),
+            _ => (f32::from_le_bytes([c[0], c[1], c[2], c[3]]).clamp(0.0, 1.0) * 65535.0).round() as u16,
         }
     };
     let texels = d
         .pixels
         .chunks_exact(channels * bytes)
         .map(|px| {
-            let c: Vec<u8> = px.chunks_exact(bytes).map(value).collect();
+            let c: Vec<u16> = px.chunks_exact(bytes).map(value).collect();
             match channels {
-                1 => [c[0], c[0], c[0], 255],
+                1 => [c[0], c[0], c[0], u16::MAX],
                 2 => [c[0], c[0], c[0], c[1]],
-                3 => [c[0], c[1], c[2], 255],
+                3 => [c[0], c[1], c[2], u16::MAX],
                 _ => [c[0], c[1], c[2], c[3]],
             }
         })
