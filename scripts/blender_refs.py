@@ -1,0 +1,483 @@
+#!/usr/bin/env python3
+"""Build test scenes in Blender, export them with Blender's glTF exporter and render Cycles
+references of the scenes as built (not re-imported).
+
+    python3 scripts/blender_refs.py OUT_DIR [--spp N] [--seeds K] [--threads T] [--only NAME]
+                                    [--time-limit S] [--verify]
+    blender -b --python scripts/blender_refs.py -- OUT_DIR [...]
+
+Per scene NAME (blender-lamps, blender-area):
+    OUT_DIR/NAME.gltf + NAME.bin   Blender glTF exporter (GLTF_SEPARATE, export_lights,
+                                   export_cameras, export_extras, rest default);
+                                   blender-area goes through scripts/blender_export.py
+                                   (AREA lamp -> one-sided mesh emitter)
+    OUT_DIR/NAME.cycles.exr        linear float32 RGB, ZIP, mean of K seeds of N spp each
+    OUT_DIR/NAME.cycles.json       spp, seeds, Blender version, times, threads,
+                                   relmse_ref_estimate (= relMSE(half1, half2) / 4), mean lum.
+--time-limit S: one seed (1000 + S, independent of the references' seeds) rendered for S seconds of Cycles time limit instead,
+    written as OUT_DIR/NAME.cycles-<S>s.exr (+ .json); meant for equal-time comparisons
+    (use an OUT_DIR outside the repo).
+--verify: small direct-lighting Cycles renders checking the lamp units: point / spot / sun
+    against the closed form, and each AREA lamp shape against its blender_export.py mesh
+    emitter (prints a JSON line per test; writes nothing but temp files).
+
+Cycles settings mirror /work/shared/tools/cycles_render.py: no denoising, no clamping, box
+filter 0.01 px (~one pixel box), all bounce limits 64, blur_glossy 0, caustics on, light tree
+off, adaptive sampling off, Standard view transform, black world, lamp radius 0, sun angle 0,
+emitting materials front-facing only (Geometry.Backfacing mixes in a non-emitting diffuse
+back face of the base colour; applied after export, so the glTF keeps a plain Principled).
+"""
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+import bpy
+from mathutils import Euler, Matrix, Vector
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import blender_export  # noqa: E402
+
+for _p in (os.environ.get("PHOTONMAP_SHARED_TOOLS", ""), os.path.join(HERE, "..", "..", "shared", "tools"),
+           "/work/shared/tools"):
+    if _p and os.path.exists(os.path.join(_p, "compare.py")):
+        sys.path.insert(0, os.path.abspath(_p))
+        break
+import compare  # noqa: E402  (read_image / write_exr / relmse / luminance)
+
+import numpy as np  # noqa: E402
+
+W, H = 384, 216
+MAX_BOUNCES = 64
+
+
+# --------------------------------------------------------------------------------------
+# scene building
+def diffuse(name, rgb):
+    m = bpy.data.materials.new(name)
+    m.use_nodes = True
+    p = m.node_tree.nodes.get("Principled BSDF")
+    p.distribution = "GGX"
+    p.inputs["Base Color"].default_value = (*rgb, 1.0)
+    p.inputs["Metallic"].default_value = 0.0
+    p.inputs["Roughness"].default_value = 1.0
+    p.inputs["Specular IOR Level"].default_value = 0.0   # Lambertian
+    return m
+
+
+def mesh_object(name, verts, faces, mat, location=(0, 0, 0), rot_z_deg=0.0):
+    me = bpy.data.meshes.new(name)
+    me.from_pydata(verts, [], faces)
+    me.update()
+    me.materials.append(mat)
+    ob = bpy.data.objects.new(name, me)
+    bpy.context.scene.collection.objects.link(ob)
+    ob.location = location
+    ob.rotation_euler = (0.0, 0.0, math.radians(rot_z_deg))
+    return ob
+
+
+def box(name, size, mat, location, rot_z_deg=0.0):
+    """Closed box, outward normals, bottom at location.z."""
+    sx, sy, sz = size[0] / 2, size[1] / 2, size[2]
+    v = [(-sx, -sy, 0), (sx, -sy, 0), (sx, sy, 0), (-sx, sy, 0),
+         (-sx, -sy, sz), (sx, -sy, sz), (sx, sy, sz), (-sx, sy, sz)]
+    f = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
+    return mesh_object(name, v, f, mat, location, rot_z_deg)
+
+
+def aim(ob, direction):
+    """Point the object's local -Z along `direction` (its local +Y up-ish)."""
+    ob.rotation_mode = "QUATERNION"
+    ob.rotation_quaternion = Vector(direction).normalized().to_track_quat("-Z", "Y")
+
+
+def lamp(name, kind, energy, location, direction=None, color=(1, 1, 1), **kw):
+    li = bpy.data.lights.new(name, kind)
+    li.energy = energy
+    li.color = color
+    if kind != "AREA":
+        li.shadow_soft_size = 0.0
+    if kind == "SUN":
+        li.angle = 0.0
+    for k, v in kw.items():
+        setattr(li, k, v)
+    ob = bpy.data.objects.new(name, li)
+    bpy.context.scene.collection.objects.link(ob)
+    ob.location = location
+    if direction is not None:
+        aim(ob, direction)
+    return ob
+
+
+def camera(location, target, lens=35.0):
+    cd = bpy.data.cameras.new("Camera")
+    cd.lens = lens
+    cd.sensor_width = 36.0
+    cd.sensor_fit = "AUTO"
+    cam = bpy.data.objects.new("Camera", cd)
+    bpy.context.scene.collection.objects.link(cam)
+    cam.location = location
+    aim(cam, Vector(target) - Vector(location))
+    bpy.context.scene.camera = cam
+    return cam
+
+
+def room():
+    """Blender Z-up, metres.  Floor 8 x 8 m, back wall (y = 4) and left wall (x = -4), 3 m
+    high; open ceiling, right side and front."""
+    floor = diffuse("floor", (0.6, 0.6, 0.6))
+    back = diffuse("back_wall", (0.75, 0.75, 0.72))
+    side = diffuse("side_wall", (0.55, 0.65, 0.5))
+    mesh_object("Floor", [(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)], [(0, 1, 2, 3)], floor)
+    mesh_object("BackWall", [(-4, 4, 0), (4, 4, 0), (4, 4, 3), (-4, 4, 3)], [(0, 1, 2, 3)], back)
+    mesh_object("SideWall", [(-4, -4, 0), (-4, 4, 0), (-4, 4, 3), (-4, -4, 3)], [(0, 1, 2, 3)], side)
+    box("BoxRed", (1.0, 1.0, 1.0), diffuse("box_red", (0.7, 0.3, 0.2)), (-1.5, 1.5, 0.0), 0.0)
+    box("BoxBlue", (0.8, 0.8, 1.6), diffuse("box_blue", (0.2, 0.45, 0.7)), (1.3, 2.0, 0.0), 20.0)
+    camera((1.2, -5.5, 1.7), (-0.3, 1.0, 0.7))
+
+
+def scene_common():
+    sc = bpy.context.scene
+    sc["render"] = {"width": W, "height": H}     # -> glTF scenes[0].extras.render
+    sc.render.resolution_x = W
+    sc.render.resolution_y = H
+    sc.render.resolution_percentage = 100
+    sc.unit_settings.system = "METRIC"
+    sc.unit_settings.scale_length = 1.0
+    world = bpy.data.worlds.new("black")
+    world.use_nodes = True
+    bg = world.node_tree.nodes.get("Background")
+    bg.inputs["Color"].default_value = (0, 0, 0, 1)
+    bg.inputs["Strength"].default_value = 0.0
+    sc.world = world
+
+
+# point / spot / sun used by blender-lamps (also used by the unit check and the report)
+LAMPS = {
+    "Point": dict(kind="POINT", energy=60.0, location=(1.6, -0.6, 2.2), color=(1.0, 0.85, 0.7)),
+    "Spot": dict(kind="SPOT", energy=200.0, location=(-1.4, 0.4, 3.2), direction=(-0.05, 0.25, -1.0),
+                 spot_size=math.radians(50.0), spot_blend=0.0),
+    "Sun": dict(kind="SUN", energy=2.0, location=(3.0, -3.0, 5.0), direction=(-0.5, 0.6, -1.0)),
+}
+
+
+def build_blender_lamps():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene_common()
+    room()
+    for name, kw in LAMPS.items():
+        lamp(name, **kw)
+
+
+AREA = dict(kind="AREA", energy=40.0, location=(0.0, 0.5, 2.6), direction=(0.0, 0.0, -1.0),
+            shape="RECTANGLE", size=0.4, size_y=0.2)
+
+
+def build_blender_area():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene_common()
+    room()
+    lamp("AreaLamp", **AREA)
+
+
+SCENES = {"blender-lamps": (build_blender_lamps, False), "blender-area": (build_blender_area, True)}
+# default spp per seed (2 seeds): noise floor ~3e-5 (lamps) / ~1e-5 (area), ~7 / ~4 min on 2 cores
+DEFAULT_SPP = {"blender-lamps": 4096, "blender-area": 2048}
+
+
+# --------------------------------------------------------------------------------------
+# Cycles settings (mirror of /work/shared/tools/cycles_render.py)
+def cycles_settings(spp, seed, threads, time_limit=0.0, max_bounces=MAX_BOUNCES):
+    sc = bpy.context.scene
+    sc.render.engine = "CYCLES"
+    cy = sc.cycles
+    cy.device = "CPU"
+    cy.samples = spp
+    cy.time_limit = time_limit
+    cy.use_adaptive_sampling = False
+    cy.use_denoising = False
+    cy.seed = seed
+    cy.max_bounces = max_bounces
+    cy.diffuse_bounces = max_bounces
+    cy.glossy_bounces = max_bounces
+    cy.transmission_bounces = max_bounces
+    cy.transparent_max_bounces = max_bounces
+    cy.volume_bounces = max_bounces
+    cy.sample_clamp_direct = 0.0
+    cy.sample_clamp_indirect = 0.0
+    cy.blur_glossy = 0.0
+    cy.caustics_reflective = True
+    cy.caustics_refractive = True
+    cy.filter_width = 0.01
+    cy.pixel_filter_type = "BOX"
+    if hasattr(cy, "use_light_tree"):
+        cy.use_light_tree = False
+    sc.render.threads_mode = "FIXED"
+    sc.render.threads = threads
+    sc.render.film_transparent = False
+    sc.view_settings.view_transform = "Standard"
+    sc.view_settings.look = "None"
+    sc.view_settings.exposure = 0.0
+    sc.view_settings.gamma = 1.0
+    if sc.world is None:
+        sc.world = bpy.data.worlds.new("black")
+    sc.world.use_nodes = True
+    bg = sc.world.node_tree.nodes.get("Background")
+    if bg is not None:
+        bg.inputs["Color"].default_value = (0, 0, 0, 1)
+        bg.inputs["Strength"].default_value = 0.0
+    s = sc.render.image_settings
+    s.file_format = "OPEN_EXR"
+    s.color_mode = "RGB"
+    s.color_depth = "32"
+    s.exr_codec = "ZIP"
+    for o in sc.objects:
+        if o.type == "LIGHT" and o.data.type != "AREA":
+            o.data.shadow_soft_size = 0.0
+            if o.data.type == "SUN":
+                o.data.angle = 0.0
+
+
+def front_facing_emitters():
+    """As cycles_render.py: emitting Principled materials get a non-emitting diffuse back
+    face (base colour) through Geometry.Backfacing, since Cycles emits from both sides."""
+    for m in bpy.data.materials:
+        if not m.use_nodes:
+            continue
+        nt = m.node_tree
+        p = nt.nodes.get("Principled BSDF")
+        out = next((n for n in nt.nodes if n.type == "OUTPUT_MATERIAL"), None)
+        if p is None or out is None or p.inputs["Emission Strength"].default_value <= 0.0:
+            continue
+        if any(n.type == "NEW_GEOMETRY" for n in nt.nodes):
+            continue
+        geo = nt.nodes.new("ShaderNodeNewGeometry")
+        back = nt.nodes.new("ShaderNodeBsdfDiffuse")
+        back.inputs["Color"].default_value = p.inputs["Base Color"].default_value
+        mix = nt.nodes.new("ShaderNodeMixShader")
+        nt.links.new(geo.outputs["Backfacing"], mix.inputs[0])
+        nt.links.new(p.outputs[0], mix.inputs[1])
+        nt.links.new(back.outputs[0], mix.inputs[2])
+        nt.links.new(mix.outputs[0], out.inputs["Surface"])
+
+
+def render_to(path):
+    sc = bpy.context.scene
+    sc.render.filepath = os.path.abspath(path)
+    t = time.time()
+    bpy.ops.render.render(write_still=True)
+    return time.time() - t
+
+
+def lum(img):
+    return float(np.mean(compare.luminance(img)))
+
+
+# --------------------------------------------------------------------------------------
+def make_scene(name, out_dir):
+    build, area = SCENES[name]
+    build()
+    gltf = os.path.join(out_dir, name + ".gltf")
+    if area:
+        blender_export.export(gltf, keep=True)      # scene keeps the emitter (as exported)
+    else:
+        blender_export.gltf_export(gltf)
+    front_facing_emitters()
+    return gltf
+
+
+def run_scene(name, a):
+    t0 = time.time()
+    a = argparse.Namespace(**vars(a))
+    a.spp = a.spp or DEFAULT_SPP[name]
+    gltf = make_scene(name, a.out_dir)
+    print(f"[{name}] exported {gltf} ({time.time() - t0:.1f} s)", flush=True)
+    tmp = tempfile.mkdtemp(prefix="blender_refs_")
+    try:
+        if a.time_limit > 0:
+            # a seed not used by the references (seeds 1..K), so the errors are independent
+            seed = 1000 + int(a.time_limit)
+            cycles_settings(1 << 16, seed, a.threads, time_limit=a.time_limit)
+            p = os.path.join(tmp, "tl.exr")
+            dt = render_to(p)
+            img = compare.read_image(p)
+            tag = f"{a.time_limit:g}s"
+            out = os.path.join(a.out_dir, f"{name}.cycles-{tag}.exr")
+            compare.write_exr(out, img)
+            info = {"scene": name + ".gltf", "time_limit_s": a.time_limit, "seed": seed, "render_seconds": dt,
+                    "threads": a.threads, "blender": bpy.app.version_string, "mean_lum": lum(img)}
+            json.dump(info, open(out[:-4] + ".json", "w"), indent=1)
+            print(f"[{name}] time limit {a.time_limit:g} s: wall {dt:.1f} s -> {out}", flush=True)
+            return info
+        imgs, secs = [], []
+        for k in range(1, a.seeds + 1):
+            cycles_settings(a.spp, k, a.threads)
+            p = os.path.join(tmp, f"seed{k}.exr")
+            dt = render_to(p)
+            imgs.append(compare.read_image(p).astype(np.float64))
+            secs.append(round(dt, 2))
+            print(f"[{name}] seed {k}/{a.seeds}: {a.spp} spp in {dt:.1f} s ({a.threads} threads)", flush=True)
+        mean = np.mean(imgs, axis=0)
+        info = {"scene": name + ".gltf", "renderer": "Blender Cycles (CPU), scene as built in Blender",
+                "blender": bpy.app.version_string, "spp_per_seed": a.spp, "seeds": list(range(1, a.seeds + 1)),
+                "spp_total": a.spp * a.seeds, "render_seconds_per_seed": secs,
+                "render_seconds_total": round(sum(secs), 2), "threads": a.threads,
+                "resolution": [W, H], "max_bounces": MAX_BOUNCES, "filter": "BOX 0.01 px",
+                "settings": "as /work/shared/tools/cycles_render.py (no denoise/clamp, light tree off, "
+                            "Standard view, black world, lamp radius 0, sun angle 0, front-facing emitters)"}
+        if a.seeds >= 2:
+            h = a.seeds // 2
+            h1, h2 = np.mean(imgs[:h], axis=0), np.mean(imgs[h:2 * h], axis=0)
+            r = compare.relmse(h1, h2)
+            info["relmse_half1_vs_half2"] = r
+            info["relmse_ref_estimate"] = r / 4.0
+        info["mean_rgb"] = [float(x) for x in mean.reshape(-1, 3).mean(axis=0)]
+        info["mean_lum"] = lum(mean)
+        out = os.path.join(a.out_dir, name + ".cycles.exr")
+        compare.write_exr(out, mean.astype(np.float32))
+        json.dump(info, open(os.path.join(a.out_dir, name + ".cycles.json"), "w"), indent=1)
+        print(f"[{name}] -> {out}  mean lum {info['mean_lum']:.4f}  noise floor "
+              f"{info.get('relmse_ref_estimate', float('nan')):.3g}  total {time.time() - t0:.1f} s", flush=True)
+        return info
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+# --------------------------------------------------------------------------------------
+# unit checks (--verify)
+def _check_scene(res=64, ortho=4.0, albedo=0.5):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    sc.render.resolution_x = sc.render.resolution_y = res
+    sc.render.resolution_percentage = 100
+    mesh_object("Floor", [(-20, -20, 0), (20, -20, 0), (20, 20, 0), (-20, 20, 0)], [(0, 1, 2, 3)],
+                diffuse("floor", (albedo,) * 3))
+    cd = bpy.data.cameras.new("Cam")
+    cd.type = "ORTHO"
+    cd.ortho_scale = ortho
+    cam = bpy.data.objects.new("Cam", cd)
+    sc.collection.objects.link(cam)
+    cam.location = (0, 0, 0.5)      # below every lamp, looking straight down
+    sc.camera = cam
+    return sc
+
+
+def _rect_irradiance(L, sx, sy, h, px=0.0, py=0.0, n=300):
+    """Irradiance at floor point (px, py) from a sx x sy emitter of radiance L centred above
+    the origin at height h, facing down."""
+    xs = (np.arange(n) + 0.5) / n * sx - sx / 2 - px
+    ys = (np.arange(n) + 0.5) / n * sy - sy / 2 - py
+    X, Y = np.meshgrid(xs, ys)
+    r2 = X * X + Y * Y + h * h
+    return float(L * np.sum(h * h / r2 ** 2) * (sx / n) * (sy / n))
+
+
+def _block_mean(f, half, m=8):
+    """Mean of f(x, y) over the square [-half, half]^2 (the centre pixels' footprint)."""
+    u = (np.arange(m) + 0.5) / m * 2 * half - half
+    return float(np.mean([f(x, y) for x in u for y in u]))
+
+
+def verify(a):
+    res, ortho, albedo, spp = 64, 4.0, 0.5, a.verify_spp
+    results = []
+    tmp = tempfile.mkdtemp(prefix="blender_verify_")
+
+    def centre(img, k=2):
+        c = res // 2
+        return img[c - k:c + k, c - k:c + k].reshape(-1, 3).mean(axis=0)
+
+    def rend(tag):
+        cycles_settings(spp, 1, a.threads, max_bounces=0)
+        p = os.path.join(tmp, tag + ".exr")
+        dt = render_to(p)
+        return compare.read_image(p).astype(np.float64), dt
+
+    # punctual lamps: pixel radiance below the lamp = albedo/pi * E (E at a pixel of 1/16 m)
+    h = 2.0
+    for kind, energy, extra in (("POINT", 60.0, {}), ("SPOT", 200.0, {"spot_size": math.radians(50), "spot_blend": 0.0}),
+                                ("SUN", 2.0, {})):
+        _check_scene(res, ortho, albedo)
+        d = (0.0, 0.0, -1.0) if kind != "SUN" else (0.0, math.sin(math.radians(30)), -math.cos(math.radians(30)))
+        lamp("L", kind, energy, (0, 0, h), d, **extra)
+        img, dt = rend(kind)
+        # closed form averaged over the 2 x 2 centre pixels (1/16 m each): I cos / d^2, S cos
+        if kind != "SUN":
+            E = _block_mean(lambda x, y: energy / (4 * math.pi) * h / (x * x + y * y + h * h) ** 1.5, ortho / res)
+        else:
+            E = energy * math.cos(math.radians(30))
+        got = float(centre(img, 1)[1])
+        want = albedo / math.pi * E
+        results.append({"test": kind, "P": energy, "cycles_centre": got, "closed_form": want, "ratio": got / want,
+                        "render_s": round(dt, 1)})
+        print(json.dumps(results[-1]), flush=True)
+    # area lamps vs blender_export.py emitters
+    cases = [("RECTANGLE", dict(size=0.4, size_y=0.2), (1, 1, 1), (0, 0, 0)),
+             ("SQUARE", dict(size=0.3), (1, 1, 1), (0, 0, 0)),
+             ("RECTANGLE-scaled-tilted", dict(shape="RECTANGLE", size=0.4, size_y=0.2), (1.5, 0.5, 1), (20, 0, 30)),
+             ("DISK", dict(size=0.4), (1, 1, 1), (0, 0, 0)),
+             ("ELLIPSE", dict(size=0.5, size_y=0.2), (1, 1, 1), (0, 0, 0))]
+    for tag, shp, scale, rot in cases:
+        out = {}
+        for variant in ("lamp", "emitter"):
+            _check_scene(res, ortho, albedo)
+            kw = dict(shape=tag.split("-")[0])
+            kw.update(shp)
+            ob = lamp("Area", "AREA", 40.0, (0, 0, 1.0), None, color=(1.0, 0.8, 0.6), **kw)
+            ob.scale = scale
+            ob.rotation_euler = [math.radians(r) for r in rot]
+            bpy.context.view_layer.update()
+            if variant == "emitter":
+                rec = blender_export.replace_area_lamps(log=lambda *x: None)
+                rad = rec["made"][0][0]["area_lamp"].to_dict()
+                front_facing_emitters()
+            img, dt = rend(f"{tag}-{variant}")
+            out[variant] = img
+        r = compare.relmse(out["emitter"], out["lamp"])
+        ratio = lum(out["emitter"]) / lum(out["lamp"])
+        rec_ = {"test": "AREA " + tag, "scale": scale, "rot_deg": rot, "emitter_radiance": rad["radiance"],
+                "area_m2": rad["area_m2"], "relmse_emitter_vs_lamp": r, "lum_ratio_emitter_over_lamp": ratio,
+                "mean_lum_lamp": lum(out["lamp"])}
+        if tag in ("RECTANGLE", "SQUARE") and scale == (1, 1, 1):
+            sx = shp["size"]
+            sy = shp.get("size_y", sx)
+            E = _block_mean(lambda x, y: _rect_irradiance(rad["radiance"], sx, sy, 1.0, x, y), ortho / res)
+            rec_["centre_lamp_G"] = float(centre(out["lamp"], 1)[1])
+            rec_["centre_closed_form_G"] = albedo / math.pi * E * 0.8
+        results.append(rec_)
+        print(json.dumps(rec_), flush=True)
+    shutil.rmtree(tmp, ignore_errors=True)
+    return results
+
+
+def main(argv):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out_dir")
+    ap.add_argument("--spp", type=int, default=None, help="per seed (default: DEFAULT_SPP per scene)")
+    ap.add_argument("--seeds", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--only", default=None, choices=list(SCENES))
+    ap.add_argument("--time-limit", type=float, default=0.0)
+    ap.add_argument("--verify", action="store_true")
+    ap.add_argument("--verify-spp", type=int, default=1024)
+    a = ap.parse_args(argv)
+    os.makedirs(a.out_dir, exist_ok=True)
+    if a.verify:
+        verify(a)
+        return
+    t0 = time.time()
+    for name in SCENES:
+        if a.only and name != a.only:
+            continue
+        run_scene(name, a)
+    print(f"total {time.time() - t0:.1f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:])
