@@ -21,7 +21,7 @@ area lamp, in memory only, by a mesh emitter of the same shape and size:
         L = P / (pi * A)   W/(m^2 sr),   P = energy * 2^exposure (* A if not normalize)
     where A is the world-space area (scale included).  This is what Cycles does for an
     area lamp with spread 180 deg (verified by rendering lamp vs. quad, see blender_refs.py
-    --verify-area); use_backface_culling = True so the exporter writes doubleSided false.
+    --verify); use_backface_culling = True so the exporter writes doubleSided false.
   * the lamp object is removed from the export (the mesh takes its name + "_emitter").
 
 Not representable (warned): spread < 180 deg (collimated area light), light node trees,
