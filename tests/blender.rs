@@ -172,6 +172,9 @@ fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: 
             let spread = blocks.iter().map(|s| (s[b][c] - ours[c]).powi(2)).sum::<f64>() / (n - 1.0) / n;
             let cycles_var = floor * (theirs[c] * theirs[c] + 0.01) / pixels_a_block;
             let sigma = (spread + cycles_var).sqrt();
+            // Either sign: the estimates' blur over an irradiance gradient raises a block on
+            // one side of it and lowers it on the other (signed allowances, the gather
+            // bias above and the boundary bias below, failed at 5-11σ on both scenes).
             let boundary = if creases[b] { BOUNDARY_BIAS } else { 0.0 };
             let bias = (GATHER_BIAS + boundary) * ind_blocks[b][c];
             let excess = ((ours[c] - theirs[c]).abs() - bias).max(0.0) / sigma;

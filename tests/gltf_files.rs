@@ -671,3 +671,115 @@ fn a_thin_sheet_at_half_transmission_transmits_half() {
         "{half} / {full}"
     );
 }
+
+/// Appends one primitive of `quads` (each four CCW positions) with `material` to `doc`
+/// after [`add_quads`] has made its buffer: a closed mesh when the quads close.
+fn add_primitive(doc: &mut Value, quads: &[[[f32; 3]; 4]], material: usize) -> usize {
+    let uri = doc["buffers"][0]["uri"].as_str().unwrap().to_string();
+    let b64 = uri.split(',').nth(1).unwrap();
+    let mut buf = decode_base64(b64);
+    let at = buf.len();
+    for q in quads {
+        for p in q {
+            for c in p {
+                buf.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+    }
+    let indices_at = buf.len();
+    for k in 0..quads.len() as u32 {
+        for i in [0u32, 1, 2, 0, 2, 3] {
+            buf.extend_from_slice(&(4 * k + i).to_le_bytes());
+        }
+    }
+    let n = quads.len();
+    let all: Vec<[f32; 3]> = quads.iter().flatten().copied().collect();
+    let lo: Vec<f32> = (0..3)
+        .map(|a| all.iter().map(|p| p[a]).fold(f32::INFINITY, f32::min))
+        .collect();
+    let hi: Vec<f32> = (0..3)
+        .map(|a| all.iter().map(|p| p[a]).fold(f32::NEG_INFINITY, f32::max))
+        .collect();
+    let views = doc["bufferViews"].as_array_mut().unwrap();
+    views.push(json!({"buffer": 0, "byteOffset": at, "byteLength": 48 * n}));
+    views.push(json!({"buffer": 0, "byteOffset": indices_at, "byteLength": 24 * n}));
+    let v = views.len();
+    let accessors = doc["accessors"].as_array_mut().unwrap();
+    accessors.push(json!({"bufferView": v - 2, "componentType": 5126, "count": 4 * n, "type": "VEC3", "min": lo, "max": hi}));
+    accessors.push(json!({"bufferView": v - 1, "componentType": 5125, "count": 6 * n, "type": "SCALAR"}));
+    let a = accessors.len();
+    let meshes = doc["meshes"].as_array_mut().unwrap();
+    meshes.push(
+        json!({"primitives": [{"attributes": {"POSITION": a - 2}, "indices": a - 1, "material": material}]}),
+    );
+    let mesh = meshes.len() - 1;
+    doc["buffers"][0] = json!({"byteLength": buf.len(),
+        "uri": format!("data:application/octet-stream;base64,{}", gltf_writer::base64(&buf))});
+    mesh
+}
+
+/// Standard base64 decoding (the writer's inverse).
+fn decode_base64(s: &str) -> Vec<u8> {
+    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let val = |c: u8| T.iter().position(|&t| t == c).unwrap() as u32;
+    let bytes: Vec<u8> = s.bytes().filter(|&c| c != b'=').collect();
+    let mut out = Vec::new();
+    for chunk in bytes.chunks(4) {
+        let n = chunk
+            .iter()
+            .enumerate()
+            .fold(0u32, |n, (i, &c)| n | val(c) << (18 - 6 * i));
+        for i in 0..chunk.len() - 1 {
+            out.push((n >> (16 - 8 * i)) as u8);
+        }
+    }
+    out
+}
+
+#[test]
+fn a_tinted_glass_block_tints_what_crosses_it_at_each_crossing() {
+    // The sheet scene with its sheet replaced by a closed glass block (no volume
+    // extension: read as a solid) of baseColor (0.5, 1, 1) between y = 0.9 and 1.1. Seen
+    // straight through it, the emitter comes through as b² (1 − F)² / (1 − F²) per
+    // channel (the reflections inside are not tinted): red over green is b_r² = 0.25.
+    let mut doc = sheet_scene(1.0);
+    doc["materials"][2]["pbrMetallicRoughness"]["baseColorFactor"] = json!([0.5, 1.0, 1.0, 1.0]);
+    let (s, lo, hi) = (1.0f32, 0.9f32, 1.1f32);
+    let c = |x: f32, y: f32, z: f32| [x, y, z];
+    let block = [
+        [c(-s, hi, -s), c(-s, hi, s), c(s, hi, s), c(s, hi, -s)],
+        [c(-s, lo, -s), c(s, lo, -s), c(s, lo, s), c(-s, lo, s)],
+        [c(-s, lo, s), c(s, lo, s), c(s, hi, s), c(-s, hi, s)],
+        [c(-s, lo, -s), c(-s, hi, -s), c(s, hi, -s), c(s, lo, -s)],
+        [c(s, lo, -s), c(s, hi, -s), c(s, hi, s), c(s, lo, s)],
+        [c(-s, lo, -s), c(-s, lo, s), c(-s, hi, s), c(-s, hi, -s)],
+    ];
+    let mesh = add_primitive(&mut doc, &block, 2);
+    doc["nodes"][2] = json!({"mesh": mesh});
+    let options = LoadOptions {
+        camera: Some(CameraChoice::Name("up".into())),
+        ..LoadOptions::default()
+    };
+    let (mut world, info) = load(&doc, "tinted-block", &options);
+    assert!(
+        info.decisions.iter().any(|d| d.contains("closed mesh")),
+        "{:?}",
+        info.decisions
+    );
+    common::render(&mut world, settings());
+    let aovs = world.resource::<photonmap::render::aov::Aovs>();
+    let layer = &aovs.light[photonmap::render::aov::PathClass::Emission as usize];
+    let mean = layer.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / layer.len() as f64;
+    let f = 0.04f64;
+    let green = (1.0 - f).powi(2) / (1.0 - f * f);
+    assert!(
+        (mean.y / green - 1.0).abs() < 1e-3,
+        "green {} against {green}",
+        mean.y
+    );
+    assert!(
+        (mean.x / mean.y - 0.25).abs() < 1e-3,
+        "red / green {}",
+        mean.x / mean.y
+    );
+}

@@ -596,6 +596,8 @@ fn load_water_material(extend: impl FnOnce(&mut serde_json::Value)) -> (Material
     let m = &mut v["materials"][0];
     m.as_object_mut().unwrap().remove("emissiveFactor");
     m["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.0);
+    // White: a baseColor would tint what crosses the surface.
+    m["pbrMetallicRoughness"]["baseColorFactor"] = json!([1.0, 1.0, 1.0, 1.0]);
     m["extensions"] = json!({
         "KHR_materials_transmission": {"transmissionFactor": 1.0},
         "KHR_materials_ior": {"ior": 1.33},

@@ -420,11 +420,14 @@ fn sixteen_bit_png_textures_keep_sixteen_bits() {
     let world = geometry(&v, "png16");
     let geom = world.resource::<SceneGeometry>();
     for (i, code) in codes.into_iter().enumerate() {
-        let got = albedo(geom, at_uv((i as f32 + 0.5) / 2.0, 0.5)).y;
-        let want = srgb_to_linear(code);
-        assert!((got - want).abs() <= 1e-7, "texel {i}: {got} against {want}");
+        let got = albedo(geom, at_uv((i as f32 + 0.5) / 2.0, 0.5)).y as f64;
+        // IEC 61966-2-1's linear segment (c ≤ 0.04045), in f64.
+        let want = code as f64 / 65535.0 / 12.92;
+        assert!(
+            (got / want - 1.0).abs() <= 1e-6,
+            "texel {i}: {got} against {want}"
+        );
     }
-    assert_ne!(srgb_to_linear(1000), srgb_to_linear(1003));
 }
 
 /// A metal whose metallic-roughness texture makes some texels smooth (roughness factor 1,

@@ -40,11 +40,13 @@ pub enum Material {
         /// (KHR_materials_volume: -ln(attenuationColor) / attenuationDistance).
         absorption: Spectrum,
     },
-    /// glTF's smooth transmission below 1, or through a thin wall: with weight
-    /// `transmission` T a smooth dielectric interface (Fresnel reflection and refraction
-    /// into the closed solid it bounds, or, `thin`, straight through a thin-walled sheet
-    /// with one interface and no volume, tinted by `base`), with weight 1 − T a Lambertian
-    /// base of albedo `base` on both sides.
+    /// glTF's smooth transmission below 1, tinted, or through a thin wall: with weight
+    /// `transmission` T a smooth dielectric interface (Fresnel reflection, and refraction
+    /// into the closed solid it bounds or, `thin`, straight through a thin-walled sheet
+    /// with one interface and no volume; what crosses is tinted by `base`, at each crossing),
+    /// with weight 1 − T a Lambertian base of albedo `base` on both sides. glTF puts the
+    /// interface's Fresnel reflection over the base too; here the base has no coat, as
+    /// opaque smooth dielectrics have none.
     Transmission {
         /// Index of refraction (inside the solid, or of the sheet), > 0.
         ior: f32,
@@ -110,7 +112,8 @@ impl Material {
     }
 
     /// True for the interfaces of a closed solid that refract into it (glass, rough glass,
-    /// a solid's partial transmission): what bounds a volume.
+    /// a solid's partial transmission): the surfaces that bound a volume
+    /// ([`crate::media::nested::Volumes::add_surface`]).
     #[inline]
     pub fn bounds_volume(&self) -> bool {
         match *self {
@@ -236,16 +239,15 @@ impl Material {
 }
 
 /// A smooth dielectric interface's lobes seen from `wo` (see [`Material::specular_lobes`]),
-/// each weight times `scale`: reflection and refraction by the Fresnel split, or
-/// reflection alone past the critical angle.
+/// each weight times `scale` and the refraction's times `tint` too: reflection and
+/// refraction by the Fresnel split, or reflection alone past the critical angle.
 #[inline]
 fn dielectric_lobes(
-    wo: Vec3,
-    ns: Vec3,
-    ng: Vec3,
+    (wo, ns, ng): (Vec3, Vec3, Vec3),
     eta: f32,
     mode: TransportMode,
     scale: Spectrum,
+    tint: Spectrum,
 ) -> SpecularLobes {
     let reflected = SpecularSample {
         wi: specular_reflection(wo, ns, ng),
@@ -259,6 +261,7 @@ fn dielectric_lobes(
             let transmitted = SpecularSample {
                 wi: t,
                 weight: scale
+                    * tint
                     * match mode {
                         TransportMode::Radiance => 1.0 / (eta * eta),
                         TransportMode::Importance => 1.0,
@@ -328,7 +331,13 @@ impl Material {
                 )),
                 None,
             ]),
-            Material::Glass { .. } => Some(dielectric_lobes(wo, ns, ng, eta, mode, Spectrum::ONE)),
+            Material::Glass { .. } => Some(dielectric_lobes(
+                (wo, ns, ng),
+                eta,
+                mode,
+                Spectrum::ONE,
+                Spectrum::ONE,
+            )),
             Material::Transmission {
                 ior,
                 transmission,
@@ -353,13 +362,14 @@ impl Material {
                 };
                 Some([Some((reflected, f)), Some((through, 1.0 - f))])
             }
-            Material::Transmission { transmission, .. } => Some(dielectric_lobes(
-                wo,
-                ns,
-                ng,
+            Material::Transmission {
+                transmission, base, ..
+            } => Some(dielectric_lobes(
+                (wo, ns, ng),
                 eta,
                 mode,
                 Spectrum::splat(transmission),
+                base,
             )),
         }
     }

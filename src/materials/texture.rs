@@ -210,9 +210,10 @@ pub struct MaterialParams {
 
 impl MaterialParams {
     /// The material for base colour `base`, metallic `metallic` and roughness `rough`
-    /// (factors times texels, all in [0, 1]): glass or rough glass for full transmission
-    /// through a solid, [`Material::Transmission`] for a smooth partial one or a thin
-    /// sheet (rough ones render as rough glass, which the loader notes);
+    /// (factors times texels, all in [0, 1]): glass or rough glass for full, untinted
+    /// transmission through a solid, [`Material::Transmission`] for a smooth partial or
+    /// tinted one or a thin sheet (rough ones render as rough glass, which the loader
+    /// notes);
     /// smooth (roughness ≤ [`SMOOTH_ROUGHNESS`]) mirror, Lambertian or the seed's mixed
     /// surface; the metallic-roughness BRDF otherwise, Lambertian where it has neither
     /// metal nor a specular layer. The one mapping of `crate::scene::loader`'s table.
@@ -220,7 +221,7 @@ impl MaterialParams {
         let alpha = rough * rough;
         let smooth = rough <= SMOOTH_ROUGHNESS;
         if self.transmission > 0.0 {
-            return if smooth && self.transmission >= 1.0 && !self.thin {
+            return if smooth && self.transmission >= 1.0 && !self.thin && base == Spectrum::ONE {
                 Material::Glass {
                     ior: self.ior,
                     absorption: self.absorption,

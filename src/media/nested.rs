@@ -189,8 +189,13 @@ impl Volumes {
     /// unless an earlier surface has the same.
     pub fn add_surface(&mut self, material: &Material, interior: Option<&Interior>) {
         let ior = match *material {
-            Material::Glass { ior, .. } | Material::RoughGlass { ior, .. } => ior,
-            Material::Transmission { ior, thin: false, .. } => ior,
+            Material::Glass { ior, .. }
+            | Material::RoughGlass { ior, .. }
+            | Material::Transmission { ior, .. }
+                if material.bounds_volume() =>
+            {
+                ior
+            }
             _ => {
                 self.of_surface.push(None);
                 return;
@@ -345,9 +350,15 @@ impl Volumes {
         let disperses = |o: Option<VolumeId>| o.is_some_and(|o| self.list[o as usize].disperses());
         // An interface of equal indices on both sides at every wavelength is a null
         // interface: it neither reflects nor refracts, so it is crossed like a false hit
-        // (shadow rays too), and a photon crossing it has met no specular surface.
+        // (shadow rays too), and a photon crossing it has met no specular surface; unless
+        // the surface also scatters otherwise (a partial transmission's base).
         let interface = |eta: f32, beyond: MediumStack| {
-            if eta == 1.0 && !disperses(Some(v)) && !disperses(here) && !disperses(self.owner(&beyond)) {
+            if eta == 1.0
+                && !matches!(self.keys[v as usize].0, Material::Transmission { transmission, .. } if transmission < 1.0)
+                && !disperses(Some(v))
+                && !disperses(here)
+                && !disperses(self.owner(&beyond))
+            {
                 Boundary::Pass(beyond)
             } else {
                 Boundary::Interface { eta, beyond }

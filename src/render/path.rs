@@ -107,6 +107,8 @@ impl<'a> PathTracer<'a> {
                 }
             })
             .collect();
+        // A two-sided emitter's triangle maps to its back entry (listed last): the MIS
+        // density is the same from either side, both entries weighing the same.
         let mut tri_emitter = vec![(INVALID, 0); geom.len()];
         for (i, e) in lights.emitters.iter().enumerate() {
             if let Emitter::Area(a) = e {

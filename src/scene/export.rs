@@ -276,8 +276,8 @@ fn material_json(
             let (_, mut e, i, s) = transmissive(ior, absorption, 0.0);
             e["KHR_materials_transmission"] = json!({"transmissionFactor": transmission});
             if thin {
-                // A sheet: no volume (the loader reads an open mesh as thin-walled).
-                e.as_object_mut().map(|o| o.remove("KHR_materials_volume"));
+                // A sheet: thickness 0 is glTF's thin wall.
+                e["KHR_materials_volume"] = json!({"thicknessFactor": 0.0});
             }
             (pbr(base, 0.0, 0.0), e, (!thin).then_some((i, s)))
         }

@@ -687,6 +687,8 @@ fn read_primitive(
         uv: [uv(0), uv(1)],
         colors,
     };
-    let translated = materials::translate(&prim.material(), !attributes.colors.is_empty(), is_closed(&mesh))?;
+    let translated = materials::translate(&prim.material(), !attributes.colors.is_empty(), || {
+        is_closed(&mesh)
+    })?;
     Ok((mesh, translated, attributes))
 }

@@ -239,7 +239,7 @@ pub fn ignored_features(json: &Value) -> Vec<String> {
             .as_f64()
             .unwrap_or(1.0);
         let smooth = roughness <= crate::materials::glossy::SMOOTH_ROUGHNESS as f64;
-        if smooth && metallic < 1.0 && transmission <= 0.0 && specular > 0.0 {
+        if smooth && metallic < 1.0 && transmission < 1.0 && specular > 0.0 {
             note(format!(
                 "{name}: the dielectric's smooth specular layer (specularFactor {specular} at roughness {roughness}) is not rendered: its base is Lambertian"
             ));

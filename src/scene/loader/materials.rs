@@ -2,11 +2,13 @@
 //! α = r²:
 //!
 //! * `KHR_materials_transmission` T > 0 → glass with `KHR_materials_ior` (default 1.5),
-//!   below 1 or through a thin wall [`Material::Transmission`] (an interface of weight T
-//!   over a Lambertian base of weight 1 − T, as glTF's BSDF mixes them); the surface bounds
-//!   a solid with `KHR_materials_volume` (thickness above 0) or, without it, when its mesh
-//!   is closed (Cycles' reading; glTF's would be thin-walled), and is a thin-walled sheet
-//!   when its mesh is open, both decisions reported. Full transmission through a solid is
+//!   below 1, tinted by baseColor or through a thin wall [`Material::Transmission`] (an
+//!   interface of weight T beside a Lambertian base of weight 1 − T, glTF's mix without
+//!   the interface's reflection over the base, which is noted); the surface bounds
+//!   a solid with `KHR_materials_volume` of thickness above 0 (a sheet at thickness 0)
+//!   or, without it, when its mesh is closed (Cycles' reading; glTF's would be
+//!   thin-walled), and is a thin-walled sheet when its mesh is open, both decisions
+//!   reported. Full transmission through a solid is
 //!   smooth (exact Fresnel) for r ≤ [`crate::materials::glossy::SMOOTH_ROUGHNESS`], else rough glass
 //!   (Walter et al. 2007); the closed mesh bounds a volume ([`crate::media::nested`]) whose
 //!   extinction is `KHR_materials_volume`'s σ_t = −ln(attenuationColor) /
@@ -163,12 +165,13 @@ fn dispersion_of(m: &gltf::Material) -> std::result::Result<f32, String> {
 }
 
 /// Translates `m`; `vertex_colors`: the primitive has COLOR_0 (which multiplies the base
-/// colour in glTF); `closed`: the primitive's triangles enclose a volume (every edge shared
-/// by two of them), which decides a transmissive material without `KHR_materials_volume`.
+/// colour in glTF); `closed` tells whether the primitive's triangles enclose a volume
+/// (every edge shared by two of them), asked only for a transmissive material without
+/// `KHR_materials_volume`, which it decides.
 pub fn translate(
     m: &gltf::Material,
     vertex_colors: bool,
-    closed: bool,
+    closed: impl FnOnce() -> bool,
 ) -> std::result::Result<Translated, String> {
     let pbr = m.pbr_metallic_roughness();
     let base = Vec4::from(pbr.base_color_factor());
@@ -200,22 +203,24 @@ pub fn translate(
     }
     let factor = factor.clamp(0.0, 1.0);
     let transmission = factor > 0.0;
-    // glTF: transmission without KHR_materials_volume (or with thickness 0) is thin-walled.
+    // glTF: transmission without KHR_materials_volume, or with thickness 0, is thin-walled.
     // Blender writes no volume extension for ordinary glass and Cycles renders a closed
-    // glass mesh as a solid, so a closed mesh is read as a solid and an open one as a sheet.
-    let volume = m.volume().is_some_and(|v| v.thickness_factor() > 0.0);
+    // glass mesh as a solid, so without the extension a closed mesh is read as a solid and
+    // an open one as a sheet; with it, its thickness decides.
     let name = m
         .name()
         .map_or_else(|| format!("{}", m.index().unwrap_or(0)), str::to_string);
-    let (thin, decision) = match (transmission, volume, closed) {
-        (false, _, _) | (true, true, _) => (false, None),
-        (true, false, true) => (
+    let volume = m.volume().map(|v| v.thickness_factor() > 0.0);
+    let (thin, decision) = match (transmission, volume) {
+        (false, _) | (true, Some(true)) => (false, None),
+        (true, Some(false)) => (true, None),
+        (true, None) if closed() => (
             false,
             Some(format!(
                 "material {name}: transmission without KHR_materials_volume on a closed mesh, read as a solid (as Cycles renders it; glTF would make it thin-walled)"
             )),
         ),
-        (true, false, false) => (
+        (true, None) => (
             true,
             Some(format!(
                 "material {name}: transmission without KHR_materials_volume on an open mesh, read as a thin-walled sheet"
