@@ -246,7 +246,10 @@ fn light_reaches(
                 // Aim at a point of the target sphere from the sampled origin; a
                 // directional light's rays keep its direction (its map's marked cells are
                 // the ones whose beam meets a target).
-                let d = if matches!(emitter, Emitter::Punctual(Light::Directional { .. })) {
+                let d = if matches!(
+                    emitter,
+                    Emitter::Punctual(Light::Directional { .. }) | Emitter::Environment(_)
+                ) {
                     ray.dir
                 } else {
                     let aim = target.center + (Vec2::new(u[2], u[3]) - 0.5).extend(0.0) * target.radius;

@@ -20,6 +20,7 @@ use crate::geometry::bvh::{
 };
 use crate::lights::area::AreaLight;
 use crate::lights::emitter::{Emitter, LightSet};
+use crate::lights::environment::Environment;
 use crate::lights::light::Light;
 use crate::lights::volume::VolumeLight;
 use crate::materials::texture::{SurfaceTextures, Textures};
@@ -39,6 +40,7 @@ pub fn build_scene_bvh(
     )>,
     lights: Query<&Light>,
     textures: Option<Res<Textures>>,
+    environment: Option<Res<Environment>>,
     mut commands: Commands,
 ) {
     let mut geom = SceneGeometry::default();
@@ -197,6 +199,10 @@ pub fn build_scene_bvh(
         set.emitters.push(Emitter::Volume(light));
     }
     set.emitters.extend(lights.iter().map(|l| Emitter::Punctual(*l)));
+    // ---- And the environment, last ----
+    if let Some(e) = environment.filter(|e| e.0.integral().max_element() > 0.0) {
+        set.emitters.push(Emitter::Environment(e.0.clone()));
+    }
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();
 
     commands.insert_resource(geom);

@@ -41,6 +41,7 @@ pub fn build_projection_maps(
             let kind = match e {
                 Emitter::Area(_) => "area",
                 Emitter::Volume(_) => "volume",
+                Emitter::Environment(_) => "environment",
                 Emitter::Punctual(Light::Point { .. }) => "point",
                 Emitter::Punctual(Light::Spot { .. }) => "spot",
                 Emitter::Punctual(Light::Directional { .. }) => "directional",

@@ -29,6 +29,7 @@ pub fn trace_camera_paths(
     tile: Res<CameraTile>,
     cameras: Query<&Camera>,
     geom: Res<SceneGeometry>,
+    lights: Option<Res<crate::lights::emitter::LightSet>>,
     medium: Option<Res<Medium>>,
     effects: Option<Res<Effects>>,
     cam: Res<CameraParams>,
@@ -44,6 +45,7 @@ pub fn trace_camera_paths(
     };
     let paths = CameraPaths {
         geom: &geom,
+        environment: lights.as_deref().and_then(|l| l.environment()).map(|(_, e)| e),
         medium: active_medium(medium.as_deref(), effects.as_deref()),
         max_depth: cam.max_depth,
         media_only: cam.show == Some(ShowMap::Volume),

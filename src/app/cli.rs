@@ -317,6 +317,24 @@ pub struct RenderArgs {
     /// Image width; the height follows the camera's aspect ratio.
     #[arg(long, value_name = "W")]
     pub width: Option<u32>,
+    /// An equirectangular environment map (OpenEXR or Radiance `.hdr`, linear Rec.709)
+    /// lighting the scene and seen by rays that leave it, in Blender's orientation
+    /// [default: the file's `extras.render.environment`, else black].
+    #[arg(long, value_name = "FILE", conflicts_with = "env_color")]
+    pub env: Option<PathBuf>,
+    /// A uniform sky of this radiance, W/(m² sr) (linear Rec.709), instead of a map.
+    #[arg(long, value_name = "R,G,B", value_parser = parse_colour)]
+    pub env_color: Option<[f32; 3]>,
+    /// Multiplier of the environment's radiance.
+    #[arg(long, default_value_t = 1.0)]
+    pub env_strength: f32,
+    /// Turn of the environment about +Y, degrees (Blender's Z rotation of the mapping).
+    #[arg(long, default_value_t = 0.0, value_name = "DEG")]
+    pub env_rotation: f32,
+    /// Whether camera rays that leave the scene see the environment (`off`: black, for
+    /// compositing; mirrors and glass still show it).
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    pub env_visible: String,
     /// With `--time-budget`: plan one pass instead of progressive passes.
     #[arg(long, requires = "time_budget", conflicts_with = "progressive")]
     pub single_pass: bool,
@@ -394,9 +412,36 @@ impl RenderArgs {
                     (None, Some(w)) => Some(ImageSize::Width(w)),
                     (None, None) => None,
                 },
+                environment: {
+                    use crate::scene::loader::options::{EnvironmentSource, EnvironmentSpec};
+                    let source = match (&self.env, self.env_color) {
+                        (Some(path), _) => Some(EnvironmentSource::File(path.clone())),
+                        (None, Some(c)) => Some(EnvironmentSource::Colour(c)),
+                        (None, None) => None,
+                    };
+                    source.map(|source| EnvironmentSpec {
+                        source,
+                        strength: self.env_strength,
+                        rotation_degrees: self.env_rotation,
+                        visible: self.env_visible == "on",
+                    })
+                },
             },
             ..RenderSettings::default()
         }
+    }
+}
+
+/// `R,G,B`, three finite non-negative numbers.
+fn parse_colour(s: &str) -> std::result::Result<[f32; 3], String> {
+    let bad = || format!("{s}: expected R,G,B, e.g. 0.5,0.6,1.0 (non-negative)");
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|c| c.trim().parse().map_err(|_| bad()))
+        .collect::<std::result::Result<_, _>>()?;
+    match v[..] {
+        [r, g, b] if [r, g, b].iter().all(|c| c.is_finite() && *c >= 0.0) => Ok([r, g, b]),
+        _ => Err(bad()),
     }
 }
 

@@ -9,6 +9,7 @@
 //! | directional | E · π R² (scene's bounding disk) | uniform on the disk | parallel |
 //! | area | π L_e A | uniform on the surface | cosine-weighted about the front normal |
 //! | volume | 4π ε V | uniform in the volume | uniform sphere |
+//! | environment | π R² ∫ L dω (through the scene's bounding disk) | uniform on the disk facing the direction | from the map's distribution |
 //!
 //! A volume emitter (a glowing medium inside a closed mesh, [`VolumeLight`]) is not sampled
 //! by shadow rays (a shadow ray cannot cross its boundary): its photons carry all its light,
@@ -25,6 +26,7 @@ use glam::{Vec2, Vec3};
 use crate::Spectrum;
 use crate::geometry::bvh::{SceneGeometry, Sphere};
 use crate::lights::area::AreaLight;
+use crate::lights::environment::EnvironmentMap;
 use crate::lights::light::Light;
 use crate::lights::projection_map::EmitterProjection;
 use crate::lights::volume::VolumeLight;
@@ -40,6 +42,8 @@ pub enum Emitter {
     Area(AreaLight),
     /// A glowing volume.
     Volume(VolumeLight),
+    /// The environment: light from infinitely far away.
+    Environment(EnvironmentMap),
 }
 
 /// Fraction of a shadow ray's length left untested at the emitter's end: it covers the
@@ -118,6 +122,7 @@ impl Emitter {
             }
             Emitter::Area(a) => a.power(),
             Emitter::Volume(v) => v.power(),
+            Emitter::Environment(e) => e.integral() * PI * bounds.radius * bounds.radius,
         }
     }
 
@@ -136,7 +141,9 @@ impl Emitter {
             Emitter::Punctual(Light::Point { position, .. } | Light::Spot { position, .. }) => {
                 Some(*position)
             }
-            Emitter::Punctual(Light::Directional { .. }) | Emitter::Volume(_) => None,
+            Emitter::Punctual(Light::Directional { .. }) | Emitter::Volume(_) | Emitter::Environment(_) => {
+                None
+            }
             Emitter::Area(a) => {
                 let (_, tri, b, _) = a.pick(u);
                 Some(geom.triangle_point(tri, b).p)
@@ -239,6 +246,15 @@ impl Emitter {
                 })
             }
             Emitter::Volume(_) => None,
+            Emitter::Environment(e) => {
+                let s = e.sample(u)?;
+                (s.pdf > 0.0 && s.radiance.max_element() > 0.0).then(|| LightSample {
+                    wi: s.wi,
+                    dist: f32::INFINITY,
+                    li_over_pdf: s.radiance / s.pdf,
+                    pdf: s.pdf,
+                })
+            }
         }
     }
 
@@ -356,6 +372,38 @@ impl Emitter {
                     start: Some(stack),
                 }
             }
+            Emitter::Environment(e) => {
+                // A direction from the map's distribution (u₀, u₁), then a point of the
+                // disk facing it (u₂, u₃): the photon carries L(ω) π R² / p(ω) over the
+                // emitter's power π R² ∫ L dω, per channel (mean weight 1).
+                let bounds = aim.unwrap_or(&geom.bounds);
+                let Some(s) = e.sample(u01) else {
+                    return EmittedRay {
+                        origin: bounds.center,
+                        dir: Vec3::Y,
+                        weight: Spectrum::ZERO,
+                        start: None,
+                    };
+                };
+                let dir = -s.wi;
+                let frame = Frame::from_normal(dir);
+                let disk = crate::util::sampling::polar_disk(proj.maps[0].remap(Vec2::new(u[2], u[3])))
+                    * bounds.radius;
+                let origin =
+                    bounds.center - dir * (bounds.radius * 1.01) + frame.s * disk.x + frame.t * disk.y;
+                let integral = e.integral();
+                let weight = Spectrum::select(
+                    integral.cmpgt(Spectrum::ZERO),
+                    s.radiance / (s.pdf * integral.max(Spectrum::splat(f32::MIN_POSITIVE))),
+                    Spectrum::ZERO,
+                );
+                EmittedRay {
+                    origin,
+                    dir,
+                    weight,
+                    start: None,
+                }
+            }
         }
     }
 }
@@ -384,6 +432,14 @@ pub struct LightSet {
 }
 
 impl LightSet {
+    /// The environment and its index, if the scene has one.
+    pub fn environment(&self) -> Option<(usize, &EnvironmentMap)> {
+        self.emitters.iter().enumerate().find_map(|(i, e)| match e {
+            Emitter::Environment(m) => Some((i, m)),
+            _ => None,
+        })
+    }
+
     /// Total emitted power, W per channel.
     pub fn total_power(&self) -> Spectrum {
         self.power.iter().copied().sum()

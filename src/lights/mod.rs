@@ -1,9 +1,11 @@
-//! Lights: the punctual light component, emissive meshes and glowing volumes as emitters
+//! Lights: the punctual light component, emissive meshes, glowing volumes and the
+//! environment as emitters
 //! (sampling for shadow rays and for photons), and projection maps that aim photons at
 //! their targets.
 
 pub mod area;
 pub mod emitter;
+pub mod environment;
 pub mod light;
 pub mod projection;
 pub mod projection_map;

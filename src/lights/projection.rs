@@ -31,7 +31,9 @@ impl EmitterProjection {
     pub fn full(emitter: &Emitter, geom: &SceneGeometry, aim: Option<&Sphere>) -> Self {
         let maps = match emitter {
             Emitter::Area(a) => vec![ProjectionMap::full(); a.tris.len()],
-            Emitter::Punctual(_) | Emitter::Volume(_) => vec![ProjectionMap::full()],
+            Emitter::Punctual(_) | Emitter::Volume(_) | Emitter::Environment(_) => {
+                vec![ProjectionMap::full()]
+            }
         };
         Self::from_maps(emitter, geom, maps, aim)
     }
@@ -68,7 +70,9 @@ impl EmitterProjection {
                     crate::util::sampling::cone_solid_angle(cos_max) as f64 / (4.0 * std::f64::consts::PI);
                 (Distribution1D::new(&[1.0]), maps[0].coverage() * cone)
             }
-            Emitter::Punctual(_) | Emitter::Volume(_) => (Distribution1D::new(&[1.0]), maps[0].coverage()),
+            Emitter::Punctual(_) | Emitter::Volume(_) | Emitter::Environment(_) => {
+                (Distribution1D::new(&[1.0]), maps[0].coverage())
+            }
         };
         Self {
             maps,
@@ -116,6 +120,8 @@ impl EmitterProjection {
             // Inside its own boundary, a target of both maps (a transmissive object and a
             // mesh): every direction reaches one.
             Emitter::Volume(_) => vec![ProjectionMap::full()],
+            // Not aimed yet: every photon of the sky goes where the disk sends it.
+            Emitter::Environment(_) => vec![ProjectionMap::full()],
         };
         Self::from_maps(emitter, geom, maps, aim)
     }

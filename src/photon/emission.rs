@@ -146,7 +146,9 @@ impl<'a> Emission<'a> {
         let geom = self.geom;
         let at = match &self.lights.emitters[li] {
             Emitter::Punctual(Light::Point { position, .. } | Light::Spot { position, .. }) => *position,
-            Emitter::Punctual(Light::Directional { .. }) | Emitter::Volume(_) => return MediumStack::OUTSIDE,
+            Emitter::Punctual(Light::Directional { .. }) | Emitter::Volume(_) | Emitter::Environment(_) => {
+                return MediumStack::OUTSIDE;
+            }
             Emitter::Area(a) => {
                 let Some(&t) = a.tris.first() else {
                     return MediumStack::OUTSIDE;

@@ -137,6 +137,10 @@ pub fn load_scene(scene: Option<&std::path::Path>, options: &LoadOptions) -> Res
             }
         }
     }
+    if let (None, Some(spec)) = (scene, &options.environment) {
+        let env = crate::scene::loader::environment::read_environment(spec).map_err(Error::Settings)?;
+        world.insert_resource(env);
+    }
     Ok(world)
 }
 

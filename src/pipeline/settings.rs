@@ -178,6 +178,14 @@ impl RenderSettings {
     /// Checks every knob once, each by the parameters that hold it, so the stages can
     /// trust them.
     pub fn validate(&self) -> Result<()> {
+        if let Some(env) = &self.load.environment
+            && !(env.strength.is_finite() && env.strength >= 0.0)
+        {
+            return Err(crate::util::error::Error::Settings(format!(
+                "--env-strength {}: must be a finite non-negative number",
+                env.strength
+            )));
+        }
         self.estimate_params().validate()?;
         self.translucency_params().validate()?;
         self.camera_params().validate()?;

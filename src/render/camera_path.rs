@@ -32,6 +32,8 @@ pub const SPLIT_DEPTH: u32 = 2;
 pub struct CameraPaths<'a> {
     /// Triangles and BVH.
     pub geom: &'a SceneGeometry,
+    /// The environment escaping rays see (`None`: black).
+    pub environment: Option<&'a crate::lights::environment::EnvironmentMap>,
     /// The medium outside closed objects, if simulated.
     pub medium: Option<&'a Medium>,
     /// Longest path, in specular bounces.
@@ -201,6 +203,10 @@ impl CameraPaths<'_> {
             out.emitted[sample as usize] += v.w.weigh(v.weight, glow);
         }
         let (Some(hit), Some(sp)) = (hit, surface) else {
+            // Escaped: the environment seen directly or through mirrors and glass.
+            if let Some(env) = self.environment.filter(|e| e.visible || v.depth > 0) {
+                out.emitted[sample as usize] += v.w.weigh(v.weight * beta, env.radiance(v.d));
+            }
             return;
         };
         if self.media_only {

@@ -242,6 +242,14 @@ impl<'a> PathTracer<'a> {
                 None => {}
             }
             let Some(hit) = hit else {
+                // ---- Escaped: the environment, weighted against next-event estimation ----
+                if let Some((e, env)) = self.lights.environment() {
+                    let w = match prev {
+                        Some((_, pdf_b)) => power_heuristic(pdf_b, self.light_pick.pmf(e) * env.pdf(d)),
+                        None => 1.0,
+                    };
+                    out.light[class.of_emitter() as usize] += wl.weigh(beta, env.radiance(d) * w);
+                }
                 break;
             };
             let sp = self.geom.surface_point(&hit);

@@ -30,6 +30,7 @@ use glam::{DMat4, DVec3, Mat4, Vec3};
 use serde::Deserialize;
 
 mod checks;
+pub mod environment;
 pub mod files;
 mod materials;
 pub mod options;
@@ -91,6 +92,7 @@ struct RenderExtras {
     width: Option<u32>,
     height: Option<u32>,
     light_units: Option<LightUnits>,
+    environment: Option<environment::EnvironmentExtras>,
     #[serde(flatten)]
     defaults: SceneDefaults,
 }
@@ -172,6 +174,9 @@ pub fn load_gltf_with(path: &Path, world: &mut World, options: &LoadOptions) -> 
     if let Some(m) = scene.medium {
         world.insert_resource(m);
     }
+    if let Some(e) = scene.environment {
+        world.insert_resource(e);
+    }
     world.insert_resource(scene.origin);
     world.insert_resource(SceneNotes(info.notes.clone()));
     world.insert_resource(info.clone());
@@ -200,6 +205,7 @@ struct Parsed {
     lights: Vec<(Light, Label)>,
     camera: Camera,
     medium: Option<Medium>,
+    environment: Option<crate::lights::environment::Environment>,
     origin: RenderOrigin,
 }
 
@@ -229,6 +235,16 @@ fn parse(path: &Path, options: &LoadOptions) -> Result<(LoadedScene, Parsed)> {
             _ => return Err(err("scene extras: render needs both width and height".into())),
         },
         None => (None, None),
+    };
+    // The environment: the caller's, else the file's (its uri relative to the file).
+    let file_environment = extras.render.as_ref().and_then(|r| r.environment.as_ref());
+    let environment = match (&options.environment, file_environment) {
+        (Some(spec), _) => Some(environment::read_environment(spec).map_err(err)?),
+        (None, Some(e)) => {
+            let spec = e.spec(base).map_err(|r| err(format!("scene extras: {r}")))?;
+            Some(environment::read_environment(&spec).map_err(err)?)
+        }
+        (None, None) => None,
     };
     let medium = extras.medium.map(|m| Medium {
         sigma_a: m.sigma_a.into(),
@@ -411,6 +427,7 @@ fn parse(path: &Path, options: &LoadOptions) -> Result<(LoadedScene, Parsed)> {
             lights,
             camera,
             medium,
+            environment,
             origin: RenderOrigin(origin),
         },
     ))

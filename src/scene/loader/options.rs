@@ -61,6 +61,31 @@ pub enum ImageSize {
     Width(u32),
 }
 
+/// Where an environment's radiance comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnvironmentSource {
+    /// One colour, W/(m² sr), linear Rec.709 (`--env-color`).
+    Colour([f32; 3]),
+    /// An equirectangular map: OpenEXR or Radiance `.hdr`, linear Rec.709 (`--env FILE`).
+    File(std::path::PathBuf),
+}
+
+/// An environment the caller or the file asks for: what it is, its strength, its turn
+/// about +Y and whether the camera sees it directly.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EnvironmentSpec {
+    /// The radiance.
+    pub source: EnvironmentSource,
+    /// Multiplier of the radiance.
+    pub strength: f32,
+    /// Turn about +Y, degrees (Blender's Z rotation of the mapping).
+    pub rotation_degrees: f32,
+    /// Rays from the camera that leave the scene see it (else black, for compositing;
+    /// mirrors and glass still show it).
+    pub visible: bool,
+}
+
 /// What the caller asks of the loader; the default reads the file as it states itself.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct LoadOptions {
@@ -71,6 +96,9 @@ pub struct LoadOptions {
     pub camera: Option<CameraChoice>,
     /// The image size; `None`: the file's, else [`DEFAULT_LONG_SIDE`] at the camera's aspect.
     pub size: Option<ImageSize>,
+    /// The environment, overriding the file's `extras.render.environment`; `None`: the
+    /// file's, else black.
+    pub environment: Option<EnvironmentSpec>,
 }
 
 /// One camera of the file, as the report lists it.

@@ -1,0 +1,297 @@
+//! Light from the environment (issue 34, work in progress): closed forms under a uniform
+//! sky, for the oracle and for photon mapping's direct light.
+
+mod common;
+
+use std::f32::consts::PI;
+
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use photonmap::Spectrum;
+use photonmap::lights::environment::{Environment, EnvironmentMap};
+use photonmap::pipeline::settings::{Method, RenderSettings};
+use photonmap::scene::components::{Camera, Material, Projection, SurfaceBundle};
+
+/// A 20 x 20 m diffuse plane of albedo `rho` at y = 0 under a uniform sky of radiance `l`,
+/// seen from straight above through a narrow camera.
+fn plane_under_sky(rho: f32, l: Spectrum) -> World {
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "plane",
+        common::square(10.0, 0.0, true),
+        Material::Diffuse {
+            albedo: Spectrum::splat(rho),
+        },
+    ));
+    world.spawn(Camera {
+        world_from_camera: glam::Mat4::from_rotation_translation(
+            glam::Quat::from_rotation_x(-PI / 2.0),
+            Vec3::new(0.3, 1.0, 0.2),
+        ),
+        projection: Projection::Perspective { yfov: 0.02 },
+        width: 4,
+        height: 4,
+    });
+    world.insert_resource(Environment(EnvironmentMap::uniform(l)));
+    world
+}
+
+#[test]
+fn a_plane_under_a_uniform_sky_reflects_rho_l() {
+    // The plane sees the whole upper hemisphere: E = π L, so L_out = ρ L; nothing else
+    // lights it (gather rays that escape add nothing: shadow rays hold the sky's direct
+    // light).
+    let (rho, l) = (0.5f32, Spectrum::new(1.0, 2.0, 3.0));
+    for method in [Method::Path, Method::Photon] {
+        let mut world = plane_under_sky(rho, l);
+        let settings = RenderSettings {
+            method,
+            spp: 1024,
+            global_photons: 10_000,
+            caustic_photons: 0,
+            shadow_rays: 4,
+            ..RenderSettings::default()
+        };
+        let film = common::render(&mut world, settings);
+        let mean = film.mean();
+        let want = l * rho;
+        // 16 pixels of 1024 cosine-weighted-or-sky-sampled samples: well under 1%.
+        assert!(
+            ((mean - want).abs() / want).max_element() < 0.01,
+            "{method:?}: {mean} against {want}"
+        );
+    }
+}
+
+#[test]
+fn the_camera_sees_the_sky_where_nothing_is() {
+    let l = Spectrum::new(0.5, 0.25, 1.0);
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "plane",
+        common::square(1.0, 0.0, true),
+        Material::Diffuse {
+            albedo: Spectrum::splat(0.5),
+        },
+    ));
+    // Looking up, away from the plane.
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::new(0.0, 2.0, 0.01),
+        0.5,
+        4,
+        4,
+    ));
+    world.insert_resource(Environment(EnvironmentMap::uniform(l)));
+    let film = common::render(
+        &mut world,
+        RenderSettings {
+            spp: 4,
+            ..RenderSettings::default()
+        },
+    );
+    assert!(
+        film.pixels.iter().all(|p| (*p - l).abs().max_element() < 1e-6),
+        "{:?}",
+        film.pixels[0]
+    );
+    // Not visible (`--env-visible off`): black, for compositing.
+    world.resource_mut::<Environment>().0.visible = false;
+    let film = common::render(
+        &mut world,
+        RenderSettings {
+            spp: 4,
+            ..RenderSettings::default()
+        },
+    );
+    assert!(
+        film.pixels.iter().all(|p| *p == Spectrum::ZERO),
+        "{:?}",
+        film.pixels[0]
+    );
+}
+
+#[test]
+fn photons_from_a_uniform_sky_bring_pi_l_per_square_metre() {
+    // The global map's photons on the plane within R = 1 m of its centre carry the
+    // irradiance times the area, π L · π R², to within 3 standard errors of a sum of
+    // photons (√Σw² over Σw).
+    let (l, r) = (Spectrum::new(1.0, 2.0, 3.0), 1.0f32);
+    let mut world = plane_under_sky(0.5, l);
+    // A lone plane sees no other surface, so the analysis would leave the global map out.
+    world.insert_resource(photonmap::scene::effects::EffectOverrides {
+        force: vec![photonmap::scene::effects::EffectName::IndirectDiffuse],
+        disable: vec![],
+    });
+    let settings = RenderSettings {
+        global_photons: 2_000_000,
+        caustic_photons: 0,
+        spp: 1,
+        ..RenderSettings::default()
+    };
+    common::render(&mut world, settings);
+    let map = world.resource::<photonmap::photon::kdtree::PhotonMap<photonmap::photon::store::Global>>();
+    let (mut got, mut squares) = (glam::DVec3::ZERO, 0.0f64);
+    for i in 0..map.len() as u32 {
+        let p = map.position(i);
+        // On the top face (the map keeps the arrival side's normal): the sky below lights
+        // the underside as much.
+        if p.y.abs() < 1e-3 && p.x * p.x + p.z * p.z < r * r && map.dir(i).y > 0.0 {
+            let w = map.power(i).as_dvec3();
+            got += w;
+            squares += w.y * w.y;
+        }
+    }
+    let want = (l * PI * PI * r * r).as_dvec3();
+    let se = squares.sqrt() / got.y;
+    for c in 0..3 {
+        assert!(
+            (got[c] / want[c] - 1.0).abs() < 3.0 * se,
+            "channel {c}: {} W against {} W (±{:.2}%)",
+            got[c],
+            want[c],
+            100.0 * se
+        );
+    }
+}
+
+#[test]
+fn a_camera_inside_a_closed_box_under_a_bright_sky_sees_nothing() {
+    // No shadow ray reaches the sky through the walls and no photon of it gets inside.
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "box",
+        photonmap::scenes::cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true),
+        Material::Diffuse {
+            albedo: Spectrum::splat(0.8),
+        },
+    ));
+    world.spawn(Camera::look_at(Vec3::ZERO, Vec3::new(0.3, -1.0, 0.2), 1.0, 8, 8));
+    world.insert_resource(Environment(EnvironmentMap::uniform(Spectrum::splat(100.0))));
+    let settings = RenderSettings {
+        global_photons: 100_000,
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    let film = common::render(&mut world, settings);
+    assert!(
+        film.pixels.iter().all(|p| *p == Spectrum::ZERO),
+        "{:?}",
+        film.mean()
+    );
+    let map = world.get_resource::<photonmap::photon::kdtree::PhotonMap<photonmap::photon::store::Global>>();
+    // Every photon on the walls arrived on their outer side (the map keeps the arrival
+    // side's normal, which points away from the centre outside).
+    let map = map.expect("the walls see each other inside: a global map");
+    assert!(!map.is_empty());
+    let inside = (0..map.len() as u32)
+        .filter(|&i| map.dir(i).dot(map.position(i)) < 0.0)
+        .count();
+    assert_eq!(inside, 0, "photons inside the box");
+}
+
+#[test]
+fn a_map_black_but_one_texel_lights_like_a_directional_light() {
+    // A 64 x 32 map (nearest lookups) black but for texel (40, 9), of radiance L: the
+    // plane under it gets E = L ∫ cos θ dω over the texel, as from a directional light of
+    // that irradiance along the texel's centre direction (the texel is 5.6° across, so
+    // the cosine varies over it by well under 1%: the closed form integrates it).
+    let (w, h, tx, ty) = (64u32, 32u32, 40u32, 9u32);
+    let l = Spectrum::new(30.0, 20.0, 10.0);
+    let mut texels = vec![Spectrum::ZERO; (w * h) as usize];
+    texels[(ty * w + tx) as usize] = l;
+    let mut map = EnvironmentMap::new(w, h, texels, 1.0, 0.0);
+    map.nearest = true;
+    // ∫ cos θ dω over the texel, with θ from +Y (the plane's normal): the texel spans
+    // polar angles [π ty/h, π (ty+1)/h] and 2π/w of azimuth: (2π/w) ∫ cos θ sin θ dθ.
+    let (t0, t1) = (PI * ty as f32 / h as f32, PI * (ty + 1) as f32 / h as f32);
+    let e = l * (2.0 * PI / w as f32) * 0.5 * (t1.sin().powi(2) - t0.sin().powi(2));
+    let centre = map.direction(glam::Vec2::new(
+        (tx as f32 + 0.5) / w as f32,
+        (ty as f32 + 0.5) / h as f32,
+    ));
+    let cos = centre.y;
+    let render = |world: &mut World| {
+        let settings = RenderSettings {
+            spp: 2048,
+            shadow_rays: 4,
+            global_photons: 10_000,
+            caustic_photons: 0,
+            ..RenderSettings::default()
+        };
+        common::render(world, settings).mean()
+    };
+    let mut under_map = plane_under_sky(0.5, Spectrum::ZERO);
+    under_map.insert_resource(Environment(map));
+    let mut under_sun = plane_under_sky(0.5, Spectrum::ZERO);
+    under_sun.remove_resource::<Environment>();
+    under_sun.spawn(photonmap::lights::light::Light::Directional {
+        direction: -centre,
+        irradiance: e / cos,
+    });
+    let (a, b) = (render(&mut under_map), render(&mut under_sun));
+    // The sun's pixels are exact (ρ/π E). The map's shadow rays pick among the bright
+    // texel and its eight neighbours (each texel is weighted by its neighbourhood's
+    // maximum), so about 1 in 9 of the 16 · 2048 · 4 lands on it: a standard error of
+    // √(8/131 072) = 0.8%, and 3% is 4σ (at 256 samples a pixel it was 1.2% off).
+    let want = e * 0.5 / PI;
+    assert!(
+        ((b - want).abs() / want).max_element() < 1e-4,
+        "sun {b} against {want}"
+    );
+    assert!(
+        ((a - want).abs() / want).max_element() < 0.03,
+        "map {a} against {want}"
+    );
+}
+
+#[path = "common/gltf.rs"]
+mod gltf_writer;
+
+#[test]
+fn a_scene_file_names_its_environment_map_and_flags_override_it() {
+    use photonmap::scene::loader::options::{EnvironmentSource, EnvironmentSpec};
+    use photonmap::scene::loader::{LoadOptions, load_gltf_with};
+    let dir = std::env::temp_dir().join(format!("photonmap-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 4 x 2 OpenEXR map, one colour, beside the scene that names it.
+    let mut film = photonmap::render::film::Film::new(4, 2);
+    film.pixels
+        .iter_mut()
+        .for_each(|p| *p = Spectrum::new(0.25, 0.5, 1.0));
+    photonmap::render::exr::write_exr(&dir.join("sky.exr"), &film, None).unwrap();
+    let mut doc = gltf_writer::scene(None);
+    doc["scenes"][0]["extras"]["render"]["environment"] =
+        serde_json::json!({"uri": "sky.exr", "strength": 2.0, "rotation": 90.0});
+    let path = dir.join("scene.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let mut world = World::new();
+    load_gltf_with(&path, &mut world, &LoadOptions::default()).unwrap();
+    let env = &world.resource::<Environment>().0;
+    assert_eq!((env.width, env.height), (4, 2));
+    assert_eq!(env.radiance(Vec3::X), Spectrum::new(0.5, 1.0, 2.0));
+    assert!((env.rotation - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+    // A flag's colour replaces the file's map.
+    let options = LoadOptions {
+        environment: Some(EnvironmentSpec {
+            source: EnvironmentSource::Colour([3.0, 3.0, 3.0]),
+            strength: 1.0,
+            rotation_degrees: 0.0,
+            visible: false,
+        }),
+        ..LoadOptions::default()
+    };
+    let mut world = World::new();
+    load_gltf_with(&path, &mut world, &options).unwrap();
+    let env = &world.resource::<Environment>().0;
+    assert_eq!(
+        (env.width, env.radiance(Vec3::Y), env.visible),
+        (1, Spectrum::splat(3.0), false)
+    );
+    // A map that is not there names itself.
+    doc["scenes"][0]["extras"]["render"]["environment"] = serde_json::json!({"uri": "missing.hdr"});
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let e = load_gltf_with(&path, &mut World::new(), &LoadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("missing.hdr"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
