@@ -83,13 +83,11 @@ fn the_camera_sees_the_sky_where_nothing_is() {
         4,
     ));
     world.insert_resource(Environment(EnvironmentMap::uniform(l)));
-    let film = common::render(
-        &mut world,
-        RenderSettings {
-            spp: 4,
-            ..RenderSettings::default()
-        },
-    );
+    let settings = RenderSettings {
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    let film = common::render(&mut world, settings.clone());
     assert!(
         film.pixels.iter().all(|p| (*p - l).abs().max_element() < 1e-6),
         "{:?}",
@@ -97,13 +95,7 @@ fn the_camera_sees_the_sky_where_nothing_is() {
     );
     // Not visible (`--env-visible off`): black, for compositing.
     world.resource_mut::<Environment>().0.visible = false;
-    let film = common::render(
-        &mut world,
-        RenderSettings {
-            spp: 4,
-            ..RenderSettings::default()
-        },
-    );
+    let film = common::render(&mut world, settings);
     assert!(
         film.pixels.iter().all(|p| *p == Spectrum::ZERO),
         "{:?}",

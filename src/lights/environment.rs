@@ -45,6 +45,8 @@ pub struct EnvironmentMap {
     pub visible: bool,
     rows: Vec<Distribution1D>,
     marginal: Distribution1D,
+    /// ∫ L dω, computed once (every photon of the sky is weighted by it).
+    integral: Spectrum,
 }
 
 /// A sampled direction towards the environment.
@@ -86,6 +88,14 @@ impl EnvironmentMap {
             })
             .collect();
         let marginal = Distribution1D::new(&rows.iter().map(|r| r.total()).collect::<Vec<_>>());
+        let integral = (0..h)
+            .map(|y| {
+                // Solid angle of a texel of row y: 2π/w · (cos θ₀ − cos θ₁).
+                let (t0, t1) = (PI * y as f32 / h as f32, PI * (y + 1) as f32 / h as f32);
+                let omega = 2.0 * PI / w as f32 * (t0.cos() - t1.cos());
+                texels[y * w..(y + 1) * w].iter().copied().sum::<Spectrum>() * omega
+            })
+            .sum();
         Self {
             width,
             height,
@@ -95,6 +105,7 @@ impl EnvironmentMap {
             visible: true,
             rows,
             marginal,
+            integral,
         }
     }
 
@@ -200,17 +211,7 @@ impl EnvironmentMap {
     /// ∫ L dω over the sphere, W/m² per channel (the flux a unit disk facing every
     /// direction in turn receives: π R² times it is the power through the scene's disk).
     pub fn integral(&self) -> Spectrum {
-        let (w, h) = (self.width as usize, self.height as usize);
-        let mut sum = Spectrum::ZERO;
-        for y in 0..h {
-            // Solid angle of a texel of row y: 2π/w · (cos θ₀ − cos θ₁).
-            let (t0, t1) = (PI * y as f32 / h as f32, PI * (y + 1) as f32 / h as f32);
-            let omega = 2.0 * PI / w as f32 * (t0.cos() - t1.cos());
-            for x in 0..w {
-                sum += self.texels[y * w + x] * omega;
-            }
-        }
-        sum
+        self.integral
     }
 }
 
