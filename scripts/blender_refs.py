@@ -6,11 +6,15 @@ references of the scenes as built (not re-imported).
                                     [--time-limit S] [--verify]
     blender -b --python scripts/blender_refs.py -- OUT_DIR [...]
 
-Per scene NAME (blender-lamps, blender-area):
+Per scene NAME (blender-lamps, blender-area, blender-sky):
     OUT_DIR/NAME.gltf + NAME.bin   Blender glTF exporter (GLTF_SEPARATE, export_lights,
                                    export_cameras, export_extras, rest default);
-                                   blender-area goes through scripts/blender_export.py
-                                   (AREA lamp -> one-sided mesh emitter)
+                                   blender-area and blender-sky go through
+                                   scripts/blender_export.py (AREA lamp -> one-sided mesh
+                                   emitter; world -> scenes[0].extras.render.environment)
+    OUT_DIR/blender-sky-env.exr    blender-sky's environment map (128 x 64 float32 RGB, ZIP):
+                                   made by this script, the world's Environment Texture,
+                                   referenced by the .gltf where it is
     OUT_DIR/NAME.cycles.exr        linear float32 RGB, ZIP, mean of K seeds of N spp each
     OUT_DIR/NAME.cycles.json       spp, seeds, Blender version, times, threads,
                                    relmse_ref_estimate (= relMSE(half1, half2) / 4), mean lum.
@@ -20,12 +24,28 @@ Per scene NAME (blender-lamps, blender-area):
 --verify: small direct-lighting Cycles renders checking the lamp units: point / spot / sun
     against the closed form, and each AREA lamp shape against its blender_export.py mesh
     emitter (prints a JSON line per test; writes nothing but temp files).
+--verify-env [--photonmap BIN]: the environment orientation.  (1) Cycles renders of single
+    directions (5 x 5 px, 500 mm lens, centre pixel) of a world whose map's texels hold their
+    own (u, v) (360 x 180, Linear interpolation), without and with Mapping nodes of every type,
+    against photonmap's convention (direction (x, y, z) in glTF's frame = Blender (X, Z, -Y):
+    u = 0.5 + atan2(z, x)/2pi, v = 0.5 - asin(y)/pi from the top row, after turning the
+    direction by -rotation about +Y); reports which rotation sign matches each Mapping type.
+    (2) end to end: a world-only scene (Mapping POINT, Z 30 deg) rendered by Cycles and, after
+    blender_export.py, by photonmap (BIN, default target/release/photonmap; skipped if
+    absent); relMSE of the two, and of photonmap with the rotation's sign flipped.
 
 Cycles settings mirror /work/shared/tools/cycles_render.py: no denoising, no clamping, box
 filter 0.01 px (~one pixel box), all bounce limits 64, blur_glossy 0, caustics on, light tree
-off, adaptive sampling off, Standard view transform, black world, lamp radius 0, sun angle 0,
+off, adaptive sampling off, Standard view transform, black world (blender-sky: its
+environment map, world importance sampling Automatic, MIS on), lamp radius 0, sun angle 0,
 emitting materials front-facing only (Geometry.Backfacing mixes in a non-emitting diffuse
 back face of the base colour; applied after export, so the glTF keeps a plain Principled).
+
+blender-sky: open scene lit by the world alone: ground 8 x 8 m (albedo 0.5), three diffuse
+boxes, camera 30 deg down; world = Background (strength SKY_STRENGTH) <- Environment Texture
+(blender-sky-env.exr: blue sky brighter at the zenith, dark ground, a 3 x 3 texel warm sun at
+~35 deg elevation) <- Mapping (POINT, Z rotation SKY_MAPPING_Z_DEG) <- Texture Coordinate
+Generated; exported as {"uri": "blender-sky-env.exr", "strength": 1, "rotation": -30}.
 """
 import argparse
 import json
@@ -167,7 +187,7 @@ LAMPS = {
 }
 
 
-def build_blender_lamps():
+def build_blender_lamps(out_dir=None):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene_common()
     room()
@@ -179,21 +199,104 @@ AREA = dict(kind="AREA", energy=40.0, location=(0.0, 0.5, 2.6), direction=(0.0, 
             shape="RECTANGLE", size=0.4, size_y=0.2)
 
 
-def build_blender_area():
+def build_blender_area(out_dir=None):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene_common()
     room()
     lamp("AreaLamp", **AREA)
 
 
-SCENES = {"blender-lamps": (build_blender_lamps, False), "blender-area": (build_blender_area, True)}
+# --- blender-sky: lit by an environment map only
+SKY_MAP = "blender-sky-env.exr"
+SKY_W, SKY_H = 128, 64
+SKY_STRENGTH = 1.0
+SKY_MAPPING_Z_DEG = 30.0          # Mapping node (POINT) Z rotation
+SUN_TEXEL = (10, 19)              # (column, row from the top) of the 3 x 3 sun's centre texel
+SUN_RGB = (900.0, 760.0, 520.0)   # sun texels' radiance, W/(m^2 sr)
+
+
+def sky_map():
+    """The blender-sky environment map: H x W x 3 float32, top row first (the zenith).
+    Sky (elevation > 0): (0.30, 0.42, 0.70) + (0.15, 0.25, 0.55) sin(el), a little brighter
+    towards the sun's azimuth; ground (el < 0): (0.12, 0.10, 0.08) fading to half at the nadir;
+    a 3 x 3 texel sun of SUN_RGB centred on SUN_TEXEL."""
+    v = (np.arange(SKY_H) + 0.5) / SKY_H
+    u = (np.arange(SKY_W) + 0.5) / SKY_W
+    el = (0.5 - v) * np.pi                        # elevation of each row
+    phi = (0.5 - u) * 2 * np.pi                   # Blender azimuth of each column (map frame)
+    sun_phi = (0.5 - (SUN_TEXEL[0] + 0.5) / SKY_W) * 2 * np.pi
+    img = np.zeros((SKY_H, SKY_W, 3), np.float64)
+    s = np.sin(el)[:, None, None]
+    toward = (0.5 + 0.5 * np.cos(phi - sun_phi))[None, :, None]
+    sky = (np.array([0.30, 0.42, 0.70]) + np.array([0.15, 0.25, 0.55]) * s) * (0.85 + 0.3 * toward)
+    ground = np.array([0.12, 0.10, 0.08]) * (1.0 + 0.5 * s) * np.ones_like(toward)
+    img[:] = np.where(s > 0, sky, ground)
+    c, r = SUN_TEXEL
+    img[r - 1:r + 2, c - 1:c + 2] = SUN_RGB
+    return img.astype(np.float32)
+
+
+def sun_direction_blender():
+    """Blender world direction of the sun texel's centre, through the POINT Mapping."""
+    c, r = SUN_TEXEL
+    u, v = (c + 0.5) / SKY_W, (r + 0.5) / SKY_H
+    el = (0.5 - v) * math.pi
+    phi = (0.5 - u) * 2 * math.pi - math.radians(SKY_MAPPING_Z_DEG)   # POINT turns the lookup by +Z
+    return (math.cos(el) * math.cos(phi), math.cos(el) * math.sin(phi), math.sin(el))
+
+
+def env_world(image_path, strength, mapping=None, rot_z_deg=0.0, name="env"):
+    """World: Background <- Environment Texture (Linear) [<- Mapping <- Texture Coordinate
+    Generated]; world importance sampling automatic."""
+    sc = bpy.context.scene
+    world = bpy.data.worlds.new(name)
+    world.use_nodes = True
+    nt = world.node_tree
+    bg = nt.nodes.get("Background")
+    bg.inputs["Strength"].default_value = strength
+    env = nt.nodes.new("ShaderNodeTexEnvironment")
+    env.image = bpy.data.images.load(os.path.abspath(image_path), check_existing=False)
+    env.image.colorspace_settings.name = "Linear Rec.709"
+    env.interpolation = "Linear"
+    env.projection = "EQUIRECTANGULAR"
+    nt.links.new(env.outputs["Color"], bg.inputs["Color"])
+    if mapping:
+        tc = nt.nodes.new("ShaderNodeTexCoord")
+        mp = nt.nodes.new("ShaderNodeMapping")
+        mp.vector_type = mapping
+        mp.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(rot_z_deg))
+        nt.links.new(tc.outputs["Generated"], mp.inputs["Vector"])
+        nt.links.new(mp.outputs["Vector"], env.inputs["Vector"])
+    world.cycles.sampling_method = "AUTOMATIC"     # world importance sampling (MIS)
+    sc.world = world
+    return world
+
+
+def build_blender_sky(out_dir):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene_common()
+    path = os.path.join(out_dir, SKY_MAP)
+    compare.write_exr(path, sky_map())
+    env_world(path, SKY_STRENGTH, "POINT", SKY_MAPPING_Z_DEG, name="sky")
+    ground = diffuse("ground", (0.5, 0.5, 0.5))
+    mesh_object("Ground", [(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)], [(0, 1, 2, 3)], ground)
+    box("BoxRed", (1.0, 1.0, 1.0), diffuse("box_red", (0.7, 0.25, 0.2)), (-1.5, 0.6, 0.0), 0.0)
+    box("BoxGreen", (0.8, 0.8, 1.6), diffuse("box_green", (0.3, 0.6, 0.25)), (1.4, 1.3, 0.0), 20.0)
+    box("BoxBlue", (1.2, 0.7, 0.6), diffuse("box_blue", (0.2, 0.35, 0.7)), (0.1, -1.5, 0.0), -15.0)
+    # 30 deg down: from (0, -9, 5.2) towards the origin (atan(5.2 / 9) = 30.0 deg)
+    camera((0.0, -9.0, 5.2), (0.0, 0.0, 0.0), lens=30.0)
+
+
+# name -> (builder(out_dir), through blender_export.py, keeps its world for Cycles)
+SCENES = {"blender-lamps": (build_blender_lamps, False, False), "blender-area": (build_blender_area, True, False),
+          "blender-sky": (build_blender_sky, True, True)}
 # default spp per seed (2 seeds): noise floor ~3e-5 (lamps) / ~1e-5 (area), ~7 / ~4 min on 2 cores
-DEFAULT_SPP = {"blender-lamps": 4096, "blender-area": 2048}
+DEFAULT_SPP = {"blender-lamps": 4096, "blender-area": 2048, "blender-sky": 2048}
 
 
 # --------------------------------------------------------------------------------------
 # Cycles settings (mirror of /work/shared/tools/cycles_render.py)
-def cycles_settings(spp, seed, threads, time_limit=0.0, max_bounces=MAX_BOUNCES):
+def cycles_settings(spp, seed, threads, time_limit=0.0, max_bounces=MAX_BOUNCES, keep_world=False):
     sc = bpy.context.scene
     sc.render.engine = "CYCLES"
     cy = sc.cycles
@@ -227,11 +330,12 @@ def cycles_settings(spp, seed, threads, time_limit=0.0, max_bounces=MAX_BOUNCES)
     sc.view_settings.gamma = 1.0
     if sc.world is None:
         sc.world = bpy.data.worlds.new("black")
-    sc.world.use_nodes = True
-    bg = sc.world.node_tree.nodes.get("Background")
-    if bg is not None:
-        bg.inputs["Color"].default_value = (0, 0, 0, 1)
-        bg.inputs["Strength"].default_value = 0.0
+    if not keep_world:
+        sc.world.use_nodes = True
+        bg = sc.world.node_tree.nodes.get("Background")
+        if bg is not None:
+            bg.inputs["Color"].default_value = (0, 0, 0, 1)
+            bg.inputs["Strength"].default_value = 0.0
     s = sc.render.image_settings
     s.file_format = "OPEN_EXR"
     s.color_mode = "RGB"
@@ -281,8 +385,8 @@ def lum(img):
 
 # --------------------------------------------------------------------------------------
 def make_scene(name, out_dir):
-    build, area = SCENES[name]
-    build()
+    build, area, _ = SCENES[name]
+    build(out_dir)
     gltf = os.path.join(out_dir, name + ".gltf")
     if area:
         blender_export.export(gltf, keep=True)      # scene keeps the emitter (as exported)
@@ -303,7 +407,7 @@ def run_scene(name, a):
         if a.time_limit > 0:
             # a seed not used by the references (seeds 1..K), so the errors are independent
             seed = 1000 + int(a.time_limit)
-            cycles_settings(1 << 16, seed, a.threads, time_limit=a.time_limit)
+            cycles_settings(1 << 16, seed, a.threads, time_limit=a.time_limit, keep_world=SCENES[name][2])
             p = os.path.join(tmp, "tl.exr")
             dt = render_to(p)
             img = compare.read_image(p)
@@ -317,7 +421,7 @@ def run_scene(name, a):
             return info
         imgs, secs = [], []
         for k in range(1, a.seeds + 1):
-            cycles_settings(a.spp, k, a.threads)
+            cycles_settings(a.spp, k, a.threads, keep_world=SCENES[name][2])
             p = os.path.join(tmp, f"seed{k}.exr")
             dt = render_to(p)
             imgs.append(compare.read_image(p).astype(np.float64))
@@ -331,6 +435,18 @@ def run_scene(name, a):
                 "resolution": [W, H], "max_bounces": MAX_BOUNCES, "filter": "BOX 0.01 px",
                 "settings": "as /work/shared/tools/cycles_render.py (no denoise/clamp, light tree off, "
                             "Standard view, black world, lamp radius 0, sun angle 0, front-facing emitters)"}
+        if SCENES[name][2]:
+            info["settings"] = info["settings"].replace("black world", "world = the scene's environment map "
+                                                        "(importance sampling Automatic, MIS)")
+            w = bpy.context.scene.world
+            info["world"] = {"map": SKY_MAP, "map_size": [SKY_W, SKY_H], "strength": SKY_STRENGTH,
+                             "mapping": "POINT", "mapping_z_deg": SKY_MAPPING_Z_DEG,
+                             "interpolation": "Linear", "sampling_method": w.cycles.sampling_method,
+                             "sun_texel_col_row_top": list(SUN_TEXEL), "sun_texels": "3 x 3",
+                             "sun_rgb": list(SUN_RGB),
+                             "sun_direction_blender": [round(c, 5) for c in sun_direction_blender()],
+                             "exported_environment": json.load(open(os.path.join(a.out_dir, name + ".gltf")))
+                             ["scenes"][0]["extras"]["render"].get("environment")}
         if a.seeds >= 2:
             h = a.seeds // 2
             h1, h2 = np.mean(imgs[:h], axis=0), np.mean(imgs[h:2 * h], axis=0)

@@ -273,15 +273,21 @@ fn light_reaches(
 /// Mirror and glass bounces a probe ray follows before it gives up.
 const PROBE_SPECULAR_DEPTH: u32 = 8;
 
-/// Cosine probe rays from a sample of diffuse triangles, on both sides: does one reach a
-/// diffuse surface, directly or through mirrors and glass (L D S+ D: a floor lit again by
-/// its own light off a mirror, or under water by total internal reflection)? At glass the
-/// probe takes the Fresnel-chosen branch, like a photon.
+/// Specular objects the interreflection probes aim at from each diffuse triangle.
+const PROBE_SPECULAR_TARGETS: usize = 16;
+
+/// Probe rays from a sample of diffuse triangles, on both sides, cosine-distributed and
+/// aimed at each specular object (a small glass sphere on a floor is easily missed by
+/// cosine rays alone): does one reach a diffuse surface, directly or through mirrors and
+/// glass (L D S+ D: a floor lit again by its own light off a mirror, or under water by
+/// total internal reflection)? At glass the probe takes the Fresnel-chosen branch, like a
+/// photon.
 fn diffuse_sees_diffuse(geom: &SceneGeometry, plan: &TranslucencyPlan) -> bool {
     let diffuse: Vec<usize> = (0..geom.len())
         .filter(|&t| !geom.surfaces[geom.surface_of[t] as usize].material.is_specular())
         .collect();
     let stride = diffuse.len().div_ceil(PROBE_TRIANGLES).max(1);
+    let targets = geom.specular_bounds.len().div_ceil(PROBE_SPECULAR_TARGETS).max(1);
     for &t in diffuse.iter().step_by(stride) {
         let centre = geom.triangle_point(t, [1.0 / 3.0; 3]);
         for side in [1.0f32, -1.0] {
@@ -292,44 +298,100 @@ fn diffuse_sees_diffuse(geom: &SceneGeometry, plan: &TranslucencyPlan) -> bool {
                     kronecker(i, 0, 0.5),
                     kronecker(i, 1, 0.5),
                 )));
-                let (mut o, mut d) = (geom.spawn(centre, n, w), w);
-                let mut stack = crate::media::nested::MediumStack::OUTSIDE;
-                for bounce in 0..PROBE_SPECULAR_DEPTH {
-                    let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
-                        break;
-                    };
-                    let sp = geom.surface_point(&hit);
-                    let material = geom.record(&sp).material;
-                    let wo = -d;
-                    let front = wo.dot(sp.ng) >= 0.0;
-                    let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
-                    if !material.is_specular() {
+                if probe_reaches_diffuse(geom, plan, centre, n, w) {
+                    return true;
+                }
+                for s in geom.specular_bounds.iter().step_by(targets) {
+                    // A point of the object's disk facing the triangle.
+                    let towards = Frame::from_normal((s.center - centre.p).normalize_or(n));
+                    let disk = crate::util::sampling::concentric_disk(Vec2::new(
+                        kronecker(i, 2, 0.5),
+                        kronecker(i, 3, 0.5),
+                    )) * s.radius;
+                    let aim = s.center + towards.s * disk.x + towards.t * disk.y;
+                    let w = (aim - centre.p).normalize_or_zero();
+                    if w.dot(n) > 0.0 && probe_reaches_diffuse(geom, plan, centre, n, w) {
                         return true;
-                    }
-                    let rgb = crate::util::spectral::Wavelength::Rgb;
-                    let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
-                        Ok(c) => c,
-                        Err(passed) => {
-                            (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
-                            continue;
-                        }
-                    };
-                    if plan.enters_diffusion(&geom.volumes, &stack, &beyond).is_some() {
-                        return true; // a diffusion volume: its surface re-emits diffusely
-                    }
-                    let u = kronecker(i * PROBE_SPECULAR_DEPTH as u64 + bounce as u64, 2, 0.5);
-                    match material.sample_specular(wo, ns, ng, eta, u, TransportMode::Importance) {
-                        None => return true,
-                        Some(s) => {
-                            if s.transmitted {
-                                stack = beyond;
-                            }
-                            (o, d) = (geom.spawn(sp.origin(), ng, s.wi), s.wi);
-                        }
                     }
                 }
             }
         }
+    }
+    false
+}
+
+/// Does the probe ray from `centre` (normal `n`) along `w` reach a diffuse surface, through
+/// at most [`PROBE_SPECULAR_DEPTH`] mirror and glass bounces? At glass it follows both the
+/// reflection and the refraction (the rarer branch, reflection back onto the floor, is
+/// often the one that arrives), up to [`PROBE_SEGMENTS`] segments a probe.
+fn probe_reaches_diffuse(
+    geom: &SceneGeometry,
+    plan: &TranslucencyPlan,
+    centre: crate::geometry::bvh::Origin,
+    n: glam::Vec3,
+    w: glam::Vec3,
+) -> bool {
+    let mut budget = PROBE_SEGMENTS;
+    let start = (
+        geom.spawn(centre, n, w),
+        w,
+        crate::media::nested::MediumStack::OUTSIDE,
+    );
+    probe_branch(geom, plan, start, 0, &mut budget)
+}
+
+/// Segments one interreflection probe may trace over all its branches.
+const PROBE_SEGMENTS: u32 = 64;
+
+/// One branch of [`probe_reaches_diffuse`] at specular depth `depth`.
+fn probe_branch(
+    geom: &SceneGeometry,
+    plan: &TranslucencyPlan,
+    (mut o, d, mut stack): (glam::Vec3, glam::Vec3, crate::media::nested::MediumStack),
+    depth: u32,
+    budget: &mut u32,
+) -> bool {
+    for _ in 0..PROBE_SPECULAR_DEPTH {
+        if depth >= PROBE_SPECULAR_DEPTH || *budget == 0 {
+            return false;
+        }
+        *budget -= 1;
+        let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
+            return false;
+        };
+        let sp = geom.surface_point(&hit);
+        let material = geom.record(&sp).material;
+        let wo = -d;
+        let front = wo.dot(sp.ng) >= 0.0;
+        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+        if !material.is_specular() {
+            return true;
+        }
+        let rgb = crate::util::spectral::Wavelength::Rgb;
+        let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
+            Ok(c) => c,
+            Err(passed) => {
+                // An index-matched boundary: the ray passes on (not a bounce).
+                (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
+                continue;
+            }
+        };
+        if plan.enters_diffusion(&geom.volumes, &stack, &beyond).is_some() {
+            return true; // a diffusion volume: its surface re-emits diffusely
+        }
+        let Some(lobes) = material.specular_lobes(wo, ns, ng, eta, TransportMode::Importance) else {
+            return true;
+        };
+        return lobes.into_iter().flatten().any(|(s, _)| {
+            let next = if s.transmitted { beyond } else { stack };
+            probe_branch(
+                geom,
+                plan,
+                (geom.spawn(sp.origin(), ng, s.wi), s.wi, next),
+                depth + 1,
+                budget,
+            )
+        });
     }
     false
 }

@@ -287,3 +287,79 @@ fn a_scene_file_names_its_environment_map_and_flags_override_it() {
     assert!(e.to_string().contains("missing.hdr"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Two glass spheres (radius 0.25 m, 0.3 m apart, so their footprints overlap along many
+/// directions) over a diffuse floor under a sky with a sun (a 32 x 16 map, one bright
+/// 2 x 2 patch).
+fn two_glass_spheres_under_a_sun() -> World {
+    let mut world = plane_under_sky(0.5, Spectrum::ZERO);
+    for x in [-0.15, 0.15] {
+        world.spawn(SurfaceBundle::new(
+            "glass",
+            photonmap::scenes::icosphere(Vec3::new(x, 0.4, 0.0), 0.25, 3, false),
+            Material::Glass {
+                ior: 1.5,
+                absorption: Spectrum::ZERO,
+            },
+        ));
+    }
+    let (w, h) = (32u32, 16u32);
+    let mut texels = vec![Spectrum::new(0.2, 0.3, 0.5); (w * h) as usize];
+    for (x, y) in [(9, 4), (10, 4), (9, 5), (10, 5)] {
+        texels[y * w as usize + x] = Spectrum::splat(50.0);
+    }
+    world.insert_resource(Environment(EnvironmentMap::new(w, h, texels, 1.0, 0.0)));
+    world
+}
+
+#[test]
+fn sky_photons_aimed_at_footprints_carry_the_flux_rejection_sampling_finds() {
+    // The caustic map's photons from the sky, aimed at the spheres' footprints (where two
+    // overlap, a photon's weight divides out the doubled density), against the same
+    // photons by rejection sampling over the whole disk (kept only if they meet a target):
+    // the power entering the targets' bounding spheres within 3σ of the two sums, and
+    // every aimed photon meeting one.
+    use photonmap::photon::emission::{Aiming, emitted_photons};
+    use photonmap::photon::store::Caustic;
+    let power = |aim: Aiming| {
+        let mut world = two_glass_spheres_under_a_sun();
+        let settings = RenderSettings {
+            global_photons: 0,
+            caustic_photons: 60_000,
+            spp: 1,
+            emission: aim,
+            ..RenderSettings::default()
+        };
+        common::render(&mut world, settings);
+        let targets = world
+            .resource::<photonmap::geometry::bvh::SceneGeometry>()
+            .specular_bounds
+            .clone();
+        assert_eq!(targets.len(), 2);
+        let photons = emitted_photons::<Caustic>(&world);
+        let (mut sum, mut squares, mut missed) = (0.0f64, 0.0f64, 0usize);
+        for p in &photons {
+            if targets.iter().any(|s| s.hit_by(p.origin, p.dir)) {
+                let w = photonmap::util::math::luminance(p.power) as f64;
+                sum += w;
+                squares += w * w;
+            } else {
+                missed += 1;
+            }
+        }
+        (sum, squares.sqrt(), missed, photons.len())
+    };
+    let (aimed, aimed_se, aimed_missed, n) = power(Aiming::ProjectionMaps);
+    let (rejected, rejected_se, _, _) = power(Aiming::Rejection);
+    let sigma = (aimed_se * aimed_se + rejected_se * rejected_se).sqrt();
+    eprintln!(
+        "aimed {aimed:.4} W ± {aimed_se:.4}, rejection {rejected:.4} W ± {rejected_se:.4} ({:+.2}σ); aimed photons missing: {aimed_missed} of {n}",
+        (aimed - rejected) / sigma
+    );
+    assert!((aimed - rejected).abs() < 3.0 * sigma);
+    assert!(sigma < 0.01 * rejected, "add photons");
+    assert!(
+        aimed_missed * 1000 < n,
+        "{aimed_missed} of {n} aimed photons miss"
+    );
+}

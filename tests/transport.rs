@@ -512,6 +512,64 @@ fn caustic_through_glass() {
     compare("L S+ D", glass_on_the_floor, pm(20_000, 400_000, 64), 512);
 }
 
+/// The glass sphere of [`glass_on_the_floor`] on the floor alone under a sky (no lamp): a
+/// 32 x 16 map of dim blue sky (0.1, 0.15, 0.3) above the horizon, black below, and a warm
+/// sun of 2 x 2 texels (radiance 60) about 50° up behind the sphere, bilinear; the sun's
+/// caustic lies on the floor in front of the sphere.
+fn glass_under_a_sunny_sky() -> World {
+    use photonmap::lights::environment::{Environment, EnvironmentMap};
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "floor",
+        common::square(2.0, 0.0, true),
+        diffuse(0.7),
+    ));
+    world.spawn(SurfaceBundle::new(
+        "glass",
+        icosphere(Vec3::new(0.0, 0.35, 0.2), 0.3, 4, false),
+        Material::Glass {
+            ior: 1.5,
+            absorption: Spectrum::ZERO,
+        },
+    ));
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 1.3, -1.9),
+        Vec3::new(0.0, 0.0, 0.2),
+        0.9,
+        32,
+        32,
+    ));
+    let (w, h) = (32u32, 16u32);
+    let mut texels: Vec<Spectrum> = (0..w * h)
+        .map(|i| {
+            if i / w < h / 2 {
+                Spectrum::new(0.1, 0.15, 0.3)
+            } else {
+                Spectrum::ZERO
+            }
+        })
+        .collect();
+    // Rows 3-4 (polar angles 34°-56°), columns 23-24: u ≈ 0.75, the +z side (behind the
+    // sphere seen from the camera at −z).
+    for (x, y) in [(23, 3), (24, 3), (23, 4), (24, 4)] {
+        texels[y * w as usize + x] = Spectrum::new(60.0, 50.0, 40.0);
+    }
+    world.insert_resource(Environment(EnvironmentMap::new(w, h, texels, 1.0, 0.0)));
+    world
+}
+
+#[test]
+fn caustic_from_the_sky_through_glass() {
+    // L S+ D with L the environment: sky photons aimed at the sphere's footprint, against
+    // the oracle's paths that leave the scene through the glass.
+    compare(
+        "sky L S+ D",
+        glass_under_a_sunny_sky,
+        pm(20_000, 400_000, 64),
+        512,
+    );
+}
+
 /// A coarse glass sphere (80 facets with smooth vertex normals) on the floor under the
 /// light: at its vertices the shading normal differs from the facet's by up to 20°, where a
 /// photon's power needs the shading-normal adjoint factor (Veach's thesis §5.3).

@@ -374,8 +374,9 @@ impl Emitter {
             }
             Emitter::Environment(e) => {
                 // A direction from the map's distribution (u₀, u₁), then a point of the
-                // disk facing it (u₂, u₃): the photon carries L(ω) π R² / p(ω) over the
-                // emitter's power π R² ∫ L dω, per channel (mean weight 1).
+                // disk facing it (u₂, u₃), or of a target's footprint on it: the photon
+                // carries L(ω) π R² / p(ω) over the emitter's power π R² ∫ L dω, per
+                // channel (mean weight 1 unaimed).
                 let bounds = aim.unwrap_or(&geom.bounds);
                 let Some(s) = e.sample(u01) else {
                     return EmittedRay {
@@ -386,15 +387,25 @@ impl Emitter {
                     };
                 };
                 let dir = -s.wi;
-                let frame = Frame::from_normal(dir);
-                let disk = crate::util::sampling::polar_disk(proj.maps[0].remap(Vec2::new(u[2], u[3])))
-                    * bounds.radius;
-                let origin =
-                    bounds.center - dir * (bounds.radius * 1.01) + frame.s * disk.x + frame.t * disk.y;
+                let u23 = Vec2::new(u[2], u[3]);
+                // Aimed: a point of a target's footprint, the density there k / Σ π r²
+                // where k footprints overlap, over the emitter's coverage Σ r² / R².
+                let (offset, overlap) = match &proj.footprints {
+                    Some(f) => {
+                        let offset = f.sample(bounds, dir, u23);
+                        (offset, f.overlap(bounds, dir, offset) as f32)
+                    }
+                    None => {
+                        let frame = Frame::from_normal(dir);
+                        let disk = crate::util::sampling::polar_disk(proj.maps[0].remap(u23)) * bounds.radius;
+                        (frame.s * disk.x + frame.t * disk.y, 1.0)
+                    }
+                };
+                let origin = bounds.center - dir * (bounds.radius * 1.01) + offset;
                 let integral = e.integral();
                 let weight = Spectrum::select(
                     integral.cmpgt(Spectrum::ZERO),
-                    s.radiance / (s.pdf * integral.max(Spectrum::splat(f32::MIN_POSITIVE))),
+                    s.radiance / (s.pdf * overlap * integral.max(Spectrum::splat(f32::MIN_POSITIVE))),
                     Spectrum::ZERO,
                 );
                 EmittedRay {

@@ -15,14 +15,16 @@
 //! for point and spot lights; for area lights the sphere is dilated by the triangle's
 //! extent around its centroid (a ray from any point of the triangle that hits the sphere
 //! passes within that extent of it from the centroid); for directional lights the disk
-//! sector's distance to the target's projected centre is tested.
+//! sector's distance to the target's projected centre is tested. The environment, whose
+//! photons cross the scene's disk from every direction, is aimed exactly instead: by its
+//! targets' footprints on the disk facing each photon ([`Footprints`]).
 
 use glam::Vec3;
 
 use crate::geometry::bvh::{SceneGeometry, Sphere};
 use crate::lights::emitter::{Emitter, LightSet};
 use crate::lights::light::Light;
-use crate::lights::projection_map::{EmitterProjection, ProjectionMap, SIDE};
+use crate::lights::projection_map::{EmitterProjection, Footprints, ProjectionMap, SIDE};
 use crate::util::math::Frame;
 use crate::util::sampling::Distribution1D;
 
@@ -35,7 +37,7 @@ impl EmitterProjection {
                 vec![ProjectionMap::full()]
             }
         };
-        Self::from_maps(emitter, geom, maps, aim)
+        Self::from_maps(emitter, geom, maps, aim, None)
     }
 
     fn from_maps(
@@ -43,6 +45,7 @@ impl EmitterProjection {
         geom: &SceneGeometry,
         maps: Vec<ProjectionMap>,
         aim: Option<&Sphere>,
+        footprints: Option<Footprints>,
     ) -> Self {
         let (by_weight, coverage) = match emitter {
             Emitter::Area(a) => {
@@ -70,14 +73,20 @@ impl EmitterProjection {
                     crate::util::sampling::cone_solid_angle(cos_max) as f64 / (4.0 * std::f64::consts::PI);
                 (Distribution1D::new(&[1.0]), maps[0].coverage() * cone)
             }
-            Emitter::Punctual(_) | Emitter::Volume(_) | Emitter::Environment(_) => {
-                (Distribution1D::new(&[1.0]), maps[0].coverage())
+            Emitter::Environment(_) => {
+                let c = match (&footprints, aim) {
+                    (Some(f), Some(bounds)) => f.coverage(bounds),
+                    _ => 1.0,
+                };
+                (Distribution1D::new(&[1.0]), maps[0].coverage() * c)
             }
+            Emitter::Punctual(_) | Emitter::Volume(_) => (Distribution1D::new(&[1.0]), maps[0].coverage()),
         };
         Self {
             maps,
             by_weight,
             coverage,
+            footprints,
         }
     }
 
@@ -120,10 +129,13 @@ impl EmitterProjection {
             // Inside its own boundary, a target of both maps (a transmissive object and a
             // mesh): every direction reaches one.
             Emitter::Volume(_) => vec![ProjectionMap::full()],
-            // Not aimed yet: every photon of the sky goes where the disk sends it.
-            Emitter::Environment(_) => vec![ProjectionMap::full()],
+            // Aimed by its targets' footprints instead of a grid.
+            Emitter::Environment(_) => {
+                let footprints = aim.and_then(|bounds| Footprints::new(targets, bounds));
+                return Self::from_maps(emitter, geom, vec![ProjectionMap::full()], aim, footprints);
+            }
         };
-        Self::from_maps(emitter, geom, maps, aim)
+        Self::from_maps(emitter, geom, maps, aim, None)
     }
 }
 
