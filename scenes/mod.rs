@@ -11,6 +11,8 @@
 //! * [`fog_sphere::fog_sphere`]: a glass sphere in a box of fog under the sun (a bounded
 //!   medium behind a null interface, volume caustics).
 //! * [`marble::marble`]: a marble chess queen lit from behind (translucency by the dipole).
+//! * [`sky_glass::sky_glass`]: glass and chrome on a table under a generated sky with a
+//!   sun (the environment as the only light).
 //! * [`quad`], [`cuboid`] and [`lathe`]: flat quads, closed boxes, surfaces of revolution.
 
 use bevy_ecs::prelude::*;
@@ -24,6 +26,7 @@ pub mod cognac;
 pub mod fog_sphere;
 pub mod marble;
 pub mod prism;
+pub mod sky_glass;
 pub mod water;
 
 /// A flat quad (two triangles) with corners in counter-clockwise order seen from the front.
@@ -278,6 +281,13 @@ pub fn registry() -> &'static [SceneEntry] {
             file: Some("marble.gltf"),
             build: Some(marble::marble),
             defaults: marble::DEFAULTS,
+        },
+        SceneEntry {
+            name: "sky-glass",
+            about: "a glass and a chrome sphere on a table under a generated sky: the sun's caustic, the sky in the chrome",
+            file: Some("sky-glass.gltf"),
+            build: Some(sky_glass::sky_glass),
+            defaults: sky_glass::DEFAULTS,
         },
     ]
 }

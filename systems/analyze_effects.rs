@@ -56,6 +56,7 @@ pub fn analyze_scene_effects(
     overrides: Option<Res<EffectOverrides>>,
     spectral: Option<Res<SpectralParams>>,
     plan: Option<Res<TranslucencyPlan>>,
+    cameras: Query<&crate::scene::components::Camera>,
     mut stats: ResMut<RenderStats>,
     mut commands: Commands,
 ) {
@@ -222,6 +223,11 @@ pub fn analyze_scene_effects(
             ),
         ));
     }
+    if let (Some((_, env)), Some(camera)) = (lights.environment(), cameras.iter().next()) {
+        stats
+            .effects
+            .push(("environment".into(), environment_line(&geom, plan, env, camera)));
+    }
     commands.insert_resource(effects);
 }
 
@@ -337,19 +343,29 @@ fn probe_reaches_diffuse(
         w,
         crate::media::nested::MediumStack::OUTSIDE,
     );
-    probe_branch(geom, plan, start, 0, &mut budget)
+    probe_branch(geom, plan, start, 0, &mut budget, Goal::Diffuse)
+}
+
+/// What a probe ray looks for past mirrors and glass.
+#[derive(Clone, Copy, PartialEq)]
+enum Goal {
+    /// A diffuse surface.
+    Diffuse,
+    /// The environment: the ray leaves the scene (a diffuse hit ends it unfound).
+    Escape,
 }
 
 /// Segments one interreflection probe may trace over all its branches.
 const PROBE_SEGMENTS: u32 = 64;
 
-/// One branch of [`probe_reaches_diffuse`] at specular depth `depth`.
+/// One branch of [`probe_reaches_diffuse`] at specular depth `depth`, looking for `goal`.
 fn probe_branch(
     geom: &SceneGeometry,
     plan: &TranslucencyPlan,
     (mut o, d, mut stack): (glam::Vec3, glam::Vec3, crate::media::nested::MediumStack),
     depth: u32,
     budget: &mut u32,
+    goal: Goal,
 ) -> bool {
     for _ in 0..PROBE_SPECULAR_DEPTH {
         if depth >= PROBE_SPECULAR_DEPTH || *budget == 0 {
@@ -357,7 +373,7 @@ fn probe_branch(
         }
         *budget -= 1;
         let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
-            return false;
+            return goal == Goal::Escape;
         };
         let sp = geom.surface_point(&hit);
         let material = geom.record(&sp).material;
@@ -365,7 +381,7 @@ fn probe_branch(
         let front = wo.dot(sp.ng) >= 0.0;
         let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
         if !material.is_specular() {
-            return true;
+            return goal == Goal::Diffuse;
         }
         let rgb = crate::util::spectral::Wavelength::Rgb;
         let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
@@ -377,21 +393,90 @@ fn probe_branch(
             }
         };
         if plan.enters_diffusion(&geom.volumes, &stack, &beyond).is_some() {
-            return true; // a diffusion volume: its surface re-emits diffusely
+            // A diffusion volume: its surface re-emits diffusely.
+            return goal == Goal::Diffuse;
         }
         let Some(lobes) = material.specular_lobes(wo, ns, ng, eta, TransportMode::Importance) else {
-            return true;
+            return goal == Goal::Diffuse;
         };
         return lobes.into_iter().flatten().any(|(s, _)| {
             let next = if s.transmitted { beyond } else { stack };
-            probe_branch(
-                geom,
-                plan,
-                (geom.spawn(sp.origin(), ng, s.wi), s.wi, next),
-                depth + 1,
-                budget,
-            )
+            let ray = (geom.spawn(sp.origin(), ng, s.wi), s.wi, next);
+            probe_branch(geom, plan, ray, depth + 1, budget, goal)
         });
     }
     false
+}
+
+/// Camera rays per image side the environment's probe traces.
+const PROBE_CAMERA_SIDE: u32 = 16;
+
+/// Does the environment light what the camera sees? A grid of camera rays followed through
+/// mirrors and glass to their first diffuse hits, and cosine probe rays from each: the
+/// share of the rays that leave the scene (informational: nothing is gated on it).
+fn environment_line(
+    geom: &SceneGeometry,
+    plan: &TranslucencyPlan,
+    env: &crate::lights::environment::EnvironmentMap,
+    camera: &crate::scene::components::Camera,
+) -> String {
+    let side = PROBE_CAMERA_SIDE;
+    let (mut seen, mut probes, mut lit, mut points) = (0u32, 0u32, 0u32, 0u32);
+    for k in 0..side * side {
+        let (x, y) = (k % side, k / side);
+        let (o, d) = camera.ray(
+            (x as f32 + 0.5) * camera.width as f32 / side as f32,
+            (y as f32 + 0.5) * camera.height as f32 / side as f32,
+        );
+        let mut budget = PROBE_SEGMENTS;
+        let start = (o, d, crate::media::nested::MediumStack::OUTSIDE);
+        if probe_branch(geom, plan, start, 0, &mut budget, Goal::Escape) {
+            seen += 1;
+        }
+        // The first hit, if diffuse: cosine probes from its camera side.
+        let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
+            continue;
+        };
+        let sp = geom.surface_point(&hit);
+        if geom.record(&sp).material.is_specular() {
+            continue;
+        }
+        points += 1;
+        let n = if d.dot(sp.ng) < 0.0 { sp.ng } else { -sp.ng };
+        let frame = Frame::from_normal(n);
+        for i in 0..PROBE_RAYS {
+            let w = frame.to_world(cosine_hemisphere(Vec2::new(
+                kronecker(i, 0, 0.5),
+                kronecker(i, 1, 0.5),
+            )));
+            let mut budget = PROBE_SEGMENTS;
+            let start = (
+                geom.spawn(sp.origin(), n, w),
+                w,
+                crate::media::nested::MediumStack::OUTSIDE,
+            );
+            probes += 1;
+            if probe_branch(geom, plan, start, 0, &mut budget, Goal::Escape) {
+                lit += 1;
+            }
+        }
+    }
+    let size = format!("{}x{} map", env.width, env.height);
+    let rays = side * side;
+    if lit == 0 && seen == 0 {
+        format!(
+            "{size}: lights nothing visible (none of {rays} camera rays and {probes} probe rays from the {points} diffuse points they hit leaves the scene)"
+        )
+    } else {
+        format!(
+            "{size}: {:.0}% of camera rays see it{}, {:.0}% of probe rays from the diffuse points they hit reach it",
+            100.0 * seen as f64 / rays as f64,
+            if env.visible {
+                ""
+            } else {
+                " (rendered black: --env-visible off)"
+            },
+            100.0 * lit as f64 / probes.max(1) as f64
+        )
+    }
 }

@@ -64,6 +64,70 @@ fn a_plane_under_a_uniform_sky_reflects_rho_l() {
 }
 
 #[test]
+fn a_diffuse_sphere_alone_under_a_uniform_sky_reflects_rho_l_everywhere() {
+    // A flat-shaded icosphere (convex: no facet sees another) of albedo ρ under a uniform
+    // sky: every point has E = π L, so L_out = ρ L at every pixel that sees the sphere,
+    // and L at every pixel that sees the sky; the photon mapper (with the global map
+    // forced on, whose gather rays all escape) and the oracle alike.
+    let (rho, l) = (0.6f32, Spectrum::new(0.5, 1.0, 2.0));
+    for method in [Method::Path, Method::Photon] {
+        let mut world = World::new();
+        let mut ball = photonmap::scenes::icosphere(Vec3::ZERO, 1.0, 3, false);
+        ball.normals.clear();
+        world.spawn(SurfaceBundle::new(
+            "ball",
+            ball,
+            Material::Diffuse {
+                albedo: Spectrum::splat(rho),
+            },
+        ));
+        // 16 x 16 pixels over ±1.5 m at the sphere: the central 6 x 6 (±0.56 m, within
+        // 0.6 m of the axis) see only the sphere, the corners (over 1.9 m out) only sky.
+        world.spawn(Camera {
+            world_from_camera: glam::Mat4::from_translation(Vec3::new(0.0, 0.0, 30.0)),
+            projection: Projection::Orthographic { ymag: 1.5 },
+            width: 16,
+            height: 16,
+        });
+        world.insert_resource(Environment(EnvironmentMap::uniform(l)));
+        world.insert_resource(photonmap::scene::effects::EffectOverrides {
+            force: vec![photonmap::scene::effects::EffectName::IndirectDiffuse],
+            disable: vec![],
+        });
+        let settings = RenderSettings {
+            method,
+            spp: 256,
+            global_photons: 20_000,
+            caustic_photons: 0,
+            shadow_rays: 4,
+            ..RenderSettings::default()
+        };
+        let film = common::render(&mut world, settings);
+        let px = |x: u32, y: u32| film.pixels[(y * 16 + x) as usize];
+        let mut centre = Spectrum::ZERO;
+        for y in 5..11 {
+            for x in 5..11 {
+                centre += px(x, y) / 36.0;
+            }
+        }
+        let want = l * rho;
+        // 36 pixels of 256 · 4 samples, half of them cosine-distributed (exact for a
+        // uniform sky), the rest uniform over the sphere: well under 1%.
+        assert!(
+            ((centre - want).abs() / want).max_element() < 0.01,
+            "{method:?}: the sphere {centre} against {want}"
+        );
+        for (x, y) in [(0, 0), (15, 0), (0, 15), (15, 15)] {
+            assert!(
+                ((px(x, y) - l).abs() / l).max_element() < 1e-4,
+                "{method:?}: sky pixel ({x}, {y}) {} against {l}",
+                px(x, y)
+            );
+        }
+    }
+}
+
+#[test]
 fn the_camera_sees_the_sky_where_nothing_is() {
     let l = Spectrum::new(0.5, 0.25, 1.0);
     let mut world = World::new();
@@ -180,6 +244,18 @@ fn a_camera_inside_a_closed_box_under_a_bright_sky_sees_nothing() {
         .filter(|&i| map.dir(i).dot(map.position(i)) < 0.0)
         .count();
     assert_eq!(inside, 0, "photons inside the box");
+    // And the report says so.
+    let stats = world.resource::<photonmap::util::report::RenderStats>();
+    let line = stats
+        .effects
+        .iter()
+        .find(|(k, _)| k == "environment")
+        .map(|(_, v)| v.clone());
+    assert!(
+        line.as_deref()
+            .is_some_and(|l| l.contains("lights nothing visible")),
+        "{line:?}"
+    );
 }
 
 #[test]
@@ -205,7 +281,7 @@ fn a_map_black_but_one_texel_lights_like_a_directional_light() {
     let cos = centre.y;
     let render = |world: &mut World| {
         let settings = RenderSettings {
-            spp: 2048,
+            spp: 4096,
             shadow_rays: 4,
             global_photons: 10_000,
             caustic_photons: 0,
@@ -222,10 +298,11 @@ fn a_map_black_but_one_texel_lights_like_a_directional_light() {
         irradiance: e / cos,
     });
     let (a, b) = (render(&mut under_map), render(&mut under_sun));
-    // The sun's pixels are exact (ρ/π E). The map's shadow rays pick among the bright
-    // texel and its eight neighbours (each texel is weighted by its neighbourhood's
-    // maximum), so about 1 in 9 of the 16 · 2048 · 4 lands on it: a standard error of
-    // √(8/131 072) = 0.8%, and 3% is 4σ (at 256 samples a pixel it was 1.2% off).
+    // The sun's pixels are exact (ρ/π E). Half the map's shadow rays are cosine-
+    // distributed (`sample_towards`), the other half pick among the bright texel and its
+    // eight neighbours (each texel is weighted by its neighbourhood's maximum), so about
+    // 1 in 18 of the 16 · 4096 · 4 lands on it: a standard error of √(17/262 144) = 0.8%,
+    // and 3% is 3.7σ.
     let want = e * 0.5 / PI;
     assert!(
         ((b - want).abs() / want).max_element() < 1e-4,

@@ -376,25 +376,48 @@ fn the_shipped_scene_files_are_their_builders_exported() {
     // without re-exporting fails here.
     let dir = std::env::temp_dir().join(format!("photonmap-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for name in ["water", "cognac", "prism", "fog-sphere", "marble"] {
+    for name in ["water", "cognac", "prism", "fog-sphere", "marble", "sky-glass"] {
         let entry = photonmap::scenes::find(name).unwrap();
         let mut world = World::new();
         (entry.build.unwrap())(&mut world);
         let out = dir.join(format!("{name}.gltf"));
         photonmap::scene::export::write_gltf(&mut world, &out, &entry.defaults).unwrap();
         let shipped = entry.path().unwrap();
-        for ext in ["gltf", "bin"] {
-            let a = std::fs::read(out.with_extension(ext)).unwrap();
-            let b = std::fs::read(shipped.with_extension(ext)).unwrap();
+        let sky = world
+            .get_resource::<photonmap::lights::environment::Environment>()
+            .map(|e| e.0.clone());
+        let files: &[&str] = if sky.is_some() {
+            &["gltf", "bin", "-sky.exr"]
+        } else {
+            &["gltf", "bin"]
+        };
+        for ext in files {
+            let with = |p: &std::path::Path| match ext.strip_prefix('-') {
+                Some(suffix) => p.with_file_name(format!("{name}-{suffix}")),
+                None => p.with_extension(ext),
+            };
+            let a = std::fs::read(with(&out)).unwrap();
+            let b = std::fs::read(with(&shipped)).unwrap();
             assert!(
                 a == b,
-                "scenes/{name}.{ext} is not what its builder exports: run photonmap export --scene {name} -o scenes/{name}.gltf"
+                "scenes/{name}{}{ext} is not what its builder exports: run photonmap export --scene {name} -o scenes/{name}.gltf",
+                if ext.starts_with('-') { "" } else { "." }
             );
         }
-        // And the file loads back to the builder's triangles, materials and interiors
-        // (floats through JSON and exp/ln: to 1e-5).
+        // And the file loads back to the builder's triangles, materials, interiors
+        // (floats through JSON and exp/ln: to 1e-5) and sky (bit for bit).
         let mut loaded = World::new();
         photonmap::scene::loader::load_gltf(&shipped, &mut loaded).unwrap();
+        if let Some(sky) = sky {
+            let back = &loaded.resource::<photonmap::lights::environment::Environment>().0;
+            assert_eq!(
+                (back.width, back.height),
+                (sky.width, sky.height),
+                "{name}: sky size"
+            );
+            assert!(back.texels == sky.texels, "{name}: sky texels");
+            assert_eq!(back.rotation, sky.rotation, "{name}: sky rotation");
+        }
         let (a, b) = (surfaces(&mut world), surfaces(&mut loaded));
         assert_eq!(a.len(), b.len(), "{name}: surfaces");
         for (x, y) in a.iter().zip(&b) {
@@ -420,6 +443,7 @@ fn the_shipped_scene_files_are_their_builders_exported() {
                     let near = (p - q).abs().max_element() <= 1e-5 * sigma_t.max_element().max(1.0);
                     (n - m).abs() < 1e-6 && near
                 }
+                (Material::Mirror { reflectance: p }, Material::Mirror { reflectance: q }) => close(p, q),
                 _ => false,
             };
             assert!(same_material, "{name}/{}: {:?} loads as {:?}", x.0, x.2, y.2);

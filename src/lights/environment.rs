@@ -208,12 +208,36 @@ impl EnvironmentMap {
         self.marginal.pmf(y) * self.rows[y].pmf(x) * (self.width * self.height) as f32 / (2.0 * PI * PI * sin)
     }
 
+    /// Samples a shadow ray's direction from a surface point of shading normal `n`: with
+    /// probability [`COSINE_SHARE`] cosine-distributed about `n` (a Lambertian point's
+    /// BSDF sampling), else from the map's distribution, at the density of their mixture
+    /// (one-sample MIS, balance heuristic): the map's strategy finds a small sun, the
+    /// cosine one the sky that lights its shadow.
+    pub fn sample_towards(&self, n: Vec3, u: Vec2) -> Option<EnvironmentSample> {
+        let wi = if u.x < COSINE_SHARE {
+            let local = crate::util::sampling::cosine_hemisphere(Vec2::new(u.x / COSINE_SHARE, u.y));
+            crate::util::math::Frame::from_normal(n).to_world(local)
+        } else {
+            self.sample(Vec2::new((u.x - COSINE_SHARE) / (1.0 - COSINE_SHARE), u.y))?
+                .wi
+        };
+        let pdf = COSINE_SHARE * wi.dot(n).max(0.0) / PI + (1.0 - COSINE_SHARE) * self.pdf(wi);
+        (pdf > 0.0).then(|| EnvironmentSample {
+            wi,
+            radiance: self.radiance(wi),
+            pdf,
+        })
+    }
+
     /// ∫ L dω over the sphere, W/m² per channel (the flux a unit disk facing every
     /// direction in turn receives: π R² times it is the power through the scene's disk).
     pub fn integral(&self) -> Spectrum {
         self.integral
     }
 }
+
+/// Share of [`EnvironmentMap::sample_towards`]'s directions drawn cosine-distributed.
+pub const COSINE_SHARE: f32 = 0.5;
 
 /// Rec.709 luminance.
 #[inline]

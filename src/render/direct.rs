@@ -13,7 +13,8 @@ use crate::util::spectral::Wavelength;
 
 /// Irradiance (W/m²) at the surface point `o` (geometric normal `ng`, shading normal `ns`,
 /// both on the lit side) from every emitter, by shadow rays: one per point light, spot
-/// and sun, `shadow_rays` per area light (soft shadows), each attenuated by the media it
+/// and sun, `shadow_rays` per area light and for the environment (soft shadows; the
+/// environment's by [`crate::lights::environment::EnvironmentMap::sample_towards`]), each attenuated by the media it
 /// crosses from the volumes of `stack` on (`outside`: the scene's medium), through null
 /// interfaces ([`SceneGeometry::transmittance`]). A Lambertian surface of albedo ρ
 /// reflects ρ/π times it. Shadow ray j of light e samples the light at `points`' point j
@@ -46,14 +47,27 @@ pub fn direct_reflected(
 ) -> Spectrum {
     let mut e = Spectrum::ZERO;
     for (stream, emitter) in lights.emitters.iter().enumerate() {
-        let m = if matches!(emitter, Emitter::Area(_)) {
+        let m = if matches!(emitter, Emitter::Area(_) | Emitter::Environment(_)) {
             shadow_rays.max(1)
         } else {
             1
         };
         for j in 0..m {
             let u = points.point(stream as u32, j, m);
-            let Some(ls) = emitter.sample_li(geom, o.p, u) else {
+            let ls = match emitter {
+                // The sky from a surface: its distribution mixed with the cosine about ns.
+                Emitter::Environment(env) => {
+                    env.sample_towards(ns, u)
+                        .map(|s| crate::lights::emitter::LightSample {
+                            wi: s.wi,
+                            dist: f32::INFINITY,
+                            li_over_pdf: s.radiance / s.pdf,
+                            pdf: s.pdf,
+                        })
+                }
+                _ => emitter.sample_li(geom, o.p, u),
+            };
+            let Some(ls) = ls else {
                 continue;
             };
             let cos = ns.dot(ls.wi);

@@ -10,7 +10,8 @@
 //! (normalised) × `KHR_materials_emissive_strength`; punctual lights → `KHR_lights_punctual`
 //! (colour × intensity in candela or lux, W/sr or W/m² times [`LUMENS_PER_WATT`]); the
 //! scene's medium and the proposed settings →
-//! `scenes[0].extras`. The seed's mixed surface and glossy metal-rough materials have no
+//! `scenes[0].extras`; the environment → `extras.render.environment` (a map as
+//! `<stem>-sky.exr` beside the file). The seed's mixed surface and glossy metal-rough materials have no
 //! glTF form here and are refused by name.
 
 use std::path::Path;
@@ -20,6 +21,7 @@ use glam::{Mat4, Vec3};
 use serde_json::{Value, json};
 
 use crate::Spectrum;
+use crate::lights::environment::{Environment, EnvironmentMap};
 use crate::lights::light::{LUMENS_PER_WATT, Light};
 use crate::media::medium::Medium;
 use crate::media::nested::Interior;
@@ -168,6 +170,9 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
         extras["medium"] =
             json!({"sigma_a": m.sigma_a.to_array(), "sigma_s": m.sigma_s.to_array(), "g": m.g});
     }
+    if let Some(env) = world.get_resource::<Environment>() {
+        extras["render"]["environment"] = environment_json(&env.0, path)?;
+    }
     let mut doc = json!({
         "asset": {"version": "2.0", "generator": "photonmap export"},
         "extensionsUsed": ["KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume",
@@ -199,6 +204,34 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
 }
 
 /// The glTF camera of `c`: its projection and the image's aspect ratio.
+/// The environment as `extras.render.environment`: one colour, or its map written as a
+/// 32-bit OpenEXR (ZIP) beside `path`, `<stem>-sky.exr` (radiance as stored, strength 1).
+fn environment_json(env: &EnvironmentMap, path: &Path) -> Result<Value> {
+    let mut out = if env.width * env.height == 1 {
+        json!({"color": env.texels[0].to_array()})
+    } else {
+        use exr::prelude::{Encoding, Image, SpecificChannels, WritableImage};
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+        let name = format!("{stem}-sky.exr");
+        let file = path.with_file_name(&name);
+        let (w, texels) = (env.width as usize, env.texels.clone());
+        let channels = SpecificChannels::rgb(move |p: exr::math::Vec2<usize>| {
+            let t = texels[p.y() * w + p.x()];
+            (t.x, t.y, t.z)
+        });
+        Image::from_encoded_channels((w, env.height as usize), Encoding::SMALL_LOSSLESS, channels)
+            .write()
+            .to_file(&file)
+            .map_err(|e| Error::output(&file, e.to_string()))?;
+        json!({"uri": name})
+    };
+    out["rotation"] = json!(env.rotation.to_degrees());
+    if !env.visible {
+        out["visible"] = json!(false);
+    }
+    Ok(out)
+}
+
 fn camera_json(c: &Camera) -> Value {
     let aspect = c.width as f32 / c.height as f32;
     match c.projection {
