@@ -86,6 +86,11 @@
 //! | L M (along a camera segment) | ray-marched shadow rays |
 //! | L (D, S or M)+ M (along a camera segment) | the volume map: global photons after their first flight, L S+ M from the caustic pass |
 //!
+//! The environment (the sky) is a light like the others, L above: a camera path that
+//! leaves the scene (through S*) sees it, shadow rays hold its L D, its photons (aimed at
+//! the targets' footprints) its L S+ D and the global map's rows, and a gather ray that
+//! escapes adds nothing, as one that reaches a lamp.
+//!
 //! The oracle ([`render::path`]) counts all of them with one estimator, and `tests/transport.rs`
 //! compares the two class by class.
 //!
