@@ -432,7 +432,11 @@ def world_environment(gltf_path, scene=None, log=print):
             f"{'output ' + vsock.name if vsock else ''} (only Texture Coordinate > Generated, optionally "
             "through a Mapping, is representable); no environment exported")
         return None
-    uri = _env_image(env.image, gltf_path, log)
+    try:
+        uri = _env_image(env.image, gltf_path, log)
+    except (OSError, RuntimeError) as e:
+        log(f"warning: {wname}: image {env.image.name!r} could not be written ({e}); no environment exported")
+        return None
     rotation = (rotation + 180.0) % 360.0 - 180.0
     return {"uri": uri, "strength": strength, "rotation": float(f"{rotation:.7g}"), "visible": visible}
 
@@ -462,6 +466,8 @@ def write_environment(path, scene=None, log=print):
     """Write the scene's world (world_environment) into the exported file's
     scenes[0].extras.render.environment.  Returns what was written (None: nothing)."""
     env = world_environment(path, scene, log)
+    if env is None:
+        return None                        # the file stays as Blender's exporter wrote it
     written = []
 
     def edit(doc):
@@ -469,8 +475,6 @@ def write_environment(path, scene=None, log=print):
         render = sc.setdefault("extras", {}).setdefault("render", {})
         if "environment" in render:
             log("note: the scene's custom property render.environment is kept (world not exported)")
-            return
-        if env is None:
             return
         render["environment"] = env
         written.append(env)

@@ -3,7 +3,7 @@
 references of the scenes as built (not re-imported).
 
     python3 scripts/blender_refs.py OUT_DIR [--spp N] [--seeds K] [--threads T] [--only NAME]
-                                    [--time-limit S] [--verify]
+                                    [--time-limit S] [--verify] [--verify-env [--photonmap BIN]]
     blender -b --python scripts/blender_refs.py -- OUT_DIR [...]
 
 Per scene NAME (blender-lamps, blender-area, blender-sky):
@@ -290,8 +290,9 @@ def build_blender_sky(out_dir):
 # name -> (builder(out_dir), through blender_export.py, keeps its world for Cycles)
 SCENES = {"blender-lamps": (build_blender_lamps, False, False), "blender-area": (build_blender_area, True, False),
           "blender-sky": (build_blender_sky, True, True)}
-# default spp per seed (2 seeds): noise floor ~3e-5 (lamps) / ~1e-5 (area), ~7 / ~4 min on 2 cores
-DEFAULT_SPP = {"blender-lamps": 4096, "blender-area": 2048, "blender-sky": 2048}
+# default spp per seed (2 seeds): noise floor ~3e-5 (lamps) / ~1e-5 (area) / ~1e-6 (sky),
+# ~7 / ~4 / ~18 min on 2 cores
+DEFAULT_SPP = {"blender-lamps": 4096, "blender-area": 2048, "blender-sky": 16384}
 
 
 # --------------------------------------------------------------------------------------
@@ -572,6 +573,139 @@ def verify(a):
     return results
 
 
+# --------------------------------------------------------------------------------------
+# environment orientation checks (--verify-env)
+PROBE_DIRS = [(1, 0, 0), (0, 1, 0), (0, -1, 0), (1, 1, 0.5), (0.3, -0.8, 0.6), (-0.6, 0.2, -0.7),
+              (0.001, 0.299, -0.274), (-0.891, -0.455, -0.992), (0.06, 1.34, -0.492), (-0.62, 0.49, 0.357),
+              (0.105, -0.93, -0.029), (-0.2, -0.3, 0.9), (0.7, -0.1, -0.2),
+              (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)]   # the poles: reported, not scored
+
+
+def env_uv(d_blender, rotation_deg):
+    """photonmap's lookup for a Blender world direction: glTF (x, y, z) = (X, Z, -Y), turned by
+    -rotation about +Y, u = 0.5 + atan2(z, x)/2pi, v = 0.5 - asin(y)/pi (from the top row)."""
+    X, Y, Z = d_blender
+    x, y, z = X, Z, -Y
+    n = math.sqrt(x * x + y * y + z * z)
+    x, y, z = x / n, y / n, z / n
+    a = math.radians(-rotation_deg)
+    x, z = x * math.cos(a) + z * math.sin(a), -x * math.sin(a) + z * math.cos(a)
+    return (0.5 + math.atan2(z, x) / (2 * math.pi)) % 1.0, 0.5 - math.asin(max(-1.0, min(1.0, y))) / math.pi
+
+
+def _env_probe_world(path, mapping, rot_z_deg):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    env_world(path, 1.0, mapping, rot_z_deg, name="probe")
+    sc.view_settings.view_transform = "Standard"
+    return sc
+
+
+def verify_env(a):
+    tmp = tempfile.mkdtemp(prefix="blender_verify_env_")
+    results = []
+    MW, MH = 360, 180
+    uvmap = np.zeros((MH, MW, 3), np.float32)        # texel (i, j from the top) holds its (u, v)
+    uvmap[..., 0] = ((np.arange(MW) + 0.5) / MW)[None, :]
+    uvmap[..., 1] = ((np.arange(MH) + 0.5) / MH)[:, None]
+    uvmap[..., 2] = 1.0
+    uv_path = os.path.join(tmp, "uv.exr")
+    compare.write_exr(uv_path, uvmap)
+    # (1) single directions, centre pixel of a 5 x 5 px, 500 mm render (Linear interpolation
+    # reproduces the (u, v) ramp exactly between texel centres)
+    for mapping, rz in ((None, 0.0), ("POINT", 30.0), ("TEXTURE", 30.0), ("VECTOR", 30.0), ("NORMAL", 30.0),
+                        ("POINT", -75.0)):
+        sc = _env_probe_world(uv_path, mapping, rz)
+        cycles_settings(1, 1, a.threads, max_bounces=0, keep_world=True)
+        sc.render.resolution_x = sc.render.resolution_y = 5
+        cd = bpy.data.cameras.new("probe")
+        cd.lens = 500.0
+        cam = bpy.data.objects.new("probe", cd)
+        sc.collection.objects.link(cam)
+        sc.camera = cam
+        cands = (0.0,) if mapping is None else (rz, -rz)
+        err = {c: [] for c in cands}
+        rows = []
+        for d in PROBE_DIRS:
+            aim(cam, d)
+            p = os.path.join(tmp, "px.exr")
+            render_to(p)
+            got = compare.read_image(p)[2, 2]
+            row = {"dir_blender": list(d), "cycles_uv": [round(float(got[0]), 5), round(float(got[1]), 5)]}
+            for c in cands:
+                u, v = env_uv(d, c)
+                if min(u, 1 - u) * MW < 1.0 or min(v, 1 - v) * MH < 1.0:
+                    continue      # the seam / poles: the ramp wraps, Linear interpolation blends it
+                du = ((got[0] - u + 0.5) % 1.0 - 0.5) * MW
+                dv = (got[1] - v) * MH
+                err[c].append(max(abs(du), abs(dv)))
+                row[f"ours_rotation_{c:+g}"] = [round(u, 5), round(v, 5)]
+            rows.append(row)
+        r = {"test": "env direction", "mapping": mapping or "none", "mapping_z_deg": rz,
+             "max_err_texels_by_our_rotation": {f"{c:+g}": round(max(e), 4) for c, e in err.items()},
+             "directions": len(rows), "rows": rows}
+        best = min(err, key=lambda c: max(err[c]))
+        r["matching_rotation"] = best
+        results.append(r)
+        r["poles_cycles_uv"] = {("zenith" if row["dir_blender"][2] > 0 else "nadir"): row["cycles_uv"]
+                                for row in rows if row["dir_blender"][:2] == [0.0, 0.0]}
+        print(json.dumps({k: v for k, v in r.items() if k != "rows"}), flush=True)
+    # (2) end to end: Cycles vs photonmap on the exported file (world only, two cameras)
+    pm = a.photonmap or os.path.join(HERE, "..", "target", "release", "photonmap")
+    EW, EH = 64, 32
+    u = (np.arange(EW) + 0.5) / EW
+    v = (np.arange(EH) + 0.5) / EH
+    phi, el = (u - 0.5) * 2 * np.pi, (0.5 - v) * np.pi
+    smooth = np.zeros((EH, EW, 3), np.float32)
+    smooth[..., 0] = (0.5 + 0.4 * np.cos(phi))[None, :]
+    smooth[..., 1] = (0.5 + 0.4 * np.sin(phi))[None, :] * (0.6 + 0.4 * np.cos(el))[:, None]
+    smooth[..., 2] = (0.5 + 0.4 * np.sin(el))[:, None]
+    gltf = os.path.join(tmp, "e2e.gltf")
+    compare.write_exr(os.path.join(tmp, "e2e-env.exr"), smooth)
+    cams = {"CamH": ((1.0, 0.6, 0.25), 18.0), "CamUp": ((-0.5, -0.3, 1.2), 18.0)}
+    sc = _env_probe_world(os.path.join(tmp, "e2e-env.exr"), "POINT", 30.0)
+    cycles_settings(64, 1, a.threads, max_bounces=0, keep_world=True)
+    sc.cycles.filter_width = 1.0           # a one-pixel box, as photonmap's pixel
+    sc.render.resolution_x, sc.render.resolution_y = 96, 54
+    sc["render"] = {"width": 96, "height": 54}
+    mesh_object("Speck", [(0, 0, -100), (0.01, 0, -100), (0, 0.01, -100)], [(0, 1, 2)], diffuse("speck", (0.5,) * 3))
+    for name, (d, lens) in cams.items():
+        cd = bpy.data.cameras.new(name)
+        cd.lens = lens
+        cd.sensor_width = 36.0
+        ob = bpy.data.objects.new(name, cd)
+        sc.collection.objects.link(ob)
+        aim(ob, d)
+    blender_export.export(gltf, log=lambda *x: None)
+    doc = json.load(open(gltf))
+    exported = doc["scenes"][0]["extras"]["render"]["environment"]
+    flipped = dict(exported, rotation=-exported["rotation"])
+    doc["scenes"][0]["extras"]["render"]["environment"] = flipped
+    json.dump(doc, open(os.path.join(tmp, "e2e-flipped.gltf"), "w"))
+    for name in cams:
+        sc.camera = bpy.data.objects[name]
+        ref_p = os.path.join(tmp, f"cy_{name}.exr")
+        render_to(ref_p)
+        ref = compare.read_image(ref_p).astype(np.float64)
+        r = {"test": "env end to end", "camera": name, "direction_blender": cams[name][0],
+             "exported_environment": exported}
+        if os.path.exists(pm):
+            import subprocess
+            for tag, g in (("as_exported", gltf), ("rotation_sign_flipped", os.path.join(tmp, "e2e-flipped.gltf"))):
+                out = os.path.join(tmp, f"pm_{name}_{tag}.exr")
+                subprocess.run([pm, "render", g, "-o", out, "--camera", name, "--spp", "64", "--threads",
+                                str(a.threads), "-q", "--aov", "none"], check=True)
+                img = compare.read_image(out).astype(np.float64)
+                r[f"relmse_{tag}"] = compare.relmse(img, ref)
+                r[f"lum_ratio_{tag}"] = lum(img) / lum(ref)
+        else:
+            r["photonmap"] = f"not found: {pm}"
+        results.append(r)
+        print(json.dumps(r), flush=True)
+    shutil.rmtree(tmp, ignore_errors=True)
+    return results
+
+
 def main(argv):
     ap = argparse.ArgumentParser()
     ap.add_argument("out_dir")
@@ -582,10 +716,15 @@ def main(argv):
     ap.add_argument("--time-limit", type=float, default=0.0)
     ap.add_argument("--verify", action="store_true")
     ap.add_argument("--verify-spp", type=int, default=1024)
+    ap.add_argument("--verify-env", action="store_true")
+    ap.add_argument("--photonmap", default=None, help="photonmap binary for --verify-env")
     a = ap.parse_args(argv)
     os.makedirs(a.out_dir, exist_ok=True)
     if a.verify:
         verify(a)
+        return
+    if a.verify_env:
+        verify_env(a)
         return
     t0 = time.time()
     for name in SCENES:

@@ -416,3 +416,36 @@ fn named_scenes_render_and_unknown_names_are_refused() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_bare_file_name_reads_its_buffers_and_sky_from_the_working_directory() {
+    // `photonmap render blender-sky.gltf` run in the file's folder: its .bin and its
+    // environment map are found there (the file's folder was "", which the loader took for
+    // no folder at all: "external reference in slice only import").
+    let dir = std::env::temp_dir().join(format!("photonmap-bare-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/blender");
+    for f in ["blender-sky.gltf", "blender-sky.bin", "blender-sky-env.exr"] {
+        std::fs::copy(data.join(f), dir.join(f)).unwrap();
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .current_dir(&dir)
+        .args([
+            "render",
+            "blender-sky.gltf",
+            "-o",
+            "out.exr",
+            "--quiet",
+            "--resolution",
+            "16x9",
+            "--spp",
+            "1",
+            "--photons",
+            "1000",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let film = photonmap::render::film::Film::read_exr(&dir.join("out.exr")).unwrap();
+    assert!(film.mean().max_element() > 0.0, "lit by its sky");
+}

@@ -3,7 +3,10 @@
 //! same scenes), rendered by default with nothing but the file, against Cycles as a second,
 //! independent reference: `blender-lamps` (a point, a spot with a hard edge and a sun, in
 //! candela and lux) and `blender-area` (an area lamp that `scripts/blender_export.py` turned
-//! into a one-sided emissive quad of the same power).
+//! into a one-sided emissive quad of the same power), and `blender-sky` (boxes on a ground
+//! plane lit by nothing but Blender's world: an Environment Texture of a 128 x 64 map with
+//! a 3 x 3-texel sun, turned 30° by a Mapping node, which `scripts/blender_export.py` wrote
+//! into `extras.render.environment`: the map's orientation, rotation and strength).
 //!
 //! The bounds are derived from noise and predicted bias, not from earlier output: our
 //! renders' spread over several seeds (photon and camera noise together; 8 at a quarter
@@ -45,16 +48,22 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// What [`renders`] returns: per seed the film and the pixels' variance (camera noise,
+/// from the render's variance layer), and the first seed's indirect and emission layers
+/// and first-hit normals.
+struct Renders {
+    films: Vec<Film>,
+    variances: Vec<Vec<photonmap::Spectrum>>,
+    indirect: Vec<DVec3>,
+    emission: Vec<photonmap::Spectrum>,
+    normals: Vec<glam::Vec3>,
+}
+
 /// Renders `name` with `settings` at `size` (the file's own without one) for seeds 1 to
-/// `seeds`:
-/// the films, the first seed's indirect layer and its first-hit normals.
-fn renders(
-    name: &str,
-    size: Option<ImageSize>,
-    settings: &RenderSettings,
-    seeds: u64,
-) -> (Vec<Film>, Vec<DVec3>, Vec<glam::Vec3>) {
-    let (mut indirect, mut normals) = (Vec::new(), Vec::new());
+/// `seeds`.
+fn renders(name: &str, size: Option<ImageSize>, settings: &RenderSettings, seeds: u64) -> Renders {
+    let (mut indirect, mut normals, mut variances) = (Vec::new(), Vec::new(), Vec::new());
+    let mut emission = Vec::new();
     let films = (1..=seeds)
         .map(|seed| {
             let mut world = World::new();
@@ -71,6 +80,7 @@ fn renders(
                     ..settings.clone()
                 },
             );
+            variances.push(world.resource::<Aovs>().variance.clone());
             if seed == 1 {
                 let aovs = world.resource::<Aovs>();
                 indirect = aovs.light[PathClass::Indirect as usize]
@@ -78,16 +88,23 @@ fn renders(
                     .map(|c| c.as_dvec3())
                     .collect();
                 normals = aovs.normal.clone();
+                emission = aovs.light[PathClass::Emission as usize].clone();
             }
             film
         })
         .collect();
-    (films, indirect, normals)
+    Renders {
+        films,
+        variances,
+        indirect,
+        emission,
+        normals,
+    }
 }
 
 /// For each `block`² block of a `w` x `h` image with first-hit `normals`: whether it lies
 /// near a crease, i.e. the pixels of it and of its eight neighbours do not all face within
-/// 10° of one direction (a block is about 10 cm of the room at full size; the boundary
+/// 10° of one direction, or some see the sky and some a surface (a block is about 10 cm of the room at full size; the boundary
 /// bias reaches as far as the estimates' radius, about 9 cm at default settings).
 fn near_creases(normals: &[glam::Vec3], w: u32, h: u32, block: u32) -> Vec<bool> {
     let (bw, bh) = (w / block, h / block);
@@ -102,8 +119,16 @@ fn near_creases(normals: &[glam::Vec3], w: u32, h: u32, block: u32) -> Vec<bool>
                 .flat_map(|(x, y)| block_normals(x, y))
                 .map(|(x, y)| normals[(y * w + x) as usize].normalize_or_zero())
                 .collect();
+            // Pixels that see the sky have no normal: a block of sky alone is no crease,
+            // sky beside a surface is its edge.
             let first = around[0];
-            around.iter().any(|n| n.dot(first) < 10f32.to_radians().cos())
+            around.iter().any(|&n| {
+                if n == glam::Vec3::ZERO || first == glam::Vec3::ZERO {
+                    n != first
+                } else {
+                    n.dot(first) < 10f32.to_radians().cos()
+                }
+            })
         })
         .collect()
 }
@@ -124,7 +149,13 @@ fn cycles(name: &str, factor: u32) -> (Film, f64) {
 /// noise plus the predicted bias.
 fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: u64) {
     let size = (factor > 1).then_some(ImageSize::Width(384 / factor));
-    let (films, indirect, normals) = renders(name, size, &settings, seeds);
+    let Renders {
+        films,
+        variances,
+        indirect,
+        emission,
+        normals,
+    } = renders(name, size, &settings, seeds);
     let n = seeds as f64;
     let (reference, floor) = cycles(name, factor);
     let (w, h) = (films[0].width, films[0].height);
@@ -154,6 +185,23 @@ fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: 
         .map(|b| blocks.iter().map(|s| s[b]).sum::<DVec3>() / n)
         .collect();
     let ref_blocks = common::block_means(&reference.pixels, w, h, block);
+    // The camera noise of each block's mean over the seeds, from the renders' variance
+    // layers (each pixel's from its own samples: many degrees of freedom, where the
+    // seeds' spread has n − 1 and now and then comes out far too small by chance).
+    let camera_var: Vec<DVec3> = {
+        let per_seed: Vec<Vec<DVec3>> = variances
+            .iter()
+            .map(|v| {
+                common::block_means(v, w, h, block)
+                    .into_iter()
+                    .map(|x| x / (block * block) as f64)
+                    .collect()
+            })
+            .collect();
+        (0..per_seed[0].len())
+            .map(|b| per_seed.iter().map(|s| s[b]).sum::<DVec3>() / (n * n))
+            .collect()
+    };
     let ind_pixels: Vec<photonmap::Spectrum> = indirect.iter().map(|c| c.as_vec3()).collect();
     let ind_blocks = common::block_means(&ind_pixels, w, h, block);
     // Cycles' pixels at our size average factor² of its own, each of relative variance
@@ -166,10 +214,47 @@ fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: 
         "{name}: {strict} of {} blocks away from creases",
         creases.len()
     );
+    // Blocks on the silhouette of the scene against the sky or of an emitter: Cycles'
+    // 0.01 px box filter samples each of its pixels at the centre, so a pixel the edge
+    // crosses is all one side there where ours integrates its area: up to the whole
+    // contrast apart, not noise. A pixel is on it when it sees both an emitter (the sky
+    // is one) and a surface, or its block holds pixels of both. Scored by the mean
+    // luminance only. And their neighbours: an edge that crosses a sliver of one of our
+    // pixels may miss all its samples (then the block holds no edge pixel of ours) while
+    // it covers the centre of one of Cycles' pixels there.
+    let on_edge: Vec<bool> = (0..creases.len() as u32)
+        .map(|b| {
+            let (bx, by) = (b % (w / block), b / (w / block));
+            let kinds = (by * block..(by + 1) * block)
+                .flat_map(|y| (bx * block..(bx + 1) * block).map(move |x| (y * w + x) as usize))
+                .map(|i| (emission[i].max_element() > 0.0, normals[i] != glam::Vec3::ZERO))
+                .collect::<Vec<(bool, bool)>>();
+            kinds.iter().any(|&(e, s)| e && s)
+                || (kinds.iter().any(|&(_, s)| s) && kinds.iter().any(|&(_, s)| !s))
+        })
+        .collect();
+    let (bw, bh) = (w / block, h / block);
+    let silhouette: Vec<bool> = (0..bw * bh)
+        .map(|b| {
+            let (bx, by) = (b % bw, b / bw);
+            (by.saturating_sub(1)..(by + 2).min(bh))
+                .flat_map(|y| (bx.saturating_sub(1)..(bx + 2).min(bw)).map(move |x| (y * bw + x) as usize))
+                .any(|n| on_edge[n])
+        })
+        .collect();
+    let edges = silhouette.iter().filter(|s| **s).count();
+    assert!(
+        edges * 3 < silhouette.len(),
+        "{name}: {edges} blocks on or beside the silhouette"
+    );
     let (mut worst, mut at) = (0.0f64, 0);
     for (b, (ours, theirs)) in mean.iter().zip(&ref_blocks).enumerate() {
+        if silhouette[b] {
+            continue;
+        }
         for c in 0..3 {
-            let spread = blocks.iter().map(|s| (s[b][c] - ours[c]).powi(2)).sum::<f64>() / (n - 1.0) / n;
+            let spread = (blocks.iter().map(|s| (s[b][c] - ours[c]).powi(2)).sum::<f64>() / (n - 1.0) / n)
+                .max(camera_var[b][c]);
             let cycles_var = floor * (theirs[c] * theirs[c] + 0.01) / pixels_a_block;
             let sigma = (spread + cycles_var).sqrt();
             // Either sign: the estimates' blur over an irradiance gradient raises a block on
@@ -183,7 +268,6 @@ fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: 
             }
         }
     }
-    let bw = w / block;
     assert!(
         worst <= Z,
         "{name}: block ({}, {}) is {worst:.1}σ off beyond the gather bias: ours {:?}, Cycles {:?}",
@@ -193,7 +277,7 @@ fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: 
         ref_blocks[at]
     );
     eprintln!(
-        "{name}: luminance {:.4} of Cycles', worst block {worst:.2}σ beyond the bias ({strict} of {} blocks away from creases)",
+        "{name}: luminance {:.4} of Cycles', worst block {worst:.2}σ beyond the bias ({strict} of {} blocks away from creases, {edges} on or beside the silhouette)",
         ours / theirs,
         creases.len()
     );
@@ -218,6 +302,20 @@ fn blender_lamps_at_a_quarter_size_agree_with_cycles() {
 #[test]
 fn blender_area_lamp_at_a_quarter_size_agrees_with_cycles() {
     agrees_with_cycles("blender-area", 4, reduced(), 8);
+}
+
+#[test]
+fn blender_sky_at_a_quarter_size_agrees_with_cycles() {
+    agrees_with_cycles("blender-sky", 4, reduced(), 8);
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (25 s in release): cargo test --release --features full-tests"
+)]
+fn blender_sky_at_blenders_resolution_and_default_settings_agrees_with_cycles() {
+    agrees_with_cycles("blender-sky", 1, RenderSettings::default(), 4);
 }
 
 #[test]

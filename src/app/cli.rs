@@ -328,7 +328,8 @@ pub struct RenderArgs {
     /// Multiplier of the environment's radiance.
     #[arg(long, default_value_t = 1.0)]
     pub env_strength: f32,
-    /// Turn of the environment about +Y, degrees (Blender's Z rotation of the mapping).
+    /// Turn of the environment about +Y, degrees, counter-clockwise seen from above (minus
+    /// the Z rotation of Blender's default Point-type Mapping node).
     #[arg(long, default_value_t = 0.0, value_name = "DEG")]
     pub env_rotation: f32,
     /// Whether camera rays that leave the scene see the environment (`off`: black, for

@@ -35,7 +35,8 @@ pub struct EnvironmentMap {
     pub height: u32,
     /// Radiance per texel, W/(m² sr), row-major from the top-left (strength applied).
     pub texels: Arc<Vec<Spectrum>>,
-    /// Turn about +Y, radians (Blender's Z rotation of the mapping).
+    /// Turn about +Y, radians, counter-clockwise seen from above (minus the Z rotation of
+    /// Blender's default Point-type Mapping node; `scripts/blender_export.py` converts).
     pub rotation: f32,
     /// Nearest-texel lookups instead of bilinear (for tests that need the radiance and the
     /// density to agree texel by texel).

@@ -216,7 +216,12 @@ fn parse(path: &Path, options: &LoadOptions) -> Result<(LoadedScene, Parsed)> {
     let bytes = checks::required_extensions(bytes).map_err(err)?;
     checks::indices(&bytes).map_err(err)?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
-    let base = path.parent().filter(|p| !p.as_os_str().is_empty());
+    // A bare file name's folder is the working directory.
+    let base = Some(
+        path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new(".")),
+    );
     let buffers =
         gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| err(e.to_string()))?;
     let doc = &gltf.document;

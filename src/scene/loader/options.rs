@@ -79,7 +79,8 @@ pub struct EnvironmentSpec {
     pub source: EnvironmentSource,
     /// Multiplier of the radiance.
     pub strength: f32,
-    /// Turn about +Y, degrees (Blender's Z rotation of the mapping).
+    /// Turn about +Y, degrees, counter-clockwise seen from above (minus the Z rotation of
+    /// Blender's default Point-type Mapping node, plus that of a Texture-type one).
     pub rotation_degrees: f32,
     /// Rays from the camera that leave the scene see it (else black, for compositing;
     /// mirrors and glass still show it).
