@@ -1,6 +1,6 @@
 //! Render stage, set `Shade`: direct light at every visible point by shadow rays
 //! ([`crate::render::direct`]), ρ/π E_direct, or Σ f_r L cos / pdf at a glossy point (path class
-//! L D).
+//! L D; the environment's sampled there by MIS with the glossy lobe).
 //!
 //! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
 //! [`SceneGeometry`], [`LightSet`], [`Medium`] (if simulated), [`CameraParams`]. Writes: [`Radiance<Direct>`] (empty in the `--show` views).
@@ -15,7 +15,7 @@ use crate::lights::emitter::LightSet;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::render::camera_path::CameraParams;
-use crate::render::direct::{direct_irradiance, direct_reflected};
+use crate::render::direct::{BsdfSampling, direct_irradiance, direct_reflected};
 use crate::render::visible::{CameraTile, Direct, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
 use crate::util::rng::Domain;
@@ -48,7 +48,17 @@ pub fn direct_light(
                 if m.is_glossy() {
                     let (wo, ns, eta) = (p.wo[i], p.ns[i], p.eta[i]);
                     let f = |wi| m.f_glossy(wo, wi, ns, eta, TransportMode::Radiance);
-                    return direct_reflected(&geom, &lights, medium, rays, at, &mut points, f);
+                    let ng = p.ng[i];
+                    let sample = |lobe: f32, u: glam::Vec2| {
+                        m.sample_glossy(None, wo, ns, ng, eta, lobe, u, TransportMode::Radiance)
+                            .map(|s| s.wi)
+                    };
+                    let pdf = |wi| m.pdf_glossy(wo, wi, ns, eta);
+                    let bsdf = BsdfSampling {
+                        sample: &sample,
+                        pdf: &pdf,
+                    };
+                    return direct_reflected(&geom, &lights, medium, rays, at, &mut points, f, Some(&bsdf));
                 }
                 let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut points);
                 m.diffuse_albedo() / PI * e

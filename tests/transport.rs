@@ -512,12 +512,31 @@ fn caustic_through_glass() {
     compare("L S+ D", glass_on_the_floor, pm(20_000, 400_000, 64), 512);
 }
 
-/// The glass sphere of [`glass_on_the_floor`] on the floor alone under a sky (no lamp): a
-/// 32 x 16 map of dim blue sky (0.1, 0.15, 0.3) above the horizon, black below, and a warm
-/// sun of 2 x 2 texels (radiance 60) about 50° up behind the sphere, bilinear; the sun's
-/// caustic lies on the floor in front of the sphere.
-fn glass_under_a_sunny_sky() -> World {
+/// A 32 x 16 map of dim blue sky (0.1, 0.15, 0.3) above the horizon, black below, and a
+/// warm sun of 2 x 2 texels (radiance 60) about 45° up towards +z (rows 3-4, polar
+/// angles 34°-56°; columns 23-24, u ≈ 0.75), bilinear.
+fn sunny_sky() -> photonmap::lights::environment::Environment {
     use photonmap::lights::environment::{Environment, EnvironmentMap};
+    let (w, h) = (32u32, 16u32);
+    let mut texels: Vec<Spectrum> = (0..w * h)
+        .map(|i| {
+            if i / w < h / 2 {
+                Spectrum::new(0.1, 0.15, 0.3)
+            } else {
+                Spectrum::ZERO
+            }
+        })
+        .collect();
+    for (x, y) in [(23, 3), (24, 3), (23, 4), (24, 4)] {
+        texels[y * w as usize + x] = Spectrum::new(60.0, 50.0, 40.0);
+    }
+    Environment(EnvironmentMap::new(w, h, texels, 1.0, 0.0))
+}
+
+/// The glass sphere of [`glass_on_the_floor`] on the floor alone under [`sunny_sky`] (no
+/// lamp): the sun is behind the sphere seen from the camera at −z, its caustic on the floor
+/// in front of it.
+fn glass_under_a_sunny_sky() -> World {
     let mut world = World::new();
     world.spawn(SurfaceBundle::new(
         "floor",
@@ -539,23 +558,36 @@ fn glass_under_a_sunny_sky() -> World {
         32,
         32,
     ));
-    let (w, h) = (32u32, 16u32);
-    let mut texels: Vec<Spectrum> = (0..w * h)
-        .map(|i| {
-            if i / w < h / 2 {
-                Spectrum::new(0.1, 0.15, 0.3)
-            } else {
-                Spectrum::ZERO
-            }
-        })
-        .collect();
-    // Rows 3-4 (polar angles 34°-56°), columns 23-24: u ≈ 0.75, the +z side (behind the
-    // sphere seen from the camera at −z).
-    for (x, y) in [(23, 3), (24, 3), (23, 4), (24, 4)] {
-        texels[y * w as usize + x] = Spectrum::new(60.0, 50.0, 40.0);
-    }
-    world.insert_resource(Environment(EnvironmentMap::new(w, h, texels, 1.0, 0.0)));
+    world.insert_resource(sunny_sky());
     world
+}
+
+/// The floor alone, of [`rough_metal`], under [`sunny_sky`]: the camera sees the sun's
+/// glossy highlight and the sky's reflection, shadow rays mixing the map's distribution
+/// with the GGX lobe's sampling.
+fn glossy_metal_under_a_sunny_sky() -> World {
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "floor",
+        common::square(2.0, 0.0, true),
+        rough_metal(),
+    ));
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 1.3, -1.9),
+        Vec3::new(0.0, 0.0, 0.2),
+        0.9,
+        32,
+        32,
+    ));
+    world.insert_resource(sunny_sky());
+    world
+}
+
+#[test]
+fn glossy_highlight_of_the_sky() {
+    // L G E with L the environment: direct light at glossy points, MIS of the map and the
+    // lobe, against the oracle.
+    compare("sky L G", glossy_metal_under_a_sunny_sky, pm(20_000, 0, 64), 512);
 }
 
 #[test]

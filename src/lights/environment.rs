@@ -210,19 +210,35 @@ impl EnvironmentMap {
     }
 
     /// Samples a shadow ray's direction from a surface point of shading normal `n`: with
-    /// probability [`COSINE_SHARE`] cosine-distributed about `n` (a Lambertian point's
-    /// BSDF sampling), else from the map's distribution, at the density of their mixture
-    /// (one-sample MIS, balance heuristic): the map's strategy finds a small sun, the
-    /// cosine one the sky that lights its shadow.
+    /// probability [`COMPANION_SHARE`] cosine-distributed about `n` (a Lambertian point's
+    /// BSDF sampling), else from the map's distribution ([`Self::sample_mixed`]).
     pub fn sample_towards(&self, n: Vec3, u: Vec2) -> Option<EnvironmentSample> {
-        let wi = if u.x < COSINE_SHARE {
-            let local = crate::util::sampling::cosine_hemisphere(Vec2::new(u.x / COSINE_SHARE, u.y));
-            crate::util::math::Frame::from_normal(n).to_world(local)
+        let frame = crate::util::math::Frame::from_normal(n);
+        self.sample_mixed(
+            u,
+            |v| Some(frame.to_world(crate::util::sampling::cosine_hemisphere(v))),
+            |wi| wi.dot(n).max(0.0) / PI,
+        )
+    }
+
+    /// Samples a direction by the one-sample mixture of the map's distribution and a
+    /// companion strategy (`other` from two uniforms, at density `other_pdf`; the point's
+    /// BSDF sampling), [`COMPANION_SHARE`] of the samples the companion's, at the mixture's
+    /// density (MIS by the balance heuristic): the map's strategy finds a small sun, the
+    /// companion the sky that lights its shadow or a glossy lobe's highlight.
+    pub fn sample_mixed(
+        &self,
+        u: Vec2,
+        other: impl FnOnce(Vec2) -> Option<Vec3>,
+        other_pdf: impl Fn(Vec3) -> f32,
+    ) -> Option<EnvironmentSample> {
+        let wi = if u.x < COMPANION_SHARE {
+            other(Vec2::new(u.x / COMPANION_SHARE, u.y))?
         } else {
-            self.sample(Vec2::new((u.x - COSINE_SHARE) / (1.0 - COSINE_SHARE), u.y))?
+            self.sample(Vec2::new((u.x - COMPANION_SHARE) / (1.0 - COMPANION_SHARE), u.y))?
                 .wi
         };
-        let pdf = COSINE_SHARE * wi.dot(n).max(0.0) / PI + (1.0 - COSINE_SHARE) * self.pdf(wi);
+        let pdf = COMPANION_SHARE * other_pdf(wi) + (1.0 - COMPANION_SHARE) * self.pdf(wi);
         (pdf > 0.0).then(|| EnvironmentSample {
             wi,
             radiance: self.radiance(wi),
@@ -237,8 +253,8 @@ impl EnvironmentMap {
     }
 }
 
-/// Share of [`EnvironmentMap::sample_towards`]'s directions drawn cosine-distributed.
-pub const COSINE_SHARE: f32 = 0.5;
+/// Share of [`EnvironmentMap::sample_mixed`]'s directions its companion strategy draws.
+pub const COMPANION_SHARE: f32 = 0.5;
 
 /// Rec.709 luminance.
 #[inline]

@@ -27,12 +27,34 @@ pub fn direct_irradiance(
     at: (Origin, Vec3, Vec3),
     points: &mut impl PointSource,
 ) -> Spectrum {
-    direct_reflected(geom, lights, medium, shadow_rays, at, points, |_| Spectrum::ONE)
+    direct_reflected(
+        geom,
+        lights,
+        medium,
+        shadow_rays,
+        at,
+        points,
+        |_| Spectrum::ONE,
+        None,
+    )
 }
+
+/// A glossy point's BSDF sampling, the environment's companion strategy there
+/// ([`crate::lights::environment::EnvironmentMap::sample_mixed`]).
+pub struct BsdfSampling<'a> {
+    /// A direction from a lobe uniform and two more (`None`: no sample).
+    pub sample: &'a dyn Fn(f32, glam::Vec2) -> Option<Vec3>,
+    /// Its solid-angle density, 1/sr.
+    pub pdf: &'a dyn Fn(Vec3) -> f32,
+}
+
+/// Stream bit of the lobe uniforms of [`BsdfSampling`] (beside each emitter's stream).
+const COMPANION_STREAM: u32 = 1 << 31;
 
 /// Radiance (W/(m² sr)) reflected by the surface point `o` from every emitter's direct
 /// light, by the shadow rays of [`direct_irradiance`], each weighted by the BRDF `f(ωi)`
-/// (1/sr) towards the viewer: Σ f L cos θ / pdf. Light from behind the surface is not
+/// (1/sr) towards the viewer: Σ f L cos θ / pdf, the environment's sampled with `bsdf`'s
+/// help where given ([`BsdfSampling`]). Light from behind the surface is not
 /// sampled (a rough dielectric's transmission of direct light from the far side is left
 /// to the photon maps).
 #[allow(clippy::too_many_arguments)]
@@ -44,6 +66,7 @@ pub fn direct_reflected(
     (o, ng, ns): (Origin, Vec3, Vec3),
     points: &mut impl PointSource,
     f: impl Fn(Vec3) -> Spectrum,
+    bsdf: Option<&BsdfSampling>,
 ) -> Spectrum {
     let mut e = Spectrum::ZERO;
     for (stream, emitter) in lights.emitters.iter().enumerate() {
@@ -55,15 +78,22 @@ pub fn direct_reflected(
         for j in 0..m {
             let u = points.point(stream as u32, j, m);
             let ls = match emitter {
-                // The sky from a surface: its distribution mixed with the cosine about ns.
+                // The sky: its distribution mixed with the point's BSDF sampling (the
+                // cosine about ns at a Lambertian point).
                 Emitter::Environment(env) => {
-                    env.sample_towards(ns, u)
-                        .map(|s| crate::lights::emitter::LightSample {
-                            wi: s.wi,
-                            dist: f32::INFINITY,
-                            li_over_pdf: s.radiance / s.pdf,
-                            pdf: s.pdf,
-                        })
+                    let s = match bsdf {
+                        Some(b) => {
+                            let lobe = points.point(stream as u32 | COMPANION_STREAM, j, m).x;
+                            env.sample_mixed(u, |v| (b.sample)(lobe, v), b.pdf)
+                        }
+                        None => env.sample_towards(ns, u),
+                    };
+                    s.map(|s| crate::lights::emitter::LightSample {
+                        wi: s.wi,
+                        dist: f32::INFINITY,
+                        li_over_pdf: s.radiance / s.pdf,
+                        pdf: s.pdf,
+                    })
                 }
                 _ => emitter.sample_li(geom, o.p, u),
             };

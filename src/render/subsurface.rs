@@ -300,6 +300,7 @@ pub fn build_cloud(
                 at,
                 &mut rng,
                 |wi| Spectrum::splat(dipole.transmittance(wi.dot(n))),
+                None,
             )
         })
         .collect();
