@@ -411,8 +411,9 @@ fn probe_branch(
 /// Camera rays per image side the environment's probe traces.
 const PROBE_CAMERA_SIDE: u32 = 16;
 
-/// Does the environment light what the camera sees? A grid of camera rays followed through
-/// mirrors and glass to their first diffuse hits, and cosine probe rays from each: the
+/// Does the environment light what the camera sees? A grid of camera rays (does one leave
+/// the scene, through mirrors and glass?), each then followed along the likelier lobe of
+/// every mirror and glass to its first diffuse hit, and cosine probe rays from there: the
 /// share of the rays that leave the scene (informational: nothing is gated on it).
 fn environment_line(
     geom: &SceneGeometry,
@@ -429,20 +430,15 @@ fn environment_line(
             (y as f32 + 0.5) * camera.height as f32 / side as f32,
         );
         let mut budget = PROBE_SEGMENTS;
-        let start = (o, d, crate::media::nested::MediumStack::OUTSIDE);
-        if probe_branch(geom, plan, start, 0, &mut budget, Goal::Escape) {
+        let camera_stack = geom.volumes_at(o);
+        if probe_branch(geom, plan, (o, d, camera_stack), 0, &mut budget, Goal::Escape) {
             seen += 1;
         }
-        // The first hit, if diffuse: cosine probes from its camera side.
-        let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
+        // The first diffuse hit: cosine probes from its camera side.
+        let Some((origin, n, stack)) = first_diffuse_hit(geom, (o, d, camera_stack)) else {
             continue;
         };
-        let sp = geom.surface_point(&hit);
-        if geom.record(&sp).material.is_specular() {
-            continue;
-        }
         points += 1;
-        let n = if d.dot(sp.ng) < 0.0 { sp.ng } else { -sp.ng };
         let frame = Frame::from_normal(n);
         for i in 0..PROBE_RAYS {
             let w = frame.to_world(cosine_hemisphere(Vec2::new(
@@ -450,11 +446,7 @@ fn environment_line(
                 kronecker(i, 1, 0.5),
             )));
             let mut budget = PROBE_SEGMENTS;
-            let start = (
-                geom.spawn(sp.origin(), n, w),
-                w,
-                crate::media::nested::MediumStack::OUTSIDE,
-            );
+            let start = (geom.spawn(origin, n, w), w, stack);
             probes += 1;
             if probe_branch(geom, plan, start, 0, &mut budget, Goal::Escape) {
                 lit += 1;
@@ -479,4 +471,43 @@ fn environment_line(
             100.0 * lit as f64 / probes.max(1) as f64
         )
     }
+}
+
+/// The first diffuse hit of the ray (origin, direction, volumes), following the likelier
+/// lobe of each mirror and glass on the way (at most [`PROBE_SPECULAR_DEPTH`] of them):
+/// the point, its normal on the ray's side and the volumes there.
+fn first_diffuse_hit(
+    geom: &SceneGeometry,
+    (mut o, mut d, mut stack): (glam::Vec3, glam::Vec3, crate::media::nested::MediumStack),
+) -> Option<(
+    crate::geometry::bvh::Origin,
+    glam::Vec3,
+    crate::media::nested::MediumStack,
+)> {
+    for _ in 0..PROBE_SPECULAR_DEPTH {
+        let hit = geom.intersect(o, d, f32::INFINITY)?;
+        let sp = geom.surface_point(&hit);
+        let material = geom.record(&sp).material;
+        let wo = -d;
+        let front = wo.dot(sp.ng) >= 0.0;
+        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+        if !material.is_specular() {
+            return Some((sp.origin(), ng, stack));
+        }
+        let rgb = crate::util::spectral::Wavelength::Rgb;
+        let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
+            Ok(c) => c,
+            Err(passed) => {
+                (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
+                continue;
+            }
+        };
+        let lobes = material.specular_lobes(wo, ns, ng, eta, TransportMode::Importance)?;
+        let (s, _) = lobes.into_iter().flatten().max_by(|a, b| a.1.total_cmp(&b.1))?;
+        if s.transmitted {
+            stack = beyond;
+        }
+        (o, d) = (geom.spawn(sp.origin(), ng, s.wi), s.wi);
+    }
+    None
 }

@@ -217,9 +217,10 @@ fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: 
     // Blocks on the silhouette of the scene against the sky or of an emitter: Cycles'
     // 0.01 px box filter samples each of its pixels at the centre, so a pixel the edge
     // crosses is all one side there where ours integrates its area: up to the whole
-    // contrast apart, not noise. A pixel is on it when it sees both an emitter (the sky
-    // is one) and a surface, or its block holds pixels of both. Scored by the mean
-    // luminance only. And their neighbours: an edge that crosses a sliver of one of our
+    // contrast apart, not noise. A pixel is on it when it sees both the sky (emission
+    // with no surface) and a surface: it has emission and a mean normal shorter than a
+    // surface's (a lamp's own pixels have a whole one), or its block holds pixels of both.
+    // Scored by the mean luminance only. And their neighbours: an edge that crosses a sliver of one of our
     // pixels may miss all its samples (then the block holds no edge pixel of ours) while
     // it covers the centre of one of Cycles' pixels there.
     let on_edge: Vec<bool> = (0..creases.len() as u32)
@@ -227,9 +228,12 @@ fn agrees_with_cycles(name: &str, factor: u32, settings: RenderSettings, seeds: 
             let (bx, by) = (b % (w / block), b / (w / block));
             let kinds = (by * block..(by + 1) * block)
                 .flat_map(|y| (bx * block..(bx + 1) * block).map(move |x| (y * w + x) as usize))
-                .map(|i| (emission[i].max_element() > 0.0, normals[i] != glam::Vec3::ZERO))
+                .map(|i| {
+                    let n = normals[i].length();
+                    (emission[i].max_element() > 0.0 && n > 0.0 && n < 0.999, n > 0.0)
+                })
                 .collect::<Vec<(bool, bool)>>();
-            kinds.iter().any(|&(e, s)| e && s)
+            kinds.iter().any(|&(partial, _)| partial)
                 || (kinds.iter().any(|&(_, s)| s) && kinds.iter().any(|&(_, s)| !s))
         })
         .collect();

@@ -111,8 +111,10 @@ fn a_diffuse_sphere_alone_under_a_uniform_sky_reflects_rho_l_everywhere() {
             }
         }
         let want = l * rho;
-        // 36 pixels of 256 · 4 samples, half of them cosine-distributed (exact for a
-        // uniform sky), the rest uniform over the sphere: well under 1%.
+        // 36 pixels of 256 · 4 samples, each ρ L cos / (cos/2π + 1/8π) over the mixture
+        // of the cosine and the map's uniform sphere: a relative spread of about 25% a
+        // sample, 0.4% over the 36 864, so 1% is 2.5σ or more (and the sky pixels are
+        // exact).
         assert!(
             ((centre - want).abs() / want).max_element() < 0.01,
             "{method:?}: the sphere {centre} against {want}"

@@ -562,16 +562,12 @@ fn glass_under_a_sunny_sky() -> World {
     world
 }
 
-/// The floor alone, of [`rough_metal`], under [`sunny_sky`]: the camera sees the sun's
-/// glossy highlight and the sky's reflection, shadow rays mixing the map's distribution
-/// with the GGX lobe's sampling.
-fn glossy_metal_under_a_sunny_sky() -> World {
+/// The floor alone, of `floor`, under [`sunny_sky`]: the camera sees the sun's glossy
+/// highlight and the sky's reflection, shadow rays mixing the map's distribution with the
+/// material's sampling.
+fn floor_under_a_sunny_sky(floor: Material) -> World {
     let mut world = World::new();
-    world.spawn(SurfaceBundle::new(
-        "floor",
-        common::square(2.0, 0.0, true),
-        rough_metal(),
-    ));
+    world.spawn(SurfaceBundle::new("floor", common::square(2.0, 0.0, true), floor));
     world.spawn(Camera::look_at(
         Vec3::new(0.0, 1.3, -1.9),
         Vec3::new(0.0, 0.0, 0.2),
@@ -586,8 +582,20 @@ fn glossy_metal_under_a_sunny_sky() -> World {
 #[test]
 fn glossy_highlight_of_the_sky() {
     // L G E with L the environment: direct light at glossy points, MIS of the map and the
-    // lobe, against the oracle.
-    compare("sky L G", glossy_metal_under_a_sunny_sky, pm(20_000, 0, 64), 512);
+    // lobe, against the oracle: rough metal (one GGX lobe), and rough plastic, whose
+    // sampling picks its diffuse or its GGX lobe with a uniform of its own.
+    compare(
+        "sky L G, rough metal",
+        || floor_under_a_sunny_sky(rough_metal()),
+        pm(20_000, 0, 64),
+        512,
+    );
+    compare(
+        "sky L G, rough plastic",
+        || floor_under_a_sunny_sky(rough_plastic()),
+        pm(20_000, 0, 64),
+        512,
+    );
 }
 
 #[test]

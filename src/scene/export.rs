@@ -203,7 +203,6 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
     Ok(())
 }
 
-/// The glTF camera of `c`: its projection and the image's aspect ratio.
 /// The environment as `extras.render.environment`: one colour, or its map written as a
 /// 32-bit OpenEXR (ZIP) beside `path`, `<stem>-sky.exr` (radiance as stored, strength 1).
 fn environment_json(env: &EnvironmentMap, path: &Path) -> Result<Value> {
@@ -232,6 +231,7 @@ fn environment_json(env: &EnvironmentMap, path: &Path) -> Result<Value> {
     Ok(out)
 }
 
+/// The glTF camera of `c`: its projection and the image's aspect ratio.
 fn camera_json(c: &Camera) -> Value {
     let aspect = c.width as f32 / c.height as f32;
     match c.projection {
