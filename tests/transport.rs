@@ -760,7 +760,7 @@ fn medium_scattering_at_albedo_0_7() {
 }
 
 #[test]
-#[ignore = "fails (issue 36): photon mapping +0.86% over the unbounded oracle at 4.2σ (tolerance 0.62%), a multiple-scattering bias not yet explained; 45 s in release"]
+#[ignore = "fails (issue 36): photon mapping +0.86% over the unbounded oracle at 4.2σ (tolerance 0.62%), a multiple-scattering bias not yet explained (the volume map's full k/(k − 1) on its 0.112 of the 0.139 volume layer would predict +1.65%, twice what is seen); 45 s in release"]
 fn medium_scattering_at_albedo_0_95() {
     compare_seeds(
         "medium, albedo 0.95",
