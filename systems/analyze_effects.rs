@@ -358,6 +358,56 @@ enum Goal {
 /// Segments one interreflection probe may trace over all its branches.
 const PROBE_SEGMENTS: u32 = 64;
 
+/// What a probe ray meets next.
+enum ProbeHit {
+    /// Nothing: it leaves the scene.
+    Escaped,
+    /// An index-matched boundary: the ray goes on from this origin in these volumes (not
+    /// a bounce).
+    Passed(glam::Vec3, crate::media::nested::MediumStack),
+    /// A surface that is not mirror or glass, its geometric normal on the ray's side.
+    Diffuse(crate::geometry::bvh::SurfacePoint, glam::Vec3),
+    /// A mirror or glass interface: the point, its normals on the ray's side, the relative
+    /// index and the volumes past it.
+    Specular {
+        sp: crate::geometry::bvh::SurfacePoint,
+        material: Material,
+        ng: glam::Vec3,
+        ns: glam::Vec3,
+        eta: f32,
+        beyond: crate::media::nested::MediumStack,
+    },
+}
+
+/// The next hit of the probe ray from `o` along `d` in the volumes `stack`.
+fn probe_hit(
+    geom: &SceneGeometry,
+    (o, d, stack): (glam::Vec3, glam::Vec3, &crate::media::nested::MediumStack),
+) -> ProbeHit {
+    let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
+        return ProbeHit::Escaped;
+    };
+    let sp = geom.surface_point(&hit);
+    let material = geom.record(&sp).material;
+    let front = d.dot(sp.ng) <= 0.0;
+    let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
+    if !material.is_specular() {
+        return ProbeHit::Diffuse(sp, ng);
+    }
+    let rgb = crate::util::spectral::Wavelength::Rgb;
+    match geom.volumes.crossing(stack, sp.surface, front, rgb) {
+        Ok((eta, beyond)) => ProbeHit::Specular {
+            sp,
+            material,
+            ng,
+            ns,
+            eta,
+            beyond,
+        },
+        Err(passed) => ProbeHit::Passed(geom.spawn(sp.origin(), ng, d), passed),
+    }
+}
+
 /// One branch of [`probe_reaches_diffuse`] at specular depth `depth`, looking for `goal`.
 fn probe_branch(
     geom: &SceneGeometry,
@@ -372,31 +422,27 @@ fn probe_branch(
             return false;
         }
         *budget -= 1;
-        let Some(hit) = geom.intersect(o, d, f32::INFINITY) else {
-            return goal == Goal::Escape;
-        };
-        let sp = geom.surface_point(&hit);
-        let material = geom.record(&sp).material;
-        let wo = -d;
-        let front = wo.dot(sp.ng) >= 0.0;
-        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
-        if !material.is_specular() {
-            return goal == Goal::Diffuse;
-        }
-        let rgb = crate::util::spectral::Wavelength::Rgb;
-        let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
-            Ok(c) => c,
-            Err(passed) => {
-                // An index-matched boundary: the ray passes on (not a bounce).
-                (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
+        let (sp, material, ng, ns, eta, beyond) = match probe_hit(geom, (o, d, &stack)) {
+            ProbeHit::Escaped => return goal == Goal::Escape,
+            ProbeHit::Diffuse(..) => return goal == Goal::Diffuse,
+            ProbeHit::Passed(next, passed) => {
+                (o, stack) = (next, passed);
                 continue;
             }
+            ProbeHit::Specular {
+                sp,
+                material,
+                ng,
+                ns,
+                eta,
+                beyond,
+            } => (sp, material, ng, ns, eta, beyond),
         };
         if plan.enters_diffusion(&geom.volumes, &stack, &beyond).is_some() {
             // A diffusion volume: its surface re-emits diffusely.
             return goal == Goal::Diffuse;
         }
-        let Some(lobes) = material.specular_lobes(wo, ns, ng, eta, TransportMode::Importance) else {
+        let Some(lobes) = material.specular_lobes(-d, ns, ng, eta, TransportMode::Importance) else {
             return goal == Goal::Diffuse;
         };
         return lobes.into_iter().flatten().any(|(s, _)| {
@@ -474,8 +520,8 @@ fn environment_line(
 }
 
 /// The first diffuse hit of the ray (origin, direction, volumes), following the likelier
-/// lobe of each mirror and glass on the way (at most [`PROBE_SPECULAR_DEPTH`] of them):
-/// the point, its normal on the ray's side and the volumes there.
+/// lobe of each mirror and glass on the way (at most [`PROBE_SPECULAR_DEPTH`] hits): the
+/// point, its normal on the ray's side and the volumes there.
 fn first_diffuse_hit(
     geom: &SceneGeometry,
     (mut o, mut d, mut stack): (glam::Vec3, glam::Vec3, crate::media::nested::MediumStack),
@@ -485,29 +531,26 @@ fn first_diffuse_hit(
     crate::media::nested::MediumStack,
 )> {
     for _ in 0..PROBE_SPECULAR_DEPTH {
-        let hit = geom.intersect(o, d, f32::INFINITY)?;
-        let sp = geom.surface_point(&hit);
-        let material = geom.record(&sp).material;
-        let wo = -d;
-        let front = wo.dot(sp.ng) >= 0.0;
-        let (ng, ns) = if front { (sp.ng, sp.ns) } else { (-sp.ng, -sp.ns) };
-        if !material.is_specular() {
-            return Some((sp.origin(), ng, stack));
-        }
-        let rgb = crate::util::spectral::Wavelength::Rgb;
-        let (eta, beyond) = match geom.volumes.crossing(&stack, sp.surface, front, rgb) {
-            Ok(c) => c,
-            Err(passed) => {
-                (stack, o) = (passed, geom.spawn(sp.origin(), ng, d));
-                continue;
+        match probe_hit(geom, (o, d, &stack)) {
+            ProbeHit::Escaped => return None,
+            ProbeHit::Diffuse(sp, ng) => return Some((sp.origin(), ng, stack)),
+            ProbeHit::Passed(next, passed) => (o, stack) = (next, passed),
+            ProbeHit::Specular {
+                sp,
+                material,
+                ng,
+                ns,
+                eta,
+                beyond,
+            } => {
+                let lobes = material.specular_lobes(-d, ns, ng, eta, TransportMode::Importance)?;
+                let (s, _) = lobes.into_iter().flatten().max_by(|a, b| a.1.total_cmp(&b.1))?;
+                if s.transmitted {
+                    stack = beyond;
+                }
+                (o, d) = (geom.spawn(sp.origin(), ng, s.wi), s.wi);
             }
-        };
-        let lobes = material.specular_lobes(wo, ns, ng, eta, TransportMode::Importance)?;
-        let (s, _) = lobes.into_iter().flatten().max_by(|a, b| a.1.total_cmp(&b.1))?;
-        if s.transmitted {
-            stack = beyond;
         }
-        (o, d) = (geom.spawn(sp.origin(), ng, s.wi), s.wi);
     }
     None
 }

@@ -68,6 +68,20 @@ pub struct LightSample {
     pub pdf: f32,
 }
 
+impl LightSample {
+    /// A direction sampled towards the environment (at infinity); `None` when it carries
+    /// no light.
+    #[inline]
+    pub fn from_environment(s: crate::lights::environment::EnvironmentSample) -> Option<Self> {
+        (s.pdf > 0.0 && s.radiance.max_element() > 0.0).then(|| LightSample {
+            wi: s.wi,
+            dist: f32::INFINITY,
+            li_over_pdf: s.radiance / s.pdf,
+            pdf: s.pdf,
+        })
+    }
+}
+
 /// A photon leaving an emitter.
 #[derive(Clone, Copy, Debug)]
 pub struct EmittedRay {
@@ -246,15 +260,7 @@ impl Emitter {
                 })
             }
             Emitter::Volume(_) => None,
-            Emitter::Environment(e) => {
-                let s = e.sample(u)?;
-                (s.pdf > 0.0 && s.radiance.max_element() > 0.0).then(|| LightSample {
-                    wi: s.wi,
-                    dist: f32::INFINITY,
-                    li_over_pdf: s.radiance / s.pdf,
-                    pdf: s.pdf,
-                })
-            }
+            Emitter::Environment(e) => e.sample(u).and_then(LightSample::from_environment),
         }
     }
 

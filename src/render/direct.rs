@@ -88,12 +88,7 @@ pub fn direct_reflected(
                         }
                         None => env.sample_towards(ns, u),
                     };
-                    s.map(|s| crate::lights::emitter::LightSample {
-                        wi: s.wi,
-                        dist: f32::INFINITY,
-                        li_over_pdf: s.radiance / s.pdf,
-                        pdf: s.pdf,
-                    })
+                    s.and_then(crate::lights::emitter::LightSample::from_environment)
                 }
                 _ => emitter.sample_li(geom, o.p, u),
             };
