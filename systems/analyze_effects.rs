@@ -266,7 +266,8 @@ fn light_reaches(
                 }
                 if let Some(hit) = geom.intersect(ray.origin, d, f32::INFINITY) {
                     let sp = geom.surface_point(&hit);
-                    if geom.record(&sp).material.has_specular() && accept(sp.surface) {
+                    let m = geom.record(&sp).material;
+                    if (m.has_specular() || m.glossy_specular()) && accept(sp.surface) {
                         return true;
                     }
                 }

@@ -292,7 +292,7 @@ fn glossy_metal_floor() {
     compare(
         "rough metal floor",
         || glossy_floor_and_wall(rough_metal()),
-        pm(200_000, 0, 64),
+        pm(200_000, 200_000, 64),
         1024,
     );
 }
@@ -333,7 +333,36 @@ fn rough_glass_on_the_floor() -> World {
 
 #[test]
 fn rough_glass_sphere() {
-    compare("rough glass", rough_glass_on_the_floor, pm(400_000, 0, 64), 1024);
+    // α 0.09 is glossy-specular: the light it focuses on the floor (L G D) is the caustic
+    // map's, and the floor's gather rays go on through the sphere.
+    compare(
+        "rough glass",
+        rough_glass_on_the_floor,
+        pm(400_000, 400_000, 64),
+        1024,
+    );
+}
+
+/// A sphere of [`rough_metal`] (α 0.09, glossy-specular) on the floor under the light:
+/// its glossy caustic on the floor (L G D) in the caustic map.
+fn rough_metal_sphere_on_the_floor() -> World {
+    let mut world = base();
+    world.spawn(SurfaceBundle::new(
+        "rough metal",
+        icosphere(Vec3::new(0.0, 0.35, 0.2), 0.3, 4, false),
+        rough_metal(),
+    ));
+    world
+}
+
+#[test]
+fn glossy_caustic_of_a_rough_metal_sphere() {
+    compare(
+        "L G D",
+        rough_metal_sphere_on_the_floor,
+        pm(100_000, 400_000, 64),
+        1024,
+    );
 }
 
 /// A textured floor: [`mixed_floor_and_wall`]'s floor with a checker base-colour texture

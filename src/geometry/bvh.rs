@@ -154,7 +154,8 @@ pub struct SceneGeometry {
     pub surfaces: Vec<SurfaceRecord>,
     /// Bounding sphere of the whole scene.
     pub bounds: Sphere,
-    /// Targets of caustic photons: bounding spheres of specular meshes, and of glowing
+    /// Targets of caustic photons: bounding spheres of specular and glossy-specular meshes
+    /// ([`crate::materials::bsdf::Material::glossy_specular`]), and of glowing
     /// volumes (their light on surfaces is the caustic map's, [`crate::lights::volume::VolumeLight`]).
     pub specular_bounds: Vec<Sphere>,
     /// What global photons are aimed at: the bounding sphere of every mesh, or, past

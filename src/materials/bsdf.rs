@@ -9,6 +9,11 @@ use crate::materials::glossy::{GlossyLobe, GlossySample, MetalRough, RoughDielec
 use crate::materials::optics::{TransportMode, fresnel_dielectric, refract, specular_reflection};
 use crate::util::math::Frame;
 
+/// GGX width α below which a glossy lobe counts as specular in light paths
+/// ([`Material::glossy_specular`]): roughness 0.4, which takes in the shipped
+/// cornell-glossy's gold (roughness 0.35) and frosted glass (0.15).
+pub const GLOSSY_SPECULAR_ALPHA: f32 = 0.16;
+
 /// How a surface scatters light. Parameters are validated at load; hot code trusts them.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub enum Material {
@@ -128,6 +133,20 @@ impl Material {
     #[inline]
     pub fn is_glossy(&self) -> bool {
         matches!(self, Material::Rough(_) | Material::RoughGlass { .. })
+    }
+
+    /// True for glossy materials narrow enough to count as specular in light paths
+    /// ([`GLOSSY_SPECULAR_ALPHA`]): rough metal with no diffuse part and rough glass below
+    /// it. Caustic photons go on through them to the next diffuse surface (L (S|G)+ D in
+    /// the caustic map) and gather rays go on through them by sampling their BSDF, instead
+    /// of reading a sparse photon estimate under a peaked lobe.
+    #[inline]
+    pub fn glossy_specular(&self) -> bool {
+        match *self {
+            Material::Rough(b) => b.metallic >= 1.0 && b.alpha < GLOSSY_SPECULAR_ALPHA,
+            Material::RoughGlass { alpha, .. } => alpha < GLOSSY_SPECULAR_ALPHA,
+            _ => false,
+        }
     }
 
     /// True for materials that transmit through a non-delta lobe (rough glass): photons

@@ -420,8 +420,10 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 out.push_carrying(sp.p, phi, wo, n_store, flag | incident, w);
             }
         }
-        if M::CAUSTIC_PATHS_ONLY && !material.has_specular() {
-            return depth as u64 + 1; // the caustic pass ends at its first non-specular surface
+        if M::CAUSTIC_PATHS_ONLY && !material.has_specular() && !material.glossy_specular() {
+            // The caustic pass ends at its first non-specular surface (a glossy-specular
+            // one, `Material::glossy_specular`, it goes on through).
+            return depth as u64 + 1;
         }
         // The seed's roulette over the diffuse part d and the specular part s (a mirror's
         // reflectance, a mixed surface's s, a glossy BRDF's lobes' albedos at wo); glass
@@ -456,7 +458,12 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             after = "glossy vertex";
             o = geom.spawn(sp.origin(), sp.ng, s.wi);
             d = s.wi;
-            diffuse_bounces += 1;
+            // A narrow lobe counts as specular in the path (L G D is a caustic).
+            if material.glossy_specular() {
+                specular_bounces += 1;
+            } else {
+                diffuse_bounces += 1;
+            }
             last_event_in_medium = false;
             continue;
         }

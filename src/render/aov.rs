@@ -48,7 +48,8 @@ pub enum PathClass {
     Emission,
     /// E S* D L: direct light at the first diffuse point.
     Direct,
-    /// E S* D S+ L: caustics at the first diffuse point.
+    /// E S* D S+ L: caustics at the first diffuse point (S also a glossy-specular lobe,
+    /// [`crate::materials::bsdf::Material::glossy_specular`]).
     Caustic,
     /// E S* D S* D …: indirect diffuse light.
     Indirect,

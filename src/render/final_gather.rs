@@ -3,8 +3,9 @@
 //! first diffuse hit returns the global map's estimate ρ'/π E_g there (at a glossy hit,
 //! Σ f_r Φ / πr²) (the map holds that point's complete incident light, direct
 //! photons included), or the precomputed irradiance of the nearest radiance photon
-//! (Christensen 1999). Gather rays follow mirrors and glass by the shared specular rule;
-//! emitters and caustic paths they see add nothing (shadow rays and the caustic map hold
+//! (Christensen 1999). Gather rays follow mirrors and glass by the shared specular rule,
+//! and glossy-specular lobes ([`crate::materials::bsdf::Material::glossy_specular`]) by
+//! sampling their BSDF; emitters and caustic paths they see add nothing (shadow rays and the caustic map hold
 //! those paths). A gather ray crossing a dispersive interface takes one wavelength there
 //! and returns the film RGB of what it finds past it ([`crate::util::spectral`]).
 
@@ -112,7 +113,7 @@ impl FinalGather<'_> {
     }
 
     /// Radiance returned along a gather ray: the global map's estimate at its first
-    /// diffuse or glossy hit, through any mirrors and glass on the way (at a mixed surface,
+    /// diffuse or glossy hit, through any mirrors, glass and glossy-specular lobes on the way (at a mixed surface,
     /// its diffuse part's estimate plus what its mirror part reflects). `stack`: the
     /// volumes the ray starts in; `w0`: what the gathering point's path carries. Media only
     /// attenuate the segments (light they scatter onto the gathering point is the
@@ -167,6 +168,22 @@ impl FinalGather<'_> {
                     continue;
                 }
             };
+            if m.glossy_specular() {
+                // Through a narrow lobe as through a mirror, by sampling its BSDF (the light
+                // it reflects straight from the emitters is the caustic map's).
+                let mode = TransportMode::Radiance;
+                let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode)
+                else {
+                    return sum;
+                };
+                beta *= w.tint(s.weight);
+                if s.transmitted {
+                    stack = beyond;
+                }
+                d = s.wi;
+                o = self.geom.spawn(sp.origin(), ng, d);
+                continue;
+            }
             if m.is_glossy() {
                 let g = GlossyPoint {
                     p: sp.p,

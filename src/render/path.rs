@@ -314,12 +314,16 @@ impl<'a> PathTracer<'a> {
                 // visible point it is part of the camera's prefix (what it shows of the
                 // lights is the emission class), as in the photon mapper.
                 let prefix = class == Classify::Camera && m.transmits_glossy();
+                // Past the first visible point a glossy-specular lobe counts as specular
+                // (L G D is a caustic, as the photon mapper's caustic map holds it).
+                let narrow = m.glossy_specular();
                 let nee = match class {
                     Classify::Camera if prefix => PathClass::Emission,
                     Classify::Camera => {
                         out.albedo += wl.weigh(beta, m.albedo(wo.dot(ns)));
                         PathClass::Direct
                     }
+                    Classify::Visible { .. } if narrow => PathClass::Caustic,
                     Classify::Visible { .. } => PathClass::Indirect,
                     Classify::Settled(c) => c,
                 };
@@ -335,6 +339,7 @@ impl<'a> PathTracer<'a> {
                 class = match class {
                     Classify::Camera if prefix => Classify::Camera,
                     Classify::Camera => Classify::Visible { specular: false },
+                    Classify::Visible { .. } if narrow => Classify::Visible { specular: true },
                     Classify::Visible { .. } => Classify::Settled(PathClass::Indirect),
                     settled => settled,
                 };
