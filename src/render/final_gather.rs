@@ -28,8 +28,10 @@ use crate::util::sampler::PointSource;
 use crate::util::sampling::cosine_hemisphere;
 use crate::util::spectral::Wavelength;
 
-/// Specular bounces a final-gather ray follows before it gives up.
-pub const GATHER_SPECULAR_DEPTH: u32 = 8;
+/// Specular bounces a final-gather ray follows before it gives up. 64, not 8: through a
+/// rough glass sphere 8 lost 18% of the indirect layer (rays caught by total internal
+/// reflection past the microfacets' spread); a roulette would be the principled bound.
+pub const GATHER_SPECULAR_DEPTH: u32 = 64;
 
 /// What final gathering reads.
 pub struct FinalGather<'a> {
