@@ -204,6 +204,7 @@ pub fn build_scene_bvh(
         set.emitters.push(Emitter::Environment(e.0.clone()));
     }
     set.power = set.emitters.iter().map(|e| e.power(&geom)).collect();
+    set.index_triangles(geom.len());
 
     commands.insert_resource(geom);
     commands.insert_resource(set);

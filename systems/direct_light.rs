@@ -15,7 +15,7 @@ use crate::lights::emitter::LightSet;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::render::camera_path::CameraParams;
-use crate::render::direct::{BsdfSampling, direct_irradiance, direct_reflected};
+use crate::render::direct::{BsdfSampling, Companion, direct_irradiance, direct_reflected};
 use crate::render::visible::{CameraTile, Direct, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
 use crate::util::rng::Domain;
@@ -58,7 +58,7 @@ pub fn direct_light(
                         sample: &sample,
                         pdf: &pdf,
                     };
-                    return direct_reflected(&geom, &lights, medium, rays, at, &mut points, f, Some(&bsdf));
+                    return direct_reflected(&geom, &lights, medium, rays, at, &mut points, f, Companion::Mixture(&bsdf));
                 }
                 let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut points);
                 m.diffuse_albedo() / PI * e

@@ -45,7 +45,8 @@ pub fn trace_camera_paths(
     };
     let paths = CameraPaths {
         geom: &geom,
-        environment: lights.as_deref().and_then(|l| l.environment()).map(|(_, e)| e),
+        lights: lights.as_deref(),
+        shadow_rays: cam.shadow_rays,
         medium: active_medium(medium.as_deref(), effects.as_deref()),
         max_depth: cam.max_depth,
         media_only: cam.show == Some(ShowMap::Volume),

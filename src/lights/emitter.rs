@@ -446,9 +446,44 @@ pub struct LightSet {
     pub emitters: Vec<Emitter>,
     /// Power of each emitter, W per channel.
     pub power: Vec<Spectrum>,
+    /// Per triangle (BVH order): the area light it emits for and its entry there
+    /// ([`Self::index_triangles`]; a two-sided emitter's triangle maps to its back entry,
+    /// listed last, whose density is the front's), `None` for triangles that emit nothing.
+    pub by_triangle: Vec<Option<(u32, u32)>>,
 }
 
 impl LightSet {
+    /// Fills [`Self::by_triangle`] for a scene of `triangles` triangles.
+    pub fn index_triangles(&mut self, triangles: usize) {
+        self.by_triangle = vec![None; triangles];
+        for (i, e) in self.emitters.iter().enumerate() {
+            if let Emitter::Area(a) = e {
+                for (k, &t) in a.tris.iter().enumerate() {
+                    self.by_triangle[t as usize] = Some((i as u32, k as u32));
+                }
+            }
+        }
+    }
+
+    /// The area light that emits from triangle `prim` and the solid-angle density (1/sr)
+    /// with which its shadow rays from `from` sample the point `to` at barycentric (u, v)
+    /// `uv` there, seen at cosine `cos_y` to its geometric normal ([`AreaLight::pdf_li`]);
+    /// `None` if the triangle emits nothing.
+    pub fn area_pdf(
+        &self,
+        geom: &SceneGeometry,
+        (prim, uv): (u32, Vec2),
+        (from, to): (Vec3, Vec3),
+        cos_y: f32,
+    ) -> Option<(usize, f32)> {
+        let (e, k) = self.by_triangle.get(prim as usize).copied().flatten()?;
+        let Emitter::Area(a) = &self.emitters[e as usize] else {
+            return None;
+        };
+        let b = [1.0 - uv.x - uv.y, uv.x, uv.y];
+        Some((e as usize, a.pdf_li(geom, k as usize, b, (to - from).length_squared(), cos_y)))
+    }
+
     /// The environment and its index, if the scene has one.
     pub fn environment(&self) -> Option<(usize, &EnvironmentMap)> {
         self.emitters.iter().enumerate().find_map(|(i, e)| match e {

@@ -149,6 +149,15 @@ impl Material {
         }
     }
 
+    /// True where camera paths go on by sampling the BSDF, with next-event estimation at
+    /// the vertex, instead of ending at a visible point: rough glass (whose photon
+    /// estimates through a narrow transmission lobe are too sparse to read) and the
+    /// glossy-specular lobes ([`Self::glossy_specular`]).
+    #[inline]
+    pub fn continues_camera_paths(&self) -> bool {
+        self.transmits_glossy() || self.glossy_specular()
+    }
+
     /// True for materials that transmit through a non-delta lobe (rough glass): photons
     /// from both sides of the surface count.
     #[inline]

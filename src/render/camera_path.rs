@@ -17,11 +17,14 @@ use crate::materials::bsdf::Material;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
+use crate::lights::emitter::LightSet;
+use crate::render::direct::{BsdfSampling, Companion, direct_reflected};
 use crate::render::roulette::chain_roulette;
 use crate::render::visible::VisiblePoints;
 use crate::scene::components::Camera;
 use crate::util::rng::{Domain, Rng};
 use crate::util::sampler::{PointSource, SampleSequence};
+use crate::util::sampling::power_heuristic;
 use crate::util::spectral::Wavelength;
 use serde::Serialize;
 
@@ -32,8 +35,12 @@ pub const SPLIT_DEPTH: u32 = 2;
 pub struct CameraPaths<'a> {
     /// Triangles and BVH.
     pub geom: &'a SceneGeometry,
-    /// The environment escaping rays see (`None`: black).
-    pub environment: Option<&'a crate::lights::environment::EnvironmentMap>,
+    /// The emitters: the environment escaping rays see (none: black), and those the
+    /// shadow rays at glossy vertices sample (none: no next-event estimation there).
+    pub lights: Option<&'a LightSet>,
+    /// Shadow rays per area light (and for the environment) at a glossy vertex
+    /// ([`CameraParams::shadow_rays`]).
+    pub shadow_rays: u32,
     /// The medium outside closed objects, if simulated.
     pub medium: Option<&'a Medium>,
     /// Longest path, in specular bounces.
@@ -78,6 +85,11 @@ struct Vertex {
     /// Geometric normal of the medium boundary the ray leaves (zero at the camera, and past
     /// a false hit, inside one medium).
     from: Vec3,
+    /// The glossy vertex the ray was sampled at (its position and the direction's
+    /// solid-angle density, 1/sr), whose shadow rays also sample the emitter it may meet:
+    /// its emission is then weighted against them. `None` at the camera, after a
+    /// specular bounce and after a transmission (shadow rays sample the viewer's side).
+    mis: Option<(Vec3, f32)>,
 }
 
 impl CameraPaths<'_> {
@@ -121,9 +133,10 @@ impl CameraPaths<'_> {
             stack: self.start,
             w,
             from: Vec3::ZERO,
+            mis: None,
         });
         while let Some(v) = stack.pop() {
-            self.extend(v, sample, key, &mut n, rng, out, stack);
+            self.extend(v, (sample, spp), key, &mut n, rng, out, stack);
         }
     }
 
@@ -139,7 +152,7 @@ impl CameraPaths<'_> {
     fn extend(
         &self,
         v: Vertex,
-        sample: u32,
+        (sample, spp): (u32, u32),
         key: u64,
         n: &mut u64,
         rng: &mut Rng,
@@ -203,9 +216,14 @@ impl CameraPaths<'_> {
             out.emitted[sample as usize] += v.w.weigh(v.weight, glow);
         }
         let (Some(hit), Some(sp)) = (hit, surface) else {
-            // Escaped: the environment seen directly or through mirrors and glass.
-            if let Some(env) = self.environment.filter(|e| e.visible || v.depth > 0) {
-                out.emitted[sample as usize] += v.w.weigh(v.weight * beta, env.radiance(v.d));
+            // Escaped: the environment seen directly or through mirrors and glass (past a
+            // glossy vertex, weighted against its shadow rays).
+            let env = self.lights.and_then(|l| l.environment()).map(|(_, e)| e);
+            if let Some(env) = env.filter(|e| e.visible || v.depth > 0) {
+                let mis = v.mis.map_or(1.0, |(_, pdf_b)| {
+                    power_heuristic(pdf_b, self.shadow_rays.max(1) as f32 * env.pdf(v.d))
+                });
+                out.emitted[sample as usize] += v.w.weigh(v.weight * beta, env.radiance(v.d) * mis);
             }
             return;
         };
@@ -222,7 +240,12 @@ impl CameraPaths<'_> {
             out.first_normal[sample as usize] = ns;
         }
         if let Some(le) = rec.emission_towards(front) {
-            out.emitted[sample as usize] += v.w.weigh(weight, le);
+            // Past a glossy vertex, weighted against the shadow rays there.
+            let mis = v.mis.and_then(|(p, pdf_b)| {
+                let (_, pdf) = self.lights?.area_pdf(self.geom, (hit.prim, sp.uv), (p, sp.p), wo.dot(sp.ng))?;
+                Some(power_heuristic(pdf_b, self.shadow_rays.max(1) as f32 * pdf))
+            });
+            out.emitted[sample as usize] += v.w.weigh(weight, le * mis.unwrap_or(1.0));
         }
         let m = rec.material;
         // An RGB path meeting a dispersive interface takes one wavelength here.
@@ -253,11 +276,28 @@ impl CameraPaths<'_> {
                 return;
             }
         };
-        if m.transmits_glossy() {
-            // Rough glass: the path goes on through it by its BSDF (pbrt's SPPM does the
-            // same at glossy vertices), since photon estimates through a narrow
-            // transmission lobe and its reflection are too sparse to read (sparkles).
+        if m.continues_camera_paths() {
+            // Rough glass and glossy-specular lobes: the path goes on by sampling the BSDF
+            // (pbrt's SPPM does the same at glossy vertices), since photon estimates under a
+            // narrow lobe are too sparse to read (sparkles). Its direct light: shadow rays
+            // here, weighted against the continuation's meeting the emitters (MIS).
             let mode = TransportMode::Radiance;
+            let origin = self.geom.shading_origin(&sp, ng);
+            if let Some(lights) = self.lights {
+                let f = |wi| m.f_glossy(wo, wi, ns, eta, mode);
+                let draw = |lobe: f32, u: glam::Vec2| m.sample_glossy(None, wo, ns, ng, eta, lobe, u, mode).map(|s| s.wi);
+                let pdf = |wi| m.pdf_glossy(wo, wi, ns, eta);
+                let bsdf = BsdfSampling {
+                    sample: &draw,
+                    pdf: &pdf,
+                };
+                let mut points = self.sequence.points(Domain::DirectLight, next_key(), spp);
+                let medium = (&v.stack, self.medium);
+                let at = (origin, ng, ns);
+                let rays = self.shadow_rays;
+                let l = direct_reflected(self.geom, lights, medium, rays, at, &mut points, f, Companion::Continued(&bsdf));
+                out.emitted[sample as usize] += w.weigh(weight, l);
+            }
             let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode) else {
                 return;
             };
@@ -266,10 +306,11 @@ impl CameraPaths<'_> {
                 d: s.wi,
                 weight: weight * w.tint(s.weight),
                 depth: v.depth + 1,
-                glass_hits: v.glass_hits + 1,
+                glass_hits: v.glass_hits + m.transmits_glossy() as u32,
                 stack: if s.transmitted { beyond } else { v.stack },
                 w,
                 from: sp.ng,
+                mis: (!s.transmitted).then_some((origin.p, s.pdf)),
             });
             return;
         }
@@ -325,6 +366,7 @@ impl CameraPaths<'_> {
                 stack: if s.transmitted { beyond } else { v.stack },
                 w,
                 from: sp.ng,
+                mis: None,
             }
         };
         match lobes {

@@ -9,6 +9,7 @@ use crate::lights::emitter::{Emitter, LightSet};
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
 use crate::util::sampler::PointSource;
+use crate::util::sampling::power_heuristic;
 use crate::util::spectral::Wavelength;
 
 /// Irradiance (W/m²) at the surface point `o` (geometric normal `ng`, shading normal `ns`,
@@ -35,7 +36,7 @@ pub fn direct_irradiance(
         at,
         points,
         |_| Spectrum::ONE,
-        None,
+        Companion::None,
     )
 }
 
@@ -51,12 +52,27 @@ pub struct BsdfSampling<'a> {
 /// Stream bit of the lobe uniforms of [`BsdfSampling`] (beside each emitter's stream).
 const COMPANION_STREAM: u32 = 1 << 31;
 
+/// How shadow rays share a point's reflected direct light with its BSDF sampling.
+pub enum Companion<'a> {
+    /// Shadow rays alone; the environment's drawn about `ns`'s cosine (a Lambertian point).
+    None,
+    /// Shadow rays alone; the environment's drawn from a one-sample mixture with the
+    /// BSDF's sampling ([`crate::lights::environment::EnvironmentMap::sample_mixed`]).
+    Mixture(&'a BsdfSampling<'a>),
+    /// The camera path goes on from the point by one sample of this BSDF sampling, which
+    /// adds the emission it meets weighted against the shadow rays: each shadow ray to an
+    /// area light or the environment is weighted by the power heuristic against it
+    /// ([`crate::util::sampling::power_heuristic`], with the light's `shadow_rays` samples
+    /// against its one).
+    Continued(&'a BsdfSampling<'a>),
+}
+
 /// Radiance (W/(m² sr)) reflected by the surface point `o` from every emitter's direct
 /// light, by the shadow rays of [`direct_irradiance`], each weighted by the BRDF `f(ωi)`
-/// (1/sr) towards the viewer: Σ f L cos θ / pdf, the environment's sampled with `bsdf`'s
-/// help where given ([`BsdfSampling`]). Light from behind the surface is not
+/// (1/sr) towards the viewer: Σ f L cos / pdf, shared with the point's BSDF sampling as
+/// `companion` says ([`Companion`]). Light from behind the surface is not
 /// sampled (a rough dielectric's transmission of direct light from the far side is left
-/// to the photon maps).
+/// to the photon maps and to the camera path's continuation).
 #[allow(clippy::too_many_arguments)]
 pub fn direct_reflected(
     geom: &SceneGeometry,
@@ -66,7 +82,7 @@ pub fn direct_reflected(
     (o, ng, ns): (Origin, Vec3, Vec3),
     points: &mut impl PointSource,
     f: impl Fn(Vec3) -> Spectrum,
-    bsdf: Option<&BsdfSampling>,
+    companion: Companion,
 ) -> Spectrum {
     let mut e = Spectrum::ZERO;
     for (stream, emitter) in lights.emitters.iter().enumerate() {
@@ -77,19 +93,17 @@ pub fn direct_reflected(
         };
         for j in 0..m {
             let u = points.point(stream as u32, j, m);
-            let ls = match emitter {
+            let ls = match (emitter, &companion) {
                 // The sky: its distribution mixed with the point's BSDF sampling (the
                 // cosine about ns at a Lambertian point).
-                Emitter::Environment(env) => {
-                    let s = match bsdf {
-                        Some(b) => {
-                            let lobe = points.point(stream as u32 | COMPANION_STREAM, j, m).x;
-                            env.sample_mixed(u, |v| (b.sample)(lobe, v), b.pdf)
-                        }
-                        None => env.sample_towards(ns, u),
-                    };
-                    s.and_then(crate::lights::emitter::LightSample::from_environment)
+                (Emitter::Environment(env), Companion::Mixture(b)) => {
+                    let lobe = points.point(stream as u32 | COMPANION_STREAM, j, m).x;
+                    env.sample_mixed(u, |v| (b.sample)(lobe, v), b.pdf)
+                        .and_then(crate::lights::emitter::LightSample::from_environment)
                 }
+                (Emitter::Environment(env), Companion::None) => env
+                    .sample_towards(ns, u)
+                    .and_then(crate::lights::emitter::LightSample::from_environment),
                 _ => emitter.sample_li(geom, o.p, u),
             };
             let Some(ls) = ls else {
@@ -99,10 +113,14 @@ pub fn direct_reflected(
             if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
                 continue;
             }
+            let mis = match companion {
+                Companion::Continued(b) => power_heuristic(m as f32 * ls.pdf, (b.pdf)(ls.wi)),
+                _ => 1.0,
+            };
             let origin = geom.spawn(o, ng, ls.wi);
             let t = geom.transmittance((origin, ls.wi, ls.dist), stack, outside, Wavelength::Rgb);
             if t.max_element() > 0.0 {
-                e += t * ls.li_over_pdf * f(ls.wi) * (cos / m as f32);
+                e += t * ls.li_over_pdf * f(ls.wi) * (cos * mis / m as f32);
             }
         }
     }

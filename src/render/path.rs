@@ -39,8 +39,8 @@ use std::f32::consts::PI;
 use glam::Vec3;
 
 use crate::Spectrum;
-use crate::geometry::bvh::{INVALID, SceneGeometry};
-use crate::lights::emitter::{Emitter, LightSet};
+use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
 use crate::materials::bsdf::Material;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::{Medium, henyey_greenstein, sample_henyey_greenstein};
@@ -49,7 +49,7 @@ use crate::render::aov::{PathClass, SampleValue};
 use crate::render::roulette::roulette;
 use crate::util::math::Frame;
 use crate::util::rng::Rng;
-use crate::util::sampling::{Distribution1D, cosine_hemisphere};
+use crate::util::sampling::{Distribution1D, cosine_hemisphere, power_heuristic};
 use crate::util::spectral::{Wavelength, WavelengthSampling};
 
 /// Everything a camera path of the oracle reads, borrowed from the world.
@@ -64,9 +64,6 @@ pub struct PathTracer<'a> {
     capped: std::sync::atomic::AtomicU64,
     /// Next-event estimation picks an emitter in proportion to its power (sum of channels).
     light_pick: Distribution1D,
-    /// Emitter index of each triangle (BVH order) of an area light, [`INVALID`] elsewhere,
-    /// and the triangle's place in that light's list.
-    tri_emitter: Vec<(u32, u32)>,
     /// The volumes camera rays start in.
     start: MediumStack,
     /// Paths take one wavelength at dispersive interfaces.
@@ -75,16 +72,6 @@ pub struct PathTracer<'a> {
     everywhere: bool,
     /// How they pick it.
     wavelengths: WavelengthSampling,
-}
-
-/// Power heuristic (β = 2) weight of a strategy with pdf `a` against one with pdf `b`.
-#[inline]
-fn power_heuristic(a: f32, b: f32) -> f32 {
-    if a.is_infinite() {
-        return 1.0;
-    }
-    let (a2, b2) = (a * a, b * b);
-    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
 }
 
 impl<'a> PathTracer<'a> {
@@ -107,16 +94,6 @@ impl<'a> PathTracer<'a> {
                 }
             })
             .collect();
-        // A two-sided emitter's triangle maps to its back entry (listed last): the MIS
-        // density is the same from either side, both entries weighing the same.
-        let mut tri_emitter = vec![(INVALID, 0); geom.len()];
-        for (i, e) in lights.emitters.iter().enumerate() {
-            if let Emitter::Area(a) = e {
-                for (k, &t) in a.tris.iter().enumerate() {
-                    tri_emitter[t as usize] = (i as u32, k as u32);
-                }
-            }
-        }
         Self {
             geom,
             lights,
@@ -124,7 +101,6 @@ impl<'a> PathTracer<'a> {
             max_depth,
             capped: Default::default(),
             light_pick: Distribution1D::new(&weights),
-            tri_emitter,
             start: MediumStack::OUTSIDE,
             spectral: false,
             everywhere: false,
@@ -279,17 +255,11 @@ impl<'a> PathTracer<'a> {
             };
             // ---- Emission, weighted against next-event estimation ----
             if let Some(le) = rec.emission_towards(front) {
-                let (e, k) = self.tri_emitter[hit.prim as usize];
-                let w = match (prev, self.lights.emitters.get(e as usize)) {
-                    (Some((p, pdf_b)), Some(Emitter::Area(a))) => {
-                        let d2 = (sp.p - p).length_squared();
-                        let b = [1.0 - sp.uv.x - sp.uv.y, sp.uv.x, sp.uv.y];
-                        let pdf_l = self.light_pick.pmf(e as usize)
-                            * a.pdf_li(self.geom, k as usize, b, d2, wo.dot(sp.ng));
-                        power_heuristic(pdf_b, pdf_l)
-                    }
-                    _ => 1.0,
-                };
+                let light = prev.and_then(|(p, pdf_b)| {
+                    let (e, pdf) = self.lights.area_pdf(self.geom, (hit.prim, sp.uv), (p, sp.p), wo.dot(sp.ng))?;
+                    Some(power_heuristic(pdf_b, self.light_pick.pmf(e) * pdf))
+                });
+                let w = light.unwrap_or(1.0);
                 out.light[class.of_emitter() as usize] += wl.weigh(beta, le * w);
             }
             // A surface's diffuse part gets next-event estimation; then the path takes its
@@ -310,10 +280,11 @@ impl<'a> PathTracer<'a> {
             if m.is_glossy() {
                 // ---- A glossy surface: next-event estimation and a BSDF-sampled bounce ----
                 let mode = TransportMode::Radiance;
-                // Camera paths go on through rough glass, as through glass: before the first
+                // Camera paths go on through rough glass and glossy-specular lobes
+                // (`Material::continues_camera_paths`), as through glass: before the first
                 // visible point it is part of the camera's prefix (what it shows of the
                 // lights is the emission class), as in the photon mapper.
-                let prefix = class == Classify::Camera && m.transmits_glossy();
+                let prefix = class == Classify::Camera && m.continues_camera_paths();
                 // Past the first visible point a glossy-specular lobe counts as specular
                 // (L G D is a caustic, as the photon mapper's caustic map holds it).
                 let narrow = m.glossy_specular();

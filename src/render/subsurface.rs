@@ -300,7 +300,7 @@ pub fn build_cloud(
                 at,
                 &mut rng,
                 |wi| Spectrum::splat(dipole.transmittance(wi.dot(n))),
-                None,
+                crate::render::direct::Companion::None,
             )
         })
         .collect();
