@@ -86,9 +86,9 @@ struct Vertex {
     /// a false hit, inside one medium).
     from: Vec3,
     /// The glossy vertex the ray was sampled at (its position and the direction's
-    /// solid-angle density, 1/sr), whose shadow rays also sample the emitter it may meet:
-    /// its emission is then weighted against them. `None` at the camera, after a
-    /// specular bounce and after a transmission (shadow rays sample the viewer's side).
+    /// solid-angle density, 1/sr), whose shadow rays also sample the emitter it may meet
+    /// (on either side of rough glass): its emission is then weighted against them. `None`
+    /// at the camera and after a specular bounce.
     mis: Option<(Vec3, f32)>,
 }
 
@@ -282,7 +282,12 @@ impl CameraPaths<'_> {
             // narrow lobe are too sparse to read (sparkles). Its direct light: shadow rays
             // here, weighted against the continuation's meeting the emitters (MIS).
             let mode = TransportMode::Radiance;
-            let origin = self.geom.shading_origin(&sp, ng);
+            // Rough glass's shadow rays leave from the surface itself (both sides).
+            let origin = if m.transmits_glossy() {
+                sp.origin()
+            } else {
+                self.geom.shading_origin(&sp, ng)
+            };
             if let Some(lights) = self.lights {
                 let f = |wi| m.f_glossy(wo, wi, ns, eta, mode);
                 let draw = |lobe: f32, u: glam::Vec2| m.sample_glossy(None, wo, ns, ng, eta, lobe, u, mode).map(|s| s.wi);
@@ -295,7 +300,7 @@ impl CameraPaths<'_> {
                 let medium = (&v.stack, self.medium);
                 let at = (origin, ng, ns);
                 let rays = self.shadow_rays;
-                let l = direct_reflected(self.geom, lights, medium, rays, at, &mut points, f, Companion::Continued(&bsdf));
+                let l = direct_reflected(self.geom, lights, medium, rays, at, &mut points, f, Companion::Continued(&bsdf, m.transmits_glossy().then_some(&beyond)));
                 out.emitted[sample as usize] += w.weigh(weight, l);
             }
             let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode) else {
@@ -310,7 +315,7 @@ impl CameraPaths<'_> {
                 stack: if s.transmitted { beyond } else { v.stack },
                 w,
                 from: sp.ng,
-                mis: (!s.transmitted).then_some((origin.p, s.pdf)),
+                mis: Some((origin.p, s.pdf)),
             });
             return;
         }

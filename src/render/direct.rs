@@ -63,16 +63,17 @@ pub enum Companion<'a> {
     /// adds the emission it meets weighted against the shadow rays: each shadow ray to an
     /// area light or the environment is weighted by the power heuristic against it
     /// ([`crate::util::sampling::power_heuristic`], with the light's `shadow_rays` samples
-    /// against its one).
-    Continued(&'a BsdfSampling<'a>),
+    /// against its one). With the volumes past a transmitting surface (rough glass), shadow
+    /// rays sample the far side too, from there.
+    Continued(&'a BsdfSampling<'a>, Option<&'a MediumStack>),
 }
 
 /// Radiance (W/(m² sr)) reflected by the surface point `o` from every emitter's direct
 /// light, by the shadow rays of [`direct_irradiance`], each weighted by the BRDF `f(ωi)`
 /// (1/sr) towards the viewer: Σ f L cos / pdf, shared with the point's BSDF sampling as
-/// `companion` says ([`Companion`]). Light from behind the surface is not
-/// sampled (a rough dielectric's transmission of direct light from the far side is left
-/// to the photon maps and to the camera path's continuation).
+/// `companion` says ([`Companion`]). Light from behind the surface is sampled only where
+/// the companion says so (elsewhere a rough dielectric's transmission of direct light
+/// from the far side is left to the photon maps).
 #[allow(clippy::too_many_arguments)]
 pub fn direct_reflected(
     geom: &SceneGeometry,
@@ -109,16 +110,20 @@ pub fn direct_reflected(
             let Some(ls) = ls else {
                 continue;
             };
-            let cos = ns.dot(ls.wi);
-            if cos <= 0.0 || ng.dot(ls.wi) <= 0.0 {
+            // The viewer's side, or the far side of a transmitting surface.
+            let (cos, side, volumes) = match companion {
+                Companion::Continued(_, Some(beyond)) if ng.dot(ls.wi) < 0.0 => (-ns.dot(ls.wi), -ng, beyond),
+                _ => (ns.dot(ls.wi), ng, stack),
+            };
+            if cos <= 0.0 || side.dot(ls.wi) <= 0.0 {
                 continue;
             }
             let mis = match companion {
-                Companion::Continued(b) => power_heuristic(m as f32 * ls.pdf, (b.pdf)(ls.wi)),
+                Companion::Continued(b, _) => power_heuristic(m as f32 * ls.pdf, (b.pdf)(ls.wi)),
                 _ => 1.0,
             };
-            let origin = geom.spawn(o, ng, ls.wi);
-            let t = geom.transmittance((origin, ls.wi, ls.dist), stack, outside, Wavelength::Rgb);
+            let origin = geom.spawn(o, side, ls.wi);
+            let t = geom.transmittance((origin, ls.wi, ls.dist), volumes, outside, Wavelength::Rgb);
             if t.max_element() > 0.0 {
                 e += t * ls.li_over_pdf * f(ls.wi) * (cos * mis / m as f32);
             }

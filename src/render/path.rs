@@ -197,7 +197,7 @@ impl<'a> PathTracer<'a> {
                         let c = class.at_medium_collision();
                         class = Classify::Settled(c);
                         let x = o + d * t;
-                        let ne = self.next_event(x, x, None, (&stack, wl), rng, |wi| {
+                        let ne = self.next_event(x, x, None, (&stack, wl), None, rng, |wi| {
                             let p = henyey_greenstein(wi.dot(d), m.g);
                             (Spectrum::splat(p), p)
                         });
@@ -298,7 +298,11 @@ impl<'a> PathTracer<'a> {
                     Classify::Visible { .. } => PathClass::Indirect,
                     Classify::Settled(c) => c,
                 };
-                let ne = self.next_event(sp.p, origin(ns), Some(ng), (&stack, wl), rng, |wi| {
+                // Rough glass's shadow rays sample both sides.
+                let far = m
+                    .transmits_glossy()
+                    .then(|| (self.geom.spawn(sp.origin(), -ng, -ns), &beyond));
+                let ne = self.next_event(sp.p, origin(ns), Some(ng), (&stack, wl), far, rng, |wi| {
                     let f = m.f_glossy(wo, wi, ns, eta, mode) * wi.dot(ns).abs();
                     (f, m.pdf_glossy(wo, wi, ns, eta))
                 });
@@ -315,9 +319,9 @@ impl<'a> PathTracer<'a> {
                     settled => settled,
                 };
                 beta *= wl.tint(s.weight);
-                // Next-event estimation samples lights on the viewer's side only: a refracted
-                // ray that meets an emitter is the one strategy for that light (weight 1).
-                prev = (!s.transmitted).then_some((sp.p, s.pdf));
+                // Next-event estimation samples the lights on both sides of rough glass, on
+                // the viewer's of other glossy surfaces.
+                prev = Some((sp.p, s.pdf));
                 if s.transmitted {
                     stack = beyond;
                     eta_scale *= eta * eta;
@@ -338,7 +342,7 @@ impl<'a> PathTracer<'a> {
                     Classify::Visible { .. } => PathClass::Indirect,
                     Classify::Settled(c) => c,
                 };
-                let ne = self.next_event(sp.p, origin(ns), Some(ng), (&stack, wl), rng, |wi| {
+                let ne = self.next_event(sp.p, origin(ns), Some(ng), (&stack, wl), None, rng, |wi| {
                     let cos = wi.dot(ns).max(0.0);
                     (Spectrum::splat(cos), p_diffuse * cos / PI)
                 });
@@ -391,13 +395,17 @@ impl<'a> PathTracer<'a> {
     /// viewer for surface points (`None` for medium points), `stack` the volumes the point
     /// is in (the shadow ray crosses their medium, seen at the wavelength `wl` carries, and
     /// null interfaces: [`SceneGeometry::transmittance`]; any other surface blocks it).
+    /// `far`: where shadow rays to the far side of a transmitting surface leave from and
+    /// the volumes there (rough glass; `None`: the viewer's side only).
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn next_event(
         &self,
         at: Vec3,
         origin: Vec3,
         surface: Option<Vec3>,
         (stack, wl): (&MediumStack, Wavelength),
+        far: Option<(Vec3, &MediumStack)>,
         rng: &mut Rng,
         scatter: impl Fn(Vec3) -> (Spectrum, f32),
     ) -> Spectrum {
@@ -413,9 +421,11 @@ impl<'a> PathTracer<'a> {
             return Spectrum::ZERO;
         };
         let (f, pdf_s) = scatter(ls.wi);
-        if surface.is_some_and(|ng| ng.dot(ls.wi) <= 0.0) {
-            return Spectrum::ZERO;
-        }
+        let (origin, stack) = match (surface, far) {
+            (Some(ng), Some(far)) if ng.dot(ls.wi) < 0.0 => far,
+            (Some(ng), _) if ng.dot(ls.wi) <= 0.0 => return Spectrum::ZERO,
+            _ => (origin, stack),
+        };
         if f.max_element() <= 0.0 {
             return Spectrum::ZERO;
         }
