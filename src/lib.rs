@@ -80,7 +80,7 @@
 //! |---|---|
 //! | L_e seen directly (through S*) | the camera path |
 //! | L D | shadow rays (through the medium's transmittance) |
-//! | L S+ D | the caustic map (caustic pass: no medium events); S includes glossy lobes narrower than `GLOSSY_SPECULAR_ALPHA` ([`materials::bsdf::Material::glossy_specular`]), which caustic photons and gather rays go through |
+//! | L S+ D | the caustic map (caustic pass: no medium events); S includes glossy lobes narrower than `LobeParams::glossy_specular_alpha` ([`materials::bsdf::Material::glossy_specular`]), which caustic photons and gather rays go through |
 //! | L … M S* D | global photons flagged `MEDIUM_LAST`, read directly at x |
 //! | L … D S* D | final gathering: gather rays through S* to a diffuse x₂ and the global map's estimate there (gather rays that reach an emitter, directly or through S*, add nothing: the two rows above hold those paths) |
 //! | L M (along a camera segment) | ray-marched shadow rays |

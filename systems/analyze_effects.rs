@@ -83,7 +83,22 @@ pub fn analyze_scene_effects(
     } else if !light_reaches(&geom, &lights, &projection, |_| true) {
         Effect::off("no light reaches a specular surface")
     } else {
-        Effect::on(format!("{} specular object(s) lit", geom.specular_bounds.len()))
+        // Which of them are glossy: rough metal and glass below the roughness threshold.
+        let alpha = geom.glossy_specular_alpha;
+        let glossy = geom
+            .surfaces
+            .iter()
+            .filter(|s| s.material.is_glossy() && s.material.glossy_specular(alpha))
+            .count();
+        let lobes = if glossy > 0 {
+            format!(
+                " ({glossy} glossy surface(s) counted as specular: rough metal and glass below roughness {})",
+                alpha.sqrt()
+            )
+        } else {
+            String::new()
+        };
+        Effect::on(format!("{} specular object(s) lit{lobes}", geom.specular_bounds.len()))
     };
     let indirect_diffuse = if !lit {
         Effect::off("no light with power reaches the scene")
@@ -267,7 +282,7 @@ fn light_reaches(
                 if let Some(hit) = geom.intersect(ray.origin, d, f32::INFINITY) {
                     let sp = geom.surface_point(&hit);
                     let m = geom.record(&sp).material;
-                    if (m.has_specular() || m.glossy_specular()) && accept(sp.surface) {
+                    if (m.has_specular() || m.glossy_specular(geom.glossy_specular_alpha)) && accept(sp.surface) {
                         return true;
                     }
                 }

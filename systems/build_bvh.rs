@@ -1,7 +1,7 @@
 //! Stage `BuildScene`: flattens every mesh entity into world-space triangles in BVH order,
 //! builds the CWBVH (obvhs, medium preset) and collects the emitters.
 //!
-//! Reads: `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `SurfaceTextures`,
+//! Reads: [`LobeParams`] (default if absent), `TriangleMesh`, `Transform`, `Material`, `Emissive`, `Light`, `SurfaceTextures`,
 //! `VertexAttributes` and `Interior` components, [`Textures`].
 //! Writes: [`SceneGeometry`], [`LightSet`]. Cost: O(T log T) for T triangles; ~10 ms at 20k.
 //! Zero-area triangles are dropped here (they cannot be hit and have no normal), and so
@@ -23,6 +23,7 @@ use crate::lights::emitter::{Emitter, LightSet};
 use crate::lights::environment::Environment;
 use crate::lights::light::Light;
 use crate::lights::volume::VolumeLight;
+use crate::materials::bsdf::LobeParams;
 use crate::materials::texture::{SurfaceTextures, Textures};
 use crate::media::nested::Interior;
 use crate::scene::components::{Emissive, Material, Transform, TriangleMesh, VertexAttributes};
@@ -41,9 +42,13 @@ pub fn build_scene_bvh(
     lights: Query<&Light>,
     textures: Option<Res<Textures>>,
     environment: Option<Res<Environment>>,
+    lobes: Option<Res<LobeParams>>,
     mut commands: Commands,
 ) {
-    let mut geom = SceneGeometry::default();
+    let mut geom = SceneGeometry {
+        glossy_specular_alpha: lobes.map(|l| *l).unwrap_or_default().glossy_specular_alpha,
+        ..Default::default()
+    };
     let mut verts = Vec::new();
     let mut ns = Vec::new();
     let mut surface_of = Vec::new();
@@ -110,7 +115,7 @@ pub fn build_scene_bvh(
             // A boundary of index 1 (a box of fog) is a null interface in air: no target.
             let null = matches!(*material, Material::Glass { ior, .. } | Material::RoughGlass { ior, .. } if ior == 1.0)
                 && interior.is_none_or(|i| i.dispersion == 0.0);
-            if ((material.has_specular() || material.glossy_specular()) && !null) || textured_specular {
+            if ((material.has_specular() || material.glossy_specular(geom.glossy_specular_alpha)) && !null) || textured_specular {
                 geom.specular_bounds.push(Sphere::around(mlo, mhi));
             }
         }

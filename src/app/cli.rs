@@ -223,6 +223,10 @@ pub struct RenderArgs {
     /// Shadow rays per area light per shading point.
     #[arg(long, default_value_t = RenderSettings::default().shadow_rays)]
     pub shadow_rays: u32,
+    /// Roughness below which rough metal and rough glass count as specular in light paths
+    /// (caustic photons, gather rays and camera paths go on through them); 0: none do.
+    #[arg(long, value_name = "R", default_value_t = RenderSettings::default().glossy_specular_roughness)]
+    pub glossy_specular_roughness: f32,
     /// Longest path: camera paths' specular bounces for photon mapping, the oracle's
     /// scattering vertices for `--method path` [default: unbounded, ended by Russian
     /// roulette alone].
@@ -376,6 +380,7 @@ impl RenderArgs {
             irradiance_stride: self.precompute_every,
             spp: self.spp,
             shadow_rays: self.shadow_rays,
+            glossy_specular_roughness: self.glossy_specular_roughness,
             max_depth: self.max_depth,
             seed: self.seed,
             filter: self.filter,

@@ -154,6 +154,9 @@ pub struct SceneGeometry {
     pub surfaces: Vec<SurfaceRecord>,
     /// Bounding sphere of the whole scene.
     pub bounds: Sphere,
+    /// GGX width below which glossy lobes count as specular in light paths
+    /// ([`crate::materials::bsdf::LobeParams`]; 0 in a default geometry: none do).
+    pub glossy_specular_alpha: f32,
     /// Targets of caustic photons: bounding spheres of specular and glossy-specular meshes
     /// ([`crate::materials::bsdf::Material::glossy_specular`]), and of glowing
     /// volumes (their light on surfaces is the caustic map's, [`crate::lights::volume::VolumeLight`]).

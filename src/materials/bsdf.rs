@@ -9,10 +9,23 @@ use crate::materials::glossy::{GlossyLobe, GlossySample, MetalRough, RoughDielec
 use crate::materials::optics::{TransportMode, fresnel_dielectric, refract, specular_reflection};
 use crate::util::math::Frame;
 
-/// GGX width α below which a glossy lobe counts as specular in light paths
-/// ([`Material::glossy_specular`]): roughness 0.4, which takes in the shipped
-/// cornell-glossy's gold (roughness 0.35) and frosted glass (0.15).
-pub const GLOSSY_SPECULAR_ALPHA: f32 = 0.16;
+/// Which glossy lobes light paths treat as specular ([`Material::glossy_specular`]). A
+/// resource, read by [`crate::systems::build_bvh`] into
+/// [`crate::geometry::bvh::SceneGeometry::glossy_specular_alpha`].
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, PartialEq)]
+pub struct LobeParams {
+    /// GGX width α = roughness² below which a lobe is glossy-specular; 0: none is.
+    /// Default 0.16 (roughness 0.4).
+    pub glossy_specular_alpha: f32,
+}
+
+impl Default for LobeParams {
+    fn default() -> Self {
+        Self {
+            glossy_specular_alpha: 0.16,
+        }
+    }
+}
 
 /// How a surface scatters light. Parameters are validated at load; hot code trusts them.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
@@ -135,16 +148,16 @@ impl Material {
         matches!(self, Material::Rough(_) | Material::RoughGlass { .. })
     }
 
-    /// True for glossy materials narrow enough to count as specular in light paths
-    /// ([`GLOSSY_SPECULAR_ALPHA`]): rough metal with no diffuse part and rough glass below
-    /// it. Caustic photons go on through them to the next diffuse surface (L (S|G)+ D in
+    /// True for glossy materials narrow enough to count as specular in light paths (GGX
+    /// α below `alpha_max`, [`LobeParams`]): rough metal with no diffuse part and rough
+    /// glass. Caustic photons go on through them to the next diffuse surface (L (S|G)+ D in
     /// the caustic map) and gather rays go on through them by sampling their BSDF, instead
     /// of reading a sparse photon estimate under a peaked lobe.
     #[inline]
-    pub fn glossy_specular(&self) -> bool {
+    pub fn glossy_specular(&self, alpha_max: f32) -> bool {
         match *self {
-            Material::Rough(b) => b.metallic >= 1.0 && b.alpha < GLOSSY_SPECULAR_ALPHA,
-            Material::RoughGlass { alpha, .. } => alpha < GLOSSY_SPECULAR_ALPHA,
+            Material::Rough(b) => b.metallic >= 1.0 && b.alpha < alpha_max,
+            Material::RoughGlass { alpha, .. } => alpha < alpha_max,
             _ => false,
         }
     }
@@ -152,10 +165,10 @@ impl Material {
     /// True where camera paths go on by sampling the BSDF, with next-event estimation at
     /// the vertex, instead of ending at a visible point: rough glass (whose photon
     /// estimates through a narrow transmission lobe are too sparse to read) and the
-    /// glossy-specular lobes ([`Self::glossy_specular`]).
+    /// glossy-specular lobes ([`Self::glossy_specular`] below `alpha_max`).
     #[inline]
-    pub fn continues_camera_paths(&self) -> bool {
-        self.transmits_glossy() || self.glossy_specular()
+    pub fn continues_camera_paths(&self, alpha_max: f32) -> bool {
+        self.transmits_glossy() || self.glossy_specular(alpha_max)
     }
 
     /// True for materials that transmit through a non-delta lobe (rough glass): photons

@@ -420,7 +420,8 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                 out.push_carrying(sp.p, phi, wo, n_store, flag | incident, w);
             }
         }
-        if M::CAUSTIC_PATHS_ONLY && !material.has_specular() && !material.glossy_specular() {
+        let narrow = material.glossy_specular(geom.glossy_specular_alpha);
+        if M::CAUSTIC_PATHS_ONLY && !material.has_specular() && !narrow {
             // The caustic pass ends at its first non-specular surface (a glossy-specular
             // one, `Material::glossy_specular`, it goes on through).
             return depth as u64 + 1;
@@ -459,7 +460,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             o = geom.spawn(sp.origin(), sp.ng, s.wi);
             d = s.wi;
             // A narrow lobe counts as specular in the path (L G D is a caustic).
-            if material.glossy_specular() {
+            if narrow {
                 specular_bounces += 1;
             } else {
                 diffuse_bounces += 1;

@@ -56,6 +56,10 @@ pub struct RenderSettings {
     pub tile_samples: u32,
     /// Shadow rays per area light per shading point. Default 1.
     pub shadow_rays: u32,
+    /// Roughness below which a glossy lobe (rough metal, rough glass) counts as specular
+    /// in light paths: caustic photons, gather rays and camera paths go on through it
+    /// ([`crate::materials::bsdf::LobeParams`]). Default 0.4; 0: no lobe does.
+    pub glossy_specular_roughness: f32,
     /// Longest path: a photon-mapped render's camera paths, in specular bounces; the
     /// oracle's paths, in scattering vertices of any kind. `None`: unbounded, both ended by
     /// Russian roulette alone ([`crate::render::roulette`]), so unbiased at any albedo, as
@@ -153,6 +157,7 @@ impl Default for RenderSettings {
             spp: 32,
             tile_samples: 1 << 15,
             shadow_rays: 1,
+            glossy_specular_roughness: 0.4,
             max_depth: None,
             max_photon_segments: 10_000,
             max_volume_photons: 4_000_000,
@@ -186,6 +191,12 @@ impl RenderSettings {
                 env.strength
             )));
         }
+        if !(0.0..=1.0).contains(&self.glossy_specular_roughness) {
+            return Err(Error::Settings(format!(
+                "--glossy-specular-roughness {}: must be in [0, 1]",
+                self.glossy_specular_roughness
+            )));
+        }
         self.estimate_params().validate()?;
         self.translucency_params().validate()?;
         self.camera_params().validate()?;
@@ -206,7 +217,8 @@ impl RenderSettings {
 
     /// Inserts each stage's parameters into `world`: [`Seed`], [`EmissionParams`],
     /// [`TracingParams`], [`EstimateParams`], [`GatherParams`], [`CameraParams`],
-    /// [`MediaParams`], [`TranslucencyParams`], [`SpectralParams`] and [`OutputParams`],
+    /// [`MediaParams`], [`TranslucencyParams`], [`SpectralParams`], [`OutputParams`] and
+    /// [`crate::materials::bsdf::LobeParams`],
     /// and the settings themselves (for the report).
     pub fn insert_stage_params(&self, world: &mut World) {
         world.insert_resource(Seed(self.seed));
@@ -221,6 +233,9 @@ impl RenderSettings {
         world.insert_resource(self.translucency_params());
         world.insert_resource(self.spectral_params());
         world.insert_resource(OutputParams { aov: self.aov });
+        world.insert_resource(crate::materials::bsdf::LobeParams {
+            glossy_specular_alpha: self.glossy_specular_roughness.powi(2),
+        });
         world.insert_resource(self.clone());
     }
 

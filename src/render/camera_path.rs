@@ -276,7 +276,7 @@ impl CameraPaths<'_> {
                 return;
             }
         };
-        if m.continues_camera_paths() {
+        if m.continues_camera_paths(self.geom.glossy_specular_alpha) {
             // Rough glass and glossy-specular lobes: the path goes on by sampling the BSDF
             // (pbrt's SPPM does the same at glossy vertices), since photon estimates under a
             // narrow lobe are too sparse to read (sparkles). Its direct light: shadow rays

@@ -170,7 +170,7 @@ impl FinalGather<'_> {
                     continue;
                 }
             };
-            if m.glossy_specular() {
+            if m.glossy_specular(self.geom.glossy_specular_alpha) {
                 // Through a narrow lobe as through a mirror, by sampling its BSDF (the light
                 // it reflects straight from the emitters is the caustic map's).
                 let mode = TransportMode::Radiance;

@@ -284,10 +284,10 @@ impl<'a> PathTracer<'a> {
                 // (`Material::continues_camera_paths`), as through glass: before the first
                 // visible point it is part of the camera's prefix (what it shows of the
                 // lights is the emission class), as in the photon mapper.
-                let prefix = class == Classify::Camera && m.continues_camera_paths();
+                let prefix = class == Classify::Camera && m.continues_camera_paths(self.geom.glossy_specular_alpha);
                 // Past the first visible point a glossy-specular lobe counts as specular
                 // (L G D is a caustic, as the photon mapper's caustic map holds it).
-                let narrow = m.glossy_specular();
+                let narrow = m.glossy_specular(self.geom.glossy_specular_alpha);
                 let nee = match class {
                     Classify::Camera if prefix => PathClass::Emission,
                     Classify::Camera => {
