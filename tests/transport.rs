@@ -289,11 +289,15 @@ fn rough_plastic() -> Material {
 
 #[test]
 fn glossy_metal_floor() {
+    // The floor (α 0.09) is glossy-specular: camera paths go on through it (its highlight,
+    // E G L, is the emission layer: shadow rays there weighted against the continuation,
+    // whose noise needs the 1024 spp), the wall's gather rays too, and its reflection of
+    // the light onto the wall (L G D) is the caustic map's.
     compare(
         "rough metal floor",
         || glossy_floor_and_wall(rough_metal()),
-        pm(200_000, 200_000, 64),
-        1024,
+        pm(200_000, 200_000, 1024),
+        4096,
     );
 }
 
