@@ -361,11 +361,151 @@ fn rough_metal_sphere_on_the_floor() -> World {
 
 #[test]
 fn glossy_caustic_of_a_rough_metal_sphere() {
+    // L G D in the caustic map, E G L by shadow rays at the sphere weighted against the
+    // camera path's continuation, D G D by gather rays through the sphere: layer by layer,
+    // then the image and its 8 x 8 blocks (each within 3σ of both renders' noise plus the
+    // global estimate's k/(k − 1)).
     compare(
         "L G D",
         rough_metal_sphere_on_the_floor,
         pm(100_000, 400_000, 64),
         1024,
+    );
+    common::agrees(
+        "L G D, blocks",
+        rough_metal_sphere_on_the_floor,
+        pm(100_000, 400_000, 256),
+        4096,
+    );
+}
+
+/// [`rough_metal_sphere_on_the_floor`] with a glass sphere beside it: light the metal
+/// reflects into the glass (L G S+ D) and the glass focuses onto the metal (L S+ G D).
+fn rough_metal_and_glass_spheres() -> World {
+    let mut world = base();
+    world.spawn(SurfaceBundle::new(
+        "rough metal",
+        icosphere(Vec3::new(-0.35, 0.3, 0.2), 0.25, 4, false),
+        rough_metal(),
+    ));
+    world.spawn(SurfaceBundle::new(
+        "glass",
+        icosphere(Vec3::new(0.3, 0.3, 0.3), 0.25, 4, false),
+        Material::Glass {
+            ior: 1.5,
+            absorption: Spectrum::ZERO,
+        },
+    ));
+    world
+}
+
+#[test]
+fn glossy_and_specular_caustics_together() {
+    // Caustic photons through any chain of glass and glossy-specular bounces: the caustic
+    // layer holds L (S|G)+ D, each path once.
+    compare(
+        "L (S|G)+ D",
+        rough_metal_and_glass_spheres,
+        // 800 000 global photons: at 100 000 the indirect layer is 2.3% over the oracle
+        // with the predicted bias (3.3σ; 0.0σ at 800 000), the k-nearest estimates' blur
+        // into the spheres' contact shadows, which gather rays see through the metal.
+        pm(800_000, 400_000, 64),
+        1024,
+    );
+}
+
+/// The scene `build` makes with the material of the surface labelled `label` replaced by
+/// `m`.
+fn with_material(build: fn() -> World, label: &str, m: Material) -> World {
+    let mut world = build();
+    let found = labelled(&mut world, label);
+    world.entity_mut(found).insert(m);
+    world
+}
+
+/// Photon-mapped images of two worlds alike within noise: the image's mean luminance and
+/// its 8 x 8 blocks within 3σ of both renders' per-pixel variance (different seeds).
+fn same_image(name: &str, a: World, b: World, settings: RenderSettings) {
+    use photonmap::render::aov::Aovs;
+    let mut out = Vec::new();
+    for (seed, mut world) in [(1, a), (2, b)] {
+        let film = common::render(
+            &mut world,
+            RenderSettings {
+                seed,
+                ..settings.clone()
+            },
+        );
+        let (w, h) = (film.width, film.height);
+        let means = common::block_means(&film.pixels, w, h, 8);
+        let vars = common::block_variances(world.resource::<Aovs>(), 8);
+        out.push((means, vars));
+    }
+    let lum = common::luminance;
+    let blocks = out[0].0.len();
+    let mean = |v: &[glam::DVec3]| v.iter().copied().sum::<glam::DVec3>() / blocks as f64;
+    let mut failures = Vec::new();
+    let whole = (
+        mean(&out[0].0),
+        mean(&out[1].0),
+        (mean(&out[0].1) + mean(&out[1].1)) / blocks as f64,
+    );
+    let parts = (0..blocks).map(|i| (out[0].0[i], out[1].0[i], out[0].1[i] + out[1].1[i]));
+    // Blocks all but black (a few rays' light in f32) get a noise floor of 1e-6 of the
+    // image's mean.
+    let floor = 1e-6 * lum(whole.0);
+    for (k, (x, y, var)) in std::iter::once(whole).chain(parts).enumerate() {
+        let (x, y, sigma) = (lum(x), lum(y), lum(var).sqrt().max(floor));
+        let line = format!(
+            "{name} {}: {x:.6} vs {y:.6} ({:+.1}σ)",
+            if k == 0 {
+                "image".to_string()
+            } else {
+                format!("block {}", k - 1)
+            },
+            (x - y) / sigma.max(1e-12)
+        );
+        eprintln!("{line}");
+        if (x - y).abs() > 3.0 * sigma {
+            failures.push(line);
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn glossy_specular_lobes_tend_to_specular_ones() {
+    // As roughness goes to 0 the glossy-specular paths (caustic photons, gather rays and
+    // camera paths through the lobe, shadow rays weighted against its sampling) become the
+    // specular ones: rough metal of base colour 1 (Fresnel 1) at α = 1e-6 renders as a
+    // mirror of reflectance 1, rough glass at α = 1e-6 as smooth glass.
+    let metal = Material::Rough(photonmap::materials::glossy::MetalRough {
+        base: Spectrum::ONE,
+        metallic: 1.0,
+        alpha: 1e-6,
+        f0: Spectrum::splat(0.04),
+        f90: 1.0,
+    });
+    let mirror = Material::Mirror {
+        reflectance: Spectrum::ONE,
+    };
+    let settings = pm(100_000, 400_000, 256);
+    same_image(
+        "rough metal α 1e-6 vs mirror",
+        with_material(rough_metal_sphere_on_the_floor, "rough metal", metal),
+        with_material(rough_metal_sphere_on_the_floor, "rough metal", mirror),
+        settings.clone(),
+    );
+    let rough_glass = Material::RoughGlass {
+        ior: 1.5,
+        alpha: 1e-6,
+        absorption: Spectrum::ZERO,
+    };
+    same_image(
+        "rough glass α 1e-6 vs glass",
+        with_material(glass_on_the_floor, "glass", rough_glass),
+        glass_on_the_floor(),
+        settings,
     );
 }
 

@@ -481,7 +481,10 @@ impl LightSet {
             return None;
         };
         let b = [1.0 - uv.x - uv.y, uv.x, uv.y];
-        Some((e as usize, a.pdf_li(geom, k as usize, b, (to - from).length_squared(), cos_y)))
+        Some((
+            e as usize,
+            a.pdf_li(geom, k as usize, b, (to - from).length_squared(), cos_y),
+        ))
     }
 
     /// The environment and its index, if the scene has one.

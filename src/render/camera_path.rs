@@ -13,11 +13,11 @@ use glam::Vec3;
 
 use crate::Spectrum;
 use crate::geometry::bvh::SceneGeometry;
+use crate::lights::emitter::LightSet;
 use crate::materials::bsdf::Material;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
-use crate::lights::emitter::LightSet;
 use crate::render::direct::{BsdfSampling, Companion, direct_reflected};
 use crate::render::roulette::chain_roulette;
 use crate::render::visible::VisiblePoints;
@@ -242,7 +242,9 @@ impl CameraPaths<'_> {
         if let Some(le) = rec.emission_towards(front) {
             // Past a glossy vertex, weighted against the shadow rays there.
             let mis = v.mis.and_then(|(p, pdf_b)| {
-                let (_, pdf) = self.lights?.area_pdf(self.geom, (hit.prim, sp.uv), (p, sp.p), wo.dot(sp.ng))?;
+                let (_, pdf) =
+                    self.lights?
+                        .area_pdf(self.geom, (hit.prim, sp.uv), (p, sp.p), wo.dot(sp.ng))?;
                 Some(power_heuristic(pdf_b, self.shadow_rays.max(1) as f32 * pdf))
             });
             out.emitted[sample as usize] += v.w.weigh(weight, le * mis.unwrap_or(1.0));
@@ -290,7 +292,10 @@ impl CameraPaths<'_> {
             };
             if let Some(lights) = self.lights {
                 let f = |wi| m.f_glossy(wo, wi, ns, eta, mode);
-                let draw = |lobe: f32, u: glam::Vec2| m.sample_glossy(None, wo, ns, ng, eta, lobe, u, mode).map(|s| s.wi);
+                let draw = |lobe: f32, u: glam::Vec2| {
+                    m.sample_glossy(None, wo, ns, ng, eta, lobe, u, mode)
+                        .map(|s| s.wi)
+                };
                 let pdf = |wi| m.pdf_glossy(wo, wi, ns, eta);
                 let bsdf = BsdfSampling {
                     sample: &draw,
@@ -300,7 +305,16 @@ impl CameraPaths<'_> {
                 let medium = (&v.stack, self.medium);
                 let at = (origin, ng, ns);
                 let rays = self.shadow_rays;
-                let l = direct_reflected(self.geom, lights, medium, rays, at, &mut points, f, Companion::Continued(&bsdf, m.transmits_glossy().then_some(&beyond)));
+                let l = direct_reflected(
+                    self.geom,
+                    lights,
+                    medium,
+                    rays,
+                    at,
+                    &mut points,
+                    f,
+                    Companion::Continued(&bsdf, m.transmits_glossy().then_some(&beyond)),
+                );
                 out.emitted[sample as usize] += w.weigh(weight, l);
             }
             let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode) else {

@@ -256,7 +256,9 @@ impl<'a> PathTracer<'a> {
             // ---- Emission, weighted against next-event estimation ----
             if let Some(le) = rec.emission_towards(front) {
                 let light = prev.and_then(|(p, pdf_b)| {
-                    let (e, pdf) = self.lights.area_pdf(self.geom, (hit.prim, sp.uv), (p, sp.p), wo.dot(sp.ng))?;
+                    let (e, pdf) =
+                        self.lights
+                            .area_pdf(self.geom, (hit.prim, sp.uv), (p, sp.p), wo.dot(sp.ng))?;
                     Some(power_heuristic(pdf_b, self.light_pick.pmf(e) * pdf))
                 });
                 let w = light.unwrap_or(1.0);
@@ -284,7 +286,8 @@ impl<'a> PathTracer<'a> {
                 // (`Material::continues_camera_paths`), as through glass: before the first
                 // visible point it is part of the camera's prefix (what it shows of the
                 // lights is the emission class), as in the photon mapper.
-                let prefix = class == Classify::Camera && m.continues_camera_paths(self.geom.glossy_specular_alpha);
+                let prefix =
+                    class == Classify::Camera && m.continues_camera_paths(self.geom.glossy_specular_alpha);
                 // Past the first visible point a glossy-specular lobe counts as specular
                 // (L G D is a caustic, as the photon mapper's caustic map holds it).
                 let narrow = m.glossy_specular(self.geom.glossy_specular_alpha);
