@@ -74,15 +74,21 @@
 //! ## Every light path counted once
 //! Camera paths follow mirrors and glass (S*) to their first diffuse point x; what reaches
 //! the camera is split by the last events before x (Heckbert's notation, L light, D diffuse,
-//! S mirror or glass, M a scattering in the medium), each class by exactly one term:
+//! S mirror or glass, M a scattering in the medium), each class by exactly one term. A
+//! glossy-specular lobe G (rough metal without a diffuse part, rough glass, below
+//! `--glossy-specular-roughness`: [`materials::bsdf::Material::glossy_specular`]) counts as
+//! S in every row: camera paths, caustic photons and gather rays go on through it by
+//! sampling it. Rough glass above the threshold is G for camera paths only; other glossy
+//! surfaces are D, with f_r-weighted estimates.
 //!
 //! | path class (ending at x) | counted by |
 //! |---|---|
 //! | L_e seen directly (through S*) | the camera path |
+//! | L_e through (S\|G)* G | shadow rays at the camera path's glossy vertex, weighted against its BSDF-sampled continuation's meeting the emitter (power heuristic), both on the emission layer |
 //! | L D | shadow rays (through the medium's transmittance) |
-//! | L S+ D | the caustic map (caustic pass: no medium events); S includes glossy lobes narrower than `LobeParams::glossy_specular_alpha` ([`materials::bsdf::Material::glossy_specular`]), which caustic photons and gather rays go through |
+//! | L (S\|G)+ D | the caustic map (caustic pass: no medium events): L S+ D, the glossy caustics L G+ D, and chains such as L G S+ D |
 //! | L … M S* D | global photons flagged `MEDIUM_LAST`, read directly at x |
-//! | L … D S* D | final gathering: gather rays through S* to a diffuse x₂ and the global map's estimate there (gather rays that reach an emitter, directly or through S*, add nothing: the two rows above hold those paths) |
+//! | L … D (S\|G)* D | final gathering: gather rays through S and G (D G+ D) to a diffuse x₂ and the global map's estimate there (gather rays that reach an emitter, directly or through S and G, add nothing: the rows above hold those paths) |
 //! | L M (along a camera segment) | ray-marched shadow rays |
 //! | L (D, S or M)+ M (along a camera segment) | the volume map: global photons after their first flight, L S+ M from the caustic pass |
 //!

@@ -98,7 +98,10 @@ pub fn analyze_scene_effects(
         } else {
             String::new()
         };
-        Effect::on(format!("{} specular object(s) lit{lobes}", geom.specular_bounds.len()))
+        Effect::on(format!(
+            "{} specular object(s) lit{lobes}",
+            geom.specular_bounds.len()
+        ))
     };
     let indirect_diffuse = if !lit {
         Effect::off("no light with power reaches the scene")
@@ -282,7 +285,9 @@ fn light_reaches(
                 if let Some(hit) = geom.intersect(ray.origin, d, f32::INFINITY) {
                     let sp = geom.surface_point(&hit);
                     let m = geom.record(&sp).material;
-                    if (m.has_specular() || m.glossy_specular(geom.glossy_specular_alpha)) && accept(sp.surface) {
+                    if (m.has_specular() || m.glossy_specular(geom.glossy_specular_alpha))
+                        && accept(sp.surface)
+                    {
                         return true;
                     }
                 }

@@ -18,7 +18,7 @@ use crate::photon::deposits::SubsurfaceDeposits;
 use crate::photon::emission::{Emission, EmissionParams};
 use crate::photon::roulette::InteractionRule;
 use crate::photon::store::{PhotonPass, PhotonRays, StoredPhotons, Volume, VolumeScatter};
-use crate::photon::tracing::{PassParams, PathContext, PhotonFault, TracingParams};
+use crate::photon::tracing::{PassParams, PathContext, PathLog, PhotonFault, TracingParams};
 use crate::scene::effects::Effects;
 use crate::scene::translucency::TranslucencyPlan;
 use crate::util::report::{InvalidValue, Progress, RenderStats};
@@ -84,7 +84,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     let ctx = PathContext::new::<M>(&geom, emission, medium.as_deref(), effects.as_deref(), &pass);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
     // Per chunk: segments traced, invalid photons, the first invalid one.
-    type Chunk = (u64, u64, Option<(usize, PhotonFault)>);
+    type Chunk = (u64, u64, Option<(usize, PhotonFault)>, u64);
     let n_chunks = rays.len().div_ceil(CHUNK);
     let budget = tracing.max_volume_photons as usize;
     let mut volume = StoredPhotons::<Volume>::default();
@@ -109,13 +109,14 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
                     });
                     let mut vol = StoredPhotons::<Volume>::default();
                     let mut deposits = SubsurfaceDeposits::default();
-                    let (mut segments, mut invalid, mut first) = (0, 0, None);
+                    let (mut segments, mut invalid, mut first, mut glossy) = (0, 0, None, 0);
                     let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
                     for i in range.clone() {
-                        let mut fault = None;
+                        let mut log = PathLog::default();
                         let stores = (&mut out, &mut vol, &mut deposits);
-                        segments += ctx.trace::<M, R>(&rays, i, stores, &mut |_, _| {}, &mut fault);
-                        if let Some(f) = fault {
+                        segments += ctx.trace::<M, R>(&rays, i, stores, &mut |_, _| {}, &mut log);
+                        glossy += log.glossy_bounces;
+                        if let Some(f) = log.fault {
                             invalid += 1;
                             first = first.or(Some((i, f)));
                         }
@@ -124,7 +125,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
                         vol = thin_half(vol, seed.0, c as u64, l);
                     }
                     bar.inc(range.len() as u64);
-                    (out, (segments, invalid, first), vol, deposits)
+                    (out, (segments, invalid, first, glossy), vol, deposits)
                 })
                 .collect();
         for (out, chunk, vol, deps) in traced {
@@ -140,6 +141,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     }
     bar.finish_and_clear();
     let segments = chunks.iter().map(|c| c.0).sum();
+    stats.glossy.photon_bounces += chunks.iter().map(|c| c.3).sum::<u64>();
     stats
         .non_finite_photons
         .push((M::NAME.to_string(), chunks.iter().map(|c| c.1).sum()));

@@ -115,7 +115,9 @@ pub fn build_scene_bvh(
             // A boundary of index 1 (a box of fog) is a null interface in air: no target.
             let null = matches!(*material, Material::Glass { ior, .. } | Material::RoughGlass { ior, .. } if ior == 1.0)
                 && interior.is_none_or(|i| i.dispersion == 0.0);
-            if ((material.has_specular() || material.glossy_specular(geom.glossy_specular_alpha)) && !null) || textured_specular {
+            if ((material.has_specular() || material.glossy_specular(geom.glossy_specular_alpha)) && !null)
+                || textured_specular
+            {
                 geom.specular_bounds.push(Sphere::around(mlo, mhi));
             }
         }

@@ -58,7 +58,16 @@ pub fn direct_light(
                         sample: &sample,
                         pdf: &pdf,
                     };
-                    return direct_reflected(&geom, &lights, medium, rays, at, &mut points, f, Companion::Mixture(&bsdf));
+                    return direct_reflected(
+                        &geom,
+                        &lights,
+                        medium,
+                        rays,
+                        at,
+                        &mut points,
+                        f,
+                        Companion::Mixture(&bsdf),
+                    );
                 }
                 let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut points);
                 m.diffuse_albedo() / PI * e

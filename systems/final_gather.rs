@@ -4,7 +4,8 @@
 //!
 //! Reads: [`VisiblePoints`], [`CameraTile`] (each point's sample sequences),
 //! [`PhotonMap<Global>`], [`PhotonMap<Irradiance>`] (if precomputed), [`Effects`] (whether the scene has interreflection), [`Searches`], [`SceneGeometry`],
-//! [`Medium`] (if simulated), [`GatherParams`], [`EstimateParams`], [`CameraParams`], [`SpectralParams`], [`Seed`]. Writes: [`Radiance<Indirect>`]. Runs only
+//! [`Medium`] (if simulated), [`GatherParams`], [`EstimateParams`], [`CameraParams`], [`SpectralParams`], [`Seed`]. Writes: [`Radiance<Indirect>`], the
+//! gather rays' glossy bounces in [`crate::util::report::RenderStats`]. Runs only
 //! when the global map was built. Cost: visible points · gather_rays rays and lookups.
 
 use bevy_ecs::prelude::*;
@@ -45,6 +46,7 @@ pub fn final_gather(
     spectral: Res<SpectralParams>,
     mut out: ResMut<Radiance<Indirect>>,
     subsurface: Option<Res<crate::render::subsurface::Subsurface>>,
+    mut stats: ResMut<crate::util::report::RenderStats>,
 ) {
     out.values.clear();
     let gather = FinalGather {
@@ -57,6 +59,7 @@ pub fn final_gather(
         spectral: crate::scene::effects::spectral_enabled(effects.as_deref()),
         wavelengths: spectral.wavelengths,
         subsurface: subsurface.as_deref(),
+        glossy_bounces: Default::default(),
     };
     let interreflection = effects.as_ref().is_some_and(|e| e.indirect_diffuse.on);
     let p = &*points;
@@ -93,4 +96,5 @@ pub fn final_gather(
             })
             .collect_into_vec(&mut out.values);
     }
+    stats.glossy.gather_bounces += gather.glossy_bounces.into_inner();
 }

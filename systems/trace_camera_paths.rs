@@ -1,9 +1,11 @@
 //! Render stage, set `TraceCameraPaths`: each camera sample of the tile is traced through
-//! mirrors and glass ([`crate::render::camera_path`]) to its visible points.
+//! mirrors and glass, and rough glass and glossy-specular lobes (with their shadow rays),
+//! ([`crate::render::camera_path`]) to its visible points.
 //!
-//! Reads: [`CameraTile`], [`Camera`] (the first), [`SceneGeometry`], [`Medium`] (if
+//! Reads: [`CameraTile`], [`Camera`] (the first), [`SceneGeometry`], `LightSet`, [`Medium`] (if
 //! simulated), [`CameraParams`], [`SpectralParams`], [`Seed`]. Writes: [`VisiblePoints`] (the tile's samples, visible
-//! points and medium segments). Cost: one ray a specular vertex.
+//! points and medium segments), the depth cap's and the glossy vertices' counts in
+//! `RenderStats`. Cost: one ray a specular vertex, and the shadow rays of a glossy one.
 
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
@@ -62,6 +64,7 @@ pub fn trace_camera_paths(
         subsurface: subsurface.as_deref(),
         sequence: tile.sequence,
         capped: Default::default(),
+        glossy_vertices: Default::default(),
     };
     let spp = tile.spp;
     let chunks: Vec<VisiblePoints> = (0..tile.count.div_ceil(CHUNK))
@@ -92,4 +95,5 @@ pub fn trace_camera_paths(
         points.append(&mut c);
     }
     stats.capped_camera_paths += paths.capped.into_inner();
+    stats.glossy.camera_vertices += paths.glossy_vertices.into_inner();
 }

@@ -714,6 +714,13 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         for (name, why) in &report.stats.effects {
             eprintln!("{name:>24} {why}");
         }
+        let g = report.stats.glossy;
+        if g != crate::util::report::GlossyWork::default() {
+            eprintln!(
+                "{:>24} {} camera-path vertices, {} gather-ray bounces, {} photon bounces went on through glossy lobes",
+                "glossy paths", g.camera_vertices, g.gather_bounces, g.photon_bounces
+            );
+        }
         if let Some(rate) = report.spp_per_second {
             eprintln!(
                 "{:>24} {rate:.2} spp/s ({} spp)",

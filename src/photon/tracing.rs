@@ -155,7 +155,7 @@ impl<'a> PathContext<'a> {
         i: usize,
         stores: Stores<'_, M>,
         segment: &mut impl FnMut(Vec3, Vec3),
-        fault: &mut Option<PhotonFault>,
+        log: &mut PathLog,
     ) -> u64 {
         let Some(emitted) = self.emission.photon(rays, i) else {
             return 0;
@@ -169,16 +169,7 @@ impl<'a> PathContext<'a> {
         };
         let photon = (emitted.origin, emitted.dir, power);
         let start = (emitted.start, emitted.from_volume_light);
-        trace_path::<M, R>(
-            self,
-            photon,
-            (w, u_lambda),
-            start,
-            &mut rng,
-            stores,
-            segment,
-            fault,
-        )
+        trace_path::<M, R>(self, photon, (w, u_lambda), start, &mut rng, stores, segment, log)
     }
 }
 
@@ -218,7 +209,7 @@ pub fn photon_segment_rays<M: PhotonPass, R: InteractionRule>(world: &World) -> 
             i,
             (&mut out, &mut vol, &mut deposits),
             &mut |o, d| segments.push((o, d)),
-            &mut None,
+            &mut PathLog::default(),
         );
     }
     segments
@@ -231,6 +222,15 @@ pub type Stores<'a, M> = (
     &'a mut StoredPhotons<Volume>,
     &'a mut SubsurfaceDeposits,
 );
+
+/// What a photon path met, for the report.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PathLog {
+    /// Where its power turned invalid, if it did (the path ended there).
+    pub fault: Option<PhotonFault>,
+    /// Bounces off glossy-specular lobes ([`crate::materials::bsdf::Material::glossy_specular`]).
+    pub glossy_bounces: u64,
+}
 
 /// Where a photon's power turned invalid (NaN, infinite or negative): the path ends there.
 #[derive(Clone, Copy, Debug)]
@@ -251,7 +251,8 @@ pub struct PhotonFault {
 /// photon takes the wavelength `sample_visible(u_lambda)` at its first dispersive
 /// interface.
 /// `segment` sees each segment's ray before it is traced. A power that turns NaN,
-/// infinite or negative ends the path, with the place in `fault`; nothing invalid is stored.
+/// infinite or negative ends the path, with the place in `log`; nothing invalid is stored.
+/// `log` also counts the path's glossy-specular bounces.
 #[allow(clippy::too_many_arguments)]
 fn trace_path<M: PhotonPass, R: InteractionRule>(
     ctx: &PathContext,
@@ -261,7 +262,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     rng: &mut Rng,
     (out, vol, deposits): Stores<'_, M>,
     segment: &mut impl FnMut(Vec3, Vec3),
-    fault: &mut Option<PhotonFault>,
+    log: &mut PathLog,
 ) -> u64 {
     let geom = ctx.geom;
     let mut specular_bounces = 0u32;
@@ -272,7 +273,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     macro_rules! check {
         ($power:expr, $depth:expr) => {
             if !is_valid_sample($power) {
-                *fault = Some(PhotonFault {
+                log.fault = Some(PhotonFault {
                     segment: $depth as u64,
                     after,
                     events: [diffuse_bounces, specular_bounces, medium_scatters],
@@ -462,6 +463,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             // A narrow lobe counts as specular in the path (L G D is a caustic).
             if narrow {
                 specular_bounces += 1;
+                log.glossy_bounces += 1;
             } else {
                 diffuse_bounces += 1;
             }

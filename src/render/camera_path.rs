@@ -1,6 +1,8 @@
-//! Camera paths: from the lens, through mirrors and glass (and rough glass, by sampling
-//! its BSDF), to visible points (at every surface with a diffuse or glossy reflecting
-//! part; a mixed surface's mirror part continues the path). The specular
+//! Camera paths: from the lens, through mirrors and glass (and rough glass and
+//! glossy-specular lobes, [`Material::continues_camera_paths`], by sampling the BSDF, with
+//! shadow rays at the vertex weighted against the sample's meeting an emitter: the power
+//! heuristic, pbrt's SPPM camera pass), to visible points (at every surface with a diffuse
+//! or glossy reflecting part; a mixed surface's mirror part continues the path). The specular
 //! interactions use the rule every pass uses ([`Material::specular_lobes`], radiance mode:
 //! a refraction divides radiance by (η_t/η_i)², radiance over n² is what crosses
 //! unchanged). At the first [`SPLIT_DEPTH`] glass hits both lobes are followed, each
@@ -63,6 +65,8 @@ pub struct CameraPaths<'a> {
     pub sequence: SampleSequence,
     /// Branches the depth cap ended.
     pub capped: std::sync::atomic::AtomicU64,
+    /// Vertices the paths went on from through a glossy lobe.
+    pub glossy_vertices: std::sync::atomic::AtomicU64,
 }
 
 /// The vertices of a camera sample still to trace, kept between samples so tracing one
@@ -317,6 +321,8 @@ impl CameraPaths<'_> {
                 );
                 out.emitted[sample as usize] += w.weigh(weight, l);
             }
+            self.glossy_vertices
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode) else {
                 return;
             };

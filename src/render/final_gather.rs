@@ -54,6 +54,8 @@ pub struct FinalGather<'a> {
     pub wavelengths: crate::util::spectral::WavelengthSampling,
     /// The diffusion volumes' irradiance samples, if built (the translucency effect).
     pub subsurface: Option<&'a crate::render::subsurface::Subsurface>,
+    /// Bounces of gather rays off glossy-specular lobes.
+    pub glossy_bounces: std::sync::atomic::AtomicU64,
 }
 
 impl FinalGather<'_> {
@@ -173,6 +175,8 @@ impl FinalGather<'_> {
             if m.glossy_specular(self.geom.glossy_specular_alpha) {
                 // Through a narrow lobe as through a mirror, by sampling its BSDF (the light
                 // it reflects straight from the emitters is the caustic map's).
+                self.glossy_bounces
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let mode = TransportMode::Radiance;
                 let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode)
                 else {

@@ -92,9 +92,25 @@ pub struct RenderStats {
     pub capped_photon_paths: Vec<(String, u64)>,
     /// Camera path branches (the oracle's paths) the depth cap (`max_depth`) ended.
     pub capped_camera_paths: u64,
+    /// Work spent going on through glossy lobes ([`GlossyWork`]).
+    pub glossy: GlossyWork,
     /// Radiance estimates by name: (estimate, searches run, searches skipped because the
     /// map holds no photon of the estimate's class).
     pub searches: Vec<(String, u64, u64)>,
+}
+
+/// Vertices where paths went on through a glossy lobe by sampling it (glossy-specular
+/// lobes, [`crate::materials::bsdf::Material::glossy_specular`], and rough glass for camera
+/// paths): part of the stage times of `trace_camera_paths`, `final_gather` and
+/// `trace_photon_bounces`.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct GlossyWork {
+    /// Camera-path vertices (each a BSDF sample and its shadow rays).
+    pub camera_vertices: u64,
+    /// Gather-ray bounces.
+    pub gather_bounces: u64,
+    /// Photon bounces (both maps).
+    pub photon_bounces: u64,
 }
 
 /// Where an invalid (NaN, infinite or negative) value appeared, for the report.
@@ -174,6 +190,9 @@ impl RenderStats {
         self.non_finite_samples += pass.non_finite_samples;
         add(&mut self.capped_photon_paths, pass.capped_photon_paths);
         self.capped_camera_paths += pass.capped_camera_paths;
+        self.glossy.camera_vertices += pass.glossy.camera_vertices;
+        self.glossy.gather_bounces += pass.glossy.gather_bounces;
+        self.glossy.photon_bounces += pass.glossy.photon_bounces;
         for (name, run, skipped) in pass.searches {
             self.count_searches(&name, run, skipped);
         }
