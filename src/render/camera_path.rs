@@ -33,6 +33,19 @@ use serde::Serialize;
 /// Glass hits (along a camera path) at which both Fresnel branches are traced.
 pub const SPLIT_DEPTH: u32 = 2;
 
+/// BSDF samples a camera path takes at its first rough-glass vertex, each a branch of
+/// weight 1/n: light seen through frosted glass (refracted, reflected inside) is its
+/// image's largest noise. 4, measured on cornell-glossy at `--time-budget 60` (relMSE
+/// against the oracle, two seeds): 5.5e-4 and 6.6e-4 unsplit, 3.7e-4 and 4.0e-4 at 2, 3.2e-4
+/// and 3.3e-4 at 4 (55-57 passes instead of 72).
+pub const GLOSSY_SPLIT: u32 = 4;
+
+/// BSDF samples a camera path takes at its first rough-glass vertex, each a branch of
+/// weight 1/n: light seen through frosted glass (refracted, reflected inside) is its
+/// image's largest noise. 4, measured on cornell-glossy at `--time-budget 60` (relMSE
+/// against the oracle, two seeds): 5.5e-4 and 6.6e-4 unsplit, 3.7e-4 and 4.0e-4 at 2, 3.2e-4
+/// and 3.3e-4 at 4 (55-57 passes instead of 72).
+
 /// What a camera path reads.
 pub struct CameraPaths<'a> {
     /// Triangles and BVH.
@@ -288,6 +301,13 @@ impl CameraPaths<'_> {
             // narrow lobe are too sparse to read (sparkles). Its direct light: shadow rays
             // here, weighted against the continuation's meeting the emitters (MIS).
             let mode = TransportMode::Radiance;
+            // The path's first rough-glass vertex splits it into `GLOSSY_SPLIT` branches,
+            // each of weight 1/n (the shadow rays are weighted against all n samples).
+            let n = if m.transmits_glossy() && v.glass_hits == 0 {
+                GLOSSY_SPLIT
+            } else {
+                1
+            };
             // Rough glass's shadow rays leave from the surface itself (both sides).
             let origin = if m.transmits_glossy() {
                 sp.origin()
@@ -300,7 +320,7 @@ impl CameraPaths<'_> {
                     m.sample_glossy(None, wo, ns, ng, eta, lobe, u, mode)
                         .map(|s| s.wi)
                 };
-                let pdf = |wi| m.pdf_glossy(wo, wi, ns, eta);
+                let pdf = |wi| n as f32 * m.pdf_glossy(wo, wi, ns, eta);
                 let bsdf = BsdfSampling {
                     sample: &draw,
                     pdf: &pdf,
@@ -323,20 +343,23 @@ impl CameraPaths<'_> {
             }
             self.glossy_vertices
                 .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode) else {
-                return;
-            };
-            stack.push(Vertex {
-                o: self.geom.spawn(sp.origin(), ng, s.wi),
-                d: s.wi,
-                weight: weight * w.tint(s.weight),
-                depth: v.depth + 1,
-                glass_hits: v.glass_hits + m.transmits_glossy() as u32,
-                stack: if s.transmitted { beyond } else { v.stack },
-                w,
-                from: sp.ng,
-                mis: Some((origin.p, s.pdf)),
-            });
+            for _ in 0..n {
+                let Some(s) = m.sample_glossy(None, wo, ns, ng, eta, rng.uniform(), rng.uniform2(), mode)
+                else {
+                    continue;
+                };
+                stack.push(Vertex {
+                    o: self.geom.spawn(sp.origin(), ng, s.wi),
+                    d: s.wi,
+                    weight: weight * w.tint(s.weight) / n as f32,
+                    depth: v.depth + 1,
+                    glass_hits: v.glass_hits + m.transmits_glossy() as u32,
+                    stack: if s.transmitted { beyond } else { v.stack },
+                    w,
+                    from: sp.ng,
+                    mis: Some((origin.p, n as f32 * s.pdf)),
+                });
+            }
             return;
         }
         if !m.is_specular() {
