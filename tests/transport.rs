@@ -288,6 +288,10 @@ fn rough_plastic() -> Material {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (19 s in release): cargo test --release --features full-tests"
+)]
 fn glossy_metal_floor() {
     // The floor (α 0.09) is glossy-specular: camera paths go on through it (its highlight,
     // E G L, is the emission layer: shadow rays there weighted against the continuation,
@@ -360,6 +364,10 @@ fn rough_metal_sphere_on_the_floor() -> World {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (5 s in release): cargo test --release --features full-tests"
+)]
 fn glossy_caustic_of_a_rough_metal_sphere() {
     // L G D in the caustic map, E G L by shadow rays at the sphere weighted against the
     // camera path's continuation, D G D by gather rays through the sphere: layer by layer,
@@ -400,6 +408,10 @@ fn rough_metal_and_glass_spheres() -> World {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (5 s in release): cargo test --release --features full-tests"
+)]
 fn glossy_and_specular_caustics_together() {
     // Caustic photons through any chain of glass and glossy-specular bounces: the caustic
     // layer holds L (S|G)+ D, each path once.
@@ -474,6 +486,10 @@ fn same_image(name: &str, a: World, b: World, settings: RenderSettings) {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (4 s in release): cargo test --release --features full-tests"
+)]
 fn glossy_specular_lobes_tend_to_specular_ones() {
     // As roughness goes to 0 the glossy-specular paths (caustic photons, gather rays and
     // camera paths through the lobe, shadow rays weighted against its sampling) become the
