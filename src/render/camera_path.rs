@@ -40,12 +40,6 @@ pub const SPLIT_DEPTH: u32 = 2;
 /// and 3.3e-4 at 4 (55-57 passes instead of 72).
 pub const GLOSSY_SPLIT: u32 = 4;
 
-/// BSDF samples a camera path takes at its first rough-glass vertex, each a branch of
-/// weight 1/n: light seen through frosted glass (refracted, reflected inside) is its
-/// image's largest noise. 4, measured on cornell-glossy at `--time-budget 60` (relMSE
-/// against the oracle, two seeds): 5.5e-4 and 6.6e-4 unsplit, 3.7e-4 and 4.0e-4 at 2, 3.2e-4
-/// and 3.3e-4 at 4 (55-57 passes instead of 72).
-
 /// What a camera path reads.
 pub struct CameraPaths<'a> {
     /// Triangles and BVH.

@@ -163,6 +163,17 @@ impl Distribution1D {
     }
 }
 
+/// Power heuristic (β = 2, Veach 1997) weight of a strategy with density `a` against one
+/// with density `b` (each times its sample count); 1 when `a` is a delta (infinite).
+#[inline]
+pub fn power_heuristic(a: f32, b: f32) -> f32 {
+    if a.is_infinite() {
+        return 1.0;
+    }
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -209,15 +220,4 @@ mod tests {
             assert!(b.x >= 0.0 && b.y >= 0.0 && b.x + b.y <= 1.0 + 1e-6);
         }
     }
-}
-
-/// Power heuristic (β = 2, Veach 1997) weight of a strategy with density `a` against one
-/// with density `b` (each times its sample count); 1 when `a` is a delta (infinite).
-#[inline]
-pub fn power_heuristic(a: f32, b: f32) -> f32 {
-    if a.is_infinite() {
-        return 1.0;
-    }
-    let (a2, b2) = (a * a, b * b);
-    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
 }
