@@ -84,7 +84,7 @@
 //! | path class (ending at x) | counted by |
 //! |---|---|
 //! | L_e seen directly (through S*) | the camera path |
-//! | L_e through (S\|G)* G | shadow rays at the camera path's glossy vertex, weighted against its BSDF-sampled continuation's meeting the emitter (power heuristic), both on the emission layer |
+//! | L_e seen through (S\|G)* with a G | shadow rays at the camera path's last glossy vertex, weighted against its BSDF-sampled continuation's meeting the emitter (power heuristic; past an S after that G, the continuation alone), both on the emission layer |
 //! | L D | shadow rays (through the medium's transmittance) |
 //! | L (S\|G)+ D | the caustic map (caustic pass: no medium events): L S+ D, the glossy caustics L G+ D, and chains such as L G S+ D |
 //! | L … M S* D | global photons flagged `MEDIUM_LAST`, read directly at x |

@@ -88,7 +88,7 @@ pub fn analyze_scene_effects(
         let glossy = geom
             .surfaces
             .iter()
-            .filter(|s| s.material.is_glossy() && s.material.glossy_specular(alpha))
+            .filter(|s| s.material.glossy_specular(alpha))
             .count();
         let lobes = if glossy > 0 {
             format!(

@@ -83,7 +83,7 @@ pub fn trace_photon_bounces<M: PhotonPass, R: InteractionRule>(
     };
     let ctx = PathContext::new::<M>(&geom, emission, medium.as_deref(), effects.as_deref(), &pass);
     let bar = progress.bar(rays.len() as u64, &format!("{} photons", M::NAME));
-    // Per chunk: segments traced, invalid photons, the first invalid one.
+    // Per chunk: segments traced, invalid photons, the first invalid one, glossy bounces.
     type Chunk = (u64, u64, Option<(usize, PhotonFault)>, u64);
     let n_chunks = rays.len().div_ceil(CHUNK);
     let budget = tracing.max_volume_photons as usize;

@@ -1,6 +1,6 @@
 //! Render stage, set `TraceCameraPaths`: each camera sample of the tile is traced through
-//! mirrors and glass, and rough glass and glossy-specular lobes (with their shadow rays),
-//! ([`crate::render::camera_path`]) to its visible points.
+//! mirrors and glass, rough glass and glossy-specular lobes (with their shadow rays) to its
+//! visible points ([`crate::render::camera_path`]).
 //!
 //! Reads: [`CameraTile`], [`Camera`] (the first), [`SceneGeometry`], `LightSet`, [`Medium`] (if
 //! simulated), [`CameraParams`], [`SpectralParams`], [`Seed`]. Writes: [`VisiblePoints`] (the tile's samples, visible

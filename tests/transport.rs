@@ -904,6 +904,35 @@ fn fog_focused_by_glass() {
     compare_seeds("L M S+ D", glass_in_fog, pm(200_000, 400_000, 128), 1024, 8, &[]);
 }
 
+/// [`rough_metal_sphere_on_the_floor`] in [`glass_in_fog`]'s medium: light the fog
+/// scatters onto the glossy-specular metal and the metal onto the floor (L M G D), read at
+/// the floor from global photons that keep their medium-last flag through the lobe.
+fn rough_metal_in_fog() -> World {
+    let mut world = rough_metal_sphere_on_the_floor();
+    world.insert_resource(Medium {
+        sigma_a: Spectrum::splat(0.05),
+        sigma_s: Spectrum::splat(0.3),
+        g: 0.0,
+    });
+    world
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (30 s in release): cargo test --release --features full-tests"
+)]
+fn fog_reflected_by_rough_metal() {
+    compare_seeds(
+        "L M G D",
+        rough_metal_in_fog,
+        pm(200_000, 400_000, 128),
+        1024,
+        8,
+        &[],
+    );
+}
+
 /// The base scene in a medium of σ_t = 1 /m and single-scattering albedo `a` (isotropic):
 /// at 0.3 single scattering is most of the glow, at 0.95 multiple scattering is.
 fn fog_of_albedo(a: f32) -> World {

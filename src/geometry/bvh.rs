@@ -15,9 +15,6 @@ use crate::materials::bsdf::Material;
 use crate::materials::texture::{Image, SurfaceTextures};
 use crate::util::math::offset_ray_origin;
 
-/// Sentinel for "no index" in the flat tables.
-pub const INVALID: u32 = u32::MAX;
-
 /// A textured triangle's vertex attributes (BVH order, kept only when some surface is
 /// textured): both texture coordinate sets and the colour at its three vertices, and the
 /// tangent frame of its normal map's coordinate set.

@@ -19,10 +19,14 @@ pub struct LobeParams {
     pub glossy_specular_alpha: f32,
 }
 
+/// The default of `--glossy-specular-roughness` ([`LobeParams`]), measured in
+/// `docs/accuracy.md` (glossy light paths).
+pub const GLOSSY_SPECULAR_ROUGHNESS: f32 = 0.4;
+
 impl Default for LobeParams {
     fn default() -> Self {
         Self {
-            glossy_specular_alpha: 0.16,
+            glossy_specular_alpha: GLOSSY_SPECULAR_ROUGHNESS * GLOSSY_SPECULAR_ROUGHNESS,
         }
     }
 }

@@ -460,14 +460,16 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
             after = "glossy vertex";
             o = geom.spawn(sp.origin(), sp.ng, s.wi);
             d = s.wi;
-            // A narrow lobe counts as specular in the path (L G D is a caustic).
+            // A narrow lobe counts as specular in the path (L G D is a caustic), and keeps
+            // `last_event_in_medium` as mirrors and glass do (L M G+ D is read at x, since
+            // gather rays go on through G).
             if narrow {
                 specular_bounces += 1;
                 log.glossy_bounces += 1;
             } else {
                 diffuse_bounces += 1;
+                last_event_in_medium = false;
             }
-            last_event_in_medium = false;
             continue;
         }
         match lobe {

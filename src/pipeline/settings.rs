@@ -157,7 +157,7 @@ impl Default for RenderSettings {
             spp: 32,
             tile_samples: 1 << 15,
             shadow_rays: 1,
-            glossy_specular_roughness: 0.4,
+            glossy_specular_roughness: crate::materials::bsdf::GLOSSY_SPECULAR_ROUGHNESS,
             max_depth: None,
             max_photon_segments: 10_000,
             max_volume_photons: 4_000_000,

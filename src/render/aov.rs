@@ -44,7 +44,8 @@ pub enum AovMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(usize)]
 pub enum PathClass {
-    /// E S* L: emission seen directly or through mirrors and glass.
+    /// E S* L: emission seen directly or through mirrors and glass (S also rough glass and
+    /// glossy-specular lobes: [`crate::materials::bsdf::Material::continues_camera_paths`]).
     Emission,
     /// E S* D L: direct light at the first diffuse point.
     Direct,

@@ -33,8 +33,8 @@ use serde::Serialize;
 /// Glass hits (along a camera path) at which both Fresnel branches are traced.
 pub const SPLIT_DEPTH: u32 = 2;
 
-/// BSDF samples a camera path takes at its first rough-glass vertex, each a branch of
-/// weight 1/n: light seen through frosted glass (refracted, reflected inside) is its
+/// BSDF samples a camera path takes at a rough-glass vertex met before any glass (its
+/// first glass vertex), each a branch of weight 1/n: light seen through frosted glass (refracted, reflected inside) is its
 /// image's largest noise. 4, measured on cornell-glossy at `--time-budget 60` (relMSE
 /// against the oracle, two seeds): 5.5e-4 and 6.6e-4 unsplit, 3.7e-4 and 4.0e-4 at 2, 3.2e-4
 /// and 3.3e-4 at 4 (55-57 passes instead of 72).
@@ -151,6 +151,14 @@ impl CameraPaths<'_> {
         }
     }
 
+    /// The weight of emission a continuation sampled with density `pdf_b` (1/sr, times
+    /// its branches) meets, against its glossy vertex's shadow rays, which sample that
+    /// point with density `pdf_light` each (the power heuristic).
+    #[inline]
+    fn against_shadow_rays(&self, pdf_b: f32, pdf_light: f32) -> f32 {
+        power_heuristic(pdf_b, self.shadow_rays.max(1) as f32 * pdf_light)
+    }
+
     /// The uniform number that picks the wavelength of the sample with key `key`.
     #[inline]
     fn u_lambda(&self, key: u64) -> f32 {
@@ -231,9 +239,9 @@ impl CameraPaths<'_> {
             // glossy vertex, weighted against its shadow rays).
             let env = self.lights.and_then(|l| l.environment()).map(|(_, e)| e);
             if let Some(env) = env.filter(|e| e.visible || v.depth > 0) {
-                let mis = v.mis.map_or(1.0, |(_, pdf_b)| {
-                    power_heuristic(pdf_b, self.shadow_rays.max(1) as f32 * env.pdf(v.d))
-                });
+                let mis = v
+                    .mis
+                    .map_or(1.0, |(_, pdf_b)| self.against_shadow_rays(pdf_b, env.pdf(v.d)));
                 out.emitted[sample as usize] += v.w.weigh(v.weight * beta, env.radiance(v.d) * mis);
             }
             return;
@@ -256,7 +264,7 @@ impl CameraPaths<'_> {
                 let (_, pdf) =
                     self.lights?
                         .area_pdf(self.geom, (hit.prim, sp.uv), (p, sp.p), wo.dot(sp.ng))?;
-                Some(power_heuristic(pdf_b, self.shadow_rays.max(1) as f32 * pdf))
+                Some(self.against_shadow_rays(pdf_b, pdf))
             });
             out.emitted[sample as usize] += v.w.weigh(weight, le * mis.unwrap_or(1.0));
         }
@@ -295,8 +303,8 @@ impl CameraPaths<'_> {
             // narrow lobe are too sparse to read (sparkles). Its direct light: shadow rays
             // here, weighted against the continuation's meeting the emitters (MIS).
             let mode = TransportMode::Radiance;
-            // The path's first rough-glass vertex splits it into `GLOSSY_SPLIT` branches,
-            // each of weight 1/n (the shadow rays are weighted against all n samples).
+            // A rough-glass vertex before any glass splits the path into `GLOSSY_SPLIT`
+            // branches, each of weight 1/n (the shadow rays are weighted against all n).
             let n = if m.transmits_glossy() && v.glass_hits == 0 {
                 GLOSSY_SPLIT
             } else {

@@ -1,5 +1,6 @@
 //! Direct light at a surface point: shadow rays to every emitter, the one term of the
-//! render computed without photons (path class L D).
+//! render computed without photons (path class L D, and L G at a camera path's glossy
+//! vertex, weighted against the path's continuation).
 
 use glam::Vec3;
 
@@ -40,12 +41,13 @@ pub fn direct_irradiance(
     )
 }
 
-/// A glossy point's BSDF sampling, the environment's companion strategy there
-/// ([`crate::lights::environment::EnvironmentMap::sample_mixed`]).
+/// A glossy point's BSDF sampling, the strategy shadow rays share its light with
+/// ([`Companion`]).
 pub struct BsdfSampling<'a> {
     /// A direction from a lobe uniform and two more (`None`: no sample).
     pub sample: &'a dyn Fn(f32, glam::Vec2) -> Option<Vec3>,
-    /// Its solid-angle density, 1/sr.
+    /// Its solid-angle density, 1/sr, times the samples taken ([`Companion::Continued`]:
+    /// the branches a camera path splits into there).
     pub pdf: &'a dyn Fn(Vec3) -> f32,
 }
 
@@ -59,12 +61,13 @@ pub enum Companion<'a> {
     /// Shadow rays alone; the environment's drawn from a one-sample mixture with the
     /// BSDF's sampling ([`crate::lights::environment::EnvironmentMap::sample_mixed`]).
     Mixture(&'a BsdfSampling<'a>),
-    /// The camera path goes on from the point by one sample of this BSDF sampling, which
-    /// adds the emission it meets weighted against the shadow rays: each shadow ray to an
-    /// area light or the environment is weighted by the power heuristic against it
-    /// ([`crate::util::sampling::power_heuristic`], with the light's `shadow_rays` samples
-    /// against its one). With the volumes past a transmitting surface (rough glass), shadow
-    /// rays sample the far side too, from there.
+    /// The camera path goes on from the point by samples of this BSDF sampling, which add
+    /// the emission they meet weighted against the shadow rays: each shadow ray to an area
+    /// light or the environment is weighted by the power heuristic against them
+    /// ([`crate::util::sampling::power_heuristic`], the light's `shadow_rays` samples
+    /// against the density [`BsdfSampling::pdf`] gives, which counts the samples). With
+    /// the volumes past a transmitting surface (rough glass), shadow rays sample the far
+    /// side too, from there.
     Continued(&'a BsdfSampling<'a>, Option<&'a MediumStack>),
 }
 
@@ -72,8 +75,7 @@ pub enum Companion<'a> {
 /// light, by the shadow rays of [`direct_irradiance`], each weighted by the BRDF `f(ωi)`
 /// (1/sr) towards the viewer: Σ f L cos / pdf, shared with the point's BSDF sampling as
 /// `companion` says ([`Companion`]). Light from behind the surface is sampled only where
-/// the companion says so (elsewhere a rough dielectric's transmission of direct light
-/// from the far side is left to the photon maps).
+/// the companion passes the volumes there (rough glass on a camera path).
 #[allow(clippy::too_many_arguments)]
 pub fn direct_reflected(
     geom: &SceneGeometry,

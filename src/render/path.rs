@@ -12,7 +12,7 @@
 //!   max d / (max d + max s), its mirror part otherwise, each weighted by the inverse.
 //! * **Glossy surfaces** (rough metal and dielectric layers, rough glass) by their BSDF's
 //!   sampling ([`Material::sample_glossy`]), with next-event estimation on the viewer's
-//!   side weighted by f_r |cos| and MIS against the BSDF's pdf.
+//!   side (both sides of rough glass) weighted by f_r |cos| and MIS against the BSDF's pdf.
 //! * **The medium** (homogeneous, filling all space outside closed objects) by free flights
 //!   with the single-sample channel mixture (pbrt-v4's spectral MIS with one channel chosen
 //!   uniformly): a flight samples t with σ_t,c of a uniformly chosen channel c, and every
@@ -446,11 +446,11 @@ impl<'a> PathTracer<'a> {
 /// A path's place in the [`PathClass`] classification as it is traced from the camera.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Classify {
-    /// Only mirrors and glass so far (E S*).
+    /// Only mirrors and glass so far (E S*; S also rough glass and glossy-specular lobes).
     Camera,
     /// Past the first diffuse point x; `specular`: through mirrors or glass since.
     Visible {
-        /// A mirror or glass was met after x.
+        /// A mirror, glass or glossy-specular lobe was met after x.
         specular: bool,
     },
     /// The class is fixed by an event already met.
