@@ -12,10 +12,9 @@ use std::f32::consts::PI;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::lights::emitter::LightSet;
-use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::render::camera_path::CameraParams;
-use crate::render::direct::{BsdfSampling, Companion, direct_irradiance, direct_reflected};
+use crate::render::direct::{direct_irradiance, glossy_reflected};
 use crate::render::visible::{CameraTile, Direct, Radiance, VisiblePoints};
 use crate::scene::effects::{Effects, active_medium};
 use crate::util::rng::Domain;
@@ -46,28 +45,8 @@ pub fn direct_light(
                 // interfaces; any other boundary blocks them.
                 let medium = (&p.stack[i][0], medium);
                 if m.is_glossy() {
-                    let (wo, ns, eta) = (p.wo[i], p.ns[i], p.eta[i]);
-                    let f = |wi| m.f_glossy(wo, wi, ns, eta, TransportMode::Radiance);
-                    let ng = p.ng[i];
-                    let sample = |lobe: f32, u: glam::Vec2| {
-                        m.sample_glossy(None, wo, ns, ng, eta, lobe, u, TransportMode::Radiance)
-                            .map(|s| s.wi)
-                    };
-                    let pdf = |wi| m.pdf_glossy(wo, wi, ns, eta);
-                    let bsdf = BsdfSampling {
-                        sample: &sample,
-                        pdf: &pdf,
-                    };
-                    return direct_reflected(
-                        &geom,
-                        &lights,
-                        medium,
-                        rays,
-                        at,
-                        &mut points,
-                        f,
-                        Companion::Mixture(&bsdf),
-                    );
+                    let seen = (m, p.wo[i], p.eta[i]);
+                    return glossy_reflected(&geom, &lights, medium, rays, at, seen, &mut points, None);
                 }
                 let e = direct_irradiance(&geom, &lights, medium, rays, at, &mut points);
                 m.diffuse_albedo() / PI * e

@@ -883,7 +883,11 @@ fn interreflection_via_a_mirror() {
 
 /// Fog (σ_s = 0.3, σ_a = 0.05 /m) around the glass sphere on the floor.
 fn glass_in_fog() -> World {
-    let mut world = glass_on_the_floor();
+    in_fog(glass_on_the_floor())
+}
+
+/// `world` in a thin isotropic fog (σ_a = 0.05, σ_s = 0.3 /m).
+fn in_fog(mut world: World) -> World {
     world.insert_resource(Medium {
         sigma_a: Spectrum::splat(0.05),
         sigma_s: Spectrum::splat(0.3),
@@ -908,13 +912,7 @@ fn fog_focused_by_glass() {
 /// scatters onto the glossy-specular metal and the metal onto the floor (L M G D), read at
 /// the floor from global photons that keep their medium-last flag through the lobe.
 fn rough_metal_in_fog() -> World {
-    let mut world = rough_metal_sphere_on_the_floor();
-    world.insert_resource(Medium {
-        sigma_a: Spectrum::splat(0.05),
-        sigma_s: Spectrum::splat(0.3),
-        g: 0.0,
-    });
-    world
+    in_fog(rough_metal_sphere_on_the_floor())
 }
 
 #[test]

@@ -20,7 +20,7 @@ use crate::materials::bsdf::Material;
 use crate::materials::optics::TransportMode;
 use crate::media::medium::Medium;
 use crate::media::nested::MediumStack;
-use crate::render::direct::{BsdfSampling, Companion, direct_reflected};
+use crate::render::direct::glossy_reflected;
 use crate::render::roulette::chain_roulette;
 use crate::render::visible::VisiblePoints;
 use crate::scene::components::Camera;
@@ -317,29 +317,19 @@ impl CameraPaths<'_> {
                 self.geom.shading_origin(&sp, ng)
             };
             if let Some(lights) = self.lights {
-                let f = |wi| m.f_glossy(wo, wi, ns, eta, mode);
-                let draw = |lobe: f32, u: glam::Vec2| {
-                    m.sample_glossy(None, wo, ns, ng, eta, lobe, u, mode)
-                        .map(|s| s.wi)
-                };
-                let pdf = |wi| n as f32 * m.pdf_glossy(wo, wi, ns, eta);
-                let bsdf = BsdfSampling {
-                    sample: &draw,
-                    pdf: &pdf,
-                };
                 let mut points = self.sequence.points(Domain::DirectLight, next_key(), spp);
                 let medium = (&v.stack, self.medium);
-                let at = (origin, ng, ns);
-                let rays = self.shadow_rays;
-                let l = direct_reflected(
+                let (at, seen) = ((origin, ng, ns), (m, wo, eta));
+                let continued = Some((n, m.transmits_glossy().then_some(&beyond)));
+                let l = glossy_reflected(
                     self.geom,
                     lights,
                     medium,
-                    rays,
+                    self.shadow_rays,
                     at,
+                    seen,
                     &mut points,
-                    f,
-                    Companion::Continued(&bsdf, m.transmits_glossy().then_some(&beyond)),
+                    continued,
                 );
                 out.emitted[sample as usize] += w.weigh(weight, l);
             }

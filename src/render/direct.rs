@@ -133,3 +133,46 @@ pub fn direct_reflected(
     }
     e
 }
+
+/// [`direct_reflected`] at a point of glossy material `m` seen from `wo` (relative index
+/// `eta`), f its BSDF and its BSDF sampling the companion: `continued` `None` at a
+/// visible point ([`Companion::Mixture`]), or the `n` samples a camera path goes on from
+/// the point by and the volumes past rough glass ([`Companion::Continued`]).
+#[allow(clippy::too_many_arguments)]
+pub fn glossy_reflected(
+    geom: &SceneGeometry,
+    lights: &LightSet,
+    medium: (&MediumStack, Option<&Medium>),
+    shadow_rays: u32,
+    (o, ng, ns): (Origin, Vec3, Vec3),
+    (m, wo, eta): (crate::materials::bsdf::Material, Vec3, f32),
+    points: &mut impl PointSource,
+    continued: Option<(u32, Option<&MediumStack>)>,
+) -> Spectrum {
+    let mode = crate::materials::optics::TransportMode::Radiance;
+    let f = |wi| m.f_glossy(wo, wi, ns, eta, mode);
+    let sample = |lobe: f32, u: glam::Vec2| {
+        m.sample_glossy(None, wo, ns, ng, eta, lobe, u, mode)
+            .map(|s| s.wi)
+    };
+    let n = continued.map_or(1, |c| c.0) as f32;
+    let pdf = |wi| n * m.pdf_glossy(wo, wi, ns, eta);
+    let bsdf = BsdfSampling {
+        sample: &sample,
+        pdf: &pdf,
+    };
+    let companion = match continued {
+        Some((_, beyond)) => Companion::Continued(&bsdf, beyond),
+        None => Companion::Mixture(&bsdf),
+    };
+    direct_reflected(
+        geom,
+        lights,
+        medium,
+        shadow_rays,
+        (o, ng, ns),
+        points,
+        f,
+        companion,
+    )
+}
