@@ -219,3 +219,45 @@ fn the_share_of_a_ball_within_a_plane_matches_monte_carlo() {
         );
     }
 }
+
+#[test]
+fn the_volume_estimate_counts_the_segments_side_of_a_surface_in_the_medium() {
+    // Volume photons of uniform density on both sides of the plane y = 0 (a floor or a
+    // lamp inside one medium: the medium goes on behind it), and camera segments ending
+    // on it from above. At points within the search radius of the plane the estimate
+    // counts the half-ball above it over the half-ball's volume: the density, as away
+    // from it. Counting the photons behind the plane over the cut volume read up to twice
+    // the density there (the lamp's back in `medium_scattering_at_albedo_0_95` glowed 4%
+    // too bright).
+    use photonmap::photon::store::Volume;
+    use photonmap::photon::volume_estimate::{SegmentSide, in_scattered_radiance};
+    let mut rng = photonmap::util::rng::Rng::new(5, photonmap::util::rng::Domain::Pixel, 0);
+    let n = 400_000;
+    let mut stored = StoredPhotons::<Volume>::default();
+    for _ in 0..n {
+        let p = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 2.0 - 1.0;
+        stored.push(p, Spectrum::splat(1.0), Vec3::Y, Vec3::ZERO, 0);
+    }
+    let map = PhotonMap::build_owned(stored);
+    let density = n as f64 / 8.0;
+    let mut scratch = KnnScratch::default();
+    // k = 50 reaches r ≈ 0.08 m: points 0 .. 0.05 m above the plane.
+    let (k, queries) = (50, 4000);
+    let mut sum = 0.0f64;
+    for _ in 0..queries {
+        let x = Vec3::new(rng.uniform() - 0.5, 0.05 * rng.uniform(), rng.uniform() - 0.5);
+        // The segment from 1 m above down to the plane, through x.
+        let d = Vec3::new(0.0, -1.0, 0.0);
+        let o = x - d * (1.0 - x.y);
+        let side = SegmentSide::of_segment(o, d, 1.0, [Vec3::ZERO, Vec3::Y]);
+        let l = in_scattered_radiance(&map, (x, d, 0.0), (k, 1.0), &side, &mut scratch);
+        sum += l.x as f64 * 4.0 * std::f64::consts::PI;
+    }
+    let ratio = sum / queries as f64 / density;
+    // Each query's relative noise is 1/√(k − 1), the queries overlapping at most ~3-fold
+    // in the 1 x 0.05 x 1 m slab: 3σ ≲ 3 √3 / √(49 · 4000) = 1.2%.
+    assert!(
+        (ratio - 1.0).abs() < 0.012,
+        "estimate / density {ratio:.4} next to the plane"
+    );
+}

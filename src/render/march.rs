@@ -15,7 +15,7 @@ use crate::media::nested::MediumStack;
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::search::Search;
 use crate::photon::store::Volume;
-use crate::photon::volume_estimate::{ball_share_within, in_scattered_radiance};
+use crate::photon::volume_estimate::{SegmentSide, in_scattered_radiance};
 use crate::util::rng::Rng;
 use crate::util::spectral::Wavelength;
 
@@ -67,6 +67,8 @@ impl March<'_> {
         let dt = t_max / steps as f32;
         let mut l = Spectrum::ZERO;
         let single = self.single_scattering;
+        // The volume estimate counts the segment's side of the faces it starts and ends on.
+        let side = SegmentSide::of_segment(o, d, length, planes);
         for i in 0..steps {
             let t = (i as f32 + rng.uniform()) * dt;
             let x = o + d * t;
@@ -96,22 +98,8 @@ impl March<'_> {
             }
             // ---- Multiple scattering (and volume caustics): the volume map ----
             if let Some(map) = self.volume {
-                // The volume estimate's ball counts only the medium's side of the planes
-                // the segment starts and ends on (their parts past each other's are not
-                // subtracted twice: at most three quarters of the ball is taken away).
-                let (h0, h1) = (t * d.dot(planes[0]).abs(), (length - t) * d.dot(planes[1]).abs());
-                let inside = |r: f32| {
-                    let cut = |h: f32, n: Vec3| {
-                        if n == Vec3::ZERO {
-                            0.0
-                        } else {
-                            1.0 - ball_share_within(h, r)
-                        }
-                    };
-                    (1.0 - cut(h0, planes[0]) - cut(h1, planes[1])).max(0.25)
-                };
                 let search = (self.search.k, self.search.max_r2);
-                source += in_scattered_radiance(map, x, d, m.g, search, inside, scratch);
+                source += in_scattered_radiance(map, (x, d, m.g), search, &side, scratch);
             }
             l += m.transmittance(t) * source * dt;
         }

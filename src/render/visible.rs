@@ -143,8 +143,9 @@ pub struct MediumSegments {
     /// The volumes it lies in (empty: the scene's medium), where its shadow rays start.
     pub stack: Vec<MediumStack>,
     /// Geometric normals of the medium boundaries it starts and ends on (zero where it
-    /// starts at the camera, leaves the scene, or meets a false hit): the planes past which
-    /// the volume map holds no photons of its medium.
+    /// starts at the camera, leaves the scene, or meets a false hit): the volume estimate
+    /// counts photons on the segment's side of them only (past a boundary they are another
+    /// medium's, past a floor or a lamp in the same medium they are not seen from here).
     pub planes: Vec<[Vec3; 2]>,
     /// What its path carries (see [`VisiblePoints::wavelength`]).
     pub wavelength: Vec<Wavelength>,
