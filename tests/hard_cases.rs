@@ -335,21 +335,59 @@ fn cornell_with_glass(ior: Option<f32>) -> World {
 // rejected direction with R4 point j + a·n, a fixed shift of the sequence, so attempts were
 // under-counted and each caustic photon carried too much power (+77% at 200 000 photons,
 // +11% at 800 000, varying with the count). With independent retries it passes.
+//
+// At ior 1.5 in the open box the photons carried 3.0% less than the sphere intercepts
+// (4σ): counted, 2.7% of the intercepted power was light the sphere reflects out of the
+// box's open front (1826 escaping photons after a specular bounce, 0.98 mW of the 1.08 mW
+// missing); the shading normals' adjoint factor changed the total by 0.1%. The box is
+// closed here, so every caustic photon ends on a diffuse surface.
 #[test]
 fn caustic_photons_carry_the_power_a_glass_sphere_intercepts() {
-    // A sphere of index 1.0001: a real interface (a null one needs equal indices) whose
-    // Fresnel reflectance is 2.5e-9 and whose refraction bends nothing measurable, so the
-    // caustic photons carry exactly the power the sphere intercepts.
-    let s = glass_settings();
-    let mut glass = cornell_with_glass(Some(1.0001));
-    common::render(&mut glass, s);
-    // The intercepted power by Monte Carlo from the light's definition (the 80 x 80 mm
-    // quad under the ceiling, Lambertian emission downwards, Φ = π Le A): the fraction of
-    // its rays whose first hit is the glass. Each side's noise is binomial in its hit
-    // count; 3 sigma of the two in quadrature.
+    // A sphere of index 1.0001 (a real interface whose Fresnel reflectance is 2.5e-9 and
+    // whose refraction bends nothing measurable) and one of 1.5 (Fresnel reflection, total
+    // internal reflection at the smooth-shaded level-3 mesh's facets) in the closed box:
+    // lossless glass passes on all the power it intercepts.
+    for ior in [1.0001, 1.5] {
+        let mut glass = cornell_with_glass(Some(ior));
+        close_the_box(&mut glass);
+        common::render(&mut glass, glass_settings());
+        let (got, want, rel_sigma) = caustic_and_intercepted_power(&glass);
+        eprintln!(
+            "ior {ior}: caustic power {got:.5} W vs intercepted {want:.5} W ({:+.2}%, sigma {:.2}%)",
+            100.0 * (got / want - 1.0),
+            rel_sigma * 100.0
+        );
+        assert!(
+            (got / want - 1.0).abs() < 3.0 * rel_sigma,
+            "ior {ior}: caustic photons carry {got} W, the sphere intercepts {want} W"
+        );
+    }
+}
+
+/// The Cornell box's open front (z = 0) closed by a white wall.
+fn close_the_box(world: &mut World) {
+    world.spawn(surface(
+        photonmap::scenes::quad([
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.556, 0.0, 0.0),
+            Vec3::new(0.556, 0.5488, 0.0),
+            Vec3::new(0.0, 0.5488, 0.0),
+        ]),
+        Material::Diffuse {
+            albedo: Spectrum::splat(0.8),
+        },
+    ));
+}
+
+/// The caustic photons' power in the render just made in `world`, the power its glass
+/// intercepts (by Monte Carlo from the light's definition: the 80 x 80 mm quad under the
+/// ceiling, Lambertian emission downwards, Φ = π Le A, times the fraction of its rays whose
+/// first hit is the glass), and the relative standard deviation of their ratio (each
+/// side's noise binomial in its hit count, in quadrature).
+fn caustic_and_intercepted_power(world: &World) -> (f64, f64, f64) {
     let le = Spectrum::new(39.216, 29.832, 14.404);
     let phi = std::f64::consts::PI * le.x as f64 * 0.08 * 0.08;
-    let geom = glass.resource::<SceneGeometry>();
+    let geom = world.resource::<SceneGeometry>();
     let mut rng = Rng::new(11, Domain::Pixel, 0);
     let (n, mut hits) = (400_000u32, 0u32);
     for _ in 0..n {
@@ -370,9 +408,9 @@ fn caustic_photons_carry_the_power_a_glass_sphere_intercepts() {
         }
     }
     let p = hits as f64 / n as f64;
-    let caustic = glass.resource::<StoredPhotons<photonmap::photon::store::Caustic>>();
+    let caustic = world.resource::<StoredPhotons<photonmap::photon::store::Caustic>>();
     let got: f64 = caustic.power.iter().map(|c| c.x as f64).sum();
-    let emitted = glass
+    let emitted = world
         .resource::<RenderStats>()
         .emitted
         .iter()
@@ -381,16 +419,7 @@ fn caustic_photons_carry_the_power_a_glass_sphere_intercepts() {
         .1 as f64;
     let stored = caustic.len() as f64;
     let rel_sigma = ((1.0 - p) / (p * n as f64) + (1.0 - stored / emitted) / stored).sqrt();
-    eprintln!(
-        "caustic power {got:.5} W vs intercepted {:.5} W (sigma {:.2}%)",
-        phi * p,
-        rel_sigma * 100.0
-    );
-    assert!(
-        (got / (phi * p) - 1.0).abs() < 3.0 * rel_sigma,
-        "caustic photons carry {got} W, the sphere intercepts {} W",
-        phi * p
-    );
+    (got, phi * p, rel_sigma)
 }
 
 #[test]
