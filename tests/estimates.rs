@@ -234,9 +234,11 @@ fn the_volume_estimate_counts_the_segments_side_of_a_surface_in_the_medium() {
     let mut rng = photonmap::util::rng::Rng::new(5, photonmap::util::rng::Domain::Pixel, 0);
     let n = 400_000;
     let mut stored = StoredPhotons::<Volume>::default();
-    for _ in 0..n {
+    for i in 0..n {
         let p = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 2.0 - 1.0;
-        stored.push(p, Spectrum::splat(1.0), Vec3::Y, Vec3::ZERO, 0);
+        // Odd photons in the other half of the paths (`flags::volume::HALF`).
+        let half = (i % 2) as u8 * photonmap::photon::store::flags::volume::HALF;
+        stored.push(p, Spectrum::splat(1.0), Vec3::Y, Vec3::ZERO, half);
     }
     let map = PhotonMap::build_owned(stored);
     let density = n as f64 / 8.0;
@@ -250,7 +252,7 @@ fn the_volume_estimate_counts_the_segments_side_of_a_surface_in_the_medium() {
         let d = Vec3::new(0.0, -1.0, 0.0);
         let o = x - d * (1.0 - x.y);
         let side = SegmentSide::of_segment(o, d, 1.0, [Vec3::ZERO, Vec3::Y]);
-        let l = in_scattered_radiance(&map, (x, d, 0.0), (k, 1.0), &side, &mut scratch);
+        let l = in_scattered_radiance(&map, (x, d, 0.0), (k, 1.0), (&side, false), &mut scratch);
         sum += l.x as f64 * 4.0 * std::f64::consts::PI;
     }
     let ratio = sum / queries as f64 / density;

@@ -434,3 +434,120 @@ fn the_dipole_leaves_out_volumes_it_cannot_model() {
     })));
     assert!(!dipole_of(&set_block(|_, i| i.emission = Spectrum::splat(0.1))));
 }
+
+/// A slab 20 mean free paths deep (σ_s 99, σ_a 1 /m: 0.2 m; α 0.99, diffusion length
+/// 5.8 cm) and 2 m wide, index-matched (ior 1), lit by a sun straight down (3 W/m²) or by
+/// a diffuse ceiling (L_e = 1, 2.4 m square, 0.3 m over it), seen from above at an angle
+/// over a 0.5 m patch: photons trace its inside (the dipole is for volumes behind a
+/// refracting face).
+fn deep_slab(sun: bool) -> World {
+    let mut world = World::new();
+    world.spawn((
+        SurfaceBundle::new(
+            "slab",
+            cuboid(Vec3::new(-1.0, -0.2, -1.0), Vec3::new(1.0, 0.0, 1.0), false),
+            Material::Glass {
+                ior: 1.0,
+                absorption: Spectrum::splat(1.0),
+            },
+        ),
+        Interior {
+            scattering: Spectrum::splat(99.0),
+            ..Default::default()
+        },
+    ));
+    if sun {
+        world.spawn(Light::Directional {
+            direction: Vec3::NEG_Y,
+            irradiance: Spectrum::splat(SUN),
+        });
+    } else {
+        world.spawn((
+            SurfaceBundle::new(
+                "ceiling",
+                common::square(1.2, 0.3, false),
+                Material::Diffuse {
+                    albedo: Spectrum::ZERO,
+                },
+            ),
+            photonmap::scene::components::Emissive {
+                radiance: Spectrum::ONE,
+                two_sided: false,
+            },
+        ));
+    }
+    world.spawn(Camera::look_at(
+        Vec3::new(0.0, 0.25, -0.094),
+        Vec3::ZERO,
+        1.2,
+        8,
+        8,
+    ));
+    world
+}
+
+/// Photon tracing of [`deep_slab`] at 400 000 photons and default settings (16 seeds)
+/// against the unbounded oracle (16 seeds of 4096 samples): within 2% plus 3σ of their
+/// noise, which must itself be under 2% of the mean. The k-nearest volume estimate read
+/// +7% (sun) and +7% (ceiling) here: one path's collisions, a mean free path apart, were
+/// the k nearest (now the radius comes from the other half of the paths), and the cut
+/// ball under the surface read the steep fluence at its centroid (now linear weights).
+fn deep_slab_agrees(sun: bool) {
+    let means = |seeds: u64, render: &dyn Fn(u64) -> f64| {
+        let v: Vec<f64> = (1..=seeds).map(render).collect();
+        let m = v.iter().sum::<f64>() / seeds as f64;
+        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (seeds as f64 - 1.0);
+        (m, (var / seeds as f64).sqrt())
+    };
+    let (pm, pm_se) = means(16, &|seed| {
+        let settings = RenderSettings {
+            global_photons: 400_000,
+            seed,
+            ..RenderSettings::default()
+        };
+        common::luminance(mean(&common::render(&mut deep_slab(sun), settings).pixels))
+    });
+    let (pt, pt_se) = means(16, &|seed| {
+        common::luminance(mean(
+            &common::path_trace(&mut deep_slab(sun), 4096, 100 + seed).0.pixels,
+        ))
+    });
+    let sigma = (pm_se * pm_se + pt_se * pt_se).sqrt();
+    let what = if sun {
+        "under a sun"
+    } else {
+        "under a diffuse ceiling"
+    };
+    eprintln!(
+        "deep slab {what}: photon tracing {pm:.4} ± {pm_se:.4}, oracle {pt:.4} ± {pt_se:.4}: {:+.2}% ({:.1}σ)",
+        100.0 * (pm / pt - 1.0),
+        (pm - pt).abs() / sigma
+    );
+    assert!(
+        3.0 * sigma < 0.02 * pt,
+        "3σ = {:.2}% of the mean: add samples",
+        300.0 * sigma / pt
+    );
+    assert!(
+        (pm - pt).abs() < 0.02 * pt + 3.0 * sigma,
+        "deep slab {what}: photon tracing {pm} against the oracle {pt}"
+    );
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (25 s in release): cargo test --release --features full-tests"
+)]
+fn a_deep_slab_under_a_sun_agrees_with_the_oracle() {
+    deep_slab_agrees(true);
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (20 s in release): cargo test --release --features full-tests"
+)]
+fn a_deep_slab_under_a_diffuse_ceiling_agrees_with_the_oracle() {
+    deep_slab_agrees(false);
+}

@@ -115,12 +115,26 @@ fn compare_seeds(
     seeds: u64,
     unpredicted: &[PathClass],
 ) {
-    let pm_l = seeded_means(seeds, |seed| {
+    compare_within(name, build, pm, (spp, seeds, seeds), unpredicted, 0.01);
+}
+
+/// [`compare_seeds`] with `pm_seeds` photon-mapping renders against `oracle_seeds` oracle
+/// renders of `spp` samples, and the tolerance at most `max_tolerance` of the image's
+/// mean (0.01 in [`compare_seeds`]).
+fn compare_within(
+    name: &str,
+    build: impl Fn() -> World,
+    pm: RenderSettings,
+    (spp, pm_seeds, oracle_seeds): (u32, u64, u64),
+    unpredicted: &[PathClass],
+    max_tolerance: f64,
+) {
+    let pm_l = seeded_means(pm_seeds, |seed| {
         let mut world = build();
         let film = common::render(&mut world, RenderSettings { seed, ..pm.clone() });
         luminances(&world, &film, unpredicted)
     });
-    let pt_l = seeded_means(seeds, |seed| {
+    let pt_l = seeded_means(oracle_seeds, |seed| {
         let mut world = build();
         let film = common::path_trace(&mut world, spp, 100 + seed).0;
         luminances(&world, &film, unpredicted)
@@ -162,9 +176,10 @@ fn compare_seeds(
         if k > 0 && unpredicted.contains(&PathClass::ALL[k - 1]) {
             continue;
         }
-        if tol > 0.01 * total {
+        if tol > max_tolerance * total {
             failures.push(format!(
-                "{what}: the tolerance {tol:.3e} is over 1% of the image's mean {total:.3e}: add samples"
+                "{what}: the tolerance {tol:.3e} is over {}% of the image's mean {total:.3e}: add samples",
+                100.0 * max_tolerance
             ));
         }
         if diff.abs() > tol {
@@ -943,49 +958,60 @@ fn fog_of_albedo(a: f32) -> World {
     world
 }
 
+/// [`fog_of_albedo`]`(a)` against the oracle with the tolerance at most 0.5% of the
+/// image's mean: `pm_seeds` photon-mapping renders of `photons` global photons (their noise
+/// is the photon paths': 0.6% of the image a render at 1 M and albedo 0.95) against
+/// `oracle_seeds` of 1024 samples.
+fn medium_of_albedo(a: f32, photons: u32, (pm_seeds, oracle_seeds): (u64, u64)) {
+    compare_within(
+        &format!("medium, albedo {a}"),
+        || fog_of_albedo(a),
+        pm(photons, 0, 128),
+        (1024, pm_seeds, oracle_seeds),
+        &[],
+        0.005,
+    );
+}
+
 #[test]
 #[cfg_attr(
     not(feature = "full-tests"),
-    ignore = "second tier (24 s; +0.17% at 1.1σ, 3σ = 0.48% of the mean in release): cargo test --release --features full-tests"
+    ignore = "second tier (25 s in release): cargo test --release --features full-tests"
 )]
 fn medium_scattering_at_albedo_0_3() {
-    compare_seeds(
-        "medium, albedo 0.3",
-        || fog_of_albedo(0.3),
-        pm(2_000_000, 0, 128),
-        1024,
-        8,
-        &[],
-    );
+    medium_of_albedo(0.3, 2_000_000, (8, 8));
 }
 
 #[test]
 #[cfg_attr(
     not(feature = "full-tests"),
-    ignore = "second tier (30 s; at the edge, +0.36% of the mean at 3.0σ (3σ = 0.36%) in release): cargo test --release --features full-tests"
+    ignore = "second tier (30 s in release): cargo test --release --features full-tests"
 )]
 fn medium_scattering_at_albedo_0_7() {
-    compare_seeds(
-        "medium, albedo 0.7",
-        || fog_of_albedo(0.7),
-        pm(2_000_000, 0, 128),
-        1024,
-        8,
-        &[],
-    );
+    medium_of_albedo(0.7, 2_000_000, (8, 8));
 }
 
 #[test]
-#[ignore = "fails (issue 36): photon mapping +0.86% over the unbounded oracle at 4.2σ (tolerance 0.62%), a multiple-scattering bias not yet explained (the volume map's full k/(k − 1) on its 0.112 of the 0.139 volume layer would predict +1.65%, twice what is seen); 45 s in release"]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (130 s in release): cargo test --release --features full-tests"
+)]
 fn medium_scattering_at_albedo_0_95() {
-    compare_seeds(
-        "medium, albedo 0.95",
-        || fog_of_albedo(0.95),
-        pm(1_000_000, 0, 128),
-        1024,
-        8,
-        &[],
-    );
+    // At the edge: +0.43% of the image at 2.9σ (tolerance 0.44%; 20 seeds against 12).
+    // Was +0.86% at "4.2σ" (8 seeds a side), ignored: +0.15% of it was the lamp's back and
+    // the floor's underside (photons behind them counted over the cut ball, fixed in
+    // `volume_estimate::SegmentSide`), about 0.3% the 8 seeds' luck (24 seeds of the same
+    // settings are 0.28% lower). What remains, 0.5% of the multiple scattering, is not the
+    // radius (k = 25, 50, 100 on the same photons within 0.12%), the segment cap (no path
+    // capped), the march (16 points a segment as 4), single scattering (against the
+    // oracle's L M E alone: −0.17%, 0.7σ), L D M (−0.6% of it, 1.2σ), the medium-last
+    // lookup (k_global 10 and 200 within 0.01%), thinning or the estimator (uniform
+    // photons: 1.0011 ± 0.0007 of the density; its mean over three boxes of the render's
+    // own photons within 0.1% of their density; the half-split radius and linear face
+    // weights moved it by −0.03%); the volume photons' power agrees with an independent
+    // tracer's to 0.4% per region and +0.25% ± 0.30% seen through the camera: not
+    // resolved at this precision (issue 36's note).
+    medium_of_albedo(0.95, 1_000_000, (20, 12));
 }
 
 /// The floor under 0.3 m of water (a closed slab, ior 1.33, overlapping the floor), lit

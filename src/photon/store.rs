@@ -114,6 +114,11 @@ pub mod flags {
 
     /// Flags of volume photons.
     pub mod volume {
+        /// The photon's path is odd-numbered: the volume estimate takes its radius from
+        /// one half of the paths and counts the other's photons
+        /// ([`crate::photon::volume_estimate::in_scattered_radiance`]).
+        pub const HALF: u8 = 1 << 1;
+
         /// The flags of a volume photon after `order` earlier scatterings in the medium
         /// (saturating at 15), held in the high four bits.
         #[inline]

@@ -168,7 +168,9 @@ impl<'a> PathContext<'a> {
             (Wavelength::Rgb, emitted.power)
         };
         let photon = (emitted.origin, emitted.dir, power);
-        let start = (emitted.start, emitted.from_volume_light);
+        // The half of the photons this path's volume photons belong to (odd paths).
+        let half = if i % 2 == 1 { flags::volume::HALF } else { 0 };
+        let start = (emitted.start, emitted.from_volume_light, half);
         trace_path::<M, R>(self, photon, (w, u_lambda), start, &mut rng, stores, segment, log)
     }
 }
@@ -247,7 +249,8 @@ pub struct PhotonFault {
 
 /// One photon path (origin, direction, power, carrying `w`, starting in the volumes of
 /// `stack`, the medium it travels in, and `from_volume_light`, from a light no shadow ray
-/// samples); returns the number of segments traced. An RGB
+/// samples; its volume photons flagged `half`, [`flags::volume::HALF`] or 0); returns the
+/// number of segments traced. An RGB
 /// photon takes the wavelength `sample_visible(u_lambda)` at its first dispersive
 /// interface.
 /// `segment` sees each segment's ray before it is traced. A power that turns NaN,
@@ -258,7 +261,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
     ctx: &PathContext,
     (mut o, mut d, mut phi): (Vec3, Vec3, Spectrum),
     (mut w, u_lambda): (Wavelength, f32),
-    (mut stack, from_volume_light): (MediumStack, bool),
+    (mut stack, from_volume_light, half): (MediumStack, bool, u8),
     rng: &mut Rng,
     (out, vol, deposits): Stores<'_, M>,
     segment: &mut impl FnMut(Vec3, Vec3),
@@ -310,7 +313,8 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                     if M::CAUSTIC_PATHS_ONLY {
                         // L S+ M: a volume caustic; anything else belongs to the global pass.
                         if volume_caustic {
-                            vol.push_carrying(x, phi_stored, -d, Vec3::ZERO, flags::surface::CAUSTIC, w);
+                            let flag = flags::surface::CAUSTIC | half;
+                            vol.push_carrying(x, phi_stored, -d, Vec3::ZERO, flag, w);
                         }
                         return depth as u64 + 1;
                     }
@@ -325,7 +329,7 @@ fn trace_path<M: PhotonPass, R: InteractionRule>(
                             phi_stored,
                             -d,
                             Vec3::ZERO,
-                            flags::volume::with_order(medium_scatters),
+                            flags::volume::with_order(medium_scatters) | half,
                             w,
                         );
                     }

@@ -1,7 +1,8 @@
 //! The volume map's estimate (Jensen & Christensen 1998): radiance scattered towards the
-//! camera at a point of a medium, from the k nearest volume photons in a ball, counting
-//! only the camera segment's side of the surfaces it starts and ends on, over the share of
-//! the ball on that side.
+//! camera at a point of a medium, from the volume photons in a ball whose radius one half
+//! of the photon paths sets and the other half's photons fill, counting only the camera
+//! segment's side of the surfaces it starts and ends on, over the share of the ball on
+//! that side.
 
 use std::f32::consts::PI;
 
@@ -9,38 +10,67 @@ use glam::Vec3;
 
 use crate::Spectrum;
 use crate::media::medium::henyey_greenstein;
-use crate::photon::estimate::boundary_photon;
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
-use crate::photon::store::Volume;
+use crate::photon::search::Search;
+use crate::photon::store::{Volume, flags};
 
 /// The volume map's estimate of the radiance scattered into direction `-d` at `x`, per
-/// unit σ_s-free length: Σ p(ω_p · d) Φ_p / (f(r) (4/3) π r³), W/(m³ sr), over the k
-/// nearest photons on `side`'s side of its planes, the boundary photon left out.
-/// Henyey-Greenstein phase with asymmetry `g`. f(r) is the share of the ball of radius r
-/// on that side ([`SegmentSide::share`]): near a face the photons and the volume they are
-/// counted over are the same half-ball's, whether the far side is another medium, a
-/// surface with the same medium behind it (a floor, a lamp) or nothing. (The stored powers
-/// already carry the scattering albedo: no σ_s factor here.)
+/// unit σ_s-free length: Σ p(ω_p · d) Φ_p / (f(r) (4/3) π r³), W/(m³ sr), over the photons
+/// on `side`'s side of its planes within r. Henyey-Greenstein phase with asymmetry `g`.
+///
+/// The radius comes from one half of the photon paths ([`flags::volume::HALF`], the half
+/// `radius_half` names): the k nearest of that half; the photons counted are the other
+/// half's within it, twice their power. One path's photons are a mean free path apart, so
+/// where the search radius spans several, the k nearest of all photons are often one
+/// path's cluster and read high (+7% in a slab 20 mean free paths deep at albedo 0.99, the
+/// more the smaller k); a radius the counted photons did not choose counts them without
+/// that bias, for any correlation within a path. A search of every photon within a fixed
+/// radius (`k` = [`crate::photon::search::Search::ALL`]) counts all of them.
+///
+/// f(r) is the share of the ball of radius r on the segment's side ([`SegmentSide::share`]):
+/// near a face the photons and the volume they are counted over are the same half-ball's,
+/// whether the far side is another medium, a surface with the same medium behind it (a
+/// floor, a lamp) or nothing. (The stored powers already carry the scattering albedo: no
+/// σ_s factor here.)
 #[inline]
 pub fn in_scattered_radiance(
     map: &PhotonMap<Volume>,
     (x, d, g): (Vec3, Vec3, f32),
     (k, max_r2): (usize, f32),
-    side: &SegmentSide,
+    (side, radius_half): (&SegmentSide, bool),
     scratch: &mut KnnScratch,
 ) -> Spectrum {
-    let r2 = map.knn(x, k, max_r2, scratch, |j| side.keeps(map.position(j)));
-    if scratch.is_empty() || r2 <= 0.0 {
+    let in_half = |j: u32| (map.photon_flags(j) & flags::volume::HALF != 0) == radius_half;
+    let split = k != Search::ALL;
+    let r2 = if !split {
+        max_r2
+    } else {
+        // The radius: the k/2 nearest of the radius half (each half holds half the
+        // photons, so the radius is that of the k nearest of all).
+        map.knn(x, k.div_ceil(2), max_r2, scratch, |j| {
+            in_half(j) && side.keeps(map.position(j))
+        })
+    };
+    if r2 <= 0.0 {
         return Spectrum::ZERO;
     }
-    let skip = boundary_photon(scratch, r2);
+    map.knn(x, Search::ALL, r2, scratch, |j| {
+        !(split && in_half(j)) && side.keeps(map.position(j))
+    });
+    if scratch.is_empty() {
+        return Spectrum::ZERO;
+    }
+    let kernel = side.kernel(x, r2.sqrt());
     let sum: Spectrum = scratch
         .found()
-        .filter(|(j, _)| Some(*j) != skip)
-        .map(|(j, _)| map.power(j) * henyey_greenstein(map.dir(j).dot(d), g))
+        .map(|(j, _)| {
+            let w = kernel.weight(map.position(j) - x);
+            map.power(j) * (w * henyey_greenstein(map.dir(j).dot(d), g))
+        })
         .sum();
-    let r = r2.sqrt();
-    sum / (side.share(x, r) * (4.0 / 3.0 * PI * r2 * r))
+    // Linear weights go negative deep in a cut ball: a sparse ball can sum below zero.
+    let scale = if split { 2.0 } else { 1.0 };
+    (sum * scale).max(Spectrum::ZERO)
 }
 
 /// The side of a camera segment's surfaces that the volume estimate counts: up to two
@@ -86,6 +116,79 @@ impl SegmentSide {
         };
         (1.0 - cut(&self.planes[0]) - cut(&self.planes[1])).max(0.25)
     }
+
+    /// The estimate's kernel in the ball of radius `r` about `x`: a photon at `p` counts
+    /// [`BallKernel::weight`], per m³. Away from the planes 1 / V; where one plane cuts the
+    /// ball, a + b s with s the photon's height over `x` along the plane's normal, so that
+    /// a density that changes linearly across the face is read without bias (a box over
+    /// the cut ball reads it at the cut ball's centroid, up to 3r/8 inside: +5% in a slab
+    /// 20 mean free paths deep at albedo 0.99, where the fluence climbs steeply under the
+    /// surface); where both planes cut it, 1 / (share · V).
+    #[inline]
+    pub fn kernel(&self, x: Vec3, r: f32) -> BallKernel {
+        let volume = 4.0 / 3.0 * PI * r * r * r;
+        let mut cuts = self
+            .planes
+            .iter()
+            .filter(|(_, n)| *n != Vec3::ZERO)
+            .map(|(q, n)| ((x - *q).dot(*n).max(0.0), *n))
+            .filter(|(h, _)| *h < r);
+        match (cuts.next(), cuts.next()) {
+            (None, _) => BallKernel {
+                n: Vec3::ZERO,
+                a: 1.0 / volume,
+                b: 0.0,
+            },
+            (Some((h, n)), None) => {
+                let [m0, m1, m2] = cut_ball_moments(h, r);
+                let a = 1.0 / (m0 - m1 * m1 / m2);
+                BallKernel {
+                    n,
+                    a,
+                    b: -a * m1 / m2,
+                }
+            }
+            (Some(_), Some(_)) => BallKernel {
+                n: Vec3::ZERO,
+                a: 1.0 / (self.share(x, r) * volume),
+                b: 0.0,
+            },
+        }
+    }
+}
+
+/// The volume estimate's weights in one ball: a + b ((p − x) · n) per m³ for a photon at
+/// `p` of a ball about `x` ([`SegmentSide::kernel`]).
+#[derive(Clone, Copy, Debug)]
+pub struct BallKernel {
+    n: Vec3,
+    a: f32,
+    b: f32,
+}
+
+impl BallKernel {
+    /// The weight (1/m³) of a photon at offset `v` = p − x from the ball's centre.
+    #[inline]
+    pub fn weight(&self, v: Vec3) -> f32 {
+        self.a + self.b * v.dot(self.n)
+    }
+}
+
+/// Moments ∫ sᵏ dV (k = 0, 1, 2) of a ball of radius `r` less its cap below s = −h
+/// (0 ≤ h < r), s the height over the centre: the ball's 4πr³/3, 0, 4πr⁵/15 less the cap's
+/// ∫ sᵏ π (r² − s²) ds over [−r, −h].
+fn cut_ball_moments(h: f32, r: f32) -> [f32; 3] {
+    let (h, r) = (h as f64, r as f64);
+    let pi = std::f64::consts::PI;
+    let p = |e: i32| r.powi(e) - h.powi(e);
+    let cap0 = pi * (r * r * p(1) - p(3) / 3.0);
+    let cap1 = -pi * (r * r * p(2) / 2.0 - p(4) / 4.0);
+    let cap2 = pi * (r * r * p(3) / 3.0 - p(5) / 5.0);
+    [
+        (4.0 / 3.0 * pi * r.powi(3) - cap0) as f32,
+        -cap1 as f32,
+        (4.0 / 15.0 * pi * r.powi(5) - cap2) as f32,
+    ]
 }
 
 /// Share of a ball of radius `r` on the near side of a plane `h` from its centre (h ≥ 0):

@@ -99,7 +99,8 @@ impl March<'_> {
             // ---- Multiple scattering (and volume caustics): the volume map ----
             if let Some(map) = self.volume {
                 let search = (self.search.k, self.search.max_r2);
-                source += in_scattered_radiance(map, (x, d, m.g), search, &side, scratch);
+                let radius_half = rng.uniform() < 0.5;
+                source += in_scattered_radiance(map, (x, d, m.g), search, (&side, radius_half), scratch);
             }
             l += m.transmittance(t) * source * dt;
         }
