@@ -225,41 +225,56 @@ fn the_volume_estimate_counts_the_segments_side_of_a_surface_in_the_medium() {
     // Volume photons of uniform density on both sides of the plane y = 0 (a floor or a
     // lamp inside one medium: the medium goes on behind it), and camera segments ending
     // on it from above. At points within the search radius of the plane the estimate
-    // counts the half-ball above it over the half-ball's volume: the density, as away
-    // from it. Counting the photons behind the plane over the cut volume read up to twice
-    // the density there (the lamp's back in `medium_scattering_at_albedo_0_95` glowed 4%
-    // too bright).
+    // counts the cut ball above it with the cut ball's kernel: the density, as away from
+    // it. Counting the photons behind the plane over the cut volume read 1.36x the density
+    // there (the lamp's back in `medium_scattering_at_albedo_0_95` glowed 4% too bright).
+    // Both ways of choosing the radius: the k nearest of all (a thin medium, σ_t 0) and
+    // the half-split (a dense one, σ_t 1000 /m, `CLUSTER_RADIUS`).
     use photonmap::photon::store::Volume;
     use photonmap::photon::volume_estimate::{SegmentSide, in_scattered_radiance};
-    let mut rng = photonmap::util::rng::Rng::new(5, photonmap::util::rng::Domain::Pixel, 0);
-    let n = 400_000;
-    let mut stored = StoredPhotons::<Volume>::default();
-    for i in 0..n {
-        let p = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 2.0 - 1.0;
-        // Odd photons in the other half of the paths (`flags::volume::HALF`).
-        let half = (i % 2) as u8 * photonmap::photon::store::flags::volume::HALF;
-        stored.push(p, Spectrum::splat(1.0), Vec3::Y, Vec3::ZERO, half);
-    }
-    let map = PhotonMap::build_owned(stored);
+    let (n, sets, queries, k) = (400_000, 24u64, 1000, 50);
     let density = n as f64 / 8.0;
-    let mut scratch = KnnScratch::default();
-    // k = 50 reaches r ≈ 0.08 m: points 0 .. 0.05 m above the plane.
-    let (k, queries) = (50, 4000);
-    let mut sum = 0.0f64;
-    for _ in 0..queries {
-        let x = Vec3::new(rng.uniform() - 0.5, 0.05 * rng.uniform(), rng.uniform() - 0.5);
-        // The segment from 1 m above down to the plane, through x.
-        let d = Vec3::new(0.0, -1.0, 0.0);
-        let o = x - d * (1.0 - x.y);
-        let side = SegmentSide::of_segment(o, d, 1.0, [Vec3::ZERO, Vec3::Y]);
-        let l = in_scattered_radiance(&map, (x, d, 0.0), (k, 1.0), (&side, false), &mut scratch);
-        sum += l.x as f64 * 4.0 * std::f64::consts::PI;
+    let mut ratios = [Vec::new(), Vec::new()];
+    for set in 0..sets {
+        let mut rng = photonmap::util::rng::Rng::new(5, photonmap::util::rng::Domain::Pixel, set);
+        let mut stored = StoredPhotons::<Volume>::default();
+        for i in 0..n {
+            let p = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 2.0 - 1.0;
+            // Odd photons in the other half of the paths (`flags::volume::HALF`).
+            let half = (i % 2) as u8 * photonmap::photon::store::flags::volume::HALF;
+            stored.push(p, Spectrum::splat(1.0), Vec3::Y, Vec3::ZERO, half);
+        }
+        let map = PhotonMap::build_owned(stored);
+        let mut scratch = KnnScratch::default();
+        for (ratio, sigma_t) in ratios.iter_mut().zip([0.0, 1000.0]) {
+            let mut sum = 0.0f64;
+            for _ in 0..queries {
+                // k = 50 reaches r ≈ 0.08 m: points 0 .. 0.05 m above the plane, on the
+                // segment from 1 m above down to it.
+                let x = Vec3::new(rng.uniform() - 0.5, 0.05 * rng.uniform(), rng.uniform() - 0.5);
+                let d = Vec3::new(0.0, -1.0, 0.0);
+                let side = SegmentSide::of_segment(x - d * (1.0 - x.y), d, 1.0, [Vec3::ZERO, Vec3::Y]);
+                let at = (x, d, 0.0, sigma_t);
+                let l = in_scattered_radiance(&map, at, (k, 1.0), (&side, rng.uniform() < 0.5), &mut scratch);
+                sum += l.x as f64 * 4.0 * std::f64::consts::PI;
+            }
+            ratio.push(sum / queries as f64 / density);
+        }
     }
-    let ratio = sum / queries as f64 / density;
-    // Each query's relative noise is 1/√(k − 1), the queries overlapping at most ~3-fold
-    // in the 1 x 0.05 x 1 m slab: 3σ ≲ 3 √3 / √(49 · 4000) = 1.2%.
-    assert!(
-        (ratio - 1.0).abs() < 0.012,
-        "estimate / density {ratio:.4} next to the plane"
-    );
+    for (ratio, sigma_t) in ratios.iter().zip([0.0, 1000.0]) {
+        // The sets are independent: 3σ of their mean, which must be under 1.5%.
+        let m = ratio.iter().sum::<f64>() / sets as f64;
+        let var = ratio.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (sets as f64 - 1.0);
+        let se = (var / sets as f64).sqrt();
+        eprintln!("σ_t {sigma_t}: estimate / density {m:.4} ± {se:.4} next to the plane");
+        assert!(
+            3.0 * se < 0.015,
+            "σ_t {sigma_t}: 3σ = {:.4}: add queries",
+            3.0 * se
+        );
+        assert!(
+            (m - 1.0).abs() < 3.0 * se,
+            "σ_t {sigma_t}: estimate / density {m:.4} ± {se:.4} next to the plane"
+        );
+    }
 }

@@ -489,9 +489,10 @@ fn deep_slab(sun: bool) -> World {
 /// Photon tracing of [`deep_slab`] at 400 000 photons and default settings (16 seeds)
 /// against the unbounded oracle (16 seeds of 4096 samples): within 2% plus 3σ of their
 /// noise, which must itself be under 2% of the mean. The k-nearest volume estimate read
-/// +7% (sun) and +7% (ceiling) here: one path's collisions, a mean free path apart, were
-/// the k nearest (now the radius comes from the other half of the paths), and the cut
-/// ball under the surface read the steep fluence at its centroid (now linear weights).
+/// +5.0% (sun, 11σ) and +4.0% (ceiling, 6.6σ) here: one path's collisions, a mean free
+/// path apart, were the k nearest (now the radius comes from the other half of the paths),
+/// and the cut ball under the surface read the steep fluence at its centroid (now linear
+/// weights).
 fn deep_slab_agrees(sun: bool) {
     let means = |seeds: u64, render: &dyn Fn(u64) -> f64| {
         let v: Vec<f64> = (1..=seeds).map(render).collect();

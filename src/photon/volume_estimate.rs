@@ -10,67 +10,86 @@ use glam::Vec3;
 
 use crate::Spectrum;
 use crate::media::medium::henyey_greenstein;
+use crate::photon::estimate::boundary_photon;
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::search::Search;
 use crate::photon::store::{Volume, flags};
 
+/// Search radius in mean free paths (σ_t r) from which the volume estimate takes its radius
+/// from one half of the photon paths and counts the other's
+/// ([`in_scattered_radiance`]): below it a path rarely has two collisions in one ball
+/// (at σ_t r = 0.16, the albedo-0.95 fog's, the k nearest of all read 0.08% high at
+/// k = 50), and one search costs half as much (cornell-fog's march took 53% longer
+/// split).
+pub const CLUSTER_RADIUS: f32 = 0.25;
+
 /// The volume map's estimate of the radiance scattered into direction `-d` at `x`, per
-/// unit σ_s-free length: Σ p(ω_p · d) Φ_p / (f(r) (4/3) π r³), W/(m³ sr), over the photons
-/// on `side`'s side of its planes within r. Henyey-Greenstein phase with asymmetry `g`.
+/// unit σ_s-free length: Σ w(p) p(ω_p · d) Φ_p, W/(m³ sr), over the photons on `side`'s
+/// side of its planes within a radius r, w the ball's kernel ([`SegmentSide::kernel`]:
+/// 1 / V away from faces). Henyey-Greenstein phase with asymmetry `g`; `sigma_t` the
+/// medium's largest extinction, 1/m.
 ///
-/// The radius comes from one half of the photon paths ([`flags::volume::HALF`], the half
-/// `radius_half` names): the k nearest of that half; the photons counted are the other
-/// half's within it, twice their power. One path's photons are a mean free path apart, so
-/// where the search radius spans several, the k nearest of all photons are often one
-/// path's cluster and read high (+7% in a slab 20 mean free paths deep at albedo 0.99, the
-/// more the smaller k); a radius the counted photons did not choose counts them without
-/// that bias, for any correlation within a path. A search of every photon within a fixed
-/// radius (`k` = [`crate::photon::search::Search::ALL`]) counts all of them.
+/// r is the distance of the k-th nearest photon, which is left out (for photons placed
+/// independently the k − 1 inside give the density exactly: [`boundary_photon`]). Where
+/// r spans [`CLUSTER_RADIUS`] mean free paths or more, one path's collisions (a mean free
+/// path apart) are often the k nearest and read high (+5% in a slab 20 mean free paths
+/// deep at albedo 0.99, more at smaller k); there the radius comes from one half of the
+/// photon paths ([`flags::volume::HALF`], the half `radius_half` names: its k/2 nearest)
+/// and the other half's photons within it count, twice their power: a radius the counted
+/// photons did not choose, so any correlation within a path leaves them unbiased. A
+/// search of every photon within a fixed radius (`k` =
+/// [`crate::photon::search::Search::ALL`]) counts all of them.
 ///
-/// f(r) is the share of the ball of radius r on the segment's side ([`SegmentSide::share`]):
-/// near a face the photons and the volume they are counted over are the same half-ball's,
+/// Near a face the photons and the volume they are counted over are the same cut ball's,
 /// whether the far side is another medium, a surface with the same medium behind it (a
 /// floor, a lamp) or nothing. (The stored powers already carry the scattering albedo: no
 /// σ_s factor here.)
 #[inline]
 pub fn in_scattered_radiance(
     map: &PhotonMap<Volume>,
-    (x, d, g): (Vec3, Vec3, f32),
+    (x, d, g, sigma_t): (Vec3, Vec3, f32, f32),
     (k, max_r2): (usize, f32),
     (side, radius_half): (&SegmentSide, bool),
     scratch: &mut KnnScratch,
 ) -> Spectrum {
-    let in_half = |j: u32| (map.photon_flags(j) & flags::volume::HALF != 0) == radius_half;
-    let split = k != Search::ALL;
-    let r2 = if !split {
-        max_r2
+    // Planes farther than the largest radius cut no ball here: no photon to test.
+    let side = &side.within(x, max_r2.sqrt());
+    let planes = side.has_planes();
+    let seen = |j: u32| !planes || side.keeps(map.position(j));
+    let (r2, counted, skip) = if k == Search::ALL {
+        map.knn(x, k, max_r2, scratch, seen);
+        (max_r2, 1.0, None)
     } else {
-        // The radius: the k/2 nearest of the radius half (each half holds half the
-        // photons, so the radius is that of the k nearest of all).
-        map.knn(x, k.div_ceil(2), max_r2, scratch, |j| {
-            in_half(j) && side.keeps(map.position(j))
-        })
+        let r2 = map.knn(x, k, max_r2, scratch, seen);
+        if sigma_t * r2.sqrt() < CLUSTER_RADIUS {
+            (r2, 1.0, boundary_photon(scratch, r2))
+        } else {
+            // The radius: the k/2 nearest of the radius half (each half holds half the
+            // photons, so the radius is that of the k nearest of all).
+            let in_half = |j: u32| (map.photon_flags(j) & flags::volume::HALF != 0) == radius_half;
+            let r2 = map.knn(x, k.div_ceil(2), max_r2, scratch, |j| in_half(j) && seen(j));
+            map.knn(x, Search::ALL, r2, scratch, |j| !in_half(j) && seen(j));
+            (r2, 2.0, None)
+        }
     };
-    if r2 <= 0.0 {
-        return Spectrum::ZERO;
-    }
-    map.knn(x, Search::ALL, r2, scratch, |j| {
-        !(split && in_half(j)) && side.keeps(map.position(j))
-    });
-    if scratch.is_empty() {
+    if scratch.is_empty() || r2 <= 0.0 {
         return Spectrum::ZERO;
     }
     let kernel = side.kernel(x, r2.sqrt());
     let sum: Spectrum = scratch
         .found()
+        .filter(|(j, _)| Some(*j) != skip)
         .map(|(j, _)| {
-            let w = kernel.weight(map.position(j) - x);
+            let w = if kernel.is_flat() {
+                kernel.a
+            } else {
+                kernel.weight(map.position(j) - x)
+            };
             map.power(j) * (w * henyey_greenstein(map.dir(j).dot(d), g))
         })
         .sum();
     // Linear weights go negative deep in a cut ball: a sparse ball can sum below zero.
-    let scale = if split { 2.0 } else { 1.0 };
-    (sum * scale).max(Spectrum::ZERO)
+    (sum * counted).max(Spectrum::ZERO)
 }
 
 /// The side of a camera segment's surfaces that the volume estimate counts: up to two
@@ -94,6 +113,27 @@ impl SegmentSide {
         Self {
             planes: [(o, towards(normals[0], 1.0)), (end, towards(normals[1], -1.0))],
         }
+    }
+
+    /// The planes that pass within `r` of `x` (the others cut no ball of radius `r` there).
+    #[inline]
+    pub fn within(&self, x: Vec3, r: f32) -> Self {
+        let near = |(q, n): (Vec3, Vec3)| {
+            if n != Vec3::ZERO && (x - q).dot(n) < r {
+                (q, n)
+            } else {
+                (q, Vec3::ZERO)
+            }
+        };
+        Self {
+            planes: [near(self.planes[0]), near(self.planes[1])],
+        }
+    }
+
+    /// Whether any plane bounds the side.
+    #[inline]
+    pub fn has_planes(&self) -> bool {
+        self.planes.iter().any(|(_, n)| *n != Vec3::ZERO)
     }
 
     /// Whether point `p` lies on the segment's side of both planes.
@@ -167,6 +207,12 @@ pub struct BallKernel {
 }
 
 impl BallKernel {
+    /// Whether every photon weighs the same ([`Self::weight`] is `a` everywhere).
+    #[inline]
+    pub fn is_flat(&self) -> bool {
+        self.b == 0.0
+    }
+
     /// The weight (1/m³) of a photon at offset `v` = p − x from the ball's centre.
     #[inline]
     pub fn weight(&self, v: Vec3) -> f32 {

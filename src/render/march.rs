@@ -62,6 +62,7 @@ impl March<'_> {
             .into_iter()
             .filter(|s| *s > 0.0)
             .fold(f32::INFINITY, f32::min);
+        let sigma_max = m.sigma_t().max_element();
         let steps = self.steps.max(1);
         let t_max = length.min(6.9 / sigma_min);
         let dt = t_max / steps as f32;
@@ -100,7 +101,8 @@ impl March<'_> {
             if let Some(map) = self.volume {
                 let search = (self.search.k, self.search.max_r2);
                 let radius_half = rng.uniform() < 0.5;
-                source += in_scattered_radiance(map, (x, d, m.g), search, (&side, radius_half), scratch);
+                let at = (x, d, m.g, sigma_max);
+                source += in_scattered_radiance(map, at, search, (&side, radius_half), scratch);
             }
             l += m.transmittance(t) * source * dt;
         }
