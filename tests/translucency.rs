@@ -538,7 +538,7 @@ fn deep_slab_agrees(sun: bool) {
 #[test]
 #[cfg_attr(
     not(feature = "full-tests"),
-    ignore = "second tier (25 s in release): cargo test --release --features full-tests"
+    ignore = "second tier (30 s in release): cargo test --release --features full-tests"
 )]
 fn a_deep_slab_under_a_sun_agrees_with_the_oracle() {
     deep_slab_agrees(true);
@@ -547,7 +547,7 @@ fn a_deep_slab_under_a_sun_agrees_with_the_oracle() {
 #[test]
 #[cfg_attr(
     not(feature = "full-tests"),
-    ignore = "second tier (20 s in release): cargo test --release --features full-tests"
+    ignore = "second tier (30 s in release): cargo test --release --features full-tests"
 )]
 fn a_deep_slab_under_a_diffuse_ceiling_agrees_with_the_oracle() {
     deep_slab_agrees(false);

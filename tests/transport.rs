@@ -992,9 +992,14 @@ fn medium_scattering_at_albedo_0_7() {
 }
 
 #[test]
-#[ignore = "fails (issue 36): photon mapping +0.44% over the unbounded oracle at 3.0σ (tolerance 0.44%; 20 seeds against 12), 0.5% of the multiple scattering, not yet explained (what was measured: the comment); 130 s in release"]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (130 s in release): cargo test --release --features full-tests"
+)]
 fn medium_scattering_at_albedo_0_95() {
-    // +0.44% of the image at 3.0σ (tolerance 0.44%; 20 seeds against 12): fails.
+    // At the edge: +0.43% of the image at 2.9σ (tolerance 0.44%; 20 seeds against 12),
+    // with the radius from the other half of the paths (σ_t · max radius 0.29); +0.44% at
+    // 3.0σ, failing, with the k nearest of all.
     // Was +0.86% at "4.2σ" (8 seeds a side), ignored: +0.15% of it was the lamp's back and
     // the floor's underside (photons behind them counted over the cut ball, fixed in
     // `volume_estimate::SegmentSide`), about 0.3% the 8 seeds' luck (24 seeds of the same
@@ -1005,7 +1010,7 @@ fn medium_scattering_at_albedo_0_95() {
     // lookup (k_global 10 and 200 within 0.01%), thinning or the estimator (uniform
     // photons: 1.0011 ± 0.0007 of the density; its mean over three boxes of the render's
     // own photons within 0.1% of their density; the half-split radius and linear face
-    // weights moved it by −0.02%); the volume photons' power agrees with an independent
+    // weights moved it by −0.03%); the volume photons' power agrees with an independent
     // tracer's to 0.4% per region and +0.25% ± 0.30% seen through the camera: not
     // resolved at this precision (issue 36's note).
     medium_of_albedo(0.95, 1_000_000, (20, 12));

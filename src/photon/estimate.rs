@@ -312,9 +312,10 @@ pub fn filtered_irradiance<M: MapLayout, F: PhotonFilter>(
 /// one found, lying on the boundary (`d² = r²`); a search that reached the maximum radius
 /// first has none. For photons placed independently (Poisson), the k nearest give
 /// E[k / (π r_k²)] = k/(k − 1) times the density (+2% at k = 50) and the k − 1 inside the
-/// radius give it exactly, so the medium-last lookup, whose photons have scattered in the
-/// medium at random, leaves it out (the volume estimate takes its radius from other
-/// photons than those it counts: `volume_estimate::in_scattered_radiance`). The surface estimates keep it:
+/// radius give it exactly, so the volume estimate and the medium-last lookup, whose photons
+/// have scattered in the medium at random, leave it out (in a dense medium the volume
+/// estimate instead takes its radius from other photons than those it counts:
+/// `volume_estimate::in_scattered_radiance`). The surface estimates keep it:
 /// their photons inherit the low-discrepancy emission's stratification (the direct ones
 /// exactly), for which k / (π r_k²) is the better estimate: leaving it (and, in the
 /// precomputed irradiance, the photon at the query point) out there made cornell-diffuse

@@ -1,8 +1,8 @@
 //! The volume map's estimate (Jensen & Christensen 1998): radiance scattered towards the
-//! camera at a point of a medium, from the volume photons in a ball whose radius one half
-//! of the photon paths sets and the other half's photons fill, counting only the camera
-//! segment's side of the surfaces it starts and ends on, over the share of the ball on
-//! that side.
+//! camera at a point of a medium, from the k nearest volume photons in a ball (in a dense
+//! medium, [`CLUSTER_RADIUS`], a ball whose radius one half of the photon paths sets and
+//! the other half's photons fill), counting only the camera segment's side of the surfaces
+//! it starts and ends on, with weights that read a density changing across such a face.
 
 use std::f32::consts::PI;
 
@@ -15,12 +15,13 @@ use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::search::Search;
 use crate::photon::store::{Volume, flags};
 
-/// Search radius in mean free paths (σ_t r) from which the volume estimate takes its radius
-/// from one half of the photon paths and counts the other's
-/// ([`in_scattered_radiance`]): below it a path rarely has two collisions in one ball
-/// (at σ_t r = 0.16, the albedo-0.95 fog's, the k nearest of all read 0.08% high at
-/// k = 50), and one search costs half as much (cornell-fog's march took 53% longer
-/// split).
+/// Largest search radius in mean free paths (σ_t · the maximum radius) from which the
+/// volume estimate takes its radius from one half of the photon paths and counts the
+/// other's ([`in_scattered_radiance`]): below it a path rarely has two collisions in one
+/// ball (the albedo-0.95 fog's k nearest of all read 0.08% high at k = 50, σ_t r ≈ 0.1),
+/// and one search costs half as much (split everywhere, cornell-fog's march took 53%
+/// longer). Decided on the medium and the maximum radius, not on the photons found, so
+/// the choice does not depend on the photons it counts.
 pub const CLUSTER_RADIUS: f32 = 0.25;
 
 /// The volume map's estimate of the radiance scattered into direction `-d` at `x`, per
@@ -30,15 +31,18 @@ pub const CLUSTER_RADIUS: f32 = 0.25;
 /// medium's largest extinction, 1/m.
 ///
 /// r is the distance of the k-th nearest photon, which is left out (for photons placed
-/// independently the k − 1 inside give the density exactly: [`boundary_photon`]). Where
-/// r spans [`CLUSTER_RADIUS`] mean free paths or more, one path's collisions (a mean free
-/// path apart) are often the k nearest and read high (+5% in a slab 20 mean free paths
-/// deep at albedo 0.99, more at smaller k); there the radius comes from one half of the
-/// photon paths ([`flags::volume::HALF`], the half `radius_half` names: its k/2 nearest)
-/// and the other half's photons within it count, twice their power: a radius the counted
-/// photons did not choose, so any correlation within a path leaves them unbiased. A
-/// search of every photon within a fixed radius (`k` =
-/// [`crate::photon::search::Search::ALL`]) counts all of them.
+/// independently the k − 1 inside give the density exactly: [`boundary_photon`]). In a
+/// medium dense enough that the maximum radius spans [`CLUSTER_RADIUS`] mean free paths,
+/// one path's collisions (a mean free path apart) are often the k nearest and read high
+/// (+0.6% of the +6.3% a slab 20 mean free paths deep at albedo 0.99 showed; +11.7% at
+/// k = 12); there the radius comes from one half of the photon paths
+/// ([`flags::volume::HALF`], the half `radius_half` names: its k/2 nearest) and the other
+/// half's photons within it count, twice their power: a radius the counted photons did
+/// not choose, so any correlation within a path leaves them unbiased. A search of every
+/// photon within a fixed radius (`k` = [`crate::photon::search::Search::ALL`], the
+/// progressive passes) counts all of them with flat weights over the cut ball
+/// ([`SegmentSide::share`]), since linear weights, negative deep in a cut ball, would need
+/// a clamp that biases the sparse balls of late passes.
 ///
 /// Near a face the photons and the volume they are counted over are the same cut ball's,
 /// whether the far side is another medium, a surface with the same medium behind it (a
@@ -59,23 +63,25 @@ pub fn in_scattered_radiance(
     let (r2, counted, skip) = if k == Search::ALL {
         map.knn(x, k, max_r2, scratch, seen);
         (max_r2, 1.0, None)
-    } else {
+    } else if sigma_t * max_r2.sqrt() < CLUSTER_RADIUS {
         let r2 = map.knn(x, k, max_r2, scratch, seen);
-        if sigma_t * r2.sqrt() < CLUSTER_RADIUS {
-            (r2, 1.0, boundary_photon(scratch, r2))
-        } else {
-            // The radius: the k/2 nearest of the radius half (each half holds half the
-            // photons, so the radius is that of the k nearest of all).
-            let in_half = |j: u32| (map.photon_flags(j) & flags::volume::HALF != 0) == radius_half;
-            let r2 = map.knn(x, k.div_ceil(2), max_r2, scratch, |j| in_half(j) && seen(j));
-            map.knn(x, Search::ALL, r2, scratch, |j| !in_half(j) && seen(j));
-            (r2, 2.0, None)
-        }
+        (r2, 1.0, boundary_photon(scratch, r2))
+    } else {
+        // The radius: the k/2 nearest of the radius half (each half holds half the
+        // photons, so the radius is that of the k nearest of all).
+        let in_half = |j: u32| (map.photon_flags(j) & flags::volume::HALF != 0) == radius_half;
+        let r2 = map.knn(x, k.div_ceil(2), max_r2, scratch, |j| in_half(j) && seen(j));
+        map.knn(x, Search::ALL, r2, scratch, |j| !in_half(j) && seen(j));
+        (r2, 2.0, None)
     };
     if scratch.is_empty() || r2 <= 0.0 {
         return Spectrum::ZERO;
     }
-    let kernel = side.kernel(x, r2.sqrt());
+    let kernel = if k == Search::ALL {
+        side.flat_kernel(x, r2.sqrt())
+    } else {
+        side.kernel(x, r2.sqrt())
+    };
     let sum: Spectrum = scratch
         .found()
         .filter(|(j, _)| Some(*j) != skip)
@@ -88,7 +94,8 @@ pub fn in_scattered_radiance(
             map.power(j) * (w * henyey_greenstein(map.dir(j).dot(d), g))
         })
         .sum();
-    // Linear weights go negative deep in a cut ball: a sparse ball can sum below zero.
+    // Linear weights go negative deep in a cut ball: a ball of few photons (short of k
+    // within the maximum radius) can sum below zero.
     (sum * counted).max(Spectrum::ZERO)
 }
 
@@ -161,12 +168,11 @@ impl SegmentSide {
     /// [`BallKernel::weight`], per m³. Away from the planes 1 / V; where one plane cuts the
     /// ball, a + b s with s the photon's height over `x` along the plane's normal, so that
     /// a density that changes linearly across the face is read without bias (a box over
-    /// the cut ball reads it at the cut ball's centroid, up to 3r/8 inside: +5% in a slab
+    /// the cut ball reads it at the cut ball's centroid, up to 3r/8 inside: +5.7% in a slab
     /// 20 mean free paths deep at albedo 0.99, where the fluence climbs steeply under the
-    /// surface); where both planes cut it, 1 / (share · V).
+    /// surface); where both planes cut it, [`Self::flat_kernel`].
     #[inline]
     pub fn kernel(&self, x: Vec3, r: f32) -> BallKernel {
-        let volume = 4.0 / 3.0 * PI * r * r * r;
         let mut cuts = self
             .planes
             .iter()
@@ -174,25 +180,28 @@ impl SegmentSide {
             .map(|(q, n)| ((x - *q).dot(*n).max(0.0), *n))
             .filter(|(h, _)| *h < r);
         match (cuts.next(), cuts.next()) {
-            (None, _) => BallKernel {
-                n: Vec3::ZERO,
-                a: 1.0 / volume,
-                b: 0.0,
-            },
             (Some((h, n)), None) => {
+                // In f64: m1² underflows f32 at radii of micrometres.
                 let [m0, m1, m2] = cut_ball_moments(h, r);
                 let a = 1.0 / (m0 - m1 * m1 / m2);
                 BallKernel {
                     n,
-                    a,
-                    b: -a * m1 / m2,
+                    a: a as f32,
+                    b: (-a * m1 / m2) as f32,
                 }
             }
-            (Some(_), Some(_)) => BallKernel {
-                n: Vec3::ZERO,
-                a: 1.0 / (self.share(x, r) * volume),
-                b: 0.0,
-            },
+            _ => self.flat_kernel(x, r),
+        }
+    }
+
+    /// Flat weights 1 / (share · V) over the ball of radius `r` about `x` less its caps
+    /// past the planes ([`Self::share`]; 1 / V away from them).
+    #[inline]
+    pub fn flat_kernel(&self, x: Vec3, r: f32) -> BallKernel {
+        BallKernel {
+            n: Vec3::ZERO,
+            a: 1.0 / (self.share(x, r) * (4.0 / 3.0 * PI * r * r * r)),
+            b: 0.0,
         }
     }
 }
@@ -223,7 +232,7 @@ impl BallKernel {
 /// Moments ∫ sᵏ dV (k = 0, 1, 2) of a ball of radius `r` less its cap below s = −h
 /// (0 ≤ h < r), s the height over the centre: the ball's 4πr³/3, 0, 4πr⁵/15 less the cap's
 /// ∫ sᵏ π (r² − s²) ds over [−r, −h].
-fn cut_ball_moments(h: f32, r: f32) -> [f32; 3] {
+fn cut_ball_moments(h: f32, r: f32) -> [f64; 3] {
     let (h, r) = (h as f64, r as f64);
     let pi = std::f64::consts::PI;
     let p = |e: i32| r.powi(e) - h.powi(e);
@@ -231,9 +240,9 @@ fn cut_ball_moments(h: f32, r: f32) -> [f32; 3] {
     let cap1 = -pi * (r * r * p(2) / 2.0 - p(4) / 4.0);
     let cap2 = pi * (r * r * p(3) / 3.0 - p(5) / 5.0);
     [
-        (4.0 / 3.0 * pi * r.powi(3) - cap0) as f32,
-        -cap1 as f32,
-        (4.0 / 15.0 * pi * r.powi(5) - cap2) as f32,
+        4.0 / 3.0 * pi * r.powi(3) - cap0,
+        -cap1,
+        4.0 / 15.0 * pi * r.powi(5) - cap2,
     ]
 }
 
