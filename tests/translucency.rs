@@ -435,19 +435,18 @@ fn the_dipole_leaves_out_volumes_it_cannot_model() {
     assert!(!dipole_of(&set_block(|_, i| i.emission = Spectrum::splat(0.1))));
 }
 
-/// A slab 20 mean free paths deep (σ_s 99, σ_a 1 /m: 0.2 m; α 0.99, diffusion length
-/// 5.8 cm) and 2 m wide, index-matched (ior 1), lit by a sun straight down (3 W/m²) or by
-/// a diffuse ceiling (L_e = 1, 2.4 m square, 0.3 m over it), seen from above at an angle
-/// over a 0.5 m patch: photons trace its inside (the dipole is for volumes behind a
-/// refracting face).
-fn deep_slab(sun: bool) -> World {
+/// A slab `depth` deep (σ_s 99, σ_a 1 /m: a reduced mean free path of 1 cm; α 0.99,
+/// diffusion length 5.8 cm) and 2 m wide under a boundary of index `ior`, lit by a sun
+/// straight down (3 W/m²) or by a diffuse ceiling (L_e = 1, 2.4 m square, 0.3 m over it),
+/// seen from above at an angle over a 0.5 m patch (13 diffusion lengths from the edges).
+fn wide_slab(depth: f32, ior: f32, sun: bool) -> World {
     let mut world = World::new();
     world.spawn((
         SurfaceBundle::new(
             "slab",
-            cuboid(Vec3::new(-1.0, -0.2, -1.0), Vec3::new(1.0, 0.0, 1.0), false),
+            cuboid(Vec3::new(-1.0, -depth, -1.0), Vec3::new(1.0, 0.0, 1.0), false),
             Material::Glass {
-                ior: 1.0,
+                ior,
                 absorption: Spectrum::splat(1.0),
             },
         ),
@@ -486,33 +485,42 @@ fn deep_slab(sun: bool) -> World {
     world
 }
 
-/// Photon tracing of [`deep_slab`] at 400 000 photons and default settings (16 seeds)
-/// against the unbounded oracle (16 seeds of 4096 samples): within 2% plus 3σ of their
-/// noise, which must itself be under 2% of the mean. The k-nearest volume estimate read
-/// +5.0% (sun, 11σ) and +4.0% (ceiling, 6.6σ) here: one path's collisions, a mean free
-/// path apart, were the k nearest (now the radius comes from the other half of the paths),
-/// and the cut ball under the surface read the steep fluence at its centroid (now linear
-/// weights).
+/// The mean of `render(seed)` over seeds 1..=`seeds` and its standard error.
+fn seed_mean(seeds: u64, render: impl Fn(u64) -> f64) -> (f64, f64) {
+    let v: Vec<f64> = (1..=seeds).map(render).collect();
+    let m = v.iter().sum::<f64>() / seeds as f64;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (seeds as f64 - 1.0);
+    (m, (var / seeds as f64).sqrt())
+}
+
+/// The oracle's mean luminance of `world()` over 16 seeds of 4096 samples, and its
+/// standard error.
+fn oracle_mean(world: impl Fn() -> World) -> (f64, f64) {
+    seed_mean(16, |seed| {
+        common::luminance(mean(&common::path_trace(&mut world(), 4096, 100 + seed).0.pixels))
+    })
+}
+
+/// Photon tracing of a [`wide_slab`] 20 mean free paths deep (0.2 m), index-matched (ior 1:
+/// photons trace its inside; the dipole is for volumes behind a refracting face), at
+/// 400 000 photons and default settings (16 seeds) against the unbounded oracle: within
+/// 2% plus 3σ of their noise, which must itself be under 2% of the mean. The k-nearest
+/// volume estimate read +5.0% (sun, 11σ) and +4.0% (ceiling, 6.6σ) here: one path's
+/// collisions, a mean free path apart, were the k nearest (now the radius comes from the
+/// other half of the paths), and the cut ball under the surface read the steep fluence at
+/// its centroid (now linear weights).
 fn deep_slab_agrees(sun: bool) {
-    let means = |seeds: u64, render: &dyn Fn(u64) -> f64| {
-        let v: Vec<f64> = (1..=seeds).map(render).collect();
-        let m = v.iter().sum::<f64>() / seeds as f64;
-        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (seeds as f64 - 1.0);
-        (m, (var / seeds as f64).sqrt())
-    };
-    let (pm, pm_se) = means(16, &|seed| {
+    let (pm, pm_se) = seed_mean(16, |seed| {
         let settings = RenderSettings {
             global_photons: 400_000,
             seed,
             ..RenderSettings::default()
         };
-        common::luminance(mean(&common::render(&mut deep_slab(sun), settings).pixels))
-    });
-    let (pt, pt_se) = means(16, &|seed| {
         common::luminance(mean(
-            &common::path_trace(&mut deep_slab(sun), 4096, 100 + seed).0.pixels,
+            &common::render(&mut wide_slab(0.2, 1.0, sun), settings).pixels,
         ))
     });
+    let (pt, pt_se) = oracle_mean(|| wide_slab(0.2, 1.0, sun));
     let sigma = (pm_se * pm_se + pt_se * pt_se).sqrt();
     let what = if sun {
         "under a sun"
@@ -551,4 +559,53 @@ fn a_deep_slab_under_a_sun_agrees_with_the_oracle() {
 )]
 fn a_deep_slab_under_a_diffuse_ceiling_agrees_with_the_oracle() {
     deep_slab_agrees(false);
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (30 s in release): cargo test --release --features full-tests"
+)]
+fn the_dipole_agrees_with_the_oracle_from_its_thickness_boundary_on() {
+    // A slab whose mean chord 4V/S = 2d/(1 + d) just passes the default dipole thickness
+    // (at 20: 20.6 reduced mean free paths, 11.5 deep, 2 diffusion lengths), behind glass of index
+    // 1.5 under the diffuse ceiling (the oracle cannot see a sun through smooth glass).
+    // Measured (docs/accuracy.md#the-dipoles-regime): at α' 0.99 a slab loses less than 1%
+    // of the half-space's light through its far face from about 9.5 reduced mean free paths
+    // deep, and the dipole is 0.8% below a half-space's oracle; at a chord of 4 reduced mean
+    // free paths it is 30% high. Bound: 3% plus 3σ (the dipole's renders vary 2% a seed: its
+    // points' 16 shadow rays under a large near lamp).
+    let threshold = RenderSettings::default().dipole_thickness;
+    // 2d/(1 + d) · σ_t' = 1.03 × the threshold, σ_t' = 100 /m.
+    let chord = 1.03 * threshold / 100.0;
+    let depth = chord / (2.0 - chord);
+    let (dipole, dipole_se) = seed_mean(16, |seed| {
+        let mut world = wide_slab(depth, N, false);
+        let settings = RenderSettings {
+            global_photons: 100_000,
+            caustic_photons: 10_000,
+            seed,
+            ..RenderSettings::default()
+        };
+        let film = common::render(&mut world, settings);
+        let translucency = &world.resource::<Effects>().translucency;
+        assert!(translucency.on, "{translucency:?}");
+        common::luminance(mean(&film.pixels))
+    });
+    let (pt, pt_se) = oracle_mean(|| wide_slab(depth, N, false));
+    let sigma = (dipole_se * dipole_se + pt_se * pt_se).sqrt();
+    eprintln!(
+        "dipole at its boundary ({threshold} reduced mean free paths): {dipole:.4} ± {dipole_se:.4}, oracle {pt:.4} ± {pt_se:.4}: {:+.2}% ({:.1}σ)",
+        100.0 * (dipole / pt - 1.0),
+        (dipole - pt).abs() / sigma
+    );
+    assert!(
+        3.0 * sigma < 0.03 * pt,
+        "3σ = {:.2}% of the mean: add seeds",
+        300.0 * sigma / pt
+    );
+    assert!(
+        (dipole - pt).abs() < 0.03 * pt + 3.0 * sigma,
+        "the dipole {dipole} against the oracle {pt}"
+    );
 }
