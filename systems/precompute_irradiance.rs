@@ -4,16 +4,23 @@
 //! normal; final-gather rays then look up the nearest radiance photon with a matching
 //! normal (a k = 1 search) instead of running a full k-nearest estimate.
 //!
-//! Reads: [`PhotonMap<Global>`], [`Searches`], [`EstimateParams`], [`GatherParams`].
-//! Writes: [`PhotonMap<Irradiance>`]. Cost: n / stride k-NN estimates.
+//! In a progressive pass (fixed radius) each radiance photon's estimate is divided by the
+//! share of its disk the surface covers ([`crate::photon::coverage`]): the disk reaching
+//! past an edge would read low there.
+//!
+//! Reads: [`PhotonMap<Global>`], [`Searches`], [`EstimateParams`], [`GatherParams`],
+//! [`SceneGeometry`] (the coverage's probes). Writes: [`PhotonMap<Irradiance>`]. Cost: n /
+//! stride k-NN estimates, and in a progressive pass `coverage::PROBES` short rays each.
 
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+use crate::geometry::bvh::SceneGeometry;
+use crate::photon::coverage::disk_coverage;
 use crate::photon::estimate::{Filter, irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::search::EstimateParams;
-use crate::photon::search::Searches;
+use crate::photon::search::{Search, Searches};
 use crate::photon::store::{Global, Irradiance, StoredPhotons, flags};
 use crate::render::final_gather::GatherParams;
 
@@ -24,10 +31,12 @@ pub fn precompute_irradiance(
     searches: Res<Searches>,
     estimates: Res<EstimateParams>,
     gather: Res<GatherParams>,
+    geom: Res<SceneGeometry>,
     mut commands: Commands,
 ) {
     let stride = gather.irradiance_stride.max(1);
     let g = searches.global;
+    let fixed_radius = g.k == Search::ALL;
     // Every stride-th slot of the map: slots run leaf by leaf, so neighbouring queries
     // touch the same leaves and the map stays in cache. Photons on glossy surfaces keep
     // their incident direction, not a normal: they are no radiance photons (a glossy
@@ -43,16 +52,24 @@ pub fn precompute_irradiance(
     cache.power = (0..picked.len())
         .into_par_iter()
         .map_init(KnnScratch::default, |scratch, j| {
-            irradiance(
+            let (x, n) = (cache.position[j], cache.direction(j));
+            let e = irradiance(
                 &global,
-                cache.position[j],
-                cache.direction(j),
+                x,
+                n,
                 g.k,
                 g.max_r2,
                 (estimates.global_estimate, crate::Spectrum::ONE),
                 &Filter::None,
                 scratch,
-            )
+            );
+            if fixed_radius {
+                // One turn of the probes per radiance photon, spread by the golden ratio.
+                let turn = (j as f64 * 0.618_033_988_749_895).fract() as f32;
+                e / disk_coverage(&geom, x, n, g.max_r2.sqrt(), turn)
+            } else {
+                e
+            }
         })
         .collect();
     drop(picked);

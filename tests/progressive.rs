@@ -389,3 +389,62 @@ fn passes_stratify_their_shadow_rays() {
         "rms {rms} not 4x below independent {independent}"
     );
 }
+
+/// The share of a disk of radius r that lies within distance `h` ≥ 0 of a chord's near
+/// side: 1 − (segment beyond the chord at distance h)/(π r²).
+fn disk_inside(h_over_r: f64) -> f64 {
+    let d = h_over_r.min(1.0);
+    1.0 - (d.acos() - d * (1.0 - d * d).sqrt()) / std::f64::consts::PI
+}
+
+#[test]
+fn a_fixed_radius_disk_counts_only_the_surface_it_covers() {
+    // The floor of a closed box 1 m on a side, its walls meeting it at x, z = ±0.5: the
+    // covered share of a disk of radius 5 cm at distance h from a wall is the closed form's,
+    // a quarter at the corner (each a mean over 64 turns of the 16-probe pattern; the
+    // pattern's error is about 1/16 a turn).
+    let mut world = World::new();
+    world.spawn(SurfaceBundle::new(
+        "box",
+        photonmap::scenes::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5), true),
+        Material::Diffuse {
+            albedo: Spectrum::splat(0.5),
+        },
+    ));
+    world.spawn(Light::Point {
+        position: Vec3::new(0.0, 0.4, 0.0),
+        intensity: Spectrum::ONE,
+    });
+    world.spawn(camera());
+    let settings = RenderSettings::default();
+    prepare_world(
+        &mut world,
+        settings.clone(),
+        OutputPaths::default(),
+        Progress::default(),
+    );
+    photonmap::pipeline::schedule::schedule_sets(
+        &settings,
+        photonmap::pipeline::sets::RenderSet::BuildScene,
+        photonmap::pipeline::sets::RenderSet::BuildScene,
+    )
+    .run(&mut world);
+    let geom = world.resource::<photonmap::geometry::bvh::SceneGeometry>();
+    let r = 0.05;
+    let mean = |x: Vec3| {
+        (0..64)
+            .map(|t| photonmap::photon::coverage::disk_coverage(geom, x, Vec3::Y, r, t as f32 / 64.0) as f64)
+            .sum::<f64>()
+            / 64.0
+    };
+    let floor = |x: f32, z: f32| Vec3::new(x, -0.5, z);
+    for h in [0.0f32, 0.25, 0.5, 0.75] {
+        let got = mean(floor(-0.5 + h * r, 0.0));
+        let want = disk_inside(h as f64);
+        println!("h = {h} r: covered {got:.4}, closed form {want:.4}");
+        assert!((got - want).abs() < 0.02, "h = {h} r: {got} against {want}");
+    }
+    assert_eq!(mean(floor(0.0, 0.0)), 1.0, "a disk inside the floor is covered");
+    let corner = mean(floor(-0.5 + 1e-4, -0.5 + 1e-4));
+    assert!((corner - 0.25).abs() < 0.02, "the corner: {corner}");
+}

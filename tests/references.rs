@@ -126,3 +126,116 @@ fn cornell_fog_matches_reference() {
 fn cornell_spheres_matches_reference() {
     matches_reference("cornell-spheres", reduced());
 }
+
+#[test]
+#[cfg_attr(
+    not(feature = "full-tests"),
+    ignore = "second tier (3 min in release): cargo test --release --features full-tests"
+)]
+fn cornell_fog_under_a_time_budget_of_60_s() {
+    // `photonmap render cornell-fog.gltf --time-budget 60` (progressive passes, their
+    // fixed-radius estimates) against the oracle, 6 seeds of 2048 samples at 64 x 64 (means
+    // do not depend on the resolution). The light the scene transports (the image less its
+    // emission layer) within 0.5% of the image plus 3σ of the oracle's noise (the render's
+    // own, ~0.05%, is in the 0.5%); the emission layer (the lamp seen through the fog, which
+    // the oracle's free-flight sampling makes its noisiest part: 0.24% of the image a seed)
+    // within 3σ. The reference is held to the same bound widened by the oracle's own
+    // distance from it: the oracle is 0.4% darker than the reference on this scene, and a
+    // closed form points at the reference (docs/accuracy.md#the-oracle-against-the-references).
+    let Some(refs) = common::shared_refs() else {
+        return;
+    };
+    let scene = refs.join("scenes/cornell-fog.gltf");
+    let dir = std::env::temp_dir().join(format!("photonmap-fog-budget-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out = dir.join("fog.exr");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .args([
+            "render",
+            scene.to_str().unwrap(),
+            "--time-budget",
+            "60",
+            "--aov",
+            "all",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&out)
+        .status()
+        .expect("photonmap runs");
+    assert!(status.success(), "photonmap render failed: {status}");
+    let (_, _, channels) = photonmap::render::exr::read_channels(&out).expect("our render");
+    std::fs::remove_dir_all(&dir).ok();
+    let channel_mean = |name: &str| {
+        let v = &channels
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("no channel {name}"))
+            .1;
+        v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
+    };
+    let layer = |prefix: &str| {
+        common::luminance(glam::DVec3::new(
+            channel_mean(&format!("{prefix}R")),
+            channel_mean(&format!("{prefix}G")),
+            channel_mean(&format!("{prefix}B")),
+        ))
+    };
+    let (ours, our_emission) = (layer(""), layer("emission."));
+    let lum = |f: &Film| common::luminance(f.mean().as_dvec3());
+    let theirs = lum(&Film::read_exr(&refs.join("cornell-fog.exr")).expect("reference"));
+    let oracle: Vec<(f64, f64)> = (1..=SEEDS)
+        .map(|seed| {
+            let mut world = World::new();
+            load_gltf(&scene, &mut world).expect("load");
+            common::set_resolution(&mut world, 64, 64);
+            let (film, aovs) = common::path_trace(&mut world, 2048, seed);
+            let emission =
+                aovs.light[0].iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>() / aovs.light[0].len() as f64;
+            (lum(&film), common::luminance(emission))
+        })
+        .collect();
+    let n = SEEDS as f64;
+    let mean_se = |v: Vec<f64>| {
+        let m = v.iter().sum::<f64>() / n;
+        (
+            m,
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt(),
+        )
+    };
+    let (truth, truth_se) = mean_se(oracle.iter().map(|o| o.0).collect());
+    let (moved, moved_se) = mean_se(oracle.iter().map(|o| o.0 - o.1).collect());
+    let (emitted, emitted_se) = mean_se(oracle.iter().map(|o| o.1).collect());
+    let pct = |x: f64| 100.0 * x / truth;
+    eprintln!(
+        "cornell-fog at --time-budget 60: image {:+.2}% against the oracle (± {:.2}%), transported {:+.2}% of the image (± {:.2}%), emission {:+.2}% (± {:.2}%); against the reference {:+.2}% (the oracle {:+.2}%)",
+        pct(ours - truth),
+        pct(truth_se),
+        pct(ours - our_emission - moved),
+        pct(moved_se),
+        pct(our_emission - emitted),
+        pct(emitted_se),
+        100.0 * (ours / theirs - 1.0),
+        100.0 * (truth / theirs - 1.0)
+    );
+    assert!(
+        T_3SIGMA * moved_se < 0.003 * truth,
+        "the oracle's transported light is too noisy: add seeds"
+    );
+    assert!(
+        (ours - our_emission - moved).abs() <= 0.005 * truth + T_3SIGMA * moved_se,
+        "the transported light {:+.2}% of the image against the oracle",
+        pct(ours - our_emission - moved)
+    );
+    assert!(
+        (our_emission - emitted).abs() <= T_3SIGMA * emitted_se,
+        "the emission layer {:+.2}% of the image against the oracle",
+        pct(our_emission - emitted)
+    );
+    let bound = 0.005 + T_3SIGMA * truth_se / truth;
+    assert!(
+        (ours / theirs - 1.0).abs() <= bound + (truth / theirs - 1.0).abs(),
+        "{:+.2}% against the reference",
+        100.0 * (ours / theirs - 1.0)
+    );
+}

@@ -2,6 +2,7 @@
 //! encodings, emission as a function of the photon's index, Russian-roulette rules, the
 //! tracer, the balanced kd-tree, the searches and the radiance estimates read from it.
 
+pub mod coverage;
 pub mod deposits;
 pub mod emission;
 pub mod encoding;
