@@ -4,20 +4,21 @@
 //! normal; final-gather rays then look up the nearest radiance photon with a matching
 //! normal (a k = 1 search) instead of running a full k-nearest estimate.
 //!
-//! In a progressive pass (fixed radius) each radiance photon's estimate is divided by the
-//! share of its disk the surface covers ([`crate::photon::coverage`]): the disk reaching
-//! past an edge would read low there.
+//! In a progressive pass (fixed radius, the disk estimate) each radiance photon's estimate
+//! is divided by the share of its disk the surface covers ([`crate::photon::coverage`]):
+//! the disk reaching past an edge would read low there. (The gather hits that find no
+//! radiance photon within the radius run an uncorrected estimate.)
 //!
 //! Reads: [`PhotonMap<Global>`], [`Searches`], [`EstimateParams`], [`GatherParams`],
 //! [`SceneGeometry`] (the coverage's probes). Writes: [`PhotonMap<Irradiance>`]. Cost: n /
-//! stride k-NN estimates, and in a progressive pass `coverage::PROBES` short rays each.
+//! stride k-NN estimates, and in a progressive pass 2 × `coverage::PROBES` short rays each.
 
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 use crate::geometry::bvh::SceneGeometry;
 use crate::photon::coverage::disk_coverage;
-use crate::photon::estimate::{Filter, irradiance};
+use crate::photon::estimate::{Estimate, Filter, irradiance};
 use crate::photon::kdtree::{KnnScratch, PhotonMap};
 use crate::photon::search::EstimateParams;
 use crate::photon::search::{Search, Searches};
@@ -36,7 +37,8 @@ pub fn precompute_irradiance(
 ) {
     let stride = gather.irradiance_stride.max(1);
     let g = searches.global;
-    let fixed_radius = g.k == Search::ALL;
+    // The probes measure the disk estimate's slab; the sphere estimate counts a ball.
+    let corrected = g.k == Search::ALL && estimates.global_estimate == Estimate::Disk;
     // Every stride-th slot of the map: slots run leaf by leaf, so neighbouring queries
     // touch the same leaves and the map stays in cache. Photons on glossy surfaces keep
     // their incident direction, not a normal: they are no radiance photons (a glossy
@@ -63,7 +65,7 @@ pub fn precompute_irradiance(
                 &Filter::None,
                 scratch,
             );
-            if fixed_radius {
+            if corrected {
                 // One turn of the probes per radiance photon, spread by the golden ratio.
                 let turn = (j as f64 * 0.618_033_988_749_895).fract() as f32;
                 e / disk_coverage(&geom, x, n, g.max_r2.sqrt(), turn)

@@ -399,17 +399,30 @@ fn disk_inside(h_over_r: f64) -> f64 {
 
 #[test]
 fn a_fixed_radius_disk_counts_only_the_surface_it_covers() {
-    // The floor of a closed box 1 m on a side, its walls meeting it at x, z = ±0.5: the
-    // covered share of a disk of radius 5 cm at distance h from a wall is the closed form's,
-    // a quarter at the corner (each a mean over 64 turns of the 16-probe pattern; the
-    // pattern's error is about 1/16 a turn).
+    // The floor of a closed box 1 m on a side, its walls meeting it at x, z = ±0.5, a cube
+    // 0.2 m on a side standing on it at x ∈ [0.2, 0.4], and a diffuse ball of radius 0.25 m:
+    // the covered share of a disk of radius 5 cm at distance h from a wall or from the
+    // cube's foot is the closed form's (each a mean over 64 turns of the 16-probe pattern,
+    // whose own error is about 0.001 there), and on top of the ball (5 disk radii: the
+    // surface stays within the disk estimate's slab) the disk is covered.
     let mut world = World::new();
+    let grey = || Material::Diffuse {
+        albedo: Spectrum::splat(0.5),
+    };
     world.spawn(SurfaceBundle::new(
         "box",
         photonmap::scenes::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5), true),
-        Material::Diffuse {
-            albedo: Spectrum::splat(0.5),
-        },
+        grey(),
+    ));
+    world.spawn(SurfaceBundle::new(
+        "cube",
+        photonmap::scenes::cuboid(Vec3::new(0.2, -0.5, -0.1), Vec3::new(0.4, -0.3, 0.1), false),
+        grey(),
+    ));
+    world.spawn(SurfaceBundle::new(
+        "ball",
+        photonmap::scenes::icosphere(Vec3::new(-0.2, -0.2, 0.2), 0.25, 4, false),
+        grey(),
     ));
     world.spawn(Light::Point {
         position: Vec3::new(0.0, 0.4, 0.0),
@@ -439,12 +452,28 @@ fn a_fixed_radius_disk_counts_only_the_surface_it_covers() {
     };
     let floor = |x: f32, z: f32| Vec3::new(x, -0.5, z);
     for h in [0.0f32, 0.25, 0.5, 0.75] {
-        let got = mean(floor(-0.5 + h * r, 0.0));
         let want = disk_inside(h as f64);
-        println!("h = {h} r: covered {got:.4}, closed form {want:.4}");
-        assert!((got - want).abs() < 0.02, "h = {h} r: {got} against {want}");
+        let wall = mean(floor(-0.5 + h * r, -0.3));
+        // (A point on the cube's face itself would probe from inside it: 0.02 r off.)
+        let cube = mean(floor(0.2 - (h + 0.02) * r, 0.0));
+        let cube_want = disk_inside(h as f64 + 0.02);
+        println!(
+            "h = {h} r: covered {wall:.4} by a wall (closed form {want:.4}), {cube:.4} by the cube's foot ({cube_want:.4})"
+        );
+        assert!(
+            (wall - want).abs() < 0.005,
+            "a wall, h = {h} r: {wall} against {want}"
+        );
+        assert!(
+            (cube - cube_want).abs() < 0.005,
+            "the cube, h = {h} r: {cube} against {cube_want}"
+        );
     }
-    assert_eq!(mean(floor(0.0, 0.0)), 1.0, "a disk inside the floor is covered");
-    let corner = mean(floor(-0.5 + 1e-4, -0.5 + 1e-4));
-    assert!((corner - 0.25).abs() < 0.02, "the corner: {corner}");
+    assert_eq!(mean(floor(0.0, -0.3)), 1.0, "a disk inside the floor is covered");
+    let top = geom
+        .intersect(Vec3::new(-0.2, 0.4, 0.2), Vec3::NEG_Y, 1.0)
+        .expect("the ball");
+    let top = Vec3::new(-0.2, 0.4 - top.t, 0.2);
+    let ball = mean(top);
+    assert!(ball > 0.99, "the top of the ball: {ball}");
 }

@@ -573,8 +573,10 @@ fn the_dipole_agrees_with_the_oracle_from_its_thickness_boundary_on() {
     // Measured (docs/accuracy.md#the-dipoles-regime): at α' 0.99 a slab loses less than 1%
     // of the half-space's light through its far face from about 9.5 reduced mean free paths
     // deep, and the dipole is 0.8% below a half-space's oracle; at a chord of 4 reduced mean
-    // free paths it is 30% high. Bound: 3% plus 3σ (the dipole's renders vary 2% a seed: its
-    // points' 16 shadow rays under a large near lamp).
+    // free paths it is 30% high. Bound: 3% (the prediction −0.6% ± 0.9%, the half-space error
+    // and the slab's 0.2% thinness, with room for the dipole's larger error below α' 0.99)
+    // plus 3σ of the seeds' noise (the dipole's renders vary 2% a seed: its points' 16
+    // shadow rays under a large near lamp).
     let threshold = RenderSettings::default().dipole_thickness;
     // 2d/(1 + d) · σ_t' = 1.03 × the threshold, σ_t' = 100 /m.
     let chord = 1.03 * threshold / 100.0;
@@ -599,13 +601,15 @@ fn the_dipole_agrees_with_the_oracle_from_its_thickness_boundary_on() {
         100.0 * (dipole / pt - 1.0),
         (dipole - pt).abs() / sigma
     );
+    // Student's t at 99.73% (what 3σ covers) for the 15 degrees of freedom of 16 seeds.
+    let t = 3.6;
     assert!(
-        3.0 * sigma < 0.03 * pt,
-        "3σ = {:.2}% of the mean: add seeds",
-        300.0 * sigma / pt
+        t * sigma < 0.03 * pt,
+        "{t}σ = {:.2}% of the mean: add seeds",
+        100.0 * t * sigma / pt
     );
     assert!(
-        (dipole - pt).abs() < 0.03 * pt + 3.0 * sigma,
+        (dipole - pt).abs() < 0.03 * pt + t * sigma,
         "the dipole {dipole} against the oracle {pt}"
     );
 }

@@ -20,18 +20,26 @@ use crate::photon::estimate::{DISK_THICKNESS, NORMAL_AGREEMENT};
 /// Probes a disk's coverage is measured with (a sunflower pattern: equal areas).
 pub const PROBES: u32 = 16;
 
+/// The least coverage divided by: a disk the surface covers less than a quarter of (a
+/// narrow ledge, a rail) keeps its estimate at four times at most, since the pattern's
+/// steps of 1/`PROBES` make the division noisy there (and E[1/c] > 1/E[c]).
+pub const MIN_COVERAGE: f32 = 0.25;
+
 /// The golden angle, radians: successive probes' turn.
 const GOLDEN_ANGLE: f32 = 2.399_963_2;
 
 /// The share of the disk of radius `r` about surface point `x` (unit normal `n`, the
-/// side the photons arrived on) where a surface facing along ±`n` lies within the disk
-/// estimate's slab (`DISK_THICKNESS` · r of the tangent plane) and is seen from `x`'s
-/// side: the area whose photons the disk estimate would count, over π r². Each probe q is
-/// tested by one ray from `x` + h n (h the slab's half-thickness) towards q, run on to the
-/// slab's far face: its first hit must face along ±n and lie in the slab (a wall across
-/// the way, a hole or a surface curving out of the slab leave q uncovered). `turn` ∈
+/// side the photons arrived on) where the disk estimate would find photons: a surface
+/// facing along ±`n` within its slab (`DISK_THICKNESS` · r of the tangent plane, as
+/// `estimate::in_slab` counts) and open to `x`'s side. Each probe q of the pattern is
+/// tested by two rays: across, from `x` + h n to q + h n (h the slab's half-thickness:
+/// a wall or a box standing on the surface blocks it, and what lies beyond, unlit, holds
+/// no photons), then down, from q + h n along −n through the slab (its first hit must
+/// face ±n: a surface curving out of the slab, or a hole, leaves q uncovered). `turn` ∈
 /// [0, 1) rotates the pattern (one value per disk decorrelates neighbouring disks). At
-/// least 1/`PROBES` (the disk's centre is on the surface).
+/// least [`MIN_COVERAGE`]. Not modelled: a thin partition whose far side is lit (its
+/// photons count, its probes do not), photons kept with their incident direction on a
+/// textured or glossy neighbour (they count in the slab's strip along the corner).
 pub fn disk_coverage(geom: &SceneGeometry, x: Vec3, n: Vec3, r: f32, turn: f32) -> f32 {
     let h = DISK_THICKNESS * r;
     let (t1, t2) = n.any_orthonormal_pair();
@@ -40,15 +48,14 @@ pub fn disk_coverage(geom: &SceneGeometry, x: Vec3, n: Vec3, r: f32, turn: f32) 
     for m in 0..PROBES {
         let rho = r * ((m as f32 + 0.5) / PROBES as f32).sqrt();
         let phi = m as f32 * GOLDEN_ANGLE + std::f32::consts::TAU * turn;
-        let q = x + (t1 * phi.cos() + t2 * phi.sin()) * rho;
-        let to = q - above;
-        let len = to.length();
-        let d = to / len;
-        let hit = geom.intersect(above, d, 2.0 * len).is_some_and(|hit| {
-            let y = above + d * hit.t;
-            geom.ng[hit.prim as usize].dot(n).abs() > NORMAL_AGREEMENT && (y - x).dot(n).abs() <= h
-        });
+        let across = (t1 * phi.cos() + t2 * phi.sin()) * rho;
+        if !geom.unoccluded(above, across / rho, rho) {
+            continue;
+        }
+        let hit = geom
+            .intersect(above + across, -n, 2.0 * h)
+            .is_some_and(|hit| geom.ng[hit.prim as usize].dot(n).abs() > NORMAL_AGREEMENT);
         covered += hit as u32;
     }
-    covered.max(1) as f32 / PROBES as f32
+    (covered as f32 / PROBES as f32).max(MIN_COVERAGE)
 }
