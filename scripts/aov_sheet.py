@@ -30,6 +30,7 @@ def main(exr, out):
         return np.stack([ch[prefix + c] for c in names], -1).astype(np.float32)
 
     depth = ch["depth.Z"][..., None]
+    depth = np.where(depth >= 1e9, 0.0, depth)  # misses are written 1e10 m away: shown black
     tiles = [
         rgb(""), rgb("direct."), rgb("caustic."),
         rgb("indirect."), rgb("emission."), rgb("albedo."),

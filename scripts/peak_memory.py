@@ -44,8 +44,8 @@ def main():
                 "-o", os.path.join(out, "m.exr"), "--report", report]
 
     full = [peak_kib(cmd(a.photons, a.caustic_photons)) for _ in range(a.runs)]
-    maps = sum(m[2] for m in json.load(open(report))["maps"]
-               if m[0] in ("global", "caustic", "volume"))
+    maps = sum(m["bytes"] for name, m in json.load(open(report))["maps"].items()
+               if name in ("global", "caustic", "volume"))
     empty = [peak_kib(cmd(0, 0)) for _ in range(a.runs)]
     over = (statistics.median(full) - statistics.median(empty)) * 1024
     print(f"peak {statistics.median(full) / 1024:.0f} MiB (runs {[f // 1024 for f in full]}), "

@@ -89,13 +89,13 @@ def main():
         print("%.1f km: relMSE %.3g against the scene at the origin, luminance ratio %.4f"
               % (km, c["relmse"], c["lum_ratio"]))
     _, rep, _ = render(a.bin, spot_up(a.out), a.out)
-    stages = dict(rep["stages"])
+    stages = {k: v["seconds"] for k, v in rep["stages"].items()}
     print("spot up: emit global %.3f s, emit caustic %.3f s, coverage %s"
           % (stages.get("emit_photons<Global>", 0), stages.get("emit_photons<Caustic>", 0),
              rep["stats"].get("light_coverage")))
     _, rep, rss = render(a.bin, fog_albedo(0.99, a.out), a.out)
     print("fog albedo 0.99: peak RSS %.0f MB, volume map %s, keep probability %s, total %.1f s"
-          % (rss / 1024, [m for m in rep["maps"] if m[0] == "volume"],
+          % (rss / 1024, rep["maps"].get("volume"),
              rep["stats"].get("volume_keep_probability"), rep["total_seconds"]))
 
 

@@ -45,7 +45,7 @@ def validate(name, spp, out):
                         # The references were rendered at depth 64 (../shared/refs/README.md).
                         "--max-depth", "64", "--spp", str(spp // 2), "--seed", str(seed), "-o", exr, "--report", rep, "--quiet"], check=True)
         halves.append(read(exr))
-        seconds.append(dict(json.load(open(rep))["stages"])["render_path_traced"])
+        seconds.append(json.load(open(rep))["stages"]["render_path_traced"]["seconds"])
     a, b = halves
     m = (a + b) / 2
     ref = read(os.path.join(REFS, f"{name}.exr"))

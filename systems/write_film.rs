@@ -1,11 +1,15 @@
 //! Stage `Write`: the film to disk (EXR with its layers, and PNG, each atomically).
 //!
-//! Reads: [`Film`], [`Aovs`] (layers, if rendered), [`OutputPaths`]. Writes: files; errors into [`WriteErrors`].
+//! Reads: [`Film`], [`Aovs`] (layers, if rendered), [`OutputPaths`], [`StageTimes`] and
+//! [`RenderClock`] (the EXR header's stage times and `renderSeconds`). Writes: files;
+//! errors into [`WriteErrors`].
 
 use bevy_ecs::prelude::*;
 
 use crate::render::aov::Aovs;
+use crate::render::exr::ExrHeader;
 use crate::render::film::{Film, OutputPaths};
+use crate::util::report::{RenderClock, StageTimes};
 
 /// Errors of the write stage, for the caller to report (a system cannot return them).
 #[derive(Resource, Default, Debug)]
@@ -16,12 +20,23 @@ pub fn write_film(
     film: Res<Film>,
     aovs: Option<Res<Aovs>>,
     paths: Res<OutputPaths>,
+    times: Option<Res<StageTimes>>,
+    clock: Option<Res<RenderClock>>,
     mut errors: ResMut<WriteErrors>,
 ) {
+    let stages = times.map_or_else(Vec::new, |t| t.stages.clone());
+    let header = ExrHeader {
+        text: paths.exr_attributes.clone(),
+        seconds: clock
+            .map(|c| ("renderSeconds".to_string(), c.0.elapsed().as_secs_f64()))
+            .into_iter()
+            .chain(stages.into_iter().map(|(n, t)| (format!("stage/{n}"), t)))
+            .collect(),
+    };
     if let Some(Err(e)) = paths
         .exr
         .as_ref()
-        .map(|p| crate::render::exr::write_exr(p, &film, aovs.as_deref()))
+        .map(|p| crate::render::exr::write_exr_with(p, &film, aovs.as_deref(), &header))
     {
         errors.0.push(e);
     }

@@ -17,6 +17,12 @@ fn tmpdir(name: &str) -> PathBuf {
 
 /// Runs `photonmap render SCENE -o OUT` with tiny settings; returns (success, stderr).
 fn render(scene: &Path, out: &Path, extra: &[&str]) -> (bool, String) {
+    let (code, err) = render_code(scene, out, extra);
+    (code == 0, err)
+}
+
+/// [`render`]'s exit code and stderr.
+fn render_code(scene: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
     let o = Command::new(env!("CARGO_BIN_EXE_photonmap"))
         .arg("render")
         .arg(scene)
@@ -37,7 +43,10 @@ fn render(scene: &Path, out: &Path, extra: &[&str]) -> (bool, String) {
         .env("RUST_BACKTRACE", "1")
         .output()
         .expect("run photonmap");
-    (o.status.success(), String::from_utf8_lossy(&o.stderr).to_string())
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
 }
 
 /// Writes `json` (or raw bytes) as `name` and checks the binary refuses it cleanly with a
@@ -47,8 +56,8 @@ fn refuses(name: &str, contents: &[u8], fault: &str) {
     let scene = dir.join(format!("{name}.gltf"));
     std::fs::write(&scene, contents).unwrap();
     let out = dir.join("out.exr");
-    let (ok, err) = render(&scene, &out, &[]);
-    assert!(!ok, "{name}: accepted");
+    let (code, err) = render_code(&scene, &out, &[]);
+    assert_eq!(code, 3, "{name}: a scene file's fault exits 3: {err}");
     let lines: Vec<&str> = err.lines().collect();
     assert_eq!(lines.len(), 1, "{name}: expected one line, got:\n{err}");
     assert!(
@@ -263,11 +272,15 @@ fn scene_without_camera() {
 fn missing_file() {
     let dir = tmpdir("missing");
     let scene = dir.join("nothing-here.gltf");
-    let (ok, err) = render(&scene, &dir.join("o.exr"), &[]);
+    let (code, err) = render_code(&scene, &dir.join("o.exr"), &[]);
     assert!(
-        !ok && err.lines().count() == 1 && err.contains("nothing-here.gltf") && !err.contains("panicked"),
-        "{err}"
+        code == 3
+            && err.lines().count() == 1
+            && err.contains("nothing-here.gltf")
+            && !err.contains("panicked"),
+        "exit {code}: {err}"
     );
+    assert!(err.contains("photonmap scenes"), "the fix is named: {err}");
 }
 
 #[test]
@@ -276,8 +289,8 @@ fn output_folder_that_does_not_exist() {
     let scene = dir.join("ok.gltf");
     std::fs::write(&scene, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
     let out = dir.join("no/such/folder/out.exr");
-    let (ok, err) = render(&scene, &out, &[]);
-    assert!(!ok && err.lines().count() == 1, "{err}");
+    let (code, err) = render_code(&scene, &out, &[]);
+    assert!(code == 4 && err.lines().count() == 1, "exit {code}: {err}");
     assert!(err.contains("out.exr") && err.contains("does not exist"), "{err}");
 }
 
@@ -303,8 +316,9 @@ fn photon_request_beyond_memory_is_refused_before_allocation() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success() && err.contains("bytes") && err.lines().count() == 1,
-        "{err}"
+        o.status.code() == Some(5) && err.contains("bytes") && err.lines().count() == 1,
+        "exit {:?}: {err}",
+        o.status.code()
     );
     assert!(
         start.elapsed().as_secs() < 10,
@@ -411,9 +425,112 @@ fn named_scenes_render_and_unknown_names_are_refused() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success() && err.contains("no-such-scene") && err.contains("cornell-glossy"),
+        o.status.code() == Some(2) && err.contains("no-such-scene") && err.contains("cornell-glossy"),
+        "exit {:?}: {err}",
+        o.status.code()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Exit codes by class (docs/settings.md#exit-codes) from real failing commands, beside
+/// those above (3 a scene file, 4 an output folder, 5 memory): 2 a flag clap does not
+/// know, 3 an image given to `merge` for its sums (named), 1 a farm without Slurm.
+#[test]
+fn failures_exit_by_class_with_the_fix_named() {
+    let run = |args: &[&str], path: Option<&str>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_photonmap"));
+        c.args(args);
+        if let Some(p) = path {
+            c.env("PATH", p);
+        }
+        let o = c.output().expect("run photonmap");
+        (
+            o.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let (code, err) = run(&["render", "--no-such-flag"], None);
+    assert_eq!(code, 2, "{err}");
+    let dir = tmpdir("codes");
+    let image = dir.join("part-0.exr");
+    std::fs::write(&image, b"not read").unwrap();
+    std::fs::write(image.with_extension("sums"), b"").unwrap();
+    let out = dir.join("merged.exr");
+    let (code, err) = run(
+        &["merge", image.to_str().unwrap(), "-o", out.to_str().unwrap()],
+        None,
+    );
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.lines().count() == 1 && err.contains("part-0.sums") && err.contains("an image"),
         "{err}"
     );
+    let scene = dir.join("ok.gltf");
+    std::fs::write(&scene, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
+    let (code, err) = run(
+        &[
+            "farm",
+            "slurm",
+            scene.to_str().unwrap(),
+            "-o",
+            dir.join("farm.exr").to_str().unwrap(),
+        ],
+        Some(""),
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("farm: cannot run sbatch") && err.contains("slurm-local.sh"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A render whose stderr goes to a file (a batch log) prints a plain line a pass, and
+/// `--quiet` hides them but not a warning (here: what the file asks for that is not
+/// rendered).
+#[test]
+fn a_batch_log_shows_progress_and_quiet_keeps_warnings() {
+    let dir = tmpdir("log");
+    let scene = dir.join("noted.gltf");
+    let v = with(gltf_writer::scene(None), |v| {
+        v["extensionsUsed"] = json!(["EXT_not_a_real_one"])
+    });
+    std::fs::write(&scene, v).unwrap();
+    let out = dir.join("o.exr");
+    let passes = ["--progressive", "--passes", "3"];
+    let log = std::fs::File::create(dir.join("log.txt")).unwrap();
+    let status = Command::new(env!("CARGO_BIN_EXE_photonmap"))
+        .arg("render")
+        .arg(&scene)
+        .args([
+            "--spp",
+            "1",
+            "--gather-rays",
+            "1",
+            "--photons",
+            "500",
+            "--caustic-photons",
+            "0",
+        ])
+        .args(passes)
+        .arg("-o")
+        .arg(&out)
+        .stderr(log)
+        .status()
+        .unwrap();
+    let text = std::fs::read_to_string(dir.join("log.txt")).unwrap();
+    assert!(status.success(), "{text}");
+    for i in 1..=3 {
+        assert!(
+            text.contains(&format!("pass {i}/3 · ")),
+            "pass {i} missing from the log:\n{text}"
+        );
+    }
+    assert!(text.contains("eta"), "{text}");
+    let (code, err) = render_code(&scene, &out, &passes);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("pass 1/3"), "--quiet shows progress: {err}");
+    assert!(err.contains("EXT_not_a_real_one"), "--quiet hid a warning: {err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

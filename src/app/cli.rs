@@ -99,7 +99,21 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let (header, sums) = crate::progressive::part::merge_parts(&args.parts)?;
     let mut film = Film::new(header.width, header.height);
     film.pixels = sums.mean();
-    crate::render::exr::write_exr(&args.output, &film, sums.aovs().as_ref())?;
+    let p = Provenance::now("merge");
+    let mut text = vec![
+        ("version".to_string(), p.version.to_string()),
+        ("commandLine".to_string(), p.command_line.join(" ")),
+        ("scene".to_string(), header.scene.clone()),
+        ("passes".to_string(), header.passes[1].to_string()),
+    ];
+    if let Some(r) = p.git_revision {
+        text.push(("gitRevision".to_string(), r.to_string()));
+    }
+    let exr_header = crate::render::exr::ExrHeader {
+        text,
+        seconds: Vec::new(),
+    };
+    crate::render::exr::write_exr_with(&args.output, &film, sums.aovs().as_ref(), &exr_header)?;
     let png = args
         .png
         .clone()
@@ -127,6 +141,19 @@ fn merged_report(
     header: &crate::progressive::part::PartHeader,
     path: &std::path::Path,
 ) -> Result<()> {
+    /// The merge's report (its form: `docs/report.schema.json`, kind "merge").
+    #[derive(Serialize)]
+    struct MergeReport {
+        #[serde(flatten)]
+        provenance: Provenance,
+        scene: String,
+        passes: [u32; 2],
+        parts: Vec<String>,
+        #[serde(serialize_with = "crate::util::report::keyed::seconds")]
+        stages: Vec<(String, f64)>,
+        total_seconds: f64,
+        missing_reports: Vec<String>,
+    }
     let mut stages: Vec<(String, f64)> = Vec::new();
     let (mut total, mut missing) = (0.0f64, Vec::new());
     for part in parts {
@@ -139,8 +166,8 @@ fn merged_report(
             continue;
         };
         total += json["total_seconds"].as_f64().unwrap_or(0.0);
-        for s in json["stages"].as_array().into_iter().flatten() {
-            let (Some(name), Some(secs)) = (s[0].as_str(), s[1].as_f64()) else {
+        for (name, s) in json["stages"].as_object().into_iter().flatten() {
+            let Some(secs) = s["seconds"].as_f64() else {
                 continue;
             };
             match stages.iter_mut().find(|(n, _)| n == name) {
@@ -149,15 +176,16 @@ fn merged_report(
             }
         }
     }
-    let out = serde_json::json!({
-        "scene": header.scene,
-        "passes": header.passes,
-        "parts": parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        "stages": stages,
-        "total_seconds": total,
-        "missing_reports": missing,
-    });
-    let text = serde_json::to_string_pretty(&out).map_err(|e| Error::Settings(e.to_string()))?;
+    let out = MergeReport {
+        provenance: Provenance::now("merge"),
+        scene: header.scene.clone(),
+        passes: header.passes,
+        parts: parts.iter().map(|p| p.display().to_string()).collect(),
+        stages,
+        total_seconds: total,
+        missing_reports: missing,
+    };
+    let text = serde_json::to_string_pretty(&out).map_err(|e| Error::output(path, e))?;
     std::fs::write(path, text).map_err(|e| Error::output(path, e))
 }
 
@@ -355,7 +383,7 @@ pub struct RenderArgs {
     /// Write a JSON report: stage times, photon counts, bytes per photon, settings, seed.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// No progress bars or summary.
+    /// No progress or summary (warnings still print).
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -465,18 +493,67 @@ fn parse_resolution(s: &str) -> std::result::Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-/// The `--report` JSON.
+/// The version of the reports' form: 2 writes named lists as objects keyed by name
+/// (`docs/report.schema.json` describes it; 1 wrote arrays of pairs).
+pub const REPORT_SCHEMA: u32 = 2;
+
+/// Who wrote a report, when, and from what command: the head of every report.
+#[derive(Serialize, Clone, Debug)]
+pub struct Provenance {
+    /// [`REPORT_SCHEMA`].
+    pub schema: u32,
+    /// "render" (a render or a part of one) or "merge".
+    pub kind: &'static str,
+    /// photonmap's version (Cargo.toml's).
+    pub version: &'static str,
+    /// The git revision the binary was built from (absent outside a git checkout).
+    pub git_revision: Option<&'static str>,
+    /// The command line, as given.
+    pub command_line: Vec<String>,
+    /// When the report was written, RFC 3339, UTC.
+    pub date: String,
+    /// The machine's host name, if it has one.
+    pub host: Option<String>,
+}
+
+impl Provenance {
+    /// The head of a report of `kind`, written now by this process.
+    pub fn now(kind: &'static str) -> Self {
+        let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .ok()
+            .or_else(|| std::env::var("HOSTNAME").ok())
+            .or_else(|| std::env::var("COMPUTERNAME").ok())
+            .map(|h| h.trim().to_string())
+            .filter(|h| !h.is_empty());
+        Self {
+            schema: REPORT_SCHEMA,
+            kind,
+            version: env!("CARGO_PKG_VERSION"),
+            git_revision: option_env!("PHOTONMAP_GIT_REVISION"),
+            command_line: std::env::args().collect(),
+            date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
+            host,
+        }
+    }
+}
+
+/// The `--report` JSON (its form: `docs/report.schema.json`).
 #[derive(Serialize)]
 pub struct Report {
+    /// Who wrote it, when, from what command.
+    #[serde(flatten)]
+    pub provenance: Provenance,
     /// Scene file, or "embedded:cornell-box".
     pub scene: String,
-    /// Wall time of every stage, s.
+    /// Wall time of every stage: `{name: {"seconds": s}}`.
+    #[serde(serialize_with = "crate::util::report::keyed::seconds")]
     pub stages: Vec<(String, f64)>,
     /// Wall time of the whole render including loading, s.
     pub total_seconds: f64,
     /// Counters of the photon passes and the effects that ran.
     pub stats: RenderStats,
-    /// Each balanced map: name, photons, bytes held.
+    /// Each balanced map: `{name: {"photons": n, "bytes": n}}`.
+    #[serde(serialize_with = "crate::util::report::keyed::maps")]
     pub maps: Vec<(String, usize, usize)>,
     /// Knobs used (the seed among them).
     pub settings: RenderSettings,
@@ -547,6 +624,41 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The text attributes of a render's EXR header: how it was made.
+fn exr_attributes(args: &RenderArgs, settings: &RenderSettings) -> Vec<(String, String)> {
+    let p = Provenance::now("render");
+    let mut a = vec![
+        ("version".to_string(), p.version.to_string()),
+        ("commandLine".to_string(), p.command_line.join(" ")),
+        (
+            "scene".to_string(),
+            args.scene
+                .as_ref()
+                .map_or("embedded:cornell-box".to_string(), |s| s.display().to_string()),
+        ),
+        ("seed".to_string(), settings.seed.to_string()),
+        (
+            "method".to_string(),
+            format!("{:?}", settings.method).to_lowercase(),
+        ),
+        ("spp".to_string(), settings.spp.to_string()),
+    ];
+    if let Some(r) = p.git_revision {
+        a.push(("gitRevision".to_string(), r.to_string()));
+    }
+    if let Some(prog) = &settings.progressive {
+        let passes = match prog.only {
+            Some((i, j)) => format!("{i}..{j} of {}", prog.passes),
+            None => prog.passes.to_string(),
+        };
+        a.push(("passes".to_string(), passes));
+    }
+    if let Some(b) = args.time_budget {
+        a.push(("timeBudgetSeconds".to_string(), b.to_string()));
+    }
+    a
 }
 
 /// `photonmap render`.
@@ -631,7 +743,13 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     {
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
         if let Some(d) = dir.filter(|d| !d.is_dir()) {
-            return Err(Error::output(p, format!("folder {} does not exist", d.display())));
+            return Err(Error::output(
+                p,
+                format!(
+                    "folder {} does not exist: create it or write elsewhere",
+                    d.display()
+                ),
+            ));
         }
     }
     let png = args
@@ -645,6 +763,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         OutputPaths {
             exr: Some(args.output.clone()),
             png: Some(png.clone()),
+            exr_attributes: exr_attributes(args, &settings),
         },
         Progress { enabled: !args.quiet },
         args.threads,
@@ -673,6 +792,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         .map(|t| (settings.spp as usize * passes) as f64 / t);
     let non_finite_samples = world.resource::<RenderStats>().non_finite_samples;
     let report = Report {
+        provenance: Provenance::now("render"),
         scene: args
             .scene
             .as_ref()
@@ -758,33 +878,34 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 eprintln!("{:>24} {d}", "read as");
             }
         }
-        for n in &report.scene_notes {
-            eprintln!("{:>24} {n}", "not rendered");
-        }
-        if report.non_finite_samples > 0 {
-            eprintln!(
-                "{:>24} {} samples dropped for a NaN, infinite or negative value",
-                "warning", report.non_finite_samples
-            );
-        }
-        for (map, n) in report.stats.non_finite_photons.iter().filter(|(_, n)| *n > 0) {
-            eprintln!(
-                "{:>24} {n} {map} photons ended for a NaN, infinite or negative power",
-                "warning"
-            );
-        }
-        if let Some(v) = &report.stats.first_invalid {
-            eprintln!("{:>24} first: {} {:?}, {:?}", "warning", v.kind, v.at, v.value);
-            for step in &v.path {
-                eprintln!("{:>24}   {step}", "");
-            }
-        }
         eprintln!(
             "{:>24} {total:8.3} s -> {} and {}",
             "total",
             args.output.display(),
             png.display()
         );
+    }
+    // Warnings, with or without --quiet.
+    for n in &report.scene_notes {
+        eprintln!("{:>24} {n}", "not rendered");
+    }
+    if report.non_finite_samples > 0 {
+        eprintln!(
+            "{:>24} {} samples dropped for a NaN, infinite or negative value",
+            "warning", report.non_finite_samples
+        );
+    }
+    for (map, n) in report.stats.non_finite_photons.iter().filter(|(_, n)| *n > 0) {
+        eprintln!(
+            "{:>24} {n} {map} photons ended for a NaN, infinite or negative power",
+            "warning"
+        );
+    }
+    if let Some(v) = &report.stats.first_invalid {
+        eprintln!("{:>24} first: {} {:?}, {:?}", "warning", v.kind, v.at, v.value);
+        for step in &v.path {
+            eprintln!("{:>24}   {step}", "");
+        }
     }
     if let Some(path) = &args.report {
         let json = serde_json::to_string_pretty(&report).map_err(|e| Error::output(path, e))?;

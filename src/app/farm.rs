@@ -61,7 +61,7 @@ fn quote(s: &str) -> String {
 }
 
 fn absolute(p: &Path) -> Result<PathBuf> {
-    std::path::absolute(p).map_err(|e| Error::Settings(format!("{}: {e}", p.display())))
+    std::path::absolute(p).map_err(|e| Error::output(p, e))
 }
 
 /// The scene as `render` arguments: a file's absolute path, or `--scene NAME`.
@@ -73,9 +73,10 @@ fn scene_args(scene: &str) -> Result<Vec<String>> {
     }
     match crate::scenes::find(scene) {
         Some(_) => Ok(vec!["--scene".into(), scene.into()]),
-        None => Err(Error::Settings(format!(
-            "farm: {scene} is neither a file nor one of `photonmap scenes`"
-        ))),
+        None => Err(Error::Scene {
+            path: p.to_path_buf(),
+            reason: "neither a file nor one of `photonmap scenes`".into(),
+        }),
     }
 }
 
@@ -152,8 +153,8 @@ fn sbatch(script: &Path, extra: &[String]) -> Result<String> {
         .arg(script)
         .output()
         .map_err(|e| {
-            Error::Settings(format!(
-                "farm: cannot run sbatch: {e} (is Slurm installed? scripts/slurm-local.sh up)"
+            Error::Farm(format!(
+                "cannot run sbatch: {e} (is Slurm installed? scripts/slurm-local.sh up)"
             ))
         })?;
     if !out.status.success() {
@@ -162,8 +163,8 @@ fn sbatch(script: &Path, extra: &[String]) -> Result<String> {
         } else {
             ""
         };
-        return Err(Error::Settings(format!(
-            "farm: sbatch {} failed: {}{hint}",
+        return Err(Error::Farm(format!(
+            "sbatch {} failed: {}{hint}",
             script.display(),
             String::from_utf8_lossy(&out.stderr).trim()
         )));
@@ -181,9 +182,9 @@ fn time_one_pass(render: &[String], dir: &Path) -> Result<f64> {
         .arg(dir.join("calibration.exr"))
         .arg("--quiet")
         .status()
-        .map_err(|e| Error::Settings(format!("farm: calibration pass: {e}")))?;
+        .map_err(|e| Error::Farm(format!("calibration pass: {e}")))?;
     if !status.success() {
-        return Err(Error::Settings("farm: the calibration pass failed".into()));
+        return Err(Error::Farm("the calibration pass failed".into()));
     }
     Ok(start.elapsed().as_secs_f64())
 }
@@ -191,9 +192,9 @@ fn time_one_pass(render: &[String], dir: &Path) -> Result<f64> {
 /// `photonmap farm slurm`.
 pub fn slurm(a: &SlurmArgs) -> Result<()> {
     if a.jobs == 0 {
-        return Err(Error::Settings("farm: --jobs must be at least 1".into()));
+        return Err(Error::Settings("--jobs must be at least 1".into()));
     }
-    let exe = std::env::current_exe().map_err(|e| Error::Settings(format!("farm: {e}")))?;
+    let exe = std::env::current_exe().map_err(|e| Error::Farm(e.to_string()))?;
     let exe = exe.display().to_string();
     let out = absolute(&a.output)?;
     let dir = absolute(&a.dir.clone().unwrap_or_else(|| out.with_extension("farm")))?;
@@ -212,7 +213,7 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     };
     if a.jobs > passes {
         return Err(Error::Settings(format!(
-            "farm: {} tasks for {passes} passes: at most one task a pass",
+            "--jobs {}: more tasks than the {passes} passes (at most one task a pass)",
             a.jobs
         )));
     }
@@ -266,7 +267,7 @@ fn wait_for(id: &str, log: &Path) -> Result<()> {
         let out = Command::new("scontrol")
             .args(["show", "job", "-o", id])
             .output()
-            .map_err(|e| Error::Settings(format!("farm: cannot run scontrol: {e}")))?;
+            .map_err(|e| Error::Farm(format!("cannot run scontrol: {e}")))?;
         let text = String::from_utf8_lossy(&out.stdout);
         let state = text
             .split_whitespace()
@@ -278,7 +279,7 @@ fn wait_for(id: &str, log: &Path) -> Result<()> {
             "" | "PENDING" | "RUNNING" | "CONFIGURING" | "COMPLETING" | "REQUEUED" | "RESIZING"
             | "SUSPENDED" => {
                 if state.is_empty() && !out.status.success() {
-                    return Err(Error::Settings(format!("farm: job {id} is unknown to scontrol")));
+                    return Err(Error::Farm(format!("job {id} is unknown to scontrol")));
                 }
                 std::thread::sleep(std::time::Duration::from_millis(250));
             }
@@ -286,8 +287,8 @@ fn wait_for(id: &str, log: &Path) -> Result<()> {
                 let tail = std::fs::read_to_string(log).unwrap_or_default();
                 let last: Vec<&str> = tail.lines().rev().take(5).collect();
                 let last: Vec<&str> = last.into_iter().rev().collect();
-                return Err(Error::Settings(format!(
-                    "farm: merge job {id} ended {other}: {}",
+                return Err(Error::Farm(format!(
+                    "merge job {id} ended {other}: {}",
                     last.join(" | ")
                 )));
             }

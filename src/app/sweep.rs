@@ -510,7 +510,7 @@ fn load_font() -> Result<&'static [u8]> {
             return Ok(Box::leak(bytes.into_boxed_slice()));
         }
     }
-    Err(Error::Settings(
+    Err(Error::Other(
         "no TrueType font found for the plot labels: set PHOTONMAP_FONT=/path/to/font.ttf".into(),
     ))
 }

@@ -43,6 +43,7 @@ pub fn prepare_world(world: &mut World, settings: RenderSettings, outputs: Outpu
     world.insert_resource(outputs);
     world.insert_resource(progress);
     world.init_resource::<StageTimes>();
+    world.insert_resource(crate::util::report::RenderClock(std::time::Instant::now()));
     world.init_resource::<EffectOverrides>();
     world.init_resource::<RenderStats>();
     world.init_resource::<WriteErrors>();
@@ -57,7 +58,7 @@ pub fn checked_pool(world: &World, threads: Option<usize>) -> Result<rayon::Thre
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
-        .map_err(|e| Error::Settings(format!("thread pool: {e}")))
+        .map_err(|e| Error::Other(format!("thread pool: {e}")))
 }
 
 /// Runs `schedule` on `world` in a rayon pool of `threads` threads (all cores if `None`),
@@ -287,11 +288,11 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                     None => spent / done * (range.end - i - 1) as f64,
                 };
                 let of = match p.time_budget {
-                    Some(b) => format!("(budget {b:.1} s)"),
-                    None => format!("of {}", range.end),
+                    Some(b) => format!(" (budget {b:.0} s)"),
+                    None => format!("/{}", range.end),
                 };
                 eprintln!(
-                    "pass {} {of}: {:.2} s, radii caustic {:.4} global {:.4} volume {:.4} m, ~{left:.0} s left",
+                    "pass {}{of} · {spent:.0} s · eta {left:.0} s (this pass {:.2} s; radii caustic {:.4} global {:.4} volume {:.4} m)",
                     i + 1,
                     start.elapsed().as_secs_f64(),
                     radii[0],

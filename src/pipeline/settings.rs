@@ -331,8 +331,8 @@ impl RenderSettings {
             && need > avail
         {
             let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
-            return Err(Error::Settings(format!(
-                "{} global + {} caustic photons need about {need} bytes ({:.1} GiB) but only {avail} bytes ({:.1} GiB) of memory are available",
+            return Err(Error::Resource(format!(
+                "{} global + {} caustic photons need about {need} bytes ({:.1} GiB) but only {avail} bytes ({:.1} GiB) of memory are available: ask for fewer (--photons, --caustic-photons) or split them over --progressive passes",
                 self.global_photons,
                 self.caustic_photons,
                 gib(need),

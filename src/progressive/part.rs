@@ -98,6 +98,17 @@ pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
         path: path.to_path_buf(),
         reason,
     };
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+        let sums = path.with_extension("sums");
+        return Err(bad(if sums.exists() {
+            format!(
+                "an image, not a part's sums: merge {} (written beside it)",
+                sums.display()
+            )
+        } else {
+            "an image, not a part's sums: `render --only I..J -o X.exr` writes them as X.sums".into()
+        }));
+    }
     let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
     let nl = bytes
         .iter()
@@ -194,14 +205,18 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
             });
         }
         if i > next {
-            return Err(Error::Settings(format!("merge: passes {next}..{i} are missing")));
+            return Err(Error::Part {
+                path: p.clone(),
+                reason: format!("passes {next}..{i} are missing (before this part's): merge every part"),
+            });
         }
         next = j;
     }
     if next != total {
-        return Err(Error::Settings(format!(
-            "merge: passes {next}..{total} are missing"
-        )));
+        return Err(Error::Part {
+            path: first.clone(),
+            reason: format!("passes {next}..{total} are missing (of {total}): merge every part"),
+        });
     }
     let mut sums = PassSums::new(h0.width, h0.height, h0.channels == LAYER_CHANNELS);
     for (_, (_, s)) in &parts {

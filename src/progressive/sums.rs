@@ -9,7 +9,7 @@ use crate::util::error::{Error, Result};
 
 /// The error of a fixed-point sum that left the i64 range.
 fn overflow() -> Error {
-    Error::Settings("pass sums overflow: a pixel's radiance summed over the passes exceeds 5e11".into())
+    Error::Other("pass sums overflow: a pixel's radiance summed over the passes exceeds 5e11".into())
 }
 
 /// Fixed-point units a unit of radiance is stored in (2⁻²⁴: 6e-8 W/(m² sr) a step).
@@ -83,7 +83,7 @@ impl PassSums {
         let aovs = match (self.has_layers(), aovs) {
             (true, Some(a)) => Some(a),
             (false, _) => None,
-            (true, None) => return Err(Error::Settings("a pass without the layers its sums hold".into())),
+            (true, None) => return Err(Error::Other("a pass without the layers its sums hold".into())),
         };
         let mut values = Vec::with_capacity(self.channels);
         for i in 0..n {

@@ -12,7 +12,8 @@
 //!   mirrors and glass (OIDN's convention for denoising guides), mean over samples.
 //! * **Normal** (world, unit shading normal facing the camera) and **depth** (m along the
 //!   camera ray) of the first surface the camera ray meets: means over the samples that
-//!   hit one; 0 where none did (as Mitsuba's depth).
+//!   hit one; 0 where none did in memory (as Mitsuba's depth), written to the EXR as
+//!   [`crate::render::exr::MISS_DEPTH`] (Cycles' Z pass).
 //! * **Variance** of the pixel's estimate, (W/(m² sr))² per channel: in one pass, the
 //!   sample variance over the pixel's camera samples divided by their count (the camera's
 //!   noise; the photon maps' noise, shared by all samples of a pass, is not in it); in a

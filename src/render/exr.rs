@@ -1,5 +1,6 @@
 //! The EXR files a render writes and tests read: the beauty as plain `R G B` and every AOV
-//! layer ([`crate::render::aov`]) as named channels of one part, 32-bit floats, ZIP.
+//! layer ([`crate::render::aov`]) as named channels of one part, 32-bit floats, ZIP, with
+//! header attributes that say how the image was made ([`ExrHeader`]).
 
 use std::path::Path;
 
@@ -34,7 +35,14 @@ fn channels(film: &Film, aovs: Option<&Aovs>) -> Vec<(String, exr::prelude::Flat
     }
     out.extend(rgb("albedo.", &a.albedo, ["R", "G", "B"]));
     out.extend(rgb("normal.", &a.normal, ["X", "Y", "Z"]));
-    out.push(("depth.Z".into(), FlatSamples::F32(a.depth.clone())));
+    // Cycles' convention for the Z pass: a pixel no camera sample hit is 1e10 m away.
+    let depth = a
+        .depth
+        .iter()
+        .zip(&a.hits)
+        .map(|(&d, &h)| if h == 0 { MISS_DEPTH } else { d })
+        .collect();
+    out.push(("depth.Z".into(), FlatSamples::F32(depth)));
     out.extend(rgb("variance.", &a.variance, ["R", "G", "B"]));
     out.push(("samples.N".into(), FlatSamples::U32(a.samples.clone())));
     for (name, layer) in &a.extra {
@@ -43,9 +51,65 @@ fn channels(film: &Film, aovs: Option<&Aovs>) -> Vec<(String, exr::prelude::Flat
     out
 }
 
+/// The depth written where no camera sample hit a surface, m (Cycles' Z pass writes it).
+pub const MISS_DEPTH: f32 = 1e10;
+
+/// Header attributes of an EXR: text ones (`photonmap/commandLine`, …) and seconds
+/// (`photonmap/renderSeconds`, `photonmap/stage/final_gather`, …), each under the
+/// `photonmap/` prefix, with the software name `photonmap VERSION`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExrHeader {
+    /// (name, value) text attributes; characters past Latin-1 are written as `\u{…}`.
+    pub text: Vec<(String, String)>,
+    /// (name, seconds) attributes, written as 32-bit floats.
+    pub seconds: Vec<(String, f64)>,
+}
+
+impl ExrHeader {
+    /// The header as the exr crate's layer attributes.
+    fn attributes(&self) -> exr::prelude::LayerAttributes {
+        use exr::meta::attribute::{AttributeValue, Text};
+        let latin1 = |s: &str| {
+            let escaped: String = s
+                .chars()
+                .map(|c| {
+                    if (c as u32) < 256 {
+                        c.to_string()
+                    } else {
+                        c.escape_unicode().to_string()
+                    }
+                })
+                .collect();
+            Text::new_or_panic(escaped)
+        };
+        let mut a = exr::prelude::LayerAttributes {
+            software_name: Some(latin1(&format!("photonmap {}", env!("CARGO_PKG_VERSION")))),
+            ..Default::default()
+        };
+        for (name, value) in &self.text {
+            a.other.insert(
+                latin1(&format!("photonmap/{name}")),
+                AttributeValue::Text(latin1(value)),
+            );
+        }
+        for (name, seconds) in &self.seconds {
+            a.other.insert(
+                latin1(&format!("photonmap/{name}")),
+                AttributeValue::F32(*seconds as f32),
+            );
+        }
+        a
+    }
+}
+
 /// Writes the beauty and the layers as one EXR part of 32-bit channels (ZIP), through a
-/// temporary file renamed over `path`.
+/// temporary file renamed over `path`, with no header attributes of ours.
 pub fn write_exr(path: &Path, film: &Film, aovs: Option<&Aovs>) -> Result<()> {
+    write_exr_with(path, film, aovs, &ExrHeader::default())
+}
+
+/// [`write_exr`] with `header`'s attributes.
+pub fn write_exr_with(path: &Path, film: &Film, aovs: Option<&Aovs>, header: &ExrHeader) -> Result<()> {
     use exr::prelude::*;
     if let Some(a) = aovs
         && (a.width, a.height) != (film.width, film.height)
@@ -63,7 +127,7 @@ pub fn write_exr(path: &Path, film: &Film, aovs: Option<&Aovs>) -> Result<()> {
     crate::render::film::write_atomically(path, |tmp| {
         Image::from_layer(Layer::new(
             size,
-            LayerAttributes::default(),
+            header.attributes(),
             Encoding::SMALL_LOSSLESS,
             AnyChannels::sort(list),
         ))
@@ -96,6 +160,33 @@ pub fn read_channels(path: &Path) -> Result<Channels> {
         .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
         .collect();
     Ok((layer.size.x() as u32, layer.size.y() as u32, list))
+}
+
+/// The `photonmap/` header attributes of an EXR's first part, by name without the prefix,
+/// as text (floats printed): what tests and tools read the header with.
+pub fn read_header(path: &Path) -> Result<Vec<(String, String)>> {
+    use exr::meta::attribute::AttributeValue;
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| crate::util::error::Error::scene(path, e.to_string()))?;
+    let Some(h) = meta.headers.first() else {
+        return Ok(Vec::new());
+    };
+    let mut out: Vec<(String, String)> = h
+        .own_attributes
+        .other
+        .iter()
+        .filter_map(|(k, v)| {
+            let name = k.to_string().strip_prefix("photonmap/")?.to_string();
+            let value = match v {
+                AttributeValue::Text(t) => t.to_string(),
+                AttributeValue::F32(x) => x.to_string(),
+                other => format!("{other:?}"),
+            };
+            Some((name, value))
+        })
+        .collect();
+    out.sort();
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -28,6 +28,9 @@ pub struct OutputPaths {
     pub exr: Option<PathBuf>,
     /// sRGB PNG preview.
     pub png: Option<PathBuf>,
+    /// Text attributes the EXR's header carries besides the stage times (the command line
+    /// gives its version, command, scene, seed, method, samples).
+    pub exr_attributes: Vec<(String, String)>,
 }
 
 /// sRGB transfer curve of a linear value clamped to [0, 1], as an 8-bit code.

@@ -212,7 +212,12 @@ struct Parsed {
 /// The loader proper: the file's scene, validated, nothing spawned.
 fn parse(path: &Path, options: &LoadOptions) -> Result<(LoadedScene, Parsed)> {
     let err = |reason: String| Error::scene(path, reason);
-    let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => err(
+            "no such file (`photonmap scenes` lists the built-in scenes, `--scene NAME` renders one)".into(),
+        ),
+        _ => err(e.to_string()),
+    })?;
     let bytes = checks::required_extensions(bytes).map_err(err)?;
     checks::indices(&bytes).map_err(err)?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;

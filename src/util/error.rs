@@ -41,6 +41,29 @@ pub enum Error {
     /// A setting is out of range.
     #[error("invalid setting: {0}")]
     Settings(String),
+    /// A request beyond what the machine has: the memory a photon count would need.
+    #[error("{0}")]
+    Resource(String),
+    /// The render farm: a batch job could not be submitted, calibrated or read.
+    #[error("farm: {0}")]
+    Farm(String),
+    /// Anything else (a thread pool that would not start, an overflow of the pass sums).
+    #[error("{0}")]
+    Other(String),
+}
+
+/// The process exit codes by class of failure (`photonmap` returns them; docs/settings.md).
+pub mod exit_code {
+    /// Anything else.
+    pub const OTHER: u8 = 1;
+    /// A usage error: an unknown flag, a setting out of range.
+    pub const USAGE: u8 = 2;
+    /// A scene or input file that cannot be read or is not valid.
+    pub const INPUT: u8 = 3;
+    /// An output path that cannot be written.
+    pub const OUTPUT: u8 = 4;
+    /// A resource limit: the memory a request would need.
+    pub const RESOURCE: u8 = 5;
 }
 
 impl Error {
@@ -57,6 +80,17 @@ impl Error {
         Error::Output {
             path: path.into(),
             reason: reason.to_string(),
+        }
+    }
+
+    /// The exit code of this class of failure ([`exit_code`]).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Settings(_) => exit_code::USAGE,
+            Error::Scene { .. } | Error::InvalidScene { .. } | Error::Part { .. } => exit_code::INPUT,
+            Error::Output { .. } => exit_code::OUTPUT,
+            Error::Resource(_) => exit_code::RESOURCE,
+            Error::Farm(_) | Error::Other(_) => exit_code::OTHER,
         }
     }
 }
