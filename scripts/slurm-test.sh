@@ -4,9 +4,9 @@
 #      start it fails the test, outside CI it skips with a message);
 #   2. render cornell-spheres as 8 progressive passes in one `photonmap render`, and as 8
 #      passes in 1 task and over 4 array tasks through `photonmap farm slurm`: the merged
-#      EXRs must be bit-identical to the one render's;
+#      EXRs' pixels must be bit-identical to the one render's (scripts/pixel_hash.py);
 #   3. again, SIGKILLing one task's renderer mid-run once: Slurm requeues the task
-#      (RequeueExit=137) and the merge is still bit-identical;
+#      (RequeueExit=137) and the merge's pixels are still bit-identical;
 #   4. a farm whose tasks cannot succeed: the merge exits non-zero naming the passes;
 #   5. bring the cluster down.
 # Prints the wall time of the 8 passes in one render, in 1 task and in 4 array tasks.
@@ -49,8 +49,11 @@ echo "slurm-test: 8 passes in 1 task, then over 4 array tasks" >&2
 t2=$(date +%s.%N)
 "$bin" farm slurm "$scene" -o "$work/farm.exr" --passes 8 --jobs 4 --wait -- "${flags[@]}"
 t3=$(date +%s.%N)
+# The pixels, every layer's, not the file bytes: an EXR's header holds its command line
+# and timings.
+pixels() { python3 scripts/pixel_hash.py "$1" | cut -d' ' -f1; }
 for f in task farm; do
-    cmp "$work/one.exr" "$work/$f.exr" || { echo "slurm-test: FAILED: the farm's merge ($f) differs from one render" >&2; exit 1; }
+    [ "$(pixels "$work/one.exr")" = "$(pixels "$work/$f.exr")" ] || { echo "slurm-test: FAILED: the farm's merge ($f) differs from one render" >&2; exit 1; }
 done
 python3 - "$t0" "$t1" "$t2" "$t3" <<'EOF'
 import sys
@@ -74,8 +77,8 @@ done
 [ -n "$killed" ] || { echo "slurm-test: FAILED: never saw task 1's renderer running" >&2; exit 1; }
 wait "$farm"
 grep -q "attempt 2" "$work/killed.farm/task-1.log" || { echo "slurm-test: FAILED: task 1 was not retried" >&2; cat "$work/killed.farm/task-1.log" >&2; exit 1; }
-cmp "$work/one.exr" "$work/killed.exr" || { echo "slurm-test: FAILED: the retried farm's merge differs from one render" >&2; exit 1; }
-echo "slurm-test: task 1 killed (pid $killed), retried by Slurm, merge bit-identical" >&2
+[ "$(pixels "$work/one.exr")" = "$(pixels "$work/killed.exr")" ] || { echo "slurm-test: FAILED: the retried farm's merge differs from one render" >&2; exit 1; }
+echo "slurm-test: task 1 killed (pid $killed), retried by Slurm, merge pixel-identical" >&2
 
 echo "slurm-test: tasks that cannot succeed" >&2
 if "$bin" farm slurm "$scene" -o "$work/bad.exr" --passes 8 --jobs 4 --retries 0 --wait -- "${flags[@]}" --k 0 2>"$work/bad.err"; then

@@ -433,8 +433,9 @@ fn named_scenes_render_and_unknown_names_are_refused() {
 }
 
 /// Exit codes by class (docs/settings.md#exit-codes) from real failing commands, beside
-/// those above (3 a scene file, 4 an output folder, 5 memory): 2 a flag clap does not
-/// know, 3 an image given to `merge` for its sums (named), 1 a farm without Slurm.
+/// those above (3 a scene file, 4 an output folder, 5 memory, 2 an unknown scene name):
+/// 2 a flag clap does not know, 3 an image given to `merge` for its sums (named), 1 a farm
+/// without Slurm.
 #[test]
 fn failures_exit_by_class_with_the_fix_named() {
     let run = |args: &[&str], path: Option<&str>| {
@@ -475,11 +476,13 @@ fn failures_exit_by_class_with_the_fix_named() {
             "-o",
             dir.join("farm.exr").to_str().unwrap(),
         ],
-        Some(""),
+        Some("/nonexistent"),
     );
     assert_eq!(code, 1, "{err}");
     assert!(
-        err.contains("farm: cannot run sbatch") && err.contains("slurm-local.sh"),
+        err.contains("farm: cannot run sbatch")
+            && err.contains("slurm-local.sh")
+            && !err.contains("invalid setting"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();

@@ -40,7 +40,8 @@ fn every_report_validates_against_the_schema_and_reads_by_name() {
     .expect("the schema is JSON");
     let validator = jsonschema::validator_for(&schema).expect("the schema compiles");
     let dir = tmpdir();
-    let scene = dir.join("scene.gltf");
+    // A name past ASCII: the EXR header escapes it (Python's OpenEXR refuses other bytes).
+    let scene = dir.join("scène.gltf");
     std::fs::write(&scene, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
     let scene = scene.to_str().unwrap().to_string();
     let path = |name: &str| dir.join(name).to_str().unwrap().to_string();
@@ -172,6 +173,7 @@ fn every_report_validates_against_the_schema_and_reads_by_name() {
         assert!(header.contains_key(key), "no {key} in the header: {header:?}");
     }
     assert_eq!(header["method"], "photon");
+    assert!(header["scene"].ends_with("sc\\u{e8}ne.gltf") && header["scene"].is_ascii(), "{header:?}");
     assert_eq!(header["spp"], "1");
     assert!(header["commandLine"].contains("--aov all"), "{header:?}");
     assert!(header["renderSeconds"].parse::<f64>().unwrap() > 0.0);

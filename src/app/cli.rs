@@ -106,6 +106,11 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         ("scene".to_string(), header.scene.clone()),
         ("passes".to_string(), header.passes[1].to_string()),
     ];
+    for key in ["seed", "method", "spp"] {
+        let v = &header.settings[key];
+        let v = v.as_str().map_or_else(|| v.to_string(), str::to_lowercase);
+        text.push((key.to_string(), v));
+    }
     if let Some(r) = p.git_revision {
         text.push(("gitRevision".to_string(), r.to_string()));
     }
@@ -165,6 +170,14 @@ fn merged_report(
             missing.push(report.display().to_string());
             continue;
         };
+        if json["schema"] != REPORT_SCHEMA {
+            missing.push(format!(
+                "{} (schema {}, not {REPORT_SCHEMA})",
+                report.display(),
+                json["schema"]
+            ));
+            continue;
+        }
         total += json["total_seconds"].as_f64().unwrap_or(0.0);
         for (name, s) in json["stages"].as_object().into_iter().flatten() {
             let Some(secs) = s["seconds"].as_f64() else {
@@ -506,7 +519,7 @@ pub struct Provenance {
     pub kind: &'static str,
     /// photonmap's version (Cargo.toml's).
     pub version: &'static str,
-    /// The git revision the binary was built from (absent outside a git checkout).
+    /// The git revision the binary was built from (null outside a git checkout).
     pub git_revision: Option<&'static str>,
     /// The command line, as given.
     pub command_line: Vec<String>,
@@ -530,7 +543,9 @@ impl Provenance {
             kind,
             version: env!("CARGO_PKG_VERSION"),
             git_revision: option_env!("PHOTONMAP_GIT_REVISION"),
-            command_line: std::env::args().collect(),
+            command_line: std::env::args_os()
+                .map(|a| a.to_string_lossy().into_owned())
+                .collect(),
             date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
             host,
         }
@@ -802,7 +817,10 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         stats: world.resource::<RenderStats>().clone(),
         maps,
         settings,
-        threads: args.threads.unwrap_or_else(rayon::current_num_threads),
+        threads: args
+            .threads
+            .filter(|&t| t > 0)
+            .unwrap_or_else(rayon::current_num_threads),
         width: film.width,
         height: film.height,
         mean_radiance: mean.to_array(),

@@ -4,7 +4,8 @@
 //! --passes N --only I..J` to a part file in a shared directory, and the merge job
 //! (`afterany`, so it runs when every task has ended, failed or not) checks that every
 //! part exists, naming the passes of those that do not, then runs `photonmap merge`.
-//! The merge of the parts is bit-identical to one `render --progressive --passes N`.
+//! The merged image's pixels are bit-identical to one `render --progressive --passes N`'s
+//! (the files' headers differ: their command lines and timings).
 //!
 //! Retries: a task killed by a signal (SIGKILL 137, SIGTERM 143) exits with that status,
 //! which the cluster's `RequeueExit` requeues (`scripts/slurm-local.sh` sets it); the

@@ -522,8 +522,9 @@ fn draw_png(
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>,
 ) -> Result<()> {
     let font = load_font()?;
-    plotters::style::register_font("sans-serif", FontStyle::Normal, font)
-        .map_err(|_| Error::Settings("unreadable font".into()))?;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, font).map_err(|_| {
+        Error::Other("the plot's font is not a TrueType font: set PHOTONMAP_FONT=/path/to/font.ttf".into())
+    })?;
     let err = |e: &dyn std::fmt::Display| Error::output(path, e.to_string());
     let tmp = path.with_extension("tmp.png");
     {

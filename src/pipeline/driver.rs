@@ -139,7 +139,11 @@ pub fn load_scene(scene: Option<&std::path::Path>, options: &LoadOptions) -> Res
         }
     }
     if let (None, Some(spec)) = (scene, &options.environment) {
-        let env = crate::scene::loader::environment::read_environment(spec).map_err(Error::Settings)?;
+        let env =
+            crate::scene::loader::environment::read_environment(spec).map_err(|e| match &spec.source {
+                crate::scene::loader::options::EnvironmentSource::File(path) => Error::scene(path, e),
+                crate::scene::loader::options::EnvironmentSource::Colour(_) => Error::Settings(e),
+            })?;
         world.insert_resource(env);
     }
     Ok(world)
@@ -178,7 +182,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
     let p = base
         .progressive
         .clone()
-        .ok_or_else(|| Error::Settings("not a progressive render".into()))?;
+        .ok_or_else(|| Error::Other("not a progressive render".into()))?;
     if range.start >= range.end || range.end > p.passes {
         return Err(Error::Settings(format!(
             "passes {}..{} are not a range within 0..{}",
@@ -289,7 +293,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
                 };
                 let of = match p.time_budget {
                     Some(b) => format!(" (budget {b:.0} s)"),
-                    None => format!("/{}", range.end),
+                    None => format!("/{}", p.passes),
                 };
                 eprintln!(
                     "pass {}{of} · {spent:.0} s · eta {left:.0} s (this pass {:.2} s; radii caustic {:.4} global {:.4} volume {:.4} m)",

@@ -62,7 +62,7 @@ impl PartHeader {
             format: PART_FORMAT.to_string(),
             scene: name,
             scene_hash: hash,
-            settings: serde_json::to_value(settings).map_err(|e| Error::Settings(e.to_string()))?,
+            settings: serde_json::to_value(settings).map_err(|e| Error::Other(e.to_string()))?,
             passes: [range.start, range.end],
             width: sums.width,
             height: sums.height,

@@ -59,7 +59,8 @@ pub const MISS_DEPTH: f32 = 1e10;
 /// `photonmap/` prefix, with the software name `photonmap VERSION`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ExrHeader {
-    /// (name, value) text attributes; characters past Latin-1 are written as `\u{…}`.
+    /// (name, value) text attributes; characters past ASCII are written as `\u{…}` (Python's
+    /// OpenEXR refuses a header holding other bytes).
     pub text: Vec<(String, String)>,
     /// (name, seconds) attributes, written as 32-bit floats.
     pub seconds: Vec<(String, f64)>,
@@ -69,11 +70,11 @@ impl ExrHeader {
     /// The header as the exr crate's layer attributes.
     fn attributes(&self) -> exr::prelude::LayerAttributes {
         use exr::meta::attribute::{AttributeValue, Text};
-        let latin1 = |s: &str| {
+        let ascii = |s: &str| {
             let escaped: String = s
                 .chars()
                 .map(|c| {
-                    if (c as u32) < 256 {
+                    if c.is_ascii() {
                         c.to_string()
                     } else {
                         c.escape_unicode().to_string()
@@ -83,18 +84,18 @@ impl ExrHeader {
             Text::new_or_panic(escaped)
         };
         let mut a = exr::prelude::LayerAttributes {
-            software_name: Some(latin1(&format!("photonmap {}", env!("CARGO_PKG_VERSION")))),
+            software_name: Some(ascii(&format!("photonmap {}", env!("CARGO_PKG_VERSION")))),
             ..Default::default()
         };
         for (name, value) in &self.text {
             a.other.insert(
-                latin1(&format!("photonmap/{name}")),
-                AttributeValue::Text(latin1(value)),
+                ascii(&format!("photonmap/{name}")),
+                AttributeValue::Text(ascii(value)),
             );
         }
         for (name, seconds) in &self.seconds {
             a.other.insert(
-                latin1(&format!("photonmap/{name}")),
+                ascii(&format!("photonmap/{name}")),
                 AttributeValue::F32(*seconds as f32),
             );
         }

@@ -37,7 +37,7 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
         .with_extension("bin")
         .file_name()
         .and_then(|n| n.to_str())
-        .ok_or_else(|| err("no file name".into()))?
+        .ok_or_else(|| Error::output(path, "no file name"))?
         .to_string();
     let mut bin: Vec<u8> = Vec::new();
     let (mut views, mut accessors, mut meshes, mut materials, mut nodes) =
@@ -197,9 +197,10 @@ pub fn write_gltf(world: &mut World, path: &Path, defaults: &SceneDefaults) -> R
     if dispersive && let Some(used) = doc["extensionsUsed"].as_array_mut() {
         used.push(json!("KHR_materials_dispersion"));
     }
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| err(e.to_string()))?;
-    std::fs::write(path, text + "\n").map_err(|e| err(e.to_string()))?;
-    std::fs::write(path.with_extension("bin"), &bin).map_err(|e| err(e.to_string()))?;
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::output(path, e))?;
+    std::fs::write(path, text + "\n").map_err(|e| Error::output(path, e))?;
+    let bin_path = path.with_extension("bin");
+    std::fs::write(&bin_path, &bin).map_err(|e| Error::output(&bin_path, e))?;
     Ok(())
 }
 

@@ -322,7 +322,8 @@ pub struct Progress {
 pub const LOG_INTERVAL: f64 = 10.0;
 
 impl Progress {
-    /// A bar over `len` items, or a hidden one (always hidden without the `cli` feature).
+    /// A bar over `len` items: on a terminal a bar (with the `cli` feature), else plain lines
+    /// every [`LOG_INTERVAL`]; hidden when progress is off.
     pub fn bar(&self, len: u64, what: &str) -> Bar {
         if !self.enabled {
             return Bar::Hidden;
