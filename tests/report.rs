@@ -173,7 +173,10 @@ fn every_report_validates_against_the_schema_and_reads_by_name() {
         assert!(header.contains_key(key), "no {key} in the header: {header:?}");
     }
     assert_eq!(header["method"], "photon");
-    assert!(header["scene"].ends_with("sc\\u{e8}ne.gltf") && header["scene"].is_ascii(), "{header:?}");
+    assert!(
+        header["scene"].ends_with("sc\\u{e8}ne.gltf") && header["scene"].is_ascii(),
+        "{header:?}"
+    );
     assert_eq!(header["spp"], "1");
     assert!(header["commandLine"].contains("--aov all"), "{header:?}");
     assert!(header["renderSeconds"].parse::<f64>().unwrap() > 0.0);
