@@ -3,6 +3,8 @@
 //! the tangent plane (rejected by the disk), and a half-plane caustic edge (the
 //! differential filter keeps it sharper than the box).
 
+mod common;
+
 use glam::Vec3;
 use photonmap::Spectrum;
 use photonmap::photon::estimate::{Estimate, Filter, irradiance};
@@ -139,9 +141,7 @@ fn k_nearest_box_estimate_on_random_photons_is_k_over_k_minus_one_unless_the_bou
     let mut scratch = KnnScratch::default();
     let k = 50;
     let check = |what: &str, v: Vec<f64>, expected: f64| {
-        let m = v.iter().sum::<f64>() / v.len() as f64;
-        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
-        let se = sd / (v.len() as f64).sqrt();
+        let (m, se) = common::mean_and_se(&v);
         eprintln!("{what}: mean {m:.4} ± {se:.4}, expected {expected:.4}");
         assert!(
             (m - expected).abs() <= 4.0 * se,
@@ -263,9 +263,7 @@ fn the_volume_estimate_counts_the_segments_side_of_a_surface_in_the_medium() {
     }
     for (ratio, sigma_t) in ratios.iter().zip([0.0, 1000.0]) {
         // The sets are independent: 3σ of their mean, which must be under 1.5%.
-        let m = ratio.iter().sum::<f64>() / sets as f64;
-        let var = ratio.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (sets as f64 - 1.0);
-        let se = (var / sets as f64).sqrt();
+        let (m, se) = common::mean_and_se(ratio);
         eprintln!("σ_t {sigma_t}: estimate / density {m:.4} ± {se:.4} next to the plane");
         assert!(
             3.0 * se < 0.015,

@@ -59,9 +59,7 @@ fn matches_reference(name: &str, settings: RenderSettings) {
         })
         .collect();
     let lums: Vec<f64> = films.iter().map(lum).collect();
-    let n = SEEDS as f64;
-    let ours = lums.iter().sum::<f64>() / n;
-    let our_se = (lums.iter().map(|l| (l - ours).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    let (ours, our_se) = common::mean_and_se(&lums);
     let a = &films[0];
     // ---- The reference and its noise ----
     let reference = Film::read_exr(&refs.join(format!("{name}.exr")))
@@ -76,9 +74,7 @@ fn matches_reference(name: &str, settings: RenderSettings) {
         seeds.len() >= 2,
         "{name}: the reference's seed images are missing"
     );
-    let k = seeds.len() as f64;
-    let seed_mean = seeds.iter().sum::<f64>() / k;
-    let ref_se = (seeds.iter().map(|s| (s - seed_mean).powi(2)).sum::<f64>() / (k - 1.0) / k).sqrt();
+    let (_, ref_se) = common::mean_and_se(&seeds);
     let theirs = lum(&reference);
     // ---- The predicted bias, from this image's parts ----
     let no_gather = render(RenderSettings {
@@ -141,7 +137,8 @@ fn cornell_fog_under_a_time_budget_of_60_s() {
     // the oracle's free-flight sampling makes its noisiest part: 0.24% of the image a seed)
     // within 3σ. The reference is held to the same bound widened by the oracle's own
     // distance from it: the oracle is 0.4% darker than the reference on this scene, and a
-    // closed form points at the reference (docs/accuracy.md#the-oracle-against-the-references).
+    // closed form agrees with the oracle, so the reference is the one off
+    // (docs/accuracy.md#the-oracle-against-the-references).
     let Some(refs) = common::shared_refs() else {
         return;
     };
@@ -195,17 +192,10 @@ fn cornell_fog_under_a_time_budget_of_60_s() {
             (lum(&film), common::luminance(emission))
         })
         .collect();
-    let n = SEEDS as f64;
-    let mean_se = |v: Vec<f64>| {
-        let m = v.iter().sum::<f64>() / n;
-        (
-            m,
-            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt(),
-        )
-    };
-    let (truth, truth_se) = mean_se(oracle.iter().map(|o| o.0).collect());
-    let (moved, moved_se) = mean_se(oracle.iter().map(|o| o.0 - o.1).collect());
-    let (emitted, emitted_se) = mean_se(oracle.iter().map(|o| o.1).collect());
+    let mean_se = |f: fn(&(f64, f64)) -> f64| common::mean_and_se(&oracle.iter().map(f).collect::<Vec<_>>());
+    let (truth, truth_se) = mean_se(|o| o.0);
+    let (moved, moved_se) = mean_se(|o| o.0 - o.1);
+    let (emitted, emitted_se) = mean_se(|o| o.1);
     let pct = |x: f64| 100.0 * x / truth;
     eprintln!(
         "cornell-fog at --time-budget 60: image {:+.2}% against the oracle (± {:.2}%), transported {:+.2}% of the image (± {:.2}%), emission {:+.2}% (± {:.2}%); against the reference {:+.2}% (the oracle {:+.2}%)",

@@ -146,10 +146,7 @@ fn slab_radiance(mu: f32, max_depth: Option<u32>, seed: u64) -> (f64, f64) {
         .iter()
         .map(|p| p.as_dvec3().dot(DVec3::ONE) / 3.0)
         .collect();
-    let n = px.len() as f64;
-    let mean = px.iter().sum::<f64>() / n;
-    let var = px.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
+    common::mean_and_se(&px)
 }
 
 #[test]

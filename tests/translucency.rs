@@ -487,10 +487,7 @@ fn wide_slab(depth: f32, ior: f32, sun: bool) -> World {
 
 /// The mean of `render(seed)` over seeds 1..=`seeds` and its standard error.
 fn seed_mean(seeds: u64, render: impl Fn(u64) -> f64) -> (f64, f64) {
-    let v: Vec<f64> = (1..=seeds).map(render).collect();
-    let m = v.iter().sum::<f64>() / seeds as f64;
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (seeds as f64 - 1.0);
-    (m, (var / seeds as f64).sqrt())
+    common::mean_and_se(&(1..=seeds).map(render).collect::<Vec<_>>())
 }
 
 /// The oracle's mean luminance of `world()` over 16 seeds of 4096 samples, and its

@@ -67,12 +67,7 @@ fn light_and_camera(world: &mut World, target: Vec3) {
 /// Per value, the mean over `seeds` renders and the standard error of that mean.
 fn seeded_means<const N: usize>(seeds: u64, mut render: impl FnMut(u64) -> [f64; N]) -> [(f64, f64); N] {
     let v: Vec<[f64; N]> = (1..=seeds).map(&mut render).collect();
-    let n = v.len() as f64;
-    std::array::from_fn(|k| {
-        let mean = v.iter().map(|x| x[k]).sum::<f64>() / n;
-        let var = v.iter().map(|x| (x[k] - mean).powi(2)).sum::<f64>() / (n - 1.0);
-        (mean, (var / n).sqrt())
-    })
+    std::array::from_fn(|k| common::mean_and_se(&v.iter().map(|x| x[k]).collect::<Vec<_>>()))
 }
 
 fn image_luminance(film: &photonmap::render::film::Film) -> f64 {

@@ -99,20 +99,13 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let (header, sums) = crate::progressive::part::merge_parts(&args.parts)?;
     let mut film = Film::new(header.width, header.height);
     film.pixels = sums.mean();
-    let p = Provenance::now("merge");
-    let mut text = vec![
-        ("version".to_string(), p.version.to_string()),
-        ("commandLine".to_string(), p.command_line.join(" ")),
-        ("scene".to_string(), header.scene.clone()),
-        ("passes".to_string(), header.passes[1].to_string()),
-    ];
+    let mut text = Provenance::now("merge").exr_text();
+    text.push(("scene".to_string(), header.scene.clone()));
+    text.push(("passes".to_string(), header.passes[1].to_string()));
     for key in ["seed", "method", "spp"] {
         let v = &header.settings[key];
         let v = v.as_str().map_or_else(|| v.to_string(), str::to_lowercase);
         text.push((key.to_string(), v));
-    }
-    if let Some(r) = p.git_revision {
-        text.push(("gitRevision".to_string(), r.to_string()));
     }
     let exr_header = crate::render::exr::ExrHeader {
         text,
@@ -530,6 +523,18 @@ pub struct Provenance {
 }
 
 impl Provenance {
+    /// Its part of an EXR header: `version`, `commandLine` and `gitRevision`.
+    fn exr_text(&self) -> Vec<(String, String)> {
+        let mut text = vec![
+            ("version".to_string(), self.version.to_string()),
+            ("commandLine".to_string(), self.command_line.join(" ")),
+        ];
+        if let Some(r) = self.git_revision {
+            text.push(("gitRevision".to_string(), r.to_string()));
+        }
+        text
+    }
+
     /// The head of a report of `kind`, written now by this process.
     pub fn now(kind: &'static str) -> Self {
         let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
@@ -641,28 +646,23 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// The scene a render names in its report and EXR header: its file, or
+/// "embedded:cornell-box".
+fn scene_name(args: &RenderArgs) -> String {
+    args.scene
+        .as_ref()
+        .map_or("embedded:cornell-box".to_string(), |p| p.display().to_string())
+}
+
 /// The text attributes of a render's EXR header: how it was made.
 fn exr_attributes(args: &RenderArgs, settings: &RenderSettings) -> Vec<(String, String)> {
-    let p = Provenance::now("render");
-    let mut a = vec![
-        ("version".to_string(), p.version.to_string()),
-        ("commandLine".to_string(), p.command_line.join(" ")),
-        (
-            "scene".to_string(),
-            args.scene
-                .as_ref()
-                .map_or("embedded:cornell-box".to_string(), |s| s.display().to_string()),
-        ),
+    let mut a = Provenance::now("render").exr_text();
+    a.extend([
+        ("scene".to_string(), scene_name(args)),
         ("seed".to_string(), settings.seed.to_string()),
-        (
-            "method".to_string(),
-            format!("{:?}", settings.method).to_lowercase(),
-        ),
+        ("method".to_string(), settings.method.name().to_string()),
         ("spp".to_string(), settings.spp.to_string()),
-    ];
-    if let Some(r) = p.git_revision {
-        a.push(("gitRevision".to_string(), r.to_string()));
-    }
+    ]);
     if let Some(prog) = &settings.progressive {
         let passes = match prog.only {
             Some((i, j)) => format!("{i}..{j} of {}", prog.passes),
@@ -808,10 +808,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     let non_finite_samples = world.resource::<RenderStats>().non_finite_samples;
     let report = Report {
         provenance: Provenance::now("render"),
-        scene: args
-            .scene
-            .as_ref()
-            .map_or("embedded:cornell-box".to_string(), |p| p.display().to_string()),
+        scene: scene_name(args),
         stages: times.stages.clone(),
         total_seconds: total,
         stats: world.resource::<RenderStats>().clone(),

@@ -98,6 +98,15 @@ pub fn block_variances(var: &Aovs, b: u32) -> Vec<DVec3> {
         .collect()
 }
 
+/// The mean of independent samples `v` and its standard error (sample variance over n − 1,
+/// then over n, square-rooted).
+pub fn mean_and_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
 /// Rec.709 luminance of an f64 colour.
 pub fn luminance(c: DVec3) -> f64 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
