@@ -40,7 +40,7 @@ pub fn write_film(
     {
         errors.0.push(e);
     }
-    if let Some(Err(e)) = paths.png.as_ref().map(|p| film.write_png(p)) {
+    if let Some(Err(e)) = paths.png.as_ref().map(|p| film.write_png(p, &paths.view)) {
         errors.0.push(e);
     }
 }

@@ -15,6 +15,7 @@ use crate::pipeline::settings::{Method, RenderSettings};
 use crate::render::aov::AovMode;
 use crate::render::camera_path::ShowMap;
 use crate::render::film::{Film, OutputPaths};
+use crate::render::view::{View, ViewTransform};
 use crate::scene::effects::{EffectName, EffectOverrides};
 use crate::scene::loader::ImageSize;
 use crate::util::error::{Error, Result};
@@ -69,6 +70,28 @@ pub struct ExportArgs {
     pub output: PathBuf,
 }
 
+/// The PNG preview's view transform and exposure (`render` and `merge`).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ViewArgs {
+    /// View transform of the PNG: standard (clamp and the sRGB curve), neutral (Khronos PBR
+    /// Neutral, as glTF viewers) or agx (Blender 4.5's default view).
+    #[arg(long = "view", value_enum, default_value_t = ViewTransform::Standard)]
+    pub transform: ViewTransform,
+    /// Exposure of the PNG, stops (radiance times 2^EV before the view transform).
+    #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub exposure: f32,
+}
+
+impl ViewArgs {
+    /// The view these arguments ask for.
+    pub fn view(&self) -> View {
+        View {
+            transform: self.transform,
+            exposure: self.exposure,
+        }
+    }
+}
+
 /// Arguments of `photonmap merge`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MergeArgs {
@@ -81,6 +104,9 @@ pub struct MergeArgs {
     /// sRGB PNG preview [default: the EXR path with .png].
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// How the PNG preview maps radiance to the display (the EXR stays linear).
+    #[command(flatten)]
+    pub view: ViewArgs,
     /// JSON report summing the parts' stage times (each part's `--report`, read from the
     /// part's path with `.json`).
     #[arg(long)]
@@ -116,7 +142,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         .png
         .clone()
         .unwrap_or_else(|| args.output.with_extension("png"));
-    film.write_png(&png)?;
+    film.write_png(&png, &args.view.view())?;
     if let Some(path) = &args.report {
         merged_report(&args.parts, &header, path)?;
     }
@@ -213,6 +239,9 @@ pub struct RenderArgs {
     /// sRGB PNG preview [default: the EXR path with .png].
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// How the PNG preview maps radiance to the display (the EXR stays linear).
+    #[command(flatten)]
+    pub view: ViewArgs,
     /// Light-transport algorithm: photon mapping, or the path-tracing oracle (unbiased; only
     /// --spp, --seed and --threads apply; cannot see caustics of point, spot or directional
     /// lights).
@@ -778,6 +807,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         OutputPaths {
             exr: Some(args.output.clone()),
             png: Some(png.clone()),
+            view: args.view.view(),
             exr_attributes: exr_attributes(args, &settings),
         },
         Progress { enabled: !args.quiet },

@@ -118,9 +118,29 @@ fn task_script(render: &[String], dir: &Path, a: &SlurmArgs, passes: u32) -> Str
     )
 }
 
+/// The render flags that shape the merged preview (`--view`, `--exposure`, each with its
+/// value), which the merge job gets too.
+fn preview_flags(render: &[String]) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut words = render.iter();
+    while let Some(w) = words.next() {
+        if ["--view", "--exposure"].contains(&w.as_str()) {
+            out.push(w.clone());
+            out.extend(words.next().cloned());
+        } else if w.starts_with("--view=") || w.starts_with("--exposure=") {
+            out.push(w.clone());
+        }
+    }
+    out
+}
+
 /// The merge job's script: every part present, or the passes missing named.
 fn merge_script(exe: &str, dir: &Path, out: &Path, a: &SlurmArgs, passes: u32) -> String {
     let (d, partition) = (dir.display().to_string(), partition_line(a));
+    let preview: String = preview_flags(&a.render)
+        .iter()
+        .map(|w| format!(" {}", quote(w)))
+        .collect();
     format!(
         "#!/bin/bash\n\
          #SBATCH --job-name=photonmap-merge\n\
@@ -136,7 +156,7 @@ fn merge_script(exe: &str, dir: &Path, out: &Path, a: &SlurmArgs, passes: u32) -
          \x20   echo \"photonmap farm: passes$missing of {passes} are missing (their tasks failed after their retries; see {d}/task-*.log)\" >&2\n\
          \x20   exit 1\n\
          fi\n\
-         exec {exe} merge \"${{parts[@]}}\" -o {out} --report {report}\n",
+         exec {exe} merge \"${{parts[@]}}\" -o {out} --report {report}{preview}\n",
         last = a.jobs - 1,
         jobs = a.jobs,
         dq = quote(&d),
@@ -373,5 +393,16 @@ mod tests {
         );
         assert!(script.contains(&quote("it's.gltf")) && script.contains("#SBATCH --array=0-3"));
         assert!(script.contains("#SBATCH --partition=main") && script.contains("--only \"$first..$end\""));
+    }
+
+    #[test]
+    fn the_merge_job_gets_the_previews_view() {
+        let mut a = args(8, 4);
+        a.render = ["--spp", "2", "--view", "agx", "--exposure=-1.5", "--photons", "9"]
+            .map(String::from)
+            .to_vec();
+        let script = merge_script("photonmap", Path::new("/tmp/d"), Path::new("/tmp/o.exr"), &a, 8);
+        let line = script.lines().last().unwrap();
+        assert!(line.ends_with(" '--view' 'agx' '--exposure=-1.5'"), "{line}");
     }
 }

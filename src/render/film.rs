@@ -1,6 +1,6 @@
 //! The film: per-pixel radiance, and its two files: a linear float EXR (exact radiance,
-//! W/(m² sr)) and an sRGB PNG preview (clamp to [0, 1], sRGB curve, as
-//! `../shared/tools/compare.py` does). Files are written to a temporary sibling and renamed,
+//! W/(m² sr)) and an sRGB PNG preview through a view transform ([`crate::render::view`]; by
+//! default clamp to [0, 1] and the sRGB curve, as `../shared/tools/compare.py` does). Files are written to a temporary sibling and renamed,
 //! so an existing output is never left truncated.
 
 use std::path::{Path, PathBuf};
@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use bevy_ecs::prelude::Resource;
 
 use crate::Spectrum;
+use crate::render::view::View;
 use crate::util::error::{Error, Result};
 
 /// Pixel radiance, row 0 at the top of the image.
@@ -28,21 +29,11 @@ pub struct OutputPaths {
     pub exr: Option<PathBuf>,
     /// sRGB PNG preview.
     pub png: Option<PathBuf>,
+    /// How the preview maps radiance to the display.
+    pub view: View,
     /// Text attributes the EXR's header carries besides the stage times (the command line
     /// gives its version, command, scene, seed, method, samples).
     pub exr_attributes: Vec<(String, String)>,
-}
-
-/// sRGB transfer curve of a linear value clamped to [0, 1], as an 8-bit code.
-#[inline]
-pub fn srgb8(x: f32) -> u8 {
-    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
-    let s = if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0).round() as u8
 }
 
 /// Runs `write` on a temporary path next to `path`, then renames it over `path`.
@@ -102,11 +93,10 @@ impl Film {
         self.pixels.iter().copied().sum::<Spectrum>() / self.pixels.len().max(1) as f32
     }
 
-    /// Writes the 8-bit sRGB PNG preview (clamped, no exposure).
-    pub fn write_png(&self, path: &Path) -> Result<()> {
+    /// Writes the 8-bit sRGB PNG preview through `view` (exposure, then its curve).
+    pub fn write_png(&self, path: &Path, view: &View) -> Result<()> {
         let img = image::RgbImage::from_fn(self.width, self.height, |x, y| {
-            let c = self.at(x, y);
-            image::Rgb([srgb8(c.x), srgb8(c.y), srgb8(c.z)])
+            image::Rgb(view.encode(self.at(x, y)))
         });
         write_atomically(path, |tmp| {
             img.save_with_format(tmp, image::ImageFormat::Png)
