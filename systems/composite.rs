@@ -120,6 +120,7 @@ pub fn composite(world: &mut World) {
     let mut film = world.resource_mut::<Film>();
     for (index, px) in &pixels {
         film.pixels[*index] = px.beauty;
+        film.alpha[*index] = px.coverage;
     }
     if let Some(mut a) = world.get_resource_mut::<Aovs>() {
         for (n, (index, px)) in pixels.iter().enumerate() {

@@ -121,6 +121,7 @@ pub fn render_path_traced(
     let mut aovs = Aovs::new(w, h);
     for (i, px) in pixels.iter().enumerate() {
         film.pixels[i] = px.beauty;
+        film.alpha[i] = px.coverage;
         aovs.set(i, px);
     }
     commands.insert_resource(film);

@@ -73,11 +73,11 @@ fn passes_merge_bit_for_bit_whatever_the_split() {
     merged.merge(&passes(&build, &settings, 1..3)).unwrap();
     assert_eq!(merged.passes, 5);
     assert!(merged == all, "passes 3..5 + 0..1 + 1..3 differ from 0..5");
-    assert!(all.mean().iter().any(|p| p.max_element() > 0.0));
+    assert!(all.film().pixels.iter().any(|p| p.max_element() > 0.0));
     // The layers are summed too: their classes add up to the beauty (each rounded once to
     // 2⁻²⁴ a pass), and the variance across passes is there.
     let layers = all.aovs().expect("layers by default");
-    for (i, b) in all.mean().iter().enumerate() {
+    for (i, b) in all.film().pixels.iter().enumerate() {
         let classes: photonmap::Spectrum = layers.light.iter().map(|l| l[i]).sum();
         assert!(
             (classes - *b).abs().max_element() <= 1e-5 * (1.0 + b.max_element()),
@@ -227,7 +227,8 @@ fn error_falls_as_the_radius_schedule_predicts() {
         let mut sums = passes(&plane_under_light, &settings, 0..1);
         for k in 0..ns.len() {
             se[seed as usize][k] = sums
-                .mean()
+                .film()
+                .pixels
                 .iter()
                 .zip(&exact)
                 .enumerate()
@@ -361,10 +362,10 @@ fn passes_stratify_their_shadow_rays() {
             aov: photonmap::render::aov::AovMode::None,
             ..RenderSettings::default()
         };
-        let mean = passes(&plane_under_lamp, &settings, 0..N).mean()[0].x as f64;
+        let mean = passes(&plane_under_lamp, &settings, 0..N).film().pixels[0].x as f64;
         errors.push(mean - exact);
         for i in 0..N {
-            singles.push(passes(&plane_under_lamp, &settings, i..i + 1).mean()[0].x as f64);
+            singles.push(passes(&plane_under_lamp, &settings, i..i + 1).film().pixels[0].x as f64);
         }
     }
     let m = singles.len() as f64;

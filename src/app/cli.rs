@@ -123,8 +123,7 @@ fn parse_range(s: &str) -> std::result::Result<(u32, u32), String> {
 /// `photonmap merge`.
 pub fn merge(args: &MergeArgs) -> Result<()> {
     let (header, sums) = crate::progressive::part::merge_parts(&args.parts)?;
-    let mut film = Film::new(header.width, header.height);
-    film.pixels = sums.mean();
+    let film = sums.film();
     let mut text = Provenance::now("merge").exr_text();
     text.push(("scene".to_string(), header.scene.clone()));
     text.push(("passes".to_string(), header.passes[1].to_string()));

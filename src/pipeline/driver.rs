@@ -278,7 +278,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             let film = world.resource::<Film>();
             let aovs = world.get_resource::<Aovs>();
             let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height, aovs.is_some()));
-            s.add_pass(&film.pixels, aovs)?;
+            s.add_pass(film, aovs)?;
             report.passes.push(PassRecord {
                 index: i,
                 seconds: start.elapsed().as_secs_f64(),
@@ -308,9 +308,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
         let sums = sums.expect("at least one pass");
         world.insert_resource(stats);
         base.insert_stage_params(world);
-        let mut film = Film::new(sums.width, sums.height);
-        film.pixels = sums.mean();
-        world.insert_resource(film);
+        world.insert_resource(sums.film());
         if let Some(a) = sums.aovs() {
             world.insert_resource(a);
         }

@@ -4,16 +4,17 @@
 
 use std::ops::Range;
 
-use crate::progressive::sums::{LAYER_CHANNELS, PassSums};
+use crate::progressive::sums::{LAYER_CHANNELS, PLAIN_CHANNELS, PassSums};
 use crate::util::error::{Error, Result};
 
 /// Format tag of a part file.
-const PART_FORMAT: &str = "photonmap-pass-sums/4";
+const PART_FORMAT: &str = "photonmap-pass-sums/5";
 
 /// What a part file says about itself (its first line, JSON).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PartHeader {
-    /// The format tag, `photonmap-pass-sums/4` (4: `max_depth` became optional).
+    /// The format tag, `photonmap-pass-sums/5` (4: `max_depth` became optional; 5: the
+    /// coverage summed as the last channel).
     pub format: String,
     /// The scene file, as given (or "embedded:cornell-box").
     pub scene: String,
@@ -120,11 +121,11 @@ pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
         return Err(bad(format!("format {} is not {PART_FORMAT}", header.format)));
     }
     let layers = match header.channels {
-        3 => false,
+        PLAIN_CHANNELS => false,
         LAYER_CHANNELS => true,
         c => {
             return Err(bad(format!(
-                "{c} channels a pixel: neither 3 nor {LAYER_CHANNELS}"
+                "{c} channels a pixel: neither {PLAIN_CHANNELS} nor {LAYER_CHANNELS}"
             )));
         }
     };

@@ -5,6 +5,7 @@ use bevy_ecs::prelude::Resource;
 
 use crate::Spectrum;
 use crate::render::aov::{AovPixel, Aovs};
+use crate::render::film::Film;
 use crate::util::error::{Error, Result};
 
 /// The error of a fixed-point sum that left the i64 range.
@@ -19,9 +20,12 @@ const SCALE: f64 = (1u64 << 24) as f64;
 /// a value rounded to 2⁻²⁴, so the variance reads one rounding of each pass's value).
 const SQUARE_SCALE: f64 = (1u64 << 48) as f64;
 
+/// Fixed-point channels a pixel has without layers: the beauty (RGB) and its coverage.
+pub const PLAIN_CHANNELS: usize = 3 + 1;
+
 /// Fixed-point channels a pixel has with layers: the beauty, the five path classes, albedo
-/// and normal (RGB or XYZ each), depth.
-pub const LAYER_CHANNELS: usize = 3 + 15 + 3 + 3 + 1;
+/// and normal (RGB or XYZ each), depth, and the coverage (always last).
+pub const LAYER_CHANNELS: usize = 3 + 15 + 3 + 3 + 1 + 1;
 
 /// Sums of pass images in fixed point: one i64 per channel and pixel, each pass's value
 /// rounded once to a multiple of 2⁻²⁴ (radiance up to 5e11 a pixel, summed over passes,
@@ -36,11 +40,12 @@ pub struct PassSums {
     pub height: u32,
     /// Passes summed.
     pub passes: u32,
-    /// Fixed-point channels per pixel: 3 (the beauty) or, with layers, [`LAYER_CHANNELS`].
+    /// Fixed-point channels per pixel: [`PLAIN_CHANNELS`] or, with layers,
+    /// [`LAYER_CHANNELS`].
     pub channels: usize,
     /// Per pixel, `channels` sums in units of 2⁻²⁴, row-major: the beauty's RGB, then with
     /// layers each path class's RGB, the albedo's RGB, and the normal's XYZ and the depth
-    /// each times the pass's hit count.
+    /// each times the pass's hit count; last the coverage ([`Film::alpha`]).
     pub sums: Vec<i64>,
     /// With layers: per pixel, the squares of the beauty's fixed-point values summed over
     /// passes, RGB, in units of 2⁻⁴⁸ (i128: a pass's radiance up to 1e11 stays in range).
@@ -56,7 +61,7 @@ impl PassSums {
     /// Empty sums for a `width` x `height` image, with the layers' sums if `layers`.
     pub fn new(width: u32, height: u32, layers: bool) -> Self {
         let n = (width * height) as usize;
-        let channels = if layers { LAYER_CHANNELS } else { 3 };
+        let channels = if layers { LAYER_CHANNELS } else { PLAIN_CHANNELS };
         Self {
             width,
             height,
@@ -74,11 +79,12 @@ impl PassSums {
         self.channels == LAYER_CHANNELS
     }
 
-    /// Adds one pass's image (`pixels`, row-major radiance) and, when these sums hold
-    /// layers, its `aovs`; refused if a sum would leave its integer range (a pixel's
-    /// radiance summed over the passes beyond 5e11).
-    pub fn add_pass(&mut self, pixels: &[Spectrum], aovs: Option<&Aovs>) -> Result<()> {
+    /// Adds one pass's image (its radiance and coverage) and, when these sums hold layers,
+    /// its `aovs`; refused if a sum would leave its integer range (a pixel's radiance
+    /// summed over the passes beyond 5e11).
+    pub fn add_pass(&mut self, film: &Film, aovs: Option<&Aovs>) -> Result<()> {
         let n = (self.width * self.height) as usize;
+        let pixels = &film.pixels;
         assert_eq!(pixels.len(), n, "pass image of another size");
         let aovs = match (self.has_layers(), aovs) {
             (true, Some(a)) => Some(a),
@@ -105,6 +111,7 @@ impl PassSums {
                 self.samples[i] += a.samples[i] as u64;
                 self.hits[i] += a.hits[i] as u64;
             }
+            values.push(film.alpha[i]);
             for (c, v) in self.sums[i * self.channels..].iter_mut().zip(&values) {
                 *c = c
                     .checked_add((*v as f64 * SCALE).round() as i64)
@@ -151,11 +158,14 @@ impl PassSums {
         Spectrum::new(self.mean_of(i, c), self.mean_of(i, c + 1), self.mean_of(i, c + 2))
     }
 
-    /// The mean image over the passes summed.
-    pub fn mean(&self) -> Vec<Spectrum> {
-        (0..(self.width * self.height) as usize)
-            .map(|i| self.mean3(i, 0))
-            .collect()
+    /// The mean image over the passes summed: radiance and coverage.
+    pub fn film(&self) -> Film {
+        let n = (self.width * self.height) as usize;
+        Film {
+            pixels: (0..n).map(|i| self.mean3(i, 0)).collect(),
+            alpha: (0..n).map(|i| self.mean_of(i, self.channels - 1)).collect(),
+            ..Film::new(self.width, self.height)
+        }
     }
 
     /// The layers of the mean image, if summed: each a mean over the passes, but the
@@ -195,6 +205,7 @@ impl PassSums {
                     variance,
                     samples: self.samples[i].min(u32::MAX as u64) as u32,
                     hits: self.hits[i].min(u32::MAX as u64) as u32,
+                    coverage: self.mean_of(i, self.channels - 1),
                 },
             );
         }
@@ -208,10 +219,14 @@ mod tests {
 
     #[test]
     fn pass_sums_merge_exactly_in_any_order() {
-        let pass = |i: u32| -> Vec<Spectrum> {
-            (0..6)
-                .map(|p| Spectrum::splat(((i * 7 + p) as f32 * 0.123_456_7).sin().abs() * 10.0 + 1e-7))
-                .collect()
+        let pass = |i: u32| -> Film {
+            Film {
+                pixels: (0..6)
+                    .map(|p| Spectrum::splat(((i * 7 + p) as f32 * 0.123_456_7).sin().abs() * 10.0 + 1e-7))
+                    .collect(),
+                alpha: (0..6).map(|p| ((i + p) % 3) as f32 / 2.0).collect(),
+                ..Film::new(3, 2)
+            }
         };
         let mut all = PassSums::new(3, 2, false);
         for i in 0..8 {
@@ -229,8 +244,10 @@ mod tests {
         merged.merge(&part(3..5)).unwrap();
         merged.merge(&part(0..3)).unwrap();
         assert_eq!(merged, all);
-        let mean = all.mean();
-        let direct: f64 = (0..8).map(|i| pass(i)[4].x as f64).sum::<f64>() / 8.0;
-        assert!((mean[4].x as f64 - direct).abs() < 1e-6);
+        let mean = all.film();
+        let direct: f64 = (0..8).map(|i| pass(i).pixels[4].x as f64).sum::<f64>() / 8.0;
+        assert!((mean.pixels[4].x as f64 - direct).abs() < 1e-6);
+        let alpha: f32 = (0..8).map(|i| pass(i).alpha[4]).sum::<f32>() / 8.0;
+        assert_eq!(mean.alpha[4], alpha);
     }
 }

@@ -152,6 +152,7 @@ impl PixelSums {
             variance,
             samples: self.samples,
             hits: self.hits,
+            coverage: self.hits as f32 / n,
         }
     }
 }
@@ -175,6 +176,9 @@ pub struct AovPixel {
     pub samples: u32,
     /// Of them, those whose camera ray met a surface (what `normal` and `depth` average).
     pub hits: u32,
+    /// The share of the pixel's `spp` samples whose camera ray met a surface: the film's
+    /// alpha.
+    pub coverage: f32,
 }
 
 /// Every layer beside the beauty, per pixel, row-major like [`Film::pixels`] (see the
@@ -251,9 +255,8 @@ impl Aovs {
     /// Layer `class` as a film, for comparisons.
     pub fn class(&self, class: PathClass) -> Film {
         Film {
-            width: self.width,
-            height: self.height,
             pixels: self.light[class as usize].clone(),
+            ..Film::new(self.width, self.height)
         }
     }
 }

@@ -1,4 +1,6 @@
-//! The EXR files a render writes and tests read: the beauty as plain `R G B` and every AOV
+//! The EXR files a render writes and tests read: the beauty as plain `R G B` with its
+//! coverage as `A` ([`Film::alpha`]; straight, not premultiplied: the radiance of a pixel half
+//! covered is the mean over all its samples, the background's included), and every AOV
 //! layer ([`crate::render::aov`]) as named channels of one part, 32-bit floats, ZIP, with
 //! header attributes that say how the image was made ([`ExrHeader`]).
 
@@ -23,6 +25,7 @@ fn channels(film: &Film, aovs: Option<&Aovs>) -> Vec<(String, exr::prelude::Flat
             .collect::<Vec<_>>()
     };
     let mut out = rgb("", &film.pixels, ["R", "G", "B"]);
+    out.push(("A".into(), FlatSamples::F32(film.alpha.clone())));
     let Some(a) = aovs else {
         return out;
     };
@@ -215,6 +218,7 @@ mod tests {
                     variance: Spectrum::splat(1e-3 * v),
                     samples: 7 + i as u32,
                     hits: 7,
+                    coverage: 1.0,
                 },
             );
         }
@@ -229,7 +233,7 @@ mod tests {
                 .1
         };
         assert_eq!((rw, rh), (w, h));
-        assert_eq!(list.len(), 3 + 15 + 3 + 3 + 1 + 3 + 1);
+        assert_eq!(list.len(), 3 + 1 + 15 + 3 + 3 + 1 + 3 + 1);
         assert_eq!(get("G")[4], film.pixels[4].y);
         assert_eq!(
             get("indirect.B")[5],

@@ -20,6 +20,11 @@ pub struct Film {
     pub height: u32,
     /// Radiance per pixel, W/(m² sr), row-major.
     pub pixels: Vec<Spectrum>,
+    /// Coverage per pixel, the EXR's `A`: the share of its camera samples whose ray met a
+    /// surface (0 where the camera sees only the background, the environment or nothing;
+    /// glass and media in front of a surface count as covering, as Cycles' film
+    /// transparency without transparent glass).
+    pub alpha: Vec<f32>,
 }
 
 /// Where the film goes; `None` fields are not written.
@@ -74,12 +79,14 @@ pub(crate) fn write_atomically(
 }
 
 impl Film {
-    /// A black film.
+    /// A black, opaque film.
     pub fn new(width: u32, height: u32) -> Self {
+        let n = (width * height) as usize;
         Self {
             width,
             height,
-            pixels: vec![Spectrum::ZERO; (width * height) as usize],
+            pixels: vec![Spectrum::ZERO; n],
+            alpha: vec![1.0; n],
         }
     }
 
@@ -109,17 +116,25 @@ impl Film {
         use exr::prelude::{Vec2, read_first_rgba_layer_from_file};
         let img = read_first_rgba_layer_from_file(
             path,
-            |res, _| (res.width(), vec![Spectrum::ZERO; res.width() * res.height()]),
-            |(w, px): &mut (usize, Vec<Spectrum>), p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
-                px[p.y() * *w + p.x()] = Spectrum::new(r, g, b)
+            |res, _| {
+                let n = res.width() * res.height();
+                (res.width(), vec![Spectrum::ZERO; n], vec![1.0; n])
+            },
+            |(w, px, alpha): &mut (usize, Vec<Spectrum>, Vec<f32>),
+             p: Vec2<usize>,
+             (r, g, b, a): (f32, f32, f32, f32)| {
+                px[p.y() * *w + p.x()] = Spectrum::new(r, g, b);
+                alpha[p.y() * *w + p.x()] = a;
             },
         )
         .map_err(|e| crate::util::error::Error::scene(path, e.to_string()))?;
         let size = img.layer_data.size;
+        let (_, pixels, alpha) = img.layer_data.channel_data.pixels;
         Ok(Film {
             width: size.x() as u32,
             height: size.y() as u32,
-            pixels: img.layer_data.channel_data.pixels.1,
+            pixels,
+            alpha,
         })
     }
 
@@ -129,13 +144,15 @@ impl Film {
         let mut out = Film::new(w, h);
         for y in 0..h {
             for x in 0..w {
-                let mut s = Spectrum::ZERO;
+                let (mut s, mut a) = (Spectrum::ZERO, 0.0);
                 for dy in 0..factor {
                     for dx in 0..factor {
                         s += self.at(x * factor + dx, y * factor + dy);
+                        a += self.alpha[((y * factor + dy) * self.width + x * factor + dx) as usize];
                     }
                 }
                 out.pixels[(y * w + x) as usize] = s / (factor * factor) as f32;
+                out.alpha[(y * w + x) as usize] = a / (factor * factor) as f32;
             }
         }
         out
