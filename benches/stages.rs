@@ -222,6 +222,7 @@ fn traced_tile(world: &mut World) {
         first: 0,
         count: w * h,
         width: w,
+        window: photonmap::render::window::PixelWindow::full(w, h),
         spp: 1,
         sequence: Default::default(),
     });

@@ -114,7 +114,7 @@ pub fn composite(world: &mut World) {
                 }
             }
         }
-        pixels.push((p.sample_pixel[n * spp] as usize, sums.finish(spp as u32)));
+        pixels.push((tile.film_index(p.sample_pixel[n * spp]), sums.finish(spp as u32)));
     }
     // ---- Write: the tile's pixels, layers and counters ----
     let mut film = world.resource_mut::<Film>();

@@ -24,6 +24,7 @@ use crate::render::aov::{AovMode, AovPixel, Aovs, PixelSums};
 use crate::render::camera_path::CameraParams;
 use crate::render::film::Film;
 use crate::render::path::PathTracer;
+use crate::render::window::PixelWindow;
 use crate::scene::components::Camera;
 use crate::util::math::is_valid_film_sample;
 use crate::util::report::{InvalidValue, Progress, RenderStats};
@@ -64,16 +65,19 @@ pub fn render_path_traced(
         .starting_in(geom.volumes_at(eye))
         .spectral(spectral, everywhere, wavelengths);
     let (w, h) = (camera.width, camera.height);
+    // A crop renders its window's pixels with the seeds they have in the frame.
+    let window = cam.crop.unwrap_or(PixelWindow::full(w, h));
     let spp = cam.spp;
     let side = (spp as f32).sqrt().floor().max(1.0) as u32;
-    let bar = progress.bar(h as u64, "path tracing");
-    let mut film = Film::new(w, h);
+    let bar = progress.bar(window.height() as u64, "path tracing");
+    let mut film = Film::new(window.width(), window.height());
     let non_finite = AtomicU64::new(0);
     // The first invalid sample: (pixel index, sample, value), lowest pixel first.
     let first_invalid = std::sync::Mutex::new(None::<(u64, u32, Spectrum)>);
-    let pixels: Vec<AovPixel> = (0..w * h)
+    let pixels: Vec<AovPixel> = (0..window.len())
         .into_par_iter()
-        .map(|index| {
+        .map(|local| {
+            let index = window.frame_index(local, w);
             let (x, y) = (index % w, index / w);
             let mut rng = Rng::new(seed.0, Domain::PathPixel, index as u64);
             let mut sums = PixelSums::default();
@@ -96,7 +100,7 @@ pub fn render_path_traced(
                 }
                 sums.add(&v, l);
             }
-            if x + 1 == w {
+            if x + 1 == window.x1 {
                 bar.inc(1);
             }
             sums.finish(spp)
@@ -118,7 +122,7 @@ pub fn render_path_traced(
             value: l.to_array(),
         }));
     }
-    let mut aovs = Aovs::new(w, h);
+    let mut aovs = Aovs::new(window.width(), window.height());
     for (i, px) in pixels.iter().enumerate() {
         film.pixels[i] = px.beauty;
         film.alpha[i] = px.coverage;

@@ -1,4 +1,5 @@
-//! Render stage driver, set `Render`: the film from the first camera, one [`CameraTile`]
+//! Render stage driver, set `Render`: the film from the first camera (its `--crop` window,
+//! else the frame), one [`CameraTile`]
 //! after another, each run through the tile schedule
 //! (the plugins' tile stages: trace camera paths, shade, composite).
 //!
@@ -15,6 +16,7 @@ use crate::render::camera_path::CameraParams;
 use crate::render::columns::RadianceColumns;
 use crate::render::film::Film;
 use crate::render::visible::{CameraTile, VisiblePoints};
+use crate::render::window::PixelWindow;
 use crate::scene::components::Camera;
 use crate::util::report::Progress;
 use crate::util::rng::Seed;
@@ -31,7 +33,7 @@ pub fn render_tiles(mut tiles: Schedule, columns: RadianceColumns) -> impl FnMut
             world.insert_resource(Film::default());
             return;
         };
-        let cam = world.resource::<CameraParams>();
+        let cam = *world.resource::<CameraParams>();
         let (spp, tile_samples) = (cam.spp.max(1), cam.tile_samples);
         let aov = world.resource::<OutputParams>().aov;
         let sequence = world
@@ -41,8 +43,9 @@ pub fn render_tiles(mut tiles: Schedule, columns: RadianceColumns) -> impl FnMut
                 seed: world.resource::<Seed>().0,
                 first: 0,
             });
-        let (width, pixels) = (camera.width, camera.width * camera.height);
-        insert_render_resources(world, camera.width, camera.height, aov, &columns);
+        let window = cam.crop.unwrap_or(PixelWindow::full(camera.width, camera.height));
+        let (width, pixels) = (camera.width, window.len());
+        insert_render_resources(world, window.width(), window.height(), aov, &columns);
         let per_tile = CameraTile::pixels_for(tile_samples, spp);
         let bar = world.resource::<Progress>().bar(pixels as u64, "rendering");
         for first in (0..pixels).step_by(per_tile as usize) {
@@ -51,6 +54,7 @@ pub fn render_tiles(mut tiles: Schedule, columns: RadianceColumns) -> impl FnMut
                 first,
                 count,
                 width,
+                window,
                 spp,
                 sequence,
             });

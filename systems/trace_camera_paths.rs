@@ -72,7 +72,9 @@ pub fn trace_camera_paths(
         .map(|c| {
             let (mut out, mut stack) = (VisiblePoints::default(), PathStack::default());
             let end = ((c + 1) * CHUNK).min(tile.count);
-            for index in tile.first + c * CHUNK..tile.first + end {
+            for local in tile.first + c * CHUNK..tile.first + end {
+                // The pixel's seed and sequence are its frame index's, cropped or not.
+                let index = tile.frame_index(local);
                 let mut rng = Rng::new(seed.0, Domain::Pixel, index as u64);
                 for s in 0..spp {
                     let key = index as u64 * spp as u64 + s as u64;

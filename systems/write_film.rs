@@ -1,14 +1,17 @@
 //! Stage `Write`: the film to disk (EXR with its layers, and PNG, each atomically).
 //!
 //! Reads: [`Film`], [`Aovs`] (layers, if rendered), [`OutputPaths`], [`StageTimes`] and
-//! [`RenderClock`] (the EXR header's stage times and `renderSeconds`). Writes: files;
-//! errors into [`WriteErrors`].
+//! [`RenderClock`] (the EXR header's stage times and `renderSeconds`), [`CameraParams`] and
+//! the first [`Camera`] (a crop's window and frame: the EXR's data and display windows).
+//! Writes: files; errors into [`WriteErrors`].
 
 use bevy_ecs::prelude::*;
 
 use crate::render::aov::Aovs;
+use crate::render::camera_path::CameraParams;
 use crate::render::exr::ExrHeader;
 use crate::render::film::{Film, OutputPaths};
+use crate::scene::components::Camera;
 use crate::util::report::{RenderClock, StageTimes};
 
 /// Errors of the write stage, for the caller to report (a system cannot return them).
@@ -22,8 +25,15 @@ pub fn write_film(
     paths: Res<OutputPaths>,
     times: Option<Res<StageTimes>>,
     clock: Option<Res<RenderClock>>,
+    params: Option<Res<CameraParams>>,
+    cameras: Query<&Camera>,
     mut errors: ResMut<WriteErrors>,
 ) {
+    let frame = cameras.iter().next().map(|c| (c.width, c.height));
+    let crop = params
+        .and_then(|p| p.crop)
+        .zip(frame)
+        .map(|(w, (fw, fh))| (w, fw, fh));
     let stages = times.map_or_else(Vec::new, |t| t.stages.clone());
     let header = ExrHeader {
         text: paths.exr_attributes.clone(),
@@ -32,6 +42,7 @@ pub fn write_film(
             .into_iter()
             .chain(stages.into_iter().map(|(n, t)| (format!("stage/{n}"), t)))
             .collect(),
+        crop,
     };
     if let Some(Err(e)) = paths
         .exr

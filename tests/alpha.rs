@@ -141,6 +141,7 @@ fn the_exr_carries_the_coverage_as_its_alpha() {
     let header = ExrHeader {
         text: vec![("scene".into(), "square".into())],
         seconds: vec![("renderSeconds".into(), 1.5)],
+        crop: None,
     };
     write_exr_with(&path, &film, Some(&aovs), &header).unwrap();
     let (w, h, channels) = read_channels(&path).unwrap();

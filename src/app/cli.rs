@@ -132,9 +132,13 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         let v = v.as_str().map_or_else(|| v.to_string(), str::to_lowercase);
         text.push((key.to_string(), v));
     }
+    if let Some(c) = header.crop {
+        text.push(("crop".to_string(), c.window.to_arg()));
+    }
     let exr_header = crate::render::exr::ExrHeader {
         text,
         seconds: Vec::new(),
+        crop: header.crop.map(|c| (c.window, c.frame[0], c.frame[1])),
     };
     crate::render::exr::write_exr_with(&args.output, &film, sums.aovs().as_ref(), &exr_header)?;
     let png = args
@@ -361,6 +365,12 @@ pub struct RenderArgs {
     /// gather rays and spp of one pass picked to fit.
     #[arg(long, value_name = "SECONDS")]
     pub time_budget: Option<f64>,
+    /// Render only pixels x0..x1, y0..y1 of the frame (half-open), each bit for bit as the
+    /// full render makes it; the EXR places them by its data window, and `merge` assembles
+    /// the parts of crops (`--progressive --only`) that tile the frame. Not with
+    /// --time-budget (its plan depends on the pixel count).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = crate::render::window::PixelWindow::parse, conflicts_with = "time_budget")]
+    pub crop: Option<crate::render::window::PixelWindow>,
     /// Refuse a scene file that asks for something photonmap does not render (the
     /// `not rendered` notes: textures, ignored extensions, animations, …) instead of
     /// rendering without it.
@@ -472,6 +482,7 @@ impl RenderArgs {
                     alpha: self.alpha,
                     alpha_volume: self.alpha_volume,
                 }),
+            crop: self.crop,
             load: crate::scene::loader::LoadOptions {
                 light_units: self.light_units,
                 camera: self.camera.clone(),
@@ -700,6 +711,9 @@ fn exr_attributes(args: &RenderArgs, settings: &RenderSettings) -> Vec<(String, 
     }
     if let Some(b) = args.time_budget {
         a.push(("timeBudgetSeconds".to_string(), b.to_string()));
+    }
+    if let Some(w) = settings.crop {
+        a.push(("crop".to_string(), w.to_arg()));
     }
     a
 }

@@ -21,7 +21,7 @@ use crate::photon::store::{
 use crate::pipeline::schedule::{render_schedule, schedule_sets};
 use crate::pipeline::sets::RenderSet;
 use crate::pipeline::settings::RenderSettings;
-use crate::progressive::part::{PartHeader, write_part};
+use crate::progressive::part::{PartCrop, PartHeader, write_part};
 use crate::progressive::schedule::{PassRecord, ProgressiveReport, pass_radius, pass_seed};
 use crate::progressive::sums::PassSums;
 use crate::render::aov::Aovs;
@@ -103,13 +103,26 @@ pub fn render_world(
     threads: Option<usize>,
 ) -> Result<World> {
     settings.validate()?;
+    let (fw, fh) = camera_size(&mut world);
+    if let Some(w) = settings.crop
+        && !w.fits(fw, fh)
+    {
+        return Err(Error::Settings(format!(
+            "--crop {}: outside the {fw}x{fh} frame (x1 at most {fw}, y1 at most {fh})",
+            w.to_arg()
+        )));
+    }
     prepare_world(&mut world, settings.clone(), outputs, progress);
     world.insert_resource(overrides);
     if let Some(p) = &settings.progressive {
         let sums = render_passes(&mut world, p.range(), threads)?;
         if let (Some(_), Some(exr)) = (p.only, &world.resource::<OutputPaths>().exr) {
             let part = exr.with_extension("sums");
-            let header = PartHeader::new(scene, settings, p.range(), &sums)?;
+            let mut header = PartHeader::new(scene, settings, p.range(), &sums)?;
+            header.crop = settings.crop.map(|window| PartCrop {
+                window,
+                frame: [fw, fh],
+            });
             write_part(&part, &header, &sums)?;
         }
         let mut write = schedule_sets(settings, RenderSet::Write, RenderSet::Write);

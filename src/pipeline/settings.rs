@@ -94,6 +94,11 @@ pub struct RenderSettings {
     /// samples with shrinking fixed-radius estimates, averaged. Default off (one pass of
     /// k-nearest estimates).
     pub progressive: Option<crate::progressive::schedule::Progressive>,
+    /// Region render (`--crop`): only these pixels of the frame, each as the full render
+    /// makes it. Default the whole frame. Not among the settings parts compare (crops of
+    /// one render differ in it alone).
+    #[serde(skip)]
+    pub crop: Option<crate::render::window::PixelWindow>,
     /// How photons are aimed. Default projection maps; rejection sampling alone is kept as
     /// the unbiased-by-construction reference the tests compare them with (not on the
     /// command line).
@@ -168,6 +173,7 @@ impl Default for RenderSettings {
             interaction: Interaction::Max,
             show: None,
             progressive: None,
+            crop: None,
             emission: Aiming::ProjectionMaps,
             aov: crate::render::aov::AovMode::All,
             spectral_everywhere: false,
@@ -284,6 +290,7 @@ impl RenderSettings {
             max_depth: self.max_depth.unwrap_or(u32::MAX),
             shadow_rays: self.shadow_rays,
             show: self.show,
+            crop: self.crop,
         }
     }
 

@@ -5,6 +5,7 @@
 use std::ops::Range;
 
 use crate::progressive::sums::{LAYER_CHANNELS, PLAIN_CHANNELS, PassSums};
+use crate::render::window::PixelWindow;
 use crate::util::error::{Error, Result};
 
 /// Format tag of a part file.
@@ -33,6 +34,19 @@ pub struct PartHeader {
     /// which the format tag then refuses.
     #[serde(default)]
     pub channels: usize,
+    /// A region render's place (`--crop`): its window of the frame, whose width and
+    /// height are `frame`; absent, the sums are the whole frame's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crop: Option<PartCrop>,
+}
+
+/// Where a part's sums lie in the frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct PartCrop {
+    /// The window the sums cover.
+    pub window: PixelWindow,
+    /// The frame's width and height, pixels.
+    pub frame: [u32; 2],
 }
 
 /// 64-bit FNV-1a of `bytes`, hex.
@@ -68,7 +82,13 @@ impl PartHeader {
             width: sums.width,
             height: sums.height,
             channels: sums.channels,
+            crop: None,
         })
+    }
+
+    /// The frame's width and height (the sums' own, for a part of the whole frame).
+    pub fn frame(&self) -> [u32; 2] {
+        self.crop.map_or([self.width, self.height], |c| c.frame)
     }
 }
 
@@ -162,14 +182,51 @@ pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
     Ok((header, sums))
 }
 
+/// A part read from its file.
+type Part = (std::path::PathBuf, (PartHeader, PassSums));
+
+/// Checks that `parts` (of one window, sorted by first pass) cover passes 0..`total` once.
+fn check_passes(parts: &[&Part], total: u32) -> Result<()> {
+    let mut next = 0;
+    for (p, (h, _)) in parts {
+        let [i, j] = h.passes;
+        if i < next {
+            return Err(Error::Part {
+                path: p.clone(),
+                reason: format!("passes {i}..{j} overlap another part's passes before {next}"),
+            });
+        }
+        if i > next {
+            return Err(Error::Part {
+                path: p.clone(),
+                reason: format!("passes {next}..{i} are missing (before this part's): merge every part"),
+            });
+        }
+        next = j;
+    }
+    if next != total {
+        let (p, (h, _)) = parts[0];
+        let of = h
+            .crop
+            .map_or(String::new(), |c| format!(" of crop {}", c.window.to_arg()));
+        return Err(Error::Part {
+            path: p.clone(),
+            reason: format!("passes {next}..{total} are missing (of {total}){of}: merge every part"),
+        });
+    }
+    Ok(())
+}
+
 /// Adds the parts in `paths` (any order) into the sums of one render: refused, naming the
-/// file, if a part is of another scene, settings or image size, or overlaps another, and
-/// refused if the parts do not cover all N passes.
+/// file, if a part is of another scene, settings, frame or layout, or overlaps another, and
+/// refused if the parts do not cover all N passes. Parts of region renders (`--crop`) sum
+/// pass by pass within their window; the windows of several must tile the frame, and are
+/// assembled into it (one window alone merges into that window).
 pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums)> {
     let first = paths
         .first()
         .ok_or_else(|| Error::Settings("merge: no parts given".into()))?;
-    let mut parts = Vec::new();
+    let mut parts: Vec<Part> = Vec::new();
     for p in paths {
         parts.push((p.clone(), read_part(p)?));
     }
@@ -191,40 +248,75 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
         if h.settings != h0.settings {
             return Err(differs("settings"));
         }
-        if (h.width, h.height, h.channels) != (h0.width, h0.height, h0.channels) {
+        if (h.frame(), h.channels) != (h0.frame(), h0.channels) {
             return Err(differs("image size or layout"));
         }
     }
     parts.sort_by_key(|(_, (h, _))| h.passes[0]);
-    let mut next = 0;
-    for (p, (h, _)) in &parts {
-        let [i, j] = h.passes;
-        if i < next {
-            return Err(Error::Part {
-                path: p.clone(),
-                reason: format!("passes {i}..{j} overlap another part's passes before {next}"),
-            });
+    // One group of parts per window, each covering every pass.
+    let mut windows: Vec<Option<PixelWindow>> = Vec::new();
+    for (_, (h, _)) in &parts {
+        let w = h.crop.map(|c| c.window);
+        if !windows.contains(&w) {
+            windows.push(w);
         }
-        if i > next {
-            return Err(Error::Part {
-                path: p.clone(),
-                reason: format!("passes {next}..{i} are missing (before this part's): merge every part"),
-            });
+    }
+    let [fw, fh] = h0.frame();
+    let layers = h0.channels == LAYER_CHANNELS;
+    let mut merged = Vec::new();
+    for w in &windows {
+        let group: Vec<&Part> = parts
+            .iter()
+            .filter(|(_, (h, _))| h.crop.map(|c| c.window) == *w)
+            .collect();
+        check_passes(&group, total)?;
+        let (gw, gh) = w.map_or((fw, fh), |w| (w.width(), w.height()));
+        let mut sums = PassSums::new(gw, gh, layers);
+        for (_, (_, s)) in &group {
+            sums.merge(s)?;
         }
-        next = j;
-    }
-    if next != total {
-        return Err(Error::Part {
-            path: first.clone(),
-            reason: format!("passes {next}..{total} are missing (of {total}): merge every part"),
-        });
-    }
-    let mut sums = PassSums::new(h0.width, h0.height, h0.channels == LAYER_CHANNELS);
-    for (_, (_, s)) in &parts {
-        sums.merge(s)?;
+        merged.push((group[0].0.clone(), *w, sums));
     }
     let mut header = h0;
     header.passes = [0, total];
+    if let [(_, w, sums)] = &merged[..] {
+        header.crop = w.map(|window| PartCrop {
+            window,
+            frame: [fw, fh],
+        });
+        (header.width, header.height) = (sums.width, sums.height);
+        return Ok((header, sums.clone()));
+    }
+    // Several windows: they must tile the frame.
+    for (k, (p, w, _)) in merged.iter().enumerate() {
+        let w = w.unwrap_or(PixelWindow::full(fw, fh));
+        for (q, v, _) in &merged[..k] {
+            if v.unwrap_or(PixelWindow::full(fw, fh)).overlaps(&w) {
+                return Err(Error::Part {
+                    path: p.clone(),
+                    reason: format!("its pixels {} overlap those of {}", w.to_arg(), q.display()),
+                });
+            }
+        }
+    }
+    let covered: u32 = merged
+        .iter()
+        .map(|(_, w, _)| w.map_or(fw * fh, |w| w.len()))
+        .sum();
+    if covered != fw * fh {
+        return Err(Error::Part {
+            path: first.clone(),
+            reason: format!(
+                "the crops cover {covered} of the frame's {fw}x{fh} pixels: merge crops that tile the frame"
+            ),
+        });
+    }
+    let mut sums = PassSums::new(fw, fh, layers);
+    for (_, w, s) in &merged {
+        sums.place(s, w.expect("several windows are all crops"));
+    }
+    header.crop = None;
+    (header.width, header.height) = (fw, fh);
     Ok((header, sums))
 }
 

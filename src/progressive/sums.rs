@@ -6,6 +6,7 @@ use bevy_ecs::prelude::Resource;
 use crate::Spectrum;
 use crate::render::aov::{AovPixel, Aovs};
 use crate::render::film::Film;
+use crate::render::window::PixelWindow;
 use crate::util::error::{Error, Result};
 
 /// The error of a fixed-point sum that left the i64 range.
@@ -146,6 +147,27 @@ impl PassSums {
         }
         self.passes += other.passes;
         Ok(())
+    }
+
+    /// Copies `other`, the sums of `window` of this image (the same layout and passes), into
+    /// that window's pixels.
+    pub fn place(&mut self, other: &PassSums, window: PixelWindow) {
+        assert_eq!(
+            (other.width, other.height, other.channels),
+            (window.width(), window.height(), self.channels),
+            "sums of another size or layout than their window"
+        );
+        let ch = self.channels;
+        for local in 0..window.len() as usize {
+            let i = window.frame_index(local as u32, self.width) as usize;
+            self.sums[i * ch..(i + 1) * ch].copy_from_slice(&other.sums[local * ch..(local + 1) * ch]);
+            if self.has_layers() {
+                self.squares[i] = other.squares[local];
+                self.samples[i] = other.samples[local];
+                self.hits[i] = other.hits[local];
+            }
+        }
+        self.passes = other.passes;
     }
 
     /// Channel `c` of pixel `i`, the mean over the passes.

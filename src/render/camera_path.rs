@@ -454,6 +454,8 @@ pub struct CameraParams {
     pub shadow_rays: u32,
     /// Debug view: a map's estimate at the first diffuse hit instead of the full solution.
     pub show: Option<ShowMap>,
+    /// The pixels rendered (`--crop`); `None`: the whole frame.
+    pub crop: Option<crate::render::window::PixelWindow>,
 }
 
 impl CameraParams {

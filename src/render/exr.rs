@@ -9,6 +9,7 @@ use std::path::Path;
 use crate::Spectrum;
 use crate::render::aov::{Aovs, PathClass};
 use crate::render::film::Film;
+use crate::render::window::PixelWindow;
 use crate::util::error::Result;
 
 /// Channel names and values of the beauty and (when given) every layer, in file order.
@@ -67,6 +68,9 @@ pub struct ExrHeader {
     pub text: Vec<(String, String)>,
     /// (name, seconds) attributes, written as 32-bit floats.
     pub seconds: Vec<(String, f64)>,
+    /// A region render's place: its window (the data window) in a frame of this width and
+    /// height (the display window); `None`: the film is the whole frame.
+    pub crop: Option<(PixelWindow, u32, u32)>,
 }
 
 impl ExrHeader {
@@ -128,17 +132,20 @@ pub fn write_exr_with(path: &Path, film: &Film, aovs: Option<&Aovs>, header: &Ex
         .map(|(name, samples)| AnyChannel::new(name.as_str(), samples))
         .collect();
     let size = (film.width as usize, film.height as usize);
-    crate::render::film::write_atomically(path, |tmp| {
-        Image::from_layer(Layer::new(
-            size,
-            header.attributes(),
-            Encoding::SMALL_LOSSLESS,
-            AnyChannels::sort(list),
-        ))
-        .write()
-        .to_file(tmp)
-        .map_err(|e| e.to_string())
-    })
+    let mut attributes = header.attributes();
+    if let Some((w, _, _)) = header.crop {
+        attributes.layer_position = Vec2(w.x0 as i32, w.y0 as i32);
+    }
+    let mut image = Image::from_layer(Layer::new(
+        size,
+        attributes,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(list),
+    ));
+    if let Some((_, fw, fh)) = header.crop {
+        image.attributes.display_window = IntegerBounds::from_dimensions((fw as usize, fh as usize));
+    }
+    crate::render::film::write_atomically(path, |tmp| image.write().to_file(tmp).map_err(|e| e.to_string()))
 }
 
 /// An EXR's channels: width, height, and each channel's name and values (row-major).

@@ -17,3 +17,4 @@ pub mod roulette;
 pub mod subsurface;
 pub mod view;
 pub mod visible;
+pub mod window;

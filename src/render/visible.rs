@@ -24,12 +24,14 @@ use crate::util::spectral::Wavelength;
 /// (row-major, `y · width + x`), each with `spp` camera samples.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CameraTile {
-    /// Index of the tile's first pixel.
+    /// Index of the tile's first pixel within the window rendered.
     pub first: u32,
     /// Pixels in the tile.
     pub count: u32,
-    /// Image width, pixels.
+    /// Frame width, pixels.
     pub width: u32,
+    /// The window of the frame rendered (the film's pixels).
+    pub window: crate::render::window::PixelWindow,
     /// Camera samples per pixel.
     pub spp: u32,
     /// The stretch of each pixel's sample sequences these samples take.
@@ -43,9 +45,19 @@ impl CameraTile {
         (samples / spp.max(1)).max(1)
     }
 
-    /// Pixel (x, y) of pixel index `index`.
+    /// Pixel (x, y) of frame index `index`.
     pub fn xy(&self, index: u32) -> (u32, u32) {
         (index % self.width, index / self.width)
+    }
+
+    /// The frame index of the window's pixel `local`.
+    pub fn frame_index(&self, local: u32) -> u32 {
+        self.window.frame_index(local, self.width)
+    }
+
+    /// The film's index (in the window) of frame index `index`.
+    pub fn film_index(&self, index: u32) -> usize {
+        self.window.local_index(index, self.width) as usize
     }
 }
 
@@ -57,7 +69,7 @@ impl CameraTile {
 /// indirect + media) + Σ segment weight · in-scattered`.
 #[derive(Resource, Default, Debug)]
 pub struct VisiblePoints {
-    /// Per camera sample: its pixel index.
+    /// Per camera sample: its pixel's index in the frame.
     pub sample_pixel: Vec<u32>,
     /// Per camera sample: its number within the pixel, 0..spp.
     pub sample_number: Vec<u32>,
