@@ -45,7 +45,7 @@
 //! | | [`systems::final_gather`] (GlobalIllumination) | visible points, `PhotonMap<Global>`, `PhotonMap<Irradiance>`, `GatherParams` | `Radiance<Indirect>` |
 //! | | [`systems::march_media`] (Media) | visible points, `Medium`, `PhotonMap<Volume>`, `MediaParams` | `Radiance<Media>`, `InScattered` |
 //! | ↳ `Composite`: the tile's pixels | [`systems::composite`] (Base) | visible points, every registered column | the tile's `Film` and `Aovs` pixels, `RenderStats` |
-//! | `Write`: the files are on disk | [`systems::write_film`] (Base, Oracle) | `Film`, `Aovs`, `OutputPaths` | files |
+//! | `Write`: the files are on disk | [`systems::write_film`] (Base, Oracle) | `Film`, `Aovs`, `OutputPaths`, `CameraParams` (the crop) | files |
 //!
 //! Each stage reads its own parameters (`…Params`, [`Seed`](util::rng::Seed)), which
 //! [`pipeline::settings::RenderSettings::insert_stage_params`] splits the settings into.

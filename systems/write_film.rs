@@ -2,11 +2,13 @@
 //!
 //! Reads: [`Film`], [`Aovs`] (layers, if rendered), [`OutputPaths`], [`StageTimes`] and
 //! [`RenderClock`] (the EXR header's stage times and `renderSeconds`), [`CameraParams`] and
-//! the first [`Camera`] (a crop's window and frame: the EXR's data and display windows).
+//! the first [`Camera`] (a crop's window and frame: the EXR's data and display windows),
+//! [`ProgressiveReport`] (the passes rendered, when the command line could not say).
 //! Writes: files; errors into [`WriteErrors`].
 
 use bevy_ecs::prelude::*;
 
+use crate::progressive::schedule::ProgressiveReport;
 use crate::render::aov::Aovs;
 use crate::render::camera_path::CameraParams;
 use crate::render::exr::ExrHeader;
@@ -27,8 +29,15 @@ pub fn write_film(
     clock: Option<Res<RenderClock>>,
     params: Option<Res<CameraParams>>,
     cameras: Query<&Camera>,
+    progressive: Option<Res<ProgressiveReport>>,
     mut errors: ResMut<WriteErrors>,
 ) {
+    let mut text = paths.exr_attributes.clone();
+    if let Some(p) = progressive
+        && !text.iter().any(|(k, _)| k == "passes")
+    {
+        text.push(("passes".to_string(), p.passes.len().to_string()));
+    }
     let frame = cameras.iter().next().map(|c| (c.width, c.height));
     let crop = params
         .and_then(|p| p.crop)
@@ -36,7 +45,7 @@ pub fn write_film(
         .map(|(w, (fw, fh))| (w, fw, fh));
     let stages = times.map_or_else(Vec::new, |t| t.stages.clone());
     let header = ExrHeader {
-        text: paths.exr_attributes.clone(),
+        text,
         seconds: clock
             .map(|c| ("renderSeconds".to_string(), c.0.elapsed().as_secs_f64()))
             .into_iter()

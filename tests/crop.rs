@@ -1,11 +1,11 @@
 //! Region renders (`--crop`): a window's pixels are the full render's, bit for bit, for
-//! photon mapping and the oracle, in every channel (beauty, alpha, layers); the EXR places
-//! the window by its data window in the frame's display window; parts of four quadrants
-//! (`--progressive --only`, one quadrant's passes split in two) merge bit-identical to the
-//! full progressive render, and crops that do not tile the frame are refused.
-
-#[path = "common/gltf.rs"]
-mod gltf_writer;
+//! photon mapping and the oracle, in every channel (beauty, alpha, layers), on the embedded
+//! Cornell box (direct light, caustics of its glass and chrome spheres, final gathering:
+//! every stage's random numbers must follow the frame's pixel, not the window's); the EXR
+//! places the window by its data window in the frame's display window; parts of four
+//! quadrants (`--progressive --only`, one quadrant's passes split in two) merge
+//! bit-identical to the full progressive render; crops that do not tile the frame, that
+//! overlap, or a window missing passes are refused.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -102,21 +102,11 @@ fn same_pixels(crop: &Path, full: &Path, window: &str) {
 #[test]
 fn crops_are_the_full_renders_pixels_and_quadrants_merge_into_it() {
     let dir = tmpdir();
-    let scene = dir.join("scene.gltf");
-    std::fs::write(&scene, serde_json::to_vec(&gltf_writer::scene(None)).unwrap()).unwrap();
     let path = |name: &str| dir.join(name).to_str().unwrap().to_string();
     let render = |out: &str, extra: &[&str]| -> Vec<String> {
-        let mut a: Vec<String> = [
-            "render",
-            scene.to_str().unwrap(),
-            "-o",
-            out,
-            "--quiet",
-            "--seed",
-            "5",
-        ]
-        .map(String::from)
-        .to_vec();
+        let mut a: Vec<String> = ["render", "-o", out, "--quiet", "--seed", "5"]
+            .map(String::from)
+            .to_vec();
         a.extend(
             [
                 "--resolution",
@@ -126,9 +116,9 @@ fn crops_are_the_full_renders_pixels_and_quadrants_merge_into_it() {
                 "--gather-rays",
                 "2",
                 "--photons",
-                "2000",
+                "4000",
                 "--caustic-photons",
-                "500",
+                "4000",
             ]
             .iter()
             .chain(extra)
@@ -187,6 +177,22 @@ fn crops_are_the_full_renders_pixels_and_quadrants_merge_into_it() {
     three.extend(["-o".into(), path("three.exr")]);
     let (success, stderr) = run(&three);
     assert!(!success && stderr.contains("tile the frame"), "{stderr}");
+    // Overlapping crops, and a window whose passes are not all there, are refused.
+    let overlap = path("overlap.exr");
+    ok(&render(
+        &overlap,
+        &[&passes[..], &["--only", "0..2", "--crop", "0,0,9,6"]].concat(),
+    ));
+    let mut both: Vec<String> = vec!["merge".into()];
+    both.extend(parts.iter().cloned());
+    both.extend([path("overlap.sums"), "-o".into(), path("both.exr")]);
+    let (success, stderr) = run(&both);
+    assert!(!success && stderr.contains("overlap"), "{stderr}");
+    let mut gap: Vec<String> = vec!["merge".into()];
+    gap.extend(parts[..4].iter().cloned());
+    gap.extend(["-o".into(), path("gap.exr")]);
+    let (success, stderr) = run(&gap);
+    assert!(!success && stderr.contains("passes 1..2 are missing"), "{stderr}");
     // A window outside the frame is a usage error naming the frame.
     let (success, stderr) = run(&render(&path("out.exr"), &["--crop", "0,0,18,4"]));
     assert!(!success && stderr.contains("17x11"), "{stderr}");

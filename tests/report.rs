@@ -186,6 +186,19 @@ fn every_report_validates_against_the_schema_and_reads_by_name() {
             .into_iter()
             .collect();
     assert_eq!(merged_header["passes"], "2", "{merged_header:?}");
+    // Under a time budget the header counts the passes rendered, as the report does.
+    let budget_header: std::collections::HashMap<String, String> =
+        photonmap::render::exr::read_header(Path::new(&path("budget.exr")))
+            .unwrap()
+            .into_iter()
+            .collect();
+    let rendered = reports[2].1["progressive"]["passes"].as_array().unwrap().len();
+    assert_eq!(budget_header["passes"], rendered.to_string(), "{budget_header:?}");
+    // The command line pastes back into a shell: the non-ASCII path is one quoted word.
+    assert!(
+        header["commandLine"].contains(&format!(" '{}' ", header["scene"])),
+        "{header:?}"
+    );
     let (w, h, channels) = photonmap::render::exr::read_channels(Path::new(&path("single.exr"))).unwrap();
     let depth = &channels.iter().find(|(n, _)| n == "depth.Z").unwrap().1;
     let centre = depth[(h / 2 * w + w / 2) as usize];

@@ -561,12 +561,33 @@ pub struct Provenance {
     pub host: Option<String>,
 }
 
+/// `words` as one POSIX shell line: a word of anything but letters, digits and `_./=:,+-@%`
+/// single-quoted, so the line pastes back into a shell as the same words.
+fn shell_words(words: &[String]) -> String {
+    let plain = |w: &str| {
+        !w.is_empty()
+            && w.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_./=:,+-@%".contains(c))
+    };
+    words
+        .iter()
+        .map(|w| {
+            if plain(w) {
+                w.clone()
+            } else {
+                format!("'{}'", w.replace('\'', r"'\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 impl Provenance {
     /// Its part of an EXR header: `version`, `commandLine` and `gitRevision`.
     fn exr_text(&self) -> Vec<(String, String)> {
         let mut text = vec![
             ("version".to_string(), self.version.to_string()),
-            ("commandLine".to_string(), self.command_line.join(" ")),
+            ("commandLine".to_string(), shell_words(&self.command_line)),
         ];
         if let Some(r) = self.git_revision {
             text.push(("gitRevision".to_string(), r.to_string()));
@@ -618,10 +639,12 @@ pub struct Report {
     pub settings: RenderSettings,
     /// Worker threads.
     pub threads: usize,
-    /// Image size.
+    /// Image size (a crop's window's).
     pub width: u32,
-    /// Image size.
+    /// Image size (a crop's window's).
     pub height: u32,
+    /// A region render's window of the frame (`--crop`), else null.
+    pub crop: Option<crate::render::window::PixelWindow>,
     /// Mean radiance of the image, W/(m² sr), RGB.
     pub mean_radiance: [f32; 3],
     /// What `--time-budget` chose, and why.
@@ -702,7 +725,12 @@ fn exr_attributes(args: &RenderArgs, settings: &RenderSettings) -> Vec<(String, 
         ("method".to_string(), settings.method.name().to_string()),
         ("spp".to_string(), settings.spp.to_string()),
     ]);
-    if let Some(prog) = &settings.progressive {
+    // Under a time budget the passes are known once rendered: the write stage adds them.
+    if let Some(prog) = settings
+        .progressive
+        .as_ref()
+        .filter(|_| args.time_budget.is_none())
+    {
         let passes = match prog.only {
             Some((i, j)) => format!("{i}..{j} of {}", prog.passes),
             None => prog.passes.to_string(),
@@ -856,6 +884,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         total_seconds: total,
         stats: world.resource::<RenderStats>().clone(),
         maps,
+        crop: settings.crop,
         settings,
         threads: args
             .threads

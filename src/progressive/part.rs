@@ -149,6 +149,19 @@ pub fn read_part(path: &std::path::Path) -> Result<(PartHeader, PassSums)> {
             )));
         }
     };
+    if let Some(c) = header.crop {
+        let w = c.window;
+        if (w.width(), w.height()) != (header.width, header.height) || !w.fits(c.frame[0], c.frame[1]) {
+            return Err(bad(format!(
+                "its crop {} is not its {}x{} sums or outside its {}x{} frame",
+                w.to_arg(),
+                header.width,
+                header.height,
+                c.frame[0],
+                c.frame[1]
+            )));
+        }
+    }
     let n = header.width as usize * header.height as usize;
     let mut sums = PassSums::new(header.width, header.height, layers);
     let expected = n * (8 * header.channels + if layers { 3 * 16 + 8 + 8 } else { 0 });

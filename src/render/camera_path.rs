@@ -246,9 +246,6 @@ impl CameraPaths<'_> {
             }
             return;
         };
-        if self.media_only {
-            return;
-        }
         let mut weight = v.weight * beta;
         let rec = self.geom.record(&sp);
         let wo = -v.d;
@@ -257,6 +254,10 @@ impl CameraPaths<'_> {
         if v.depth == 0 {
             out.first_depth[sample as usize] = hit.t;
             out.first_normal[sample as usize] = ns;
+        }
+        // The volume debug view stops at the first surface, which still covers the pixel.
+        if self.media_only {
+            return;
         }
         if let Some(le) = rec.emission_towards(front) {
             // Past a glossy vertex, weighted against the shadow rays there.

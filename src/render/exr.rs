@@ -1,6 +1,7 @@
 //! The EXR files a render writes and tests read: the beauty as plain `R G B` with its
-//! coverage as `A` ([`Film::alpha`]; straight, not premultiplied: the radiance of a pixel half
-//! covered is the mean over all its samples, the background's included), and every AOV
+//! coverage as `A` ([`Film::alpha`]; the radiance of a pixel half covered is the mean over
+//! all its samples, the background's included: premultiplied by `A` when no background is
+//! visible), and every AOV
 //! layer ([`crate::render::aov`]) as named channels of one part, 32-bit floats, ZIP, with
 //! header attributes that say how the image was made ([`ExrHeader`]).
 
