@@ -158,19 +158,18 @@ fn the_exr_carries_the_coverage_as_its_alpha() {
     assert_eq!(Film::read_exr(&path).unwrap().alpha, film.alpha);
 
     // Python's OpenEXR, the compositor's side: the header and the alpha as written.
-    let script = format!(
-        "import sys\ntry:\n    import OpenEXR\nexcept ImportError:\n    print('skip'); sys.exit(0)\n\
-         f = OpenEXR.File({path:?})\nh = f.header()\n\
+    let script = "import sys\ntry:\n    import OpenEXR\nexcept ImportError:\n    print('skip'); sys.exit(0)\n\
+         f = OpenEXR.File(sys.argv[1])\nh = f.header()\n\
          assert h['photonmap/scene'] == 'square', h\n\
          assert abs(h['photonmap/renderSeconds'] - 1.5) < 1e-6, h\n\
          ch = f.channels()\n\
          a = ch['RGBA'].pixels[..., 3] if 'RGBA' in ch else ch['A'].pixels\n\
-         print('%d %.6f' % (a.size, a.mean()))\n",
-        path = path.display().to_string()
-    );
+         print('%d %.6f' % (a.size, a.mean()))\n";
+    // The path as an argument, not in the code: no quoting to get wrong.
     let out = std::process::Command::new("python3")
         .arg("-c")
-        .arg(&script)
+        .arg(script)
+        .arg(&path)
         .output();
     match out {
         Ok(o) if o.status.success() => {

@@ -57,6 +57,16 @@ pub enum Command {
 pub enum FarmCommand {
     /// Slurm: `sbatch` a job array of `render --only` tasks and a merge job (`afterany`).
     Slurm(crate::app::farm::SlurmArgs),
+    /// How far a farm job has got: each task's passes done, running or missing, and the job
+    /// ids (from the farm directory `farm slurm` wrote).
+    Status {
+        /// The farm directory (`--dir`, default the output's path with `.farm`).
+        dir: PathBuf,
+    },
+    /// What a farm's calibration job runs: one pass of the tasks' render timed here, the
+    /// pass count written into the farm directory.
+    #[command(hide = true)]
+    Calibrate(crate::app::farm::CalibrateArgs),
 }
 
 /// Arguments of `photonmap export`.
@@ -111,6 +121,9 @@ pub struct MergeArgs {
     /// part's path with `.json`).
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Refuse parts whose scene hash is not HEX (what `farm slurm` gives its merge job).
+    #[arg(long, value_name = "HEX")]
+    pub scene_hash: Option<String>,
 }
 
 /// Parses `I..J` (half-open).
@@ -123,6 +136,15 @@ fn parse_range(s: &str) -> std::result::Result<(u32, u32), String> {
 /// `photonmap merge`.
 pub fn merge(args: &MergeArgs) -> Result<()> {
     let (header, sums) = crate::progressive::part::merge_parts(&args.parts)?;
+    if let Some(h) = args.scene_hash.as_ref().filter(|h| **h != header.scene_hash) {
+        return Err(Error::Part {
+            path: args.parts[0].clone(),
+            reason: format!(
+                "its scene hashes to {}, not the {h} submitted: the scene changed since",
+                header.scene_hash
+            ),
+        });
+    }
     let film = sums.film();
     let mut text = Provenance::now("merge").exr_text();
     text.push(("scene".to_string(), header.scene.clone()));
@@ -326,6 +348,15 @@ pub struct RenderArgs {
     /// (`OUTPUT.sums`) for `photonmap merge`.
     #[arg(long, value_name = "I..J", value_parser = parse_range, requires = "progressive")]
     pub only: Option<(u32, u32)>,
+    /// Refuse to render unless the scene's files hash to HEX (the part files' scene hash):
+    /// what `farm slurm` gives its tasks, so a scene changed since submission is not rendered.
+    #[arg(long, value_name = "HEX")]
+    pub scene_hash: Option<String>,
+    /// With --only: continue the passes already in `OUTPUT.sums` when it is a part of this
+    /// render (scene, settings, first pass), rendering only the rest; the part file is
+    /// written after every pass, so a killed run resumes where it stopped.
+    #[arg(long, requires = "only")]
+    pub resume: bool,
     /// α of the surface radius schedule r²ᵢ₊₁ = r²ᵢ (i + α)/(i + 1).
     #[arg(long, default_value_t = crate::progressive::schedule::Progressive::default().alpha, requires = "progressive")]
     pub alpha: f64,
@@ -421,7 +452,7 @@ pub struct RenderArgs {
     /// Seed of every random number (same seed, same image, any thread count).
     #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u64,
-    /// Worker threads [default: all cores].
+    /// Worker threads [default: a Slurm task's cores (SLURM_CPUS_PER_TASK), else all cores].
     #[arg(long)]
     pub threads: Option<usize>,
     /// Write a JSON report: stage times, photon counts, bytes per photon, settings, seed.
@@ -433,6 +464,17 @@ pub struct RenderArgs {
 }
 
 impl RenderArgs {
+    /// The worker threads asked for: `--threads`, else inside a Slurm task the cores it was
+    /// given (`SLURM_CPUS_PER_TASK`), else `None` (all cores).
+    pub fn worker_threads(&self) -> Option<usize> {
+        self.threads.or_else(|| {
+            std::env::var("SLURM_CPUS_PER_TASK")
+                .ok()
+                .and_then(|v| v.trim().parse::<usize>().ok())
+                .filter(|&n| n > 0)
+        })
+    }
+
     /// The render settings these arguments ask for.
     pub fn settings(&self) -> RenderSettings {
         let (d, scene) = (RenderSettings::default(), &self.scene_defaults);
@@ -597,12 +639,7 @@ impl Provenance {
 
     /// The head of a report of `kind`, written now by this process.
     pub fn now(kind: &'static str) -> Self {
-        let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-            .ok()
-            .or_else(|| std::env::var("HOSTNAME").ok())
-            .or_else(|| std::env::var("COMPUTERNAME").ok())
-            .map(|h| h.trim().to_string())
-            .filter(|h| !h.is_empty());
+        let host = crate::util::report::host_name();
         Self {
             schema: REPORT_SCHEMA,
             kind,
@@ -686,6 +723,11 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sweep(args) => crate::app::sweep::sweep(&args),
         Command::Merge(args) => merge(&args),
         Command::Farm(FarmCommand::Slurm(args)) => crate::app::farm::slurm(&args),
+        Command::Farm(FarmCommand::Calibrate(args)) => crate::app::farm::calibrate(&args),
+        Command::Farm(FarmCommand::Status { dir }) => {
+            print!("{}", crate::app::farm::status(&dir)?);
+            Ok(())
+        }
         Command::Export(args) => {
             let entry = crate::scenes::find(&args.scene)
                 .filter(|e| e.build.is_some())
@@ -751,6 +793,17 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     let start = Instant::now();
     let mut settings = args.settings();
     settings.validate()?;
+    if let Some(expected) = &args.scene_hash {
+        let actual = crate::progressive::part::scene_hash(args.scene.as_deref())?;
+        if actual != *expected {
+            return Err(Error::Scene {
+                path: args.scene.clone().unwrap_or_default(),
+                reason: format!(
+                    "its files hash to {actual}, not the {expected} asked for (--scene-hash): the scene changed since the farm copied it"
+                ),
+            });
+        }
+    }
     let overrides = EffectOverrides {
         force: args.force_effect.clone(),
         disable: args.disable_effect.clone(),
@@ -789,7 +842,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                     seconds,
                     model,
                     &overrides,
-                    args.threads,
+                    args.worker_threads(),
                 )?
             } else {
                 crate::app::budget::plan_progressive(
@@ -797,7 +850,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                     &settings,
                     seconds,
                     &overrides,
-                    args.threads,
+                    args.worker_threads(),
                 )?
             };
             if !args.quiet {
@@ -849,10 +902,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             exr: Some(args.output.clone()),
             png: Some(png.clone()),
             view: args.view.view(),
+            resume: args.resume,
             exr_attributes: exr_attributes(args, &settings),
         },
         Progress { enabled: !args.quiet },
-        args.threads,
+        args.worker_threads(),
     )?;
     let total = start.elapsed().as_secs_f64();
 
@@ -887,7 +941,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         crop: settings.crop,
         settings,
         threads: args
-            .threads
+            .worker_threads()
             .filter(|&t| t > 0)
             .unwrap_or_else(rayon::current_num_threads),
         width: film.width,

@@ -32,13 +32,35 @@ pub struct SlurmArgs {
     /// Array tasks the passes are split over (at most one per pass).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 4))]
     pub jobs: u32,
-    /// Seconds each task may render: one pass is timed here, at submit time, and the pass
-    /// count becomes jobs · ⌊seconds / pass time⌋ (replaces --passes).
+    /// Seconds each task may render: the pass count becomes jobs · ⌊seconds / pass time⌋
+    /// (replaces --passes), a pass timed by a calibration job on a compute node that the
+    /// array waits for, or read from --calibration.
     #[cfg_attr(feature = "cli", arg(long))]
     pub time_budget: Option<f64>,
+    /// With --time-budget: a previous run's `--report` (of this scene and settings on such
+    /// a node) gives the pass time instead of a calibration job.
+    #[cfg_attr(
+        feature = "cli",
+        arg(long, value_name = "REPORT.json", requires = "time_budget")
+    )]
+    pub calibration: Option<PathBuf>,
     /// Slurm partition (default: the cluster's default).
     #[cfg_attr(feature = "cli", arg(long))]
     pub partition: Option<String>,
+    /// Cores each task asks for (`--cpus-per-task`); a task renders with that many threads.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub cpus_per_task: Option<u32>,
+    /// Memory each task asks for (`--mem`, Slurm's units: 8G, 500M); the merge asks the same
+    /// (it holds every part's sums).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "SIZE"))]
+    pub mem: Option<String>,
+    /// Wall time each task asks for (`--time`, Slurm's forms: 90, 1:30:00, 2-00:00:00); the
+    /// merge asks for 30 minutes.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "TIME"))]
+    pub time: Option<String>,
+    /// Account the jobs are charged to (`--account`).
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub account: Option<String>,
     /// Shared directory for the scripts, parts and logs [default: OUTPUT with `.farm`].
     #[cfg_attr(feature = "cli", arg(long))]
     pub dir: Option<PathBuf>,
@@ -65,32 +87,80 @@ fn absolute(p: &Path) -> Result<PathBuf> {
     std::path::absolute(p).map_err(|e| Error::output(p, e))
 }
 
-/// The scene as `render` arguments: a file's absolute path, or `--scene NAME`.
-fn scene_args(scene: &str) -> Result<Vec<String>> {
+/// Copies the scene into `to` for the tasks (a file with the buffers, images and map it
+/// names; a project scene's file, or its Rust builder's export): nodes need neither the
+/// submitting host's paths nor a source tree. The copy's glTF path.
+fn stage_scene(scene: &str, to: &Path) -> Result<PathBuf> {
+    if to.exists() {
+        std::fs::remove_dir_all(to).map_err(|e| Error::output(to, e))?;
+    }
     let p = Path::new(scene);
     if p.exists() {
-        let full = std::fs::canonicalize(p).map_err(|e| Error::scene(p, e.to_string()))?;
-        return Ok(vec![full.display().to_string()]);
+        return crate::scene::loader::files::copy_scene(p, to);
     }
-    match crate::scenes::find(scene) {
-        Some(_) => Ok(vec!["--scene".into(), scene.into()]),
-        None => Err(Error::Scene {
-            path: p.to_path_buf(),
-            reason: "neither a file nor one of `photonmap scenes`".into(),
-        }),
+    let entry = crate::scenes::find(scene).ok_or_else(|| Error::Scene {
+        path: p.to_path_buf(),
+        reason: "neither a file nor one of `photonmap scenes`".into(),
+    })?;
+    match (entry.path(), entry.build) {
+        (Some(file), _) => crate::scene::loader::files::copy_scene(&file, to),
+        (None, Some(build)) => {
+            std::fs::create_dir_all(to).map_err(|e| Error::output(to, e))?;
+            let mut world = bevy_ecs::world::World::new();
+            build(&mut world);
+            let path = to.join(format!("{}.gltf", entry.name));
+            crate::scene::export::write_gltf(&mut world, &path, &entry.defaults)?;
+            Ok(path)
+        }
+        (None, None) => Err(Error::Other(format!(
+            "scene {scene} has neither a file nor a builder"
+        ))),
     }
 }
 
-/// The `#SBATCH --partition` line, if a partition is asked for.
-fn partition_line(a: &SlurmArgs) -> String {
-    a.partition
-        .as_ref()
-        .map_or(String::new(), |p| format!("#SBATCH --partition={p}\n"))
+/// Which job a batch script is for: the render tasks ask for what they were given, the
+/// merge for one core (and the tasks' memory, and 30 minutes if they ask for a time).
+#[derive(Clone, Copy, PartialEq)]
+enum Job {
+    Tasks,
+    Merge,
 }
 
-/// The array job's script: task k renders passes [k·N/J, (k+1)·N/J).
-fn task_script(render: &[String], dir: &Path, a: &SlurmArgs, passes: u32) -> String {
-    let (d, partition) = (dir.display().to_string(), partition_line(a));
+/// The `#SBATCH` lines of the resources asked for: partition, account, cores, memory, time.
+fn resource_lines(a: &SlurmArgs, job: Job) -> String {
+    let mut lines = Vec::new();
+    if let Some(p) = &a.partition {
+        lines.push(format!("--partition={p}"));
+    }
+    if let Some(acc) = &a.account {
+        lines.push(format!("--account={acc}"));
+    }
+    match job {
+        Job::Tasks => {
+            if let Some(n) = a.cpus_per_task {
+                lines.push(format!("--cpus-per-task={n}"));
+            }
+            if let Some(t) = &a.time {
+                lines.push(format!("--time={t}"));
+            }
+        }
+        Job::Merge => {
+            lines.push("--cpus-per-task=1".to_string());
+            if a.time.is_some() {
+                lines.push("--time=30".to_string());
+            }
+        }
+    }
+    if let Some(m) = &a.mem {
+        lines.push(format!("--mem={m}"));
+    }
+    lines.iter().map(|l| format!("#SBATCH {l}\n")).collect()
+}
+
+/// The array job's script: task k renders passes [k·N/J, (k+1)·N/J), N read from
+/// `DIR/passes` when it starts (written at submission, or by the calibration job).
+fn task_script(render: &[String], dir: &Path, a: &SlurmArgs) -> String {
+    let (d, resources) = (dir.display().to_string(), resource_lines(a, Job::Tasks));
     format!(
         "#!/bin/bash\n\
          #SBATCH --job-name=photonmap-passes\n\
@@ -98,12 +168,14 @@ fn task_script(render: &[String], dir: &Path, a: &SlurmArgs, passes: u32) -> Str
          #SBATCH --output={d}/task-%a.log\n\
          #SBATCH --open-mode=append\n\
          #SBATCH --requeue\n\
-         {partition}\
-         # photonmap farm slurm: {passes} passes in {jobs} tasks; task k renders [k*{passes}/{jobs}, (k+1)*{passes}/{jobs}).\n\
+         {resources}\
+         # photonmap farm slurm: N passes (in {dq}/passes) in {jobs} tasks; task k renders [k*N/{jobs}, (k+1)*N/{jobs}),\n\
+         # resuming its part where a killed or requeued attempt left it.\n\
          k=$SLURM_ARRAY_TASK_ID\n\
-         first=$(( k * {passes} / {jobs} )); end=$(( (k + 1) * {passes} / {jobs} ))\n\
-         echo \"task $k: passes $first..$end, attempt $(( ${{SLURM_RESTART_COUNT:-0}} + 1 )) on $(hostname)\" >&2\n\
-         {render} --progressive --passes {passes} --only \"$first..$end\" -o {dq}/part-$k.exr --report {dq}/part-$k.json --quiet\n\
+         passes=$(cat {dq}/passes)\n\
+         first=$(( k * passes / {jobs} )); end=$(( (k + 1) * passes / {jobs} ))\n\
+         echo \"task $k: passes $first..$end of $passes, attempt $(( ${{SLURM_RESTART_COUNT:-0}} + 1 )) on $(hostname)\" >&2\n\
+         {render} --progressive --passes \"$passes\" --only \"$first..$end\" --resume -o {dq}/part-$k.exr --report {dq}/part-$k.json --quiet\n\
          rc=$?\n\
          if [ $rc -ne 0 ] && [ \"${{SLURM_RESTART_COUNT:-0}}\" -ge {retries} ]; then\n\
          \x20   echo \"task $k: passes $first..$end failed (status $rc) after {retries} retries: giving up\" >&2\n\
@@ -134,9 +206,10 @@ fn preview_flags(render: &[String]) -> Vec<String> {
     out
 }
 
-/// The merge job's script: every part present, or the passes missing named.
-fn merge_script(exe: &str, dir: &Path, out: &Path, a: &SlurmArgs, passes: u32) -> String {
-    let (d, partition) = (dir.display().to_string(), partition_line(a));
+/// The merge job's script: every part present, or the passes missing named; the merge
+/// refuses parts of another scene than the one submitted (`hash`).
+fn merge_script(exe: &str, dir: &Path, out: &Path, a: &SlurmArgs, hash: &str) -> String {
+    let (d, resources) = (dir.display().to_string(), resource_lines(a, Job::Merge));
     let preview: String = preview_flags(&a.render)
         .iter()
         .map(|w| format!(" {}", quote(w)))
@@ -145,24 +218,43 @@ fn merge_script(exe: &str, dir: &Path, out: &Path, a: &SlurmArgs, passes: u32) -
         "#!/bin/bash\n\
          #SBATCH --job-name=photonmap-merge\n\
          #SBATCH --output={d}/merge.log\n\
-         {partition}\
+         {resources}\
          # photonmap farm slurm: runs after every task ended (afterany); merges the parts or names the passes missing.\n\
-         parts=(); missing=\"\"\n\
+         passes=$(cat {dq}/passes); parts=(); missing=\"\"\n\
          for k in $(seq 0 {last}); do\n\
          \x20   f={dq}/part-$k.sums\n\
-         \x20   if [ -f \"$f\" ]; then parts+=(\"$f\"); else missing=\"$missing $(( k * {passes} / {jobs} ))..$(( (k + 1) * {passes} / {jobs} ))\"; fi\n\
+         \x20   if [ -f \"$f\" ]; then parts+=(\"$f\"); else missing=\"$missing $(( k * passes / {jobs} ))..$(( (k + 1) * passes / {jobs} ))\"; fi\n\
          done\n\
          if [ -n \"$missing\" ]; then\n\
-         \x20   echo \"photonmap farm: passes$missing of {passes} are missing (their tasks failed after their retries; see {d}/task-*.log)\" >&2\n\
+         \x20   echo \"photonmap farm: passes$missing of $passes are missing (their tasks failed after their retries; see {d}/task-*.log)\" >&2\n\
          \x20   exit 1\n\
          fi\n\
-         exec {exe} merge \"${{parts[@]}}\" -o {out} --report {report}{preview}\n",
+         exec {exe} merge \"${{parts[@]}}\" -o {out} --report {report} --scene-hash {hash}{preview}\n",
         last = a.jobs - 1,
         jobs = a.jobs,
         dq = quote(&d),
         exe = quote(exe),
         out = quote(&out.display().to_string()),
         report = quote(&out.with_extension("json").display().to_string()),
+    )
+}
+
+/// The calibration job's script: times one pass of the tasks' render on a compute node
+/// with the tasks' resources and writes the pass count (`farm calibrate`); the array waits
+/// for it (`afterok`).
+fn calibration_script(exe: &str, render: &[String], dir: &Path, a: &SlurmArgs, budget: f64) -> String {
+    let (d, resources) = (dir.display().to_string(), resource_lines(a, Job::Tasks));
+    format!(
+        "#!/bin/bash\n\
+         #SBATCH --job-name=photonmap-calibrate\n\
+         #SBATCH --output={d}/calibrate.log\n\
+         {resources}\
+         # photonmap farm slurm: one pass timed where the work runs; writes {dq}/passes ({jobs} tasks of {budget} s).\n\
+         exec {exe} farm calibrate {dq} --time-budget {budget} --jobs {jobs} -- {render}\n",
+        jobs = a.jobs,
+        dq = quote(&d),
+        exe = quote(exe),
+        render = render.iter().map(|w| quote(w)).collect::<Vec<_>>().join(" "),
     )
 }
 
@@ -194,7 +286,8 @@ fn sbatch(script: &Path, extra: &[String]) -> Result<String> {
     Ok(id.trim().split(';').next().unwrap_or("").to_string())
 }
 
-/// Times one pass of the tasks' render, s (for `--time-budget`).
+/// Times one pass of the tasks' render, s: the whole run of a one-pass render (its scene's
+/// build and pilot included, as every task pays them).
 fn time_one_pass(render: &[String], dir: &Path) -> Result<f64> {
     let start = Instant::now();
     let status = Command::new(&render[0])
@@ -210,6 +303,105 @@ fn time_one_pass(render: &[String], dir: &Path) -> Result<f64> {
     Ok(start.elapsed().as_secs_f64())
 }
 
+/// The file in the farm directory holding the pass count the tasks and the merge read.
+const PASSES_FILE: &str = "passes";
+
+/// What a calibration chose, written to `DIR/calibration.json`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Calibration {
+    /// Seconds a task spends on one pass (its build and pilot included).
+    pub seconds_per_pass: f64,
+    /// Each task's budget, s.
+    pub time_budget: f64,
+    /// Passes a task renders: ⌊budget / seconds per pass⌋, at least 1.
+    pub passes_per_task: u32,
+    /// Passes in all: tasks · passes per task.
+    pub passes: u32,
+    /// Where the time was measured: `calibration job on HOST` or the report it was read from.
+    pub source: String,
+}
+
+/// The plan of `jobs` tasks of `budget` s each when one pass takes `seconds` (measured
+/// where `source` says).
+fn plan_passes(budget: f64, seconds: f64, jobs: u32, source: String) -> Calibration {
+    let per_task = (budget / seconds).floor().max(1.0) as u32;
+    Calibration {
+        seconds_per_pass: seconds,
+        time_budget: budget,
+        passes_per_task: per_task,
+        passes: per_task * jobs,
+        source,
+    }
+}
+
+/// Writes `plan` into `dir`: `calibration.json`, and the pass count the scripts read.
+fn write_plan(dir: &Path, plan: &Calibration) -> Result<()> {
+    let json = dir.join("calibration.json");
+    std::fs::write(
+        &json,
+        serde_json::to_vec_pretty(plan).map_err(|e| Error::output(&json, e))?,
+    )
+    .map_err(|e| Error::output(&json, e))?;
+    write_passes(dir, plan.passes)
+}
+
+/// Writes `DIR/passes` (through a temporary file: a task never reads half of it).
+fn write_passes(dir: &Path, passes: u32) -> Result<()> {
+    let (path, tmp) = (dir.join(PASSES_FILE), dir.join(".passes.tmp"));
+    std::fs::write(&tmp, format!("{passes}\n")).map_err(|e| Error::output(&tmp, e))?;
+    std::fs::rename(&tmp, &path).map_err(|e| Error::output(&path, e))
+}
+
+/// Seconds a pass took in a previous run's `--report`: its total over the passes it
+/// rendered (one for a render that was not progressive).
+fn seconds_per_pass(report: &Path) -> Result<f64> {
+    let bad = |reason: String| Error::Scene {
+        path: report.to_path_buf(),
+        reason,
+    };
+    let text = std::fs::read(report).map_err(|e| bad(e.to_string()))?;
+    let r: serde_json::Value =
+        serde_json::from_slice(&text).map_err(|e| bad(format!("not a report: {e}")))?;
+    let total = r["total_seconds"]
+        .as_f64()
+        .filter(|t| *t > 0.0)
+        .ok_or_else(|| bad("no total_seconds: not a render's --report".into()))?;
+    let passes = r["progressive"]["passes"]
+        .as_array()
+        .map_or(1, |p| p.len().max(1));
+    Ok(total / passes as f64)
+}
+
+/// Arguments of `photonmap farm calibrate` (what the calibration job runs).
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
+pub struct CalibrateArgs {
+    /// The farm directory: `passes` and `calibration.json` are written there.
+    pub dir: PathBuf,
+    /// Seconds each task may render.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub time_budget: f64,
+    /// Array tasks.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub jobs: u32,
+    /// The tasks' render command (after `--`), its binary first.
+    #[cfg_attr(feature = "cli", arg(last = true, required = true))]
+    pub render: Vec<String>,
+}
+
+/// `photonmap farm calibrate`: times one pass here and writes the plan.
+pub fn calibrate(a: &CalibrateArgs) -> Result<()> {
+    let t = time_one_pass(&a.render, &a.dir)?;
+    let host = crate::util::report::host_name().unwrap_or_else(|| "?".into());
+    let plan = plan_passes(a.time_budget, t, a.jobs, format!("calibration job on {host}"));
+    write_plan(&a.dir, &plan)?;
+    eprintln!(
+        "farm: one pass took {t:.1} s on {host}: {} passes a task in {} s, {} in all",
+        plan.passes_per_task, a.time_budget, plan.passes
+    );
+    Ok(())
+}
+
 /// `photonmap farm slurm`.
 pub fn slurm(a: &SlurmArgs) -> Result<()> {
     if a.jobs == 0 {
@@ -220,65 +412,281 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     let out = absolute(&a.output)?;
     let dir = absolute(&a.dir.clone().unwrap_or_else(|| out.with_extension("farm")))?;
     std::fs::create_dir_all(&dir).map_err(|e| Error::output(&dir, e))?;
-    let mut render = vec![exe.clone(), "render".into()];
-    render.extend(scene_args(&a.scene)?);
+    // The scene travels with the job: copied into DIR/scene, its hash checked by every
+    // task and the merge.
+    let staged = stage_scene(&a.scene, &dir.join("scene"))?;
+    let hash = crate::progressive::part::scene_hash(Some(&staged))?;
+    let mut render = vec![exe.clone(), "render".into(), staged.display().to_string()];
+    render.extend(["--scene-hash".to_string(), hash.clone()]);
     render.extend(a.render.iter().cloned());
-    let passes = match a.time_budget {
-        Some(s) => {
-            let t = time_one_pass(&render, &dir)?;
-            let per_task = (s / t).floor().max(1.0) as u32;
-            eprintln!("farm: one pass took {t:.1} s: {per_task} passes a task in {s} s");
-            per_task * a.jobs
+    // The pass count: given, read from a previous run's report, or chosen by a calibration
+    // job on a compute node (never by rendering on the submitting host).
+    let passes = match (a.time_budget, &a.calibration) {
+        (None, _) => Some(a.passes),
+        (Some(budget), Some(report)) => {
+            let t = seconds_per_pass(report)?;
+            let plan = plan_passes(budget, t, a.jobs, report.display().to_string());
+            if !a.dry_run {
+                write_plan(&dir, &plan)?;
+            }
+            eprintln!(
+                "farm: a pass took {t:.1} s in {}: {} passes a task in {budget} s",
+                report.display(),
+                plan.passes_per_task
+            );
+            Some(plan.passes)
         }
-        None => a.passes,
+        (Some(_), None) => None,
     };
-    if a.jobs > passes {
+    if let Some(p) = passes
+        && a.jobs > p
+    {
         return Err(Error::Settings(format!(
-            "--jobs {}: more tasks than the {passes} passes (at most one task a pass)",
+            "--jobs {}: more tasks than the {p} passes (at most one task a pass)",
             a.jobs
         )));
     }
+    let calibration = match (a.time_budget, passes) {
+        (Some(budget), None) => Some(calibration_script(&exe, &render, &dir, a, budget)),
+        _ => None,
+    };
     let (tasks, merge) = (
-        task_script(&render, &dir, a, passes),
-        merge_script(&exe, &dir, &out, a, passes),
+        task_script(&render, &dir, a),
+        merge_script(&exe, &dir, &out, a, &hash),
     );
+    let path = |name: &str| dir.join(name);
     if a.dry_run {
+        let mut chain = Vec::new();
+        if let Some(script) = &calibration {
+            println!("# {}\n{script}", path("calibrate.sbatch").display());
+            chain.push("CAL=$(sbatch --parsable calibrate.sbatch)".to_string());
+        }
         println!(
             "# {}\n{tasks}\n# {}\n{merge}",
-            dir.join("passes.sbatch").display(),
-            dir.join("merge.sbatch").display()
+            path("passes.sbatch").display(),
+            path("merge.sbatch").display()
+        );
+        let after = if calibration.is_some() {
+            " --dependency=afterok:$CAL --kill-on-invalid-dep=yes"
+        } else {
+            ""
+        };
+        chain.push(format!("ARRAY=$(sbatch --parsable{after} passes.sbatch)"));
+        chain.push("sbatch --dependency=afterany:$ARRAY --kill-on-invalid-dep=yes merge.sbatch".to_string());
+        let count = passes.map_or("written by the calibration job".to_string(), |p| format!("{p}"));
+        println!(
+            "# the job chain, in {}:\n#   {}\n# {}/passes: {count}\n# the scene, copied: {} (hash {hash})",
+            dir.display(),
+            chain.join("\n#   "),
+            dir.display(),
+            staged.display()
         );
         return Ok(());
     }
-    // A part left by an earlier run would be merged as this one's.
+    // An earlier run's logs go; its parts stay: each task resumes its own part where it is
+    // of this render (same scene, settings and first pass) and starts over where not.
     for e in std::fs::read_dir(&dir)
         .map_err(|e| Error::output(&dir, e))?
         .flatten()
     {
         let name = e.file_name().to_string_lossy().to_string();
-        if name.starts_with("part-") || name.starts_with("task-") || name == "merge.log" {
+        let stale = name.starts_with("task-") || name == "merge.log" || name == "calibrate.log";
+        let stale = stale || (passes.is_none() && (name == PASSES_FILE || name == "calibration.json"));
+        if stale {
             std::fs::remove_file(e.path()).map_err(|err| Error::output(e.path(), err))?;
         }
     }
-    let (task_path, merge_path) = (dir.join("passes.sbatch"), dir.join("merge.sbatch"));
-    std::fs::write(&task_path, &tasks).map_err(|e| Error::output(&task_path, e))?;
-    std::fs::write(&merge_path, &merge).map_err(|e| Error::output(&merge_path, e))?;
-    let array = sbatch(&task_path, &[])?;
+    if let Some(p) = passes {
+        write_passes(&dir, p)?;
+    }
+    let write = |name: &str, text: &str| -> Result<PathBuf> {
+        let p = path(name);
+        std::fs::write(&p, text).map_err(|e| Error::output(&p, e))?;
+        Ok(p)
+    };
+    let (task_path, merge_path) = (write("passes.sbatch", &tasks)?, write("merge.sbatch", &merge)?);
+    let calibration_id = match &calibration {
+        Some(script) => {
+            let id = sbatch(&write("calibrate.sbatch", script)?, &[])?;
+            eprintln!(
+                "farm: calibration job {id}: one pass on a compute node picks the passes (log {}/calibrate.log)",
+                dir.display()
+            );
+            Some(id)
+        }
+        None => None,
+    };
+    let after: Vec<String> = calibration_id
+        .iter()
+        .flat_map(|id| {
+            [
+                format!("--dependency=afterok:{id}"),
+                "--kill-on-invalid-dep=yes".to_string(),
+            ]
+        })
+        .collect();
+    let array = sbatch(&task_path, &after)?;
+    let count = passes.map_or("the calibrated passes".to_string(), |p| format!("{p} passes"));
     eprintln!(
-        "farm: job array {array}: {passes} passes in {} tasks (logs {}/task-*.log)",
+        "farm: job array {array}: {count} in {} tasks (logs {}/task-*.log)",
         a.jobs,
         dir.display()
     );
-    let merge_id = sbatch(&merge_path, &[format!("--dependency=afterany:{array}")])?;
+    let merge_id = sbatch(
+        &merge_path,
+        &[
+            format!("--dependency=afterany:{array}"),
+            "--kill-on-invalid-dep=yes".to_string(),
+        ],
+    )?;
+    let jobs = Jobs {
+        calibration: calibration_id,
+        array: array.clone(),
+        merge: merge_id.clone(),
+        tasks: a.jobs,
+        output: out.clone(),
+    };
+    let jobs_path = dir.join(JOBS_FILE);
+    std::fs::write(
+        &jobs_path,
+        serde_json::to_vec_pretty(&jobs).map_err(|e| Error::output(&jobs_path, e))?,
+    )
+    .map_err(|e| Error::output(&jobs_path, e))?;
     eprintln!(
-        "farm: merge job {merge_id} -> {} (log {}/merge.log)",
+        "farm: merge job {merge_id} -> {} (log {}/merge.log; `photonmap farm status {}`)",
         out.display(),
+        dir.display(),
         dir.display()
     );
     if a.wait {
         wait_for(&merge_id, &dir.join("merge.log"))?;
     }
     Ok(())
+}
+
+/// The farm directory's record of a submission, for `farm status`.
+const JOBS_FILE: &str = "jobs.json";
+
+/// What `farm slurm` submitted: the job ids, the tasks, the output (the passes are in
+/// `DIR/passes`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Jobs {
+    /// The calibration job's id, if one picks the passes.
+    pub calibration: Option<String>,
+    /// The job array's id.
+    pub array: String,
+    /// The merge job's id.
+    pub merge: String,
+    /// Array tasks: task k renders passes [k·N/J, (k+1)·N/J).
+    pub tasks: u32,
+    /// The merged EXR.
+    pub output: PathBuf,
+}
+
+/// Slurm's state of each job or array task of `ids` that it still knows (`squeue`), by id
+/// (`ARRAY_TASK` for an array's tasks); empty where squeue is missing.
+fn queue_states(ids: &[&str]) -> Vec<(String, String)> {
+    let Ok(out) = Command::new("squeue")
+        .args(["-h", "-r", "-o", "%i %T", "-j", &ids.join(",")])
+        .output()
+    else {
+        return Vec::new();
+    };
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| {
+            let (id, state) = l.trim().split_once(' ')?;
+            Some((id.to_string(), state.to_string()))
+        })
+        .collect()
+}
+
+/// `photonmap farm status DIR`: per task, its passes done (from its part file), whether it
+/// is running or waiting (from `squeue`), what is missing; then the merge.
+pub fn status(dir: &Path) -> Result<String> {
+    let jobs_path = dir.join(JOBS_FILE);
+    let text = std::fs::read(&jobs_path).map_err(|e| {
+        Error::scene(
+            &jobs_path,
+            format!("{e}: not a farm directory (`farm slurm` writes {JOBS_FILE} there when it submits)"),
+        )
+    })?;
+    let jobs: Jobs = serde_json::from_slice(&text).map_err(|e| Error::scene(&jobs_path, e.to_string()))?;
+    let mut ids = vec![jobs.array.as_str(), jobs.merge.as_str()];
+    ids.extend(jobs.calibration.as_deref());
+    let queue = queue_states(&ids);
+    let state_of = |id: &str| queue.iter().find(|(i, _)| i == id).map(|(_, s)| s.as_str());
+    let passes = std::fs::read_to_string(dir.join(PASSES_FILE))
+        .ok()
+        .and_then(|t| t.trim().parse::<u32>().ok());
+    let mut out = format!(
+        "farm {}: {} tasks (job array {}), merge job {} -> {}\n",
+        dir.display(),
+        jobs.tasks,
+        jobs.array,
+        jobs.merge,
+        jobs.output.display()
+    );
+    if let Some(id) = &jobs.calibration {
+        let state = match (state_of(id), passes) {
+            (Some(s), _) => s.to_lowercase(),
+            (None, Some(p)) => format!("done: {p} passes"),
+            (None, None) => format!("ended without a pass count (see {}/calibrate.log)", dir.display()),
+        };
+        out.push_str(&format!("calibration job {id}: {state}\n"));
+    }
+    let Some(passes) = passes else {
+        out.push_str("passes: not chosen yet (the tasks wait for the calibration)\n");
+        return Ok(out);
+    };
+    let mut done_all = 0;
+    for k in 0..jobs.tasks {
+        let (first, end) = (k * passes / jobs.tasks, (k + 1) * passes / jobs.tasks);
+        let part = dir.join(format!("part-{k}.sums"));
+        let done = crate::progressive::part::read_part_header(&part)
+            .ok()
+            .map(|h| h.passes)
+            .filter(|p| p[0] == first)
+            .map_or(first, |p| p[1].min(end));
+        done_all += done - first;
+        let queued = state_of(&format!("{}_{k}", jobs.array)).or_else(|| state_of(&jobs.array));
+        let state = match (done == end, queued) {
+            (true, _) => "done".to_string(),
+            (false, Some(s)) => s.to_lowercase(),
+            (false, None) => "missing (not queued: failed or cancelled; see its log)".to_string(),
+        };
+        let done_text = if done > first {
+            format!("{first}..{done} done")
+        } else {
+            "none done".to_string()
+        };
+        let missing = if done < end {
+            format!(", {done}..{end} missing")
+        } else {
+            String::new()
+        };
+        out.push_str(&format!(
+            "task {k} (job {}_{k}): passes {first}..{end}: {done_text}{missing}; {state}\n",
+            jobs.array
+        ));
+    }
+    // The merged image, if written since the submission.
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    let merged = matches!((modified(&jobs.output), modified(&jobs_path)), (Some(o), Some(j)) if o >= j);
+    let merge = match state_of(&jobs.merge) {
+        Some(s) => s.to_lowercase(),
+        None if merged => format!("done: {}", jobs.output.display()),
+        None => format!(
+            "ended without {} (see {}/merge.log)",
+            jobs.output.display(),
+            dir.display()
+        ),
+    };
+    out.push_str(&format!(
+        "passes done: {done_all} of {passes}; merge job {}: {merge}\n",
+        jobs.merge
+    ));
+    Ok(out)
 }
 
 /// Waits for job `id` to end (polling `scontrol` 4 times a second: `sbatch --wait` backs
@@ -328,7 +736,12 @@ mod tests {
             passes,
             jobs,
             time_budget: None,
+            calibration: None,
             partition: Some("main".into()),
+            cpus_per_task: None,
+            mem: None,
+            time: None,
+            account: None,
             dir: None,
             retries: 2,
             wait: false,
@@ -342,18 +755,13 @@ mod tests {
         // The task script's own shell arithmetic, run by bash for every task.
         for jobs in 1..=5u32 {
             for passes in jobs..=11 {
-                let script = task_script(
-                    &["photonmap".into()],
-                    Path::new("/tmp/d"),
-                    &args(passes, jobs),
-                    passes,
-                );
+                let script = task_script(&["photonmap".into()], Path::new("/tmp/d"), &args(passes, jobs));
                 let line = script.lines().find(|l| l.starts_with("first=")).unwrap();
                 let mut next = 0;
                 for k in 0..jobs {
                     let out = Command::new("bash")
                         .arg("-c")
-                        .arg(format!("k={k}; {line}; echo $first $end"))
+                        .arg(format!("k={k}; passes={passes}; {line}; echo $first $end"))
                         .output()
                         .unwrap();
                     let text = String::from_utf8(out.stdout).unwrap();
@@ -374,10 +782,12 @@ mod tests {
     #[test]
     fn words_are_quoted_for_the_shell() {
         let script = task_script(
-            &["/opt/my renders/photonmap".into(), "it's.gltf".into()],
-            Path::new("/tmp/d"),
+            &[
+                "https://gh.072103.xyz/opt/my renders/photonmap".into(),
+                "it's.gltf".into(),
+            ],
+            Path::new("https://gh.072103.xyz/tmp/d"),
             &args(8, 4),
-            8,
         );
         let out = Command::new("bash")
             .arg("-c")
@@ -401,8 +811,38 @@ mod tests {
         a.render = ["--spp", "2", "--view", "agx", "--exposure=-1.5", "--photons", "9"]
             .map(String::from)
             .to_vec();
-        let script = merge_script("photonmap", Path::new("/tmp/d"), Path::new("/tmp/o.exr"), &a, 8);
+        let script = merge_script("photonmap", Path::new("/tmp/d"), Path::new("/tmp/o.exr"), &a, "h");
         let line = script.lines().last().unwrap();
         assert!(line.ends_with(" '--view' 'agx' '--exposure=-1.5'"), "{line}");
+    }
+
+    #[test]
+    fn the_batch_scripts_carry_the_resources() {
+        let mut a = args(8, 4);
+        (a.cpus_per_task, a.mem, a.time, a.account) = (
+            Some(4),
+            Some("8G".into()),
+            Some("2:00:00".into()),
+            Some("render".into()),
+        );
+        let tasks = task_script(&["photonmap".into()], Path::new("/tmp/d"), &a);
+        for line in [
+            "#SBATCH --partition=main",
+            "#SBATCH --account=render",
+            "#SBATCH --cpus-per-task=4",
+            "#SBATCH --time=2:00:00",
+            "#SBATCH --mem=8G",
+        ] {
+            assert!(tasks.lines().any(|l| l == line), "no {line} in\n{tasks}");
+        }
+        let merge = merge_script("photonmap", Path::new("/tmp/d"), Path::new("/tmp/o.exr"), &a, "h");
+        for line in [
+            "#SBATCH --cpus-per-task=1",
+            "#SBATCH --time=30",
+            "#SBATCH --mem=8G",
+            "#SBATCH --account=render",
+        ] {
+            assert!(merge.lines().any(|l| l == line), "no {line} in\n{merge}");
+        }
     }
 }

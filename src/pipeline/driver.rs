@@ -115,16 +115,61 @@ pub fn render_world(
     prepare_world(&mut world, settings.clone(), outputs, progress);
     world.insert_resource(overrides);
     if let Some(p) = &settings.progressive {
-        let sums = render_passes(&mut world, p.range(), threads)?;
-        if let (Some(_), Some(exr)) = (p.only, &world.resource::<OutputPaths>().exr) {
-            let part = exr.with_extension("sums");
-            let mut header = PartHeader::new(scene, settings, p.range(), &sums)?;
-            header.crop = settings.crop.map(|window| PartCrop {
+        let outputs = world.resource::<OutputPaths>().clone();
+        let part = outputs
+            .exr
+            .as_ref()
+            .filter(|_| p.only.is_some())
+            .map(|e| e.with_extension("sums"));
+        // The part file's header for passes `range` of this render.
+        let header = |range: Range<u32>, sums: &PassSums| -> Result<PartHeader> {
+            let mut h = PartHeader::new(scene, settings, range, sums)?;
+            h.crop = settings.crop.map(|window| PartCrop {
                 window,
                 frame: [fw, fh],
             });
-            write_part(&part, &header, &sums)?;
-        }
+            Ok(h)
+        };
+        // A part of this render already on disk: its passes are not rendered again.
+        let start = match (&part, outputs.resume) {
+            (Some(path), true) if path.exists() => {
+                let (h, sums) = crate::progressive::part::read_part(path)?;
+                let mine = header(h.passes[0]..h.passes[1], &sums)?;
+                if h == mine && h.passes[0] == p.range().start && h.passes[1] <= p.range().end {
+                    eprintln!(
+                        "photonmap: resuming: passes {}..{} are in {}; rendering {}..{}",
+                        h.passes[0],
+                        h.passes[1],
+                        path.display(),
+                        h.passes[1],
+                        p.range().end
+                    );
+                    Some(sums)
+                } else {
+                    eprintln!(
+                        "photonmap: warning: {} is of another render or pass range: starting over",
+                        path.display()
+                    );
+                    None
+                }
+            }
+            _ => None,
+        };
+        // With --only, the part file after every pass (written atomically): a task killed
+        // mid-run resumes at its first pass not in it. The scene is hashed once.
+        let mut written: Option<PartHeader> = None;
+        let mut after_pass = |range: Range<u32>, sums: &PassSums| -> Result<()> {
+            let Some(path) = &part else { return Ok(()) };
+            let mut h = match written.take() {
+                Some(h) => h,
+                None => header(range.clone(), sums)?,
+            };
+            h.passes = [range.start, range.end];
+            write_part(path, &h, sums)?;
+            written = Some(h);
+            Ok(())
+        };
+        render_passes_from(&mut world, p.range(), threads, start, &mut after_pass)?;
         let mut write = schedule_sets(settings, RenderSet::Write, RenderSet::Write);
         run(&mut world, &mut write, threads)?;
         return Ok(world);
@@ -190,6 +235,19 @@ pub fn set_camera_size(world: &mut World, width: u32, height: u32) {
 /// its seed, its maps and its radii. Leaves the mean image in `Film`, the sums in
 /// [`PassSums`] and the passes in [`ProgressiveReport`]; returns the sums.
 pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize>) -> Result<PassSums> {
+    render_passes_from(world, range, threads, None, &mut |_, _| Ok(()))
+}
+
+/// [`render_passes`] continuing `start` (the sums of passes `range.start..range.start + n`,
+/// which are not rendered again), calling `after_pass` with the passes summed so far and
+/// their sums after every pass.
+pub fn render_passes_from(
+    world: &mut World,
+    range: Range<u32>,
+    threads: Option<usize>,
+    start: Option<PassSums>,
+    after_pass: &mut (dyn FnMut(Range<u32>, &PassSums) -> Result<()> + Send),
+) -> Result<PassSums> {
     let pool = checked_pool(world, threads)?;
     let base = world.resource::<RenderSettings>().clone();
     let p = base
@@ -232,12 +290,13 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             first_radii: first,
             passes: Vec::new(),
         };
-        let mut sums: Option<PassSums> = None;
+        let resumed = start.as_ref().map_or(0, |s| s.passes);
+        let mut sums: Option<PassSums> = start;
         let mut photons = schedule_sets(&base, RenderSet::Emit, RenderSet::Bounce);
         let mut maps = schedule_sets(&base, RenderSet::BuildMaps, RenderSet::BuildMaps);
         let mut render = schedule_sets(&base, RenderSet::Render, RenderSet::Render);
         let verbose = world.resource::<Progress>().enabled;
-        for i in range.clone() {
+        for i in range.start + resumed..range.end {
             let spent = started.elapsed().as_secs_f64();
             let mean = report.passes.iter().map(|p| p.seconds).sum::<f64>() / report.passes.len().max(1) as f64;
             if let Some(budget) = p.time_budget
@@ -292,6 +351,7 @@ pub fn render_passes(world: &mut World, range: Range<u32>, threads: Option<usize
             let aovs = world.get_resource::<Aovs>();
             let s = sums.get_or_insert_with(|| PassSums::new(film.width, film.height, aovs.is_some()));
             s.add_pass(film, aovs)?;
+            after_pass(range.start..i + 1, s)?;
             report.passes.push(PassRecord {
                 index: i,
                 seconds: start.elapsed().as_secs_f64(),

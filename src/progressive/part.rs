@@ -57,6 +57,16 @@ fn fnv1a(bytes: &[u8]) -> String {
     format!("{h:016x}")
 }
 
+/// The hash a part's header names its scene by: FNV-1a of the scene's bytes (the file and
+/// every file it names, [`crate::scene::loader::files::scene_bytes`]), or of the embedded
+/// scene's name for `None`; hex.
+pub fn scene_hash(scene: Option<&std::path::Path>) -> Result<String> {
+    Ok(match scene {
+        Some(p) => fnv1a(&crate::scene::loader::files::scene_bytes(p)?),
+        None => fnv1a(b"embedded:cornell-box"),
+    })
+}
+
 impl PartHeader {
     /// The header of passes `range` of `scene` (a glTF file, or the embedded scene) under
     /// `settings`, for `sums`.
@@ -66,13 +76,8 @@ impl PartHeader {
         range: Range<u32>,
         sums: &PassSums,
     ) -> Result<Self> {
-        let (name, hash) = match scene {
-            Some(p) => (
-                p.display().to_string(),
-                fnv1a(&crate::scene::loader::files::scene_bytes(p)?),
-            ),
-            None => ("embedded:cornell-box".to_string(), fnv1a(b"embedded:cornell-box")),
-        };
+        let name = scene.map_or("embedded:cornell-box".to_string(), |p| p.display().to_string());
+        let hash = scene_hash(scene)?;
         Ok(Self {
             format: PART_FORMAT.to_string(),
             scene: name,
@@ -111,6 +116,21 @@ pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) 
     let tmp = path.with_extension("sums.tmp");
     std::fs::write(&tmp, &bytes).map_err(|e| Error::output(path, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
+}
+
+/// The header of a part file alone (its first line), without reading its sums.
+pub fn read_part_header(path: &std::path::Path) -> Result<PartHeader> {
+    use std::io::BufRead;
+    let bad = |reason: String| Error::Part {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+    let mut line = Vec::new();
+    std::io::BufReader::new(file)
+        .read_until(b'\n', &mut line)
+        .map_err(|e| bad(e.to_string()))?;
+    serde_json::from_slice(&line).map_err(|e| bad(format!("not a part file: {e}")))
 }
 
 /// Reads a part written by [`write_part`].

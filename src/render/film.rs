@@ -39,6 +39,9 @@ pub struct OutputPaths {
     /// Text attributes the EXR's header carries besides the stage times (the command line
     /// gives its version, command, scene, seed, method, samples).
     pub exr_attributes: Vec<(String, String)>,
+    /// With `--only`: continue the passes already in the part file (`OUTPUT.sums`) if it is
+    /// of this render, rather than start over (`--resume`).
+    pub resume: bool,
 }
 
 /// Runs `write` on a temporary path next to `path`, then renames it over `path`.

@@ -405,3 +405,14 @@ impl Bar {
         }
     }
 }
+
+/// The machine's host name, if it has one (`/proc/sys/kernel/hostname`, else `HOSTNAME` or
+/// `COMPUTERNAME`).
+pub fn host_name() -> Option<String> {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .or_else(|| std::env::var("COMPUTERNAME").ok())
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+}
