@@ -13,8 +13,9 @@
 #   4. `farm status` during a run lists done and missing passes, and all done after;
 #   5. a time budget: a calibration job times a pass on the node, the array waits for it
 #      (afterok), and the merge's report holds the pass count it chose;
-#   6. `--scene NAME` from a copy of the binary outside the source tree: the scene is
-#      copied into the farm directory and the tasks read it there;
+#   6. a project scene by name (`farm slurm cornell-glossy`) from a copy of the binary
+#      outside the source tree: the scene is copied into the farm directory and the tasks
+#      read it there;
 #   7. a farm whose tasks cannot succeed: the merge exits non-zero naming the passes;
 #   8. bring the cluster down.
 # Prints the wall time of the 8 passes in one render, in 1 task and in 4 array tasks.
@@ -92,7 +93,8 @@ done
 [ -n "$killed" ] || fail "never saw task 1's part hold passes 4..6 while it ran"
 wait "$farm"
 grep -q "attempt 2" "$work/killed.farm/task-1.log" || { cat "$work/killed.farm/task-1.log" >&2; fail "task 1 was not retried"; }
-grep -q "resuming: passes 4..6" "$work/killed.farm/task-1.log" || { cat "$work/killed.farm/task-1.log" >&2; fail "task 1 did not resume at its pass 3"; }
+# Passes 4..6 were in its part when it was killed (4..7 if its third pass ended in between).
+grep -Eq "resuming: passes 4\.\.[67] " "$work/killed.farm/task-1.log" || { cat "$work/killed.farm/task-1.log" >&2; fail "task 1 did not resume past the passes its part held"; }
 [ "$(pixels "$work/one.exr")" = "$(pixels "$work/killed.exr")" ] || fail "the resumed farm's merge differs from one render"
 echo "slurm-test: task 1 killed after 2 of its 4 passes (pid $killed), requeued, resumed at pass 3, merge pixel-identical" >&2
 
@@ -123,14 +125,14 @@ grep -q "of $chosen, attempt 1" "$work/budget.farm/task-0.log" || fail "the task
 python3 -c 'import json, sys; r = json.load(open(sys.argv[1])); assert r["passes"] == [0, int(sys.argv[2])], (r["passes"], sys.argv[2])' "$work/budget.json" "$chosen" || fail "the merge's report lacks the calibrated pass count"
 echo "slurm-test: the calibration job chose $chosen passes; the array rendered them; the merge's report says so" >&2
 
-echo "slurm-test: --scene NAME from a binary outside the source tree" >&2
+echo "slurm-test: a project scene by name from a binary outside the source tree" >&2
 mkdir -p "$work/bin"
 cp "$bin" "$work/bin/photonmap"
 (cd "$work" && "$work/bin/photonmap" farm slurm cornell-glossy -o "$work/named.exr" --passes 2 --jobs 2 --wait -- --resolution 48x32 --photons 5000 --caustic-photons 5000 --spp 1 --gather-rays 2)
 [ -f "$work/named.farm/scene/cornell-glossy.gltf" ] || fail "the scene was not copied into the farm directory"
 grep -q -- "'$work/named.farm/scene/cornell-glossy.gltf' '--scene-hash'" "$work/named.farm/passes.sbatch" || fail "the tasks do not read the copied scene"
 [ -f "$work/named.exr" ] || fail "the named scene's farm wrote no image"
-echo "slurm-test: --scene cornell-glossy copied into the farm directory and rendered from it" >&2
+echo "slurm-test: cornell-glossy (by name) copied into the farm directory and rendered from it" >&2
 
 echo "slurm-test: tasks that cannot succeed" >&2
 if "$bin" farm slurm "$scene" -o "$work/bad.exr" --passes 8 --jobs 4 --retries 0 --wait -- "${flags[@]}" --k 0 2>"$work/bad.err"; then

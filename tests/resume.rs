@@ -1,7 +1,8 @@
 //! Resuming a part (`render --only I..J --resume`): the part file is written after every
 //! pass; a run that finds the first passes of its own render in it renders only the rest,
-//! and its sums are bit-identical to one uninterrupted run's; a part of another render is
-//! started over. (The Slurm test kills a farm task mid-run and checks the same end to end.)
+//! and its sums are bit-identical to one uninterrupted run's; a part of another render, or
+//! one that cannot be read, is started over. (The Slurm test kills a farm task mid-run and
+//! checks the same end to end.)
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -74,5 +75,11 @@ fn a_resumed_part_renders_only_its_missing_passes_and_sums_to_the_same_bits() {
     let stderr = render(&other, &["--only", "0..4", "--resume"]);
     assert!(stderr.contains("starting over"), "{stderr}");
     assert_eq!(sums("other.sums"), sums("full.sums"));
+    // A part that cannot be read (truncated, another format) is started over too.
+    let bad = dir.join("bad.exr");
+    std::fs::write(dir.join("bad.sums"), b"{\"format\":\"photonmap-pass-sums/4\"}\n").unwrap();
+    let stderr = render(&bad, &["--only", "0..4", "--resume"]);
+    assert!(stderr.contains("starting over"), "{stderr}");
+    assert_eq!(sums("bad.sums"), sums("full.sums"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,19 +1,22 @@
 //! `photonmap farm slurm`: progressive passes as a Slurm job array, merged by a job that
-//! depends on it. Every setting is fixed at submit time and written into the batch
-//! scripts; each array task renders its share of the passes with `render --progressive
-//! --passes N --only I..J` to a part file in a shared directory, and the merge job
-//! (`afterany`, so it runs when every task has ended, failed or not) checks that every
-//! part exists, naming the passes of those that do not, then runs `photonmap merge`.
-//! The merged image's pixels are bit-identical to one `render --progressive --passes N`'s
-//! (the files' headers differ: their command lines and timings).
+//! depends on it. The scene is copied into the farm directory and every setting is fixed
+//! at submit time and written into the batch scripts, but the pass count under a time
+//! budget, which a calibration job on a compute node writes into `DIR/passes` before the
+//! array starts (`afterok`). Each array task renders its share of the passes with `render
+//! --progressive --passes N --only I..J --resume` to a part file written after every pass,
+//! and the merge job (`afterany`, so it runs when every task has ended, failed or not)
+//! checks that every part exists, naming the passes of those that do not, then runs
+//! `photonmap merge`. The merged image's pixels are bit-identical to one `render
+//! --progressive --passes N`'s (the files' headers differ: their command lines and
+//! timings). `farm status DIR` reads the directory back.
 //!
 //! Retries: a task killed by a signal (SIGKILL 137, SIGTERM 143) exits with that status,
 //! which the cluster's `RequeueExit` requeues (`scripts/slurm-local.sh` sets it); the
-//! task gives up, with status 1, once `SLURM_RESTART_COUNT` reaches `--retries`.
+//! requeued task resumes at its first pass not in its part, and gives up, with status 1,
+//! once `SLURM_RESTART_COUNT` reaches `--retries`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Instant;
 
 use crate::util::error::{Error, Result};
 
@@ -67,6 +70,11 @@ pub struct SlurmArgs {
     /// Retries of a failed task before it gives up.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 2))]
     pub retries: u32,
+    /// Keep the parts an earlier submission left in the farm directory: each task resumes
+    /// its part where it is of this render (same scene, settings and first pass) and starts
+    /// over where not. Without it a submission starts afresh.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub resume: bool,
     /// Wait for the merge job and exit with its status.
     #[cfg_attr(feature = "cli", arg(long))]
     pub wait: bool,
@@ -91,10 +99,16 @@ fn absolute(p: &Path) -> Result<PathBuf> {
 /// names; a project scene's file, or its Rust builder's export): nodes need neither the
 /// submitting host's paths nor a source tree. The copy's glTF path.
 fn stage_scene(scene: &str, to: &Path) -> Result<PathBuf> {
+    let p = Path::new(scene);
+    // The farm's own copy given again (a resubmission): it stays as it is.
+    if let (Ok(file), Ok(dir)) = (std::fs::canonicalize(p), std::fs::canonicalize(to))
+        && file.starts_with(&dir)
+    {
+        return Ok(file);
+    }
     if to.exists() {
         std::fs::remove_dir_all(to).map_err(|e| Error::output(to, e))?;
     }
-    let p = Path::new(scene);
     if p.exists() {
         return crate::scene::loader::files::copy_scene(p, to);
     }
@@ -102,7 +116,9 @@ fn stage_scene(scene: &str, to: &Path) -> Result<PathBuf> {
         path: p.to_path_buf(),
         reason: "neither a file nor one of `photonmap scenes`".into(),
     })?;
-    match (entry.path(), entry.build) {
+    // Its file where this binary was built, else its builder's export (an installed binary
+    // has no source tree).
+    match (entry.path().filter(|f| f.exists()), entry.build) {
         (Some(file), _) => crate::scene::loader::files::copy_scene(&file, to),
         (None, Some(build)) => {
             std::fs::create_dir_all(to).map_err(|e| Error::output(to, e))?;
@@ -112,9 +128,12 @@ fn stage_scene(scene: &str, to: &Path) -> Result<PathBuf> {
             crate::scene::export::write_gltf(&mut world, &path, &entry.defaults)?;
             Ok(path)
         }
-        (None, None) => Err(Error::Other(format!(
-            "scene {scene} has neither a file nor a builder"
-        ))),
+        (None, None) => Err(Error::Scene {
+            path: entry.path().unwrap_or_default(),
+            reason: format!(
+                "scene {scene}'s file is not here (this binary was built elsewhere) and it has no Rust builder to export"
+            ),
+        }),
     }
 }
 
@@ -220,7 +239,11 @@ fn merge_script(exe: &str, dir: &Path, out: &Path, a: &SlurmArgs, hash: &str) ->
          #SBATCH --output={d}/merge.log\n\
          {resources}\
          # photonmap farm slurm: runs after every task ended (afterany); merges the parts or names the passes missing.\n\
-         passes=$(cat {dq}/passes); parts=(); missing=\"\"\n\
+         if ! passes=$(cat {dq}/passes 2>/dev/null); then\n\
+         \x20   echo \"photonmap farm: no pass count in {d}/passes: the calibration job failed (see {d}/calibrate.log)\" >&2\n\
+         \x20   exit 1\n\
+         fi\n\
+         parts=(); missing=\"\"\n\
          for k in $(seq 0 {last}); do\n\
          \x20   f={dq}/part-$k.sums\n\
          \x20   if [ -f \"$f\" ]; then parts+=(\"$f\"); else missing=\"$missing $(( k * passes / {jobs} ))..$(( (k + 1) * passes / {jobs} ))\"; fi\n\
@@ -286,21 +309,66 @@ fn sbatch(script: &Path, extra: &[String]) -> Result<String> {
     Ok(id.trim().split(';').next().unwrap_or("").to_string())
 }
 
-/// Times one pass of the tasks' render, s: the whole run of a one-pass render (its scene's
-/// build and pilot included, as every task pays them).
-fn time_one_pass(render: &[String], dir: &Path) -> Result<f64> {
-    let start = Instant::now();
+/// A task's time: what it pays once (start, the scene's build, the pilot) and per pass, s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PassTime {
+    /// Seconds a task spends before its first pass.
+    overhead: f64,
+    /// Seconds a pass takes.
+    per_pass: f64,
+}
+
+/// The pass time of a render's `--report`: its passes' mean (`progressive.passes[].seconds`;
+/// a render that was not progressive counts as one pass), the rest of its total the
+/// overhead.
+fn pass_time(report: &Path) -> Result<PassTime> {
+    let bad = |reason: String| Error::Scene {
+        path: report.to_path_buf(),
+        reason,
+    };
+    let text = std::fs::read(report).map_err(|e| bad(e.to_string()))?;
+    let r: serde_json::Value =
+        serde_json::from_slice(&text).map_err(|e| bad(format!("not a report: {e}")))?;
+    let total = r["total_seconds"]
+        .as_f64()
+        .filter(|t| *t > 0.0)
+        .ok_or_else(|| bad("no total_seconds: not a render's --report".into()))?;
+    let passes: Vec<f64> = r["progressive"]["passes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|p| p["seconds"].as_f64())
+        .collect();
+    if passes.is_empty() {
+        return Ok(PassTime {
+            overhead: 0.0,
+            per_pass: total,
+        });
+    }
+    let sum: f64 = passes.iter().sum();
+    Ok(PassTime {
+        overhead: (total - sum).max(0.0),
+        per_pass: (sum / passes.len() as f64).max(1e-6),
+    })
+}
+
+/// Times one pass of the tasks' render here: a one-pass render with a report, read by
+/// [`pass_time`].
+fn time_one_pass(render: &[String], dir: &Path) -> Result<PassTime> {
+    let report = dir.join("calibration-render.json");
     let status = Command::new(&render[0])
         .args(&render[1..])
         .args(["--progressive", "--passes", "1", "-o"])
         .arg(dir.join("calibration.exr"))
+        .arg("--report")
+        .arg(&report)
         .arg("--quiet")
         .status()
         .map_err(|e| Error::Farm(format!("calibration pass: {e}")))?;
     if !status.success() {
         return Err(Error::Farm("the calibration pass failed".into()));
     }
-    Ok(start.elapsed().as_secs_f64())
+    pass_time(&report)
 }
 
 /// The file in the farm directory holding the pass count the tasks and the merge read.
@@ -309,11 +377,13 @@ const PASSES_FILE: &str = "passes";
 /// What a calibration chose, written to `DIR/calibration.json`.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Calibration {
-    /// Seconds a task spends on one pass (its build and pilot included).
+    /// Seconds a task spends once: its start, the scene's build and the pilot.
+    pub overhead_seconds: f64,
+    /// Seconds a pass takes.
     pub seconds_per_pass: f64,
     /// Each task's budget, s.
     pub time_budget: f64,
-    /// Passes a task renders: ⌊budget / seconds per pass⌋, at least 1.
+    /// Passes a task renders: ⌊(budget − overhead) / seconds per pass⌋, at least 1.
     pub passes_per_task: u32,
     /// Passes in all: tasks · passes per task.
     pub passes: u32,
@@ -321,17 +391,25 @@ pub struct Calibration {
     pub source: String,
 }
 
-/// The plan of `jobs` tasks of `budget` s each when one pass takes `seconds` (measured
-/// where `source` says).
-fn plan_passes(budget: f64, seconds: f64, jobs: u32, source: String) -> Calibration {
-    let per_task = (budget / seconds).floor().max(1.0) as u32;
-    Calibration {
-        seconds_per_pass: seconds,
+/// The plan of `jobs` tasks of `budget` s each at pass time `t` (measured where `source`
+/// says); refused if the passes would not fit a u32.
+fn plan_passes(budget: f64, t: PassTime, jobs: u32, source: String) -> Result<Calibration> {
+    let per_task = ((budget - t.overhead) / t.per_pass)
+        .floor()
+        .clamp(1.0, u32::MAX as f64) as u32;
+    let passes = per_task.checked_mul(jobs).ok_or_else(|| {
+        Error::Settings(format!(
+            "--time-budget {budget}: {per_task} passes a task over {jobs} tasks is more passes than photonmap counts"
+        ))
+    })?;
+    Ok(Calibration {
+        overhead_seconds: t.overhead,
+        seconds_per_pass: t.per_pass,
         time_budget: budget,
         passes_per_task: per_task,
-        passes: per_task * jobs,
+        passes,
         source,
-    }
+    })
 }
 
 /// Writes `plan` into `dir`: `calibration.json`, and the pass count the scripts read.
@@ -350,26 +428,6 @@ fn write_passes(dir: &Path, passes: u32) -> Result<()> {
     let (path, tmp) = (dir.join(PASSES_FILE), dir.join(".passes.tmp"));
     std::fs::write(&tmp, format!("{passes}\n")).map_err(|e| Error::output(&tmp, e))?;
     std::fs::rename(&tmp, &path).map_err(|e| Error::output(&path, e))
-}
-
-/// Seconds a pass took in a previous run's `--report`: its total over the passes it
-/// rendered (one for a render that was not progressive).
-fn seconds_per_pass(report: &Path) -> Result<f64> {
-    let bad = |reason: String| Error::Scene {
-        path: report.to_path_buf(),
-        reason,
-    };
-    let text = std::fs::read(report).map_err(|e| bad(e.to_string()))?;
-    let r: serde_json::Value =
-        serde_json::from_slice(&text).map_err(|e| bad(format!("not a report: {e}")))?;
-    let total = r["total_seconds"]
-        .as_f64()
-        .filter(|t| *t > 0.0)
-        .ok_or_else(|| bad("no total_seconds: not a render's --report".into()))?;
-    let passes = r["progressive"]["passes"]
-        .as_array()
-        .map_or(1, |p| p.len().max(1));
-    Ok(total / passes as f64)
 }
 
 /// Arguments of `photonmap farm calibrate` (what the calibration job runs).
@@ -393,11 +451,11 @@ pub struct CalibrateArgs {
 pub fn calibrate(a: &CalibrateArgs) -> Result<()> {
     let t = time_one_pass(&a.render, &a.dir)?;
     let host = crate::util::report::host_name().unwrap_or_else(|| "?".into());
-    let plan = plan_passes(a.time_budget, t, a.jobs, format!("calibration job on {host}"));
+    let plan = plan_passes(a.time_budget, t, a.jobs, format!("calibration job on {host}"))?;
     write_plan(&a.dir, &plan)?;
     eprintln!(
-        "farm: one pass took {t:.1} s on {host}: {} passes a task in {} s, {} in all",
-        plan.passes_per_task, a.time_budget, plan.passes
+        "farm: one pass took {:.2} s on {host} after {:.1} s of start: {} passes a task in {} s, {} in all",
+        t.per_pass, t.overhead, plan.passes_per_task, a.time_budget, plan.passes
     );
     Ok(())
 }
@@ -411,11 +469,39 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     let exe = exe.display().to_string();
     let out = absolute(&a.output)?;
     let dir = absolute(&a.dir.clone().unwrap_or_else(|| out.with_extension("farm")))?;
-    std::fs::create_dir_all(&dir).map_err(|e| Error::output(&dir, e))?;
-    // The scene travels with the job: copied into DIR/scene, its hash checked by every
-    // task and the merge.
-    let staged = stage_scene(&a.scene, &dir.join("scene"))?;
-    let hash = crate::progressive::part::scene_hash(Some(&staged))?;
+    // A directory whose jobs are still queued is theirs: its parts, logs and pass count.
+    if let Ok(text) = std::fs::read(dir.join(JOBS_FILE))
+        && let Ok(jobs) = serde_json::from_slice::<Jobs>(&text)
+    {
+        let mut ids = vec![jobs.array.as_str(), jobs.merge.as_str()];
+        ids.extend(jobs.calibration.as_deref());
+        let queued = queue_states(&ids).unwrap_or_default();
+        if !queued.is_empty() {
+            let list: Vec<String> = queued.iter().map(|(i, s)| format!("{i} {s}")).collect();
+            return Err(Error::Farm(format!(
+                "{} holds jobs still queued ({}): wait for them, scancel them, or use another --dir",
+                dir.display(),
+                list.join(", ")
+            )));
+        }
+    }
+    // The scene travels with the job: copied into DIR/scene (a dry run copies it aside and
+    // removes it), its hash checked by every task and the merge.
+    let scene_dir = dir.join("scene");
+    let staged = if a.dry_run {
+        let aside = std::env::temp_dir().join(format!("photonmap-dry-run-{}", std::process::id()));
+        let copy = stage_scene(&a.scene, &aside)?;
+        let hash = crate::progressive::part::scene_hash(Some(&copy));
+        let name = copy.file_name().map(PathBuf::from).unwrap_or_default();
+        let _ = std::fs::remove_dir_all(&aside);
+        (scene_dir.join(name), hash?)
+    } else {
+        std::fs::create_dir_all(&dir).map_err(|e| Error::output(&dir, e))?;
+        let copy = stage_scene(&a.scene, &scene_dir)?;
+        let hash = crate::progressive::part::scene_hash(Some(&copy))?;
+        (copy, hash)
+    };
+    let (staged, hash) = staged;
     let mut render = vec![exe.clone(), "render".into(), staged.display().to_string()];
     render.extend(["--scene-hash".to_string(), hash.clone()]);
     render.extend(a.render.iter().cloned());
@@ -424,13 +510,15 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     let passes = match (a.time_budget, &a.calibration) {
         (None, _) => Some(a.passes),
         (Some(budget), Some(report)) => {
-            let t = seconds_per_pass(report)?;
-            let plan = plan_passes(budget, t, a.jobs, report.display().to_string());
+            let t = pass_time(report)?;
+            let plan = plan_passes(budget, t, a.jobs, report.display().to_string())?;
             if !a.dry_run {
                 write_plan(&dir, &plan)?;
             }
             eprintln!(
-                "farm: a pass took {t:.1} s in {}: {} passes a task in {budget} s",
+                "farm: a pass took {:.2} s after {:.1} s of start in {}: {} passes a task in {budget} s",
+                t.per_pass,
+                t.overhead,
                 report.display(),
                 plan.passes_per_task
             );
@@ -475,7 +563,7 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
         chain.push("sbatch --dependency=afterany:$ARRAY --kill-on-invalid-dep=yes merge.sbatch".to_string());
         let count = passes.map_or("written by the calibration job".to_string(), |p| format!("{p}"));
         println!(
-            "# the job chain, in {}:\n#   {}\n# {}/passes: {count}\n# the scene, copied: {} (hash {hash})",
+            "# the job chain, in {}:\n#   {}\n# {}/passes: {count}\n# the scene, copied at submission to: {} (hash {hash})",
             dir.display(),
             chain.join("\n#   "),
             dir.display(),
@@ -483,15 +571,18 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
         );
         return Ok(());
     }
-    // An earlier run's logs go; its parts stay: each task resumes its own part where it is
-    // of this render (same scene, settings and first pass) and starts over where not.
+    // An earlier run's logs and plan go, and its parts unless --resume: then each task
+    // resumes its own part where it is of this render (same scene, settings and first
+    // pass) and starts over where not.
+    let calibrated_here = a.time_budget.is_some() && a.calibration.is_some();
     for e in std::fs::read_dir(&dir)
         .map_err(|e| Error::output(&dir, e))?
         .flatten()
     {
         let name = e.file_name().to_string_lossy().to_string();
         let stale = name.starts_with("task-") || name == "merge.log" || name == "calibrate.log";
-        let stale = stale || (passes.is_none() && (name == PASSES_FILE || name == "calibration.json"));
+        let stale = stale || (!a.resume && name.starts_with("part-"));
+        let stale = stale || (!calibrated_here && (name == PASSES_FILE || name == "calibration.json"));
         if stale {
             std::fs::remove_file(e.path()).map_err(|err| Error::output(e.path(), err))?;
         }
@@ -584,16 +675,18 @@ pub struct Jobs {
 }
 
 /// Slurm's state of each job or array task of `ids` that it still knows (`squeue`), by id
-/// (`ARRAY_TASK` for an array's tasks); empty where squeue is missing.
-fn queue_states(ids: &[&str]) -> Vec<(String, String)> {
-    let Ok(out) = Command::new("squeue")
+/// (`ARRAY_TASK` for an array's tasks); `None` where squeue cannot run.
+fn queue_states(ids: &[&str]) -> Option<Vec<(String, String)>> {
+    let out = Command::new("squeue")
         .args(["-h", "-r", "-o", "%i %T", "-j", &ids.join(",")])
         .output()
-    else {
-        return Vec::new();
-    };
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
+        .ok()?;
+    Some(parse_queue(&String::from_utf8_lossy(&out.stdout)))
+}
+
+/// `squeue -h -r -o "%i %T"`'s lines as (id, state).
+fn parse_queue(text: &str) -> Vec<(String, String)> {
+    text.lines()
         .filter_map(|l| {
             let (id, state) = l.trim().split_once(' ')?;
             Some((id.to_string(), state.to_string()))
@@ -615,6 +708,8 @@ pub fn status(dir: &Path) -> Result<String> {
     let mut ids = vec![jobs.array.as_str(), jobs.merge.as_str()];
     ids.extend(jobs.calibration.as_deref());
     let queue = queue_states(&ids);
+    let unknown = queue.is_none();
+    let queue = queue.unwrap_or_default();
     let state_of = |id: &str| queue.iter().find(|(i, _)| i == id).map(|(_, s)| s.as_str());
     let passes = std::fs::read_to_string(dir.join(PASSES_FILE))
         .ok()
@@ -636,7 +731,15 @@ pub fn status(dir: &Path) -> Result<String> {
         out.push_str(&format!("calibration job {id}: {state}\n"));
     }
     let Some(passes) = passes else {
-        out.push_str("passes: not chosen yet (the tasks wait for the calibration)\n");
+        let calibrating = jobs
+            .calibration
+            .as_deref()
+            .is_some_and(|id| state_of(id).is_some());
+        out.push_str(if calibrating {
+            "passes: not chosen yet (the tasks wait for the calibration)\n"
+        } else {
+            "passes: none chosen (the calibration failed, so the array was cancelled)\n"
+        });
         return Ok(out);
     };
     let mut done_all = 0;
@@ -653,6 +756,7 @@ pub fn status(dir: &Path) -> Result<String> {
         let state = match (done == end, queued) {
             (true, _) => "done".to_string(),
             (false, Some(s)) => s.to_lowercase(),
+            (false, None) if unknown => "not known (squeue cannot run here)".to_string(),
             (false, None) => "missing (not queued: failed or cancelled; see its log)".to_string(),
         };
         let done_text = if done > first {
@@ -744,6 +848,7 @@ mod tests {
             account: None,
             dir: None,
             retries: 2,
+            resume: false,
             wait: false,
             dry_run: true,
             render: vec![],
@@ -782,11 +887,8 @@ mod tests {
     #[test]
     fn words_are_quoted_for_the_shell() {
         let script = task_script(
-            &[
-                "https://gh.072103.xyz/opt/my renders/photonmap".into(),
-                "it's.gltf".into(),
-            ],
-            Path::new("https://gh.072103.xyz/tmp/d"),
+            &["/opt/my renders/photonmap".into(), "it's.gltf".into()],
+            Path::new("/tmp/d"),
             &args(8, 4),
         );
         let out = Command::new("bash")
@@ -844,5 +946,84 @@ mod tests {
         ] {
             assert!(merge.lines().any(|l| l == line), "no {line} in\n{merge}");
         }
+    }
+
+    #[test]
+    fn a_time_budget_buys_the_passes_left_after_the_overhead() {
+        let t = PassTime {
+            overhead: 4.0,
+            per_pass: 1.5,
+        };
+        let plan = plan_passes(20.0, t, 3, "test".into()).unwrap();
+        assert_eq!((plan.passes_per_task, plan.passes), (10, 30));
+        // A budget smaller than the overhead still renders one pass a task.
+        assert_eq!(plan_passes(2.0, t, 3, "test".into()).unwrap().passes, 3);
+        let huge = PassTime {
+            overhead: 0.0,
+            per_pass: 1e-6,
+        };
+        assert!(
+            plan_passes(1e6, huge, 1000, "test".into()).is_err(),
+            "passes past u32 are refused"
+        );
+        // A report's passes give the pass time; the rest of its total is the overhead.
+        let dir = std::env::temp_dir().join(format!("photonmap-farm-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let report = dir.join("r.json");
+        std::fs::write(
+            &report,
+            r#"{"total_seconds": 10.0, "progressive": {"passes": [{"seconds": 2.0}, {"seconds": 4.0}]}}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            pass_time(&report).unwrap(),
+            PassTime {
+                overhead: 4.0,
+                per_pass: 3.0
+            }
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn status_lists_each_tasks_passes_done_and_missing() {
+        use crate::progressive::part::{PartHeader, write_part};
+        use crate::progressive::sums::PassSums;
+        let dir = std::env::temp_dir().join(format!("photonmap-status-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let jobs = Jobs {
+            calibration: None,
+            array: "12".into(),
+            merge: "13".into(),
+            tasks: 2,
+            output: dir.join("out.exr"),
+        };
+        std::fs::write(dir.join(JOBS_FILE), serde_json::to_vec(&jobs).unwrap()).unwrap();
+        write_passes(&dir, 8).unwrap();
+        let part = |k: u32, range: std::ops::Range<u32>| {
+            let sums = PassSums::new(1, 1, false);
+            let header = PartHeader::new(None, &serde_json::json!({}), range, &sums).unwrap();
+            write_part(&dir.join(format!("part-{k}.sums")), &header, &sums).unwrap();
+        };
+        part(0, 0..4);
+        part(1, 4..6);
+        let text = status(&dir).unwrap();
+        assert!(
+            text.contains("task 0 (job 12_0): passes 0..4: 0..4 done; done"),
+            "{text}"
+        );
+        assert!(
+            text.contains("task 1 (job 12_1): passes 4..8: 4..6 done, 6..8 missing;"),
+            "{text}"
+        );
+        assert!(text.contains("passes done: 6 of 8; merge job 13:"), "{text}");
+        assert_eq!(
+            parse_queue("12_1 RUNNING\n13 PENDING\n"),
+            [
+                ("12_1".to_string(), "RUNNING".to_string()),
+                ("13".to_string(), "PENDING".to_string())
+            ]
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

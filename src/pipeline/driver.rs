@@ -131,26 +131,45 @@ pub fn render_world(
             Ok(h)
         };
         // A part of this render already on disk: its passes are not rendered again.
+        // It must be of this render: its header line byte for byte what this render would
+        // write for those passes (a parsed f32 setting could read back a bit off).
         let start = match (&part, outputs.resume) {
             (Some(path), true) if path.exists() => {
-                let (h, sums) = crate::progressive::part::read_part(path)?;
-                let mine = header(h.passes[0]..h.passes[1], &sums)?;
-                if h == mine && h.passes[0] == p.range().start && h.passes[1] <= p.range().end {
-                    eprintln!(
-                        "photonmap: resuming: passes {}..{} are in {}; rendering {}..{}",
-                        h.passes[0],
-                        h.passes[1],
-                        path.display(),
-                        h.passes[1],
-                        p.range().end
-                    );
-                    Some(sums)
-                } else {
-                    eprintln!(
-                        "photonmap: warning: {} is of another render or pass range: starting over",
-                        path.display()
-                    );
-                    None
+                let found = crate::progressive::part::read_part(path).and_then(|(h, sums)| {
+                    Ok((
+                        serde_json::to_vec(&header(h.passes[0]..h.passes[1], &sums)?),
+                        h,
+                        sums,
+                    ))
+                });
+                let on_disk = crate::progressive::part::read_part_header_line(path).unwrap_or_default();
+                match found {
+                    Ok((Ok(mine), h, sums))
+                        if mine == on_disk
+                            && h.passes[0] == p.range().start
+                            && h.passes[1] <= p.range().end =>
+                    {
+                        eprintln!(
+                            "photonmap: resuming: passes {}..{} are in {}; rendering {}..{}",
+                            h.passes[0],
+                            h.passes[1],
+                            path.display(),
+                            h.passes[1],
+                            p.range().end
+                        );
+                        Some(sums)
+                    }
+                    Err(e) => {
+                        eprintln!("photonmap: warning: {e}: starting over");
+                        None
+                    }
+                    _ => {
+                        eprintln!(
+                            "photonmap: warning: {} is of another render or pass range: starting over",
+                            path.display()
+                        );
+                        None
+                    }
                 }
             }
             _ => None,

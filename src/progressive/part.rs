@@ -113,24 +113,38 @@ pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) 
     for c in sums.samples.iter().chain(&sums.hits) {
         bytes.extend_from_slice(&c.to_le_bytes());
     }
-    let tmp = path.with_extension("sums.tmp");
+    // The temporary name is the process's own: two attempts of one task never share it.
+    let tmp = path.with_extension(format!("sums.{}.tmp", std::process::id()));
     std::fs::write(&tmp, &bytes).map_err(|e| Error::output(path, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
 }
 
-/// The header of a part file alone (its first line), without reading its sums.
-pub fn read_part_header(path: &std::path::Path) -> Result<PartHeader> {
+/// A part file's first line, its header as written (JSON, no newline), without its sums.
+pub fn read_part_header_line(path: &std::path::Path) -> Result<Vec<u8>> {
     use std::io::BufRead;
-    let bad = |reason: String| Error::Part {
+    let file = std::fs::File::open(path).map_err(|e| Error::Part {
         path: path.to_path_buf(),
-        reason,
-    };
-    let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+        reason: e.to_string(),
+    })?;
     let mut line = Vec::new();
     std::io::BufReader::new(file)
         .read_until(b'\n', &mut line)
-        .map_err(|e| bad(e.to_string()))?;
-    serde_json::from_slice(&line).map_err(|e| bad(format!("not a part file: {e}")))
+        .map_err(|e| Error::Part {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+    if line.last() == Some(&b'\n') {
+        line.pop();
+    }
+    Ok(line)
+}
+
+/// The header of a part file alone (its first line), without reading its sums.
+pub fn read_part_header(path: &std::path::Path) -> Result<PartHeader> {
+    serde_json::from_slice(&read_part_header_line(path)?).map_err(|e| Error::Part {
+        path: path.to_path_buf(),
+        reason: format!("not a part file: {e}"),
+    })
 }
 
 /// Reads a part written by [`write_part`].

@@ -8,8 +8,8 @@ use crate::util::error::{Error, Result};
 
 /// The external files a scene names, each as its path relative to the scene's folder (the
 /// decoded `uri`): every buffer and image (`uri`s that are not `data:`, percent-decoded, as
-/// the loader reads them; a `.glb`'s from its JSON chunk), then the environment map of
-/// `scenes[0].extras.render.environment.uri`, in that order. A missing buffer is an error
+/// the loader reads them; a `.glb`'s from its JSON chunk), then the environment map of the
+/// default scene's `extras.render.environment.uri`, in that order. A missing buffer is an error
 /// (the scene could not load); a missing image or map is left out.
 pub fn scene_files(path: &std::path::Path) -> Result<Vec<String>> {
     let bytes = std::fs::read(path).map_err(|e| Error::scene(path, e.to_string()))?;
@@ -18,7 +18,9 @@ pub fn scene_files(path: &std::path::Path) -> Result<Vec<String>> {
     };
     let dir = path.parent().unwrap_or(std::path::Path::new("."));
     let mut out = Vec::new();
-    let environment = json["scenes"][0]["extras"]["render"]["environment"]["uri"].as_str();
+    // The default scene's environment map, its uri as the loader reads it (not decoded).
+    let scene = json["scene"].as_u64().unwrap_or(0) as usize;
+    let environment = json["scenes"][scene]["extras"]["render"]["environment"]["uri"].as_str();
     for (list, required) in [("buffers", true), ("images", false), ("environment", false)] {
         let uris: Vec<&str> = match list {
             "environment" => environment.into_iter().collect(),
@@ -30,7 +32,11 @@ pub fn scene_files(path: &std::path::Path) -> Result<Vec<String>> {
                 .collect(),
         };
         for uri in uris.into_iter().filter(|u| !u.starts_with("data:")) {
-            let rel = percent_decode(uri);
+            let rel = if list == "environment" {
+                uri.to_string()
+            } else {
+                percent_decode(uri)
+            };
             match dir.join(&rel).metadata() {
                 Ok(_) => out.push(rel),
                 Err(e) if required => return Err(Error::scene(dir.join(&rel), e.to_string())),
