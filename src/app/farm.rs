@@ -35,9 +35,9 @@ pub struct SlurmArgs {
     /// Array tasks the passes are split over (at most one per pass).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 4))]
     pub jobs: u32,
-    /// Seconds each task may render: the pass count becomes jobs · ⌊seconds / pass time⌋
-    /// (replaces --passes), a pass timed by a calibration job on a compute node that the
-    /// array waits for, or read from --calibration.
+    /// Seconds each task may render: the pass count becomes jobs · ⌊(seconds − a task's
+    /// start) / pass time⌋ (replaces --passes), timed by a calibration job on a compute node
+    /// that the array waits for, or read from --calibration.
     #[cfg_attr(feature = "cli", arg(long))]
     pub time_budget: Option<f64>,
     /// With --time-budget: a previous run's `--report` (of this scene and settings on such
@@ -102,9 +102,10 @@ fn stage_scene(scene: &str, to: &Path) -> Result<PathBuf> {
     let p = Path::new(scene);
     // The farm's own copy given again (a resubmission): it stays as it is.
     if let (Ok(file), Ok(dir)) = (std::fs::canonicalize(p), std::fs::canonicalize(to))
-        && file.starts_with(&dir)
+        && let Ok(rel) = file.strip_prefix(&dir)
     {
-        return Ok(file);
+        // Under `to` as given (symlinks kept), as the first submission named it.
+        return Ok(to.join(rel));
     }
     if to.exists() {
         std::fs::remove_dir_all(to).map_err(|e| Error::output(to, e))?;
@@ -475,7 +476,13 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     {
         let mut ids = vec![jobs.array.as_str(), jobs.merge.as_str()];
         ids.extend(jobs.calibration.as_deref());
-        let queued = queue_states(&ids).unwrap_or_default();
+        let Some(queued) = queue_states(&ids) else {
+            return Err(Error::Farm(format!(
+                "{} holds a submission whose jobs squeue cannot tell ({}): is Slurm up? (SLURM_CONF; scripts/slurm-local.sh up)",
+                dir.display(),
+                ids.join(", ")
+            )));
+        };
         if !queued.is_empty() {
             let list: Vec<String> = queued.iter().map(|(i, s)| format!("{i} {s}")).collect();
             return Err(Error::Farm(format!(
@@ -490,11 +497,14 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     let scene_dir = dir.join("scene");
     let staged = if a.dry_run {
         let aside = std::env::temp_dir().join(format!("photonmap-dry-run-{}", std::process::id()));
-        let copy = stage_scene(&a.scene, &aside)?;
-        let hash = crate::progressive::part::scene_hash(Some(&copy));
-        let name = copy.file_name().map(PathBuf::from).unwrap_or_default();
+        // Staged aside and hashed, then removed whatever failed.
+        let staged = stage_scene(&a.scene, &aside).and_then(|copy| {
+            let hash = crate::progressive::part::scene_hash(Some(&copy))?;
+            Ok((copy.file_name().map(PathBuf::from).unwrap_or_default(), hash))
+        });
         let _ = std::fs::remove_dir_all(&aside);
-        (scene_dir.join(name), hash?)
+        let (name, hash) = staged?;
+        (scene_dir.join(name), hash)
     } else {
         std::fs::create_dir_all(&dir).map_err(|e| Error::output(&dir, e))?;
         let copy = stage_scene(&a.scene, &scene_dir)?;
@@ -507,8 +517,26 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     render.extend(a.render.iter().cloned());
     // The pass count: given, read from a previous run's report, or chosen by a calibration
     // job on a compute node (never by rendering on the submitting host).
+    if let Some(b) = a.time_budget.filter(|b| !(b.is_finite() && *b > 0.0)) {
+        return Err(Error::Settings(format!(
+            "--time-budget {b}: seconds must be a positive number"
+        )));
+    }
+    // Resuming under a time budget keeps the pass count already chosen.
+    let kept = std::fs::read_to_string(dir.join(PASSES_FILE))
+        .ok()
+        .and_then(|t| t.trim().parse::<u32>().ok())
+        .filter(|_| a.resume && a.time_budget.is_some());
     let passes = match (a.time_budget, &a.calibration) {
         (None, _) => Some(a.passes),
+        (Some(_), _) if kept.is_some() => {
+            eprintln!(
+                "farm: --resume: keeping the {} passes of {}/passes",
+                kept.unwrap_or(0),
+                dir.display()
+            );
+            kept
+        }
         (Some(budget), Some(report)) => {
             let t = pass_time(report)?;
             let plan = plan_passes(budget, t, a.jobs, report.display().to_string())?;
@@ -574,7 +602,7 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     // An earlier run's logs and plan go, and its parts unless --resume: then each task
     // resumes its own part where it is of this render (same scene, settings and first
     // pass) and starts over where not.
-    let calibrated_here = a.time_budget.is_some() && a.calibration.is_some();
+    let calibrated_here = a.time_budget.is_some() && (a.calibration.is_some() || kept.is_some());
     for e in std::fs::read_dir(&dir)
         .map_err(|e| Error::output(&dir, e))?
         .flatten()
@@ -678,18 +706,22 @@ pub struct Jobs {
 /// (`ARRAY_TASK` for an array's tasks); `None` where squeue cannot run.
 fn queue_states(ids: &[&str]) -> Option<Vec<(String, String)>> {
     let out = Command::new("squeue")
-        .args(["-h", "-r", "-o", "%i %T", "-j", &ids.join(",")])
+        .args(["-h", "-r", "-o", "%i %T %j", "-j", &ids.join(",")])
         .output()
-        .ok()?;
+        .ok()
+        .filter(|o| o.status.success())?;
     Some(parse_queue(&String::from_utf8_lossy(&out.stdout)))
 }
 
-/// `squeue -h -r -o "%i %T"`'s lines as (id, state).
+/// `squeue -h -r -o "%i %T %j"`'s lines as (id, state), of photonmap's jobs alone (a job id
+/// a restarted cluster gave again to another job is not ours).
 fn parse_queue(text: &str) -> Vec<(String, String)> {
     text.lines()
         .filter_map(|l| {
-            let (id, state) = l.trim().split_once(' ')?;
-            Some((id.to_string(), state.to_string()))
+            let mut w = l.split_whitespace();
+            let (id, state, name) = (w.next()?, w.next()?, w.next()?);
+            name.starts_with("photonmap-")
+                .then(|| (id.to_string(), state.to_string()))
         })
         .collect()
 }
@@ -726,6 +758,7 @@ pub fn status(dir: &Path) -> Result<String> {
         let state = match (state_of(id), passes) {
             (Some(s), _) => s.to_lowercase(),
             (None, Some(p)) => format!("done: {p} passes"),
+            (None, None) if unknown => "unknown (squeue cannot run here)".to_string(),
             (None, None) => format!("ended without a pass count (see {}/calibrate.log)", dir.display()),
         };
         out.push_str(&format!("calibration job {id}: {state}\n"));
@@ -735,10 +768,10 @@ pub fn status(dir: &Path) -> Result<String> {
             .calibration
             .as_deref()
             .is_some_and(|id| state_of(id).is_some());
-        out.push_str(if calibrating {
-            "passes: not chosen yet (the tasks wait for the calibration)\n"
-        } else {
-            "passes: none chosen (the calibration failed, so the array was cancelled)\n"
+        out.push_str(match (&jobs.calibration, calibrating || unknown) {
+            (Some(_), true) => "passes: not chosen yet (the tasks wait for the calibration)\n",
+            (Some(_), false) => "passes: none chosen (the calibration failed, so the array was cancelled)\n",
+            (None, _) => "passes: none in the farm directory (its passes file is gone)\n",
         });
         return Ok(out);
     };
@@ -780,6 +813,7 @@ pub fn status(dir: &Path) -> Result<String> {
     let merge = match state_of(&jobs.merge) {
         Some(s) => s.to_lowercase(),
         None if merged => format!("done: {}", jobs.output.display()),
+        None if unknown => "unknown (squeue cannot run here)".to_string(),
         None => format!(
             "ended without {} (see {}/merge.log)",
             jobs.output.display(),
@@ -1018,7 +1052,7 @@ mod tests {
         );
         assert!(text.contains("passes done: 6 of 8; merge job 13:"), "{text}");
         assert_eq!(
-            parse_queue("12_1 RUNNING\n13 PENDING\n"),
+            parse_queue("12_1 RUNNING photonmap-passes\n13 PENDING photonmap-merge\n14 RUNNING bob\n"),
             [
                 ("12_1".to_string(), "RUNNING".to_string()),
                 ("13".to_string(), "PENDING".to_string())

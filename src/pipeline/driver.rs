@@ -135,16 +135,19 @@ pub fn render_world(
         // write for those passes (a parsed f32 setting could read back a bit off).
         let start = match (&part, outputs.resume) {
             (Some(path), true) if path.exists() => {
-                let found = crate::progressive::part::read_part(path).and_then(|(h, sums)| {
-                    Ok((
-                        serde_json::to_vec(&header(h.passes[0]..h.passes[1], &sums)?),
-                        h,
-                        sums,
-                    ))
-                });
+                // A part that cannot be read is started over; this render's own header
+                // failing (its scene unreadable) is this render's error.
+                let found = match crate::progressive::part::read_part(path) {
+                    Ok((h, sums)) => {
+                        let mine = header(h.passes[0]..h.passes[1], &sums)?;
+                        let mine = serde_json::to_vec(&mine).map_err(|e| Error::Other(e.to_string()))?;
+                        Ok((mine, h, sums))
+                    }
+                    Err(e) => Err(e),
+                };
                 let on_disk = crate::progressive::part::read_part_header_line(path).unwrap_or_default();
                 match found {
-                    Ok((Ok(mine), h, sums))
+                    Ok((mine, h, sums))
                         if mine == on_disk
                             && h.passes[0] == p.range().start
                             && h.passes[1] <= p.range().end =>
@@ -175,7 +178,7 @@ pub fn render_world(
             _ => None,
         };
         // With --only, the part file after every pass (written atomically): a task killed
-        // mid-run resumes at its first pass not in it. The scene is hashed once.
+        // mid-run resumes at its first pass not in it. The scene is hashed once for them.
         let mut written: Option<PartHeader> = None;
         let mut after_pass = |range: Range<u32>, sums: &PassSums| -> Result<()> {
             let Some(path) = &part else { return Ok(()) };

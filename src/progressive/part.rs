@@ -113,8 +113,10 @@ pub fn write_part(path: &std::path::Path, header: &PartHeader, sums: &PassSums) 
     for c in sums.samples.iter().chain(&sums.hits) {
         bytes.extend_from_slice(&c.to_le_bytes());
     }
-    // The temporary name is the process's own: two attempts of one task never share it.
-    let tmp = path.with_extension(format!("sums.{}.tmp", std::process::id()));
+    // The temporary name is the host's and process's own: two attempts of one task (on one
+    // node or two) never share it.
+    let host = crate::util::report::host_name().unwrap_or_default();
+    let tmp = path.with_extension(format!("sums.{host}.{}.tmp", std::process::id()));
     std::fs::write(&tmp, &bytes).map_err(|e| Error::output(path, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::output(path, e))
 }
