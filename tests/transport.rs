@@ -14,9 +14,8 @@
 //! oracle's paths of its class), with tolerances at most 1% of the whole image's mean. The
 //! oracle's indirect layer (and the image) carries the one bias predicted: the global
 //! estimate's +1/(k − 1) (`estimate::boundary_photon`), +2.04% of the layer at k = 50
-//! (measured: +2.2% and +2.0% in the two scenes with the most indirect light). Where
-//! today's code fails because of a bug the exact-transport issue lists, the test stays
-//! exact and is ignored with that reason.
+//! (measured: +2.2% and +2.0% in the two scenes with the most indirect light). A test
+//! that today's code fails stays exact and fails; none is ignored for it.
 
 mod common;
 
