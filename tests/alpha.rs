@@ -126,15 +126,7 @@ fn coverage_is_the_share_of_the_frame_a_square_covers() {
 #[test]
 fn the_exr_carries_the_coverage_as_its_alpha() {
     let mut world = square_under_sky();
-    let film = common::render(
-        &mut world,
-        RenderSettings {
-            method: Method::Path,
-            spp: 16,
-            ..RenderSettings::default()
-        },
-    );
-    let aovs = world.resource::<Aovs>().clone();
+    let (film, aovs) = common::path_trace(&mut world, 16, RenderSettings::default().seed);
     let dir = std::env::temp_dir().join(format!("photonmap-alpha-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path: PathBuf = dir.join("square.exr");

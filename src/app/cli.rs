@@ -617,7 +617,7 @@ fn shell_words(words: &[String]) -> String {
             if plain(w) {
                 w.clone()
             } else {
-                format!("'{}'", w.replace('\'', r"'\''"))
+                crate::app::farm::quote(w)
             }
         })
         .collect::<Vec<_>>()

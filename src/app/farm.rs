@@ -87,7 +87,7 @@ pub struct SlurmArgs {
 }
 
 /// A word for a POSIX shell, single-quoted.
-fn quote(s: &str) -> String {
+pub(crate) fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
 }
 

@@ -140,15 +140,15 @@ pub fn render_world(
                 let found = match crate::progressive::part::read_part(path) {
                     Ok((h, sums)) => {
                         let mine = header(h.passes[0]..h.passes[1], &sums)?;
-                        let mine = serde_json::to_vec(&mine).map_err(|e| Error::Other(e.to_string()))?;
-                        Ok((mine, h, sums))
+                        let line = serde_json::to_vec(&mine).map_err(|e| Error::Other(e.to_string()))?;
+                        Ok((line, mine, sums))
                     }
                     Err(e) => Err(e),
                 };
                 let on_disk = crate::progressive::part::read_part_header_line(path).unwrap_or_default();
                 match found {
-                    Ok((mine, h, sums))
-                        if mine == on_disk
+                    Ok((line, h, sums))
+                        if line == on_disk
                             && h.passes[0] == p.range().start
                             && h.passes[1] <= p.range().end =>
                     {
@@ -160,7 +160,7 @@ pub fn render_world(
                             h.passes[1],
                             p.range().end
                         );
-                        Some(sums)
+                        Some((sums, h))
                     }
                     Err(e) => {
                         eprintln!("photonmap: warning: {e}: starting over");
@@ -178,8 +178,9 @@ pub fn render_world(
             _ => None,
         };
         // With --only, the part file after every pass (written atomically): a task killed
-        // mid-run resumes at its first pass not in it. The scene is hashed once for them.
-        let mut written: Option<PartHeader> = None;
+        // mid-run resumes at its first pass not in it. The scene is hashed once for them
+        // (a resumed part's header is this render's).
+        let (start, mut written) = start.unzip();
         let mut after_pass = |range: Range<u32>, sums: &PassSums| -> Result<()> {
             let Some(path) = &part else { return Ok(()) };
             let mut h = match written.take() {

@@ -312,6 +312,8 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
     }
     let [fw, fh] = h0.frame();
     let layers = h0.channels == LAYER_CHANNELS;
+    // A part's window in the frame: its crop, or the whole frame.
+    let window = |w: Option<PixelWindow>| w.unwrap_or(PixelWindow::full(fw, fh));
     let mut merged = Vec::new();
     for w in &windows {
         let group: Vec<&Part> = parts
@@ -319,8 +321,7 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
             .filter(|(_, (h, _))| h.crop.map(|c| c.window) == *w)
             .collect();
         check_passes(&group, total)?;
-        let (gw, gh) = w.map_or((fw, fh), |w| (w.width(), w.height()));
-        let mut sums = PassSums::new(gw, gh, layers);
+        let mut sums = PassSums::new(window(*w).width(), window(*w).height(), layers);
         for (_, (_, s)) in &group {
             sums.merge(s)?;
         }
@@ -328,19 +329,20 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
     }
     let mut header = h0;
     header.passes = [0, total];
-    if let [(_, w, sums)] = &merged[..] {
+    if merged.len() == 1 {
+        let (_, w, sums) = merged.pop().expect("one window");
         header.crop = w.map(|window| PartCrop {
             window,
             frame: [fw, fh],
         });
         (header.width, header.height) = (sums.width, sums.height);
-        return Ok((header, sums.clone()));
+        return Ok((header, sums));
     }
     // Several windows: they must tile the frame.
     for (k, (p, w, _)) in merged.iter().enumerate() {
-        let w = w.unwrap_or(PixelWindow::full(fw, fh));
+        let w = window(*w);
         for (q, v, _) in &merged[..k] {
-            if v.unwrap_or(PixelWindow::full(fw, fh)).overlaps(&w) {
+            if window(*v).overlaps(&w) {
                 return Err(Error::Part {
                     path: p.clone(),
                     reason: format!("its pixels {} overlap those of {}", w.to_arg(), q.display()),
@@ -348,10 +350,7 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
             }
         }
     }
-    let covered: u32 = merged
-        .iter()
-        .map(|(_, w, _)| w.map_or(fw * fh, |w| w.len()))
-        .sum();
+    let covered: u32 = merged.iter().map(|(_, w, _)| window(*w).len()).sum();
     if covered != fw * fh {
         return Err(Error::Part {
             path: first.clone(),
@@ -362,7 +361,7 @@ pub fn merge_parts(paths: &[std::path::PathBuf]) -> Result<(PartHeader, PassSums
     }
     let mut sums = PassSums::new(fw, fh, layers);
     for (_, w, s) in &merged {
-        sums.place(s, w.expect("several windows are all crops"));
+        sums.place(s, window(*w));
     }
     header.crop = None;
     (header.width, header.height) = (fw, fh);

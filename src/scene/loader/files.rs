@@ -13,36 +13,35 @@ use crate::util::error::{Error, Result};
 /// (the scene could not load); a missing image or map is left out.
 pub fn scene_files(path: &std::path::Path) -> Result<Vec<String>> {
     let bytes = std::fs::read(path).map_err(|e| Error::scene(path, e.to_string()))?;
-    let Some(json) = json_chunk(&bytes) else {
+    named_files(path, &bytes)
+}
+
+/// [`scene_files`] of the scene at `path` whose bytes are `bytes`.
+fn named_files(path: &std::path::Path, bytes: &[u8]) -> Result<Vec<String>> {
+    let Some(json) = json_chunk(bytes) else {
         return Ok(Vec::new());
     };
     let dir = path.parent().unwrap_or(std::path::Path::new("."));
     let mut out = Vec::new();
-    // The default scene's environment map, its uri as the loader reads it (not decoded).
-    let scene = json["scene"].as_u64().unwrap_or(0) as usize;
-    let environment = json["scenes"][scene]["extras"]["render"]["environment"]["uri"].as_str();
-    for (list, required) in [("buffers", true), ("images", false), ("environment", false)] {
-        let uris: Vec<&str> = match list {
-            "environment" => environment.into_iter().collect(),
-            _ => json[list]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .filter_map(|b| b["uri"].as_str())
-                .collect(),
-        };
-        for uri in uris.into_iter().filter(|u| !u.starts_with("data:")) {
-            let rel = if list == "environment" {
-                uri.to_string()
-            } else {
-                percent_decode(uri)
-            };
+    for (list, required) in [("buffers", true), ("images", false)] {
+        let uris = json[list].as_array().into_iter().flatten();
+        for uri in uris
+            .filter_map(|b| b["uri"].as_str())
+            .filter(|u| !u.starts_with("data:"))
+        {
+            let rel = percent_decode(uri);
             match dir.join(&rel).metadata() {
                 Ok(_) => out.push(rel),
                 Err(e) if required => return Err(Error::scene(dir.join(&rel), e.to_string())),
                 Err(_) => {}
             }
         }
+    }
+    // The default scene's environment map, its uri as the loader reads it (not decoded).
+    let scene = json["scene"].as_u64().unwrap_or(0) as usize;
+    let environment = json["scenes"][scene]["extras"]["render"]["environment"]["uri"].as_str();
+    if let Some(uri) = environment.filter(|u| !u.starts_with("data:") && dir.join(u).metadata().is_ok()) {
+        out.push(uri.to_string());
     }
     Ok(out)
 }
@@ -54,7 +53,7 @@ pub fn scene_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
     let read = |p: &std::path::Path| std::fs::read(p).map_err(|e| Error::scene(p, e.to_string()));
     let mut bytes = read(path)?;
     let dir = path.parent().unwrap_or(std::path::Path::new("."));
-    for rel in scene_files(path)? {
+    for rel in named_files(path, &bytes)? {
         bytes.extend(read(&dir.join(rel))?);
     }
     Ok(bytes)
